@@ -1,0 +1,103 @@
+# crbm: conditional RBMs, factored conditional RBMs and conditional DBNs for human motion.
+cmake_minimum_required(VERSION 3.25)
+project(crbm VERSION 0.1.0 LANGUAGES C CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_CXX_VISIBILITY_PRESET hidden)
+set(CMAKE_VISIBILITY_INLINES_HIDDEN ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(CRBM_BUILD_OPENCL "Build the OpenCL backend plugin" ON)
+option(CRBM_BUILD_TESTS "Build the Catch2 tests" ON)
+option(CRBM_BUILD_BENCH "Build the benchmark programs" ON)
+option(CRBM_BUILD_EXAMPLES "Build the examples" ON)
+
+include(GNUInstallDirs)
+# Everything lands in two folders so the core library finds its plugin beside itself (dladdr).
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
+set(CMAKE_BUILD_RPATH_USE_ORIGIN ON)
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+
+# Warnings on, and no contraction of a*b+c into FMA: the random streams and the reference
+# comparisons need the same rounding on every backend (DESIGN.md, "Random numbers").
+set(CRBM_WARNINGS -Wall -Wextra -Wshadow)
+add_compile_options(-ffp-contract=off)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(Threads REQUIRED)
+set(BLA_VENDOR OpenBLAS)
+find_package(BLAS REQUIRED)
+find_path(CRBM_CBLAS_INCLUDE_DIR cblas.h
+  HINTS /usr/include/${CMAKE_LIBRARY_ARCHITECTURE}/openblas-pthread
+        /usr/include/${CMAKE_LIBRARY_ARCHITECTURE} /usr/include/openblas REQUIRED)
+
+include(cmake/EmbedFiles.cmake)
+
+configure_file(include/crbm/version.hpp.in ${PROJECT_BINARY_DIR}/include/crbm/version.hpp @ONLY)
+
+# ---- core library: registry, tensor, backend checks, RNG, CPU backend --------------------------
+add_library(crbm SHARED
+  src/backend.cpp
+  src/error.cpp
+  src/log.cpp
+  src/registry.cpp
+  src/tensor.cpp
+  backends/cpu/cpu_backend.cpp)
+add_library(crbm::crbm ALIAS crbm)
+target_include_directories(crbm
+  PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+         $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
+         $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/backends ${PROJECT_SOURCE_DIR}/cl
+          ${CRBM_CBLAS_INCLUDE_DIR})
+target_compile_options(crbm PRIVATE ${CRBM_WARNINGS})
+target_compile_definitions(crbm PRIVATE CRBM_BUILDING_LIBRARY
+  CRBM_INSTALL_LIBDIR="${CMAKE_INSTALL_FULL_LIBDIR}")
+target_link_libraries(crbm PRIVATE Eigen3::Eigen OpenMP::OpenMP_CXX BLAS::BLAS ${CMAKE_DL_LIBS}
+  Threads::Threads)
+set_target_properties(crbm PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+
+# ---- OpenCL backend plugin (dlopen'ed at run time; the core never links OpenCL) ----------------
+if(CRBM_BUILD_OPENCL)
+  add_subdirectory(backends/opencl)
+endif()
+
+# ---- command-line tool ---------------------------------------------------------------------------
+find_package(CLI11 CONFIG REQUIRED)
+add_executable(crbm_cli src/cli/main.cpp)
+set_target_properties(crbm_cli PROPERTIES OUTPUT_NAME crbm)
+target_compile_options(crbm_cli PRIVATE ${CRBM_WARNINGS})
+target_link_libraries(crbm_cli PRIVATE crbm)
+target_link_libraries(crbm_cli PRIVATE CLI11::CLI11)
+if(TARGET crbm-backend-opencl)
+  add_dependencies(crbm_cli crbm-backend-opencl)  # `crbm` is useless without its plugin
+endif()
+
+if(CRBM_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(CRBM_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+if(CRBM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+install(TARGETS crbm crbm_cli
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/crbm DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.hpp"
+  PATTERN "*.h")
+install(FILES ${PROJECT_BINARY_DIR}/include/crbm/version.hpp
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/crbm)

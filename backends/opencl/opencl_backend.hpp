@@ -1,0 +1,72 @@
+// The OpenCL backend: one context, one in-order queue, CLBlast for GEMM, crbm's own kernels
+// (cl/*.cl) for everything else. Nothing waits for the device except download() and
+// synchronize(). One backend is used by one thread at a time.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "cl_common.hpp"
+#include "crbm/backend.hpp"
+#include "program_cache.hpp"
+
+namespace crbm::opencl {
+
+class OpenclBackend final : public Backend {
+ public:
+  /// Runs on the given context, device and in-order queue. The backend retains all three and
+  /// releases them when destroyed; it never creates a context of its own here.
+  OpenclBackend(cl_context context, cl_device_id device, cl_command_queue queue);
+  /// Creates a context and queue on `device`.
+  explicit OpenclBackend(cl_device_id device);
+  ~OpenclBackend() override;
+
+  DeviceInfo device() const override;
+  void* get_proc_address(const char* name) override;
+
+  cl_context context() const { return context_; }
+  cl_device_id device_id() const { return device_; }
+  cl_command_queue queue() const { return queue_; }
+  /// The cl_mem behind a tensor of this backend (its element offset is tensor.offset()).
+  static cl_mem buffer_of(const Tensor& tensor);
+
+ protected:
+  std::shared_ptr<Buffer> do_alloc(std::size_t bytes) override;
+  void do_upload(const Tensor& dst, const void* src, std::size_t bytes) override;
+  void do_download(const Tensor& src, void* dst, std::size_t bytes) override;
+  void do_copy(const Tensor& src, const Tensor& dst) override;
+  void do_fill(const Tensor& dst, float value) override;
+  void do_synchronize() override;
+  void do_gemm(Transpose trans_a, Transpose trans_b, std::int64_t m, std::int64_t n, std::int64_t k,
+               float alpha, const Tensor& a, const Tensor& b, float beta, const Tensor& c) override;
+  void do_axpby(float alpha, const Tensor& x, float beta, const Tensor& y) override;
+  void do_hadamard(const Tensor& a, const Tensor& b, const Tensor& out) override;
+  void do_add_row_vector(const Tensor& x, const Tensor& row, float alpha) override;
+  void do_sigmoid(const Tensor& x, const Tensor* bias, const Tensor& out) override;
+  void do_bias_sigmoid_bernoulli(const Tensor& x, const Tensor& bias, const Tensor& prob,
+                                 const Tensor& sample, RandomDraw draw) override;
+  void do_column_sums(const Tensor& x, const Tensor& out, float alpha, float beta) override;
+  void do_sum_squares(const Tensor& a, const Tensor* b, const Tensor& out) override;
+  void do_uniform(const Tensor& out, RandomDraw draw) override;
+  void do_bernoulli(const Tensor& prob, const Tensor& out, RandomDraw draw) override;
+  void do_gaussian(const Tensor& out, float mean, float stddev, bool accumulate,
+                   RandomDraw draw) override;
+  void do_gather_rows(const Tensor& data, const Tensor& index, const Tensor& out) override;
+  void do_gather_history(const Tensor& data, const Tensor& index, int order,
+                         const Tensor& out) override;
+
+ private:
+  struct Kernels;
+  void init();
+  template <typename... Args>
+  void launch(cl_kernel kernel, std::size_t work_items, const Args&... args);
+  void gather(const Tensor& data, const Tensor& index, int count, int back, const Tensor& out);
+
+  cl_context context_ = nullptr;
+  cl_device_id device_ = nullptr;
+  cl_command_queue queue_ = nullptr;
+  std::unique_ptr<ProgramCache> programs_;
+  std::unique_ptr<Kernels> kernels_;
+};
+
+}  // namespace crbm::opencl

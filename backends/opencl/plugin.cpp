@@ -1,0 +1,50 @@
+// Entry point of the OpenCL backend plugin (libcrbm-backend-opencl.so).
+#include <cstdlib>
+#include <cstring>
+
+#include "crbm/error.hpp"
+#include "crbm/plugin.hpp"
+#include "device_select.hpp"
+#include "opencl_backend.hpp"
+
+namespace crbm::opencl {
+namespace {
+
+std::vector<DeviceInfo> list_devices() {
+  std::vector<DeviceInfo> out;
+  for (auto& e : enumerate_devices()) out.push_back(e.info);
+  if (out.empty()) select_device("");  // throws the "no OpenCL platform" explanation
+  return out;
+}
+
+std::unique_ptr<Backend> create(const std::string& device_spec) {
+  std::string spec = device_spec;
+  if (spec.empty()) {
+    if (const char* env = std::getenv("CRBM_OPENCL_DEVICE")) spec = env;
+  }
+  return std::make_unique<OpenclBackend>(select_device(spec).device);
+}
+
+/// Creates a backend on a host application's own OpenCL context, device and in-order queue.
+Backend* create_from_handles(cl_context context, cl_device_id device, cl_command_queue queue) {
+  return new OpenclBackend(context, device, queue);
+}
+
+void* plugin_proc(const char* name) {
+  if (std::strcmp(name, "crbm_opencl_create_from_handles") == 0) {
+    return reinterpret_cast<void*>(&create_from_handles);
+  }
+  return nullptr;
+}
+
+const PluginInterface kInterface = {
+    kPluginAbiVersion, "opencl", "OpenCL devices: CLBlast GEMM and crbm kernels",
+    &list_devices,     &create,  &plugin_proc,
+};
+
+}  // namespace
+}  // namespace crbm::opencl
+
+extern "C" __attribute__((visibility("default"))) const crbm::PluginInterface* crbm_backend_plugin() {
+  return &crbm::opencl::kInterface;
+}

@@ -1,0 +1,174 @@
+// Backend: one compute device with one in-order queue, and the operations the models need.
+//
+// Public methods are non-virtual: they check shapes, element types and that every tensor belongs
+// to this backend (throwing crbm::InvalidArgument with the shapes), count the call, and then call
+// the protected virtual implementation. Operations are enqueued in order; only download() and
+// synchronize() wait for the device.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "crbm/export.hpp"
+#include "crbm/rng.hpp"
+#include "crbm/tensor.hpp"
+
+namespace crbm {
+
+/// Whether a GEMM operand is used as stored or transposed.
+enum class Transpose { kNo, kYes };
+
+/// What a registry knows about one device, without creating a context for it.
+struct DeviceInfo {
+  std::string backend;   ///< "cpu", "opencl"
+  int index = 0;         ///< position in the backend's device list
+  std::string name;      ///< device name, e.g. "pthread-skylake-avx512-AMD EPYC"
+  std::string platform;  ///< OpenCL platform name; "host" for the CPU backend
+  std::string kind;      ///< "CPU", "GPU", "ACCELERATOR", ...
+  std::string version;   ///< driver / library versions
+  int compute_units = 0;
+  std::uint64_t memory_bytes = 0;
+};
+
+/// Counters of host-device traffic and work, per backend (see Backend::counters()).
+struct BackendCounters {
+  std::uint64_t uploads = 0;         ///< host -> device copies
+  std::uint64_t downloads = 0;       ///< device -> host copies
+  std::uint64_t waits = 0;           ///< host waits for the device (downloads, synchronize)
+  std::uint64_t upload_bytes = 0;
+  std::uint64_t download_bytes = 0;
+  std::uint64_t allocations = 0;     ///< device buffers allocated
+  std::uint64_t ops = 0;             ///< operations enqueued through the public API
+  std::uint64_t launches = 0;        ///< device kernel launches (GEMM calls count once)
+};
+
+class CRBM_API Backend {
+ public:
+  virtual ~Backend();
+  Backend(const Backend&) = delete;
+  Backend& operator=(const Backend&) = delete;
+
+  /// Backend name: "cpu" or "opencl".
+  const std::string& name() const { return name_; }
+  /// The device this backend runs on.
+  virtual DeviceInfo device() const = 0;
+
+  // ---- memory ----------------------------------------------------------------------------------
+  /// A new rows x cols tensor; contents undefined until written.
+  Tensor alloc(std::int64_t rows, std::int64_t cols, DType dtype = DType::kF32);
+  /// Copies count = dst.size() host values into dst (f32 tensor).
+  void upload(const Tensor& dst, const float* src, std::size_t count);
+  /// Copies count = dst.size() host indices into dst (i32 tensor).
+  void upload(const Tensor& dst, const std::int32_t* src, std::size_t count);
+  /// Waits for all queued work, then copies src (f32) into count = src.size() host values.
+  void download(const Tensor& src, float* dst, std::size_t count);
+  /// Waits for all queued work, then copies src (i32) into count = src.size() host values.
+  void download(const Tensor& src, std::int32_t* dst, std::size_t count);
+  /// Convenience: download into a new vector.
+  std::vector<float> download(const Tensor& src);
+  /// dst = src (same shape and type; may not overlap).
+  void copy(const Tensor& src, const Tensor& dst);
+  /// dst(i, j) = value.
+  void fill(const Tensor& dst, float value);
+  /// Waits until every queued operation has finished.
+  void synchronize();
+
+  // ---- matrix products ---------------------------------------------------------------------------
+  /// C = alpha * op(A) * op(B) + beta * C, op(X) = X or X^T. op(A) is m x k, op(B) k x n,
+  /// C m x n. With beta = 0, C's previous contents are ignored (NaN included).
+  void gemm(Transpose trans_a, Transpose trans_b, float alpha, const Tensor& a, const Tensor& b,
+            float beta, const Tensor& c);
+
+  // ---- elementwise and broadcasts --------------------------------------------------------------
+  /// y = alpha * x + beta * y.
+  void axpby(float alpha, const Tensor& x, float beta, const Tensor& y);
+  /// out = a .* b (elementwise product; out may alias a or b).
+  void hadamard(const Tensor& a, const Tensor& b, const Tensor& out);
+  /// x = alpha * x.
+  void scale(const Tensor& x, float alpha);
+  /// x(i, j) += alpha * row(0, j) for every row i; row is 1 x cols.
+  void add_row_vector(const Tensor& x, const Tensor& row, float alpha = 1.0f);
+  /// out = sigma(x) = 1 / (1 + exp(-x)) (out may alias x).
+  void sigmoid(const Tensor& x, const Tensor& out);
+  /// out(i, j) = sigma(x(i, j) + bias(0, j)): the hidden probabilities in one pass.
+  void bias_sigmoid(const Tensor& x, const Tensor& bias, const Tensor& out);
+  /// prob = sigma(x + bias) and sample = (u < prob) with u the uniform draw `draw`: bias,
+  /// sigmoid and Bernoulli sampling fused in one pass. prob may alias x.
+  void bias_sigmoid_bernoulli(const Tensor& x, const Tensor& bias, const Tensor& prob,
+                              const Tensor& sample, RandomDraw draw);
+
+  // ---- reductions ------------------------------------------------------------------------------
+  /// out(0, j) = alpha * sum_i x(i, j) + beta * out(0, j); out is 1 x cols (bias gradients).
+  void column_sums(const Tensor& x, const Tensor& out, float alpha = 1.0f, float beta = 0.0f);
+  /// out(0, 0) = sum_ij x(i, j)^2; out is 1 x 1 and stays on the device.
+  void sum_squares(const Tensor& x, const Tensor& out);
+  /// out(0, 0) = sum_ij (a(i, j) - b(i, j))^2 (reconstruction error); out is 1 x 1.
+  void squared_distance(const Tensor& a, const Tensor& b, const Tensor& out);
+
+  // ---- random sampling (identical bits on every backend; see crbm/rng.hpp) -----------------------
+  /// out = uniform [0, 1) draws.
+  void uniform(const Tensor& out, RandomDraw draw);
+  /// out = (u < prob) ? 1 : 0 with u the uniform draw.
+  void bernoulli(const Tensor& prob, const Tensor& out, RandomDraw draw);
+  /// out = mean + stddev * N(0, 1) draws (Box-Muller).
+  void gaussian(const Tensor& out, float mean, float stddev, RandomDraw draw);
+  /// x += stddev * N(0, 1) draws (noise on the past, generation jitter).
+  void add_gaussian(const Tensor& x, float stddev, RandomDraw draw);
+
+  // ---- gathering from a device-resident dataset --------------------------------------------------
+  /// out(i, :) = data(index(i), :); index is an i32 tensor of size out.rows().
+  void gather_rows(const Tensor& data, const Tensor& index, const Tensor& out);
+  /// The history window of frame index(i): out(i, k*D:(k+1)*D) = data(index(i) - order + k, :),
+  /// k = 0..order-1, oldest first, D = data.cols(); out is rows x (order * D). Every index must
+  /// satisfy order <= index(i) < data.rows() (the caller chooses frames with a full history).
+  void gather_history(const Tensor& data, const Tensor& index, int order, const Tensor& out);
+
+  // ---- introspection ---------------------------------------------------------------------------
+  /// Counters since construction or the last reset_counters().
+  const BackendCounters& counters() const { return counters_; }
+  void reset_counters() { counters_ = BackendCounters{}; }
+  /// A backend-specific extra by name (e.g. "crbm_opencl_queue"), or nullptr.
+  virtual void* get_proc_address(const char* name);
+
+ protected:
+  explicit Backend(std::string name);
+
+  /// Kernel launches are counted by the implementations (a reduction may take two).
+  void count_launches(std::uint64_t n = 1) { counters_.launches += n; }
+
+  virtual std::shared_ptr<Buffer> do_alloc(std::size_t bytes) = 0;
+  virtual void do_upload(const Tensor& dst, const void* src, std::size_t bytes) = 0;
+  virtual void do_download(const Tensor& src, void* dst, std::size_t bytes) = 0;
+  virtual void do_copy(const Tensor& src, const Tensor& dst) = 0;
+  virtual void do_fill(const Tensor& dst, float value) = 0;
+  virtual void do_synchronize() = 0;
+  virtual void do_gemm(Transpose trans_a, Transpose trans_b, std::int64_t m, std::int64_t n,
+                       std::int64_t k, float alpha, const Tensor& a, const Tensor& b, float beta,
+                       const Tensor& c) = 0;
+  virtual void do_axpby(float alpha, const Tensor& x, float beta, const Tensor& y) = 0;
+  virtual void do_hadamard(const Tensor& a, const Tensor& b, const Tensor& out) = 0;
+  virtual void do_add_row_vector(const Tensor& x, const Tensor& row, float alpha) = 0;
+  virtual void do_sigmoid(const Tensor& x, const Tensor* bias, const Tensor& out) = 0;
+  virtual void do_bias_sigmoid_bernoulli(const Tensor& x, const Tensor& bias, const Tensor& prob,
+                                         const Tensor& sample, RandomDraw draw) = 0;
+  virtual void do_column_sums(const Tensor& x, const Tensor& out, float alpha, float beta) = 0;
+  /// out = sum (a - b)^2, or sum a^2 where b is null.
+  virtual void do_sum_squares(const Tensor& a, const Tensor* b, const Tensor& out) = 0;
+  virtual void do_uniform(const Tensor& out, RandomDraw draw) = 0;
+  virtual void do_bernoulli(const Tensor& prob, const Tensor& out, RandomDraw draw) = 0;
+  /// out = mean + stddev * N(0,1), or out += stddev * N(0,1) where accumulate is true.
+  virtual void do_gaussian(const Tensor& out, float mean, float stddev, bool accumulate,
+                           RandomDraw draw) = 0;
+  virtual void do_gather_rows(const Tensor& data, const Tensor& index, const Tensor& out) = 0;
+  virtual void do_gather_history(const Tensor& data, const Tensor& index, int order,
+                                 const Tensor& out) = 0;
+
+ private:
+  void check_mine(const char* op, const Tensor& t) const;
+  std::string name_;
+  BackendCounters counters_;
+};
+
+}  // namespace crbm

@@ -1,0 +1,41 @@
+// The ABI between libcrbm and a backend plugin (a MODULE library loaded with dlopen).
+//
+// A plugin exports one extern "C" function, crbm_backend_plugin(), returning a static
+// PluginInterface. libcrbm refuses a plugin whose abi_version differs from its own. The interface
+// passes C++ types, so a plugin must be built with the same crbm headers and C++ runtime; bump
+// kPluginAbiVersion whenever Backend, Tensor, Buffer or this struct changes.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "crbm/backend.hpp"
+
+namespace crbm {
+
+constexpr std::uint32_t kPluginAbiVersion = 1;
+
+struct PluginInterface {
+  std::uint32_t abi_version;
+  const char* name;         ///< backend name, e.g. "opencl"
+  const char* description;  ///< one line for `crbm backends`
+  /// Devices this backend can use, without creating contexts. Throws BackendLoadError when the
+  /// backend cannot run at all here (e.g. no OpenCL platform), with the reason.
+  std::vector<DeviceInfo> (*list_devices)();
+  /// A backend on the device chosen by `device_spec` (empty: the backend's own default, e.g.
+  /// from CRBM_OPENCL_DEVICE). Throws BackendLoadError / DeviceError.
+  std::unique_ptr<Backend> (*create)(const std::string& device_spec);
+  /// Backend-specific extras by name (e.g. creating from a host's OpenCL handles), or nullptr.
+  void* (*get_proc_address)(const char* name);
+};
+
+}  // namespace crbm
+
+extern "C" {
+/// The entry point every backend plugin exports.
+typedef const crbm::PluginInterface* (*crbm_backend_plugin_fn)();
+}
+
+#define CRBM_PLUGIN_ENTRY_POINT "crbm_backend_plugin"

@@ -1,0 +1,43 @@
+// Random draws: stateless Philox4x32-10 (cl/philox.h) addressed by (seed, stream, offset).
+//
+// A draw of n elements consumes ceil(n / 4) Philox blocks starting at block `offset`; element j
+// reads block offset + j / 4, lane j % 4. Every backend computes the same bits for the same draw.
+// The counter lives on the host and is advanced without touching the device.
+#pragma once
+
+#include <cstdint>
+
+namespace crbm {
+
+/// Address of one random draw: key, independent stream, first Philox block.
+struct RandomDraw {
+  std::uint64_t seed = 0;
+  std::uint64_t stream = 0;
+  std::uint64_t offset = 0;
+};
+
+/// Hands out consecutive, non-overlapping draws of one (seed, stream).
+class Rng {
+ public:
+  explicit Rng(std::uint64_t seed = 0, std::uint64_t stream = 0) : seed_(seed), stream_(stream) {}
+
+  /// The next draw of `count` elements; advances the counter by ceil(count / 4) blocks.
+  RandomDraw next(std::int64_t count) {
+    RandomDraw draw{seed_, stream_, offset_};
+    offset_ += static_cast<std::uint64_t>((count + 3) / 4);
+    return draw;
+  }
+
+  std::uint64_t seed() const { return seed_; }
+  std::uint64_t stream() const { return stream_; }
+  /// Current block counter (saved in checkpoints so a resumed run continues the same stream).
+  std::uint64_t offset() const { return offset_; }
+  void set_offset(std::uint64_t offset) { offset_ = offset; }
+
+ private:
+  std::uint64_t seed_;
+  std::uint64_t stream_;
+  std::uint64_t offset_ = 0;
+};
+
+}  // namespace crbm

@@ -1,0 +1,356 @@
+// The public, non-virtual half of Backend: argument checks, counters, then the implementation.
+#include "crbm/backend.hpp"
+
+#include <cmath>
+#include <sstream>
+#include <utility>
+
+#include "crbm/error.hpp"
+
+namespace crbm {
+namespace {
+
+[[noreturn]] void fail(const char* op, const std::string& what) {
+  throw InvalidArgument(std::string("Backend::") + op + ": " + what);
+}
+
+void check_dtype(const char* op, const char* role, const Tensor& t, DType want) {
+  if (t.dtype() != want) {
+    fail(op, std::string(role) + " must be " + dtype_name(want) + ", got " + t.describe());
+  }
+}
+
+void check_same_shape(const char* op, const char* ra, const Tensor& a, const char* rb,
+                      const Tensor& b) {
+  if (a.rows() != b.rows() || a.cols() != b.cols()) {
+    fail(op, std::string("shapes differ: ") + ra + " is " + a.describe() + ", " + rb + " is " +
+                 b.describe());
+  }
+}
+
+void check_row_vector(const char* op, const char* role, const Tensor& v, std::int64_t cols) {
+  if (v.rows() != 1 || v.cols() != cols) {
+    fail(op, std::string(role) + " must be 1x" + std::to_string(cols) + ", got " + v.describe());
+  }
+}
+
+}  // namespace
+
+Backend::Backend(std::string name) : name_(std::move(name)) {}
+Backend::~Backend() = default;
+
+void* Backend::get_proc_address(const char*) { return nullptr; }
+
+void Backend::check_mine(const char* op, const Tensor& t) const {
+  if (t.empty()) fail(op, "empty (unallocated) tensor");
+  if (t.backend() != this) {
+    fail(op, "a " + t.describe() + " tensor belongs to another backend instance" +
+                 " (tensors cannot be mixed between backends; copy through the host)");
+  }
+}
+
+Tensor Backend::alloc(std::int64_t rows, std::int64_t cols, DType dtype) {
+  if (rows < 0 || cols < 0) {
+    fail("alloc", "negative shape " + std::to_string(rows) + "x" + std::to_string(cols));
+  }
+  // Zero-sized tensors still get a (tiny) buffer so views and checks work uniformly.
+  const std::size_t bytes = static_cast<std::size_t>(rows * cols) * 4;
+  ++counters_.allocations;
+  return Tensor(do_alloc(bytes == 0 ? 4 : bytes), 0, rows, cols, dtype);
+}
+
+void Backend::upload(const Tensor& dst, const float* src, std::size_t count) {
+  check_mine("upload", dst);
+  check_dtype("upload", "dst", dst, DType::kF32);
+  if (count != static_cast<std::size_t>(dst.size())) {
+    fail("upload", std::to_string(count) + " values for a " + dst.describe() + " tensor");
+  }
+  ++counters_.uploads;
+  counters_.upload_bytes += count * 4;
+  if (count) do_upload(dst, src, count * 4);
+}
+
+void Backend::upload(const Tensor& dst, const std::int32_t* src, std::size_t count) {
+  check_mine("upload", dst);
+  check_dtype("upload", "dst", dst, DType::kI32);
+  if (count != static_cast<std::size_t>(dst.size())) {
+    fail("upload", std::to_string(count) + " indices for a " + dst.describe() + " tensor");
+  }
+  ++counters_.uploads;
+  counters_.upload_bytes += count * 4;
+  if (count) do_upload(dst, src, count * 4);
+}
+
+void Backend::download(const Tensor& src, float* dst, std::size_t count) {
+  check_mine("download", src);
+  check_dtype("download", "src", src, DType::kF32);
+  if (count != static_cast<std::size_t>(src.size())) {
+    fail("download", "room for " + std::to_string(count) + " values, tensor is " + src.describe());
+  }
+  ++counters_.downloads;
+  ++counters_.waits;
+  counters_.download_bytes += count * 4;
+  if (count) do_download(src, dst, count * 4);
+}
+
+void Backend::download(const Tensor& src, std::int32_t* dst, std::size_t count) {
+  check_mine("download", src);
+  check_dtype("download", "src", src, DType::kI32);
+  if (count != static_cast<std::size_t>(src.size())) {
+    fail("download", "room for " + std::to_string(count) + " indices, tensor is " + src.describe());
+  }
+  ++counters_.downloads;
+  ++counters_.waits;
+  counters_.download_bytes += count * 4;
+  if (count) do_download(src, dst, count * 4);
+}
+
+std::vector<float> Backend::download(const Tensor& src) {
+  std::vector<float> out(static_cast<std::size_t>(src.size()));
+  download(src, out.data(), out.size());
+  return out;
+}
+
+void Backend::copy(const Tensor& src, const Tensor& dst) {
+  check_mine("copy", src);
+  check_mine("copy", dst);
+  check_same_shape("copy", "src", src, "dst", dst);
+  if (src.dtype() != dst.dtype()) {
+    fail("copy", "element types differ: " + src.describe() + " -> " + dst.describe());
+  }
+  ++counters_.ops;
+  if (src.size()) do_copy(src, dst);
+}
+
+void Backend::fill(const Tensor& dst, float value) {
+  check_mine("fill", dst);
+  check_dtype("fill", "dst", dst, DType::kF32);
+  ++counters_.ops;
+  if (dst.size()) do_fill(dst, value);
+}
+
+void Backend::synchronize() {
+  ++counters_.waits;
+  do_synchronize();
+}
+
+void Backend::gemm(Transpose trans_a, Transpose trans_b, float alpha, const Tensor& a,
+                   const Tensor& b, float beta, const Tensor& c) {
+  check_mine("gemm", a);
+  check_mine("gemm", b);
+  check_mine("gemm", c);
+  check_dtype("gemm", "A", a, DType::kF32);
+  check_dtype("gemm", "B", b, DType::kF32);
+  check_dtype("gemm", "C", c, DType::kF32);
+  const bool ta = trans_a == Transpose::kYes;
+  const bool tb = trans_b == Transpose::kYes;
+  const std::int64_t m = ta ? a.cols() : a.rows();
+  const std::int64_t k = ta ? a.rows() : a.cols();
+  const std::int64_t kb = tb ? b.cols() : b.rows();
+  const std::int64_t n = tb ? b.rows() : b.cols();
+  if (k != kb || c.rows() != m || c.cols() != n) {
+    std::ostringstream msg;
+    msg << "shapes do not match: op(A) = " << m << "x" << k << (ta ? " (A^T of " : " (A ")
+        << a.describe() << "), op(B) = " << kb << "x" << n << (tb ? " (B^T of " : " (B ")
+        << b.describe() << "), C = " << c.describe() << "; need op(A) m x k, op(B) k x n, C m x n";
+    fail("gemm", msg.str());
+  }
+  if (c.buffer() == a.buffer() || c.buffer() == b.buffer()) {
+    // Views of one buffer may overlap; refuse rather than compute garbage.
+    const auto overlaps = [&](const Tensor& x) {
+      const auto x0 = x.offset(), x1 = x.offset() + static_cast<std::size_t>(x.size());
+      const auto c0 = c.offset(), c1 = c.offset() + static_cast<std::size_t>(c.size());
+      return x.buffer() == c.buffer() && x0 < c1 && c0 < x1;
+    };
+    if (overlaps(a) || overlaps(b)) fail("gemm", "C overlaps A or B");
+  }
+  ++counters_.ops;
+  if (m == 0 || n == 0) return;
+  do_gemm(trans_a, trans_b, m, n, k, alpha, a, b, beta, c);
+}
+
+void Backend::axpby(float alpha, const Tensor& x, float beta, const Tensor& y) {
+  check_mine("axpby", x);
+  check_mine("axpby", y);
+  check_dtype("axpby", "x", x, DType::kF32);
+  check_dtype("axpby", "y", y, DType::kF32);
+  check_same_shape("axpby", "x", x, "y", y);
+  ++counters_.ops;
+  if (y.size()) do_axpby(alpha, x, beta, y);
+}
+
+void Backend::hadamard(const Tensor& a, const Tensor& b, const Tensor& out) {
+  check_mine("hadamard", a);
+  check_mine("hadamard", b);
+  check_mine("hadamard", out);
+  check_dtype("hadamard", "a", a, DType::kF32);
+  check_dtype("hadamard", "b", b, DType::kF32);
+  check_dtype("hadamard", "out", out, DType::kF32);
+  check_same_shape("hadamard", "a", a, "b", b);
+  check_same_shape("hadamard", "a", a, "out", out);
+  ++counters_.ops;
+  if (out.size()) do_hadamard(a, b, out);
+}
+
+void Backend::scale(const Tensor& x, float alpha) {
+  check_mine("scale", x);
+  check_dtype("scale", "x", x, DType::kF32);
+  ++counters_.ops;
+  if (x.size()) do_axpby(0.0f, x, alpha, x);
+}
+
+void Backend::add_row_vector(const Tensor& x, const Tensor& row, float alpha) {
+  check_mine("add_row_vector", x);
+  check_mine("add_row_vector", row);
+  check_dtype("add_row_vector", "x", x, DType::kF32);
+  check_dtype("add_row_vector", "row", row, DType::kF32);
+  check_row_vector("add_row_vector", "row", row, x.cols());
+  ++counters_.ops;
+  if (x.size()) do_add_row_vector(x, row, alpha);
+}
+
+void Backend::sigmoid(const Tensor& x, const Tensor& out) {
+  check_mine("sigmoid", x);
+  check_mine("sigmoid", out);
+  check_dtype("sigmoid", "x", x, DType::kF32);
+  check_dtype("sigmoid", "out", out, DType::kF32);
+  check_same_shape("sigmoid", "x", x, "out", out);
+  ++counters_.ops;
+  if (out.size()) do_sigmoid(x, nullptr, out);
+}
+
+void Backend::bias_sigmoid(const Tensor& x, const Tensor& bias, const Tensor& out) {
+  check_mine("bias_sigmoid", x);
+  check_mine("bias_sigmoid", bias);
+  check_mine("bias_sigmoid", out);
+  check_dtype("bias_sigmoid", "x", x, DType::kF32);
+  check_dtype("bias_sigmoid", "bias", bias, DType::kF32);
+  check_dtype("bias_sigmoid", "out", out, DType::kF32);
+  check_same_shape("bias_sigmoid", "x", x, "out", out);
+  check_row_vector("bias_sigmoid", "bias", bias, x.cols());
+  ++counters_.ops;
+  if (out.size()) do_sigmoid(x, &bias, out);
+}
+
+void Backend::bias_sigmoid_bernoulli(const Tensor& x, const Tensor& bias, const Tensor& prob,
+                                     const Tensor& sample, RandomDraw draw) {
+  const char* op = "bias_sigmoid_bernoulli";
+  check_mine(op, x);
+  check_mine(op, bias);
+  check_mine(op, prob);
+  check_mine(op, sample);
+  check_dtype(op, "x", x, DType::kF32);
+  check_dtype(op, "bias", bias, DType::kF32);
+  check_dtype(op, "prob", prob, DType::kF32);
+  check_dtype(op, "sample", sample, DType::kF32);
+  check_same_shape(op, "x", x, "prob", prob);
+  check_same_shape(op, "x", x, "sample", sample);
+  check_row_vector(op, "bias", bias, x.cols());
+  ++counters_.ops;
+  if (x.size()) do_bias_sigmoid_bernoulli(x, bias, prob, sample, draw);
+}
+
+void Backend::column_sums(const Tensor& x, const Tensor& out, float alpha, float beta) {
+  check_mine("column_sums", x);
+  check_mine("column_sums", out);
+  check_dtype("column_sums", "x", x, DType::kF32);
+  check_dtype("column_sums", "out", out, DType::kF32);
+  check_row_vector("column_sums", "out", out, x.cols());
+  ++counters_.ops;
+  if (out.size()) do_column_sums(x, out, alpha, beta);
+}
+
+void Backend::sum_squares(const Tensor& x, const Tensor& out) {
+  check_mine("sum_squares", x);
+  check_mine("sum_squares", out);
+  check_dtype("sum_squares", "x", x, DType::kF32);
+  check_dtype("sum_squares", "out", out, DType::kF32);
+  check_row_vector("sum_squares", "out", out, 1);
+  ++counters_.ops;
+  do_sum_squares(x, nullptr, out);
+}
+
+void Backend::squared_distance(const Tensor& a, const Tensor& b, const Tensor& out) {
+  check_mine("squared_distance", a);
+  check_mine("squared_distance", b);
+  check_mine("squared_distance", out);
+  check_dtype("squared_distance", "a", a, DType::kF32);
+  check_dtype("squared_distance", "b", b, DType::kF32);
+  check_dtype("squared_distance", "out", out, DType::kF32);
+  check_same_shape("squared_distance", "a", a, "b", b);
+  check_row_vector("squared_distance", "out", out, 1);
+  ++counters_.ops;
+  do_sum_squares(a, &b, out);
+}
+
+void Backend::uniform(const Tensor& out, RandomDraw draw) {
+  check_mine("uniform", out);
+  check_dtype("uniform", "out", out, DType::kF32);
+  ++counters_.ops;
+  if (out.size()) do_uniform(out, draw);
+}
+
+void Backend::bernoulli(const Tensor& prob, const Tensor& out, RandomDraw draw) {
+  check_mine("bernoulli", prob);
+  check_mine("bernoulli", out);
+  check_dtype("bernoulli", "prob", prob, DType::kF32);
+  check_dtype("bernoulli", "out", out, DType::kF32);
+  check_same_shape("bernoulli", "prob", prob, "out", out);
+  ++counters_.ops;
+  if (out.size()) do_bernoulli(prob, out, draw);
+}
+
+void Backend::gaussian(const Tensor& out, float mean, float stddev, RandomDraw draw) {
+  check_mine("gaussian", out);
+  check_dtype("gaussian", "out", out, DType::kF32);
+  if (!std::isfinite(mean) || !std::isfinite(stddev) || stddev < 0) {
+    fail("gaussian", "mean and stddev must be finite and stddev >= 0");
+  }
+  ++counters_.ops;
+  if (out.size()) do_gaussian(out, mean, stddev, false, draw);
+}
+
+void Backend::add_gaussian(const Tensor& x, float stddev, RandomDraw draw) {
+  check_mine("add_gaussian", x);
+  check_dtype("add_gaussian", "x", x, DType::kF32);
+  if (!std::isfinite(stddev) || stddev < 0) fail("add_gaussian", "stddev must be finite, >= 0");
+  ++counters_.ops;
+  if (x.size()) do_gaussian(x, 0.0f, stddev, true, draw);
+}
+
+void Backend::gather_rows(const Tensor& data, const Tensor& index, const Tensor& out) {
+  check_mine("gather_rows", data);
+  check_mine("gather_rows", index);
+  check_mine("gather_rows", out);
+  check_dtype("gather_rows", "data", data, DType::kF32);
+  check_dtype("gather_rows", "index", index, DType::kI32);
+  check_dtype("gather_rows", "out", out, DType::kF32);
+  if (index.size() != out.rows() || out.cols() != data.cols()) {
+    fail("gather_rows", "need index with out.rows() elements and out.cols() == data.cols(); got data " +
+                            data.describe() + ", index " + index.describe() + ", out " +
+                            out.describe());
+  }
+  ++counters_.ops;
+  if (out.size()) do_gather_rows(data, index, out);
+}
+
+void Backend::gather_history(const Tensor& data, const Tensor& index, int order,
+                             const Tensor& out) {
+  check_mine("gather_history", data);
+  check_mine("gather_history", index);
+  check_mine("gather_history", out);
+  check_dtype("gather_history", "data", data, DType::kF32);
+  check_dtype("gather_history", "index", index, DType::kI32);
+  check_dtype("gather_history", "out", out, DType::kF32);
+  if (order < 1) fail("gather_history", "order must be >= 1, got " + std::to_string(order));
+  if (index.size() != out.rows() || out.cols() != order * data.cols()) {
+    fail("gather_history", "need index with out.rows() elements and out.cols() == order * " +
+                               std::string("data.cols(); got data ") + data.describe() +
+                               ", order " + std::to_string(order) + ", index " +
+                               index.describe() + ", out " + out.describe());
+  }
+  ++counters_.ops;
+  if (out.size()) do_gather_history(data, index, order, out);
+}
+
+}  // namespace crbm
