@@ -88,31 +88,34 @@ struct Registry::Impl {
         tried << "\n  " << file << ": not found";
         continue;
       }
+      // The first plugin file found decides: a broken or incompatible one is reported, not
+      // skipped in favour of another copy further down the path.
       log(LogLevel::kDebug, "loading backend plugin ", file);
+      const auto refuse = [&](const std::string& why) {
+        return BackendLoadError("backend '" + std::string(known.name) + "': plugin " + file + " " +
+                                why);
+      };
       void* handle = dlopen(file.c_str(), RTLD_NOW | RTLD_LOCAL);
       if (!handle) {
         const char* why = dlerror();
-        tried << "\n  " << file << ": dlopen failed: " << (why ? why : "unknown error");
-        continue;
+        throw refuse(std::string("cannot be loaded: ") + (why ? why : "unknown dlopen error"));
       }
       auto entry = reinterpret_cast<crbm_backend_plugin_fn>(dlsym(handle, CRBM_PLUGIN_ENTRY_POINT));
       if (!entry) {
-        tried << "\n  " << file << ": no " << CRBM_PLUGIN_ENTRY_POINT << " entry point";
         dlclose(handle);
-        continue;
+        throw refuse(std::string("has no ") + CRBM_PLUGIN_ENTRY_POINT + " entry point");
       }
       const PluginInterface* iface = entry();
       if (!iface || iface->abi_version != kPluginAbiVersion) {
-        tried << "\n  " << file << ": plugin ABI version "
-              << (iface ? std::to_string(iface->abi_version) : std::string("?"))
-              << ", this libcrbm needs " << kPluginAbiVersion << " (rebuild the plugin)";
+        const std::string version = iface ? std::to_string(iface->abi_version) : "?";
         dlclose(handle);
-        continue;
+        throw refuse("has plugin ABI version " + version + ", this libcrbm needs " +
+                     std::to_string(kPluginAbiVersion) + " (rebuild the plugin with this crbm)");
       }
-      if (lower(iface->name) != known.name) {
-        tried << "\n  " << file << ": plugin says it is '" << iface->name << "'";
+      if (!iface->name || lower(iface->name) != known.name || !iface->list_devices ||
+          !iface->create) {
         dlclose(handle);
-        continue;
+        throw refuse("is not a complete '" + std::string(known.name) + "' backend");
       }
       log(LogLevel::kDebug, "backend '", known.name, "' loaded from ", file);
       plugins[known.name] = iface;

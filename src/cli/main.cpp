@@ -88,8 +88,8 @@ int run_backends(bool json) {
 // crbm info: the backend and device the environment (or --backend) selects.
 int run_info(const std::string& backend_override, bool json) {
   auto& registry = crbm::Registry::instance();
-  const std::string name = backend_override.empty() ? registry.selected_name() : backend_override;
-  auto backend = backend_override.empty() ? registry.create_from_env() : registry.create(name);
+  auto backend =
+      backend_override.empty() ? registry.create_from_env() : registry.create(backend_override);
   const crbm::DeviceInfo d = backend->device();
   if (json) {
     std::cout << "{\"version\": \"" CRBM_VERSION_STRING "\", \"backend\": \"" << backend->name()
@@ -117,6 +117,19 @@ int main(int argc, char** argv) {
   auto* backends = app.add_subcommand("backends", "List every backend and device, with availability");
   backends->add_flag("--json", json, "Machine-readable output");
 
+  if (argc > 1 && argv[1][0] != '-') {
+    std::string valid;
+    bool known = false;
+    for (const auto* sub : app.get_subcommands({})) {
+      valid += (valid.empty() ? "" : ", ") + sub->get_name();
+      known = known || sub->get_name() == argv[1];
+    }
+    if (!known) {
+      std::fprintf(stderr, "crbm: error: unknown command '%s'; valid commands: %s\n", argv[1],
+                   valid.c_str());
+      return 1;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

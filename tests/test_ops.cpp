@@ -1,0 +1,358 @@
+// Every backend op against a double-precision reference written with plain loops, on odd shapes,
+// all transposes and row-range views. Runs once per backend (cpu.*, opencl.*).
+#include <cmath>
+#include <limits>
+
+#include "crbm/error.hpp"
+#include "crbm/registry.hpp"
+#include "harness.hpp"
+#include "philox.h"
+
+using crbm::DType;
+using crbm::Tensor;
+using crbm::Transpose;
+using crbm::test::make_tensor;
+using crbm::test::random_values;
+
+namespace {
+
+struct Shape {
+  std::int64_t m, n, k;
+};
+
+// C = alpha op(A) op(B) + beta C in double; also returns sum |a||b| per element for the bound.
+void reference_gemm(bool ta, bool tb, std::int64_t m, std::int64_t n, std::int64_t k, double alpha,
+                    const std::vector<float>& a, const std::vector<float>& b, double beta,
+                    std::vector<double>& c, std::vector<double>& magnitude) {
+  for (std::int64_t i = 0; i < m; ++i) {
+    for (std::int64_t j = 0; j < n; ++j) {
+      double s = 0, mag = 0;
+      for (std::int64_t p = 0; p < k; ++p) {
+        const double av = ta ? a[p * m + i] : a[i * k + p];
+        const double bv = tb ? b[j * k + p] : b[p * n + j];
+        s += av * bv;
+        mag += std::fabs(av * bv);
+      }
+      c[i * n + j] = alpha * s + beta * c[i * n + j];
+      magnitude[i * n + j] = std::fabs(alpha) * mag + std::fabs(beta * c[i * n + j]);
+    }
+  }
+}
+
+}  // namespace
+
+TEST_CASE("gemm matches a double reference on odd shapes and every transpose", "[ops][gemm]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const Shape shapes[] = {{1, 1, 1}, {3, 7, 5}, {17, 33, 9}, {100, 600, 744}, {100, 200, 600}};
+  for (const auto& s : shapes) {
+    for (int t = 0; t < 4; ++t) {
+      const bool ta = t & 1, tb = t & 2;
+      const float alpha = 0.75f, beta = t == 3 ? 0.0f : -0.5f;
+      INFO("m=" << s.m << " n=" << s.n << " k=" << s.k << " ta=" << ta << " tb=" << tb);
+      const auto av = random_values(s.m * s.k, 1 + t);
+      const auto bv = random_values(s.k * s.n, 2 + t);
+      auto cv = random_values(s.m * s.n, 3 + t);
+      if (beta == 0.0f) cv.assign(cv.size(), std::numeric_limits<float>::quiet_NaN());
+      Tensor a = ta ? make_tensor(be, s.k, s.m, av) : make_tensor(be, s.m, s.k, av);
+      Tensor b = tb ? make_tensor(be, s.n, s.k, bv) : make_tensor(be, s.k, s.n, bv);
+      Tensor c = make_tensor(be, s.m, s.n, cv);
+      be.gemm(ta ? Transpose::kYes : Transpose::kNo, tb ? Transpose::kYes : Transpose::kNo, alpha,
+              a, b, beta, c);
+      std::vector<double> ref(cv.begin(), cv.end()), mag(cv.size());
+      if (beta == 0.0f) ref.assign(ref.size(), 0.0);
+      reference_gemm(ta, tb, s.m, s.n, s.k, alpha, av, bv, beta, ref, mag);
+      const auto got = be.download(c);
+      std::size_t bad = 0;
+      for (std::size_t i = 0; i < got.size(); ++i) {
+        // float rounding of k products: bounded by a few eps times sum |a||b|
+        if (!(std::fabs(got[i] - ref[i]) <= 4e-6 * mag[i] + 1e-7)) ++bad;
+      }
+      CHECK(bad == 0);
+    }
+  }
+}
+
+TEST_CASE("gemm works on row-range views and leaves the rest alone", "[ops][gemm][views]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const auto big_a = random_values(20 * 9, 11);
+  const auto big_b = random_values(9 * 13, 12);
+  const auto big_c = random_values(30 * 13, 13);
+  Tensor a = make_tensor(be, 20, 9, big_a);
+  Tensor b = make_tensor(be, 9, 13, big_b);
+  Tensor c = make_tensor(be, 30, 13, big_c);
+  // rows 5..11 of A times B into rows 17..23 of C
+  be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, a.rows(5, 7), b, 1.0f, c.rows(17, 7));
+  // rows 2..10 of A (as 9 rows x 9) transposed times rows 0..8 of B
+  Tensor c2 = be.alloc(9, 13);
+  be.gemm(Transpose::kYes, Transpose::kNo, 1.0f, a.rows(2, 9), b, 0.0f, c2);
+  const auto got = be.download(c);
+  const auto got2 = be.download(c2);
+  for (std::int64_t i = 0; i < 30; ++i) {
+    for (std::int64_t j = 0; j < 13; ++j) {
+      double want = big_c[i * 13 + j];
+      if (i >= 17 && i < 24) {
+        for (int p = 0; p < 9; ++p) want += double(big_a[(i - 17 + 5) * 9 + p]) * big_b[p * 13 + j];
+      }
+      CHECK(got[i * 13 + j] == Approx(want).margin(1e-5));
+    }
+  }
+  for (std::int64_t i = 0; i < 9; ++i) {
+    for (std::int64_t j = 0; j < 13; ++j) {
+      double want = 0;
+      for (int p = 0; p < 9; ++p) want += double(big_a[(2 + p) * 9 + i]) * big_b[p * 13 + j];
+      CHECK(got2[i * 13 + j] == Approx(want).margin(1e-5));
+    }
+  }
+}
+
+TEST_CASE("elementwise ops and broadcasts match a double reference", "[ops][elementwise]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const std::int64_t shapes[][2] = {{1, 1}, {3, 7}, {17, 33}, {100, 744}};
+  for (const auto& s : shapes) {
+    const std::int64_t r = s[0], c = s[1], n = r * c;
+    INFO("shape " << r << "x" << c);
+    const auto xv = random_values(n, 21, -8, 8);
+    const auto yv = random_values(n, 22, -8, 8);
+    const auto rowv = random_values(c, 23, -2, 2);
+    Tensor x = make_tensor(be, r, c, xv);
+    Tensor row = make_tensor(be, 1, c, rowv);
+
+    Tensor y = make_tensor(be, r, c, yv);
+    be.axpby(0.5f, x, -2.0f, y);
+    auto got = be.download(y);
+    for (std::int64_t i = 0; i < n; ++i) CHECK(got[i] == Approx(0.5 * xv[i] - 2.0 * yv[i]).margin(1e-5));
+
+    Tensor h = be.alloc(r, c);
+    be.hadamard(x, make_tensor(be, r, c, yv), h);
+    got = be.download(h);
+    for (std::int64_t i = 0; i < n; ++i) CHECK(got[i] == float(xv[i] * yv[i]));
+
+    Tensor sc = make_tensor(be, r, c, xv);
+    be.scale(sc, -3.0f);
+    got = be.download(sc);
+    for (std::int64_t i = 0; i < n; ++i) CHECK(got[i] == -3.0f * xv[i]);
+
+    Tensor ar = make_tensor(be, r, c, xv);
+    be.add_row_vector(ar, row, 2.0f);
+    got = be.download(ar);
+    for (std::int64_t i = 0; i < n; ++i) CHECK(got[i] == Approx(xv[i] + 2.0 * rowv[i % c]).margin(1e-5));
+
+    Tensor sg = be.alloc(r, c);
+    be.sigmoid(x, sg);
+    got = be.download(sg);
+    for (std::int64_t i = 0; i < n; ++i) CHECK(got[i] == Approx(1 / (1 + std::exp(-double(xv[i])))).margin(1e-6));
+
+    be.bias_sigmoid(x, row, sg);
+    got = be.download(sg);
+    for (std::int64_t i = 0; i < n; ++i) {
+      CHECK(got[i] == Approx(1 / (1 + std::exp(-(double(xv[i]) + rowv[i % c])))).margin(1e-6));
+    }
+
+    Tensor f = be.alloc(r, c);
+    be.fill(f, 2.5f);
+    Tensor cp = be.alloc(r, c);
+    be.copy(f, cp);
+    got = be.download(cp);
+    for (std::int64_t i = 0; i < n; ++i) CHECK(got[i] == 2.5f);
+  }
+}
+
+TEST_CASE("sigmoid stays finite and in [0, 1] for extreme inputs", "[ops][elementwise]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const std::vector<float> xs = {-1e30f, -1000.0f, -88.0f, -20.0f, 0.0f, 20.0f, 88.0f, 1000.0f, 1e30f};
+  Tensor x = make_tensor(be, 1, static_cast<std::int64_t>(xs.size()), xs);
+  Tensor out = be.alloc(1, x.cols());
+  be.sigmoid(x, out);
+  for (float v : be.download(out)) {
+    CHECK(std::isfinite(v));
+    CHECK(v >= 0.0f);
+    CHECK(v <= 1.0f);
+  }
+}
+
+TEST_CASE("reductions match a double reference", "[ops][reduce]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const std::int64_t shapes[][2] = {{1, 1}, {3, 7}, {17, 33}, {100, 744}, {1000, 3}};
+  for (const auto& s : shapes) {
+    const std::int64_t r = s[0], c = s[1], n = r * c;
+    INFO("shape " << r << "x" << c);
+    const auto xv = random_values(n, 31, -3, 3);
+    const auto yv = random_values(n, 32, -3, 3);
+    Tensor x = make_tensor(be, r, c, xv);
+    const auto prev = random_values(c, 33);
+    Tensor sums = make_tensor(be, 1, c, prev);
+    be.column_sums(x, sums, 0.5f, 0.9f);
+    const auto got = be.download(sums);
+    for (std::int64_t j = 0; j < c; ++j) {
+      double want = 0;
+      for (std::int64_t i = 0; i < r; ++i) want += xv[i * c + j];
+      CHECK(got[j] == Approx(0.5 * want + 0.9 * prev[j]).margin(1e-4));
+    }
+    Tensor out = be.alloc(1, 1);
+    be.sum_squares(x, out);
+    double ss = 0, sd = 0;
+    for (std::int64_t i = 0; i < n; ++i) {
+      ss += double(xv[i]) * xv[i];
+      sd += (double(xv[i]) - yv[i]) * (double(xv[i]) - yv[i]);
+    }
+    CHECK(be.download(out)[0] == Approx(ss).epsilon(1e-5));
+    be.squared_distance(x, make_tensor(be, r, c, yv), out);
+    CHECK(be.download(out)[0] == Approx(sd).epsilon(1e-5));
+  }
+}
+
+TEST_CASE("random draws give the Philox reference bits", "[ops][rng]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const crbm::RandomDraw draw{0x1234567890abcdefULL, 7, 1000};
+  for (std::int64_t n : {1, 3, 4, 5, 17 * 33, 100 * 600 + 3}) {
+    INFO("n = " << n);
+    Tensor u = be.alloc(1, n);
+    be.uniform(u, draw);
+    const auto got = be.download(u);
+    Tensor g = be.alloc(1, n);
+    be.gaussian(g, 0.5f, 2.0f, draw);
+    const auto gauss = be.download(g);
+    std::size_t bad_u = 0, bad_g = 0;
+    for (std::int64_t j = 0; j < n; ++j) {
+      const crbm_philox_block blk = crbm_philox_block_at(draw.seed, draw.stream, draw.offset + j / 4);
+      if (got[j] != crbm_uniform_from_bits(blk.x[j % 4])) ++bad_u;
+      const float z = 2.0f * crbm_gaussian_from_block(blk, static_cast<int>(j % 4));
+      if (gauss[j] != 0.5f + z) ++bad_g;
+    }
+    CHECK(bad_u == 0);
+    CHECK(bad_g == 0);
+  }
+}
+
+TEST_CASE("bernoulli and fused bias-sigmoid-bernoulli sample with the reference uniforms",
+          "[ops][rng]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const std::int64_t r = 37, c = 29, n = r * c;
+  const crbm::RandomDraw draw{42, 3, 5};
+  const auto pv = random_values(n, 41, 0, 1);
+  Tensor p = make_tensor(be, r, c, pv);
+  Tensor s = be.alloc(r, c);
+  be.bernoulli(p, s, draw);
+  auto got = be.download(s);
+  for (std::int64_t j = 0; j < n; ++j) {
+    const auto blk = crbm_philox_block_at(draw.seed, draw.stream, draw.offset + j / 4);
+    CHECK(got[j] == (crbm_uniform_from_bits(blk.x[j % 4]) < pv[j] ? 1.0f : 0.0f));
+  }
+  const auto xv = random_values(n, 42, -4, 4);
+  const auto bv = random_values(c, 43, -1, 1);
+  Tensor x = make_tensor(be, r, c, xv);
+  Tensor bias = make_tensor(be, 1, c, bv);
+  Tensor prob = be.alloc(r, c);
+  be.bias_sigmoid_bernoulli(x, bias, prob, s, draw);
+  const auto probs = be.download(prob);
+  got = be.download(s);
+  for (std::int64_t j = 0; j < n; ++j) {
+    const double want = 1 / (1 + std::exp(-(double(xv[j]) + bv[j % c])));
+    CHECK(probs[j] == Approx(want).margin(1e-6));
+    const auto blk = crbm_philox_block_at(draw.seed, draw.stream, draw.offset + j / 4);
+    CHECK(got[j] == (crbm_uniform_from_bits(blk.x[j % 4]) < probs[j] ? 1.0f : 0.0f));
+  }
+}
+
+TEST_CASE("gaussian draws have mean 0 and variance 1; add_gaussian accumulates", "[ops][rng]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const std::int64_t n = 1 << 18;
+  Tensor g = be.alloc(1, n);
+  be.gaussian(g, 0.0f, 1.0f, {9, 0, 0});
+  const auto v = be.download(g);
+  double mean = 0, var = 0, tail = 0;
+  for (float x : v) mean += x;
+  mean /= n;
+  for (float x : v) {
+    var += (x - mean) * (x - mean);
+    tail += std::fabs(x) > 3.0;
+  }
+  var /= n;
+  CHECK(std::fabs(mean) < 0.01);
+  CHECK(std::fabs(var - 1.0) < 0.01);
+  CHECK(tail / n == Approx(0.0027).margin(0.0006));  // P(|z| > 3)
+  be.add_gaussian(g, 0.5f, {9, 1, 0});
+  const auto w = be.download(g);
+  double dvar = 0;
+  for (std::int64_t i = 0; i < n; ++i) dvar += double(w[i] - v[i]) * (w[i] - v[i]);
+  CHECK(dvar / n == Approx(0.25).epsilon(0.02));
+}
+
+TEST_CASE("gather_rows and gather_history read frames by index", "[ops][gather]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const std::int64_t frames = 23, dim = 7;
+  std::vector<float> data(frames * dim);
+  for (std::int64_t t = 0; t < frames; ++t)
+    for (std::int64_t d = 0; d < dim; ++d) data[t * dim + d] = float(t * 100 + d);
+  Tensor dataset = make_tensor(be, frames, dim, data);
+  const std::vector<std::int32_t> idx = {3, 22, 5, 17, 3};
+  Tensor index = be.alloc(static_cast<std::int64_t>(idx.size()), 1, DType::kI32);
+  be.upload(index, idx.data(), idx.size());
+  Tensor rows = be.alloc(5, dim);
+  be.gather_rows(dataset, index, rows);
+  auto got = be.download(rows);
+  for (int i = 0; i < 5; ++i)
+    for (int d = 0; d < dim; ++d) CHECK(got[i * dim + d] == float(idx[i] * 100 + d));
+  const int order = 3;
+  Tensor hist = be.alloc(5, order * dim);
+  be.gather_history(dataset, index, order, hist);
+  got = be.download(hist);
+  for (int i = 0; i < 5; ++i)
+    for (int k = 0; k < order; ++k)
+      for (int d = 0; d < dim; ++d)
+        CHECK(got[(i * order + k) * dim + d] == float((idx[i] - order + k) * 100 + d));
+  // Frames outside the data come back as NaN, never as an out-of-bounds read.
+  const std::vector<std::int32_t> bad = {1, 40};
+  Tensor bad_index = be.alloc(2, 1, DType::kI32);
+  be.upload(bad_index, bad.data(), bad.size());
+  Tensor bad_hist = be.alloc(2, order * dim);
+  be.gather_history(dataset, bad_index, order, bad_hist);
+  got = be.download(bad_hist);
+  CHECK(std::isnan(got[0]));                      // frame 1 - 3 < 0
+  CHECK(got[2 * dim] == float(0 * 100));          // frame 1 - 3 + 2 = 0 is valid
+  CHECK(std::isnan(got[order * dim + 2 * dim]));  // frame 39 >= 23
+}
+
+TEST_CASE("queued ops never wait for or copy from the device", "[ops][counters]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  Tensor a = make_tensor(be, 50, 40, random_values(2000, 51));
+  Tensor b = make_tensor(be, 40, 30, random_values(1200, 52));
+  Tensor c = be.alloc(50, 30);
+  Tensor bias = make_tensor(be, 1, 30, random_values(30, 53));
+  Tensor out = be.alloc(1, 1);
+  be.reset_counters();
+  be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, a, b, 0.0f, c);
+  be.bias_sigmoid_bernoulli(c, bias, c, c, {1, 2, 3});
+  be.column_sums(c, bias);
+  be.sum_squares(c, out);
+  be.add_gaussian(c, 0.1f, {1, 2, 4});
+  CHECK(be.counters().downloads == 0);
+  CHECK(be.counters().waits == 0);
+  CHECK(be.counters().uploads == 0);
+  CHECK(be.counters().ops == 5);
+  CHECK(be.counters().launches >= 5);
+  be.synchronize();
+  CHECK(be.counters().waits == 1);
+}
+
+TEST_CASE("ops refuse bad shapes, types and foreign tensors with the shapes in the message",
+          "[ops][errors]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  Tensor a = be.alloc(3, 4), b = be.alloc(5, 6), c = be.alloc(3, 6);
+  CHECK_THROWS_WITH(be.gemm(Transpose::kNo, Transpose::kNo, 1, a, b, 0, c),
+                    Catch::Contains("3x4") && Catch::Contains("5x6"));
+  CHECK_THROWS_AS(be.gemm(Transpose::kNo, Transpose::kNo, 1, a, b, 0, c), crbm::InvalidArgument);
+  CHECK_THROWS_AS(be.hadamard(a, b, a), crbm::InvalidArgument);
+  CHECK_THROWS_AS(be.add_row_vector(a, be.alloc(1, 5)), crbm::InvalidArgument);
+  CHECK_THROWS_AS(be.column_sums(a, be.alloc(2, 4)), crbm::InvalidArgument);
+  CHECK_THROWS_AS(be.upload(a, std::vector<float>(5).data(), 5), crbm::InvalidArgument);
+  Tensor idx = be.alloc(3, 1, DType::kI32);
+  CHECK_THROWS_WITH(be.sigmoid(idx, idx), Catch::Contains("f32"));
+  CHECK_THROWS_AS(be.gather_history(a, idx, 0, be.alloc(3, 4)), crbm::InvalidArgument);
+  CHECK_THROWS_AS(a.rows(2, 5), crbm::InvalidArgument);
+  // A tensor of another backend instance (even of the same kind) is refused.
+  auto other = crbm::create_backend("cpu");
+  Tensor foreign = other->alloc(3, 4);
+  CHECK_THROWS_WITH(be.axpby(1, foreign, 1, a), Catch::Contains("another backend"));
+  CHECK_THROWS_AS(be.copy(foreign, a), crbm::InvalidArgument);
+}
