@@ -83,6 +83,17 @@ if(TARGET crbm-backend-opencl)
   add_dependencies(crbm_cli crbm-backend-opencl)  # `crbm` is useless without its plugin
 endif()
 
+if(CRBM_BUILD_TESTS)
+  enable_testing()
+  # crbm_cli_test(<name> <labels> -DARGS=... -DEXPECT_RC=... [-DEXPECT=regex] [-DENV=K=V\;...]
+  #   [-DNEEDS_OPENCL=1] [-DPROGRAM=<other program>]): run a program, check exit code and output.
+  # (cmake -D... -P script: the -D options must come before -P.)
+  function(crbm_cli_test name labels)
+    add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DCRBM=$<TARGET_FILE:crbm_cli> ${ARGN}
+      -P ${PROJECT_SOURCE_DIR}/tests/run_expect.cmake)
+    set_tests_properties(${name} PROPERTIES LABELS "${labels}" SKIP_REGULAR_EXPRESSION "CRBM_SKIP:")
+  endfunction()
+endif()
 if(CRBM_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
@@ -90,7 +101,6 @@ if(CRBM_BUILD_EXAMPLES)
   add_subdirectory(examples)
 endif()
 if(CRBM_BUILD_TESTS)
-  enable_testing()
   add_subdirectory(tests)
 endif()
 

@@ -1,1 +1,13 @@
-# placeholder
+# Small programs a user copies from. Each also runs as a test on every backend.
+add_executable(example_backend_tour backend_tour.cpp)
+target_link_libraries(example_backend_tour PRIVATE crbm)
+target_compile_options(example_backend_tour PRIVATE ${CRBM_WARNINGS})
+add_dependencies(example_backend_tour crbm_cli)
+
+if(CRBM_BUILD_TESTS)
+  crbm_cli_test(cpu.example.backend_tour "cpu;example" -DPROGRAM=$<TARGET_FILE:example_backend_tour>
+    -DENV=CRBM_BACKEND=cpu -DEXPECT_RC=0 "-DEXPECT=backend cpu.*downloads 2, waits 2")
+  crbm_cli_test(opencl.example.backend_tour "opencl;example"
+    -DPROGRAM=$<TARGET_FILE:example_backend_tour> -DENV=CRBM_BACKEND=opencl -DNEEDS_OPENCL=1
+    -DEXPECT_RC=0 "-DEXPECT=backend opencl.*downloads 2, waits 2")
+endif()

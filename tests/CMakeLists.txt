@@ -35,6 +35,13 @@ add_dependencies(test_cross_backend crbm-backend-opencl)
 catch_discover_tests(test_cross_backend TEST_PREFIX "opencl.cross." PROPERTIES LABELS opencl
   SKIP_REGULAR_EXPRESSION "CRBM_SKIP:" ENVIRONMENT "${CRBM_TEST_ENV}")
 
+find_package(OpenCL REQUIRED)
+add_executable(test_opencl test_opencl.cpp)
+target_link_libraries(test_opencl PRIVATE crbm_test_harness OpenCL::OpenCL)
+add_dependencies(test_opencl crbm-backend-opencl)
+catch_discover_tests(test_opencl TEST_PREFIX "opencl." EXTRA_ARGS --backend opencl
+  PROPERTIES LABELS opencl SKIP_REGULAR_EXPRESSION "CRBM_SKIP:")
+
 # ---- the command line, the plugin boundary and the link rule ------------------------------------
 # A stand-in plugin with a wrong ABI version, in a folder of its own.
 add_library(fake_abi_plugin MODULE fake_abi_plugin.cpp)
@@ -42,39 +49,33 @@ target_link_libraries(fake_abi_plugin PRIVATE crbm)
 set_target_properties(fake_abi_plugin PROPERTIES OUTPUT_NAME crbm-backend-opencl
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/fake-plugin)
 
-# cmake -D... -P script: the -D options must come before -P.
-function(crbm_cli_test name label)
-  add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DCRBM=$<TARGET_FILE:crbm_cli> ${ARGN}
-    -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_expect.cmake)
-  set_tests_properties(${name} PROPERTIES LABELS "${label};cli" SKIP_REGULAR_EXPRESSION "CRBM_SKIP:")
-endfunction()
 
-crbm_cli_test(cpu.cli.info cpu -DARGS=info -DEXPECT_RC=0 "-DEXPECT=backend: cpu")
-crbm_cli_test(cpu.cli.backends cpu -DARGS=backends -DEXPECT_RC=0 "-DEXPECT=cpu +available")
-crbm_cli_test(cpu.cli.bogus_backend cpu -DARGS=info -DENV=CRBM_BACKEND=bogus -DEXPECT_RC=1
+crbm_cli_test(cpu.cli.info "cpu;cli" -DARGS=info -DEXPECT_RC=0 "-DEXPECT=backend: cpu")
+crbm_cli_test(cpu.cli.backends "cpu;cli" -DARGS=backends -DEXPECT_RC=0 "-DEXPECT=cpu +available")
+crbm_cli_test(cpu.cli.bogus_backend "cpu;cli" -DARGS=info -DENV=CRBM_BACKEND=bogus -DEXPECT_RC=1
   "-DEXPECT=valid choices: cpu, opencl")
-crbm_cli_test(cpu.cli.bad_subcommand cpu -DARGS=frobnicate -DEXPECT_RC=nonzero "-DEXPECT=frobnicate")
-crbm_cli_test(opencl.cli.info opencl -DARGS=info -DENV=CRBM_BACKEND=OpenCL -DEXPECT_RC=0
+crbm_cli_test(cpu.cli.bad_subcommand "cpu;cli" -DARGS=frobnicate -DEXPECT_RC=nonzero "-DEXPECT=frobnicate")
+crbm_cli_test(opencl.cli.info "opencl;cli" -DARGS=info -DENV=CRBM_BACKEND=OpenCL -DEXPECT_RC=0
   "-DEXPECT=backend: opencl" -DNEEDS_OPENCL=1)
-crbm_cli_test(opencl.cli.backends opencl -DARGS=backends -DEXPECT_RC=0
+crbm_cli_test(opencl.cli.backends "opencl;cli" -DARGS=backends -DEXPECT_RC=0
   "-DEXPECT=opencl +available" -DNEEDS_OPENCL=1)
-crbm_cli_test(opencl.cli.no_platform opencl -DARGS=info
+crbm_cli_test(opencl.cli.no_platform "opencl;cli" -DARGS=info
   "-DENV=CRBM_BACKEND=opencl\;OCL_ICD_VENDORS=/nonexistent" -DEXPECT_RC=1
   "-DEXPECT=no OpenCL platform found")
-crbm_cli_test(opencl.cli.bad_device_spec opencl -DARGS=info
+crbm_cli_test(opencl.cli.bad_device_spec "opencl;cli" -DARGS=info
   "-DENV=CRBM_BACKEND=opencl\;CRBM_OPENCL_DEVICE=nosuchplatform:GPU" -DEXPECT_RC=1
   "-DEXPECT=no OpenCL device matches" -DNEEDS_OPENCL=1)
-crbm_cli_test(opencl.cli.bad_device_type opencl -DARGS=info
+crbm_cli_test(opencl.cli.bad_device_type "opencl;cli" -DARGS=info
   "-DENV=CRBM_BACKEND=opencl\;CRBM_OPENCL_DEVICE=:FPGA" -DEXPECT_RC=1
   "-DEXPECT=not one of CPU, GPU" -DNEEDS_OPENCL=1)
-crbm_cli_test(opencl.cli.cache_dir_is_a_file opencl -DARGS=info
+crbm_cli_test(opencl.cli.cache_dir_is_a_file "opencl;cli" -DARGS=info
   "-DENV=CRBM_BACKEND=opencl\;CRBM_CL_CACHE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt"
   -DEXPECT_RC=1 "-DEXPECT=is not a directory" -DNEEDS_OPENCL=1)
-crbm_cli_test(opencl.cli.wrong_abi_plugin opencl -DARGS=info
+crbm_cli_test(opencl.cli.wrong_abi_plugin "opencl;cli" -DARGS=info
   "-DENV=CRBM_BACKEND=opencl\;CRBM_BACKEND_PATH=${CMAKE_CURRENT_BINARY_DIR}/fake-plugin"
   -DEXPECT_RC=1 "-DEXPECT=plugin ABI version 999")
 # A plugin folder without the plugin, and libcrbm copied away from its own plugin.
-crbm_cli_test(opencl.cli.missing_plugin opencl -DARGS=info -DISOLATE_CORE=$<TARGET_FILE:crbm>
+crbm_cli_test(opencl.cli.missing_plugin "opencl;cli" -DARGS=info -DISOLATE_CORE=$<TARGET_FILE:crbm>
   "-DENV=CRBM_BACKEND=opencl\;CRBM_BACKEND_PATH=${CMAKE_CURRENT_BINARY_DIR}/empty-plugin-dir"
   -DEXPECT_RC=1 "-DEXPECT=could not be loaded")
 

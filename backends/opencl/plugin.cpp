@@ -1,4 +1,6 @@
 // Entry point of the OpenCL backend plugin (libcrbm-backend-opencl.so).
+#include <clblast.h>
+
 #include <cstdlib>
 #include <cstring>
 
@@ -30,9 +32,17 @@ Backend* create_from_handles(cl_context context, cl_device_id device, cl_command
   return new OpenclBackend(context, device, queue);
 }
 
+/// CLBlast caches its compiled GEMM programs per context, process-wide, and those programs hold a
+/// reference to their context. A host that destroys its context and wants it freed calls this
+/// after destroying every crbm backend on it (later GEMMs compile again).
+void release_gemm_cache() { clblast::ClearCache(); }
+
 void* plugin_proc(const char* name) {
   if (std::strcmp(name, "crbm_opencl_create_from_handles") == 0) {
     return reinterpret_cast<void*>(&create_from_handles);
+  }
+  if (std::strcmp(name, "crbm_opencl_release_gemm_cache") == 0) {
+    return reinterpret_cast<void*>(&release_gemm_cache);
   }
   return nullptr;
 }

@@ -1,5 +1,5 @@
-# Runs the crbm tool and checks its exit code and output (stdout + stderr).
-#   -DCRBM=<tool> -DARGS="a b" [-DENV="K=V;K2=V2"] -DEXPECT_RC=0|1|nonzero [-DEXPECT=<regex>]
+# Runs a program (default: the crbm tool) and checks its exit code and output (stdout + stderr).
+#   -DCRBM=<crbm tool> [-DPROGRAM=<other program>] -DARGS="a b" [-DENV="K=V;K2=V2"] -DEXPECT_RC=0|1|nonzero [-DEXPECT=<regex>]
 #   [-DNEEDS_OPENCL=1]  skip (CRBM_SKIP:) where no OpenCL device is available, fail if
 #                       CRBM_REQUIRE_OPENCL=1
 #   [-DISOLATE_CORE=<libcrbm.so>]  run against a copy of libcrbm in an empty folder, so the
@@ -31,13 +31,16 @@ if(ISOLATE_CORE)
   list(APPEND env_args "LD_LIBRARY_PATH=${isolated}")
 endif()
 
-execute_process(COMMAND ${CMAKE_COMMAND} -E env ${env_args} ${CRBM} ${args}
+if(NOT PROGRAM)
+  set(PROGRAM ${CRBM})
+endif()
+execute_process(COMMAND ${CMAKE_COMMAND} -E env ${env_args} ${PROGRAM} ${args}
   RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(ISOLATE_CORE)
   file(REMOVE_RECURSE "${isolated}")
 endif()
 set(all "${out}${err}")
-message("crbm ${ARGS} [${ENV}] -> exit ${rc}\n${all}")
+message("${PROGRAM} ${ARGS} [${ENV}] -> exit ${rc}\n${all}")
 
 if(EXPECT_RC STREQUAL "nonzero")
   if(rc EQUAL 0)

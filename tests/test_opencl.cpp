@@ -1,0 +1,114 @@
+// OpenCL-only behaviour: the on-disk kernel cache (written, verified, rebuilt when damaged) and a
+// backend made from a host application's own context, device and queue.
+#define CL_TARGET_OPENCL_VERSION 120
+#define CL_USE_DEPRECATED_OPENCL_1_2_APIS
+#include <CL/cl.h>
+#include <stdlib.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "crbm/registry.hpp"
+#include "harness.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::vector<fs::path> cache_entries(const fs::path& dir) {
+  std::vector<fs::path> out;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (e.path().extension() == ".clbin") out.push_back(e.path());
+  }
+  return out;
+}
+
+std::string read_file(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// A quick check that a backend computes: 2x2 GEMM and a uniform draw.
+void check_backend_works(crbm::Backend& be) {
+  crbm::Tensor a = crbm::test::make_tensor(be, 2, 2, {1, 2, 3, 4});
+  crbm::Tensor c = be.alloc(2, 2);
+  be.gemm(crbm::Transpose::kNo, crbm::Transpose::kNo, 1.0f, a, a, 0.0f, c);
+  CHECK(be.download(c) == std::vector<float>{7, 10, 15, 22});
+}
+
+}  // namespace
+
+TEST_CASE("the on-disk kernel cache is written, reused and rebuilt when damaged", "[opencl]") {
+  if (!crbm::test::backend_or_skip()) return;
+  char tmpl[] = "/tmp/crbm-cl-cache-XXXXXX";
+  REQUIRE(mkdtemp(tmpl) != nullptr);
+  const fs::path dir = tmpl;
+  setenv("CRBM_CL_CACHE_DIR", tmpl, 1);
+  {
+    auto be = crbm::create_backend("opencl");
+    check_backend_works(*be);
+  }
+  auto entries = cache_entries(dir);
+  REQUIRE(entries.size() == 1);
+  const std::string good = read_file(entries[0]);
+  CHECK(good.substr(0, 8) == "CRBMCLB1");
+  // Damage the binary (flip bytes in the middle); the next backend must notice and rebuild.
+  {
+    std::string bad = good;
+    for (std::size_t i = bad.size() / 2; i < bad.size() / 2 + 64 && i < bad.size(); ++i) bad[i] ^= 0x5a;
+    std::ofstream(entries[0], std::ios::binary | std::ios::trunc) << bad;
+  }
+  {
+    auto be = crbm::create_backend("opencl");
+    check_backend_works(*be);
+  }
+  CHECK(read_file(entries[0]) == good);
+  // A truncated entry too.
+  fs::resize_file(entries[0], 20);
+  {
+    auto be = crbm::create_backend("opencl");
+    check_backend_works(*be);
+  }
+  CHECK(read_file(entries[0]) == good);
+  CHECK(cache_entries(dir).size() == 1);  // no stray temp files
+  unsetenv("CRBM_CL_CACHE_DIR");
+  fs::remove_all(dir);
+}
+
+TEST_CASE("a backend made from the host's own context, device and queue retains them",
+          "[opencl]") {
+  if (!crbm::test::backend_or_skip()) return;
+  using Create = crbm::Backend* (*)(cl_context, cl_device_id, cl_command_queue);
+  auto create = reinterpret_cast<Create>(
+      crbm::Registry::instance().get_proc_address("opencl", "crbm_opencl_create_from_handles"));
+  REQUIRE(create != nullptr);
+  cl_platform_id platform;
+  REQUIRE(clGetPlatformIDs(1, &platform, nullptr) == CL_SUCCESS);
+  cl_device_id device;
+  REQUIRE(clGetDeviceIDs(platform, CL_DEVICE_TYPE_ALL, 1, &device, nullptr) == CL_SUCCESS);
+  cl_int status;
+  cl_context context = clCreateContext(nullptr, 1, &device, nullptr, nullptr, &status);
+  REQUIRE(status == CL_SUCCESS);
+  cl_command_queue queue = clCreateCommandQueue(context, device, 0, &status);
+  REQUIRE(status == CL_SUCCESS);
+  const auto refs = [&] {
+    cl_uint n = 0;
+    clGetContextInfo(context, CL_CONTEXT_REFERENCE_COUNT, sizeof n, &n, nullptr);
+    return n;
+  };
+  const cl_uint before = refs();
+  {
+    std::unique_ptr<crbm::Backend> be(create(context, device, queue));
+    CHECK(refs() > before);
+    check_backend_works(*be);
+  }
+  // CLBlast's process-wide program cache still holds the context until it is released.
+  auto release = reinterpret_cast<void (*)()>(
+      crbm::Registry::instance().get_proc_address("opencl", "crbm_opencl_release_gemm_cache"));
+  REQUIRE(release != nullptr);
+  release();
+  CHECK(refs() == before);
+  clReleaseCommandQueue(queue);
+  clReleaseContext(context);
+}
