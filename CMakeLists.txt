@@ -18,6 +18,7 @@ option(CRBM_BUILD_OPENCL "Build the OpenCL backend plugin" ON)
 option(CRBM_BUILD_TESTS "Build the Catch2 tests" ON)
 option(CRBM_BUILD_BENCH "Build the benchmark programs" ON)
 option(CRBM_BUILD_EXAMPLES "Build the examples" ON)
+option(CRBM_NATIVE "Compile the CPU backend for this machine's vector units (-march=native)" ON)
 
 include(GNUInstallDirs)
 # Everything lands in two folders so the core library finds its plugin beside itself (dladdr).
@@ -61,6 +62,12 @@ target_include_directories(crbm
   PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/backends ${PROJECT_SOURCE_DIR}/cl
           ${CRBM_CBLAS_INCLUDE_DIR})
 target_compile_options(crbm PRIVATE ${CRBM_WARNINGS})
+if(CRBM_NATIVE)
+  # Eigen's elementwise passes and the Philox rounds vectorize to the machine's widest units.
+  # (GCC 12 warns falsely inside its own AVX-512 intrinsics headers.)
+  set_source_files_properties(backends/cpu/cpu_backend.cpp PROPERTIES
+    COMPILE_OPTIONS "-march=native;-Wno-maybe-uninitialized")
+endif()
 target_compile_definitions(crbm PRIVATE CRBM_BUILDING_LIBRARY
   CRBM_INSTALL_LIBDIR="${CMAKE_INSTALL_FULL_LIBDIR}")
 target_link_libraries(crbm PRIVATE Eigen3::Eigen OpenMP::OpenMP_CXX BLAS::BLAS ${CMAKE_DL_LIBS}

@@ -71,17 +71,55 @@ void parallel_range(std::int64_t n, std::int64_t grain, Body body) {
   }
 }
 
-// Visits every element j of a random draw of n elements with its Philox block, 4 at a time.
+// Philox bits for blocks [first, first + count) of a draw, written lane by lane into
+// bits[4 * i + lane]: the same numbers as crbm_philox_block_at, computed a tile at a time in
+// struct-of-arrays form so the compiler vectorizes the rounds.
+constexpr int kTileBlocks = 64;  // 256 elements per tile
+
+void philox_tile(const RandomDraw& draw, std::uint64_t first, int count, crbm_u32* bits) {
+  crbm_u32 c0[kTileBlocks], c1[kTileBlocks], c2[kTileBlocks], c3[kTileBlocks];
+  for (int i = 0; i < count; ++i) {
+    const std::uint64_t index = draw.offset + first + static_cast<std::uint64_t>(i);
+    c0[i] = static_cast<crbm_u32>(index);
+    c1[i] = static_cast<crbm_u32>(index >> 32);
+    c2[i] = static_cast<crbm_u32>(draw.stream);
+    c3[i] = static_cast<crbm_u32>(draw.stream >> 32);
+  }
+  crbm_u32 k0 = static_cast<crbm_u32>(draw.seed), k1 = static_cast<crbm_u32>(draw.seed >> 32);
+  for (int round = 0; round < 10; ++round) {
+    for (int i = 0; i < count; ++i) {
+      const std::uint64_t p0 = std::uint64_t{0xD2511F53u} * c0[i];
+      const std::uint64_t p1 = std::uint64_t{0xCD9E8D57u} * c2[i];
+      const crbm_u32 n0 = static_cast<crbm_u32>(p1 >> 32) ^ c1[i] ^ k0;
+      const crbm_u32 n2 = static_cast<crbm_u32>(p0 >> 32) ^ c3[i] ^ k1;
+      c0[i] = n0;
+      c1[i] = static_cast<crbm_u32>(p1);
+      c2[i] = n2;
+      c3[i] = static_cast<crbm_u32>(p0);
+    }
+    k0 += 0x9E3779B9u;
+    k1 += 0xBB67AE85u;
+  }
+  for (int i = 0; i < count; ++i) {
+    bits[4 * i] = c0[i];
+    bits[4 * i + 1] = c1[i];
+    bits[4 * i + 2] = c2[i];
+    bits[4 * i + 3] = c3[i];
+  }
+}
+
+// Runs visit(j0, n, bits) over tiles of a draw of n elements: elements [j0, j0 + n) with their
+// Philox bits (bits[k] belongs to element j0 + k). Tiles are split over threads when large.
 template <typename Visit>
-void for_each_draw(std::int64_t n, RandomDraw draw, Visit visit) {
-  const std::int64_t blocks = (n + 3) / 4;
-  parallel_range(blocks, 16, [&](std::int64_t b0, std::int64_t b1) {
-    for (std::int64_t b = b0; b < b1; ++b) {
-      const crbm_philox_block block =
-          crbm_philox_block_at(draw.seed, draw.stream, draw.offset + static_cast<crbm_u64>(b));
-      const std::int64_t j0 = 4 * b;
-      const int lanes = static_cast<int>(std::min<std::int64_t>(4, n - j0));
-      for (int lane = 0; lane < lanes; ++lane) visit(j0 + lane, block, lane);
+void for_each_draw_tile(std::int64_t n, const RandomDraw& draw, Visit visit) {
+  constexpr std::int64_t kTile = 4 * kTileBlocks;
+  const std::int64_t tiles = (n + kTile - 1) / kTile;
+  parallel_range(tiles * kTile, kTile, [&](std::int64_t e0, std::int64_t e1) {
+    alignas(64) crbm_u32 bits[kTile];
+    for (std::int64_t j0 = e0; j0 < std::min(e1, n); j0 += kTile) {
+      const std::int64_t len = std::min(kTile, n - j0);
+      philox_tile(draw, static_cast<std::uint64_t>(j0 / 4), static_cast<int>((len + 3) / 4), bits);
+      visit(j0, len, bits);
     }
   });
 }
@@ -184,10 +222,17 @@ class CpuBackend final : public Backend {
     const float* bs = ptr(bias);
     float* ps = ptr(prob);
     float* ss = ptr(sample);
-    for_each_draw(x.size(), draw, [&](std::int64_t j, const crbm_philox_block& blk, int lane) {
-      const float p = sigmoid_scalar(xs[j] + bs[j % cols]);
-      ps[j] = p;
-      ss[j] = crbm_uniform_from_bits(blk.x[lane]) < p ? 1.0f : 0.0f;
+    for_each_draw_tile(x.size(), draw, [&](std::int64_t j0, std::int64_t len, const crbm_u32* bits) {
+      alignas(64) float t[4 * kTileBlocks];
+      for (std::int64_t k = 0, c = j0 % cols; k < len; ++k, c = c + 1 == cols ? 0 : c + 1) {
+        t[k] = -(xs[j0 + k] + bs[c]);
+      }
+      Eigen::Map<Eigen::ArrayXf> tt(t, len);
+      tt = 1.0f / (1.0f + tt.exp());  // vectorized exp
+      for (std::int64_t k = 0; k < len; ++k) {
+        ps[j0 + k] = t[k];
+        ss[j0 + k] = crbm_uniform_from_bits(bits[k]) < t[k] ? 1.0f : 0.0f;
+      }
     });
   }
 
@@ -209,8 +254,8 @@ class CpuBackend final : public Backend {
   void do_uniform(const Tensor& out, RandomDraw draw) override {
     count_launches();
     float* os = ptr(out);
-    for_each_draw(out.size(), draw, [&](std::int64_t j, const crbm_philox_block& blk, int lane) {
-      os[j] = crbm_uniform_from_bits(blk.x[lane]);
+    for_each_draw_tile(out.size(), draw, [&](std::int64_t j0, std::int64_t len, const crbm_u32* bits) {
+      for (std::int64_t k = 0; k < len; ++k) os[j0 + k] = crbm_uniform_from_bits(bits[k]);
     });
   }
 
@@ -218,8 +263,10 @@ class CpuBackend final : public Backend {
     count_launches();
     const float* ps = ptr(prob);
     float* os = ptr(out);
-    for_each_draw(out.size(), draw, [&](std::int64_t j, const crbm_philox_block& blk, int lane) {
-      os[j] = crbm_uniform_from_bits(blk.x[lane]) < ps[j] ? 1.0f : 0.0f;
+    for_each_draw_tile(out.size(), draw, [&](std::int64_t j0, std::int64_t len, const crbm_u32* bits) {
+      for (std::int64_t k = 0; k < len; ++k) {
+        os[j0 + k] = crbm_uniform_from_bits(bits[k]) < ps[j0 + k] ? 1.0f : 0.0f;
+      }
     });
   }
 
@@ -227,9 +274,17 @@ class CpuBackend final : public Backend {
                    RandomDraw draw) override {
     count_launches();
     float* os = ptr(out);
-    for_each_draw(out.size(), draw, [&](std::int64_t j, const crbm_philox_block& blk, int lane) {
-      const float z = stddev * crbm_gaussian_from_block(blk, lane);
-      os[j] = accumulate ? os[j] + z : mean + z;
+    for_each_draw_tile(out.size(), draw, [&](std::int64_t j0, std::int64_t len, const crbm_u32* bits) {
+      for (std::int64_t k = 0; k < len; k += 4) {
+        crbm_philox_block blk;
+        std::memcpy(blk.x, bits + k, sizeof blk.x);
+        const int lanes = static_cast<int>(std::min<std::int64_t>(4, len - k));
+        for (int lane = 0; lane < lanes; ++lane) {
+          const float z = stddev * crbm_gaussian_from_block(blk, lane);
+          float& o = os[j0 + k + lane];
+          o = accumulate ? o + z : mean + z;
+        }
+      }
     });
   }
 
