@@ -39,3 +39,33 @@ __kernel void crbm_sigmoid(__global const float* x, ulong x_off, __global const 
   const float v = has_bias ? x[x_off + i] + bias[bias_off + i % cols] : x[x_off + i];
   out[out_off + i] = 1.0f / (1.0f + exp(-v));
 }
+
+/* out = log(1 + exp(x)) = max(x, 0) + log1p(exp(-|x|)), without overflow. */
+__kernel void crbm_softplus(__global const float* x, ulong x_off, __global float* out,
+                            ulong out_off, ulong n) {
+  const ulong i = get_global_id(0);
+  if (i >= n) return;
+  const float v = x[x_off + i];
+  out[out_off + i] = fmax(v, 0.0f) + log1p(exp(-fabs(v)));
+}
+
+/* increment = momentum * increment + rate * (gradient - decay * value); value += increment. */
+__kernel void crbm_momentum_update(__global float* w, ulong w_off, __global const float* g,
+                                   ulong g_off, __global float* inc, ulong inc_off, ulong n,
+                                   float rate, float momentum, float decay) {
+  const ulong i = get_global_id(0);
+  if (i >= n) return;
+  const float step = momentum * inc[inc_off + i] + rate * (g[g_off + i] - decay * w[w_off + i]);
+  inc[inc_off + i] = step;
+  w[w_off + i] += step;
+}
+
+/* out(i, :) = [past(i, d:), frame(i, :)] over rows of `width` = past.cols(). */
+__kernel void crbm_shift_history(__global const float* past, ulong past_off,
+                                 __global const float* frame, ulong frame_off, __global float* out,
+                                 ulong out_off, ulong n, ulong width, ulong d) {
+  const ulong e = get_global_id(0);
+  if (e >= n) return;
+  const ulong i = e / width, c = e - i * width;
+  out[out_off + e] = c + d < width ? past[past_off + e + d] : frame[frame_off + i * d + (c + d - width)];
+}

@@ -39,9 +39,10 @@ __kernel void crbm_gaussian(__global float* out, ulong out_off, ulong n, float m
   }
 }
 
-/* prob = sigma(x + bias), sample = (u < prob): the hidden layer of a CD step in one pass. */
+/* prob = sigma(x + bias) (or sigma(x) without bias), sample = (u < prob): the hidden layer of a
+ * CD step in one pass. */
 __kernel void crbm_bias_sigmoid_bernoulli(__global const float* x, ulong x_off,
-                                          __global const float* bias, ulong bias_off,
+                                          __global const float* bias, ulong bias_off, int has_bias,
                                           __global float* prob, ulong prob_off,
                                           __global float* sample, ulong sample_off, ulong n,
                                           ulong cols, ulong seed, ulong stream, ulong offset) {
@@ -50,7 +51,8 @@ __kernel void crbm_bias_sigmoid_bernoulli(__global const float* x, ulong x_off,
   const crbm_philox_block blk = crbm_philox_block_at(seed, stream, offset + b);
   for (int lane = 0; lane < 4 && 4 * b + lane < n; ++lane) {
     const ulong j = 4 * b + lane;
-    const float p = 1.0f / (1.0f + exp(-(x[x_off + j] + bias[bias_off + j % cols])));
+    const float v = has_bias ? x[x_off + j] + bias[bias_off + j % cols] : x[x_off + j];
+    const float p = 1.0f / (1.0f + exp(-v));
     prob[prob_off + j] = p;
     sample[sample_off + j] = crbm_uniform_from_bits(blk.x[lane]) < p ? 1.0f : 0.0f;
   }

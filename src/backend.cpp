@@ -247,7 +247,71 @@ void Backend::bias_sigmoid_bernoulli(const Tensor& x, const Tensor& bias, const 
   check_same_shape(op, "x", x, "sample", sample);
   check_row_vector(op, "bias", bias, x.cols());
   ++counters_.ops;
-  if (x.size()) do_bias_sigmoid_bernoulli(x, bias, prob, sample, draw);
+  if (x.size()) do_bias_sigmoid_bernoulli(x, &bias, prob, sample, draw);
+}
+
+void Backend::sigmoid_bernoulli(const Tensor& x, const Tensor& prob, const Tensor& sample,
+                                RandomDraw draw) {
+  const char* op = "sigmoid_bernoulli";
+  check_mine(op, x);
+  check_mine(op, prob);
+  check_mine(op, sample);
+  check_dtype(op, "x", x, DType::kF32);
+  check_dtype(op, "prob", prob, DType::kF32);
+  check_dtype(op, "sample", sample, DType::kF32);
+  check_same_shape(op, "x", x, "prob", prob);
+  check_same_shape(op, "x", x, "sample", sample);
+  ++counters_.ops;
+  if (x.size()) do_bias_sigmoid_bernoulli(x, nullptr, prob, sample, draw);
+}
+
+void Backend::softplus(const Tensor& x, const Tensor& out) {
+  check_mine("softplus", x);
+  check_mine("softplus", out);
+  check_dtype("softplus", "x", x, DType::kF32);
+  check_dtype("softplus", "out", out, DType::kF32);
+  check_same_shape("softplus", "x", x, "out", out);
+  ++counters_.ops;
+  if (x.size()) do_softplus(x, out);
+}
+
+void Backend::momentum_update(const Tensor& value, const Tensor& gradient, const Tensor& increment,
+                              float rate, float momentum, float decay) {
+  const char* op = "momentum_update";
+  check_mine(op, value);
+  check_mine(op, gradient);
+  check_mine(op, increment);
+  check_dtype(op, "value", value, DType::kF32);
+  check_dtype(op, "gradient", gradient, DType::kF32);
+  check_dtype(op, "increment", increment, DType::kF32);
+  check_same_shape(op, "value", value, "gradient", gradient);
+  check_same_shape(op, "value", value, "increment", increment);
+  if (!std::isfinite(rate) || !std::isfinite(momentum) || !std::isfinite(decay)) {
+    fail(op, "rate, momentum and decay must be finite");
+  }
+  ++counters_.ops;
+  if (value.size()) do_momentum_update(value, gradient, increment, rate, momentum, decay);
+}
+
+void Backend::shift_history(const Tensor& past, const Tensor& frame, const Tensor& out) {
+  const char* op = "shift_history";
+  check_mine(op, past);
+  check_mine(op, frame);
+  check_mine(op, out);
+  check_dtype(op, "past", past, DType::kF32);
+  check_dtype(op, "frame", frame, DType::kF32);
+  check_dtype(op, "out", out, DType::kF32);
+  check_same_shape(op, "past", past, "out", out);
+  if (frame.rows() != past.rows() || frame.cols() == 0 || past.cols() % frame.cols() != 0) {
+    fail(op, "need frame rows == past rows and past.cols() a multiple of frame.cols(); got past " +
+                 past.describe() + ", frame " + frame.describe());
+  }
+  if (out.buffer() == past.buffer() && out.offset() < past.offset() + past.size() &&
+      past.offset() < out.offset() + out.size()) {
+    fail(op, "out overlaps past");
+  }
+  ++counters_.ops;
+  if (out.size()) do_shift_history(past, frame, out);
 }
 
 void Backend::column_sums(const Tensor& x, const Tensor& out, float alpha, float beta) {

@@ -356,3 +356,59 @@ TEST_CASE("ops refuse bad shapes, types and foreign tensors with the shapes in t
   CHECK_THROWS_WITH(be.axpby(1, foreign, 1, a), Catch::Contains("another backend"));
   CHECK_THROWS_AS(be.copy(foreign, a), crbm::InvalidArgument);
 }
+
+TEST_CASE("softplus, momentum_update, sigmoid_bernoulli and shift_history match references",
+          "[ops][elementwise]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const std::int64_t r = 17, c = 33, n = r * c;
+  const auto xv = random_values(n, 81, -30, 30);
+  Tensor x = make_tensor(be, r, c, xv);
+  Tensor sp = be.alloc(r, c);
+  be.softplus(x, sp);
+  auto got = be.download(sp);
+  for (std::int64_t i = 0; i < n; ++i) {
+    CHECK(got[i] == Approx(std::log1p(std::exp(double(xv[i])))).epsilon(1e-6).margin(1e-7));
+  }
+  const std::vector<float> big = {-1e30f, 1e30f, 100.0f};
+  Tensor xb = make_tensor(be, 1, 3, big), ob = be.alloc(1, 3);
+  be.softplus(xb, ob);
+  got = be.download(ob);
+  CHECK(got[0] == 0.0f);
+  CHECK(got[1] == 1e30f);
+  CHECK(got[2] == 100.0f);
+
+  const auto wv = random_values(n, 82), gv = random_values(n, 83), iv = random_values(n, 84);
+  Tensor w = make_tensor(be, r, c, wv), g = make_tensor(be, r, c, gv), inc = make_tensor(be, r, c, iv);
+  be.momentum_update(w, g, inc, 0.01f, 0.9f, 2e-4f);
+  const auto w2 = be.download(w), inc2 = be.download(inc);
+  for (std::int64_t i = 0; i < n; ++i) {
+    const double step = 0.9 * iv[i] + 0.01 * (gv[i] - 2e-4 * wv[i]);
+    CHECK(inc2[i] == Approx(step).margin(1e-7));
+    CHECK(w2[i] == Approx(wv[i] + step).margin(1e-7));
+  }
+
+  const crbm::RandomDraw draw{77, 1, 2};
+  Tensor prob = be.alloc(r, c), sample = be.alloc(r, c);
+  be.sigmoid_bernoulli(x, prob, sample, draw);
+  const auto p = be.download(prob), s = be.download(sample);
+  for (std::int64_t j = 0; j < n; ++j) {
+    CHECK(p[j] == Approx(1 / (1 + std::exp(-double(xv[j])))).margin(1e-6));
+    const auto blk = crbm_philox_block_at(draw.seed, draw.stream, draw.offset + j / 4);
+    CHECK(s[j] == (crbm_uniform_from_bits(blk.x[j % 4]) < p[j] ? 1.0f : 0.0f));
+  }
+
+  const std::int64_t frames = 4, dim = 5;
+  const auto pv = random_values(3 * frames * dim, 85), fv = random_values(3 * dim, 86);
+  Tensor past = make_tensor(be, 3, frames * dim, pv), frame = make_tensor(be, 3, dim, fv);
+  Tensor shifted = be.alloc(3, frames * dim);
+  be.shift_history(past, frame, shifted);
+  got = be.download(shifted);
+  for (int i = 0; i < 3; ++i) {
+    for (int k = 0; k < frames * dim; ++k) {
+      const float want = k < (frames - 1) * dim ? pv[i * frames * dim + k + dim]
+                                                : fv[i * dim + k - (frames - 1) * dim];
+      CHECK(got[i * frames * dim + k] == want);
+    }
+  }
+  CHECK_THROWS_AS(be.shift_history(past, frame, past), crbm::InvalidArgument);
+}

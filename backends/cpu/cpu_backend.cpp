@@ -214,18 +214,22 @@ class CpuBackend final : public Backend {
     });
   }
 
-  void do_bias_sigmoid_bernoulli(const Tensor& x, const Tensor& bias, const Tensor& prob,
+  void do_bias_sigmoid_bernoulli(const Tensor& x, const Tensor* bias, const Tensor& prob,
                                  const Tensor& sample, RandomDraw draw) override {
     count_launches();
     const std::int64_t cols = x.cols();
     const float* xs = ptr(x);
-    const float* bs = ptr(bias);
+    const float* bs = bias ? ptr(*bias) : nullptr;
     float* ps = ptr(prob);
     float* ss = ptr(sample);
     for_each_draw_tile(x.size(), draw, [&](std::int64_t j0, std::int64_t len, const crbm_u32* bits) {
       alignas(64) float t[4 * kTileBlocks];
-      for (std::int64_t k = 0, c = j0 % cols; k < len; ++k, c = c + 1 == cols ? 0 : c + 1) {
-        t[k] = -(xs[j0 + k] + bs[c]);
+      if (bs) {
+        for (std::int64_t k = 0, c = j0 % cols; k < len; ++k, c = c + 1 == cols ? 0 : c + 1) {
+          t[k] = -(xs[j0 + k] + bs[c]);
+        }
+      } else {
+        for (std::int64_t k = 0; k < len; ++k) t[k] = -xs[j0 + k];
       }
       Eigen::Map<Eigen::ArrayXf> tt(t, len);
       tt = 1.0f / (1.0f + tt.exp());  // vectorized exp
@@ -234,6 +238,40 @@ class CpuBackend final : public Backend {
         ss[j0 + k] = crbm_uniform_from_bits(bits[k]) < t[k] ? 1.0f : 0.0f;
       }
     });
+  }
+
+  void do_softplus(const Tensor& x, const Tensor& out) override {
+    count_launches();
+    const float* xs = ptr(x);
+    float* os = ptr(out);
+    for (std::int64_t i = 0; i < x.size(); ++i) {
+      const float v = xs[i];  // max(v, 0) + log1p(exp(-|v|)): no overflow for large |v|
+      os[i] = std::max(v, 0.0f) + std::log1p(std::exp(-std::fabs(v)));
+    }
+  }
+
+  void do_momentum_update(const Tensor& value, const Tensor& gradient, const Tensor& increment,
+                          float rate, float momentum, float decay) override {
+    count_launches();
+    float* w = ptr(value);
+    const float* g = ptr(gradient);
+    float* inc = ptr(increment);
+    parallel_range(value.size(), 64, [&](std::int64_t i0, std::int64_t i1) {
+      for (std::int64_t i = i0; i < i1; ++i) {
+        inc[i] = momentum * inc[i] + rate * (g[i] - decay * w[i]);
+        w[i] += inc[i];
+      }
+    });
+  }
+
+  void do_shift_history(const Tensor& past, const Tensor& frame, const Tensor& out) override {
+    count_launches();
+    const std::int64_t width = past.cols(), d = frame.cols();
+    for (std::int64_t i = 0; i < past.rows(); ++i) {
+      float* o = ptr(out) + i * width;
+      std::memcpy(o, ptr(past) + i * width + d, static_cast<std::size_t>(width - d) * 4);
+      std::memcpy(o + width - d, ptr(frame) + i * d, static_cast<std::size_t>(d) * 4);
+    }
   }
 
   void do_column_sums(const Tensor& x, const Tensor& out, float alpha, float beta) override {

@@ -69,7 +69,8 @@ cl_ulong u64(std::int64_t v) { return static_cast<cl_ulong>(v); }
 
 struct OpenclBackend::Kernels {
   cl_kernel fill, axpby, hadamard, add_row_vector, sigmoid, uniform, bernoulli, gaussian,
-      bias_sigmoid_bernoulli, column_sums, sum_squares, gather;
+      bias_sigmoid_bernoulli, column_sums, sum_squares, gather, softplus, momentum_update,
+      shift_history;
 
   Kernels(cl_program program) {
     const auto make = [&](const char* name) {
@@ -90,10 +91,14 @@ struct OpenclBackend::Kernels {
     column_sums = make("crbm_column_sums");
     sum_squares = make("crbm_sum_squares");
     gather = make("crbm_gather");
+    softplus = make("crbm_softplus");
+    momentum_update = make("crbm_momentum_update");
+    shift_history = make("crbm_shift_history");
   }
   ~Kernels() {
     for (cl_kernel k : {fill, axpby, hadamard, add_row_vector, sigmoid, uniform, bernoulli,
-                        gaussian, bias_sigmoid_bernoulli, column_sums, sum_squares, gather}) {
+                        gaussian, bias_sigmoid_bernoulli, column_sums, sum_squares, gather,
+                        softplus, momentum_update, shift_history}) {
       if (k) clReleaseKernel(k);
     }
   }
@@ -257,12 +262,29 @@ void OpenclBackend::do_sigmoid(const Tensor& x, const Tensor* bias, const Tensor
          u64(out.cols()));
 }
 
-void OpenclBackend::do_bias_sigmoid_bernoulli(const Tensor& x, const Tensor& bias,
+void OpenclBackend::do_bias_sigmoid_bernoulli(const Tensor& x, const Tensor* bias,
                                               const Tensor& prob, const Tensor& sample,
                                               RandomDraw draw) {
-  launch(kernels_->bias_sigmoid_bernoulli, (x.size() + 3) / 4, x, bias, prob, sample,
-         u64(x.size()), u64(x.cols()), cl_ulong{draw.seed}, cl_ulong{draw.stream},
+  const cl_int has_bias = bias != nullptr;
+  launch(kernels_->bias_sigmoid_bernoulli, (x.size() + 3) / 4, x, bias ? *bias : x, has_bias, prob,
+         sample, u64(x.size()), u64(x.cols()), cl_ulong{draw.seed}, cl_ulong{draw.stream},
          cl_ulong{draw.offset});
+}
+
+void OpenclBackend::do_softplus(const Tensor& x, const Tensor& out) {
+  launch(kernels_->softplus, out.size(), x, out, u64(out.size()));
+}
+
+void OpenclBackend::do_momentum_update(const Tensor& value, const Tensor& gradient,
+                                       const Tensor& increment, float rate, float momentum,
+                                       float decay) {
+  launch(kernels_->momentum_update, value.size(), value, gradient, increment, u64(value.size()),
+         rate, momentum, decay);
+}
+
+void OpenclBackend::do_shift_history(const Tensor& past, const Tensor& frame, const Tensor& out) {
+  launch(kernels_->shift_history, out.size(), past, frame, out, u64(out.size()), u64(past.cols()),
+         u64(frame.cols()));
 }
 
 void OpenclBackend::do_column_sums(const Tensor& x, const Tensor& out, float alpha, float beta) {

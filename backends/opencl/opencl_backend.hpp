@@ -43,8 +43,12 @@ class OpenclBackend final : public Backend {
   void do_hadamard(const Tensor& a, const Tensor& b, const Tensor& out) override;
   void do_add_row_vector(const Tensor& x, const Tensor& row, float alpha) override;
   void do_sigmoid(const Tensor& x, const Tensor* bias, const Tensor& out) override;
-  void do_bias_sigmoid_bernoulli(const Tensor& x, const Tensor& bias, const Tensor& prob,
+  void do_bias_sigmoid_bernoulli(const Tensor& x, const Tensor* bias, const Tensor& prob,
                                  const Tensor& sample, RandomDraw draw) override;
+  void do_softplus(const Tensor& x, const Tensor& out) override;
+  void do_momentum_update(const Tensor& value, const Tensor& gradient, const Tensor& increment,
+                          float rate, float momentum, float decay) override;
+  void do_shift_history(const Tensor& past, const Tensor& frame, const Tensor& out) override;
   void do_column_sums(const Tensor& x, const Tensor& out, float alpha, float beta) override;
   void do_sum_squares(const Tensor& a, const Tensor* b, const Tensor& out) override;
   void do_uniform(const Tensor& out, RandomDraw draw) override;

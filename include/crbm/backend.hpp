@@ -99,6 +99,19 @@ class CRBM_API Backend {
   void bias_sigmoid_bernoulli(const Tensor& x, const Tensor& bias, const Tensor& prob,
                               const Tensor& sample, RandomDraw draw);
 
+  /// prob = sigma(x) and sample = (u < prob): sampling from precomputed inputs (dynamic biases
+  /// already added). prob may alias x.
+  void sigmoid_bernoulli(const Tensor& x, const Tensor& prob, const Tensor& sample, RandomDraw draw);
+  /// out = log(1 + exp(x)) computed without overflow (free energies; out may alias x).
+  void softplus(const Tensor& x, const Tensor& out);
+  /// The learning step for one parameter, fused:
+  ///   increment = momentum * increment + rate * (gradient - decay * value);  value += increment.
+  void momentum_update(const Tensor& value, const Tensor& gradient, const Tensor& increment,
+                       float rate, float momentum, float decay);
+  /// Shifts a history window by one frame: out(i, :) = [past(i, D:), frame(i, :)], D =
+  /// frame.cols(), so the oldest frame drops out. out must not alias past.
+  void shift_history(const Tensor& past, const Tensor& frame, const Tensor& out);
+
   // ---- reductions ------------------------------------------------------------------------------
   /// out(0, j) = alpha * sum_i x(i, j) + beta * out(0, j); out is 1 x cols (bias gradients).
   void column_sums(const Tensor& x, const Tensor& out, float alpha = 1.0f, float beta = 0.0f);
@@ -151,8 +164,14 @@ class CRBM_API Backend {
   virtual void do_hadamard(const Tensor& a, const Tensor& b, const Tensor& out) = 0;
   virtual void do_add_row_vector(const Tensor& x, const Tensor& row, float alpha) = 0;
   virtual void do_sigmoid(const Tensor& x, const Tensor* bias, const Tensor& out) = 0;
-  virtual void do_bias_sigmoid_bernoulli(const Tensor& x, const Tensor& bias, const Tensor& prob,
+  /// bias may be null (no bias).
+  virtual void do_bias_sigmoid_bernoulli(const Tensor& x, const Tensor* bias, const Tensor& prob,
                                          const Tensor& sample, RandomDraw draw) = 0;
+  virtual void do_softplus(const Tensor& x, const Tensor& out) = 0;
+  virtual void do_momentum_update(const Tensor& value, const Tensor& gradient,
+                                  const Tensor& increment, float rate, float momentum,
+                                  float decay) = 0;
+  virtual void do_shift_history(const Tensor& past, const Tensor& frame, const Tensor& out) = 0;
   virtual void do_column_sums(const Tensor& x, const Tensor& out, float alpha, float beta) = 0;
   /// out = sum (a - b)^2, or sum a^2 where b is null.
   virtual void do_sum_squares(const Tensor& a, const Tensor* b, const Tensor& out) = 0;
