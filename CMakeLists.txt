@@ -38,6 +38,7 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(Threads REQUIRED)
 set(BLA_VENDOR OpenBLAS)
 find_package(BLAS REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 find_path(CRBM_CBLAS_INCLUDE_DIR cblas.h
   HINTS /usr/include/${CMAKE_LIBRARY_ARCHITECTURE}/openblas-pthread
         /usr/include/${CMAKE_LIBRARY_ARCHITECTURE} /usr/include/openblas REQUIRED)
@@ -53,6 +54,14 @@ add_library(crbm SHARED
   src/log.cpp
   src/registry.cpp
   src/tensor.cpp
+  src/models/model.cpp
+  src/models/crbm.cpp
+  src/models/fcrbm.cpp
+  src/models/dbn.cpp
+  src/training/sequence_data.cpp
+  src/training/trainer.cpp
+  src/generation/sampler.cpp
+  src/io/safetensors.cpp
   backends/cpu/cpu_backend.cpp)
 add_library(crbm::crbm ALIAS crbm)
 target_include_directories(crbm
@@ -70,7 +79,7 @@ if(CRBM_NATIVE)
 endif()
 target_compile_definitions(crbm PRIVATE CRBM_BUILDING_LIBRARY
   CRBM_INSTALL_LIBDIR="${CMAKE_INSTALL_FULL_LIBDIR}")
-target_link_libraries(crbm PRIVATE Eigen3::Eigen OpenMP::OpenMP_CXX BLAS::BLAS ${CMAKE_DL_LIBS}
+target_link_libraries(crbm PRIVATE Eigen3::Eigen OpenMP::OpenMP_CXX BLAS::BLAS nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS}
   Threads::Threads)
 set_target_properties(crbm PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 

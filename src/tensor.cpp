@@ -41,6 +41,14 @@ Tensor Tensor::reshaped(std::int64_t rows, std::int64_t cols) const {
   return Tensor(buffer_, offset_, rows, cols, dtype_);
 }
 
+Tensor Tensor::view(std::int64_t rows, std::int64_t cols) const {
+  if (rows < 0 || cols < 0 || rows * cols > size()) {
+    throw InvalidArgument("Tensor::view(" + std::to_string(rows) + ", " + std::to_string(cols) +
+                          ") is larger than a " + describe() + " tensor");
+  }
+  return Tensor(buffer_, offset_, rows, cols, dtype_);
+}
+
 std::string Tensor::describe() const {
   return std::to_string(rows_) + "x" + std::to_string(cols_) + " " + dtype_name(dtype_);
 }

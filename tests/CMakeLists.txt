@@ -24,6 +24,7 @@ function(crbm_backend_test name)
 endfunction()
 
 crbm_backend_test(test_ops test_ops.cpp)
+crbm_backend_test(test_models test_models.cpp)
 
 add_executable(test_core test_core.cpp)
 target_link_libraries(test_core PRIVATE crbm_test_harness)

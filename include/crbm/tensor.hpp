@@ -62,6 +62,9 @@ class CRBM_API Tensor {
   /// The same elements seen as rows x cols (rows * cols must equal size()).
   Tensor reshaped(std::int64_t rows, std::int64_t cols) const;
 
+  /// The first rows * cols elements seen as a rows x cols matrix (workspaces of varying shape).
+  Tensor view(std::int64_t rows, std::int64_t cols) const;
+
   /// "17x33 f32" style description for error messages.
   std::string describe() const;
 

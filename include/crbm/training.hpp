@@ -1,0 +1,100 @@
+// The one trainer: CD-k for every model (RBM, CRBM, FCRBM, the layers of a conditional DBN),
+// with the reference releases' statistics, per-parameter learning rates, weight decay on
+// weights only, the momentum schedule, noise on the past, seeded minibatches, checkpoints.
+//
+// A CD step runs entirely on the device: gather the minibatch and its history windows by frame
+// index, (noise on the past), condition, CD-k, fused momentum updates. It never waits for the
+// device; the epoch's reconstruction error is one scalar read at the end of the epoch.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "crbm/model.hpp"
+#include "crbm/sequence_data.hpp"
+
+namespace crbm {
+
+struct CRBM_API TrainingConfig {
+  int epochs = 2000;
+  std::int64_t batch_size = 100;
+  int cd_steps = 1;                 ///< k of CD-k
+  float weight_decay = 2e-4f;       ///< on parameters with decay (weights), never biases
+  float momentum = 0.9f;            ///< after the first momentum_delay epochs
+  int momentum_delay = 5;           ///< epochs with momentum 0
+  float past_noise = 0.0f;          ///< stddev of Gaussian noise added to the past in training
+  float learning_rate_scale = 1.0f; ///< multiplies every parameter's learning rate
+  std::uint64_t seed = 1;           ///< minibatch order and every random draw
+
+  /// Taylor's CRBM demo: 2000 epochs, batch 100, CD-1, decay 2e-4, momentum 0 then 0.9.
+  static TrainingConfig crbm_demo();
+  /// Taylor & Hinton's FCRBM release: 200 epochs, batch 100, CD-10, unit noise on the past.
+  static TrainingConfig fcrbm_release();
+  /// Throws InvalidArgument naming the first bad field.
+  void validate() const;
+};
+
+/// What the trainer reports after each epoch.
+struct EpochReport {
+  int epoch = 0;                      ///< 1-based epoch just finished
+  int epochs = 0;                     ///< epochs planned
+  double reconstruction_error = 0;    ///< mean over frames of |v - v_neg|^2 after the first step
+  double seconds = 0;                 ///< this epoch
+  double elapsed_seconds = 0;         ///< since run() started
+  std::int64_t batches = 0;
+  std::int64_t frames = 0;
+};
+
+/// Called after every epoch; return false to stop (e.g. on Ctrl-C).
+using EpochCallback = std::function<bool(const EpochReport&)>;
+
+/// CD-k workspaces for batches of up to `rows` frames (allocated once).
+struct CRBM_API CdWorkspace {
+  CdWorkspace(Backend& backend, const Model& model, std::int64_t rows);
+  Tensor visible, past, labels, negative, h_prob, h_sample, error, error_sum;
+  std::int64_t rows;
+};
+
+/// One CD-k gradient on `batch`: writes every parameter's gradient (data minus model
+/// statistics, divided by the batch size) and adds |v - v_neg(1)|^2 to ws.error_sum.
+/// Negative phase: the first step starts from sampled positive hiddens, intermediate steps sample,
+/// the last uses probabilities; visibles are always mean-field.
+CRBM_API void contrastive_divergence(Model& model, const Batch& batch, int k, Rng& rng,
+                                     CdWorkspace& ws);
+
+class CRBM_API Trainer {
+ public:
+  /// Trains `model` on the valid frames (full history) of `data`. `frames` may list frames to use
+  /// (with repeats, e.g. for style balancing); empty: every valid frame.
+  Trainer(Model& model, const SequenceData& data, const TrainingConfig& config,
+          std::vector<std::int32_t> frames = {});
+
+  /// Runs the remaining epochs, calling `callback` after each; returns the last report.
+  EpochReport run(const EpochCallback& callback = {});
+  /// Trains the next epoch.
+  EpochReport train_epoch();
+  /// Epochs finished so far.
+  int epoch() const { return epoch_; }
+  const TrainingConfig& config() const { return config_; }
+  Model& model() { return model_; }
+
+  /// Writes the model, the momentum increments and the epoch (safetensors, atomically).
+  void save_checkpoint(const std::string& path) const;
+  /// Restores a checkpoint written by save_checkpoint for the same model shape; training then
+  /// continues exactly as the uninterrupted run would have (same seed, same result).
+  void load_checkpoint(const std::string& path);
+
+ private:
+  void step(std::int64_t first, std::int64_t count, Rng& rng, float momentum);
+  Model& model_;
+  const SequenceData& data_;
+  TrainingConfig config_;
+  std::vector<std::int32_t> frames_;
+  Tensor order_;  // this epoch's minibatch order (device, i32)
+  CdWorkspace ws_;
+  int epoch_ = 0;
+};
+
+}  // namespace crbm

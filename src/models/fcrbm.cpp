@@ -1,0 +1,313 @@
+#include "crbm/fcrbm.hpp"
+
+#include <cmath>
+
+#include "crbm/error.hpp"
+
+namespace crbm {
+
+const char* sharing_name(FactorSharing sharing) {
+  switch (sharing) {
+    case FactorSharing::kNone: return "none";
+    case FactorSharing::kStyle: return "style";
+    case FactorSharing::kStylePast: return "style-past";
+    case FactorSharing::kStylePastVisible: return "style-past-visible";
+    case FactorSharing::kFull: return "full";
+  }
+  return "?";
+}
+
+FactorSharing parse_sharing(const std::string& name) {
+  for (auto s : {FactorSharing::kNone, FactorSharing::kStyle, FactorSharing::kStylePast,
+                 FactorSharing::kStylePastVisible, FactorSharing::kFull}) {
+    if (name == sharing_name(s)) return s;
+  }
+  throw InvalidArgument("unknown factor sharing '" + name +
+                        "'; valid choices: none, style, style-past, style-past-visible, full");
+}
+
+namespace {
+
+void validate(const FcrbmConfig& c) {
+  const auto bad = [](const std::string& what) { throw InvalidArgument("FCRBM: " + what); };
+  const auto positive = [&](const char* what, std::int64_t v) {
+    if (v < 1) bad(std::string(what) + " must be >= 1, got " + std::to_string(v));
+  };
+  positive("visible dimension", c.visible);
+  positive("hidden units", c.hidden);
+  positive("order (frames of history)", c.order);
+  positive("label count", c.labels);
+  positive("style features", c.style_features);
+  for (auto f : c.factors) positive("factor count", f);
+  const bool s = c.sharing != FactorSharing::kNone;
+  const bool f01 = c.factors[0] == c.factors[1], f02 = c.factors[0] == c.factors[2];
+  const bool f12 = c.factors[1] == c.factors[2];
+  if (s && !(f01 && f02)) bad("shared style weights need equal factor counts in all three groups");
+  if (c.sharing >= FactorSharing::kStylePast && !f12) bad("shared past weights need equal factors");
+  for (float r : {c.fast_rate, c.slow_rate}) {
+    if (!std::isfinite(r) || r < 0) bad("learning rates must be finite and >= 0");
+  }
+}
+
+}  // namespace
+
+FactoredConditionalRbm::FactoredConditionalRbm(Backend& backend, const FcrbmConfig& config)
+    : Model(backend, config.visible, config.hidden, config.order, config.labels,
+            VisibleType::kGaussian),
+      config_(config) {
+  validate(config);
+  const std::int64_t d = config.visible, h = config.hidden, nd = config.order * d;
+  const std::int64_t z = config.style_features, l = config.labels;
+  const auto& f = config.factors;
+  const float fast = config.fast_rate, slow = config.slow_rate;
+  const FactorSharing sh = config.sharing;
+  const bool share_style = sh >= FactorSharing::kStyle, share_past = sh >= FactorSharing::kStylePast;
+  const bool share_vis = sh >= FactorSharing::kStylePastVisible, share_hid = sh == FactorSharing::kFull;
+
+  // Undirected (v, h, z).
+  const std::size_t wv = add_parameter("Wv", d, f[0], fast, true, share_vis ? "Wv = Av" : "");
+  const std::size_t wh = add_parameter("Wh", h, f[0], fast, true, share_hid ? "Wh = Bh" : "");
+  const std::size_t wz = add_parameter("Wz", z, f[0], fast, true, share_style ? "Wz = Az = Bz" : "");
+  // Autoregressive (v, p, z).
+  const std::size_t av = share_vis ? wv : add_parameter("Av", d, f[1], slow, true);
+  const std::size_t ap = add_parameter("Ap", nd, f[1], slow, true, share_past ? "Ap = Bp" : "");
+  const std::size_t az = share_style ? wz : add_parameter("Az", z, f[1], slow, true);
+  // Past -> hidden (p, z, h).
+  const std::size_t bp = share_past ? ap : add_parameter("Bp", nd, f[2], fast, true);
+  const std::size_t bz = share_style ? wz : add_parameter("Bz", z, f[2], fast, true);
+  const std::size_t bh = share_hid ? wh : add_parameter("Bh", h, f[2], fast, true);
+  r_ = add_parameter("R", l, z, slow, true);
+  a_ = add_parameter("a", 1, d, fast, false);
+  b_ = add_parameter("b", 1, h, fast, false);
+  interactions_ = {{{{{kV, wv}, {kH, wh}, {kZ, wz}}},
+                    {{{kV, av}, {kP, ap}, {kZ, az}}},
+                    {{{kP, bp}, {kZ, bz}, {kH, bh}}}}};
+  Rng rng(config.seed, /*stream=*/0);
+  for (auto& p : parameters()) {
+    if (p.decay) init_gaussian(p, 0.0f, 0.01f, rng);  // weights; biases stay 0
+  }
+  ones_h_ = backend.alloc(h, 1);
+  ones_d_ = backend.alloc(d, 1);
+  backend.fill(ones_h_, 1.0f);
+  backend.fill(ones_d_, 1.0f);
+}
+
+std::map<std::string, std::string> FactoredConditionalRbm::hyperparameters() const {
+  return {{"visible", std::to_string(config_.visible)},
+          {"hidden", std::to_string(config_.hidden)},
+          {"order", std::to_string(config_.order)},
+          {"labels", std::to_string(config_.labels)},
+          {"style_features", std::to_string(config_.style_features)},
+          {"factors", std::to_string(config_.factors[0]) + "," + std::to_string(config_.factors[1]) +
+                          "," + std::to_string(config_.factors[2])},
+          {"sharing", sharing_name(config_.sharing)},
+          {"fast_rate", std::to_string(config_.fast_rate)},
+          {"slow_rate", std::to_string(config_.slow_rate)},
+          {"seed", std::to_string(config_.seed)}};
+}
+
+void FactoredConditionalRbm::reserve(std::int64_t rows) {
+  if (rows <= reserved_rows_) return;
+  Backend& be = backend();
+  const auto& ps = parameters();
+  act_.assign(ps.size(), Tensor());
+  msg_.assign(ps.size(), Tensor());
+  for (const auto& group : interactions_) {
+    for (const auto& side : group) {
+      if (act_[side.param].empty()) {
+        act_[side.param] = be.alloc(rows, ps[side.param].value.cols());
+        msg_[side.param] = be.alloc(rows, ps[side.param].value.cols());
+      }
+    }
+  }
+  std::int64_t fmax = 0;
+  for (auto f : config_.factors) fmax = std::max(fmax, f);
+  tmp_f_ = be.alloc(rows, fmax);
+  z_ = be.alloc(rows, config_.style_features);
+  dz_ = be.alloc(rows, config_.style_features);
+  vis_bias_ = be.alloc(rows, visible_dim());
+  hid_bias_ = be.alloc(rows, hidden_dim());
+  hid_in_ = be.alloc(rows, hidden_dim());
+  vis_tmp_ = be.alloc(rows, visible_dim());
+  reserved_rows_ = rows;
+}
+
+void FactoredConditionalRbm::check_rows(const char* op, const Tensor& t) const {
+  if (t.rows() != rows_) {
+    throw InvalidArgument(std::string("FCRBM::") + op + ": " + t.describe() +
+                          " does not match the conditioned batch of " + std::to_string(rows_) +
+                          " rows (call condition() first)");
+  }
+}
+
+const Tensor& FactoredConditionalRbm::input(Var var, const Tensor& v, const Tensor& h) const {
+  static const Tensor none;
+  switch (var) {
+    case kV: return v;
+    case kH: return h;
+    case kP: return past_;
+    case kZ: return z_;  // full workspace; callers take rows(0, rows_)
+  }
+  return none;
+}
+
+// act(param) = x W for every factor weight whose variable is varying (v, h) or fixed (p, z).
+void FactoredConditionalRbm::compute_acts(bool varying, const Tensor& v, const Tensor& h) {
+  Backend& be = backend();
+  std::vector<bool> done(parameters().size(), false);
+  for (const auto& group : interactions_) {
+    for (const auto& side : group) {
+      const bool is_varying = side.var == kV || side.var == kH;
+      if (is_varying != varying || done[side.param]) continue;
+      if (side.var == kH && h.empty()) continue;
+      if (side.var == kV && v.empty()) continue;
+      done[side.param] = true;
+      const Tensor x = side.var == kZ ? z_.rows(0, rows_) : input(side.var, v, h);
+      be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, x, parameters()[side.param].value, 0.0f,
+              act(side.param));
+    }
+  }
+}
+
+void FactoredConditionalRbm::condition(const Batch& batch) {
+  const std::int64_t r = batch.size();
+  if (batch.visible.cols() != visible_dim() || batch.past.rows() != r ||
+      batch.past.cols() != order() * visible_dim() || batch.labels.rows() != r ||
+      batch.labels.cols() != label_dim()) {
+    throw InvalidArgument("FCRBM::condition: need visible Bx" + std::to_string(visible_dim()) +
+                          ", past Bx" + std::to_string(order() * visible_dim()) + ", labels Bx" +
+                          std::to_string(label_dim()) + "; got visible " +
+                          batch.visible.describe() + ", past " + batch.past.describe() +
+                          ", labels " + batch.labels.describe());
+  }
+  reserve(r);
+  rows_ = r;
+  past_ = batch.past;
+  labels_ = batch.labels;
+  Backend& be = backend();
+  auto& ps = parameters();
+  be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, labels_, ps[r_].value, 0.0f, z_.rows(0, r));
+  compute_acts(false, Tensor(), Tensor());
+  // Dynamic biases from the interactions whose other two sides are fixed (p and z).
+  const auto& ar = interactions_[1];  // (v, p, z): a^ = a + (ypA .* yzA) Av^T
+  const auto& ph = interactions_[2];  // (p, z, h): b^ = b + (ypB .* yzB) Bh^T
+  const Tensor t1 = tmp_f_.view(r, ps[ar[0].param].value.cols());
+  be.hadamard(act(ar[1].param), act(ar[2].param), t1);
+  be.gemm(Transpose::kNo, Transpose::kYes, 1.0f, t1, ps[ar[0].param].value, 0.0f,
+          vis_bias_.rows(0, r));
+  be.add_row_vector(vis_bias_.rows(0, r), ps[a_].value);
+  const Tensor t2 = tmp_f_.view(r, ps[ph[2].param].value.cols());
+  be.hadamard(act(ph[0].param), act(ph[1].param), t2);
+  be.gemm(Transpose::kNo, Transpose::kYes, 1.0f, t2, ps[ph[2].param].value, 0.0f,
+          hid_bias_.rows(0, r));
+  be.add_row_vector(hid_bias_.rows(0, r), ps[b_].value);
+}
+
+void FactoredConditionalRbm::up(const Tensor& v, const Tensor& prob, const Tensor& sample,
+                                RandomDraw draw) {
+  check_rows("up", v);
+  Backend& be = backend();
+  const auto& un = interactions_[0];  // (v, h, z)
+  const auto& ps = parameters();
+  const Tensor in = hid_in_.rows(0, rows_);
+  const Tensor yvf = msg_[un[0].param].rows(0, rows_);  // scratch of width F0
+  be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, v, ps[un[0].param].value, 0.0f, yvf);
+  be.hadamard(yvf, act(un[2].param), yvf);
+  be.copy(hid_bias_.rows(0, rows_), in);
+  be.gemm(Transpose::kNo, Transpose::kYes, 1.0f, yvf, ps[un[1].param].value, 1.0f, in);
+  if (sample.empty()) {
+    be.sigmoid(in, prob);
+  } else {
+    be.sigmoid_bernoulli(in, prob, sample, draw);
+  }
+}
+
+void FactoredConditionalRbm::down(const Tensor& h, const Tensor& mean) {
+  check_rows("down", h);
+  Backend& be = backend();
+  const auto& un = interactions_[0];
+  const auto& ps = parameters();
+  const Tensor yhf = msg_[un[1].param].rows(0, rows_);  // scratch of width F0
+  be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, h, ps[un[1].param].value, 0.0f, yhf);
+  be.hadamard(yhf, act(un[2].param), yhf);
+  be.copy(vis_bias_.rows(0, rows_), mean);
+  be.gemm(Transpose::kNo, Transpose::kYes, 1.0f, yhf, ps[un[0].param].value, 1.0f, mean);
+}
+
+void FactoredConditionalRbm::statistics(const Tensor& v, const Tensor& h, float scale,
+                                        bool accumulate) {
+  check_rows("statistics", v);
+  check_rows("statistics", h);
+  Backend& be = backend();
+  auto& ps = parameters();
+  compute_acts(true, v, h);
+  // msg(param) = sum over the sides using param of (product of the other two sides' acts).
+  std::vector<bool> started(ps.size(), false);
+  for (const auto& group : interactions_) {
+    for (int s = 0; s < 3; ++s) {
+      const std::size_t p = group[s].param;
+      const Tensor other1 = act(group[(s + 1) % 3].param), other2 = act(group[(s + 2) % 3].param);
+      if (!started[p]) {
+        be.hadamard(other1, other2, msg_[p].rows(0, rows_));
+        started[p] = true;
+      } else {
+        const Tensor t = tmp_f_.view(rows_, other1.cols());
+        be.hadamard(other1, other2, t);
+        be.axpby(1.0f, t, 1.0f, msg_[p].rows(0, rows_));
+      }
+    }
+  }
+  // Gradients: x^T msg for each distinct factor weight; dz = sum msg W^T for the style weights.
+  const float beta = accumulate ? 1.0f : 0.0f;
+  std::vector<bool> done(ps.size(), false);
+  bool dz_started = false;
+  for (const auto& group : interactions_) {
+    for (const auto& side : group) {
+      if (done[side.param]) continue;
+      done[side.param] = true;
+      const Tensor msg = msg_[side.param].rows(0, rows_);
+      const Tensor x = side.var == kZ ? z_.rows(0, rows_) : input(side.var, v, h);
+      be.gemm(Transpose::kYes, Transpose::kNo, scale, x, msg, beta, ps[side.param].gradient);
+      if (side.var == kZ) {
+        be.gemm(Transpose::kNo, Transpose::kYes, 1.0f, msg, ps[side.param].value,
+                dz_started ? 1.0f : 0.0f, dz_.rows(0, rows_));
+        dz_started = true;
+      }
+    }
+  }
+  be.gemm(Transpose::kYes, Transpose::kNo, scale, labels_, dz_.rows(0, rows_), beta, ps[r_].gradient);
+  // Biases: -dE/da = v - a, -dE/db = h.
+  be.column_sums(v, ps[a_].gradient, scale, beta);
+  be.axpby(-scale * static_cast<float>(rows_), ps[a_].value, 1.0f, ps[a_].gradient);
+  be.column_sums(h, ps[b_].gradient, scale, beta);
+}
+
+void FactoredConditionalRbm::free_energy(const Tensor& v, const Tensor& out) {
+  check_rows("free_energy", v);
+  if (out.rows() != rows_ || out.cols() != 1) {
+    throw InvalidArgument("FCRBM::free_energy: out must be " + std::to_string(rows_) + "x1");
+  }
+  Backend& be = backend();
+  const auto& un = interactions_[0];
+  const auto& ps = parameters();
+  // hidden input
+  const Tensor yvf = msg_[un[0].param].rows(0, rows_);
+  const Tensor in = hid_in_.rows(0, rows_), tmp = vis_tmp_.rows(0, rows_);
+  be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, v, ps[un[0].param].value, 0.0f, yvf);
+  be.hadamard(yvf, act(un[2].param), yvf);
+  be.copy(hid_bias_.rows(0, rows_), in);
+  be.gemm(Transpose::kNo, Transpose::kYes, 1.0f, yvf, ps[un[1].param].value, 1.0f, in);
+  be.softplus(in, in);
+  be.gemm(Transpose::kNo, Transpose::kNo, -1.0f, in, ones_h_, 0.0f, out);
+  // + 0.5 |v - a|^2 - v.(a^ - a)
+  be.copy(v, tmp);
+  be.add_row_vector(tmp, ps[a_].value, -1.0f);
+  be.hadamard(tmp, tmp, tmp);
+  be.gemm(Transpose::kNo, Transpose::kNo, 0.5f, tmp, ones_d_, 1.0f, out);
+  be.copy(vis_bias_.rows(0, rows_), tmp);
+  be.add_row_vector(tmp, ps[a_].value, -1.0f);
+  be.hadamard(tmp, v, tmp);
+  be.gemm(Transpose::kNo, Transpose::kNo, -1.0f, tmp, ones_d_, 1.0f, out);
+}
+
+}  // namespace crbm

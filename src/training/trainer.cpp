@@ -1,0 +1,237 @@
+#include "crbm/training.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include "crbm/error.hpp"
+#include "crbm/io.hpp"
+
+namespace crbm {
+
+TrainingConfig TrainingConfig::crbm_demo() {
+  TrainingConfig c;
+  c.epochs = 2000;
+  c.cd_steps = 1;
+  c.past_noise = 0.0f;
+  return c;
+}
+
+TrainingConfig TrainingConfig::fcrbm_release() {
+  TrainingConfig c;
+  c.epochs = 200;
+  c.cd_steps = 10;
+  c.past_noise = 1.0f;
+  return c;
+}
+
+void TrainingConfig::validate() const {
+  const auto bad = [](const std::string& what) { throw InvalidArgument("training: " + what); };
+  if (epochs < 1) bad("epochs must be >= 1, got " + std::to_string(epochs));
+  if (batch_size < 1) bad("batch size must be >= 1, got " + std::to_string(batch_size));
+  if (cd_steps < 1) bad("CD steps must be >= 1, got " + std::to_string(cd_steps));
+  if (momentum_delay < 0) bad("momentum delay must be >= 0");
+  if (!std::isfinite(weight_decay) || weight_decay < 0) bad("weight decay must be finite, >= 0");
+  if (!std::isfinite(momentum) || momentum < 0 || momentum >= 1) bad("momentum must be in [0, 1)");
+  if (!std::isfinite(past_noise) || past_noise < 0) bad("past noise must be finite and >= 0");
+  if (!std::isfinite(learning_rate_scale) || learning_rate_scale < 0) {
+    bad("learning rate scale must be finite and >= 0, got " + std::to_string(learning_rate_scale));
+  }
+}
+
+CdWorkspace::CdWorkspace(Backend& be, const Model& model, std::int64_t r) : rows(r) {
+  visible = be.alloc(r, model.visible_dim());
+  if (model.order() > 0) past = be.alloc(r, model.order() * model.visible_dim());
+  if (model.label_dim() > 0) labels = be.alloc(r, model.label_dim());
+  negative = be.alloc(r, model.visible_dim());
+  h_prob = be.alloc(r, model.hidden_dim());
+  h_sample = be.alloc(r, model.hidden_dim());
+  error = be.alloc(1, 1);
+  error_sum = be.alloc(1, 1);
+  be.fill(error_sum, 0.0f);
+}
+
+void contrastive_divergence(Model& model, const Batch& batch, int k, Rng& rng, CdWorkspace& ws) {
+  Backend& be = model.backend();
+  const std::int64_t b = batch.size();
+  if (b < 1 || b > ws.rows || k < 1) {
+    throw InvalidArgument("contrastive_divergence: batch of " + std::to_string(b) +
+                          " rows for a workspace of " + std::to_string(ws.rows) + ", k = " +
+                          std::to_string(k));
+  }
+  const float scale = 1.0f / static_cast<float>(b);
+  const Tensor& v = batch.visible;
+  const Tensor hp = ws.h_prob.rows(0, b), hs = ws.h_sample.rows(0, b);
+  const Tensor vn = ws.negative.rows(0, b);
+  model.condition(batch);
+  // Data statistics.
+  model.up(v, hp, hs, rng.next(hs.size()));
+  model.statistics(v, model.positive_phase_uses_samples() ? hs : hp, scale, false);
+  // Model statistics after k steps from the sampled positive hiddens.
+  for (int step = 1; step <= k; ++step) {
+    model.down(hs, vn);
+    if (step == 1) {
+      be.squared_distance(v, vn, ws.error);
+      be.axpby(1.0f, ws.error, 1.0f, ws.error_sum);
+    }
+    if (step < k) {
+      model.up(vn, hp, hs, rng.next(hs.size()));
+    } else {
+      model.up(vn, hp, Tensor(), RandomDraw{});
+    }
+  }
+  model.statistics(vn, hp, -scale, true);
+}
+
+namespace {
+
+// splitmix64: a portable generator for the minibatch order (std::shuffle differs between
+// standard libraries; this does not).
+std::uint64_t splitmix64(std::uint64_t& state) {
+  std::uint64_t z = (state += 0x9E3779B97F4A7C15ULL);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
+}  // namespace
+
+Trainer::Trainer(Model& model, const SequenceData& data, const TrainingConfig& config,
+                 std::vector<std::int32_t> frames)
+    : model_(model),
+      data_(data),
+      config_(config),
+      frames_(std::move(frames)),
+      ws_(model.backend(), model, config.batch_size) {
+  config_.validate();
+  if (data.dim() != model.visible_dim()) {
+    throw InvalidArgument("training: the data has " + std::to_string(data.dim()) +
+                          " dims per frame, the " + model.type() + " has " +
+                          std::to_string(model.visible_dim()) + " visible units");
+  }
+  if (data.label_dim() != model.label_dim()) {
+    throw InvalidArgument("training: the data has " + std::to_string(data.label_dim()) +
+                          " labels per frame, the " + model.type() + " expects " +
+                          std::to_string(model.label_dim()));
+  }
+  if (data.frames.backend() != &model.backend()) {
+    throw InvalidArgument("training: the data lives on another backend than the model");
+  }
+  if (frames_.empty()) frames_ = data.valid_frames(model.order());
+  if (frames_.empty()) {
+    throw InvalidArgument("training: no frame has " + std::to_string(model.order()) +
+                          " frames of history inside its sequence");
+  }
+  for (auto f : frames_) {
+    if (f < model.order() || f >= data.total_frames()) {
+      throw InvalidArgument("training: frame " + std::to_string(f) + " has no full history");
+    }
+  }
+  order_ = model.backend().alloc(static_cast<std::int64_t>(frames_.size()), 1, DType::kI32);
+  model.reserve(config.batch_size);
+}
+
+void Trainer::step(std::int64_t first, std::int64_t count, Rng& rng, float momentum) {
+  Backend& be = model_.backend();
+  const Tensor index = order_.rows(first, count);
+  Batch batch;
+  batch.visible = ws_.visible.rows(0, count);
+  be.gather_rows(data_.frames, index, batch.visible);
+  if (model_.order() > 0) {
+    batch.past = ws_.past.rows(0, count);
+    be.gather_history(data_.frames, index, model_.order(), batch.past);
+    if (config_.past_noise > 0) be.add_gaussian(batch.past, config_.past_noise, rng.next(batch.past.size()));
+  }
+  if (model_.label_dim() > 0) {
+    batch.labels = ws_.labels.rows(0, count);
+    be.gather_rows(data_.labels, index, batch.labels);
+  }
+  contrastive_divergence(model_, batch, config_.cd_steps, rng, ws_);
+  for (auto& p : model_.parameters()) {
+    be.momentum_update(p.value, p.gradient, p.increment, p.learning_rate * config_.learning_rate_scale,
+                       momentum, p.decay ? config_.weight_decay : 0.0f);
+  }
+}
+
+EpochReport Trainer::train_epoch() {
+  const auto start = std::chrono::steady_clock::now();
+  Backend& be = model_.backend();
+  const int e = epoch_;
+  // Minibatch order and random draws depend only on (seed, epoch): a resumed run repeats them.
+  std::vector<std::int32_t> order = frames_;
+  std::uint64_t state = config_.seed * 0x100000001B3ULL + static_cast<std::uint64_t>(e);
+  for (std::size_t i = order.size(); i > 1; --i) {
+    const std::size_t j = static_cast<std::size_t>(splitmix64(state) % i);
+    std::swap(order[i - 1], order[j]);
+  }
+  be.upload(order_, order.data(), order.size());
+  Rng rng(config_.seed, /*stream=*/1 + static_cast<std::uint64_t>(e));
+  const float momentum = e < config_.momentum_delay ? 0.0f : config_.momentum;
+  be.fill(ws_.error_sum, 0.0f);
+  const std::int64_t n = static_cast<std::int64_t>(order.size());
+  std::int64_t batches = 0;
+  for (std::int64_t first = 0; first < n; first += config_.batch_size) {
+    step(first, std::min(config_.batch_size, n - first), rng, momentum);
+    ++batches;
+  }
+  float error_sum = 0;
+  be.download(ws_.error_sum, &error_sum, 1);  // the one wait of the epoch
+  ++epoch_;
+  EpochReport report;
+  report.epoch = epoch_;
+  report.epochs = config_.epochs;
+  report.reconstruction_error = error_sum / static_cast<double>(n);
+  report.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  report.batches = batches;
+  report.frames = n;
+  if (!std::isfinite(report.reconstruction_error)) {
+    throw Error("training diverged in epoch " + std::to_string(epoch_) +
+                ": the reconstruction error is " + std::to_string(report.reconstruction_error) +
+                " (lower the learning rate; the last checkpoint is kept)");
+  }
+  return report;
+}
+
+EpochReport Trainer::run(const EpochCallback& callback) {
+  const auto start = std::chrono::steady_clock::now();
+  EpochReport report;
+  while (epoch_ < config_.epochs) {
+    report = train_epoch();
+    report.elapsed_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (callback && !callback(report)) break;
+  }
+  return report;
+}
+
+void Trainer::save_checkpoint(const std::string& path) const {
+  SafetensorsFile file = model_to_safetensors(model_);
+  for (const auto& p : model_.parameters()) {
+    file.tensors.push_back(download_record(model_.backend(), "increment." + p.name, p.increment));
+  }
+  file.metadata["crbm.kind"] = "checkpoint";
+  file.metadata["crbm.epoch"] = std::to_string(epoch_);
+  file.metadata["crbm.training.seed"] = std::to_string(config_.seed);
+  write_safetensors(path, file);
+}
+
+void Trainer::load_checkpoint(const std::string& path) {
+  const SafetensorsFile file = read_safetensors(path);
+  const auto kind = file.metadata.find("crbm.kind");
+  if (kind == file.metadata.end() || kind->second != "checkpoint") {
+    throw FormatError("not a crbm checkpoint (crbm.kind is not 'checkpoint')", path, 0);
+  }
+  load_parameters(model_, file, path);
+  for (auto& p : model_.parameters()) {
+    upload_record(model_.backend(), file.find("increment." + p.name, path), p.increment, path);
+  }
+  const std::string epoch = file.metadata.at("crbm.epoch");
+  try {
+    epoch_ = std::stoi(epoch);
+  } catch (const std::exception&) {
+    throw FormatError("crbm.epoch '" + epoch + "' is not a number", path, 0);
+  }
+  if (epoch_ < 0) throw FormatError("negative crbm.epoch", path, 0);
+}
+
+}  // namespace crbm

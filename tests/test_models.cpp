@@ -1,0 +1,274 @@
+// Models against the double-precision reference (tests/model_reference.hpp), on every backend:
+// finite differences of the free energy, CD-k statistics given the same random draws, parameter
+// counts, bad hyperparameters, no host round trips.
+#include <cmath>
+#include <memory>
+
+#include "crbm/crbm.hpp"
+#include "crbm/error.hpp"
+#include "crbm/fcrbm.hpp"
+#include "crbm/training.hpp"
+#include "harness.hpp"
+#include "model_reference.hpp"
+#include "philox.h"
+
+using namespace crbm;
+using crbm::test::Mat;
+using crbm::test::RefModel;
+using crbm::test::Vec;
+using crbm::test::make_tensor;
+using crbm::test::random_values;
+
+namespace {
+
+constexpr std::int64_t kD = 3, kH = 4, kL = 2, kB = 5;
+constexpr int kOrder = 2;
+
+std::unique_ptr<Model> tiny_model(Backend& be, const std::string& kind, FactorSharing sharing) {
+  if (kind == "fcrbm") {
+    FcrbmConfig c;
+    c.visible = kD;
+    c.hidden = kH;
+    c.order = kOrder;
+    c.labels = kL;
+    c.style_features = 2;
+    c.factors = {3, 3, 3};
+    c.sharing = sharing;
+    return std::make_unique<FactoredConditionalRbm>(be, c);
+  }
+  CrbmConfig c;
+  c.visible = kD;
+  c.hidden = kH;
+  c.order = kOrder;
+  c.visible_type = kind == "crbm-binary" ? VisibleType::kBinary : VisibleType::kGaussian;
+  return std::make_unique<ConditionalRbm>(be, c);
+}
+
+// Parameters of magnitude ~0.5, so every term matters (the 0.01 init would hide errors).
+void randomize(Model& m, std::uint32_t seed) {
+  for (auto& p : m.parameters()) {
+    m.backend().upload(p.value, random_values(p.value.size(), seed++, -0.6f, 0.6f).data(), p.value.size());
+  }
+}
+
+struct HostBatch {
+  std::vector<float> v, past, y;
+  Vec row(const std::vector<float>& x, std::int64_t i, std::int64_t w) const {
+    return Vec(x.begin() + i * w, x.begin() + (i + 1) * w);
+  }
+};
+
+HostBatch host_batch(bool binary, std::uint32_t seed) {
+  HostBatch b;
+  b.v = random_values(kB * kD, seed, binary ? 0.0f : -1.5f, binary ? 1.0f : 1.5f);
+  b.past = random_values(kB * kOrder * kD, seed + 1, -1.5f, 1.5f);
+  b.y = random_values(kB * kL, seed + 2, 0.0f, 1.0f);  // mixture-like style weights
+  return b;
+}
+
+Batch device_batch(Backend& be, const Model& m, const HostBatch& hb) {
+  Batch b;
+  b.visible = make_tensor(be, kB, kD, hb.v);
+  b.past = make_tensor(be, kB, kOrder * kD, hb.past);
+  if (m.label_dim() > 0) b.labels = make_tensor(be, kB, kL, hb.y);
+  return b;
+}
+
+void check_gradients(Model& m, const std::map<std::string, Vec>& want, double tol) {
+  for (auto& p : m.parameters()) {
+    INFO("parameter " << p.name << (p.shared_as.empty() ? "" : " (" + p.shared_as + ")"));
+    const auto got = m.backend().download(p.gradient);
+    const Vec& w = want.at(p.name);
+    REQUIRE(got.size() == w.size());
+    double worst = 0;
+    for (std::size_t i = 0; i < w.size(); ++i) worst = std::max(worst, std::fabs(got[i] - w[i]));
+    INFO("worst difference " << worst);
+    CHECK(worst <= tol);
+  }
+}
+
+const std::vector<std::pair<std::string, FactorSharing>> kVariants = {
+    {"crbm", FactorSharing::kNone},
+    {"crbm-binary", FactorSharing::kNone},
+    {"fcrbm", FactorSharing::kNone},
+    {"fcrbm", FactorSharing::kStyle},
+    {"fcrbm", FactorSharing::kStylePast},
+    {"fcrbm", FactorSharing::kStylePastVisible},
+    {"fcrbm", FactorSharing::kFull},
+};
+
+std::string variant_name(const std::pair<std::string, FactorSharing>& v) {
+  return v.first == "fcrbm" ? "fcrbm/" + std::string(sharing_name(v.second)) : v.first;
+}
+
+}  // namespace
+
+TEST_CASE("data statistics equal minus the free energy's derivative (finite differences)",
+          "[models][gradients]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  for (const auto& variant : kVariants) {
+    INFO("model " << variant_name(variant));
+    auto model = tiny_model(be, variant.first, variant.second);
+    randomize(*model, 100);
+    const HostBatch hb = host_batch(model->visible_type() == VisibleType::kBinary, 7);
+    const Batch batch = device_batch(be, *model, hb);
+    Tensor ph = be.alloc(kB, kH);
+    model->condition(batch);
+    model->up(batch.visible, ph, Tensor(), RandomDraw{});
+    model->statistics(batch.visible, ph, 1.0f / kB, false);
+    const RefModel ref = test::reference_of(*model);
+    const auto want = ref.minus_gradient([&](const RefModel& r) {
+      double f = 0;
+      for (std::int64_t i = 0; i < kB; ++i) {
+        f += r.free_energy(hb.row(hb.v, i, kD), hb.row(hb.past, i, kOrder * kD), hb.row(hb.y, i, kL));
+      }
+      return f / kB;
+    });
+    check_gradients(*model, want, 2e-5);
+    // The free energy itself.
+    Tensor fe = be.alloc(kB, 1);
+    model->free_energy(batch.visible, fe);
+    const auto got = be.download(fe);
+    for (std::int64_t i = 0; i < kB; ++i) {
+      CHECK(got[i] == Approx(ref.free_energy(hb.row(hb.v, i, kD), hb.row(hb.past, i, kOrder * kD),
+                                             hb.row(hb.y, i, kL)))
+                          .margin(1e-4));
+    }
+  }
+}
+
+TEST_CASE("CD-k statistics match the reference given the same random draws",
+          "[models][cd]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  for (const auto& variant : kVariants) {
+    for (int k : {1, 3}) {
+      INFO("model " << variant_name(variant) << ", CD-" << k);
+      auto model = tiny_model(be, variant.first, variant.second);
+      randomize(*model, 300);
+      const HostBatch hb = host_batch(model->visible_type() == VisibleType::kBinary, 11);
+      const Batch batch = device_batch(be, *model, hb);
+      CdWorkspace ws(be, *model, kB);
+      Rng rng(5, 3);
+      contrastive_divergence(*model, batch, k, rng, ws);
+      // The reference CD-k, row by row, sampling with the same Philox draws.
+      const RefModel ref = test::reference_of(*model);
+      Rng rr(5, 3);
+      const auto sample = [](const std::vector<Vec>& prob, RandomDraw d) {
+        std::vector<Vec> s = prob;
+        for (std::int64_t i = 0; i < kB; ++i) {
+          for (std::int64_t j = 0; j < kH; ++j) {
+            const std::int64_t e = i * kH + j;
+            const auto blk = crbm_philox_block_at(d.seed, d.stream, d.offset + e / 4);
+            s[i][j] = crbm_uniform_from_bits(blk.x[e % 4]) < prob[i][j] ? 1.0 : 0.0;
+          }
+        }
+        return s;
+      };
+      std::vector<Vec> v(kB), past(kB), y(kB), ph(kB);
+      for (std::int64_t i = 0; i < kB; ++i) {
+        v[i] = hb.row(hb.v, i, kD);
+        past[i] = hb.row(hb.past, i, kOrder * kD);
+        y[i] = hb.row(hb.y, i, kL);
+        ph[i] = ref.up(v[i], past[i], y[i]);
+      }
+      const auto hs = sample(ph, rr.next(kB * kH));
+      const std::vector<Vec> h_pos = model->positive_phase_uses_samples() ? hs : ph;
+      std::vector<Vec> h = hs, vn(kB), phn(kB);
+      double err = 0;
+      for (int step = 1; step <= k; ++step) {
+        for (std::int64_t i = 0; i < kB; ++i) {
+          vn[i] = ref.down(h[i], past[i], y[i]);
+          phn[i] = ref.up(vn[i], past[i], y[i]);
+          if (step == 1)
+            for (std::int64_t d = 0; d < kD; ++d) err += (v[i][d] - vn[i][d]) * (v[i][d] - vn[i][d]);
+        }
+        if (step < k) h = sample(phn, rr.next(kB * kH));
+      }
+      const auto want = ref.minus_gradient([&](const RefModel& r) {
+        double e = 0;
+        for (std::int64_t i = 0; i < kB; ++i) {
+          e += r.energy(v[i], h_pos[i], past[i], y[i]) - r.energy(vn[i], phn[i], past[i], y[i]);
+        }
+        return e / kB;
+      });
+      check_gradients(*model, want, 2e-5);
+      CHECK(be.download(ws.error_sum)[0] == Approx(err).epsilon(1e-5));
+    }
+  }
+}
+
+TEST_CASE("parameter counts of every sharing variant", "[models][params]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  // Reference size: D=60, n=12, H=600, F=200 each, Z=100, L=7.
+  FcrbmConfig c;
+  c.visible = 60;
+  c.labels = 7;
+  const std::int64_t d = 60, h = 600, nd = 720, f = 200, z = 100, l = 7;
+  const std::int64_t biases = d + h, r = l * z;
+  struct Want { FactorSharing s; std::int64_t count; std::size_t tensors; };
+  const Want wants[] = {
+      {FactorSharing::kNone, (d + h + z) * f + (d + nd + z) * f + (nd + z + h) * f + r + biases, 12},
+      {FactorSharing::kStyle, (d + h + z) * f + (d + nd) * f + (nd + h) * f + r + biases, 10},
+      {FactorSharing::kStylePast, (d + h + z) * f + (d + nd) * f + h * f + r + biases, 9},
+      {FactorSharing::kStylePastVisible, (d + h + z) * f + nd * f + h * f + r + biases, 8},
+      {FactorSharing::kFull, (d + h + z) * f + nd * f + r + biases, 7},
+  };
+  for (const auto& w : wants) {
+    c.sharing = w.s;
+    FactoredConditionalRbm m(be, c);
+    INFO(sharing_name(w.s));
+    CHECK(m.parameter_count() == w.count);
+    CHECK(m.parameters().size() == w.tensors);
+  }
+  CrbmConfig cc;
+  cc.visible = 49;
+  ConditionalRbm crbm_model(be, cc);  // the MIT demo: D=49, n=3, H=150
+  CHECK(crbm_model.parameter_count() == 49 * 150 + 147 * 49 + 147 * 150 + 49 + 150);
+}
+
+TEST_CASE("bad hyperparameters are refused with a clear message", "[models][errors]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  CrbmConfig c;
+  c.visible = 10;
+  c.hidden = 0;
+  CHECK_THROWS_WITH(ConditionalRbm(be, c), Catch::Contains("hidden units must be >= 1"));
+  c.hidden = 5;
+  c.order = 0;
+  CHECK_THROWS_WITH(ConditionalRbm(be, c), Catch::Contains("order"));
+  c.order = 2;
+  c.learning_rate = std::nanf("");
+  CHECK_THROWS_AS(ConditionalRbm(be, c), InvalidArgument);
+  FcrbmConfig f;
+  f.visible = 10;
+  f.labels = 0;
+  CHECK_THROWS_WITH(FactoredConditionalRbm(be, f), Catch::Contains("label count"));
+  f.labels = 3;
+  f.factors = {200, 100, 200};
+  CHECK_THROWS_WITH(FactoredConditionalRbm(be, f), Catch::Contains("equal factor counts"));
+  f.sharing = FactorSharing::kNone;
+  f.slow_rate = std::numeric_limits<float>::infinity();
+  CHECK_THROWS_AS(FactoredConditionalRbm(be, f), InvalidArgument);
+  CHECK_THROWS_WITH(parse_sharing("most"), Catch::Contains("none, style, style-past"));
+  // A label count mismatch between model and data.
+  f = FcrbmConfig{};
+  f.visible = 3;
+  f.labels = 2;
+  f.hidden = 4;
+  f.order = 2;
+  FactoredConditionalRbm m(be, f);
+  HostSequence s;
+  s.rows = 10;
+  s.dim = 3;
+  s.frames = random_values(30, 1);
+  s.label_dim = 3;
+  s.labels.assign(30, 0.0f);
+  const SequenceData data = upload_sequences(be, {s});
+  CHECK_THROWS_WITH(Trainer(m, data, TrainingConfig::fcrbm_release()),
+                    Catch::Contains("3 labels per frame") && Catch::Contains("expects 2"));
+  TrainingConfig t;
+  t.learning_rate_scale = std::nanf("");
+  s.label_dim = 2;
+  s.labels.assign(20, 0.0f);
+  const SequenceData data2 = upload_sequences(be, {s});
+  CHECK_THROWS_WITH(Trainer(m, data2, t), Catch::Contains("learning rate"));
+}
