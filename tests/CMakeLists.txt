@@ -11,20 +11,25 @@ target_compile_options(crbm_test_harness PUBLIC ${CRBM_WARNINGS})
 
 set(CRBM_TEST_ENV "CRBM_CL_CACHE_DIR=${PROJECT_BINARY_DIR}/cl-cache")
 
-# A test program whose cases run on every backend.
+# A test program whose cases run on every backend; cases tagged [cross] compare CPU with OpenCL
+# in one process and are registered once, as opencl.cross.*.
 function(crbm_backend_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE crbm_test_harness)
   add_dependencies(${name} crbm-backend-opencl)
   foreach(backend cpu opencl)
-    catch_discover_tests(${name} TEST_PREFIX "${backend}." EXTRA_ARGS --backend ${backend}
+    catch_discover_tests(${name} TEST_PREFIX "${backend}." TEST_SPEC "~[cross]"
+      EXTRA_ARGS --backend ${backend}
       PROPERTIES LABELS ${backend} SKIP_REGULAR_EXPRESSION "CRBM_SKIP:"
                  ENVIRONMENT "${CRBM_TEST_ENV}")
   endforeach()
+  catch_discover_tests(${name} TEST_PREFIX "opencl.cross." TEST_SPEC "[cross]"
+    PROPERTIES LABELS opencl SKIP_REGULAR_EXPRESSION "CRBM_SKIP:" ENVIRONMENT "${CRBM_TEST_ENV}")
 endfunction()
 
 crbm_backend_test(test_ops test_ops.cpp)
 crbm_backend_test(test_models test_models.cpp)
+crbm_backend_test(test_training test_training.cpp)
 
 add_executable(test_core test_core.cpp)
 target_link_libraries(test_core PRIVATE crbm_test_harness)

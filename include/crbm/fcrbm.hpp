@@ -43,13 +43,15 @@ struct FcrbmConfig {
   FactorSharing sharing = FactorSharing::kStyle;
   float fast_rate = 1e-2f;  ///< Wv, Wz, Wh, Bp, Bz, Bh and the biases
   float slow_rate = 1e-3f;  ///< Av, Ap, Az and R
+  float init_scale = 0.01f; ///< weights start as init_scale * N(0, 1)
   std::uint64_t seed = 1;
 };
 
 class CRBM_API FactoredConditionalRbm : public Model {
  public:
   /// Throws InvalidArgument for D, H, L, Z or a factor count < 1, order < 1, shared groups with
-  /// different factor counts, or non-finite rates. Init: every weight 0.01 N(0,1), biases 0.
+  /// different factor counts, or non-finite rates. Init: every weight init_scale * N(0,1) (the
+  /// release: 0.01), biases 0.
   FactoredConditionalRbm(Backend& backend, const FcrbmConfig& config);
 
   std::string type() const override { return "fcrbm"; }

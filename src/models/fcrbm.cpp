@@ -47,6 +47,7 @@ void validate(const FcrbmConfig& c) {
   for (float r : {c.fast_rate, c.slow_rate}) {
     if (!std::isfinite(r) || r < 0) bad("learning rates must be finite and >= 0");
   }
+  if (!std::isfinite(c.init_scale) || c.init_scale < 0) bad("init scale must be finite and >= 0");
 }
 
 }  // namespace
@@ -84,7 +85,7 @@ FactoredConditionalRbm::FactoredConditionalRbm(Backend& backend, const FcrbmConf
                     {{{kP, bp}, {kZ, bz}, {kH, bh}}}}};
   Rng rng(config.seed, /*stream=*/0);
   for (auto& p : parameters()) {
-    if (p.decay) init_gaussian(p, 0.0f, 0.01f, rng);  // weights; biases stay 0
+    if (p.decay) init_gaussian(p, 0.0f, config.init_scale, rng);  // weights; biases stay 0
   }
   ones_h_ = backend.alloc(h, 1);
   ones_d_ = backend.alloc(d, 1);
@@ -103,6 +104,7 @@ std::map<std::string, std::string> FactoredConditionalRbm::hyperparameters() con
           {"sharing", sharing_name(config_.sharing)},
           {"fast_rate", std::to_string(config_.fast_rate)},
           {"slow_rate", std::to_string(config_.slow_rate)},
+          {"init_scale", std::to_string(config_.init_scale)},
           {"seed", std::to_string(config_.seed)}};
 }
 

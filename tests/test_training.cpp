@@ -1,0 +1,306 @@
+// The trainer and the sampler on every backend: learning on synthetic multi-style data, style
+// control, determinism, checkpoint/resume, CPU against OpenCL, and no host round trips.
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <unistd.h>
+
+#include "crbm/crbm.hpp"
+#include "crbm/dbn.hpp"
+#include "crbm/error.hpp"
+#include "crbm/fcrbm.hpp"
+#include "crbm/generation.hpp"
+#include "crbm/registry.hpp"
+#include "crbm/training.hpp"
+#include "harness.hpp"
+#include "synthetic.hpp"
+
+using namespace crbm;
+using crbm::test::crossing_frequency;
+using crbm::test::oscillator_sequences;
+using crbm::test::oscillator_styles;
+using crbm::test::without_labels;
+
+namespace {
+
+FcrbmConfig small_fcrbm() {
+  FcrbmConfig c;
+  c.visible = 4;
+  c.hidden = 40;
+  c.order = 4;
+  c.labels = 3;
+  c.style_features = 6;
+  c.factors = {24, 24, 24};
+  // The release's 0.01 starts the three-way products at a near-saddle that tens of thousands of
+  // steps on real data escape; a test this small starts further out.
+  c.init_scale = 0.1f;
+  return c;
+}
+
+TrainingConfig quick(int epochs, int k, std::int64_t batch = 50) {
+  TrainingConfig t;
+  t.epochs = epochs;
+  t.cd_steps = k;
+  t.batch_size = batch;
+  t.momentum_delay = 2;
+  t.seed = 7;
+  return t;
+}
+
+// Mean squared one-step prediction error of a model and of the previous-frame baseline.
+std::pair<double, double> prediction_errors(Model& m, const SequenceData& data, const SamplerConfig& sc) {
+  Backend& be = m.backend();
+  const auto frames = data.valid_frames(m.order());
+  Tensor out = be.alloc(static_cast<std::int64_t>(frames.size()), m.visible_dim());
+  predict_frames({&m}, data, frames, sc, out);
+  const auto pred = be.download(out);
+  const auto all = be.download(data.frames);
+  const std::int64_t d = m.visible_dim();
+  double model_err = 0, prev_err = 0;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    for (std::int64_t k = 0; k < d; ++k) {
+      const double truth = all[frames[i] * d + k];
+      model_err += std::pow(pred[i * d + k] - truth, 2);
+      prev_err += std::pow(all[(frames[i] - 1) * d + k] - truth, 2);
+    }
+  }
+  return {model_err / frames.size(), prev_err / frames.size()};
+}
+
+std::vector<std::vector<float>> snapshot(Model& m) {
+  std::vector<std::vector<float>> out;
+  for (auto& p : m.parameters()) out.push_back(m.backend().download(p.value));
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("a CRBM learns an oscillator and predicts better than the previous frame",
+          "[training][crbm]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  auto seqs = oscillator_sequences(3, 300, 1);
+  seqs.resize(3);  // style 0 only
+  const SequenceData data = upload_sequences(be, without_labels(seqs));
+  CrbmConfig c;
+  c.visible = 4;
+  c.hidden = 30;
+  c.order = 3;
+  ConditionalRbm m(be, c);
+  TrainingConfig t = quick(30, 1);
+  t.learning_rate_scale = 10;  // 1e-2: the demo's 1e-3 needs thousands of epochs
+  Trainer trainer(m, data, t);
+  std::vector<double> errors;
+  trainer.run([&](const EpochReport& r) {
+    errors.push_back(r.reconstruction_error);
+    CHECK(std::isfinite(r.reconstruction_error));
+    return true;
+  });
+  REQUIRE(errors.size() == 30);
+  INFO("reconstruction error: first " << errors.front() << ", last " << errors.back());
+  CHECK(errors.back() < 0.5 * errors.front());
+  SamplerConfig mean_field = SamplerConfig::for_model("crbm");
+  mean_field.gibbs_steps = 0;
+  const auto [model_err, prev_err] = prediction_errors(m, data, mean_field);
+  INFO("one-step MSE: model " << model_err << ", previous frame " << prev_err);
+  CHECK(model_err < prev_err);
+}
+
+TEST_CASE("an FCRBM learns three styles and generates the one it is conditioned on",
+          "[training][fcrbm]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const SequenceData data = upload_sequences(be, oscillator_sequences(2, 400, 2));
+  FactoredConditionalRbm m(be, small_fcrbm());
+  TrainingConfig t = quick(40, 3, 10);
+  // The release's unit noise on the past is meant for z-scored mocap; on these small series it
+  // damps the learnt dynamics to a fixed point, so the test trains without it.
+  t.past_noise = 0.0f;
+  t.learning_rate_scale = 10;  // few frames: the release's rates need far more steps
+  std::vector<double> errors;
+  Trainer(m, data, t).run([&](const EpochReport& r) {
+    errors.push_back(r.reconstruction_error);
+    return true;
+  });
+  INFO("reconstruction error: first " << errors.front() << ", last " << errors.back());
+  CHECK(errors.back() < 0.5 * errors.front());
+  SamplerConfig mean_field = SamplerConfig::for_model("fcrbm");
+  mean_field.gibbs_steps = 0;
+  const auto [model_err, prev_err] = prediction_errors(m, data, mean_field);
+  INFO("one-step MSE: model " << model_err << ", previous frame " << prev_err);
+  CHECK(model_err < prev_err);
+
+  // Three streams at once, stream k conditioned on style k, each started from the history of
+  // another style (so only the labels can bring it to style k).
+  const auto& styles = oscillator_styles();
+  const std::int64_t streams = 3, frames = 400, d = 4;
+  Sampler sampler(m, streams, SamplerConfig::for_model("fcrbm"));
+  const auto all = be.download(data.frames);
+  std::vector<float> history;
+  for (std::int64_t s = 0; s < streams; ++s) {
+    const std::int64_t other = (s + 1) % streams;
+    const std::int64_t start = data.starts[static_cast<std::size_t>(other * 2)] + 100;
+    history.insert(history.end(), all.begin() + start * d, all.begin() + (start + m.order()) * d);
+  }
+  sampler.set_history(history);
+  std::vector<float> schedule;
+  for (std::int64_t f = 0; f < frames; ++f)
+    for (std::int64_t s = 0; s < streams; ++s)
+      for (std::int64_t l = 0; l < 3; ++l) schedule.push_back(l == s ? 1.0f : 0.0f);
+  Tensor labels = be.alloc(frames, streams * 3), out = be.alloc(frames, streams * d);
+  be.upload(labels, schedule.data(), schedule.size());
+  sampler.generate(frames, labels, out);
+  const auto gen = be.download(out);
+  for (float v : gen) REQUIRE(std::isfinite(v));
+  for (std::int64_t s = 0; s < streams; ++s) {
+    const double f = crossing_frequency(gen, d, 100, frames - 100, streams, s * d);
+    INFO("stream conditioned on style " << s << ": frequency " << f << " (styles: "
+                                        << styles[0].omega << ", " << styles[1].omega << ", "
+                                        << styles[2].omega << ")");
+    std::size_t closest = 0;
+    for (std::size_t k = 1; k < styles.size(); ++k) {
+      if (std::fabs(f - styles[k].omega) < std::fabs(f - styles[closest].omega)) closest = k;
+    }
+    CHECK(closest == static_cast<std::size_t>(s));
+  }
+}
+
+TEST_CASE("a conditional DBN trains layer by layer and generates top-down", "[training][cdbn]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  auto seqs = oscillator_sequences(2, 300, 3);
+  seqs.resize(2);
+  const SequenceData data = upload_sequences(be, without_labels(seqs));
+  ConditionalDbn dbn(be, 4, {{30, 3}, {20, 2}}, 1e-2f);
+  TrainingConfig t = quick(15, 1);
+  std::vector<std::vector<double>> errors(2);
+  dbn.train(data, t, [&](std::size_t layer, const EpochReport& r) {
+    errors.at(layer).push_back(r.reconstruction_error);
+    return true;
+  });
+  for (int l = 0; l < 2; ++l) {
+    INFO("layer " << l + 1);
+    REQUIRE(errors[l].size() == 15);
+    CHECK(errors[l].back() < errors[l].front());
+  }
+  const SequenceData upper = dbn.filter(0, data);
+  CHECK(upper.dim() == 30);
+  CHECK(upper.starts[0] == 3);
+  for (float p : be.download(upper.frames)) {
+    REQUIRE(p >= 0.0f);
+    REQUIRE(p <= 1.0f);
+  }
+  Sampler sampler(dbn.layer_pointers(), 1, SamplerConfig::for_model("cdbn"));
+  CHECK(sampler.history_frames() == 5);
+  const auto all = be.download(data.frames);
+  sampler.set_history(std::vector<float>(all.begin() + 40, all.begin() + 40 + 5 * 4));
+  Tensor out = be.alloc(200, 4);
+  sampler.generate(200, Tensor(), out);
+  const auto gen = be.download(out);
+  double peak = 0;
+  for (float v : gen) {
+    REQUIRE(std::isfinite(v));
+    peak = std::max(peak, double(std::fabs(v)));
+  }
+  CHECK(peak < 5.0);  // stays in the range of the data (|x| <= ~1)
+}
+
+TEST_CASE("training is bit-identical for a seed, and resume equals the uninterrupted run",
+          "[training][determinism]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const SequenceData data = upload_sequences(be, oscillator_sequences(1, 200, 4));
+  const auto train = [&](int epochs, const std::string& resume_from, const std::string& save_to) {
+    auto m = std::make_unique<FactoredConditionalRbm>(be, small_fcrbm());
+    TrainingConfig t = quick(epochs, 2);
+    Trainer trainer(*m, data, t);
+    if (!resume_from.empty()) trainer.load_checkpoint(resume_from);
+    trainer.run();
+    if (!save_to.empty()) trainer.save_checkpoint(save_to);
+    return snapshot(*m);
+  };
+  const auto a = train(4, "", "");
+  const auto b = train(4, "", "");
+  CHECK(a == b);
+  char path[] = "/tmp/crbm-checkpoint-XXXXXX";
+  const int fd = mkstemp(path);
+  REQUIRE(fd >= 0);
+  close(fd);
+  train(2, "", path);
+  const auto resumed = train(4, path, "");
+  std::remove(path);
+  CHECK(resumed == a);
+  const auto other_seed = [&] {
+    auto m = std::make_unique<FactoredConditionalRbm>(be, small_fcrbm());
+    TrainingConfig t = quick(4, 2);
+    t.seed = 8;
+    Trainer(*m, data, t).run();
+    return snapshot(*m);
+  }();
+  CHECK(other_seed != a);
+}
+
+TEST_CASE("a CD step and a generated frame make no host round trip and no allocation",
+          "[training][counters]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const SequenceData data = upload_sequences(be, oscillator_sequences(1, 500, 5));
+  FactoredConditionalRbm m(be, small_fcrbm());
+  TrainingConfig t = quick(2, 10);
+  Trainer trainer(m, data, t);
+  trainer.train_epoch();  // warm up
+  be.reset_counters();
+  const EpochReport r = trainer.train_epoch();
+  INFO("an epoch of " << r.batches << " CD-10 steps: " << be.counters().launches << " launches");
+  CHECK(r.batches >= 5);
+  // Per epoch: one upload (the minibatch order) and one download + wait (the error scalar),
+  // however many steps.
+  CHECK(be.counters().uploads == 1);
+  CHECK(be.counters().downloads == 1);
+  CHECK(be.counters().waits == 1);
+  CHECK(be.counters().allocations == 0);
+
+  Sampler sampler(m, 4, SamplerConfig::for_model("fcrbm"));
+  sampler.set_history(std::vector<float>(static_cast<std::size_t>(4 * m.order() * 4), 0.1f));
+  Tensor labels = be.alloc(4, 3), frame = be.alloc(4, 4);
+  be.fill(labels, 1.0f / 3);
+  sampler.step(labels, frame);
+  be.reset_counters();
+  for (int i = 0; i < 5; ++i) sampler.step(labels, frame);
+  CHECK(be.counters().uploads == 0);
+  CHECK(be.counters().downloads == 0);
+  CHECK(be.counters().waits == 0);
+  CHECK(be.counters().allocations == 0);
+}
+
+TEST_CASE("training diverging to NaN stops with a clear message", "[training][errors]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const SequenceData data = upload_sequences(be, without_labels(oscillator_sequences(1, 200, 6)));
+  CrbmConfig c;
+  c.visible = 4;
+  c.hidden = 20;
+  ConditionalRbm m(be, c);
+  TrainingConfig t = quick(20, 1);
+  t.learning_rate_scale = 1e6f;
+  Trainer trainer(m, data, t);
+  CHECK_THROWS_WITH(trainer.run(), Catch::Contains("diverged"));
+}
+
+TEST_CASE("CPU and OpenCL agree after a few CD steps from the same seed", "[cross]") {
+  Backend* cpu = test::named_backend_or_skip("cpu");
+  Backend* ocl = test::named_backend_or_skip("opencl");
+  if (!cpu || !ocl) return;
+  std::vector<std::vector<float>> params[2];
+  Backend* bes[2] = {cpu, ocl};
+  for (int b = 0; b < 2; ++b) {
+    const SequenceData data = upload_sequences(*bes[b], oscillator_sequences(1, 300, 9));
+    FactoredConditionalRbm m(*bes[b], small_fcrbm());
+    Trainer(m, data, quick(2, 3)).run();
+    params[b] = snapshot(m);
+  }
+  // Same random bits; the GEMMs sum in different orders (~1e-7 relative), and a Bernoulli
+  // sample may flip where u lies within that of p: the parameters stay within 1e-4.
+  for (std::size_t p = 0; p < params[0].size(); ++p) {
+    double worst = 0;
+    for (std::size_t i = 0; i < params[0][p].size(); ++i) {
+      worst = std::max(worst, double(std::fabs(params[0][p][i] - params[1][p][i])));
+    }
+    INFO("parameter " << p << ": worst difference " << worst);
+    CHECK(worst < 1e-4);
+  }
+}
