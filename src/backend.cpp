@@ -165,6 +165,8 @@ void Backend::gemm(Transpose trans_a, Transpose trans_b, float alpha, const Tens
     if (overlaps(a) || overlaps(b)) fail("gemm", "C overlaps A or B");
   }
   ++counters_.ops;
+  counters_.gemm_flops += static_cast<std::uint64_t>(2 * m * n * k);
+  if (gemm_sink_) gemm_sink_->push_back({trans_a, trans_b, m, n, k, beta});
   if (m == 0 || n == 0) return;
   do_gemm(trans_a, trans_b, m, n, k, alpha, a, b, beta, c);
 }

@@ -42,6 +42,14 @@ struct BackendCounters {
   std::uint64_t allocations = 0;     ///< device buffers allocated
   std::uint64_t ops = 0;             ///< operations enqueued through the public API
   std::uint64_t launches = 0;        ///< device kernel launches (GEMM calls count once)
+  std::uint64_t gemm_flops = 0;      ///< 2 m n k summed over GEMM calls
+};
+
+/// One GEMM call's shape, as recorded by Backend::record_gemms (benchmarks replay them).
+struct GemmCall {
+  Transpose trans_a, trans_b;
+  std::int64_t m, n, k;
+  float beta;
 };
 
 class CRBM_API Backend {
@@ -142,6 +150,8 @@ class CRBM_API Backend {
   /// Counters since construction or the last reset_counters().
   const BackendCounters& counters() const { return counters_; }
   void reset_counters() { counters_ = BackendCounters{}; }
+  /// Appends the shape of every following gemm() call to *sink (nullptr stops recording).
+  void record_gemms(std::vector<GemmCall>* sink) { gemm_sink_ = sink; }
   /// A backend-specific extra by name (e.g. "crbm_opencl_queue"), or nullptr.
   virtual void* get_proc_address(const char* name);
 
@@ -188,6 +198,7 @@ class CRBM_API Backend {
   void check_mine(const char* op, const Tensor& t) const;
   std::string name_;
   BackendCounters counters_;
+  std::vector<GemmCall>* gemm_sink_ = nullptr;
 };
 
 }  // namespace crbm
