@@ -39,6 +39,8 @@ find_package(Threads REQUIRED)
 set(BLA_VENDOR OpenBLAS)
 find_package(BLAS REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 find_path(CRBM_CBLAS_INCLUDE_DIR cblas.h
   HINTS /usr/include/${CMAKE_LIBRARY_ARCHITECTURE}/openblas-pthread
         /usr/include/${CMAKE_LIBRARY_ARCHITECTURE} /usr/include/openblas REQUIRED)
@@ -52,6 +54,7 @@ add_library(crbm SHARED
   src/backend.cpp
   src/error.cpp
   src/log.cpp
+  src/paths.cpp
   src/registry.cpp
   src/tensor.cpp
   src/models/model.cpp
@@ -62,6 +65,8 @@ add_library(crbm SHARED
   src/training/trainer.cpp
   src/generation/sampler.cpp
   src/io/safetensors.cpp
+  src/motion/feature_files.cpp
+  src/training/evaluation.cpp
   backends/cpu/cpu_backend.cpp)
 add_library(crbm::crbm ALIAS crbm)
 target_include_directories(crbm
@@ -78,8 +83,10 @@ if(CRBM_NATIVE)
     COMPILE_OPTIONS "-march=native;-Wno-maybe-uninitialized")
 endif()
 target_compile_definitions(crbm PRIVATE CRBM_BUILDING_LIBRARY
-  CRBM_INSTALL_LIBDIR="${CMAKE_INSTALL_FULL_LIBDIR}")
-target_link_libraries(crbm PRIVATE Eigen3::Eigen OpenMP::OpenMP_CXX BLAS::BLAS nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS}
+  CRBM_INSTALL_LIBDIR="${CMAKE_INSTALL_FULL_LIBDIR}"
+  CRBM_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+target_link_libraries(crbm PRIVATE Eigen3::Eigen OpenMP::OpenMP_CXX BLAS::BLAS nlohmann_json::nlohmann_json
+  PkgConfig::MATIO ${CMAKE_DL_LIBS}
   Threads::Threads)
 set_target_properties(crbm PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 

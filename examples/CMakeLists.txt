@@ -11,3 +11,20 @@ if(CRBM_BUILD_TESTS)
     -DPROGRAM=$<TARGET_FILE:example_backend_tour> -DENV=CRBM_BACKEND=opencl -DNEEDS_OPENCL=1
     -DEXPECT_RC=0 "-DEXPECT=backend opencl.*downloads 2, waits 2")
 endif()
+
+add_executable(example_mit_prediction mit_prediction.cpp)
+target_link_libraries(example_mit_prediction PRIVATE crbm)
+target_compile_options(example_mit_prediction PRIVATE ${CRBM_WARNINGS})
+if(CRBM_BUILD_TESTS)
+  # Real data (../shared/data; skipped where absent): the CRBM must beat both baselines.
+  foreach(backend cpu opencl)
+    set(needs "")
+    if(backend STREQUAL "opencl")
+      set(needs -DNEEDS_OPENCL=1)
+    endif()
+    crbm_cli_test(${backend}.example.mit_prediction "${backend};example;data"
+      -DPROGRAM=$<TARGET_FILE:example_mit_prediction> -DENV=CRBM_BACKEND=${backend} ${needs}
+      "-DARGS=--epochs 500 --chains 4 --require-beats-baselines" -DEXPECT_RC=0
+      "-DEXPECT=AR\\(3\\)")
+  endforeach()
+endif()

@@ -31,6 +31,8 @@ crbm_backend_test(test_ops test_ops.cpp)
 crbm_backend_test(test_models test_models.cpp)
 crbm_backend_test(test_training test_training.cpp)
 
+crbm_backend_test(test_io test_io.cpp)
+
 add_executable(test_core test_core.cpp)
 target_link_libraries(test_core PRIVATE crbm_test_harness)
 catch_discover_tests(test_core TEST_PREFIX "core." PROPERTIES LABELS core)

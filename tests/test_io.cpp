@@ -1,0 +1,141 @@
+// Model files (safetensors) and feature files (MAT, CSV): round trips and damaged inputs.
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstring>
+
+#include "crbm/crbm.hpp"
+#include "crbm/error.hpp"
+#include "crbm/fcrbm.hpp"
+#include "crbm/io.hpp"
+#include "crbm/motion/feature_files.hpp"
+#include "crbm/paths.hpp"
+#include "harness.hpp"
+
+using namespace crbm;
+
+namespace {
+
+SafetensorsFile sample_file() {
+  SafetensorsFile f;
+  f.metadata["crbm.model"] = "crbm";
+  f.metadata["note"] = "quote \" and newline \n";
+  f.tensors.push_back({"W", 2, 3, {1, 2, 3, 4, 5, 6}});
+  f.tensors.push_back({"b", 1, 1, {-7.5f}});
+  return f;
+}
+
+std::string with_header(const std::string& json, const std::string& data) {
+  std::string out(8, '\0');
+  const std::uint64_t n = json.size();
+  std::memcpy(out.data(), &n, 8);
+  return out + json + data;
+}
+
+}  // namespace
+
+TEST_CASE("safetensors files round-trip and are readable as the format says", "[core][io]") {
+  const SafetensorsFile f = sample_file();
+  const std::string bytes = serialize_safetensors(f);
+  std::uint64_t header_len;
+  std::memcpy(&header_len, bytes.data(), 8);
+  CHECK((8 + header_len) % 8 == 0);
+  CHECK(bytes.substr(8, 1) == "{");
+  const SafetensorsFile g = parse_safetensors(bytes, "mem");
+  CHECK(g.metadata == f.metadata);
+  REQUIRE(g.tensors.size() == 2);
+  CHECK(g.find("W", "mem").data == f.tensors[0].data);
+  CHECK(g.find("b", "mem").rows == 1);
+  CHECK_THROWS_WITH(g.find("nope", "mem"), Catch::Contains("missing tensor 'nope'"));
+}
+
+TEST_CASE("damaged or foreign safetensors files give FormatError", "[core][io]") {
+  const std::string good = serialize_safetensors(sample_file());
+  const std::string data(28, '\0');
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"", "shorter than"},
+      {good.substr(0, 20), "header length"},
+      {good.substr(0, good.size() - 4), "outside"},
+      {with_header("{\"W\": {\"dtype\": \"F64\", \"shape\": [1, 1], \"data_offsets\": [0, 8]}}", data), "dtype"},
+      {with_header("{\"W\": {\"dtype\": \"F32\", \"shape\": [2, 2], \"data_offsets\": [0, 40]}}", data), "outside"},
+      {with_header("{\"W\": {\"dtype\": \"F32\", \"shape\": [2, 2], \"data_offsets\": [0, 12]}}", data), "bytes for shape"},
+      {with_header("{\"W\": {\"dtype\": \"F32\", \"shape\": [1, 2], \"data_offsets\": [0, 8]},"
+                   " \"V\": {\"dtype\": \"F32\", \"shape\": [1, 2], \"data_offsets\": [4, 12]}}", data), "overlap"},
+      {with_header("[1, 2, 3]", data), "not a JSON object"},
+      {with_header("{\"W\": ", data), "not JSON"},
+      {with_header("{\"__metadata__\": {\"a\": 3}}", data), "not a string"},
+      {with_header("{\"W\": {\"dtype\": \"F32\"}}", data), "lacks"},
+      {std::string("\xff\xff\xff\xff\xff\xff\xff\x7f") + "junk", "header length"},
+  };
+  for (const auto& [bytes, message] : cases) {
+    INFO("expecting: " << message);
+    CHECK_THROWS_AS(parse_safetensors(bytes, "case"), FormatError);
+    CHECK_THROWS_WITH(parse_safetensors(bytes, "case"), Catch::Contains(message));
+  }
+}
+
+TEST_CASE("atomic writes leave the old file intact on failure and no temp files", "[core][io]") {
+  char dir[] = "/tmp/crbm-io-XXXXXX";
+  REQUIRE(mkdtemp(dir));
+  const std::string path = std::string(dir) + "/model.safetensors";
+  write_safetensors(path, sample_file());
+  CHECK(read_safetensors(path).tensors.size() == 2);
+  CHECK_THROWS_WITH(write_safetensors(std::string(dir) + "/missing/x.safetensors", sample_file()),
+                    Catch::Contains("does not exist"));
+  std::remove(path.c_str());
+  CHECK(rmdir(dir) == 0);  // empty: no temp file left behind
+}
+
+TEST_CASE("model parameters save and load; other model types are refused", "[io][models]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  CrbmConfig c;
+  c.visible = 5;
+  c.hidden = 7;
+  ConditionalRbm a(be, c);
+  const SafetensorsFile file = model_to_safetensors(a);
+  CHECK(file.metadata.at("crbm.model") == "crbm");
+  CHECK(file.metadata.at("crbm.hyper.hidden") == "7");
+  c.seed = 99;
+  ConditionalRbm b(be, c);
+  load_parameters(b, parse_safetensors(serialize_safetensors(file), "mem"), "mem");
+  CHECK(be.download(b.parameter("W").value) == be.download(a.parameter("W").value));
+  c.hidden = 8;
+  ConditionalRbm wrong_shape(be, c);
+  CHECK_THROWS_WITH(load_parameters(wrong_shape, file, "mem"), Catch::Contains("needs 5x8"));
+  FcrbmConfig f;
+  f.visible = 5;
+  f.labels = 2;
+  f.hidden = 7;
+  FactoredConditionalRbm other(be, f);
+  CHECK_THROWS_WITH(load_parameters(other, file, "mem"), Catch::Contains("not a fcrbm"));
+}
+
+TEST_CASE("CSV feature files: numbers, a header line, clear errors with line numbers", "[core][io]") {
+  const HostSequence s = parse_csv_sequence("x,y,z\r\n1,2,3\r\n4.5, -6 ,7e-1\n\n", "f.csv");
+  CHECK(s.rows == 2);
+  CHECK(s.dim == 3);
+  CHECK(s.frames == std::vector<float>{1, 2, 3, 4.5f, -6, 0.7f});
+  CHECK_THROWS_WITH(parse_csv_sequence("1,2\n3\n", "f.csv"), Catch::Contains("f.csv:2"));
+  CHECK_THROWS_WITH(parse_csv_sequence("1,2\n3,abc\n", "f.csv"), Catch::Contains("f.csv:2"));
+  CHECK_THROWS_WITH(parse_csv_sequence("1,nan\n", "f.csv"), Catch::Contains("holds no rows"));
+  CHECK_THROWS_AS(parse_csv_sequence("", "f.csv"), FormatError);
+}
+
+TEST_CASE("MAT v5 cell arrays of frames: the MIT benchmark split", "[core][io][data]") {
+  const std::string path = shared_data_dir() + "/mit-normal-walk/mit_mocap.mat";
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) {
+    WARN("CRBM_SKIP: " << path << " not found");
+    return;
+  }
+  const auto train = read_mat_sequences(path, "train_data");
+  const auto test = read_mat_sequences(path, "test_data");
+  CHECK(train.size() == 35);
+  CHECK(test.size() == 4);
+  CHECK(train[0].rows == 100);
+  CHECK(train[0].dim == 49);
+  CHECK(test[3].rows == 26);
+  CHECK_THROWS_WITH(read_mat_sequences(path, "nope"), Catch::Contains("train_data"));
+  CHECK_THROWS_AS(read_mat_sequences(path + ".missing", "x"), FormatError);
+}
