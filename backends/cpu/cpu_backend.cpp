@@ -24,8 +24,11 @@ namespace {
 using MatrixMap = Eigen::Map<Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>;
 using ArrayMap = Eigen::Map<Eigen::ArrayXf>;
 
-// Elementwise passes below this many elements run on one thread: forking costs more.
-constexpr std::int64_t kParallelThreshold = 1 << 16;
+// Elementwise passes below this many elements run on one thread. OpenMP workers spin after a
+// parallel region and then steal the cores from OpenBLAS's own threads: at the model's sizes
+// (1e4-1e6 elements) a parallel pass made the FCRBM CD-10 step 4x slower (50.9 ms against
+// 12.0 ms single-threaded, bench_training), so only very large passes use OpenMP.
+constexpr std::int64_t kParallelThreshold = std::int64_t{1} << 22;
 
 class HostBuffer final : public Buffer {
  public:
