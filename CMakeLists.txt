@@ -65,6 +65,9 @@ add_library(crbm SHARED
   src/training/trainer.cpp
   src/generation/sampler.cpp
   src/io/safetensors.cpp
+  src/motion/bvh.cpp
+  src/motion/kinematics.cpp
+  src/motion/features.cpp
   src/motion/feature_files.cpp
   src/training/evaluation.cpp
   backends/cpu/cpu_backend.cpp)

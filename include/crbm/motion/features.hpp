@@ -1,0 +1,87 @@
+// The feature representation the models learn (REFERENCE.md, "Motion data pipeline"), and its
+// exact inverse:
+//   1. downsample by an integer factor (keep every k-th frame);
+//   2. every joint rotation -> exponential map, kept continuous over time;
+//   3. the body root (the first joint with position channels, e.g. Hips) -> body-centred:
+//      ground-plane velocity in the heading frame (forward, lateral), height, heading change per
+//      frame, and the remaining tilt (two angles); the last frame repeats the previous velocities;
+//   4. drop dimensions that never change; z-score the rest.
+// The inverse un-normalises, reinserts the constants, integrates heading and velocity from a
+// RootOrigin back to a world trajectory, and writes Euler angles in each joint's channel order.
+// The vertical axis is Y.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "crbm/export.hpp"
+#include "crbm/motion/bvh.hpp"
+
+namespace crbm {
+
+/// Where a body-centred trajectory starts: heading (radians about +Y) and ground position.
+struct RootOrigin {
+  double heading = 0;
+  double x = 0;
+  double z = 0;
+};
+
+/// Every k-th frame of a motion (frame time times k). k = 1 returns a copy.
+CRBM_API Motion downsample(const Motion& motion, int k);
+
+class CRBM_API FeaturePipeline {
+ public:
+  /// A pipeline for motions on `skeleton`, downsampled by `downsample` (>= 1).
+  explicit FeaturePipeline(const Skeleton& skeleton, int downsample = 1);
+
+  const Skeleton& skeleton() const { return skeleton_; }
+  int downsample_factor() const { return downsample_; }
+  /// The joint whose world transform becomes the body-centred root.
+  int body_root() const { return body_root_; }
+  /// Dimensions before dropping constants, and their names ("Hips.forward", "LeftArm.ex", ...).
+  std::int64_t raw_dim() const { return static_cast<std::int64_t>(names_.size()); }
+  const std::vector<std::string>& raw_names() const { return names_; }
+
+  /// Raw features (frames after downsampling x raw_dim) of one motion on this skeleton (throws
+  /// InvalidArgument for another skeleton), and where its root started.
+  std::vector<double> raw_features(const Motion& motion, RootOrigin* origin = nullptr) const;
+  /// Raw features back to a motion (frames x raw_dim) starting at `origin`, at the downsampled
+  /// frame time `frame_time`.
+  Motion to_motion(const std::vector<double>& raw, std::int64_t frames, const RootOrigin& origin,
+                   double frame_time) const;
+
+  /// Fits the normalisation on the raw features of several motions: keeps the dimensions whose
+  /// standard deviation exceeds 1e-6 (relative to their scale), with their mean and std.
+  void fit(const std::vector<std::vector<double>>& raws);
+  bool fitted() const { return !mean_.empty(); }
+  /// Feature dimensions after dropping constants.
+  std::int64_t dim() const { return static_cast<std::int64_t>(kept_.size()); }
+  const std::vector<int>& kept() const { return kept_; }
+  /// z-scored kept dimensions (float, frames x dim()).
+  std::vector<float> normalize(const std::vector<double>& raw) const;
+  /// Back to raw features with the constants reinserted.
+  std::vector<double> denormalize(const std::vector<float>& features) const;
+
+  /// Normalisation and skeleton as text, for model files; and back.
+  std::map<std::string, std::string> to_metadata() const;
+  static FeaturePipeline from_metadata(const std::map<std::string, std::string>& metadata,
+                                       const std::string& source);
+
+ private:
+  struct JointSlot {
+    int joint;
+    int rotation_dim = -1;              // first of 3 exp-map dims, -1 without rotation channels
+    std::vector<int> position_dims;     // one per position channel
+  };
+  Skeleton skeleton_;
+  int downsample_;
+  int body_root_ = 0;
+  std::vector<JointSlot> slots_;        // every joint with channels except the body root
+  std::vector<std::string> names_;
+  std::vector<int> kept_;
+  std::vector<double> mean_, std_;      // over raw dims
+};
+
+}  // namespace crbm

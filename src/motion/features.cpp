@@ -1,0 +1,369 @@
+#include "crbm/motion/features.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "crbm/error.hpp"
+#include "crbm/motion/kinematics.hpp"
+
+namespace crbm {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr int kRootDims = 6;  // forward, lateral, height, heading change, tilt x, tilt z
+
+double wrap(double a) {
+  while (a > kPi) a -= 2 * kPi;
+  while (a <= -kPi) a += 2 * kPi;
+  return a;
+}
+
+// Heading: the twist about +Y of a world rotation (swing-twist decomposition).
+double heading_of(const Mat3& r) {
+  // Quaternion (w, y) components of r.
+  const double w = std::sqrt(std::max(0.0, 1 + r[0] + r[4] + r[8])) / 2;
+  double y;
+  if (w > 1e-6) {
+    y = (r[2] - r[6]) / (4 * w);
+  } else {  // 180 degree rotation
+    y = std::sqrt(std::max(0.0, 1 - r[0] + r[4] - r[8])) / 2;
+  }
+  return 2 * std::atan2(y, w);
+}
+
+bool same_skeleton(const Skeleton& a, const Skeleton& b) {
+  if (a.joints.size() != b.joints.size()) return false;
+  for (std::size_t i = 0; i < a.joints.size(); ++i) {
+    if (a.joints[i].name != b.joints[i].name || a.joints[i].channels != b.joints[i].channels ||
+        a.joints[i].parent != b.joints[i].parent) {
+      return false;
+    }
+  }
+  return true;
+}
+
+std::vector<int> rotation_axes(const Joint& j) {
+  std::vector<int> axes;
+  for (Channel c : j.channels) {
+    if (is_rotation(c)) axes.push_back(channel_axis(c));
+  }
+  return axes;
+}
+
+}  // namespace
+
+Motion downsample(const Motion& m, int k) {
+  if (k < 1) throw InvalidArgument("downsample factor must be >= 1, got " + std::to_string(k));
+  Motion out;
+  out.skeleton = m.skeleton;
+  out.frame_time = m.frame_time * k;
+  const int c = m.skeleton.channel_count;
+  for (std::int64_t f = 0; f < m.frames; f += k) {
+    out.values.insert(out.values.end(), m.values.begin() + f * c, m.values.begin() + (f + 1) * c);
+    ++out.frames;
+  }
+  return out;
+}
+
+FeaturePipeline::FeaturePipeline(const Skeleton& skeleton, int downsample)
+    : skeleton_(skeleton), downsample_(downsample) {
+  if (downsample < 1) throw InvalidArgument("downsample factor must be >= 1");
+  if (skeleton.joints.empty()) throw InvalidArgument("FeaturePipeline: empty skeleton");
+  body_root_ = 0;
+  for (std::size_t j = 0; j < skeleton.joints.size(); ++j) {
+    bool has_position = false;
+    for (Channel c : skeleton.joints[j].channels) has_position = has_position || !is_rotation(c);
+    if (has_position) {
+      body_root_ = static_cast<int>(j);
+      break;
+    }
+  }
+  const std::string& root = skeleton.joints[static_cast<std::size_t>(body_root_)].name;
+  for (const char* n : {".forward", ".lateral", ".height", ".turn", ".tilt_x", ".tilt_z"}) {
+    names_.push_back(root + n);
+  }
+  for (std::size_t j = 0; j < skeleton.joints.size(); ++j) {
+    const Joint& joint = skeleton.joints[j];
+    if (static_cast<int>(j) == body_root_ || joint.channels.empty()) continue;
+    JointSlot slot;
+    slot.joint = static_cast<int>(j);
+    if (!rotation_axes(joint).empty()) {
+      slot.rotation_dim = static_cast<int>(names_.size());
+      for (const char* n : {".ex", ".ey", ".ez"}) names_.push_back(joint.name + n);
+    }
+    for (Channel c : joint.channels) {
+      if (!is_rotation(c)) {
+        slot.position_dims.push_back(static_cast<int>(names_.size()));
+        names_.push_back(joint.name + "." + channel_name(c));
+      }
+    }
+    slots_.push_back(slot);
+  }
+}
+
+std::vector<double> FeaturePipeline::raw_features(const Motion& input, RootOrigin* origin) const {
+  if (!same_skeleton(input.skeleton, skeleton_)) {
+    throw InvalidArgument("the motion's skeleton differs from the pipeline's (joints, names or channels)");
+  }
+  const Motion m = downsample(input, downsample_);
+  const std::int64_t n = m.frames, d = raw_dim();
+  std::vector<double> raw(static_cast<std::size_t>(n * d), 0.0);
+  if (n == 0) return raw;
+  const auto b = static_cast<std::size_t>(body_root_);
+  std::vector<double> heading(static_cast<std::size_t>(n));
+  std::vector<Vec3> position(static_cast<std::size_t>(n));
+  std::vector<Vec3> previous_exp(slots_.size(), Vec3{0, 0, 0});
+  std::vector<Mat3> wrot;
+  std::vector<Vec3> wpos;
+  for (std::int64_t f = 0; f < n; ++f) {
+    const Pose pose = local_pose(m, f);
+    world_transforms(m.skeleton, pose, wrot, wpos);
+    double* row = raw.data() + f * d;
+    const double th = heading_of(wrot[b]);
+    heading[static_cast<std::size_t>(f)] = th;
+    position[static_cast<std::size_t>(f)] = wpos[b];
+    const Vec3 tilt = log_map(mat_mul(axis_rotation(1, -th * 180 / kPi), wrot[b]));
+    row[2] = wpos[b][1];
+    row[4] = tilt[0];
+    row[5] = tilt[2];
+    for (std::size_t s = 0; s < slots_.size(); ++s) {
+      const JointSlot& slot = slots_[s];
+      const auto j = static_cast<std::size_t>(slot.joint);
+      if (slot.rotation_dim >= 0) {
+        const Vec3 w = f == 0 ? log_map(pose.rotation[j]) : closest_exp_map(log_map(pose.rotation[j]), previous_exp[s]);
+        previous_exp[s] = w;
+        for (int k = 0; k < 3; ++k) row[slot.rotation_dim + k] = w[static_cast<std::size_t>(k)];
+      }
+      std::size_t p = 0;
+      for (std::size_t c = 0; c < skeleton_.joints[j].channels.size(); ++c) {
+        if (!is_rotation(skeleton_.joints[j].channels[c])) {
+          row[slot.position_dims[p++]] = m.value(f, skeleton_.joints[j].first_channel + static_cast<int>(c));
+        }
+      }
+    }
+  }
+  // Velocities in the heading frame and heading change; the last frame repeats the previous.
+  for (std::int64_t f = 0; f < n; ++f) {
+    const std::int64_t g = f + 1 < n ? f : f - 1;
+    double* row = raw.data() + f * d;
+    if (g < 0) continue;  // a single frame: no velocity
+    const auto gi = static_cast<std::size_t>(g);
+    const double dx = position[gi + 1][0] - position[gi][0], dz = position[gi + 1][2] - position[gi][2];
+    const double c = std::cos(heading[gi]), s = std::sin(heading[gi]);
+    // Ry(-theta) * (dx, 0, dz)
+    row[0] = c * dx - s * dz;
+    row[1] = s * dx + c * dz;
+    row[3] = wrap(heading[gi + 1] - heading[gi]);
+  }
+  if (origin) *origin = {heading[0], position[0][0], position[0][2]};
+  return raw;
+}
+
+Motion FeaturePipeline::to_motion(const std::vector<double>& raw, std::int64_t frames,
+                                  const RootOrigin& origin, double frame_time) const {
+  const std::int64_t d = raw_dim();
+  if (static_cast<std::int64_t>(raw.size()) != frames * d) {
+    throw InvalidArgument("to_motion: need frames x " + std::to_string(d) + " raw features");
+  }
+  Motion m;
+  m.skeleton = skeleton_;
+  m.frames = frames;
+  m.frame_time = frame_time;
+  const int channels = skeleton_.channel_count;
+  m.values.assign(static_cast<std::size_t>(frames * channels), 0.0);
+  const auto b = static_cast<std::size_t>(body_root_);
+  double heading = origin.heading, x = origin.x, z = origin.z;
+  std::vector<double> previous_euler(static_cast<std::size_t>(channels), 0.0);
+  std::vector<bool> rotation_channel(static_cast<std::size_t>(channels), false);
+  for (const auto& j : skeleton_.joints) {
+    for (std::size_t c = 0; c < j.channels.size(); ++c) {
+      rotation_channel[static_cast<std::size_t>(j.first_channel) + c] = is_rotation(j.channels[c]);
+    }
+  }
+  for (std::int64_t f = 0; f < frames; ++f) {
+    const double* row = raw.data() + f * d;
+    double* out = m.values.data() + f * channels;
+    // Joints other than the body root: rotations and positions straight back.
+    for (const JointSlot& slot : slots_) {
+      const Joint& joint = skeleton_.joints[static_cast<std::size_t>(slot.joint)];
+      std::vector<double> angles;
+      if (slot.rotation_dim >= 0) {
+        angles = matrix_to_euler(exp_map({row[slot.rotation_dim], row[slot.rotation_dim + 1], row[slot.rotation_dim + 2]}),
+                                 rotation_axes(joint));
+      }
+      std::size_t r = 0, p = 0;
+      for (std::size_t c = 0; c < joint.channels.size(); ++c) {
+        out[joint.first_channel + static_cast<int>(c)] =
+            is_rotation(joint.channels[c]) ? angles[r++] : row[slot.position_dims[p++]];
+      }
+    }
+    // The body root: world transform from the integrated trajectory, then local to its parent.
+    const Mat3 world_r = mat_mul(axis_rotation(1, heading * 180 / kPi), exp_map({row[4], 0.0, row[5]}));
+    const Vec3 world_p = {x, row[2], z};
+    Mat3 parent_r = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    Vec3 parent_p = {0, 0, 0};
+    const Joint& root = skeleton_.joints[b];
+    if (root.parent >= 0) {  // the ancestors' channels of frame f are filled above
+      std::vector<Mat3> wr;
+      std::vector<Vec3> wp;
+      world_transforms(skeleton_, local_pose(m, f), wr, wp);
+      parent_r = wr[static_cast<std::size_t>(root.parent)];
+      parent_p = wp[static_cast<std::size_t>(root.parent)];
+    }
+    const Mat3 local_r = mat_mul(transpose(parent_r), world_r);
+    const Vec3 local_p = mat_vec(transpose(parent_r), {world_p[0] - parent_p[0], world_p[1] - parent_p[1], world_p[2] - parent_p[2]});
+    const std::vector<double> angles = matrix_to_euler(local_r, rotation_axes(root));
+    std::size_t r = 0;
+    for (std::size_t c = 0; c < root.channels.size(); ++c) {
+      const Channel ch = root.channels[c];
+      out[root.first_channel + static_cast<int>(c)] =
+          is_rotation(ch) ? angles[r++] : local_p[static_cast<std::size_t>(channel_axis(ch))];
+    }
+    // Keep Euler angles continuous over time (+- 360 degrees).
+    for (int c = 0; c < channels; ++c) {
+      double& prev = previous_euler[static_cast<std::size_t>(c)];
+      if (f > 0 && rotation_channel[static_cast<std::size_t>(c)]) {
+        while (out[c] - prev > 180) out[c] -= 360;
+        while (out[c] - prev < -180) out[c] += 360;
+      }
+      prev = out[c];
+    }
+    // Integrate to the next frame.
+    const double cs = std::cos(heading), sn = std::sin(heading);
+    x += cs * row[0] + sn * row[1];
+    z += -sn * row[0] + cs * row[1];
+    heading += row[3];
+  }
+  return m;
+}
+
+void FeaturePipeline::fit(const std::vector<std::vector<double>>& raws) {
+  const std::int64_t d = raw_dim();
+  std::vector<double> sum(static_cast<std::size_t>(d), 0.0), sq(static_cast<std::size_t>(d), 0.0);
+  double count = 0;
+  for (const auto& r : raws) {
+    if (static_cast<std::int64_t>(r.size()) % d != 0) throw InvalidArgument("fit: raw features of the wrong width");
+    for (std::size_t i = 0; i < r.size(); ++i) sum[i % static_cast<std::size_t>(d)] += r[i];
+    count += double(r.size()) / double(d);
+  }
+  if (count < 2) throw InvalidArgument("fit: need at least two frames");
+  mean_.assign(static_cast<std::size_t>(d), 0.0);
+  for (std::int64_t k = 0; k < d; ++k) mean_[static_cast<std::size_t>(k)] = sum[static_cast<std::size_t>(k)] / count;
+  for (const auto& r : raws) {
+    for (std::size_t i = 0; i < r.size(); ++i) {
+      const double e = r[i] - mean_[i % static_cast<std::size_t>(d)];
+      sq[i % static_cast<std::size_t>(d)] += e * e;
+    }
+  }
+  std_.assign(static_cast<std::size_t>(d), 1.0);
+  kept_.clear();
+  for (std::int64_t k = 0; k < d; ++k) {
+    const auto ks = static_cast<std::size_t>(k);
+    const double sd = std::sqrt(sq[ks] / (count - 1));
+    if (sd > 1e-6 * std::max(1.0, std::fabs(mean_[ks]))) {
+      std_[ks] = sd;
+      kept_.push_back(static_cast<int>(k));
+    }
+  }
+  if (kept_.empty()) throw InvalidArgument("fit: every feature is constant");
+}
+
+std::vector<float> FeaturePipeline::normalize(const std::vector<double>& raw) const {
+  if (!fitted()) throw InvalidArgument("normalize: the pipeline is not fitted");
+  const std::int64_t d = raw_dim(), frames = static_cast<std::int64_t>(raw.size()) / d;
+  std::vector<float> out;
+  out.reserve(static_cast<std::size_t>(frames) * kept_.size());
+  for (std::int64_t f = 0; f < frames; ++f) {
+    for (int k : kept_) {
+      const auto ks = static_cast<std::size_t>(k);
+      out.push_back(static_cast<float>((raw[static_cast<std::size_t>(f * d) + ks] - mean_[ks]) / std_[ks]));
+    }
+  }
+  return out;
+}
+
+std::vector<double> FeaturePipeline::denormalize(const std::vector<float>& features) const {
+  if (!fitted()) throw InvalidArgument("denormalize: the pipeline is not fitted");
+  const std::int64_t d = raw_dim(), kd = dim(), frames = static_cast<std::int64_t>(features.size()) / kd;
+  std::vector<double> raw(static_cast<std::size_t>(frames * d));
+  for (std::int64_t f = 0; f < frames; ++f) {
+    for (std::int64_t k = 0; k < d; ++k) raw[static_cast<std::size_t>(f * d + k)] = mean_[static_cast<std::size_t>(k)];
+    for (std::int64_t i = 0; i < kd; ++i) {
+      const auto k = static_cast<std::size_t>(kept_[static_cast<std::size_t>(i)]);
+      raw[static_cast<std::size_t>(f * d) + k] = mean_[k] + std_[k] * features[static_cast<std::size_t>(f * kd + i)];
+    }
+  }
+  return raw;
+}
+
+std::map<std::string, std::string> FeaturePipeline::to_metadata() const {
+  std::map<std::string, std::string> md;
+  Motion empty;
+  empty.skeleton = skeleton_;
+  empty.frames = 0;
+  std::string bvh = format_bvh(empty, 17);
+  md["crbm.skeleton.bvh"] = bvh;
+  md["crbm.features.downsample"] = std::to_string(downsample_);
+  std::ostringstream kept, mean, sd;
+  kept.precision(17);
+  mean.precision(17);
+  sd.precision(17);
+  for (std::size_t i = 0; i < kept_.size(); ++i) kept << (i ? "," : "") << kept_[i];
+  for (std::size_t i = 0; i < mean_.size(); ++i) {
+    mean << (i ? "," : "") << mean_[i];
+    sd << (i ? "," : "") << std_[i];
+  }
+  md["crbm.features.kept"] = kept.str();
+  md["crbm.features.mean"] = mean.str();
+  md["crbm.features.std"] = sd.str();
+  return md;
+}
+
+FeaturePipeline FeaturePipeline::from_metadata(const std::map<std::string, std::string>& md,
+                                               const std::string& source) {
+  const auto get = [&](const char* key) -> const std::string& {
+    const auto it = md.find(key);
+    if (it == md.end()) throw FormatError(std::string("missing metadata ") + key, source, 0);
+    return it->second;
+  };
+  const Motion skel = parse_bvh(get("crbm.skeleton.bvh"), source + " (crbm.skeleton.bvh)");
+  int k = 0;
+  try {
+    k = std::stoi(get("crbm.features.downsample"));
+  } catch (const std::exception&) {
+    throw FormatError("crbm.features.downsample is not a number", source, 0);
+  }
+  if (k < 1) throw FormatError("crbm.features.downsample must be >= 1", source, 0);
+  FeaturePipeline p(skel.skeleton, k);
+  const auto numbers = [&](const char* key) {
+    std::vector<double> out;
+    std::stringstream in(get(key));
+    std::string item;
+    while (std::getline(in, item, ',')) {
+      try {
+        std::size_t used = 0;
+        out.push_back(std::stod(item, &used));
+        if (used != item.size()) throw std::invalid_argument(item);
+      } catch (const std::exception&) {
+        throw FormatError(std::string(key) + " holds '" + item.substr(0, 30) + "', not a number", source, 0);
+      }
+    }
+    return out;
+  };
+  p.mean_ = numbers("crbm.features.mean");
+  p.std_ = numbers("crbm.features.std");
+  for (double v : numbers("crbm.features.kept")) p.kept_.push_back(static_cast<int>(v));
+  if (static_cast<std::int64_t>(p.mean_.size()) != p.raw_dim() || p.std_.size() != p.mean_.size()) {
+    throw FormatError("the normalisation does not match the skeleton's " + std::to_string(p.raw_dim()) + " features", source, 0);
+  }
+  for (std::size_t i = 0; i < p.kept_.size(); ++i) {
+    const int k2 = p.kept_[i];
+    if (k2 < 0 || k2 >= p.raw_dim() || (i && k2 <= p.kept_[i - 1]) || !(p.std_[static_cast<std::size_t>(k2)] > 0)) {
+      throw FormatError("crbm.features.kept is not an increasing list of feature indices", source, 0);
+    }
+  }
+  if (p.kept_.empty()) throw FormatError("crbm.features.kept is empty", source, 0);
+  return p;
+}
+
+}  // namespace crbm
