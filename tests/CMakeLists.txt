@@ -33,7 +33,7 @@ crbm_backend_test(test_training test_training.cpp)
 
 crbm_backend_test(test_io test_io.cpp)
 
-add_executable(test_core test_core.cpp)
+add_executable(test_core test_core.cpp test_motion.cpp)
 target_link_libraries(test_core PRIVATE crbm_test_harness)
 catch_discover_tests(test_core TEST_PREFIX "core." PROPERTIES LABELS core)
 
@@ -91,3 +91,36 @@ add_test(NAME core.no_opencl_link
   COMMAND ${CMAKE_COMMAND} -DFILES=$<TARGET_FILE:crbm>\;$<TARGET_FILE:crbm_cli>
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_no_opencl_link.cmake)
 set_tests_properties(core.no_opencl_link PROPERTIES LABELS core)
+
+# ---- crbm data -----------------------------------------------------------------------------------
+set(CRBM_TEST_DATA ${PROJECT_SOURCE_DIR}/../shared/data)
+# Small BVH fixtures of our own (named .in so that no .bvh is tracked beside the shared data).
+foreach(fixture small truncated)
+  configure_file(data/${fixture}.bvh.in ${CMAKE_CURRENT_BINARY_DIR}/fixtures/${fixture}.bvh COPYONLY)
+endforeach()
+set(FIXTURES ${CMAKE_CURRENT_BINARY_DIR}/fixtures)
+crbm_cli_test(cpu.cli.data_synthetic "cpu;cli"
+  "-DARGS=data synthetic -o ${CMAKE_CURRENT_BINARY_DIR}/synthetic --takes 1 --frames 60" -DEXPECT_RC=0
+  "-DEXPECT=wrote 5 BVH files")
+crbm_cli_test(cpu.cli.data_inspect "cpu;cli"
+  "-DARGS=data inspect ${FIXTURES}/small.bvh --json" -DEXPECT_RC=0
+  "-DEXPECT=\"joints\": 3, \"end_sites\": 1, \"channels\": 10")
+crbm_cli_test(cpu.cli.data_convert "cpu;cli"
+  "-DARGS=data convert ${FIXTURES}/small.bvh -o ${CMAKE_CURRENT_BINARY_DIR}/small_rt.bvh"
+  -DEXPECT_RC=0 "-DEXPECT=largest joint position error")
+crbm_cli_test(cpu.cli.data_bad_bvh "cpu;cli"
+  "-DARGS=data convert ${FIXTURES}/truncated.bvh -o ${CMAKE_CURRENT_BINARY_DIR}/never.bvh"
+  -DEXPECT_RC=1 "-DEXPECT=truncated.bvh:[0-9]+: .*ends after" -DNO_FILE=${CMAKE_CURRENT_BINARY_DIR}/never.bvh)
+crbm_cli_test(cpu.cli.data_bad_fps "cpu;cli"
+  "-DARGS=data convert ${FIXTURES}/small.bvh -o ${CMAKE_CURRENT_BINARY_DIR}/never2.bvh --fps 7"
+  -DEXPECT_RC=1 "-DEXPECT=whole number" -DNO_FILE=${CMAKE_CURRENT_BINARY_DIR}/never2.bvh)
+crbm_cli_test(cpu.cli.data_missing_folder "cpu;cli"
+  "-DARGS=data convert ${FIXTURES}/small.bvh -o ${CMAKE_CURRENT_BINARY_DIR}/no/such/dir/x.bvh"
+  -DEXPECT_RC=1 "-DEXPECT=does not exist")
+foreach(set bandai2-walk/dataset-2_walk_elderly_003.bvh xia-style-bvh/proud_01_000.bvh cmu131-bvh/131_02.bvh
+            pymo-bvh/AV_8Walk_Meredith_HVHA_Rep1.bvh bandai1-walk/dataset-1_walk_giant_001.bvh)
+  get_filename_component(stem ${set} NAME_WE)
+  crbm_cli_test(cpu.cli.data_convert_real.${stem} "cpu;cli;data"
+    "-DARGS=data convert ${CRBM_TEST_DATA}/${set} -o ${CMAKE_CURRENT_BINARY_DIR}/${stem}_rt.bvh"
+    -DEXPECT_RC=0 "-DEXPECT=error [0-9.]+e-(0[4-9]|[1-9][0-9]) of" -DNEEDS_FILE=${CRBM_TEST_DATA}/${set})
+endforeach()

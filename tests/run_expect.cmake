@@ -2,6 +2,8 @@
 #   -DCRBM=<crbm tool> [-DPROGRAM=<other program>] -DARGS="a b" [-DENV="K=V;K2=V2"] -DEXPECT_RC=0|1|nonzero [-DEXPECT=<regex>]
 #   [-DNEEDS_OPENCL=1]  skip (CRBM_SKIP:) where no OpenCL device is available, fail if
 #                       CRBM_REQUIRE_OPENCL=1
+#   [-DNEEDS_FILE=<path>]  skip (CRBM_SKIP:) where the file (shared data) is absent
+#   [-DNO_FILE=<path>]     the run must not leave this file behind (failed runs write nothing)
 #   [-DISOLATE_CORE=<libcrbm.so>]  run against a copy of libcrbm in an empty folder, so the
 #                       plugin beside the core library is out of reach
 separate_arguments(args UNIX_COMMAND "${ARGS}")
@@ -9,6 +11,14 @@ set(env_args "")
 foreach(kv IN LISTS ENV)
   list(APPEND env_args "${kv}")
 endforeach()
+
+if(NEEDS_FILE AND NOT EXISTS "${NEEDS_FILE}")
+  message("CRBM_SKIP: ${NEEDS_FILE} not found")
+  return()
+endif()
+if(NO_FILE)
+  file(REMOVE "${NO_FILE}")
+endif()
 
 if(NEEDS_OPENCL)
   execute_process(COMMAND ${CRBM} backends OUTPUT_VARIABLE listing ERROR_VARIABLE listing)
@@ -51,6 +61,9 @@ elseif(NOT rc STREQUAL EXPECT_RC)
 endif()
 if(DEFINED EXPECT AND NOT all MATCHES "${EXPECT}")
   message(FATAL_ERROR "output does not match '${EXPECT}'")
+endif()
+if(NO_FILE AND EXISTS "${NO_FILE}")
+  message(FATAL_ERROR "a failed run left the output file ${NO_FILE}")
 endif()
 if(all MATCHES "Segmentation|Aborted|terminate called|core dumped")
   message(FATAL_ERROR "the tool crashed")

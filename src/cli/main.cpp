@@ -6,11 +6,12 @@
 #include <iostream>
 #include <string>
 
+#include "commands.hpp"
 #include "crbm/error.hpp"
 #include "crbm/registry.hpp"
 #include "crbm/version.hpp"
 
-namespace {
+namespace crbm::cli {
 
 std::string json_escape(const std::string& s) {
   std::string out;
@@ -31,6 +32,12 @@ std::string json_escape(const std::string& s) {
   }
   return out;
 }
+
+}  // namespace crbm::cli
+
+namespace {
+
+using crbm::cli::json_escape;
 
 std::string device_line(const crbm::DeviceInfo& d) {
   std::string s = d.platform + " / " + d.name + " (" + d.kind;
@@ -116,6 +123,7 @@ int main(int argc, char** argv) {
 
   auto* backends = app.add_subcommand("backends", "List every backend and device, with availability");
   backends->add_flag("--json", json, "Machine-readable output");
+  const crbm::cli::Runner run_data = crbm::cli::add_data_commands(app);
 
   if (argc > 1 && argv[1][0] != '-') {
     std::string valid;
@@ -138,6 +146,7 @@ int main(int argc, char** argv) {
   try {
     if (*info) return run_info(backend, json);
     if (*backends) return run_backends(json);
+    if (const int rc = run_data(); rc >= 0) return rc;
   } catch (const crbm::Error& e) {
     std::fprintf(stderr, "crbm: error: %s\n", e.what());
     return 1;

@@ -1,5 +1,6 @@
 #include "crbm/motion/features.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -65,12 +66,35 @@ Motion downsample(const Motion& m, int k) {
   return out;
 }
 
-FeaturePipeline::FeaturePipeline(const Skeleton& skeleton, int downsample)
+int FeaturePipeline::choose_body_root(const Motion& m) {
+  int first_with_position = -1;
+  for (std::size_t j = 0; j < m.skeleton.joints.size(); ++j) {
+    const Joint& joint = m.skeleton.joints[j];
+    for (std::size_t c = 0; c < joint.channels.size(); ++c) {
+      if (is_rotation(joint.channels[c])) continue;
+      if (first_with_position < 0) first_with_position = static_cast<int>(j);
+      const int ch = joint.first_channel + static_cast<int>(c);
+      double lo = 1e300, hi = -1e300;
+      for (std::int64_t f = 0; f < m.frames; ++f) {
+        lo = std::min(lo, m.value(f, ch));
+        hi = std::max(hi, m.value(f, ch));
+      }
+      if (m.frames > 0 && hi - lo > 1e-6) return static_cast<int>(j);
+    }
+  }
+  return first_with_position < 0 ? 0 : first_with_position;
+}
+
+FeaturePipeline::FeaturePipeline(const Skeleton& skeleton, int downsample, int body_root)
     : skeleton_(skeleton), downsample_(downsample) {
   if (downsample < 1) throw InvalidArgument("downsample factor must be >= 1");
   if (skeleton.joints.empty()) throw InvalidArgument("FeaturePipeline: empty skeleton");
+  if (body_root >= static_cast<int>(skeleton.joints.size()) ||
+      (body_root >= 0 && skeleton.joints[static_cast<std::size_t>(body_root)].end_site)) {
+    throw InvalidArgument("FeaturePipeline: body root " + std::to_string(body_root) + " is not a joint");
+  }
   body_root_ = 0;
-  for (std::size_t j = 0; j < skeleton.joints.size(); ++j) {
+  for (std::size_t j = 0; body_root < 0 && j < skeleton.joints.size(); ++j) {
     bool has_position = false;
     for (Channel c : skeleton.joints[j].channels) has_position = has_position || !is_rotation(c);
     if (has_position) {
@@ -78,6 +102,7 @@ FeaturePipeline::FeaturePipeline(const Skeleton& skeleton, int downsample)
       break;
     }
   }
+  if (body_root >= 0) body_root_ = body_root;
   const std::string& root = skeleton.joints[static_cast<std::size_t>(body_root_)].name;
   for (const char* n : {".forward", ".lateral", ".height", ".turn", ".tilt_x", ".tilt_z"}) {
     names_.push_back(root + n);
@@ -304,6 +329,7 @@ std::map<std::string, std::string> FeaturePipeline::to_metadata() const {
   std::string bvh = format_bvh(empty, 17);
   md["crbm.skeleton.bvh"] = bvh;
   md["crbm.features.downsample"] = std::to_string(downsample_);
+  md["crbm.features.body_root"] = skeleton_.joints[static_cast<std::size_t>(body_root_)].name;
   std::ostringstream kept, mean, sd;
   kept.precision(17);
   mean.precision(17);
@@ -334,7 +360,9 @@ FeaturePipeline FeaturePipeline::from_metadata(const std::map<std::string, std::
     throw FormatError("crbm.features.downsample is not a number", source, 0);
   }
   if (k < 1) throw FormatError("crbm.features.downsample must be >= 1", source, 0);
-  FeaturePipeline p(skel.skeleton, k);
+  const int root = skel.skeleton.find(get("crbm.features.body_root"));
+  if (root < 0) throw FormatError("crbm.features.body_root names no joint of the skeleton", source, 0);
+  FeaturePipeline p(skel.skeleton, k, root);
   const auto numbers = [&](const char* key) {
     std::vector<double> out;
     std::stringstream in(get(key));

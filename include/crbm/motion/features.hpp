@@ -33,8 +33,14 @@ CRBM_API Motion downsample(const Motion& motion, int k);
 
 class CRBM_API FeaturePipeline {
  public:
-  /// A pipeline for motions on `skeleton`, downsampled by `downsample` (>= 1).
-  explicit FeaturePipeline(const Skeleton& skeleton, int downsample = 1);
+  /// An empty pipeline (no skeleton); assign a real one before use.
+  FeaturePipeline() = default;
+  /// A pipeline for motions on `skeleton`, downsampled by `downsample` (>= 1), body-centred on
+  /// joint `body_root` (-1: the first joint with position channels).
+  explicit FeaturePipeline(const Skeleton& skeleton, int downsample = 1, int body_root = -1);
+  /// The body root a motion suggests: the first joint whose position channels move (e.g. Hips
+  /// below a motionless joint_Root), else the first with position channels, else the root.
+  static int choose_body_root(const Motion& motion);
 
   const Skeleton& skeleton() const { return skeleton_; }
   int downsample_factor() const { return downsample_; }
@@ -76,7 +82,7 @@ class CRBM_API FeaturePipeline {
     std::vector<int> position_dims;     // one per position channel
   };
   Skeleton skeleton_;
-  int downsample_;
+  int downsample_ = 1;
   int body_root_ = 0;
   std::vector<JointSlot> slots_;        // every joint with channels except the body root
   std::vector<std::string> names_;

@@ -1,0 +1,61 @@
+// Style-labelled motion datasets: BVH takes with their style, one feature pipeline fitted on all
+// of them, sequences for training (one-hot labels), style balancing and splits by take.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "crbm/export.hpp"
+#include "crbm/motion/bvh.hpp"
+#include "crbm/motion/features.hpp"
+#include "crbm/sequence_data.hpp"
+
+namespace crbm {
+
+/// Where style labels come from, tried in this order for every file:
+///   1. `given` (file name -> style, e.g. from the command line);
+///   2. a labels.csv with columns `file` and `style` (`labels_csv`, or labels.csv beside the file);
+///   3. a JSON file beside the take ({"style": j}), j indexing style_label.txt in that folder
+///      (or used as the name when there is none);
+///   4. `pattern`: a regular expression whose first group, matched in the file name, is the style.
+/// Files no source labels are unlabelled; a mix of labelled and unlabelled files is an error.
+struct DatasetOptions {
+  std::map<std::string, std::string> given;
+  std::string labels_csv;
+  std::string pattern;
+  int downsample = 1;            ///< keep every k-th frame (120 -> 30 fps: 4)
+  std::vector<std::string> styles;  ///< fixed style order (default: sorted names found)
+};
+
+struct Take {
+  std::string path;
+  std::string name;   ///< file name without folder
+  int style = -1;     ///< index into MotionDataset::styles, -1 when unlabelled
+  Motion motion;
+  RootOrigin origin;  ///< where the take's root started
+};
+
+struct CRBM_API MotionDataset {
+  std::vector<Take> takes;
+  std::vector<std::string> styles;
+  FeaturePipeline pipeline;
+
+  /// Normalised feature sequences (one per take) with one-hot labels (none when unlabelled).
+  std::vector<HostSequence> sequences() const;
+  /// Training frames (indices into the uploaded sequences) with a full history, where takes of
+  /// rarer styles are repeated so that every style has about as many frames as the largest.
+  std::vector<std::int32_t> balanced_frames(const SequenceData& data, int order) const;
+  /// Frames per style (after downsampling).
+  std::vector<std::int64_t> frames_per_style() const;
+};
+
+/// Loads BVH files and folders (every *.bvh inside, sorted), labels them, checks they share one
+/// skeleton and fits the feature pipeline. Throws FormatError / InvalidArgument with the file.
+CRBM_API MotionDataset load_motion_dataset(const std::vector<std::string>& paths,
+                                           const DatasetOptions& options);
+/// A dataset from takes already in memory (e.g. the built-in synthetic gaits).
+CRBM_API MotionDataset make_motion_dataset(std::vector<Take> takes, std::vector<std::string> styles,
+                                           int downsample = 1);
+
+}  // namespace crbm

@@ -1,0 +1,20 @@
+// The crbm tool's subcommands, one file per group. Each add_* registers its subcommands on the
+// app and returns the function that runs the one chosen (0 when none of them was).
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <string>
+
+namespace crbm::cli {
+
+using Runner = std::function<int()>;
+
+/// crbm data inspect | convert | synthetic
+Runner add_data_commands(CLI::App& app);
+
+/// JSON string escaping for --json output.
+std::string json_escape(const std::string& s);
+
+}  // namespace crbm::cli

@@ -1,0 +1,176 @@
+// crbm data inspect / convert / synthetic: look at motion files, pass them through the feature
+// pipeline and back, write the built-in synthetic gait set.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <set>
+#include <sstream>
+
+#include "commands.hpp"
+#include "crbm/error.hpp"
+#include "crbm/io.hpp"
+#include "crbm/motion/bvh.hpp"
+#include "crbm/motion/features.hpp"
+#include "crbm/motion/kinematics.hpp"
+#include "crbm/motion/synthetic_gait.hpp"
+
+namespace crbm::cli {
+namespace {
+
+int factor_for_fps(const Motion& m, double fps, const std::string& path) {
+  if (fps <= 0) return 1;
+  const double ratio = m.fps() / fps;
+  const int k = static_cast<int>(std::lround(ratio));
+  if (k < 1 || std::fabs(ratio - k) > 0.02 * k) {
+    std::ostringstream msg;
+    msg.precision(4);
+    msg << path << " runs at " << m.fps() << " fps; --fps must divide it by a whole number (e.g. "
+        << m.fps() / 2 << " or " << m.fps() / 4 << ")";
+    throw InvalidArgument(msg.str());
+  }
+  return k;
+}
+
+double skeleton_height(const std::vector<double>& world, std::size_t joints) {
+  double lo = 1e300, hi = -1e300;
+  for (std::size_t j = 0; j < joints; ++j) {
+    lo = std::min(lo, world[j * 3 + 1]);
+    hi = std::max(hi, world[j * 3 + 1]);
+  }
+  return std::max(hi - lo, 1e-9);
+}
+
+// BVH -> features (float32, z-scored) -> BVH; returns the worst joint position error / height.
+Motion round_trip(const Motion& m, int k, double* relative_error) {
+  FeaturePipeline pipeline(m.skeleton, k, FeaturePipeline::choose_body_root(m));
+  RootOrigin origin;
+  const auto raw = pipeline.raw_features(m, &origin);
+  pipeline.fit({raw});
+  const Motion reference = downsample(m, k);
+  Motion back = pipeline.to_motion(pipeline.denormalize(pipeline.normalize(raw)), reference.frames,
+                                   origin, reference.frame_time);
+  if (relative_error) {
+    const auto a = world_positions(reference), b = world_positions(back);
+    double worst = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) worst = std::max(worst, std::fabs(a[i] - b[i]));
+    *relative_error = worst / skeleton_height(a, m.skeleton.joints.size());
+  }
+  return back;
+}
+
+}  // namespace
+
+Runner add_data_commands(CLI::App& app) {
+  auto* data = app.add_subcommand("data", "Inspect and convert motion files");
+  data->require_subcommand(1);
+
+  struct Options {
+    std::vector<std::string> files;
+    bool json = false;
+    double fps = 0;
+    std::string input, output;
+    int takes = 4;
+    std::int64_t frames = 300;
+    std::uint64_t seed = 1;
+  };
+  auto o = std::make_shared<Options>();
+
+  auto* inspect = data->add_subcommand("inspect", "Joints, channels, frames, fps, rotation orders and feature dimensions of BVH files");
+  inspect->add_option("files", o->files, "BVH files")->required()->check(CLI::ExistingFile);
+  inspect->add_option("--fps", o->fps, "Feature dimensions after resampling to this frame rate");
+  inspect->add_flag("--json", o->json, "Machine-readable output");
+
+  auto* convert = data->add_subcommand("convert", "Pass a BVH file through the feature pipeline and back (clean, resample)");
+  convert->add_option("input", o->input, "Input BVH")->required()->check(CLI::ExistingFile);
+  convert->add_option("-o,--output", o->output, "Output BVH")->required();
+  convert->add_option("--fps", o->fps, "Output frame rate (the input's divided by a whole number)");
+  convert->add_flag("--json", o->json, "Machine-readable output");
+
+  auto* synthetic = data->add_subcommand("synthetic", "Write the built-in synthetic gait set as BVH files and a labels.csv");
+  synthetic->add_option("-o,--output", o->output, "Output folder (created)")->required();
+  synthetic->add_option("--takes", o->takes, "Takes per style")->check(CLI::Range(1, 1000));
+  synthetic->add_option("--frames", o->frames, "Frames per take (30 fps)")->check(CLI::Range(2, 1000000));
+  synthetic->add_option("--seed", o->seed, "Seed");
+
+  return [=]() -> int {
+    if (*inspect) {
+      if (o->json) std::printf("[");
+      bool first = true;
+      for (const auto& path : o->files) {
+        const Motion m = read_bvh(path);
+        const int k = factor_for_fps(m, o->fps, path);
+        FeaturePipeline pipeline(m.skeleton, k, FeaturePipeline::choose_body_root(m));
+        pipeline.fit({pipeline.raw_features(m)});
+        std::set<std::string> orders;
+        for (std::size_t j = 0; j < m.skeleton.joints.size(); ++j) {
+          const auto order = m.skeleton.rotation_order(static_cast<int>(j));
+          if (!order.empty()) orders.insert(order);
+        }
+        std::string order_list;
+        for (const auto& s : orders) order_list += (order_list.empty() ? "" : ",") + s;
+        const std::string root = m.skeleton.joints[static_cast<std::size_t>(pipeline.body_root())].name;
+        if (o->json) {
+          std::printf("%s{\"file\": \"%s\", \"joints\": %d, \"end_sites\": %d, \"channels\": %d, "
+                      "\"frames\": %ld, \"fps\": %.6g, \"rotation_orders\": \"%s\", \"body_root\": \"%s\", "
+                      "\"downsample\": %d, \"raw_features\": %ld, \"features\": %ld}",
+                      first ? "" : ", ", json_escape(path).c_str(), m.skeleton.joint_count(),
+                      static_cast<int>(m.skeleton.joints.size()) - m.skeleton.joint_count(),
+                      m.skeleton.channel_count, long(m.frames), m.fps(), order_list.c_str(),
+                      json_escape(root).c_str(), k, long(pipeline.raw_dim()), long(pipeline.dim()));
+        } else {
+          std::printf("%s\n  joints %d (+%d end sites), channels %d, frames %ld, %.6g fps, rotation orders %s\n"
+                      "  body root %s; features: %ld raw, %ld after dropping constants%s\n",
+                      path.c_str(), m.skeleton.joint_count(),
+                      static_cast<int>(m.skeleton.joints.size()) - m.skeleton.joint_count(),
+                      m.skeleton.channel_count, long(m.frames), m.fps(), order_list.c_str(), root.c_str(),
+                      long(pipeline.raw_dim()), long(pipeline.dim()),
+                      k > 1 ? (" (every " + std::to_string(k) + "th frame)").c_str() : "");
+        }
+        first = false;
+      }
+      if (o->json) std::printf("]\n");
+      return 0;
+    }
+    if (*convert) {
+      const Motion m = read_bvh(o->input);
+      const int k = factor_for_fps(m, o->fps, o->input);
+      double error = 0;
+      const Motion back = round_trip(m, k, &error);
+      write_bvh(o->output, back);
+      if (o->json) {
+        std::printf("{\"input\": \"%s\", \"output\": \"%s\", \"frames\": %ld, \"fps\": %.6g, "
+                    "\"max_joint_error_over_height\": %.3e}\n",
+                    json_escape(o->input).c_str(), json_escape(o->output).c_str(), long(back.frames),
+                    back.fps(), error);
+      } else {
+        std::printf("wrote %s: %ld frames at %.6g fps; largest joint position error %.2e of the "
+                    "skeleton's height\n", o->output.c_str(), long(back.frames), back.fps(), error);
+      }
+      return 0;
+    }
+    if (*synthetic) {
+      namespace fs = std::filesystem;
+      std::error_code ec;
+      fs::create_directories(o->output, ec);
+      if (ec) throw Error("cannot create folder '" + o->output + "': " + ec.message());
+      std::string csv = "file,style,take,frames,fps\n";
+      const auto& styles = synthetic_gait_styles();
+      for (int s = 0; s < static_cast<int>(styles.size()); ++s) {
+        for (int t = 0; t < o->takes; ++t) {
+          const Motion m = synthetic_gait(s, o->frames, o->seed + static_cast<std::uint64_t>(t) * 7919);
+          const std::string name = "synthetic_" + styles[static_cast<std::size_t>(s)] + "_" + std::to_string(t + 1) + ".bvh";
+          write_bvh((fs::path(o->output) / name).string(), m);
+          csv += name + "," + styles[static_cast<std::size_t>(s)] + "," + std::to_string(t + 1) + "," +
+                 std::to_string(o->frames) + ",30\n";
+        }
+      }
+      write_file_atomically((fs::path(o->output) / "labels.csv").string(), csv);
+      std::printf("wrote %d BVH files and labels.csv to %s\n", o->takes * static_cast<int>(styles.size()),
+                  o->output.c_str());
+      return 0;
+    }
+    return -1;
+  };
+}
+
+}  // namespace crbm::cli

@@ -1,0 +1,249 @@
+#include "crbm/motion/dataset.hpp"
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <set>
+#include <sstream>
+
+#include "crbm/error.hpp"
+#include "crbm/io.hpp"
+
+namespace crbm {
+namespace fs = std::filesystem;
+namespace {
+
+std::vector<std::string> split_csv_line(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cell;
+  bool quoted = false;
+  for (char c : line) {
+    if (c == '"') quoted = !quoted;
+    else if (c == ',' && !quoted) {
+      out.push_back(cell);
+      cell.clear();
+    } else if (c != '\r') {
+      cell += c;
+    }
+  }
+  out.push_back(cell);
+  for (auto& s : out) {
+    const auto b = s.find_first_not_of(" \t"), e = s.find_last_not_of(" \t");
+    s = b == std::string::npos ? "" : s.substr(b, e - b + 1);
+  }
+  return out;
+}
+
+// file name -> style from a labels.csv with `file` and `style` columns.
+std::map<std::string, std::string> read_labels_csv(const std::string& path) {
+  const std::string text = read_file_bytes(path);
+  std::istringstream in(text);
+  std::string line;
+  long line_no = 0;
+  int file_col = -1, style_col = -1;
+  std::map<std::string, std::string> out;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const auto cells = split_csv_line(line);
+    if (file_col < 0) {
+      for (std::size_t i = 0; i < cells.size(); ++i) {
+        if (cells[i] == "file") file_col = static_cast<int>(i);
+        if (cells[i] == "style") style_col = static_cast<int>(i);
+      }
+      if (file_col < 0 || style_col < 0) {
+        throw FormatError("the header needs columns 'file' and 'style'", path, line_no);
+      }
+      continue;
+    }
+    if (static_cast<int>(cells.size()) <= std::max(file_col, style_col)) {
+      throw FormatError("a row with " + std::to_string(cells.size()) + " cells", path, line_no);
+    }
+    if (cells[static_cast<std::size_t>(file_col)].empty() || cells[static_cast<std::size_t>(style_col)].empty()) {
+      throw FormatError("empty file or style", path, line_no);
+    }
+    out[cells[static_cast<std::size_t>(file_col)]] = cells[static_cast<std::size_t>(style_col)];
+  }
+  if (file_col < 0) throw FormatError("no header line", path, 0);
+  return out;
+}
+
+std::string json_style(const fs::path& bvh) {
+  fs::path json = bvh;
+  json.replace_extension(".json");
+  if (!fs::exists(json)) return {};
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(read_file_bytes(json.string()));
+  } catch (const nlohmann::json::exception& e) {
+    throw FormatError(std::string("not JSON: ") + e.what(), json.string(), 0);
+  }
+  if (!j.is_object() || !j.contains("style")) return {};
+  if (j["style"].is_string()) return j["style"].get<std::string>();
+  if (!j["style"].is_number_integer()) throw FormatError("\"style\" is neither a name nor an index", json.string(), 0);
+  const auto index = j["style"].get<long>();
+  const fs::path names = bvh.parent_path() / "style_label.txt";
+  if (fs::exists(names)) {
+    std::istringstream in(read_file_bytes(names.string()));
+    std::string name;
+    for (long i = 0; std::getline(in, name); ++i) {
+      if (!name.empty() && name.back() == '\r') name.pop_back();
+      if (i == index) return name;
+    }
+    throw FormatError("style index " + std::to_string(index) + " is not in " + names.string(), json.string(), 0);
+  }
+  return std::to_string(index);
+}
+
+}  // namespace
+
+std::vector<std::int64_t> MotionDataset::frames_per_style() const {
+  std::vector<std::int64_t> out(styles.size(), 0);
+  for (const auto& t : takes) {
+    if (t.style >= 0) out[static_cast<std::size_t>(t.style)] += downsample(t.motion, pipeline.downsample_factor()).frames;
+  }
+  return out;
+}
+
+std::vector<HostSequence> MotionDataset::sequences() const {
+  std::vector<HostSequence> out;
+  for (const auto& t : takes) {
+    const auto raw = pipeline.raw_features(t.motion);
+    HostSequence s;
+    s.name = t.name;
+    s.dim = pipeline.dim();
+    s.frames = pipeline.normalize(raw);
+    s.rows = static_cast<std::int64_t>(s.frames.size()) / s.dim;
+    if (!styles.empty()) {
+      s.label_dim = static_cast<std::int64_t>(styles.size());
+      s.labels.assign(static_cast<std::size_t>(s.rows * s.label_dim), 0.0f);
+      for (std::int64_t f = 0; f < s.rows; ++f) s.labels[static_cast<std::size_t>(f * s.label_dim + t.style)] = 1.0f;
+    }
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+std::vector<std::int32_t> MotionDataset::balanced_frames(const SequenceData& data, int order) const {
+  if (data.starts.size() != takes.size()) throw InvalidArgument("balanced_frames: data does not match the takes");
+  std::vector<std::int64_t> count(styles.size(), 0);
+  for (std::size_t i = 0; i < takes.size(); ++i) {
+    if (takes[i].style >= 0) count[static_cast<std::size_t>(takes[i].style)] += std::max<std::int64_t>(0, data.lengths[i] - order);
+  }
+  const std::int64_t most = count.empty() ? 0 : *std::max_element(count.begin(), count.end());
+  std::vector<std::int32_t> out;
+  for (std::size_t i = 0; i < takes.size(); ++i) {
+    const int s = takes[i].style;
+    const std::int64_t repeat =
+        s < 0 || count[static_cast<std::size_t>(s)] == 0 ? 1 : std::max<std::int64_t>(1, (most + count[static_cast<std::size_t>(s)] / 2) / count[static_cast<std::size_t>(s)]);
+    for (std::int64_t r = 0; r < repeat; ++r) {
+      for (std::int64_t t = order; t < data.lengths[i]; ++t) out.push_back(static_cast<std::int32_t>(data.starts[i] + t));
+    }
+  }
+  return out;
+}
+
+MotionDataset make_motion_dataset(std::vector<Take> takes, std::vector<std::string> styles, int k) {
+  if (takes.empty()) throw InvalidArgument("a dataset needs at least one take");
+  MotionDataset d;
+  d.styles = std::move(styles);
+  d.pipeline = FeaturePipeline(takes[0].motion.skeleton, k, FeaturePipeline::choose_body_root(takes[0].motion));
+  std::vector<std::vector<double>> raws;
+  for (auto& t : takes) {
+    try {
+      raws.push_back(d.pipeline.raw_features(t.motion, &t.origin));
+    } catch (const InvalidArgument& e) {
+      throw InvalidArgument(t.path + ": " + e.what() + " (every take must share the first take's skeleton)");
+    }
+  }
+  d.pipeline.fit(raws);
+  d.takes = std::move(takes);
+  return d;
+}
+
+MotionDataset load_motion_dataset(const std::vector<std::string>& paths, const DatasetOptions& options) {
+  std::vector<std::string> files;
+  for (const auto& p : paths) {
+    if (fs::is_directory(p)) {
+      std::vector<std::string> found;
+      for (const auto& e : fs::directory_iterator(p)) {
+        if (e.is_regular_file() && e.path().extension() == ".bvh") found.push_back(e.path().string());
+      }
+      std::sort(found.begin(), found.end());
+      if (found.empty()) throw InvalidArgument("folder '" + p + "' holds no .bvh file");
+      files.insert(files.end(), found.begin(), found.end());
+    } else if (fs::is_regular_file(p)) {
+      files.push_back(p);
+    } else {
+      throw InvalidArgument("'" + p + "' is neither a BVH file nor a folder");
+    }
+  }
+  if (files.empty()) throw InvalidArgument("no motion files given");
+  std::map<std::string, std::map<std::string, std::string>> csv_cache;  // folder -> labels
+  std::map<std::string, std::string> explicit_csv;
+  if (!options.labels_csv.empty()) explicit_csv = read_labels_csv(options.labels_csv);
+  std::regex pattern;
+  if (!options.pattern.empty()) {
+    try {
+      pattern = std::regex(options.pattern);
+    } catch (const std::regex_error& e) {
+      throw InvalidArgument("bad label pattern '" + options.pattern + "': " + e.what());
+    }
+  }
+  std::vector<Take> takes;
+  std::vector<std::string> names;
+  for (const auto& f : files) {
+    Take t;
+    t.path = f;
+    t.name = fs::path(f).filename().string();
+    t.motion = read_bvh(f);
+    std::string style;
+    if (auto it = options.given.find(t.name); it != options.given.end()) style = it->second;
+    if (style.empty() && !explicit_csv.empty()) {
+      if (auto it = explicit_csv.find(t.name); it != explicit_csv.end()) style = it->second;
+    }
+    if (style.empty() && options.labels_csv.empty()) {
+      const std::string folder = fs::path(f).parent_path().string();
+      if (!csv_cache.count(folder)) {
+        const fs::path csv = fs::path(folder.empty() ? "." : folder) / "labels.csv";
+        csv_cache[folder] = fs::exists(csv) ? read_labels_csv(csv.string()) : std::map<std::string, std::string>{};
+      }
+      if (auto it = csv_cache[folder].find(t.name); it != csv_cache[folder].end()) style = it->second;
+    }
+    if (style.empty()) style = json_style(f);
+    if (style.empty() && !options.pattern.empty()) {
+      std::smatch match;
+      if (std::regex_search(t.name, match, pattern) && match.size() > 1) style = match[1].str();
+    }
+    names.push_back(style);
+    takes.push_back(std::move(t));
+  }
+  const auto labelled = std::count_if(names.begin(), names.end(), [](const std::string& s) { return !s.empty(); });
+  if (labelled != 0 && labelled != static_cast<long>(names.size())) {
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      if (names[i].empty()) {
+        throw InvalidArgument("'" + takes[i].path + "' has no style label while others have (give it one in "
+                              "labels.csv, a JSON beside it, a pattern or on the command line)");
+      }
+    }
+  }
+  std::vector<std::string> styles = options.styles;
+  if (labelled && styles.empty()) {
+    std::set<std::string> unique(names.begin(), names.end());
+    styles.assign(unique.begin(), unique.end());
+  }
+  for (std::size_t i = 0; labelled && i < takes.size(); ++i) {
+    const auto it = std::find(styles.begin(), styles.end(), names[i]);
+    if (it == styles.end()) {
+      std::string valid;
+      for (const auto& s : styles) valid += (valid.empty() ? "" : ", ") + s;
+      throw InvalidArgument("'" + takes[i].path + "' has style '" + names[i] + "', which is not one of: " + valid);
+    }
+    takes[i].style = static_cast<int>(it - styles.begin());
+  }
+  return make_motion_dataset(std::move(takes), std::move(styles), options.downsample);
+}
+
+}  // namespace crbm

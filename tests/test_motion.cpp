@@ -1,0 +1,250 @@
+// Motion data: the BVH parser and writer, rotations, forward kinematics, the feature pipeline's
+// round trip on every BVH set in ../shared/data and on the synthetic gaits, datasets and labels.
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "crbm/error.hpp"
+#include "crbm/io.hpp"
+#include "crbm/motion/bvh.hpp"
+#include "crbm/motion/dataset.hpp"
+#include "crbm/motion/features.hpp"
+#include "crbm/motion/kinematics.hpp"
+#include "crbm/motion/synthetic_gait.hpp"
+#include "crbm/paths.hpp"
+#include "crbm/registry.hpp"
+#include "harness.hpp"
+
+using namespace crbm;
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* const kSmall =
+    "HIERARCHY\r\nROOT Hips\r\n{\r\n\tOFFSET 0 90 0\r\n\tCHANNELS 6 Xposition Yposition Zposition Yrotation Xrotation Zrotation\r\n"
+    "\tJOINT Leg\r\n\t{\r\n\t\tOFFSET 10 -40 0\r\n\t\tCHANNELS 3 Xrotation Yrotation Zrotation\r\n"
+    "\t\tEnd Site\r\n\t\t{\r\n\t\t\tOFFSET 0 -40 0\r\n\t\t}\r\n\t}\r\n"
+    "\tJOINT Arm\r\n\t{\r\n\t\tOFFSET -10 40 0\r\n\t\tCHANNELS 1 Zrotation\r\n\t}\r\n}\r\n"
+    "MOTION\r\nFrames: 2\r\nFrame Time: 0.0333333\r\n"
+    "1 90 2 10 20 30 5 -5 45 15\r\n1.5 91 2.5 12 18 33 6 -4 44 -15\r\n";
+
+double height(const std::vector<double>& world, std::size_t joints) {
+  double lo = 1e300, hi = -1e300;
+  for (std::size_t j = 0; j < joints; ++j) {
+    lo = std::min(lo, world[j * 3 + 1]);
+    hi = std::max(hi, world[j * 3 + 1]);
+  }
+  return hi - lo;
+}
+
+// BVH -> features (float32, z-scored) -> BVH text -> BVH: worst joint position error / height.
+double round_trip_error(const Motion& m, int k) {
+  FeaturePipeline p(m.skeleton, k, FeaturePipeline::choose_body_root(m));
+  RootOrigin origin;
+  const auto raw = p.raw_features(m, &origin);
+  p.fit({raw});
+  const Motion reference = downsample(m, k);
+  const Motion back = parse_bvh(
+      format_bvh(p.to_motion(p.denormalize(p.normalize(raw)), reference.frames, origin, reference.frame_time)),
+      "round trip");
+  const auto a = world_positions(reference), b = world_positions(back);
+  double worst = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) worst = std::max(worst, std::fabs(a[i] - b[i]));
+  return worst / height(a, m.skeleton.joints.size());
+}
+
+}  // namespace
+
+TEST_CASE("BVH: hierarchy, channel orders, End Sites, CRLF and tabs", "[core][motion][bvh]") {
+  const Motion m = parse_bvh(kSmall, "small.bvh");
+  REQUIRE(m.skeleton.joints.size() == 4);
+  CHECK(m.skeleton.joint_count() == 3);
+  CHECK(m.skeleton.channel_count == 10);
+  CHECK(m.skeleton.joints[2].end_site);
+  CHECK(m.skeleton.joints[2].name == "Leg_End");
+  CHECK(m.skeleton.rotation_order(0) == "YXZ");
+  CHECK(m.skeleton.rotation_order(1) == "XYZ");
+  CHECK(m.skeleton.rotation_order(3) == "Z");
+  CHECK(m.frames == 2);
+  CHECK(m.fps() == Approx(30.0).epsilon(1e-5));
+  CHECK(m.value(1, 9) == -15.0);
+  // read -> write -> read gives the same numbers
+  const Motion again = parse_bvh(format_bvh(m), "again");
+  CHECK(again.values == m.values);
+  CHECK(again.skeleton.joints.size() == m.skeleton.joints.size());
+  CHECK(format_bvh(again) == format_bvh(m));
+}
+
+TEST_CASE("BVH: bad input gives FormatError with file and line", "[core][motion][bvh]") {
+  const std::string good = kSmall;
+  const auto replace = [&](const std::string& from, const std::string& to) {
+    std::string s = good;
+    s.replace(s.find(from), from.size(), to);
+    return s;
+  };
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {good.substr(0, good.rfind("1.5 ")), "ends after 1 of 2 frames"},
+      {good.substr(0, good.find("}\r\nMOTION")), "hierarchy ends early"},
+      {replace("CHANNELS 3 Xrotation", "CHANNELS 2 Xrotation"), "expected JOINT"},
+      {replace("Frames: 2", "Frames: 3"), "ends after 2 of 3 frames"},
+      {replace("Frames: 2", "Frames: 1"), "more frame rows"},
+      {replace("Yrotation Xrotation Zrotation", "Yrotation Xrotation Wrotation"), "unknown channel 'Wrotation'"},
+      {replace("5 -5 45 15", "5 -5 nan 15"), "small.bvh:24"},
+      {replace("5 -5 45 15", "5 -5 1e12 15"), "absurd"},
+      {replace("5 -5 45 15", "5 -5 45"), "has 9 values"},
+      {replace("5 -5 45 15", "5 -5 45 15 16"), "has 11 values"},
+      {"", "expected 'HIERARCHY'"},
+      {"HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n}\nMOTION\nFrames: 0\nFrame Time: 0.1\n", "no channels"},
+      {std::string("\x7f" "ELF\x02\x01\x01\0\0\0", 10), "binary data"},
+      {replace("Frame Time: 0.0333333", "Frame Time: -1"), "Frame Time"},
+      {replace("OFFSET 10 -40 0", "OFFSET 10 -40"), "expected a number"},
+  };
+  for (const auto& [text, message] : cases) {
+    INFO("expecting: " << message);
+    CHECK_THROWS_AS(parse_bvh(text, "small.bvh"), FormatError);
+    CHECK_THROWS_WITH(parse_bvh(text, "small.bvh"), Catch::Contains(message) && Catch::Contains("small.bvh"));
+  }
+  CHECK_THROWS_WITH(parse_bvh(replace("5 -5 45 15", "5 -5 45"), "small.bvh"), Catch::Contains("small.bvh:24"));
+}
+
+TEST_CASE("rotations: Euler in every order, exponential maps, continuity through pi", "[core][motion]") {
+  std::mt19937 gen(3);
+  std::uniform_real_distribution<double> angle(-170, 170), small(-80, 80);
+  const std::vector<std::vector<int>> orders = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+  for (const auto& axes : orders) {
+    for (int i = 0; i < 200; ++i) {
+      const std::vector<double> a = {angle(gen), small(gen), angle(gen)};
+      const Mat3 r = euler_to_matrix(axes, a);
+      const auto back = matrix_to_euler(r, axes);
+      const Mat3 r2 = euler_to_matrix(axes, back);
+      for (int k = 0; k < 9; ++k) REQUIRE(r2[k] == Approx(r[k]).margin(1e-9));
+      const Mat3 r3 = exp_map(log_map(r));
+      for (int k = 0; k < 9; ++k) REQUIRE(r3[k] == Approx(r[k]).margin(1e-9));
+    }
+  }
+  // A rotation about a fixed axis sweeping through pi: the exp map stays continuous.
+  Vec3 previous = log_map(axis_rotation(1, 170));
+  for (double deg = 171; deg < 200; deg += 1) {
+    const Vec3 w = closest_exp_map(log_map(axis_rotation(1, deg)), previous);
+    CHECK(std::fabs(w[1] - previous[1]) < 0.02);
+    previous = w;
+  }
+  CHECK(previous[1] == Approx(199 * 3.14159265358979 / 180).margin(1e-6));
+}
+
+TEST_CASE("forward kinematics places joints from offsets and channels", "[core][motion]") {
+  const Motion m = parse_bvh(kSmall, "small.bvh");
+  Motion zero = m;
+  std::fill(zero.values.begin(), zero.values.end(), 0.0);
+  const auto w = world_positions(zero);
+  CHECK(w[0 * 3 + 1] == 0.0);  // Hips at its position channels (0, 0, 0), not its offset
+  CHECK(w[1 * 3 + 0] == 10.0);
+  CHECK(w[2 * 3 + 1] == -80.0);  // the End Site below the leg
+  zero.values[3 + 1] = 90;  // Hips Xrotation = 90: the leg's End Site swings to +-Z
+  const auto w2 = world_positions(zero);
+  CHECK(std::fabs(w2[2 * 3 + 2]) == Approx(80.0));
+}
+
+TEST_CASE("features round-trip on the synthetic gaits and the small file", "[core][motion][features]") {
+  CHECK(round_trip_error(parse_bvh(kSmall, "small"), 1) < 1e-6);
+  for (int s = 0; s < 5; ++s) {
+    INFO("style " << synthetic_gait_styles()[static_cast<std::size_t>(s)]);
+    const Motion m = synthetic_gait(s, 240, 5);
+    CHECK(round_trip_error(m, 1) < 1e-5);
+    CHECK(round_trip_error(m, 2) < 1e-5);
+  }
+}
+
+TEST_CASE("features round-trip within 1e-3 of the skeleton's height on every BVH set",
+          "[core][motion][features][data]") {
+  const std::string root = shared_data_dir();
+  if (!fs::is_directory(root)) {
+    WARN("CRBM_SKIP: " << root << " not found");
+    return;
+  }
+  struct Set { const char* folder; int downsample; };
+  for (const Set set : {Set{"bandai2-walk", 1}, Set{"bandai1-walk", 1}, Set{"xia-style-bvh", 4},
+                        Set{"cmu131-bvh", 4}, Set{"pymo-bvh", 4}}) {
+    const fs::path dir = fs::path(root) / set.folder;
+    REQUIRE(fs::is_directory(dir));
+    double worst = 0;
+    int files = 0;
+    for (const auto& e : fs::directory_iterator(dir)) {
+      if (e.path().extension() != ".bvh") continue;
+      worst = std::max(worst, round_trip_error(read_bvh(e.path().string()), set.downsample));
+      ++files;
+    }
+    INFO(set.folder << ": " << files << " files, worst error " << worst << " of the height");
+    CHECK(files > 0);
+    CHECK(worst < 1e-3);
+  }
+}
+
+TEST_CASE("the synthetic gait set is deterministic and its styles differ", "[core][motion]") {
+  const Motion a = synthetic_gait(1, 100, 9), b = synthetic_gait(1, 100, 9), c = synthetic_gait(1, 100, 10);
+  CHECK(a.values == b.values);
+  CHECK(a.values != c.values);
+  // Walking speed (root displacement per second) differs between brisk and tired.
+  const auto speed = [](const Motion& m) {
+    const double dx = m.value(m.frames - 1, 0) - m.value(0, 0), dz = m.value(m.frames - 1, 2) - m.value(0, 2);
+    return std::sqrt(dx * dx + dz * dz) / ((m.frames - 1) * m.frame_time);
+  };
+  CHECK(speed(synthetic_gait(1, 200, 1)) > 2.0 * speed(synthetic_gait(2, 200, 1)));
+  const MotionDataset d = synthetic_gait_dataset(2, 120, 3);
+  CHECK(d.styles == synthetic_gait_styles());
+  CHECK(d.takes.size() == 10);
+  const auto seqs = d.sequences();
+  CHECK(seqs[0].label_dim == 5);
+  CHECK(seqs[0].dim == d.pipeline.dim());
+}
+
+TEST_CASE("datasets: labels from labels.csv, JSON, a pattern or given; balancing", "[core][motion][dataset]") {
+  char tmpl[] = "/tmp/crbm-dataset-XXXXXX";
+  REQUIRE(mkdtemp(tmpl));
+  const fs::path dir = tmpl;
+  const auto write = [&](const std::string& name, int style, std::int64_t frames) {
+    write_bvh((dir / name).string(), synthetic_gait(style, frames, 1));
+  };
+  write("walk_fast_001.bvh", 1, 60);
+  write("walk_slow_001.bvh", 2, 120);
+  write("walk_slow_002.bvh", 2, 120);
+  DatasetOptions by_pattern;
+  by_pattern.pattern = "walk_([a-z]+)_";
+  MotionDataset d = load_motion_dataset({dir.string()}, by_pattern);
+  CHECK(d.styles == std::vector<std::string>{"fast", "slow"});
+  CHECK(d.takes[0].style == 0);
+  CHECK(d.frames_per_style() == std::vector<std::int64_t>{60, 240});
+  // Balancing repeats the rarer style's takes.
+  auto be = create_backend("cpu");
+  const SequenceData data = upload_sequences(*be, d.sequences());
+  const auto frames = d.balanced_frames(data, 4);
+  std::int64_t fast = 0, slow = 0;
+  for (auto f : frames) (f < 60 ? fast : slow) += 1;
+  CHECK(fast == 4 * 56);
+  CHECK(slow == 2 * 116);
+  // labels.csv beats the pattern; JSON beside a file.
+  std::ofstream(dir / "labels.csv") << "file,style\nwalk_fast_001.bvh,quick\nwalk_slow_001.bvh,lazy\nwalk_slow_002.bvh,lazy\n";
+  d = load_motion_dataset({dir.string()}, by_pattern);
+  CHECK(d.styles == std::vector<std::string>{"lazy", "quick"});
+  fs::remove(dir / "labels.csv");
+  std::ofstream(dir / "walk_fast_001.json") << "{\"style\": 1}";
+  std::ofstream(dir / "style_label.txt") << "a\nb\n";
+  DatasetOptions given;
+  given.given = {{"walk_slow_001.bvh", "b"}, {"walk_slow_002.bvh", "a"}};
+  d = load_motion_dataset({dir.string()}, given);
+  CHECK(d.takes[0].style == 1);  // walk_fast_001 -> JSON index 1 -> "b"
+  // Partly labelled: an error naming the file.
+  fs::remove(dir / "walk_fast_001.json");
+  CHECK_THROWS_WITH(load_motion_dataset({dir.string()}, given), Catch::Contains("walk_fast_001.bvh") &&
+                                                                     Catch::Contains("no style label"));
+  // Another skeleton in the same dataset.
+  std::ofstream(dir / "other.bvh") << kSmall;
+  CHECK_THROWS_WITH(load_motion_dataset({dir.string()}, DatasetOptions{}), Catch::Contains("skeleton"));
+  CHECK_THROWS_WITH(load_motion_dataset({(dir / "nope").string()}, DatasetOptions{}),
+                    Catch::Contains("neither a BVH file nor a folder"));
+  fs::remove_all(dir);
+}
