@@ -200,6 +200,12 @@ TEST_CASE("the synthetic gait set is deterministic and its styles differ", "[cor
   const auto seqs = d.sequences();
   CHECK(seqs[0].label_dim == 5);
   CHECK(seqs[0].dim == d.pipeline.dim());
+  // Split by take: the second take of every style held out.
+  const auto [train, test] = d.split([](const Take& t) { return t.name.find("_2.bvh") != std::string::npos; });
+  CHECK(train.takes.size() == 5);
+  CHECK(test.takes.size() == 5);
+  CHECK(test.styles == d.styles);
+  CHECK(test.sequences()[0].frames == seqs[1].frames);
 }
 
 TEST_CASE("datasets: labels from labels.csv, JSON, a pattern or given; balancing", "[core][motion][dataset]") {

@@ -145,6 +145,15 @@ std::vector<std::int32_t> MotionDataset::balanced_frames(const SequenceData& dat
   return out;
 }
 
+std::pair<MotionDataset, MotionDataset> MotionDataset::split(
+    const std::function<bool(const Take&)>& held_out) const {
+  std::pair<MotionDataset, MotionDataset> out;
+  out.first.styles = out.second.styles = styles;
+  out.first.pipeline = out.second.pipeline = pipeline;
+  for (const auto& t : takes) (held_out(t) ? out.second : out.first).takes.push_back(t);
+  return out;
+}
+
 MotionDataset make_motion_dataset(std::vector<Take> takes, std::vector<std::string> styles, int k) {
   if (takes.empty()) throw InvalidArgument("a dataset needs at least one take");
   MotionDataset d;

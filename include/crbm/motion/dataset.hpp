@@ -2,7 +2,9 @@
 // of them, sequences for training (one-hot labels), style balancing and splits by take.
 #pragma once
 
+#include <functional>
 #include <map>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -48,6 +50,9 @@ struct CRBM_API MotionDataset {
   std::vector<std::int32_t> balanced_frames(const SequenceData& data, int order) const;
   /// Frames per style (after downsampling).
   std::vector<std::int64_t> frames_per_style() const;
+  /// Splits by take: the takes for which `held_out` is true form the second dataset. Both keep
+  /// this dataset's styles and feature pipeline (fitted on all takes), so features agree.
+  std::pair<MotionDataset, MotionDataset> split(const std::function<bool(const Take&)>& held_out) const;
 };
 
 /// Loads BVH files and folders (every *.bvh inside, sorted), labels them, checks they share one
