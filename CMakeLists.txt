@@ -65,11 +65,13 @@ add_library(crbm SHARED
   src/training/trainer.cpp
   src/generation/sampler.cpp
   src/io/safetensors.cpp
+  src/io/model_file.cpp
   src/motion/bvh.cpp
   src/motion/kinematics.cpp
   src/motion/features.cpp
   src/motion/dataset.cpp
   src/motion/synthetic_gait.cpp
+  src/motion/viewer.cpp
   src/motion/feature_files.cpp
   src/training/evaluation.cpp
   backends/cpu/cpu_backend.cpp)
@@ -102,7 +104,8 @@ endif()
 
 # ---- command-line tool ---------------------------------------------------------------------------
 find_package(CLI11 CONFIG REQUIRED)
-add_executable(crbm_cli src/cli/main.cpp src/cli/data_commands.cpp)
+add_executable(crbm_cli src/cli/main.cpp src/cli/common.cpp src/cli/data_commands.cpp
+  src/cli/model_commands.cpp)
 set_target_properties(crbm_cli PROPERTIES OUTPUT_NAME crbm)
 target_compile_options(crbm_cli PRIVATE ${CRBM_WARNINGS})
 target_link_libraries(crbm_cli PRIVATE crbm)

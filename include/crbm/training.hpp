@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "crbm/io.hpp"
 #include "crbm/model.hpp"
 #include "crbm/sequence_data.hpp"
 
@@ -82,6 +83,11 @@ class CRBM_API Trainer {
 
   /// Writes the model, the momentum increments and the epoch (safetensors, atomically).
   void save_checkpoint(const std::string& path) const;
+  /// Adds the training state (momentum increments "increment.<name>", crbm.epoch) to a file that
+  /// holds the model, e.g. a model file written by the command line tool.
+  void add_state(SafetensorsFile& file) const;
+  /// Restores the training state written by add_state (the parameters are loaded separately).
+  void restore_state(const SafetensorsFile& file, const std::string& source);
   /// Restores a checkpoint written by save_checkpoint for the same model shape; training then
   /// continues exactly as the uninterrupted run would have (same seed, same result).
   void load_checkpoint(const std::string& path);

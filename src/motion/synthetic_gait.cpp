@@ -69,7 +69,7 @@ Motion synthetic_gait(int style, std::int64_t frames, std::uint64_t seed) {
   if (frames < 1) throw InvalidArgument("synthetic gait: frames must be >= 1");
   std::mt19937_64 gen(seed * 1000003ULL + static_cast<std::uint64_t>(style));
   std::uniform_real_distribution<double> vary(0.94, 1.06), unit(0.0, 1.0);
-  std::normal_distribution<double> jitter(0.0, 0.3);
+  std::normal_distribution<double> jitter(0.0, 0.05);  // a trace of sensor noise (degrees)
   GaitStyle g = kStyles[style];
   g.stride *= vary(gen);
   g.cadence *= vary(gen);
@@ -92,9 +92,9 @@ Motion synthetic_gait(int style, std::int64_t frames, std::uint64_t seed) {
     const int first = m.skeleton.joints[static_cast<std::size_t>(j)].first_channel;
     const int base = m.skeleton.joints[static_cast<std::size_t>(j)].channels.size() == 6 ? first + 3 : first;
     double* v = m.values.data() + f * c + base;
-    v[0] = zr + jitter(gen);
-    v[1] = xr + jitter(gen);
-    v[2] = yr + jitter(gen);
+    v[0] = zr == 0 ? 0.0 : zr + jitter(gen);
+    v[1] = xr == 0 ? 0.0 : xr + jitter(gen);
+    v[2] = yr == 0 ? 0.0 : yr + jitter(gen);
   };
   const double dt = m.frame_time;
   for (std::int64_t f = 0; f < frames; ++f) {

@@ -204,14 +204,34 @@ EpochReport Trainer::run(const EpochCallback& callback) {
   return report;
 }
 
-void Trainer::save_checkpoint(const std::string& path) const {
-  SafetensorsFile file = model_to_safetensors(model_);
+void Trainer::add_state(SafetensorsFile& file) const {
   for (const auto& p : model_.parameters()) {
     file.tensors.push_back(download_record(model_.backend(), "increment." + p.name, p.increment));
   }
-  file.metadata["crbm.kind"] = "checkpoint";
   file.metadata["crbm.epoch"] = std::to_string(epoch_);
   file.metadata["crbm.training.seed"] = std::to_string(config_.seed);
+}
+
+void Trainer::restore_state(const SafetensorsFile& file, const std::string& source) {
+  for (auto& p : model_.parameters()) {
+    upload_record(model_.backend(), file.find("increment." + p.name, source), p.increment, source);
+  }
+  const auto epoch = file.metadata.find("crbm.epoch");
+  if (epoch == file.metadata.end()) throw FormatError("no crbm.epoch: not a checkpoint", source, 0);
+  try {
+    std::size_t used = 0;
+    epoch_ = std::stoi(epoch->second, &used);
+    if (used != epoch->second.size()) throw std::invalid_argument(epoch->second);
+  } catch (const std::exception&) {
+    throw FormatError("crbm.epoch '" + epoch->second + "' is not a number", source, 0);
+  }
+  if (epoch_ < 0) throw FormatError("negative crbm.epoch", source, 0);
+}
+
+void Trainer::save_checkpoint(const std::string& path) const {
+  SafetensorsFile file = model_to_safetensors(model_);
+  file.metadata["crbm.kind"] = "checkpoint";
+  add_state(file);
   write_safetensors(path, file);
 }
 
@@ -222,16 +242,7 @@ void Trainer::load_checkpoint(const std::string& path) {
     throw FormatError("not a crbm checkpoint (crbm.kind is not 'checkpoint')", path, 0);
   }
   load_parameters(model_, file, path);
-  for (auto& p : model_.parameters()) {
-    upload_record(model_.backend(), file.find("increment." + p.name, path), p.increment, path);
-  }
-  const std::string epoch = file.metadata.at("crbm.epoch");
-  try {
-    epoch_ = std::stoi(epoch);
-  } catch (const std::exception&) {
-    throw FormatError("crbm.epoch '" + epoch + "' is not a number", path, 0);
-  }
-  if (epoch_ < 0) throw FormatError("negative crbm.epoch", path, 0);
+  restore_state(file, path);
 }
 
 }  // namespace crbm

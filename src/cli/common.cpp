@@ -1,0 +1,152 @@
+#include "common.hpp"
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "crbm/error.hpp"
+#include "crbm/motion/feature_files.hpp"
+#include "crbm/registry.hpp"
+
+namespace crbm::cli {
+
+std::atomic<bool> g_interrupted{false};
+
+namespace {
+void on_interrupt(int) { g_interrupted = true; }
+
+bool ends_with(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+}  // namespace
+
+void install_interrupt_handler() {
+  struct sigaction sa {};
+  sa.sa_handler = on_interrupt;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+std::unique_ptr<Backend> make_backend(const std::string& override_name) {
+  return override_name.empty() ? create_backend_from_env() : create_backend(override_name);
+}
+
+Progress::Progress(bool quiet) : tty_(isatty(STDOUT_FILENO) != 0), quiet_(quiet) {}
+
+void Progress::epoch(const std::string& what, const EpochReport& r) {
+  if (quiet_) return;
+  const double eta = r.epoch > 0 ? r.elapsed_seconds / r.epoch * (r.epochs - r.epoch) : 0;
+  const int m = static_cast<int>(eta) / 60, s = static_cast<int>(eta) % 60;
+  if (tty_) {
+    const int width = 30, filled = r.epochs ? width * r.epoch / r.epochs : width;
+    std::printf("\r%s [%s%s] epoch %d/%d  reconstruction %.4f  ETA %d:%02d ", what.c_str(),
+                std::string(static_cast<std::size_t>(filled), '#').c_str(),
+                std::string(static_cast<std::size_t>(width - filled), '.').c_str(), r.epoch, r.epochs,
+                r.reconstruction_error, m, s);
+    std::fflush(stdout);
+    open_line_ = true;
+  } else {
+    const int every = std::max(1, r.epochs / 50);
+    if (r.epoch == 1 || r.epoch % every == 0 || r.epoch == r.epochs) {
+      std::printf("%s epoch %d/%d reconstruction %.5f elapsed %.1fs eta %d:%02d\n", what.c_str(), r.epoch,
+                  r.epochs, r.reconstruction_error, r.elapsed_seconds, m, s);
+      std::fflush(stdout);
+    }
+  }
+}
+
+void Progress::done() {
+  if (open_line_) std::printf("\n");
+  open_line_ = false;
+}
+
+void DataOptions::add_to(CLI::App* app) {
+  app->add_option("--data", paths, "BVH files or folders, or .mat / .csv feature files")->required();
+  app->add_option("--labels", labels_csv, "labels.csv with columns file,style (default: labels.csv beside the files)");
+  app->add_option("--label-pattern", pattern, "Regular expression whose first group in a file name is its style");
+  app->add_option("--style", given, "FILE=STYLE, a label given here (repeatable)");
+  app->add_option("--variable", variable, "MAT variable holding the sequences");
+  app->add_option("--fps", fps, "Resample BVH input to this frame rate (it must divide theirs)");
+}
+
+LoadedData load_data(const DataOptions& o, const FeaturePipeline* pipeline, const std::string& default_variable) {
+  LoadedData out;
+  bool features = false, bvh = false;
+  for (const auto& p : o.paths) {
+    (ends_with(p, ".mat") || ends_with(p, ".csv") ? features : bvh) = true;
+  }
+  if (features && bvh) throw InvalidArgument("--data mixes feature files (.mat, .csv) with BVH motion");
+  if (features) {
+    for (const auto& p : o.paths) {
+      if (ends_with(p, ".mat")) {
+        const auto seqs = read_mat_sequences(p, o.variable.empty() ? default_variable : o.variable);
+        out.sequences.insert(out.sequences.end(), seqs.begin(), seqs.end());
+      } else {
+        out.sequences.push_back(read_csv_sequence(p));
+      }
+    }
+    return out;
+  }
+  DatasetOptions d;
+  d.labels_csv = o.labels_csv;
+  d.pattern = o.pattern;
+  for (const auto& g : o.given) {
+    const auto eq = g.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == g.size()) {
+      throw InvalidArgument("--style wants FILE=STYLE, got '" + g + "'");
+    }
+    d.given[std::filesystem::path(g.substr(0, eq)).filename().string()] = g.substr(eq + 1);
+  }
+  out.motion = true;
+  if (pipeline) {
+    // Map the takes through the model's pipeline: same skeleton required, no refit.
+    d.styles.clear();
+    MotionDataset loaded = load_motion_dataset(o.paths, d);
+    for (auto& t : loaded.takes) {
+      try {
+        pipeline->raw_features(t.motion, &t.origin);
+      } catch (const InvalidArgument&) {
+        throw InvalidArgument("'" + t.path + "' has another skeleton than the model's (joints, names or channels differ)");
+      }
+    }
+    loaded.pipeline = *pipeline;
+    out.dataset = std::move(loaded);
+  } else {
+    int k = 1;
+    if (o.fps > 0) {
+      const Motion first = read_bvh(std::filesystem::is_directory(o.paths[0])
+                                        ? [&] {
+                                            for (const auto& e : std::filesystem::directory_iterator(o.paths[0]))
+                                              if (e.path().extension() == ".bvh") return e.path().string();
+                                            return o.paths[0];
+                                          }()
+                                        : o.paths[0]);
+      const double ratio = first.fps() / o.fps;
+      k = static_cast<int>(std::lround(ratio));
+      if (k < 1 || std::fabs(ratio - k) > 0.02 * k) {
+        throw InvalidArgument("--fps " + std::to_string(o.fps) + " does not divide the data's " +
+                              std::to_string(first.fps()) + " fps by a whole number");
+      }
+    }
+    d.downsample = k;
+    out.dataset = load_motion_dataset(o.paths, d);
+  }
+  out.styles = out.dataset.styles;
+  out.sequences = out.dataset.sequences();
+  return out;
+}
+
+void check_output_path(const std::string& path) {
+  namespace fs = std::filesystem;
+  const fs::path parent = fs::path(path).parent_path();
+  if (!parent.empty() && !fs::is_directory(parent)) {
+    throw InvalidArgument("cannot write '" + path + "': folder '" + parent.string() + "' does not exist");
+  }
+  if (fs::is_directory(path)) throw InvalidArgument("cannot write '" + path + "': it is a folder");
+}
+
+}  // namespace crbm::cli

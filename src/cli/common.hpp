@@ -1,0 +1,66 @@
+// Shared pieces of the crbm tool's commands: backend choice, progress display, Ctrl-C, loading
+// data, label schedules, checking outputs before long work.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <atomic>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "crbm/backend.hpp"
+#include "crbm/model_file.hpp"
+#include "crbm/motion/dataset.hpp"
+#include "crbm/sequence_data.hpp"
+#include "crbm/training.hpp"
+
+namespace crbm::cli {
+
+/// CRBM_BACKEND (with CRBM_OPENCL_DEVICE), or --backend when given.
+std::unique_ptr<Backend> make_backend(const std::string& override_name);
+
+/// Set by SIGINT (Ctrl-C) once install_interrupt_handler() ran.
+extern std::atomic<bool> g_interrupted;
+void install_interrupt_handler();
+
+/// One line of progress per call on a pipe; a redrawn bar on a terminal.
+class Progress {
+ public:
+  explicit Progress(bool quiet);
+  void epoch(const std::string& what, const EpochReport& r);
+  void done();
+
+ private:
+  bool tty_;
+  bool quiet_;
+  bool open_line_ = false;
+};
+
+/// Where training or evaluation data comes from.
+struct DataOptions {
+  std::vector<std::string> paths;  ///< BVH files/folders, or .mat / .csv feature files
+  std::string labels_csv;
+  std::string pattern;
+  std::vector<std::string> given;  ///< "file=style"
+  std::string variable;            ///< MAT variable
+  double fps = 0;                  ///< resample BVH to this rate (divides theirs)
+  void add_to(CLI::App* app);
+};
+
+struct LoadedData {
+  bool motion = false;              ///< BVH (with a pipeline) rather than feature files
+  MotionDataset dataset;            ///< when motion
+  std::vector<HostSequence> sequences;
+  std::vector<std::string> styles;
+};
+
+/// Loads training data; with `pipeline`, BVH takes are mapped through it (the model's) instead
+/// of fitting a new one, and must share its skeleton.
+LoadedData load_data(const DataOptions& options, const FeaturePipeline* pipeline,
+                     const std::string& default_variable);
+
+/// Throws when an output's folder does not exist (checked before long work starts).
+void check_output_path(const std::string& path);
+
+}  // namespace crbm::cli
