@@ -124,3 +124,84 @@ foreach(set bandai2-walk/dataset-2_walk_elderly_003.bvh xia-style-bvh/proud_01_0
     "-DARGS=data convert ${CRBM_TEST_DATA}/${set} -o ${CMAKE_CURRENT_BINARY_DIR}/${stem}_rt.bvh"
     -DEXPECT_RC=0 "-DEXPECT=error [0-9.]+e-(0[4-9]|[1-9][0-9]) of" -DNEEDS_FILE=${CRBM_TEST_DATA}/${set})
 endforeach()
+
+# ---- train / generate / predict / demo: one workflow, steps ordered by CTest fixtures ------------
+set(WF ${CMAKE_CURRENT_BINARY_DIR}/workflow)
+configure_file(data/damaged.crbm.in ${FIXTURES}/damaged.crbm COPYONLY)
+file(MAKE_DIRECTORY ${WF})
+function(crbm_workflow_test name setup required)
+  crbm_cli_test(cpu.workflow.${name} "cpu;cli;workflow" ${ARGN})
+  if(setup)
+    set_tests_properties(cpu.workflow.${name} PROPERTIES FIXTURES_SETUP ${setup})
+  endif()
+  if(required)
+    set_tests_properties(cpu.workflow.${name} PROPERTIES FIXTURES_REQUIRED "${required}")
+  endif()
+endfunction()
+set(SMALL_FCRBM "--hidden 40 --order 4 --factors 20 --style-features 8 --init-scale 0.1 --cd 2 --batch 50")
+crbm_workflow_test(data wf_data "" "-DARGS=data synthetic -o ${WF}/data --takes 2 --frames 150" -DEXPECT_RC=0)
+crbm_workflow_test(train_fcrbm wf_model wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 5 --checkpoint-every 2 -o ${WF}/m.crbm"
+  -DEXPECT_RC=0 "-DEXPECT=wrote .*m.crbm \\(fcrbm, 5 epochs")
+crbm_workflow_test(resume "" wf_model
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 6 --resume ${WF}/m.crbm.ckpt -o ${WF}/m2.crbm"
+  -DEXPECT_RC=0 "-DEXPECT=epoch 5/6.*epoch 6/6")
+crbm_workflow_test(generate_style "" wf_model
+  "-DARGS=generate ${WF}/m.crbm --frames 60 --style brisk -o ${WF}/brisk.bvh --html ${WF}/brisk.html --features ${WF}/brisk.csv"
+  -DEXPECT_RC=0 "-DEXPECT=wrote .*brisk.bvh.*wrote .*brisk.html.*wrote .*brisk.csv")
+crbm_workflow_test(generate_blend "" wf_model
+  "-DARGS=generate ${WF}/m.crbm --frames 40 --blend normal=0.5,tired=0.5 -o ${WF}/blend.bvh" -DEXPECT_RC=0)
+crbm_workflow_test(generate_transition "" wf_model
+  "-DARGS=generate ${WF}/m.crbm --frames 60 --transition normal@0,brisk@30 --crossfade 10 --streams 2 -o ${WF}/t.bvh --json"
+  -DEXPECT_RC=0 "-DEXPECT=\"streams\": 2")
+crbm_workflow_test(generate_values "" wf_model
+  "-DARGS=generate ${WF}/m.crbm --frames 20 --style-values 0.2,0.2,0.2,0.2,0.2 --features ${WF}/v.csv" -DEXPECT_RC=0)
+crbm_workflow_test(unknown_style "" wf_model
+  "-DARGS=generate ${WF}/m.crbm --frames 20 --style sprightly -o ${WF}/never.bvh" -DEXPECT_RC=1
+  "-DEXPECT=unknown style 'sprightly'; the model's styles are: bouncy, brisk, normal, stiff, tired"
+  -DNO_FILE=${WF}/never.bvh)
+crbm_workflow_test(zero_frames "" wf_model
+  "-DARGS=generate ${WF}/m.crbm --frames 0 -o ${WF}/never.bvh" -DEXPECT_RC=1 "-DEXPECT=frames must be >= 1"
+  -DNO_FILE=${WF}/never.bvh)
+crbm_workflow_test(missing_output_folder "" wf_model
+  "-DARGS=generate ${WF}/m.crbm --frames 20 -o ${WF}/no/such/folder/x.bvh" -DEXPECT_RC=1 "-DEXPECT=does not exist")
+crbm_workflow_test(damaged_model "" ""
+  "-DARGS=generate ${FIXTURES}/damaged.crbm --frames 20 -o ${WF}/never.bvh" -DEXPECT_RC=1
+  "-DEXPECT=damaged.crbm: not a valid safetensors file" -DNO_FILE=${WF}/never.bvh)
+crbm_workflow_test(predict "" wf_model
+  "-DARGS=predict ${WF}/m.crbm --data ${WF}/data --chains 2" -DEXPECT_RC=0 "-DEXPECT=previous frame.*AR\\(4\\)")
+crbm_workflow_test(predict_other_skeleton "" wf_model
+  "-DARGS=predict ${WF}/m.crbm --data ${FIXTURES}/small.bvh --style small.bvh=brisk" -DEXPECT_RC=1
+  "-DEXPECT=another skeleton")
+crbm_workflow_test(fcrbm_without_labels "" wf_data
+  "-DARGS=train --model fcrbm --data ${FIXTURES}/small.bvh --epochs 1 -o ${WF}/never.crbm" -DEXPECT_RC=1
+  "-DEXPECT=needs style labels" -DNO_FILE=${WF}/never.crbm)
+crbm_workflow_test(bad_model_option "" ""
+  "-DARGS=train --model rbm3 --data ${FIXTURES}/small.bvh -o ${WF}/never.crbm" -DEXPECT_RC=nonzero
+  "-DEXPECT=crbm, fcrbm, cdbn|crbm,fcrbm,cdbn|not in")
+crbm_workflow_test(train_cdbn "" wf_data
+  "-DARGS=train --model cdbn --data ${WF}/data --hidden 20 --hidden2 10 --order 2 --order2 2 --epochs 3 -o ${WF}/dbn.crbm"
+  -DEXPECT_RC=0 "-DEXPECT=layer 2 epoch")
+set_tests_properties(cpu.workflow.train_cdbn PROPERTIES FIXTURES_SETUP wf_dbn)
+crbm_workflow_test(generate_cdbn "" wf_dbn
+  "-DARGS=generate ${WF}/dbn.crbm --frames 30 -o ${WF}/dbn.bvh" -DEXPECT_RC=0)
+crbm_workflow_test(mit_train "" ""
+  "-DARGS=train --model crbm --data ${CRBM_TEST_DATA}/mit-normal-walk/mit_mocap.mat --epochs 300 -o ${WF}/mit.crbm --quiet"
+  -DEXPECT_RC=0 -DNEEDS_FILE=${CRBM_TEST_DATA}/mit-normal-walk/mit_mocap.mat)
+set_tests_properties(cpu.workflow.mit_train PROPERTIES FIXTURES_SETUP wf_mit LABELS "cpu;cli;workflow;data")
+crbm_workflow_test(mit_predict "" wf_mit
+  "-DARGS=predict ${WF}/mit.crbm --data ${CRBM_TEST_DATA}/mit-normal-walk/mit_mocap.mat --variable test_data --chains 2 --ar-data ${CRBM_TEST_DATA}/mit-normal-walk/mit_mocap.mat"
+  -DEXPECT_RC=0 "-DEXPECT=previous frame +4.90.*fitted on --ar-data +2.58" -DNEEDS_FILE=${CRBM_TEST_DATA}/mit-normal-walk/mit_mocap.mat)
+crbm_workflow_test(demo wf_demo ""
+  "-DARGS=demo -o ${WF}/demo --epochs 10 --quiet" -DEXPECT_RC=0 "-DEXPECT=viewer.html")
+
+# The viewer renders in headless Chromium: a picture that is not blank, and frames that advance.
+add_test(NAME cpu.viewer.chromium COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viewer_test.sh
+  ${WF}/demo/viewer.html ${CMAKE_CURRENT_BINARY_DIR}/viewer.png)
+set_tests_properties(cpu.viewer.chromium PROPERTIES FIXTURES_REQUIRED wf_demo LABELS "cpu;viewer"
+  SKIP_REGULAR_EXPRESSION "CRBM_SKIP:")
+
+# Ctrl-C during training: exit 130, no model written, the last checkpoint intact and loadable.
+add_test(NAME cpu.workflow.interrupt COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/interrupt_test.sh
+  $<TARGET_FILE:crbm_cli> ${WF}/data ${WF}/interrupt)
+set_tests_properties(cpu.workflow.interrupt PROPERTIES FIXTURES_REQUIRED wf_data LABELS "cpu;cli;workflow")

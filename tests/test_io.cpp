@@ -9,7 +9,10 @@
 #include "crbm/error.hpp"
 #include "crbm/fcrbm.hpp"
 #include "crbm/io.hpp"
+#include "crbm/dbn.hpp"
+#include "crbm/model_file.hpp"
 #include "crbm/motion/feature_files.hpp"
+#include "crbm/motion/synthetic_gait.hpp"
 #include "crbm/paths.hpp"
 #include "harness.hpp"
 
@@ -138,4 +141,60 @@ TEST_CASE("MAT v5 cell arrays of frames: the MIT benchmark split", "[core][io][d
   CHECK(test[3].rows == 26);
   CHECK_THROWS_WITH(read_mat_sequences(path, "nope"), Catch::Contains("train_data"));
   CHECK_THROWS_AS(read_mat_sequences(path + ".missing", "x"), FormatError);
+}
+
+TEST_CASE("model files hold everything generation needs and refuse damage", "[io][models]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const MotionDataset d = synthetic_gait_dataset(1, 80, 2);
+  for (const std::string type : {"crbm", "fcrbm", "cdbn"}) {
+    INFO(type);
+    ModelBundle b;
+    b.type = type;
+    const std::int64_t dim = d.pipeline.dim();
+    if (type == "crbm") {
+      CrbmConfig c;
+      c.visible = dim;
+      c.hidden = 8;
+      b.model = std::make_unique<ConditionalRbm>(be, c);
+    } else if (type == "fcrbm") {
+      FcrbmConfig c;
+      c.visible = dim;
+      c.hidden = 8;
+      c.order = 3;
+      c.labels = static_cast<std::int64_t>(d.styles.size());
+      c.style_features = 4;
+      c.factors = {5, 5, 5};
+      b.model = std::make_unique<FactoredConditionalRbm>(be, c);
+    } else {
+      b.dbn = std::make_unique<ConditionalDbn>(be, dim, std::vector<CdbnLayerSpec>{{8, 2}, {6, 2}});
+    }
+    b.has_pipeline = true;
+    b.pipeline = d.pipeline;
+    b.styles = d.styles;
+    b.seeds["normal"] = std::vector<float>(static_cast<std::size_t>(b.history_frames() * dim), 0.5f);
+    const std::string bytes = serialize_safetensors(bundle_to_safetensors(b));
+    ModelBundle back = bundle_from_safetensors(be, parse_safetensors(bytes, "m"), "m");
+    CHECK(back.type == type);
+    CHECK(back.styles == d.styles);
+    CHECK(back.pipeline.dim() == dim);
+    CHECK(back.pipeline.kept() == d.pipeline.kept());
+    CHECK(back.seeds.at("normal") == b.seeds.at("normal"));
+    CHECK(back.history_frames() == b.history_frames());
+    const Model& m0 = *b.layers().front();
+    const Model& m1 = *back.layers().front();
+    CHECK(be.download(m1.parameters().front().value) == be.download(m0.parameters().front().value));
+    // Damage: another format version, a missing tensor, a bad hyperparameter.
+    SafetensorsFile f = parse_safetensors(bytes, "m");
+    f.metadata["crbm.format"] = "99";
+    CHECK_THROWS_WITH(bundle_from_safetensors(be, f, "m"), Catch::Contains("format 99"));
+    f = parse_safetensors(bytes, "m");
+    f.tensors.erase(f.tensors.begin());
+    CHECK_THROWS_AS(bundle_from_safetensors(be, f, "m"), FormatError);
+    f = parse_safetensors(bytes, "m");
+    f.metadata[type == "cdbn" ? "crbm.layer1.hyper.hidden" : "crbm.hyper.hidden"] = "many";
+    CHECK_THROWS_WITH(bundle_from_safetensors(be, f, "m"), Catch::Contains("not a whole number"));
+    f = parse_safetensors(bytes, "m");
+    f.metadata.erase("crbm.format");
+    CHECK_THROWS_WITH(bundle_from_safetensors(be, f, "m"), Catch::Contains("not a crbm model file"));
+  }
 }

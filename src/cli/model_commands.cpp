@@ -1,4 +1,5 @@
 // crbm train / generate / predict / demo.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -342,7 +343,14 @@ int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions&
     bundle.info["frame_time"] = std::to_string(data.dataset.takes.front().motion.frame_time);
   }
   bundle.info["data"] = std::to_string(data.sequences.size()) + " sequences";
-  const SequenceData device = upload_sequences(be, data.sequences);
+  std::vector<HostSequence> sequences = data.sequences;
+  if (bundle.label_dim() == 0) {
+    for (auto& s : sequences) {  // crbm and cdbn take no labels (styles still pick seeds)
+      s.labels.clear();
+      s.label_dim = 0;
+    }
+  }
+  const SequenceData device = upload_sequences(be, sequences);
   const TrainingConfig config = training_config(mo.type, to);
   Progress progress(to.quiet || to.json);
   EpochReport last;
@@ -468,6 +476,7 @@ int run_generate(const GenerateOptions& g, const StyleOptions& so, const std::st
 
 struct PredictOptions {
   std::string model;
+  std::vector<std::string> ar_data;
   int gibbs = -1, chains = 10;
   bool json = false;
 };
@@ -518,9 +527,40 @@ int run_predict(const PredictOptions& p, const DataOptions& dop, const std::stri
   };
   std::vector<std::pair<std::string, PredictionScore>> rows;
   rows.push_back({"previous frame", score_predictions(previous_frame_predictions(truth, d, frames), truth, d, frames)});
-  const AutoregressiveBaseline ar(seqs, n);
-  rows.push_back({"AR(" + std::to_string(n) + ") least squares, fitted on these frames",
-                  score_predictions(ar.predict(truth, frames), truth, d, frames)});
+  // AR(n): fitted on --ar-data (e.g. the training data) when given; else each sequence is
+  // predicted by an AR fitted on the other sequences (in-sample only with a single sequence).
+  std::vector<float> ar_pred(frames.size() * static_cast<std::size_t>(d));
+  std::string ar_name = "AR(" + std::to_string(n) + ") least squares, ";
+  if (!p.ar_data.empty()) {
+    DataOptions ad;
+    ad.paths = p.ar_data;
+    const LoadedData train = load_data(ad, b.has_pipeline ? &b.pipeline : nullptr, "train_data");
+    ar_pred = AutoregressiveBaseline(train.sequences, n).predict(truth, frames);
+    ar_name += "fitted on --ar-data";
+  } else if (seqs.size() > 1) {
+    for (std::size_t i = 0; i < seqs.size(); ++i) {
+      std::vector<HostSequence> others;
+      for (std::size_t j = 0; j < seqs.size(); ++j) if (j != i) others.push_back(seqs[j]);
+      std::vector<std::int32_t> mine;
+      std::vector<std::size_t> where;
+      for (std::size_t k = 0; k < frames.size(); ++k) {
+        if (frames[k] >= device.starts[i] && frames[k] < device.starts[i] + device.lengths[i]) {
+          mine.push_back(frames[k]);
+          where.push_back(k);
+        }
+      }
+      if (mine.empty()) continue;
+      const auto pr = AutoregressiveBaseline(others, n).predict(truth, mine);
+      for (std::size_t k = 0; k < mine.size(); ++k)
+        std::copy(pr.begin() + static_cast<std::ptrdiff_t>(k * d), pr.begin() + static_cast<std::ptrdiff_t>((k + 1) * d),
+                  ar_pred.begin() + static_cast<std::ptrdiff_t>(where[k] * d));
+    }
+    ar_name += "leave one sequence out";
+  } else {
+    ar_pred = AutoregressiveBaseline(seqs, n).predict(truth, frames);
+    ar_name += "in-sample (one sequence)";
+  }
+  rows.push_back({ar_name, score_predictions(ar_pred, truth, d, frames)});
   rows.push_back({b.type + ", one mean-field step", score_predictions(predict(0, 1), truth, d, frames)});
   rows.push_back({b.type + ", one chain of " + std::to_string(sc.gibbs_steps) + " Gibbs steps",
                   score_predictions(predict(sc.gibbs_steps, 1), truth, d, frames)});
@@ -692,6 +732,7 @@ Runner add_model_commands(CLI::App& app, std::string& backend_name) {
   auto* pred = app.add_subcommand("predict", "One-step prediction error beside the previous-frame and AR(n) baselines");
   pred->add_option("model", po->model, "Model file")->required()->check(CLI::ExistingFile);
   pdop->add_to(pred);
+  pred->add_option("--ar-data", po->ar_data, "Data to fit the AR(n) baseline on (e.g. the training data)");
   pred->add_option("--gibbs", po->gibbs, "Gibbs steps for the sampled predictions")->check(CLI::NonNegativeNumber);
   pred->add_option("--chains", po->chains, "Chains averaged for the predictive mean (10)")->check(CLI::PositiveNumber);
   pred->add_flag("--json", po->json, "Machine-readable result");

@@ -27,6 +27,7 @@ const char* const kPage = R"HTML(<!doctype html>
 <input id="slider" type="range" min="0" value="0" step="1">
 <span>frame <span id="frame">0</span> / <span id="total">0</span></span>
 <label>speed <select id="speed"><option>0.25</option><option>0.5</option><option selected>1</option><option>2</option></select></label>
+<label><input id="inplace" type="checkbox" checked> in place</label>
 <span id="hint">drag: orbit, wheel: zoom</span></div>
 <canvas id="view"></canvas><div id="legend"></div><canvas id="timeline"></canvas>
 <script id="data" type="application/json">__DATA__</script>
@@ -48,7 +49,7 @@ for (const c of clips) {
 }
 slider.max = Math.max(0, frames - 1);
 document.getElementById("total").textContent = frames;
-let yaw = 0.8, pitch = 0.35, dist = 3.2, playing = true, t = 0, last = performance.now();
+let yaw = 0.3, pitch = 0.3, dist = 1.6 + 0.62 * clips.length, playing = true, t = 0, last = performance.now();
 const spacing = extent * 1.2;
 function clipFrame(c, f) { return Math.min(f, c.frames - 1); }
 function root(c, f) { const o = clipFrame(c, f) * c.parents.length * 3; return [c.pos[o], c.pos[o+1], c.pos[o+2]]; }
@@ -63,10 +64,13 @@ function project(p, target, w, h) {
 function draw() {
   const w = view.width, h = view.height, f = Math.round(t);
   ctx.fillStyle = "#15181d"; ctx.fillRect(0, 0, w, h);
-  // Camera target: the mean root of the clips on the ground, clips side by side along X.
+  // Clips side by side along X; "in place" keeps each walker over its own spot (its root's
+  // ground position subtracted), otherwise they follow their world trajectories.
+  const inPlace = document.getElementById("inplace").checked;
+  const shift = clips.map((c, i) => { const r = root(c, f); return inPlace ? [i*spacing - r[0], -r[2]] : [i*spacing, 0]; });
   let target = [0, 0, 0];
-  clips.forEach((c, i) => { const r = root(c, f); target[0] += r[0] + i*spacing; target[1] += r[1]*0.8; target[2] += r[2]; });
-  target = target.map(v => v / clips.length);
+  clips.forEach((c, i) => { const r = root(c, f); target[0] += r[0] + shift[i][0]; target[1] += r[1]*0.8; target[2] += r[2] + shift[i][1]; });
+  target = target.map(v => v / Math.max(1, clips.length));
   const ground = clips.length ? clips[0].ground : 0;
   ctx.strokeStyle = "#2c323c"; ctx.lineWidth = 1;
   const step = extent / 4, n = 12, gx = Math.round(target[0]/step)*step, gz = Math.round(target[2]/step)*step;
@@ -78,7 +82,7 @@ function draw() {
   }
   clips.forEach((c, i) => {
     const o = clipFrame(c, f) * c.parents.length * 3, pts = [];
-    for (let j = 0; j < c.parents.length; ++j) pts.push(project([c.pos[o+j*3] + i*spacing, c.pos[o+j*3+1], c.pos[o+j*3+2]], target, w, h));
+    for (let j = 0; j < c.parents.length; ++j) pts.push(project([c.pos[o+j*3] + shift[i][0], c.pos[o+j*3+1], c.pos[o+j*3+2] + shift[i][1]], target, w, h));
     ctx.strokeStyle = palette[i % palette.length]; ctx.lineWidth = 3; ctx.lineCap = "round";
     for (let j = 0; j < c.parents.length; ++j) {
       const p = c.parents[j]; if (p < 0) continue;
@@ -118,6 +122,7 @@ function tick() {
     draw();
   }
 }
+document.getElementById("inplace").onchange = draw;
 document.getElementById("play").onclick = e => { playing = !playing; e.target.textContent = playing ? "Pause" : "Play"; };
 slider.oninput = () => { t = parseInt(slider.value, 10); draw(); };
 let drag = null;
