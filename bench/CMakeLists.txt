@@ -4,7 +4,3 @@ target_link_libraries(bench_backend PRIVATE crbm Eigen3::Eigen)
 # Plain Eigen is the reference: give it this machine's vector units, as a user's build would.
 # (GCC 12 warns falsely inside its own AVX-512 intrinsics headers.)
 target_compile_options(bench_backend PRIVATE ${CRBM_WARNINGS} -march=native -Wno-maybe-uninitialized)
-
-add_executable(bench_training bench_training.cpp)
-target_link_libraries(bench_training PRIVATE crbm)
-target_compile_options(bench_training PRIVATE ${CRBM_WARNINGS})

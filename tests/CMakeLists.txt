@@ -205,3 +205,17 @@ set_tests_properties(cpu.viewer.chromium PROPERTIES FIXTURES_REQUIRED wf_demo LA
 add_test(NAME cpu.workflow.interrupt COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/interrupt_test.sh
   $<TARGET_FILE:crbm_cli> ${WF}/data ${WF}/interrupt)
 set_tests_properties(cpu.workflow.interrupt PROPERTIES FIXTURES_REQUIRED wf_data LABELS "cpu;cli;workflow")
+
+# crbm bench at small shapes (the figures are printed, never asserted: this only keeps it working).
+foreach(backend cpu opencl)
+  set(needs "")
+  if(backend STREQUAL "opencl")
+    set(needs -DNEEDS_OPENCL=1)
+  endif()
+  crbm_cli_test(${backend}.cli.bench_train "${backend};cli"
+    "-DARGS=bench train --backend ${backend} --hidden 50 --factors 20 --style-features 10 --order 3 --steps 2 --reps 1 --json"
+    -DEXPECT_RC=0 "-DEXPECT=\"ratio\": [0-9.]+.*\"downloads_per_step\": 0.5000.*\"allocations_per_step\": 0.0000" ${needs})
+  crbm_cli_test(${backend}.cli.bench_generate "${backend};cli"
+    "-DARGS=bench generate --backend ${backend} --hidden 50 --factors 20 --style-features 10 --order 3 --streams 4 --frames 5 --gibbs 5 --reps 1 --json"
+    -DEXPECT_RC=0 "-DEXPECT=\"downloads_per_frame\": 0.0000, \"allocations_per_frame\": 0.0000" ${needs})
+endforeach()

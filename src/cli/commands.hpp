@@ -15,6 +15,8 @@ using Runner = std::function<int()>;
 Runner add_data_commands(CLI::App& app);
 /// crbm train | generate | predict | demo; `backend` receives --backend.
 Runner add_model_commands(CLI::App& app, std::string& backend);
+/// crbm bench train | generate
+Runner add_bench_commands(CLI::App& app, std::string& backend);
 
 /// JSON string escaping for --json output.
 std::string json_escape(const std::string& s);

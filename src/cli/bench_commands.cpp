@@ -1,0 +1,237 @@
+// crbm bench train | generate: an FCRBM CD-k step against its own GEMMs replayed alone in the
+// same run (the ratio the performance target is about), and generated frames per second.
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <tuple>
+
+#include "commands.hpp"
+#include "common.hpp"
+#include "crbm/fcrbm.hpp"
+#include "crbm/generation.hpp"
+#include "crbm/training.hpp"
+
+namespace crbm::cli {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+struct BenchOptions {
+  FcrbmConfig model;
+  std::int64_t factors = 200;
+  std::string sharing = "style";
+  std::int64_t batch = 100;
+  int cd = 10, steps = 20, reps = 5;
+  std::int64_t streams = 64, frames = 200;
+  int gibbs = 100;
+  bool json = false;
+};
+
+FactoredConditionalRbm make_model(Backend& be, BenchOptions o) {
+  o.model.factors = {o.factors, o.factors, o.factors};
+  o.model.sharing = parse_sharing(o.sharing);
+  return FactoredConditionalRbm(be, o.model);
+}
+
+int bench_train(Backend& be, const BenchOptions& o) {
+  FactoredConditionalRbm model = make_model(be, o);
+  const FcrbmConfig& c = model.config();
+  HostSequence seq;  // synthetic frames: the cost does not depend on the values
+  seq.dim = c.visible;
+  seq.label_dim = c.labels;
+  seq.rows = o.batch * o.steps + c.order;
+  seq.frames.resize(static_cast<std::size_t>(seq.rows * seq.dim));
+  for (std::size_t i = 0; i < seq.frames.size(); ++i) seq.frames[i] = float((i * 2654435761u) % 1000) / 500.0f - 1.0f;
+  seq.labels.assign(static_cast<std::size_t>(seq.rows * seq.label_dim), 0.0f);
+  for (std::int64_t t = 0; t < seq.rows; ++t) seq.labels[static_cast<std::size_t>(t * c.labels + t % c.labels)] = 1.0f;
+  const SequenceData data = upload_sequences(be, {seq});
+  TrainingConfig t = TrainingConfig::fcrbm_release();
+  t.epochs = 1 << 20;
+  t.batch_size = o.batch;
+  t.cd_steps = o.cd;
+  Trainer trainer(model, data, t);
+  const auto cold = Clock::now();
+  trainer.train_epoch();  // warm-up: kernels compiled, workspaces made
+  const double first_epoch = seconds_since(cold);
+  std::vector<GemmCall> gemms;
+  be.record_gemms(&gemms);
+  be.reset_counters();
+  const EpochReport r = trainer.train_epoch();
+  be.record_gemms(nullptr);
+  const BackendCounters counters = be.counters();
+  const double steps = double(r.batches), flops = double(counters.gemm_flops) / steps;
+  std::vector<double> step_times;
+  for (int i = 0; i < o.reps; ++i) step_times.push_back(trainer.train_epoch().seconds / steps);
+  // The same GEMMs alone, on tensors of the same shapes.
+  std::map<std::tuple<int, int, std::int64_t, std::int64_t, std::int64_t>, std::array<Tensor, 3>> operands;
+  for (const auto& g : gemms) {
+    const auto key = std::make_tuple(int(g.trans_a), int(g.trans_b), g.m, g.n, g.k);
+    if (operands.count(key)) continue;
+    const bool ta = g.trans_a == Transpose::kYes, tb = g.trans_b == Transpose::kYes;
+    std::array<Tensor, 3> ops = {ta ? be.alloc(g.k, g.m) : be.alloc(g.m, g.k),
+                                 tb ? be.alloc(g.n, g.k) : be.alloc(g.k, g.n), be.alloc(g.m, g.n)};
+    for (auto& x : ops) be.uniform(x, {1, 2, 3});
+    operands[key] = ops;
+  }
+  std::vector<double> gemm_times;
+  for (int i = 0; i <= o.reps; ++i) {
+    be.synchronize();
+    const auto start = Clock::now();
+    for (const auto& g : gemms) {
+      const auto& x = operands[std::make_tuple(int(g.trans_a), int(g.trans_b), g.m, g.n, g.k)];
+      be.gemm(g.trans_a, g.trans_b, 1.0f, x[0], x[1], g.beta, x[2]);
+    }
+    be.synchronize();
+    if (i > 0) gemm_times.push_back(seconds_since(start) / steps);
+  }
+  const double step_ms = median(step_times) * 1e3, gemm_ms = median(gemm_times) * 1e3;
+  if (o.json) {
+    std::printf("{\"backend\": \"%s\", \"device\": \"%s\", \"visible\": %ld, \"hidden\": %ld, \"order\": %d, "
+                "\"factors\": %ld, \"style_features\": %ld, \"batch\": %ld, \"cd\": %d, \"step_ms\": %.4f, "
+                "\"gemm_only_ms\": %.4f, \"ratio\": %.4f, \"gflop_per_step\": %.5f, \"step_gflops\": %.2f, "
+                "\"gemm_gflops\": %.2f, \"launches_per_step\": %.1f, \"downloads_per_step\": %.4f, "
+                "\"allocations_per_step\": %.4f, \"first_epoch_s\": %.3f}\n",
+                be.name().c_str(), json_escape(be.device().name).c_str(), long(c.visible), long(c.hidden), c.order,
+                long(o.factors), long(c.style_features), long(o.batch), o.cd, step_ms, gemm_ms, step_ms / gemm_ms,
+                flops * 1e-9, flops / step_ms * 1e-6, flops / gemm_ms * 1e-6, double(counters.launches) / steps,
+                double(counters.downloads) / steps, double(counters.allocations) / steps, first_epoch);
+  } else {
+    std::printf("backend %s (%s)\n", be.name().c_str(), be.device().name.c_str());
+    std::printf("FCRBM D=%ld n=%d H=%ld F=%ld Z=%ld L=%ld sharing=%s, batch %ld, CD-%d\n", long(c.visible), c.order,
+                long(c.hidden), long(o.factors), long(c.style_features), long(c.labels), o.sharing.c_str(),
+                long(o.batch), o.cd);
+    std::printf("  CD step (gather, CD, updates)  %9.3f ms   median of %d epochs of %ld steps\n", step_ms, o.reps,
+                long(r.batches));
+    std::printf("  its GEMMs alone                %9.3f ms   %.3f GFLOP per step, %.1f GFLOP/s\n", gemm_ms,
+                flops * 1e-9, flops / gemm_ms * 1e-6);
+    std::printf("  ratio step / GEMMs             %9.3f\n", step_ms / gemm_ms);
+    std::printf("  per step: %.1f kernel launches, %.3f downloads, %.3f allocations\n",
+                double(counters.launches) / steps, double(counters.downloads) / steps,
+                double(counters.allocations) / steps);
+    std::printf("  first epoch (cold start)       %9.3f s\n", first_epoch);
+  }
+  return 0;
+}
+
+int bench_generate(Backend& be, const BenchOptions& o) {
+  FactoredConditionalRbm model = make_model(be, o);
+  const FcrbmConfig& c = model.config();
+  const auto rate = [&](std::int64_t m) {
+    SamplerConfig sc = SamplerConfig::for_model("fcrbm");
+    sc.gibbs_steps = o.gibbs;
+    Sampler sampler(model, m, sc);
+    sampler.set_history(std::vector<float>(static_cast<std::size_t>(m * c.order * c.visible), 0.1f));
+    Tensor labels = be.alloc(o.frames, m * c.labels), out = be.alloc(o.frames, m * c.visible);
+    be.fill(labels, 1.0f / float(c.labels));
+    sampler.generate(1, labels.rows(0, 1), out.rows(0, 1));  // warm-up
+    be.synchronize();
+    be.reset_counters();
+    const auto start = Clock::now();
+    sampler.generate(o.frames, labels, out);
+    be.synchronize();
+    return std::make_pair(double(o.frames) * double(m) / seconds_since(start), be.counters());
+  };
+  const auto [one, one_c] = rate(1);
+  const auto [many, many_c] = rate(o.streams);
+  // The GEMM-bound rate: this sampler's FLOPs per frame at the rate the backend reaches on
+  // the same GEMM shapes (measured here by replaying one frame's GEMMs).
+  std::vector<GemmCall> gemms;
+  {
+    SamplerConfig sc = SamplerConfig::for_model("fcrbm");
+    sc.gibbs_steps = o.gibbs;
+    Sampler sampler(model, o.streams, sc);
+    sampler.set_history(std::vector<float>(static_cast<std::size_t>(o.streams * c.order * c.visible), 0.1f));
+    Tensor labels = be.alloc(o.streams, c.labels), frame = be.alloc(o.streams, c.visible);
+    be.fill(labels, 1.0f / float(c.labels));
+    be.record_gemms(&gemms);
+    sampler.step(labels, frame);
+    be.record_gemms(nullptr);
+  }
+  std::map<std::tuple<int, int, std::int64_t, std::int64_t, std::int64_t>, std::array<Tensor, 3>> operands;
+  double flops = 0;
+  for (const auto& g : gemms) {
+    flops += 2.0 * double(g.m) * double(g.n) * double(g.k);
+    const auto key = std::make_tuple(int(g.trans_a), int(g.trans_b), g.m, g.n, g.k);
+    if (operands.count(key)) continue;
+    const bool ta = g.trans_a == Transpose::kYes, tb = g.trans_b == Transpose::kYes;
+    operands[key] = {ta ? be.alloc(g.k, g.m) : be.alloc(g.m, g.k), tb ? be.alloc(g.n, g.k) : be.alloc(g.k, g.n),
+                     be.alloc(g.m, g.n)};
+    for (auto& x : operands[key]) be.uniform(x, {1, 2, 3});
+  }
+  std::vector<double> t;
+  for (int i = 0; i <= o.reps; ++i) {
+    be.synchronize();
+    const auto start = Clock::now();
+    for (const auto& g : gemms) {
+      const auto& x = operands[std::make_tuple(int(g.trans_a), int(g.trans_b), g.m, g.n, g.k)];
+      be.gemm(g.trans_a, g.trans_b, 1.0f, x[0], x[1], g.beta, x[2]);
+    }
+    be.synchronize();
+    if (i > 0) t.push_back(seconds_since(start));
+  }
+  const double bound = double(o.streams) / median(t);
+  if (o.json) {
+    std::printf("{\"backend\": \"%s\", \"gibbs\": %d, \"frames_per_s_1\": %.2f, \"streams\": %ld, "
+                "\"frames_per_s_streams\": %.2f, \"gemm_bound_frames_per_s\": %.2f, \"fraction_of_bound\": %.4f, "
+                "\"launches_per_frame\": %.1f, \"downloads_per_frame\": %.4f, \"allocations_per_frame\": %.4f, "
+                "\"gflop_per_frame_all_streams\": %.5f}\n",
+                be.name().c_str(), o.gibbs, one, long(o.streams), many, bound, many / bound,
+                double(one_c.launches) / double(o.frames), double(one_c.downloads) / double(o.frames),
+                double(one_c.allocations) / double(o.frames), flops * 1e-9);
+  } else {
+    std::printf("backend %s (%s): FCRBM D=%ld n=%d H=%ld F=%ld, %d Gibbs steps per frame\n", be.name().c_str(),
+                be.device().name.c_str(), long(c.visible), c.order, long(c.hidden), long(o.factors), o.gibbs);
+    std::printf("  1 stream     %10.1f frames/s   %.0f launches, %.0f downloads per frame\n", one,
+                double(one_c.launches) / double(o.frames), double(one_c.downloads) / double(o.frames));
+    std::printf("  %ld streams  %10.1f frames/s   GEMM-bound %.1f frames/s (%.0f%%)\n", long(o.streams), many,
+                bound, 100.0 * many / bound);
+  }
+  return 0;
+}
+
+}  // namespace
+
+Runner add_bench_commands(CLI::App& app, std::string& backend_name) {
+  auto o = std::make_shared<BenchOptions>();
+  o->model.visible = 60;
+  o->model.labels = 7;
+  auto* bench = app.add_subcommand("bench", "Time training steps and generation on the selected backend");
+  bench->require_subcommand(1);
+  auto* train = bench->add_subcommand("train", "ms per CD step against the time of its GEMMs alone");
+  auto* gen = bench->add_subcommand("generate", "Generated frames per second, 1 stream and many");
+  for (auto* sub : {train, gen}) {
+    sub->add_option("--visible", o->model.visible, "D (60)")->check(CLI::PositiveNumber);
+    sub->add_option("--hidden", o->model.hidden, "H (600)")->check(CLI::PositiveNumber);
+    sub->add_option("--order", o->model.order, "n (12)")->check(CLI::PositiveNumber);
+    sub->add_option("--factors", o->factors, "F per interaction (200)")->check(CLI::PositiveNumber);
+    sub->add_option("--style-features", o->model.style_features, "Z (100)")->check(CLI::PositiveNumber);
+    sub->add_option("--labels", o->model.labels, "L (7)")->check(CLI::PositiveNumber);
+    sub->add_option("--sharing", o->sharing, "Factor sharing (style)")
+        ->check(CLI::IsMember({"none", "style", "style-past", "style-past-visible", "full"}));
+    sub->add_option("--reps", o->reps, "Timed repetitions (5)")->check(CLI::PositiveNumber);
+    sub->add_flag("--json", o->json, "Machine-readable output");
+    sub->add_option("--backend", backend_name, "Override CRBM_BACKEND (cpu, opencl)");
+  }
+  train->add_option("--batch", o->batch, "Minibatch (100)")->check(CLI::PositiveNumber);
+  train->add_option("--cd", o->cd, "CD-k (10)")->check(CLI::PositiveNumber);
+  train->add_option("--steps", o->steps, "Steps per timed epoch (20)")->check(CLI::PositiveNumber);
+  gen->add_option("--streams", o->streams, "Streams for the batched figure (64)")->check(CLI::PositiveNumber);
+  gen->add_option("--frames", o->frames, "Frames timed (200)")->check(CLI::PositiveNumber);
+  gen->add_option("--gibbs", o->gibbs, "Gibbs steps per frame (100)")->check(CLI::NonNegativeNumber);
+  return [=, &backend_name]() -> int {
+    if (!*bench) return -1;
+    auto backend = make_backend(backend_name);
+    return *train ? bench_train(*backend, *o) : bench_generate(*backend, *o);
+  };
+}
+
+}  // namespace crbm::cli
