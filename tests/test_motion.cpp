@@ -44,6 +44,7 @@ double height(const std::vector<double>& world, std::size_t joints) {
 // BVH -> features (float32, z-scored) -> BVH text -> BVH: worst joint position error / height.
 double round_trip_error(const Motion& m, int k) {
   FeaturePipeline p(m.skeleton, k, FeaturePipeline::choose_body_root(m));
+  p.set_reference(m);
   RootOrigin origin;
   const auto raw = p.raw_features(m, &origin);
   p.fit({raw});

@@ -43,6 +43,7 @@ double skeleton_height(const std::vector<double>& world, std::size_t joints) {
 // BVH -> features (float32, z-scored) -> BVH; returns the worst joint position error / height.
 Motion round_trip(const Motion& m, int k, double* relative_error) {
   FeaturePipeline pipeline(m.skeleton, k, FeaturePipeline::choose_body_root(m));
+  pipeline.set_reference(m);
   RootOrigin origin;
   const auto raw = pipeline.raw_features(m, &origin);
   pipeline.fit({raw});
@@ -100,6 +101,7 @@ Runner add_data_commands(CLI::App& app) {
         const Motion m = read_bvh(path);
         const int k = factor_for_fps(m, o->fps, path);
         FeaturePipeline pipeline(m.skeleton, k, FeaturePipeline::choose_body_root(m));
+        pipeline.set_reference(m);
         pipeline.fit({pipeline.raw_features(m)});
         std::set<std::string> orders;
         for (std::size_t j = 0; j < m.skeleton.joints.size(); ++j) {

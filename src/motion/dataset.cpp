@@ -159,6 +159,7 @@ MotionDataset make_motion_dataset(std::vector<Take> takes, std::vector<std::stri
   MotionDataset d;
   d.styles = std::move(styles);
   d.pipeline = FeaturePipeline(takes[0].motion.skeleton, k, FeaturePipeline::choose_body_root(takes[0].motion));
+  d.pipeline.set_reference(takes[0].motion);
   std::vector<std::vector<double>> raws;
   for (auto& t : takes) {
     try {

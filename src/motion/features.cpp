@@ -103,6 +103,7 @@ FeaturePipeline::FeaturePipeline(const Skeleton& skeleton, int downsample, int b
     }
   }
   if (body_root >= 0) body_root_ = body_root;
+  reference_.assign(skeleton.joints.size(), Mat3{1, 0, 0, 0, 1, 0, 0, 0, 1});
   const std::string& root = skeleton.joints[static_cast<std::size_t>(body_root_)].name;
   for (const char* n : {".forward", ".lateral", ".height", ".turn", ".tilt_x", ".tilt_z"}) {
     names_.push_back(root + n);
@@ -123,6 +124,15 @@ FeaturePipeline::FeaturePipeline(const Skeleton& skeleton, int downsample, int b
       }
     }
     slots_.push_back(slot);
+  }
+}
+
+void FeaturePipeline::set_reference(const Motion& m) {
+  if (!same_skeleton(m.skeleton, skeleton_)) throw InvalidArgument("set_reference: another skeleton");
+  if (m.frames < 1) throw InvalidArgument("set_reference: the motion has no frame");
+  const Pose pose = local_pose(m, 0);
+  for (const JointSlot& slot : slots_) {
+    if (slot.rotation_dim >= 0) reference_[static_cast<std::size_t>(slot.joint)] = pose.rotation[static_cast<std::size_t>(slot.joint)];
   }
 }
 
@@ -155,7 +165,8 @@ std::vector<double> FeaturePipeline::raw_features(const Motion& input, RootOrigi
       const JointSlot& slot = slots_[s];
       const auto j = static_cast<std::size_t>(slot.joint);
       if (slot.rotation_dim >= 0) {
-        const Vec3 w = f == 0 ? log_map(pose.rotation[j]) : closest_exp_map(log_map(pose.rotation[j]), previous_exp[s]);
+        const Vec3 r = log_map(mat_mul(transpose(reference_[j]), pose.rotation[j]));
+        const Vec3 w = f == 0 ? r : closest_exp_map(r, previous_exp[s]);
         previous_exp[s] = w;
         for (int k = 0; k < 3; ++k) row[slot.rotation_dim + k] = w[static_cast<std::size_t>(k)];
       }
@@ -213,8 +224,8 @@ Motion FeaturePipeline::to_motion(const std::vector<double>& raw, std::int64_t f
       const Joint& joint = skeleton_.joints[static_cast<std::size_t>(slot.joint)];
       std::vector<double> angles;
       if (slot.rotation_dim >= 0) {
-        angles = matrix_to_euler(exp_map({row[slot.rotation_dim], row[slot.rotation_dim + 1], row[slot.rotation_dim + 2]}),
-                                 rotation_axes(joint));
+        const Mat3 r = exp_map({row[slot.rotation_dim], row[slot.rotation_dim + 1], row[slot.rotation_dim + 2]});
+        angles = matrix_to_euler(mat_mul(reference_[static_cast<std::size_t>(slot.joint)], r), rotation_axes(joint));
       }
       std::size_t r = 0, p = 0;
       for (std::size_t c = 0; c < joint.channels.size(); ++c) {
@@ -340,6 +351,11 @@ std::map<std::string, std::string> FeaturePipeline::to_metadata() const {
     sd << (i ? "," : "") << std_[i];
   }
   md["crbm.features.kept"] = kept.str();
+  std::ostringstream ref;
+  ref.precision(17);
+  for (std::size_t j = 0; j < reference_.size(); ++j)
+    for (int k = 0; k < 9; ++k) ref << (j || k ? "," : "") << reference_[j][static_cast<std::size_t>(k)];
+  md["crbm.features.reference"] = ref.str();
   md["crbm.features.mean"] = mean.str();
   md["crbm.features.std"] = sd.str();
   return md;
@@ -378,6 +394,12 @@ FeaturePipeline FeaturePipeline::from_metadata(const std::map<std::string, std::
     }
     return out;
   };
+  const auto ref = numbers("crbm.features.reference");
+  if (ref.size() != p.reference_.size() * 9) {
+    throw FormatError("crbm.features.reference does not hold 9 numbers per joint", source, 0);
+  }
+  for (std::size_t j = 0; j < p.reference_.size(); ++j)
+    for (std::size_t e = 0; e < 9; ++e) p.reference_[j][e] = ref[j * 9 + e];
   p.mean_ = numbers("crbm.features.mean");
   p.std_ = numbers("crbm.features.std");
   for (double v : numbers("crbm.features.kept")) p.kept_.push_back(static_cast<int>(v));

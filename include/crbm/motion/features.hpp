@@ -11,6 +11,7 @@
 // The vertical axis is Y.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <map>
 #include <string>
@@ -38,6 +39,11 @@ class CRBM_API FeaturePipeline {
   /// A pipeline for motions on `skeleton`, downsampled by `downsample` (>= 1), body-centred on
   /// joint `body_root` (-1: the first joint with position channels).
   explicit FeaturePipeline(const Skeleton& skeleton, int downsample = 1, int body_root = -1);
+  /// Measures every joint rotation relative to its rotation in the first frame of `reference`
+  /// (features = log(R_ref^T R)). Keeps exponential maps far from angle pi for skeletons whose
+  /// bones rest rotated by ~180 degrees (e.g. legs modelled along +X), where the representation
+  /// would otherwise flip between takes. Call before computing features.
+  void set_reference(const Motion& reference);
   /// The body root a motion suggests: the first joint whose position channels move (e.g. Hips
   /// below a motionless joint_Root), else the first with position channels, else the root.
   static int choose_body_root(const Motion& motion);
@@ -85,6 +91,7 @@ class CRBM_API FeaturePipeline {
   int downsample_ = 1;
   int body_root_ = 0;
   std::vector<JointSlot> slots_;        // every joint with channels except the body root
+  std::vector<std::array<double, 9>> reference_;  // per joint: rotation features are relative to it
   std::vector<std::string> names_;
   std::vector<int> kept_;
   std::vector<double> mean_, std_;      // over raw dims
