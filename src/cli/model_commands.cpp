@@ -592,6 +592,7 @@ struct DemoOptions {
   int epochs = 100;
   std::int64_t frames = 300;
   bool quiet = false;
+  bool json = false;
 };
 
 int run_demo(const DemoOptions& o, const std::string& backend_name) {
@@ -616,8 +617,11 @@ int run_demo(const DemoOptions& o, const std::string& backend_name) {
     if (data.styles.empty()) throw InvalidArgument("the demo needs style labels for " + o.data + " (a labels.csv)");
     source = o.data;
   }
-  std::printf("crbm demo on %s backend: %zu takes in %zu styles from %s\n", be.name().c_str(),
-              data.dataset.takes.size(), data.styles.size(), source.c_str());
+  const bool text = !o.json;
+  if (text) {
+    std::printf("crbm demo on %s backend: %zu takes in %zu styles from %s\n", be.name().c_str(),
+                data.dataset.takes.size(), data.styles.size(), source.c_str());
+  }
   // The quick preset: a small FCRBM, CD-3, a few minutes at most on two cores.
   ModelOptions mo;
   mo.type = "fcrbm";
@@ -638,7 +642,7 @@ int run_demo(const DemoOptions& o, const std::string& backend_name) {
   b.info["frame_time"] = std::to_string(data.dataset.takes.front().motion.frame_time);
   const SequenceData device = upload_sequences(be, data.sequences);
   Trainer trainer(*b.model, device, training_config("fcrbm", to), data.dataset.balanced_frames(device, b.model->order()));
-  Progress progress(o.quiet);
+  Progress progress(o.quiet || o.json);
   const EpochReport r = trainer.run([&](const EpochReport& e) {
     progress.epoch("training fcrbm", e);
     return !g_interrupted;
@@ -648,8 +652,10 @@ int run_demo(const DemoOptions& o, const std::string& backend_name) {
   add_seeds(b, data);
   const std::string model_path = (fs::path(o.output) / "demo.crbm").string();
   save_bundle(model_path, b, nullptr);
-  std::printf("trained in %.1f s (reconstruction error %.4f); wrote %s\n", r.elapsed_seconds, r.reconstruction_error,
-              model_path.c_str());
+  if (text) {
+    std::printf("trained in %.1f s (reconstruction error %.4f); wrote %s\n", r.elapsed_seconds,
+                r.reconstruction_error, model_path.c_str());
+  }
   std::vector<ViewerClip> clips;
   std::vector<std::string> written;
   const auto make = [&](const std::string& name, const StyleOptions& so) {
@@ -669,6 +675,13 @@ int run_demo(const DemoOptions& o, const std::string& backend_name) {
        StyleOptions{"", "", a + "@0," + c + "@" + std::to_string(o.frames / 2), "", 40});
   const std::string html = (fs::path(o.output) / "viewer.html").string();
   write_viewer(html, clips, "crbm demo: " + source);
+  if (o.json) {
+    std::printf("{\"model\": \"%s\", \"viewer\": \"%s\", \"seconds\": %.2f, \"reconstruction_error\": %.5f, \"bvh\": [",
+                json_escape(model_path).c_str(), json_escape(html).c_str(), r.elapsed_seconds, r.reconstruction_error);
+    for (std::size_t i = 0; i < written.size(); ++i) std::printf("%s\"%s\"", i ? ", " : "", json_escape(written[i]).c_str());
+    std::printf("]}\n");
+    return 0;
+  }
   std::printf("wrote %zu BVH files (every style, a 50/50 blend, a transition) and the viewer:\n", written.size());
   for (const auto& w : written) std::printf("  %s\n", w.c_str());
   std::printf("open %s in a browser\n", html.c_str());
@@ -745,6 +758,7 @@ Runner add_model_commands(CLI::App& app, std::string& backend_name) {
   demo->add_option("--epochs", dm->epochs, "Training epochs (100)")->check(CLI::PositiveNumber);
   demo->add_option("--frames", dm->frames, "Frames per generated clip (300)")->check(CLI::PositiveNumber);
   demo->add_flag("--quiet", dm->quiet, "No progress bar");
+  demo->add_flag("--json", dm->json, "Machine-readable result");
   demo->add_option("--backend", backend_name, "Override CRBM_BACKEND (cpu, opencl)");
 
   return [=, &backend_name]() -> int {
