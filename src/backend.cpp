@@ -59,50 +59,40 @@ Tensor Backend::alloc(std::int64_t rows, std::int64_t cols, DType dtype) {
   return Tensor(do_alloc(bytes == 0 ? 4 : bytes), 0, rows, cols, dtype);
 }
 
-void Backend::upload(const Tensor& dst, const float* src, std::size_t count) {
-  check_mine("upload", dst);
-  check_dtype("upload", "dst", dst, DType::kF32);
-  if (count != static_cast<std::size_t>(dst.size())) {
-    fail("upload", std::to_string(count) + " values for a " + dst.describe() + " tensor");
+void Backend::transfer(bool to_device, const Tensor& t, DType type, void* host, std::size_t count) {
+  const char* op = to_device ? "upload" : "download";
+  check_mine(op, t);
+  check_dtype(op, to_device ? "dst" : "src", t, type);
+  if (count != static_cast<std::size_t>(t.size())) {
+    fail(op, std::to_string(count) + (type == DType::kF32 ? " values" : " indices") + " for a " +
+                 t.describe() + " tensor");
   }
-  ++counters_.uploads;
-  counters_.upload_bytes += count * 4;
-  if (count) do_upload(dst, src, count * 4);
+  if (to_device) {
+    ++counters_.uploads;
+    counters_.upload_bytes += count * 4;
+    if (count) do_upload(t, host, count * 4);
+  } else {
+    ++counters_.downloads;
+    ++counters_.waits;
+    counters_.download_bytes += count * 4;
+    if (count) do_download(t, host, count * 4);
+  }
+}
+
+void Backend::upload(const Tensor& dst, const float* src, std::size_t count) {
+  transfer(true, dst, DType::kF32, const_cast<float*>(src), count);
 }
 
 void Backend::upload(const Tensor& dst, const std::int32_t* src, std::size_t count) {
-  check_mine("upload", dst);
-  check_dtype("upload", "dst", dst, DType::kI32);
-  if (count != static_cast<std::size_t>(dst.size())) {
-    fail("upload", std::to_string(count) + " indices for a " + dst.describe() + " tensor");
-  }
-  ++counters_.uploads;
-  counters_.upload_bytes += count * 4;
-  if (count) do_upload(dst, src, count * 4);
+  transfer(true, dst, DType::kI32, const_cast<std::int32_t*>(src), count);
 }
 
 void Backend::download(const Tensor& src, float* dst, std::size_t count) {
-  check_mine("download", src);
-  check_dtype("download", "src", src, DType::kF32);
-  if (count != static_cast<std::size_t>(src.size())) {
-    fail("download", "room for " + std::to_string(count) + " values, tensor is " + src.describe());
-  }
-  ++counters_.downloads;
-  ++counters_.waits;
-  counters_.download_bytes += count * 4;
-  if (count) do_download(src, dst, count * 4);
+  transfer(false, src, DType::kF32, dst, count);
 }
 
 void Backend::download(const Tensor& src, std::int32_t* dst, std::size_t count) {
-  check_mine("download", src);
-  check_dtype("download", "src", src, DType::kI32);
-  if (count != static_cast<std::size_t>(src.size())) {
-    fail("download", "room for " + std::to_string(count) + " indices, tensor is " + src.describe());
-  }
-  ++counters_.downloads;
-  ++counters_.waits;
-  counters_.download_bytes += count * 4;
-  if (count) do_download(src, dst, count * 4);
+  transfer(false, src, DType::kI32, dst, count);
 }
 
 std::vector<float> Backend::download(const Tensor& src) {

@@ -32,30 +32,20 @@ const char* const kSmall =
     "MOTION\r\nFrames: 2\r\nFrame Time: 0.0333333\r\n"
     "1 90 2 10 20 30 5 -5 45 15\r\n1.5 91 2.5 12 18 33 6 -4 44 -15\r\n";
 
-double height(const std::vector<double>& world, std::size_t joints) {
-  double lo = 1e300, hi = -1e300;
-  for (std::size_t j = 0; j < joints; ++j) {
-    lo = std::min(lo, world[j * 3 + 1]);
-    hi = std::max(hi, world[j * 3 + 1]);
-  }
-  return hi - lo;
-}
-
-// BVH -> features (float32, z-scored) -> BVH text -> BVH: worst joint position error / height.
+// BVH -> features (float32, z-scored) -> BVH, then through BVH text once more: worst joint
+// position error / height.
 double round_trip_error(const Motion& m, int k) {
-  FeaturePipeline p(m.skeleton, k, FeaturePipeline::choose_body_root(m));
-  p.set_reference(m);
-  RootOrigin origin;
-  const auto raw = p.raw_features(m, &origin);
-  p.fit({raw});
+  double error = 0;
+  const Motion back = parse_bvh(format_bvh(round_trip(m, k, &error)), "round trip");
   const Motion reference = downsample(m, k);
-  const Motion back = parse_bvh(
-      format_bvh(p.to_motion(p.denormalize(p.normalize(raw)), reference.frames, origin, reference.frame_time)),
-      "round trip");
   const auto a = world_positions(reference), b = world_positions(back);
-  double worst = 0;
+  double lo = 1e300, hi = -1e300, worst = 0;
+  for (std::size_t j = 0; j < m.skeleton.joints.size(); ++j) {
+    lo = std::min(lo, a[j * 3 + 1]);
+    hi = std::max(hi, a[j * 3 + 1]);
+  }
   for (std::size_t i = 0; i < a.size(); ++i) worst = std::max(worst, std::fabs(a[i] - b[i]));
-  return worst / height(a, m.skeleton.joints.size());
+  return std::max(error, worst / (hi - lo));
 }
 
 }  // namespace

@@ -196,6 +196,8 @@ class CRBM_API Backend {
 
  private:
   void check_mine(const char* op, const Tensor& t) const;
+  /// The checks and counters of upload (to_device) and download; host is only read on upload.
+  void transfer(bool to_device, const Tensor& t, DType type, void* host, std::size_t count);
   std::string name_;
   BackendCounters counters_;
   std::vector<GemmCall>* gemm_sink_ = nullptr;

@@ -36,6 +36,33 @@ struct BenchOptions {
   bool json = false;
 };
 
+// Replays recorded GEMM calls on tensors of the same shapes: the median time of one replay of
+// all of them (after a warm-up), i.e. what those products cost alone.
+double replay_gemms(Backend& be, const std::vector<GemmCall>& gemms, int reps) {
+  std::map<std::tuple<int, int, std::int64_t, std::int64_t, std::int64_t>, std::array<Tensor, 3>> operands;
+  const auto key = [](const GemmCall& g) { return std::make_tuple(int(g.trans_a), int(g.trans_b), g.m, g.n, g.k); };
+  for (const auto& g : gemms) {
+    if (operands.count(key(g))) continue;
+    const bool ta = g.trans_a == Transpose::kYes, tb = g.trans_b == Transpose::kYes;
+    std::array<Tensor, 3> ops = {ta ? be.alloc(g.k, g.m) : be.alloc(g.m, g.k),
+                                 tb ? be.alloc(g.n, g.k) : be.alloc(g.k, g.n), be.alloc(g.m, g.n)};
+    for (auto& x : ops) be.uniform(x, {1, 2, 3});
+    operands[key(g)] = ops;
+  }
+  std::vector<double> times;
+  for (int i = 0; i <= reps; ++i) {
+    be.synchronize();
+    const auto start = Clock::now();
+    for (const auto& g : gemms) {
+      const auto& x = operands[key(g)];
+      be.gemm(g.trans_a, g.trans_b, 1.0f, x[0], x[1], g.beta, x[2]);
+    }
+    be.synchronize();
+    if (i > 0) times.push_back(seconds_since(start));
+  }
+  return median(times);
+}
+
 FactoredConditionalRbm make_model(Backend& be, BenchOptions o) {
   o.model.factors = {o.factors, o.factors, o.factors};
   o.model.sharing = parse_sharing(o.sharing);
@@ -71,29 +98,9 @@ int bench_train(Backend& be, const BenchOptions& o) {
   const double steps = double(r.batches), flops = double(counters.gemm_flops) / steps;
   std::vector<double> step_times;
   for (int i = 0; i < o.reps; ++i) step_times.push_back(trainer.train_epoch().seconds / steps);
-  // The same GEMMs alone, on tensors of the same shapes.
-  std::map<std::tuple<int, int, std::int64_t, std::int64_t, std::int64_t>, std::array<Tensor, 3>> operands;
-  for (const auto& g : gemms) {
-    const auto key = std::make_tuple(int(g.trans_a), int(g.trans_b), g.m, g.n, g.k);
-    if (operands.count(key)) continue;
-    const bool ta = g.trans_a == Transpose::kYes, tb = g.trans_b == Transpose::kYes;
-    std::array<Tensor, 3> ops = {ta ? be.alloc(g.k, g.m) : be.alloc(g.m, g.k),
-                                 tb ? be.alloc(g.n, g.k) : be.alloc(g.k, g.n), be.alloc(g.m, g.n)};
-    for (auto& x : ops) be.uniform(x, {1, 2, 3});
-    operands[key] = ops;
-  }
-  std::vector<double> gemm_times;
-  for (int i = 0; i <= o.reps; ++i) {
-    be.synchronize();
-    const auto start = Clock::now();
-    for (const auto& g : gemms) {
-      const auto& x = operands[std::make_tuple(int(g.trans_a), int(g.trans_b), g.m, g.n, g.k)];
-      be.gemm(g.trans_a, g.trans_b, 1.0f, x[0], x[1], g.beta, x[2]);
-    }
-    be.synchronize();
-    if (i > 0) gemm_times.push_back(seconds_since(start) / steps);
-  }
-  const double step_ms = median(step_times) * 1e3, gemm_ms = median(gemm_times) * 1e3;
+  // The same GEMMs alone, on tensors of the same shapes (one epoch's worth, per step).
+  const double gemm_seconds = replay_gemms(be, gemms, o.reps) / steps;
+  const double step_ms = median(step_times) * 1e3, gemm_ms = gemm_seconds * 1e3;
   if (o.json) {
     std::printf("{\"backend\": \"%s\", \"device\": \"%s\", \"visible\": %ld, \"hidden\": %ld, \"order\": %d, "
                 "\"factors\": %ld, \"style_features\": %ld, \"batch\": %ld, \"cd\": %d, \"step_ms\": %.4f, "
@@ -156,29 +163,9 @@ int bench_generate(Backend& be, const BenchOptions& o) {
     sampler.step(labels, frame);
     be.record_gemms(nullptr);
   }
-  std::map<std::tuple<int, int, std::int64_t, std::int64_t, std::int64_t>, std::array<Tensor, 3>> operands;
   double flops = 0;
-  for (const auto& g : gemms) {
-    flops += 2.0 * double(g.m) * double(g.n) * double(g.k);
-    const auto key = std::make_tuple(int(g.trans_a), int(g.trans_b), g.m, g.n, g.k);
-    if (operands.count(key)) continue;
-    const bool ta = g.trans_a == Transpose::kYes, tb = g.trans_b == Transpose::kYes;
-    operands[key] = {ta ? be.alloc(g.k, g.m) : be.alloc(g.m, g.k), tb ? be.alloc(g.n, g.k) : be.alloc(g.k, g.n),
-                     be.alloc(g.m, g.n)};
-    for (auto& x : operands[key]) be.uniform(x, {1, 2, 3});
-  }
-  std::vector<double> t;
-  for (int i = 0; i <= o.reps; ++i) {
-    be.synchronize();
-    const auto start = Clock::now();
-    for (const auto& g : gemms) {
-      const auto& x = operands[std::make_tuple(int(g.trans_a), int(g.trans_b), g.m, g.n, g.k)];
-      be.gemm(g.trans_a, g.trans_b, 1.0f, x[0], x[1], g.beta, x[2]);
-    }
-    be.synchronize();
-    if (i > 0) t.push_back(seconds_since(start));
-  }
-  const double bound = double(o.streams) / median(t);
+  for (const auto& g : gemms) flops += 2.0 * double(g.m) * double(g.n) * double(g.k);
+  const double bound = double(o.streams) / replay_gemms(be, gemms, o.reps);
   if (o.json) {
     std::printf("{\"backend\": \"%s\", \"gibbs\": %d, \"frames_per_s_1\": %.2f, \"streams\": %ld, "
                 "\"frames_per_s_streams\": %.2f, \"gemm_bound_frames_per_s\": %.2f, \"fraction_of_bound\": %.4f, "

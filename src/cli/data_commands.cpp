@@ -31,34 +31,6 @@ int factor_for_fps(const Motion& m, double fps, const std::string& path) {
   return k;
 }
 
-double skeleton_height(const std::vector<double>& world, std::size_t joints) {
-  double lo = 1e300, hi = -1e300;
-  for (std::size_t j = 0; j < joints; ++j) {
-    lo = std::min(lo, world[j * 3 + 1]);
-    hi = std::max(hi, world[j * 3 + 1]);
-  }
-  return std::max(hi - lo, 1e-9);
-}
-
-// BVH -> features (float32, z-scored) -> BVH; returns the worst joint position error / height.
-Motion round_trip(const Motion& m, int k, double* relative_error) {
-  FeaturePipeline pipeline(m.skeleton, k, FeaturePipeline::choose_body_root(m));
-  pipeline.set_reference(m);
-  RootOrigin origin;
-  const auto raw = pipeline.raw_features(m, &origin);
-  pipeline.fit({raw});
-  const Motion reference = downsample(m, k);
-  Motion back = pipeline.to_motion(pipeline.denormalize(pipeline.normalize(raw)), reference.frames,
-                                   origin, reference.frame_time);
-  if (relative_error) {
-    const auto a = world_positions(reference), b = world_positions(back);
-    double worst = 0;
-    for (std::size_t i = 0; i < a.size(); ++i) worst = std::max(worst, std::fabs(a[i] - b[i]));
-    *relative_error = worst / skeleton_height(a, m.skeleton.joints.size());
-  }
-  return back;
-}
-
 }  // namespace
 
 Runner add_data_commands(CLI::App& app) {

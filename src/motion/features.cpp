@@ -416,4 +416,27 @@ FeaturePipeline FeaturePipeline::from_metadata(const std::map<std::string, std::
   return p;
 }
 
+Motion round_trip(const Motion& m, int k, double* relative_error) {
+  FeaturePipeline pipeline(m.skeleton, k, FeaturePipeline::choose_body_root(m));
+  pipeline.set_reference(m);
+  RootOrigin origin;
+  const auto raw = pipeline.raw_features(m, &origin);
+  pipeline.fit({raw});
+  const Motion reference = downsample(m, k);
+  Motion back = pipeline.to_motion(pipeline.denormalize(pipeline.normalize(raw)), reference.frames, origin,
+                                   reference.frame_time);
+  if (relative_error) {
+    const auto a = world_positions(reference), b = world_positions(back);
+    const std::size_t nj = m.skeleton.joints.size();
+    double lo = 1e300, hi = -1e300, worst = 0;
+    for (std::size_t j = 0; j < nj && !a.empty(); ++j) {
+      lo = std::min(lo, a[j * 3 + 1]);
+      hi = std::max(hi, a[j * 3 + 1]);
+    }
+    for (std::size_t i = 0; i < a.size(); ++i) worst = std::max(worst, std::fabs(a[i] - b[i]));
+    *relative_error = worst / std::max(hi - lo, 1e-9);
+  }
+  return back;
+}
+
 }  // namespace crbm

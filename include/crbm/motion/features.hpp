@@ -97,4 +97,9 @@ class CRBM_API FeaturePipeline {
   std::vector<double> mean_, std_;      // over raw dims
 };
 
+/// BVH -> float32 z-scored features -> BVH through a pipeline fitted on `motion` alone (what
+/// `crbm data convert` does), downsampled by k. With `relative_error`, also the largest world
+/// joint position error against the downsampled input, relative to the skeleton's height.
+CRBM_API Motion round_trip(const Motion& motion, int k, double* relative_error = nullptr);
+
 }  // namespace crbm
