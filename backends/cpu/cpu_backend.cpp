@@ -6,6 +6,8 @@
 #include <cblas.h>
 #include <omp.h>
 
+// Eigen must not start OpenMP threads of its own inside products (see kParallelThreshold).
+#define EIGEN_DONT_PARALLELIZE
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
@@ -127,9 +129,36 @@ void for_each_draw_tile(std::int64_t n, const RandomDraw& draw, Visit visit) {
   });
 }
 
+// Which GEMM runs a product. OpenBLAS's threads pay off on large products but cost several
+// microseconds of start-up on small ones, where Eigen on the calling thread is much faster (a
+// generated frame is ~900 products of one row: 870 against 160 frames/s). CRBM_CPU_GEMM=
+// auto (default: Eigen below kEigenFlops, OpenBLAS above), openblas, or eigen.
+enum class GemmChoice { kAuto, kOpenblas, kEigen };
+constexpr double kEigenFlops = 4e6;
+
+GemmChoice gemm_choice() {
+  const char* env = std::getenv("CRBM_CPU_GEMM");
+  if (!env || !*env || std::string(env) == "auto") return GemmChoice::kAuto;
+  if (std::string(env) == "openblas") return GemmChoice::kOpenblas;
+  if (std::string(env) == "eigen") return GemmChoice::kEigen;
+  throw InvalidArgument(std::string("CRBM_CPU_GEMM='") + env + "' is not one of: auto, openblas, eigen");
+}
+
+void eigen_gemm(Transpose ta, Transpose tb, float alpha, const Tensor& a, const Tensor& b, float beta,
+                const Tensor& c) {
+  auto cm = mat(c);
+  const auto am = mat(a), bm = mat(b);
+  if (beta == 0.0f) cm.setZero(); else if (beta != 1.0f) cm *= beta;
+  const bool tA = ta == Transpose::kYes, tB = tb == Transpose::kYes;
+  if (!tA && !tB) cm.noalias() += alpha * am * bm;
+  else if (tA && !tB) cm.noalias() += alpha * am.transpose() * bm;
+  else if (!tA && tB) cm.noalias() += alpha * am * bm.transpose();
+  else cm.noalias() += alpha * am.transpose() * bm.transpose();
+}
+
 class CpuBackend final : public Backend {
  public:
-  CpuBackend() : Backend("cpu") {}
+  CpuBackend() : Backend("cpu"), gemm_(gemm_choice()) {}
   DeviceInfo device() const override { return cpu_device_info(); }
 
  protected:
@@ -158,6 +187,12 @@ class CpuBackend final : public Backend {
     count_launches();
     if (k == 0) {  // BLAS leaves C alone for k = 0; we define C = beta * C.
       if (beta == 0.0f) arr(c).setZero(); else arr(c) *= beta;
+      return;
+    }
+    const bool eigen = gemm_ == GemmChoice::kEigen ||
+                       (gemm_ == GemmChoice::kAuto && 2.0 * double(m) * double(n) * double(k) < kEigenFlops);
+    if (eigen) {
+      eigen_gemm(trans_a, trans_b, alpha, a, b, beta, c);
       return;
     }
     cblas_sgemm(CblasRowMajor, trans_a == Transpose::kYes ? CblasTrans : CblasNoTrans,
@@ -341,6 +376,7 @@ class CpuBackend final : public Backend {
   }
 
  private:
+  GemmChoice gemm_;
   // out(i, k*D..) = data(index(i) - back + k, :) for k < count; rows outside data become NaN.
   static void gather(const Tensor& data, const Tensor& index, int count, int back,
                      const Tensor& out) {
