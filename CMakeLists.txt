@@ -52,6 +52,7 @@ configure_file(include/crbm/version.hpp.in ${PROJECT_BINARY_DIR}/include/crbm/ve
 # ---- core library: registry, tensor, backend checks, RNG, CPU backend --------------------------
 add_library(crbm SHARED
   src/backend.cpp
+  src/c_api.cpp
   src/error.cpp
   src/log.cpp
   src/paths.cpp

@@ -219,3 +219,17 @@ foreach(backend cpu opencl)
     "-DARGS=bench generate --backend ${backend} --hidden 50 --factors 20 --style-features 10 --order 3 --streams 4 --frames 5 --gibbs 5 --reps 1 --json"
     -DEXPECT_RC=0 "-DEXPECT=\"downloads_per_frame\": 0.0000, \"allocations_per_frame\": 0.0000" ${needs})
 endforeach()
+
+# ---- the C API, from C ----------------------------------------------------------------------------
+add_executable(test_c_api test_c_api.c)
+target_link_libraries(test_c_api PRIVATE crbm m)
+set_target_properties(test_c_api PROPERTIES C_STANDARD 99)
+foreach(backend cpu opencl)
+  set(needs "")
+  if(backend STREQUAL "opencl")
+    set(needs -DNEEDS_OPENCL=1)
+  endif()
+  crbm_cli_test(${backend}.c_api "${backend};c_api" -DPROGRAM=$<TARGET_FILE:test_c_api> -DENV=CRBM_BACKEND=${backend}
+    -DARGS=${WF}/m.crbm -DEXPECT_RC=0 "-DEXPECT=[0-9]+ passed, 0 failed" ${needs})
+  set_tests_properties(${backend}.c_api PROPERTIES FIXTURES_REQUIRED wf_model)
+endforeach()

@@ -23,6 +23,7 @@ constexpr std::size_t kReduceLocalSize = 256;
 
 class ClBuffer final : public Buffer {
  public:
+  /// Takes over one reference to `mem` (released when the buffer goes).
   ClBuffer(const Backend* owner, std::size_t bytes, cl_mem mem) : Buffer(owner, bytes), mem_(mem) {}
   ~ClBuffer() override {
     if (clReleaseMemObject(mem_) != CL_SUCCESS) {
@@ -187,6 +188,38 @@ void OpenclBackend::launch(cl_kernel kernel, std::size_t work_items, const Args&
   CRBM_CL_CHECK(clEnqueueNDRangeKernel(queue_, kernel, 1, nullptr, &global, &local, 0, nullptr,
                                        nullptr));
   count_launches();
+}
+
+Tensor OpenclBackend::wrap(cl_mem buffer, std::size_t offset, std::int64_t rows, std::int64_t cols,
+                           DType dtype) {
+  if (!buffer) throw InvalidArgument("wrap_buffer: null cl_mem");
+  if (rows < 0 || cols < 0) throw InvalidArgument("wrap_buffer: negative shape");
+  cl_context ctx = nullptr;
+  size_t size = 0;
+  CRBM_CL_CHECK(clGetMemObjectInfo(buffer, CL_MEM_CONTEXT, sizeof ctx, &ctx, nullptr));
+  CRBM_CL_CHECK(clGetMemObjectInfo(buffer, CL_MEM_SIZE, sizeof size, &size, nullptr));
+  if (ctx != context_) {
+    throw InvalidArgument("wrap_buffer: the cl_mem belongs to another OpenCL context than the backend's");
+  }
+  const std::size_t need = (offset + static_cast<std::size_t>(rows * cols)) * 4;
+  if (need > size) {
+    throw InvalidArgument("wrap_buffer: a " + std::to_string(rows) + "x" + std::to_string(cols) + " tensor at offset " +
+                          std::to_string(offset) + " needs " + std::to_string(need) + " bytes; the buffer has " +
+                          std::to_string(size));
+  }
+  CRBM_CL_CHECK(clRetainMemObject(buffer));
+  return Tensor(std::make_shared<ClBuffer>(this, size, buffer), offset, rows, cols, dtype);
+}
+
+void OpenclBackend::wait_for(cl_uint count, const cl_event* events) {
+  if (count == 0) return;
+  CRBM_CL_CHECK(clEnqueueBarrierWithWaitList(queue_, count, events, nullptr));
+}
+
+cl_event OpenclBackend::marker() {
+  cl_event event = nullptr;
+  CRBM_CL_CHECK(clEnqueueMarkerWithWaitList(queue_, 0, nullptr, &event));
+  return event;
 }
 
 std::shared_ptr<Buffer> OpenclBackend::do_alloc(std::size_t bytes) {

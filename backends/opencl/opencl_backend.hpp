@@ -29,6 +29,12 @@ class OpenclBackend final : public Backend {
   cl_command_queue queue() const { return queue_; }
   /// The cl_mem behind a tensor of this backend (its element offset is tensor.offset()).
   static cl_mem buffer_of(const Tensor& tensor);
+  /// A tensor over a host buffer (retained), checked against this context and its size.
+  Tensor wrap(cl_mem buffer, std::size_t offset, std::int64_t rows, std::int64_t cols, DType dtype);
+  /// Later work waits for these events.
+  void wait_for(cl_uint count, const cl_event* events);
+  /// An event completing with everything enqueued so far.
+  cl_event marker();
 
  protected:
   std::shared_ptr<Buffer> do_alloc(std::size_t bytes) override;

@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "crbm/error.hpp"
+#include "crbm/opencl.hpp"
 #include "crbm/plugin.hpp"
 #include "device_select.hpp"
 #include "opencl_backend.hpp"
@@ -37,7 +38,33 @@ Backend* create_from_handles(cl_context context, cl_device_id device, cl_command
 /// after destroying every crbm backend on it (later GEMMs compile again).
 void release_gemm_cache() { clblast::ClearCache(); }
 
+OpenclBackend& as_opencl(Backend& be) {
+  auto* o = dynamic_cast<OpenclBackend*>(&be);
+  if (!o) throw InvalidArgument("the " + be.name() + " backend is not an OpenCL backend");
+  return *o;
+}
+
+const OpenclInterop kInterop = {
+    &create_from_handles,
+    [](Backend& be, cl_mem buffer, std::size_t offset, std::int64_t rows, std::int64_t cols, DType dtype) {
+      return as_opencl(be).wrap(buffer, offset, rows, cols, dtype);
+    },
+    [](const Tensor& t) -> cl_mem {
+      if (!t.backend() || t.backend()->name() != "opencl") throw InvalidArgument("buffer_of: not an OpenCL tensor");
+      return OpenclBackend::buffer_of(t);
+    },
+    [](Backend& be) { return as_opencl(be).context(); },
+    [](Backend& be) { return as_opencl(be).device_id(); },
+    [](Backend& be) { return as_opencl(be).queue(); },
+    [](Backend& be, cl_uint n, const cl_event* events) { as_opencl(be).wait_for(n, events); },
+    [](Backend& be) { return as_opencl(be).marker(); },
+    &release_gemm_cache,
+};
+
 void* plugin_proc(const char* name) {
+  if (std::strcmp(name, "crbm_opencl_interop") == 0) {
+    return const_cast<void*>(static_cast<const void*>(&kInterop));
+  }
   if (std::strcmp(name, "crbm_opencl_create_from_handles") == 0) {
     return reinterpret_cast<void*>(&create_from_handles);
   }

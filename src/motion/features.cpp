@@ -264,13 +264,18 @@ Motion FeaturePipeline::to_motion(const std::vector<double>& raw, std::int64_t f
       }
       prev = out[c];
     }
-    // Integrate to the next frame.
-    const double cs = std::cos(heading), sn = std::sin(heading);
-    x += cs * row[0] + sn * row[1];
-    z += -sn * row[0] + cs * row[1];
-    heading += row[3];
+    const RootOrigin next = advance({heading, x, z}, row);
+    heading = next.heading;
+    x = next.x;
+    z = next.z;
   }
   return m;
+}
+
+RootOrigin FeaturePipeline::advance(const RootOrigin& o, const double* row) const {
+  // Ry(theta) * (forward, 0, lateral), the inverse of the velocity in raw_features.
+  const double cs = std::cos(o.heading), sn = std::sin(o.heading);
+  return {o.heading + row[3], o.x + cs * row[0] + sn * row[1], o.z - sn * row[0] + cs * row[1]};
 }
 
 void FeaturePipeline::fit(const std::vector<std::vector<double>>& raws) {

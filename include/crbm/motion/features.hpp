@@ -59,6 +59,9 @@ class CRBM_API FeaturePipeline {
   /// Raw features (frames after downsampling x raw_dim) of one motion on this skeleton (throws
   /// InvalidArgument for another skeleton), and where its root started.
   std::vector<double> raw_features(const Motion& motion, RootOrigin* origin = nullptr) const;
+  /// Where the root is one frame later: the origin advanced by one raw feature row's heading
+  /// change and velocity (what to_motion integrates; streaming generation uses it frame by frame).
+  RootOrigin advance(const RootOrigin& origin, const double* raw_row) const;
   /// Raw features back to a motion (frames x raw_dim) starting at `origin`, at the downsampled
   /// frame time `frame_time`.
   Motion to_motion(const std::vector<double>& raw, std::int64_t frames, const RootOrigin& origin,
