@@ -136,9 +136,22 @@ if(CRBM_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 
-install(TARGETS crbm crbm_cli
+# ---- install: library, plugin (beside it, where the library looks first), tool, headers, CMake
+# package (find_package(crbm CONFIG) -> crbm::crbm) and pkg-config file ---------------------------
+include(CMakePackageConfigHelpers)
+install(TARGETS crbm EXPORT crbmTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS crbm_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(EXPORT crbmTargets NAMESPACE crbm:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/crbm)
+configure_package_config_file(cmake/crbmConfig.cmake.in ${PROJECT_BINARY_DIR}/crbmConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/crbm)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/crbmConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/crbmConfig.cmake ${PROJECT_BINARY_DIR}/crbmConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/crbm)
+configure_file(cmake/crbm.pc.in ${PROJECT_BINARY_DIR}/crbm.pc @ONLY)
+install(FILES ${PROJECT_BINARY_DIR}/crbm.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 install(DIRECTORY include/crbm DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.hpp"
   PATTERN "*.h")
 install(FILES ${PROJECT_BINARY_DIR}/include/crbm/version.hpp

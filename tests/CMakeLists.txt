@@ -233,3 +233,8 @@ foreach(backend cpu opencl)
     -DARGS=${WF}/m.crbm -DEXPECT_RC=0 "-DEXPECT=[0-9]+ passed, 0 failed" ${needs})
   set_tests_properties(${backend}.c_api PROPERTIES FIXTURES_REQUIRED wf_model)
 endforeach()
+
+# Install into a temporary prefix and build a consumer project (C++ and C) against it.
+add_test(NAME core.install_and_consume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh
+  ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(core.install_and_consume PROPERTIES LABELS "core;install" RUN_SERIAL TRUE)

@@ -1,0 +1,11 @@
+# A tiny project that uses an installed crbm, from C++ (CMake package) and C (pkg-config).
+cmake_minimum_required(VERSION 3.25)
+project(crbm_consumer LANGUAGES C CXX)
+find_package(crbm 0.1 CONFIG REQUIRED)
+add_executable(consumer_cpp main.cpp)
+target_link_libraries(consumer_cpp PRIVATE crbm::crbm)
+target_compile_features(consumer_cpp PRIVATE cxx_std_17)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CRBM REQUIRED IMPORTED_TARGET crbm)
+add_executable(consumer_c main.c)
+target_link_libraries(consumer_c PRIVATE PkgConfig::CRBM)

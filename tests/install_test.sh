@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Installs crbm into a temporary prefix, builds the consumer project (C++ via find_package, C via
+# pkg-config) against it, and runs both with the installed library finding its own plugin: no
+# CRBM_BACKEND_PATH, LD_LIBRARY_PATH or build tree in sight.
+set -eu
+build=$1; source_dir=$2; work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+cmake --install "$build" --prefix "$work/prefix" > "$work/install.log"
+ls "$work/prefix/lib"*/libcrbm-backend-opencl.so > /dev/null
+PKG_CONFIG_PATH=$(ls -d "$work/prefix"/lib*/pkgconfig) cmake -S "$source_dir/tests/consumer" -B "$work/consumer" \
+  -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release > "$work/configure.log" \
+  || { cat "$work/configure.log"; exit 1; }
+cmake --build "$work/consumer" > "$work/build.log" || { cat "$work/build.log"; exit 1; }
+unset CRBM_BACKEND_PATH LD_LIBRARY_PATH
+# Hide the build tree's plugin: the installed copy must be the one found.
+mv "$build/lib/libcrbm-backend-opencl.so" "$work/hidden-plugin.so"
+restore() { mv "$work/hidden-plugin.so" "$build/lib/libcrbm-backend-opencl.so"; }
+trap 'restore; rm -rf "$work"' EXIT
+status=0
+CRBM_BACKEND=cpu "$work/consumer/consumer_cpp" || status=1
+CRBM_BACKEND=cpu "$work/consumer/consumer_c" || status=1
+if "$work/prefix/bin/crbm" backends | grep -q "opencl *available"; then
+  CRBM_BACKEND=opencl "$work/consumer/consumer_cpp" || status=1
+  CRBM_BACKEND=opencl "$work/consumer/consumer_c" || status=1
+  "$work/prefix/bin/crbm" backends | grep plugin
+elif [[ ${CRBM_REQUIRE_OPENCL:-0} == 1 ]]; then
+  echo "the installed crbm does not find its OpenCL backend"; "$work/prefix/bin/crbm" backends; status=1
+fi
+[[ $status == 0 ]] && echo "install OK"
+exit $status
