@@ -37,3 +37,14 @@ if(CRBM_BUILD_TESTS)
     -DENV=CRBM_BACKEND=cpu "-DARGS=--epochs 40" -DEXPECT_RC=0 "-DEXPECT=transition .*smooth"
     -DNEEDS_FILE=${PROJECT_SOURCE_DIR}/../shared/data/bandai2-walk)
 endif()
+
+find_package(OpenCL REQUIRED)
+add_executable(example_opencl_host opencl_host.cpp)
+target_link_libraries(example_opencl_host PRIVATE crbm OpenCL::OpenCL)
+target_compile_options(example_opencl_host PRIVATE ${CRBM_WARNINGS})
+add_dependencies(example_opencl_host crbm-backend-opencl)
+if(CRBM_BUILD_TESTS)
+  crbm_cli_test(opencl.example.opencl_host "opencl;example" -DPROGRAM=$<TARGET_FILE:example_opencl_host>
+    "-DARGS=--frames 100" -DEXPECT_RC=0 -DNEEDS_OPENCL=1
+    "-DEXPECT=transfers in the generation loop: 0 uploads, 0 downloads, 0 waits")
+endif()

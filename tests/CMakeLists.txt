@@ -30,6 +30,7 @@ endfunction()
 crbm_backend_test(test_ops test_ops.cpp)
 crbm_backend_test(test_models test_models.cpp)
 crbm_backend_test(test_training test_training.cpp)
+target_link_libraries(test_training PRIVATE Threads::Threads)
 
 crbm_backend_test(test_io test_io.cpp)
 

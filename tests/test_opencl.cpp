@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "crbm/opencl.hpp"
 #include "crbm/registry.hpp"
 #include "harness.hpp"
 
@@ -111,4 +112,77 @@ TEST_CASE("a backend made from the host's own context, device and queue retains 
   CHECK(refs() == before);
   clReleaseCommandQueue(queue);
   clReleaseContext(context);
+}
+
+TEST_CASE("host buffers wrap without a copy; ordering on one queue and across queues by events",
+          "[opencl]") {
+  if (!crbm::test::backend_or_skip()) return;
+  const crbm::OpenclInterop& cl = crbm::opencl_interop();
+  cl_platform_id platform;
+  REQUIRE(clGetPlatformIDs(1, &platform, nullptr) == CL_SUCCESS);
+  cl_device_id device;
+  REQUIRE(clGetDeviceIDs(platform, CL_DEVICE_TYPE_ALL, 1, &device, nullptr) == CL_SUCCESS);
+  cl_int st;
+  cl_context ctx = clCreateContext(nullptr, 1, &device, nullptr, nullptr, &st);
+  cl_command_queue q1 = clCreateCommandQueue(ctx, device, 0, &st);
+  cl_command_queue q2 = clCreateCommandQueue(ctx, device, 0, &st);
+  const char* src = "__kernel void fill(__global float* x, float v, int n) { int i = get_global_id(0); if (i < n) x[i] = v; }";
+  cl_program prog = clCreateProgramWithSource(ctx, 1, &src, nullptr, &st);
+  REQUIRE(clBuildProgram(prog, 1, &device, "", nullptr, nullptr) == CL_SUCCESS);
+  cl_kernel fill = clCreateKernel(prog, "fill", &st);
+  const int n = 1000;
+  cl_mem host_in = clCreateBuffer(ctx, CL_MEM_READ_WRITE, n * 4, nullptr, &st);
+  cl_mem host_out = clCreateBuffer(ctx, CL_MEM_READ_WRITE, n * 4, nullptr, &st);
+  const auto run_fill = [&](cl_command_queue q, cl_mem buf, float v, cl_event* done) {
+    clSetKernelArg(fill, 0, sizeof(cl_mem), &buf);
+    clSetKernelArg(fill, 1, sizeof(float), &v);
+    clSetKernelArg(fill, 2, sizeof(int), &n);
+    const size_t global = 1024;
+    REQUIRE(clEnqueueNDRangeKernel(q, fill, 1, nullptr, &global, nullptr, 0, nullptr, done) == CL_SUCCESS);
+  };
+  {
+    std::unique_ptr<crbm::Backend> be(cl.create_from_handles(ctx, device, q1));
+    const crbm::Tensor in = cl.wrap_buffer(*be, host_in, 0, 10, 100, crbm::DType::kF32);
+    const crbm::Tensor out = cl.wrap_buffer(*be, host_out, 100, 9, 100, crbm::DType::kF32);
+    CHECK(cl.buffer_of(in) == host_in);
+    CHECK(out.offset() == 100);
+    CHECK_THROWS_AS(cl.wrap_buffer(*be, host_in, 0, 11, 100, crbm::DType::kF32), crbm::InvalidArgument);
+    // 1. Same in-order queue: the host's kernel, then crbm's ops, no synchronisation needed.
+    be->reset_counters();
+    run_fill(q1, host_in, 3.0f, nullptr);
+    be->copy(in.rows(0, 9), out);
+    be->scale(out, 2.0f);
+    CHECK(be->counters().waits == 0);
+    std::vector<float> got(900);
+    REQUIRE(clEnqueueReadBuffer(q1, host_out, CL_TRUE, 400, 900 * 4, got.data(), 0, nullptr, nullptr) == CL_SUCCESS);
+    CHECK(got.front() == 6.0f);
+    CHECK(got.back() == 6.0f);
+    // 2. Another queue: the host's event gates crbm; crbm's marker gates the host's read.
+    cl_event host_done = nullptr;
+    run_fill(q2, host_in, 5.0f, &host_done);
+    cl.wait_for(*be, 1, &host_done);
+    be->copy(in.rows(0, 9), out);
+    cl_event crbm_done = cl.marker(*be);
+    REQUIRE(clEnqueueReadBuffer(q2, host_out, CL_TRUE, 400, 900 * 4, got.data(), 1, &crbm_done, nullptr) == CL_SUCCESS);
+    CHECK(got.front() == 5.0f);
+    CHECK(got.back() == 5.0f);
+    clReleaseEvent(host_done);
+    clReleaseEvent(crbm_done);
+    // A buffer of another context is refused.
+    cl_context other = clCreateContext(nullptr, 1, &device, nullptr, nullptr, &st);
+    cl_mem foreign = clCreateBuffer(other, CL_MEM_READ_WRITE, 16, nullptr, &st);
+    CHECK_THROWS_WITH(cl.wrap_buffer(*be, foreign, 0, 1, 4, crbm::DType::kF32), Catch::Contains("another OpenCL context"));
+    clReleaseMemObject(foreign);
+    clReleaseContext(other);
+  }
+  cl_uint refs = 0;
+  clGetMemObjectInfo(host_in, CL_MEM_REFERENCE_COUNT, sizeof refs, &refs, nullptr);
+  CHECK(refs == 1);  // crbm released its references with the tensors
+  clReleaseMemObject(host_in);
+  clReleaseMemObject(host_out);
+  clReleaseKernel(fill);
+  clReleaseProgram(prog);
+  clReleaseCommandQueue(q1);
+  clReleaseCommandQueue(q2);
+  clReleaseContext(ctx);
 }

@@ -5,6 +5,8 @@
 #include <memory>
 #include <unistd.h>
 
+#include <thread>
+
 #include "crbm/crbm.hpp"
 #include "crbm/dbn.hpp"
 #include "crbm/error.hpp"
@@ -303,4 +305,30 @@ TEST_CASE("CPU and OpenCL agree after a few CD steps from the same seed", "[cros
     INFO("parameter " << p << ": worst difference " << worst);
     CHECK(worst < 1e-4);
   }
+}
+
+TEST_CASE("two threads generate with separate backends and models at once", "[training][threads]") {
+  if (!test::backend_or_skip()) return;
+  // One backend (with its model and sampler) per thread: the documented rule.
+  const auto generate = [](std::uint64_t seed, std::vector<float>* out) {
+    auto be = create_backend(test::backend_name());
+    FcrbmConfig config = small_fcrbm();
+    config.seed = seed;  // two different models
+    FactoredConditionalRbm m(*be, config);
+    Sampler sampler(m, 2, SamplerConfig::for_model("fcrbm"));
+    sampler.set_history(std::vector<float>(static_cast<std::size_t>(2 * m.order() * 4), 0.2f));
+    Tensor labels = be->alloc(30, 2 * 3), frames = be->alloc(30, 2 * 4);
+    be->fill(labels, 1.0f / 3);
+    sampler.generate(30, labels, frames);
+    *out = be->download(frames);
+  };
+  std::vector<float> alone_a, alone_b, a, b;
+  generate(1, &alone_a);
+  generate(2, &alone_b);
+  std::thread ta(generate, 1, &a), tb(generate, 2, &b);
+  ta.join();
+  tb.join();
+  CHECK(a == alone_a);
+  CHECK(b == alone_b);
+  for (float v : a) REQUIRE(std::isfinite(v));
 }
