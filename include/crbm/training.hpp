@@ -68,7 +68,8 @@ CRBM_API void contrastive_divergence(Model& model, const Batch& batch, int k, Rn
 class CRBM_API Trainer {
  public:
   /// Trains `model` on the valid frames (full history) of `data`. `frames` may list frames to use
-  /// (with repeats, e.g. for style balancing); empty: every valid frame.
+  /// (with repeats, e.g. for style balancing); empty: every valid frame. The model and the data
+  /// must outlive the trainer (it keeps references).
   Trainer(Model& model, const SequenceData& data, const TrainingConfig& config,
           std::vector<std::int32_t> frames = {});
 
