@@ -54,6 +54,7 @@ int main(int argc, char** argv) {
   int epochs = 40, cd = 10, gibbs = 100, order = 12;  // the release's CD-10 and 12 frames of history
   std::int64_t frames = 600, hidden = 150, factors = 60;
   float past_noise = 1.0f;
+  std::uint64_t seed = 1;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--data" && i + 1 < argc) dir = argv[++i];
@@ -65,9 +66,10 @@ int main(int argc, char** argv) {
     else if (a == "--cd" && i + 1 < argc) cd = std::max(1, std::atoi(argv[++i]));
     else if (a == "--gibbs" && i + 1 < argc) gibbs = std::max(0, std::atoi(argv[++i]));
     else if (a == "--past-noise" && i + 1 < argc) past_noise = std::strtof(argv[++i], nullptr);
+    else if (a == "--seed" && i + 1 < argc) seed = std::strtoull(argv[++i], nullptr, 10);
     else {
       std::fprintf(stderr, "usage: %s [--data DIR] [--epochs N] [--frames N] [--hidden H] [--factors F] "
-                           "[--order N] [--cd K] [--gibbs K] [--past-noise S]\n", argv[0]);
+                           "[--order N] [--cd K] [--gibbs K] [--past-noise S] [--seed S]\n", argv[0]);
       return 1;
     }
   }
@@ -90,12 +92,14 @@ int main(int argc, char** argv) {
     c.factors = {factors, factors, factors};
     c.style_features = 20;
     c.init_scale = 0.1f;
+    c.seed = seed;
     FactoredConditionalRbm model(be, c);
     TrainingConfig t = TrainingConfig::fcrbm_release();
     t.epochs = epochs;
     t.cd_steps = cd;
     t.batch_size = 50;
     t.past_noise = past_noise;
+    t.seed = seed;
     Trainer trainer(model, data, t, d.balanced_frames(data, c.order));
     const EpochReport r = trainer.run();
     std::printf("%s: %zu takes, %zu styles, %ld feature dims; FCRBM trained %d epochs in %.1f s "
