@@ -41,6 +41,14 @@ Backend::~Backend() = default;
 
 void* Backend::get_proc_address(const char*) { return nullptr; }
 
+void Backend::check_f32(const char* op,
+                        std::initializer_list<std::pair<const char*, const Tensor*>> tensors) const {
+  for (const auto& [role, t] : tensors) {
+    check_mine(op, *t);
+    check_dtype(op, role, *t, DType::kF32);
+  }
+}
+
 void Backend::check_mine(const char* op, const Tensor& t) const {
   if (t.empty()) fail(op, "empty (unallocated) tensor");
   if (t.backend() != this) {
@@ -113,8 +121,7 @@ void Backend::copy(const Tensor& src, const Tensor& dst) {
 }
 
 void Backend::fill(const Tensor& dst, float value) {
-  check_mine("fill", dst);
-  check_dtype("fill", "dst", dst, DType::kF32);
+  check_f32("fill", {{"dst", &dst}});
   ++counters_.ops;
   if (dst.size()) do_fill(dst, value);
 }
@@ -126,12 +133,7 @@ void Backend::synchronize() {
 
 void Backend::gemm(Transpose trans_a, Transpose trans_b, float alpha, const Tensor& a,
                    const Tensor& b, float beta, const Tensor& c) {
-  check_mine("gemm", a);
-  check_mine("gemm", b);
-  check_mine("gemm", c);
-  check_dtype("gemm", "A", a, DType::kF32);
-  check_dtype("gemm", "B", b, DType::kF32);
-  check_dtype("gemm", "C", c, DType::kF32);
+  check_f32("gemm", {{"A", &a}, {"B", &b}, {"C", &c}});
   const bool ta = trans_a == Transpose::kYes;
   const bool tb = trans_b == Transpose::kYes;
   const std::int64_t m = ta ? a.cols() : a.rows();
@@ -162,22 +164,14 @@ void Backend::gemm(Transpose trans_a, Transpose trans_b, float alpha, const Tens
 }
 
 void Backend::axpby(float alpha, const Tensor& x, float beta, const Tensor& y) {
-  check_mine("axpby", x);
-  check_mine("axpby", y);
-  check_dtype("axpby", "x", x, DType::kF32);
-  check_dtype("axpby", "y", y, DType::kF32);
+  check_f32("axpby", {{"x", &x}, {"y", &y}});
   check_same_shape("axpby", "x", x, "y", y);
   ++counters_.ops;
   if (y.size()) do_axpby(alpha, x, beta, y);
 }
 
 void Backend::hadamard(const Tensor& a, const Tensor& b, const Tensor& out) {
-  check_mine("hadamard", a);
-  check_mine("hadamard", b);
-  check_mine("hadamard", out);
-  check_dtype("hadamard", "a", a, DType::kF32);
-  check_dtype("hadamard", "b", b, DType::kF32);
-  check_dtype("hadamard", "out", out, DType::kF32);
+  check_f32("hadamard", {{"a", &a}, {"b", &b}, {"out", &out}});
   check_same_shape("hadamard", "a", a, "b", b);
   check_same_shape("hadamard", "a", a, "out", out);
   ++counters_.ops;
@@ -185,39 +179,27 @@ void Backend::hadamard(const Tensor& a, const Tensor& b, const Tensor& out) {
 }
 
 void Backend::scale(const Tensor& x, float alpha) {
-  check_mine("scale", x);
-  check_dtype("scale", "x", x, DType::kF32);
+  check_f32("scale", {{"x", &x}});
   ++counters_.ops;
   if (x.size()) do_axpby(0.0f, x, alpha, x);
 }
 
 void Backend::add_row_vector(const Tensor& x, const Tensor& row, float alpha) {
-  check_mine("add_row_vector", x);
-  check_mine("add_row_vector", row);
-  check_dtype("add_row_vector", "x", x, DType::kF32);
-  check_dtype("add_row_vector", "row", row, DType::kF32);
+  check_f32("add_row_vector", {{"x", &x}, {"row", &row}});
   check_row_vector("add_row_vector", "row", row, x.cols());
   ++counters_.ops;
   if (x.size()) do_add_row_vector(x, row, alpha);
 }
 
 void Backend::sigmoid(const Tensor& x, const Tensor& out) {
-  check_mine("sigmoid", x);
-  check_mine("sigmoid", out);
-  check_dtype("sigmoid", "x", x, DType::kF32);
-  check_dtype("sigmoid", "out", out, DType::kF32);
+  check_f32("sigmoid", {{"x", &x}, {"out", &out}});
   check_same_shape("sigmoid", "x", x, "out", out);
   ++counters_.ops;
   if (out.size()) do_sigmoid(x, nullptr, out);
 }
 
 void Backend::bias_sigmoid(const Tensor& x, const Tensor& bias, const Tensor& out) {
-  check_mine("bias_sigmoid", x);
-  check_mine("bias_sigmoid", bias);
-  check_mine("bias_sigmoid", out);
-  check_dtype("bias_sigmoid", "x", x, DType::kF32);
-  check_dtype("bias_sigmoid", "bias", bias, DType::kF32);
-  check_dtype("bias_sigmoid", "out", out, DType::kF32);
+  check_f32("bias_sigmoid", {{"x", &x}, {"bias", &bias}, {"out", &out}});
   check_same_shape("bias_sigmoid", "x", x, "out", out);
   check_row_vector("bias_sigmoid", "bias", bias, x.cols());
   ++counters_.ops;
@@ -227,14 +209,7 @@ void Backend::bias_sigmoid(const Tensor& x, const Tensor& bias, const Tensor& ou
 void Backend::bias_sigmoid_bernoulli(const Tensor& x, const Tensor& bias, const Tensor& prob,
                                      const Tensor& sample, RandomDraw draw) {
   const char* op = "bias_sigmoid_bernoulli";
-  check_mine(op, x);
-  check_mine(op, bias);
-  check_mine(op, prob);
-  check_mine(op, sample);
-  check_dtype(op, "x", x, DType::kF32);
-  check_dtype(op, "bias", bias, DType::kF32);
-  check_dtype(op, "prob", prob, DType::kF32);
-  check_dtype(op, "sample", sample, DType::kF32);
+  check_f32(op, {{"x", &x}, {"bias", &bias}, {"prob", &prob}, {"sample", &sample}});
   check_same_shape(op, "x", x, "prob", prob);
   check_same_shape(op, "x", x, "sample", sample);
   check_row_vector(op, "bias", bias, x.cols());
@@ -245,12 +220,7 @@ void Backend::bias_sigmoid_bernoulli(const Tensor& x, const Tensor& bias, const 
 void Backend::sigmoid_bernoulli(const Tensor& x, const Tensor& prob, const Tensor& sample,
                                 RandomDraw draw) {
   const char* op = "sigmoid_bernoulli";
-  check_mine(op, x);
-  check_mine(op, prob);
-  check_mine(op, sample);
-  check_dtype(op, "x", x, DType::kF32);
-  check_dtype(op, "prob", prob, DType::kF32);
-  check_dtype(op, "sample", sample, DType::kF32);
+  check_f32(op, {{"x", &x}, {"prob", &prob}, {"sample", &sample}});
   check_same_shape(op, "x", x, "prob", prob);
   check_same_shape(op, "x", x, "sample", sample);
   ++counters_.ops;
@@ -258,10 +228,7 @@ void Backend::sigmoid_bernoulli(const Tensor& x, const Tensor& prob, const Tenso
 }
 
 void Backend::softplus(const Tensor& x, const Tensor& out) {
-  check_mine("softplus", x);
-  check_mine("softplus", out);
-  check_dtype("softplus", "x", x, DType::kF32);
-  check_dtype("softplus", "out", out, DType::kF32);
+  check_f32("softplus", {{"x", &x}, {"out", &out}});
   check_same_shape("softplus", "x", x, "out", out);
   ++counters_.ops;
   if (x.size()) do_softplus(x, out);
@@ -270,12 +237,7 @@ void Backend::softplus(const Tensor& x, const Tensor& out) {
 void Backend::momentum_update(const Tensor& value, const Tensor& gradient, const Tensor& increment,
                               float rate, float momentum, float decay) {
   const char* op = "momentum_update";
-  check_mine(op, value);
-  check_mine(op, gradient);
-  check_mine(op, increment);
-  check_dtype(op, "value", value, DType::kF32);
-  check_dtype(op, "gradient", gradient, DType::kF32);
-  check_dtype(op, "increment", increment, DType::kF32);
+  check_f32(op, {{"value", &value}, {"gradient", &gradient}, {"increment", &increment}});
   check_same_shape(op, "value", value, "gradient", gradient);
   check_same_shape(op, "value", value, "increment", increment);
   if (!std::isfinite(rate) || !std::isfinite(momentum) || !std::isfinite(decay)) {
@@ -287,12 +249,7 @@ void Backend::momentum_update(const Tensor& value, const Tensor& gradient, const
 
 void Backend::shift_history(const Tensor& past, const Tensor& frame, const Tensor& out) {
   const char* op = "shift_history";
-  check_mine(op, past);
-  check_mine(op, frame);
-  check_mine(op, out);
-  check_dtype(op, "past", past, DType::kF32);
-  check_dtype(op, "frame", frame, DType::kF32);
-  check_dtype(op, "out", out, DType::kF32);
+  check_f32(op, {{"past", &past}, {"frame", &frame}, {"out", &out}});
   check_same_shape(op, "past", past, "out", out);
   if (frame.rows() != past.rows() || frame.cols() == 0 || past.cols() % frame.cols() != 0) {
     fail(op, "need frame rows == past rows and past.cols() a multiple of frame.cols(); got past " +
@@ -307,32 +264,21 @@ void Backend::shift_history(const Tensor& past, const Tensor& frame, const Tenso
 }
 
 void Backend::column_sums(const Tensor& x, const Tensor& out, float alpha, float beta) {
-  check_mine("column_sums", x);
-  check_mine("column_sums", out);
-  check_dtype("column_sums", "x", x, DType::kF32);
-  check_dtype("column_sums", "out", out, DType::kF32);
+  check_f32("column_sums", {{"x", &x}, {"out", &out}});
   check_row_vector("column_sums", "out", out, x.cols());
   ++counters_.ops;
   if (out.size()) do_column_sums(x, out, alpha, beta);
 }
 
 void Backend::sum_squares(const Tensor& x, const Tensor& out) {
-  check_mine("sum_squares", x);
-  check_mine("sum_squares", out);
-  check_dtype("sum_squares", "x", x, DType::kF32);
-  check_dtype("sum_squares", "out", out, DType::kF32);
+  check_f32("sum_squares", {{"x", &x}, {"out", &out}});
   check_row_vector("sum_squares", "out", out, 1);
   ++counters_.ops;
   do_sum_squares(x, nullptr, out);
 }
 
 void Backend::squared_distance(const Tensor& a, const Tensor& b, const Tensor& out) {
-  check_mine("squared_distance", a);
-  check_mine("squared_distance", b);
-  check_mine("squared_distance", out);
-  check_dtype("squared_distance", "a", a, DType::kF32);
-  check_dtype("squared_distance", "b", b, DType::kF32);
-  check_dtype("squared_distance", "out", out, DType::kF32);
+  check_f32("squared_distance", {{"a", &a}, {"b", &b}, {"out", &out}});
   check_same_shape("squared_distance", "a", a, "b", b);
   check_row_vector("squared_distance", "out", out, 1);
   ++counters_.ops;
@@ -340,25 +286,20 @@ void Backend::squared_distance(const Tensor& a, const Tensor& b, const Tensor& o
 }
 
 void Backend::uniform(const Tensor& out, RandomDraw draw) {
-  check_mine("uniform", out);
-  check_dtype("uniform", "out", out, DType::kF32);
+  check_f32("uniform", {{"out", &out}});
   ++counters_.ops;
   if (out.size()) do_uniform(out, draw);
 }
 
 void Backend::bernoulli(const Tensor& prob, const Tensor& out, RandomDraw draw) {
-  check_mine("bernoulli", prob);
-  check_mine("bernoulli", out);
-  check_dtype("bernoulli", "prob", prob, DType::kF32);
-  check_dtype("bernoulli", "out", out, DType::kF32);
+  check_f32("bernoulli", {{"prob", &prob}, {"out", &out}});
   check_same_shape("bernoulli", "prob", prob, "out", out);
   ++counters_.ops;
   if (out.size()) do_bernoulli(prob, out, draw);
 }
 
 void Backend::gaussian(const Tensor& out, float mean, float stddev, RandomDraw draw) {
-  check_mine("gaussian", out);
-  check_dtype("gaussian", "out", out, DType::kF32);
+  check_f32("gaussian", {{"out", &out}});
   if (!std::isfinite(mean) || !std::isfinite(stddev) || stddev < 0) {
     fail("gaussian", "mean and stddev must be finite and stddev >= 0");
   }
@@ -367,20 +308,16 @@ void Backend::gaussian(const Tensor& out, float mean, float stddev, RandomDraw d
 }
 
 void Backend::add_gaussian(const Tensor& x, float stddev, RandomDraw draw) {
-  check_mine("add_gaussian", x);
-  check_dtype("add_gaussian", "x", x, DType::kF32);
+  check_f32("add_gaussian", {{"x", &x}});
   if (!std::isfinite(stddev) || stddev < 0) fail("add_gaussian", "stddev must be finite, >= 0");
   ++counters_.ops;
   if (x.size()) do_gaussian(x, 0.0f, stddev, true, draw);
 }
 
 void Backend::gather_rows(const Tensor& data, const Tensor& index, const Tensor& out) {
-  check_mine("gather_rows", data);
   check_mine("gather_rows", index);
-  check_mine("gather_rows", out);
-  check_dtype("gather_rows", "data", data, DType::kF32);
+  check_f32("gather_rows", {{"data", &data}, {"out", &out}});
   check_dtype("gather_rows", "index", index, DType::kI32);
-  check_dtype("gather_rows", "out", out, DType::kF32);
   if (index.size() != out.rows() || out.cols() != data.cols()) {
     fail("gather_rows", "need index with out.rows() elements and out.cols() == data.cols(); got data " +
                             data.describe() + ", index " + index.describe() + ", out " +
@@ -392,12 +329,9 @@ void Backend::gather_rows(const Tensor& data, const Tensor& index, const Tensor&
 
 void Backend::gather_history(const Tensor& data, const Tensor& index, int order,
                              const Tensor& out) {
-  check_mine("gather_history", data);
   check_mine("gather_history", index);
-  check_mine("gather_history", out);
-  check_dtype("gather_history", "data", data, DType::kF32);
+  check_f32("gather_history", {{"data", &data}, {"out", &out}});
   check_dtype("gather_history", "index", index, DType::kI32);
-  check_dtype("gather_history", "out", out, DType::kF32);
   if (order < 1) fail("gather_history", "order must be >= 1, got " + std::to_string(order));
   if (index.size() != out.rows() || out.cols() != order * data.cols()) {
     fail("gather_history", "need index with out.rows() elements and out.cols() == order * " +

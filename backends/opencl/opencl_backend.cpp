@@ -117,13 +117,7 @@ OpenclBackend::OpenclBackend(cl_context context, cl_device_id device, cl_command
   }
   CRBM_CL_CHECK(clRetainContext(context_));
   CRBM_CL_CHECK(clRetainCommandQueue(queue_));
-  try {
-    init();
-  } catch (...) {
-    clReleaseCommandQueue(queue_);
-    clReleaseContext(context_);
-    throw;
-  }
+  init();  // releases the queue and context itself when it fails
 }
 
 OpenclBackend::OpenclBackend(cl_device_id device) : Backend("opencl"), device_(device) {
@@ -136,19 +130,28 @@ OpenclBackend::OpenclBackend(cl_device_id device) : Backend("opencl"), device_(d
     clReleaseContext(context_);
     throw_device_error(status, "clCreateCommandQueue", __FILE__, __LINE__);
   }
-  try {
-    init();
-  } catch (...) {
-    clReleaseCommandQueue(queue_);
-    clReleaseContext(context_);
-    throw;
-  }
+  init();  // releases the queue and context itself when it fails
   log(LogLevel::kDebug, "OpenCL backend ready in ",
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count(),
       " ms");
 }
 
 void OpenclBackend::init() {
+  try {
+    build_programs();
+  } catch (...) {
+    // The destructor does not run for a half-made backend: release what it holds.
+    kernels_.reset();
+    programs_.reset();
+    clReleaseCommandQueue(queue_);
+    clReleaseContext(context_);
+    queue_ = nullptr;
+    context_ = nullptr;
+    throw;
+  }
+}
+
+void OpenclBackend::build_programs() {
   programs_ = std::make_unique<ProgramCache>(context_, device_);
   cl_device_fp_config fp = 0;
   clGetDeviceInfo(device_, CL_DEVICE_SINGLE_FP_CONFIG, sizeof fp, &fp, nullptr);

@@ -68,6 +68,7 @@ class OpenclBackend final : public Backend {
  private:
   struct Kernels;
   void init();
+  void build_programs();
   template <typename... Args>
   void launch(cl_kernel kernel, std::size_t work_items, const Args&... args);
   void gather(const Tensor& data, const Tensor& index, int count, int back, const Tensor& out);

@@ -8,7 +8,9 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <initializer_list>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "crbm/export.hpp"
@@ -196,6 +198,8 @@ class CRBM_API Backend {
 
  private:
   void check_mine(const char* op, const Tensor& t) const;
+  /// check_mine and a float32 check for each (role, tensor).
+  void check_f32(const char* op, std::initializer_list<std::pair<const char*, const Tensor*>> tensors) const;
   /// The checks and counters of upload (to_device) and download; host is only read on upload.
   void transfer(bool to_device, const Tensor& t, DType type, void* host, std::size_t count);
   std::string name_;
