@@ -10,6 +10,7 @@
 #define EIGEN_DONT_PARALLELIZE
 #include <Eigen/Core>
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -134,7 +135,25 @@ void for_each_draw_tile(std::int64_t n, const RandomDraw& draw, Visit visit) {
 // generated frame is ~900 products of one row: 870 against 160 frames/s). CRBM_CPU_GEMM=
 // auto (default: Eigen below kEigenFlops, OpenBLAS above), openblas, or eigen.
 enum class GemmChoice { kAuto, kOpenblas, kEigen };
-constexpr double kEigenFlops = 4e6;
+
+// Products below this many FLOPs go to Eigen under `auto`. When OpenBLAS runs an older kernel
+// than the vector units Eigen was compiled for (e.g. OPENBLAS_CORETYPE=Haswell on an AVX-512
+// CPU), Eigen on one thread beats it up to the model's mid-size products (100x200x600: 142
+// against 125 GFLOP/s here), so the threshold rises; with OpenBLAS's own kernel it wins above
+// a few MFLOP (208 against 142).
+double eigen_flops_limit() {
+#if defined(EIGEN_VECTORIZE_AVX512)
+  // OpenBLAS kernels for AVX-512 machines; any other name is an older kernel.
+  std::string core = openblas_get_corename();
+  for (auto& ch : core) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  bool avx512_kernel = false;
+  for (const char* name : {"skylakex", "cooperlake", "sapphire", "zen"}) {
+    avx512_kernel = avx512_kernel || core.find(name) != std::string::npos;
+  }
+  if (!avx512_kernel) return 6.4e7;
+#endif
+  return 4e6;
+}
 
 GemmChoice gemm_choice() {
   const char* env = std::getenv("CRBM_CPU_GEMM");
@@ -158,7 +177,7 @@ void eigen_gemm(Transpose ta, Transpose tb, float alpha, const Tensor& a, const 
 
 class CpuBackend final : public Backend {
  public:
-  CpuBackend() : Backend("cpu"), gemm_(gemm_choice()) {}
+  CpuBackend() : Backend("cpu"), gemm_(gemm_choice()), eigen_limit_(eigen_flops_limit()) {}
   DeviceInfo device() const override { return cpu_device_info(); }
 
  protected:
@@ -190,7 +209,7 @@ class CpuBackend final : public Backend {
       return;
     }
     const bool eigen = gemm_ == GemmChoice::kEigen ||
-                       (gemm_ == GemmChoice::kAuto && 2.0 * double(m) * double(n) * double(k) < kEigenFlops);
+                       (gemm_ == GemmChoice::kAuto && 2.0 * double(m) * double(n) * double(k) < eigen_limit_);
     if (eigen) {
       eigen_gemm(trans_a, trans_b, alpha, a, b, beta, c);
       return;
@@ -377,6 +396,7 @@ class CpuBackend final : public Backend {
 
  private:
   GemmChoice gemm_;
+  double eigen_limit_;
   // out(i, k*D..) = data(index(i) - back + k, :) for k < count; rows outside data become NaN.
   static void gather(const Tensor& data, const Tensor& index, int count, int back,
                      const Tensor& out) {
