@@ -108,10 +108,12 @@ int main(int argc, char** argv) {
     // The data's own largest joint step.
     const int root = d.pipeline.body_root();
     double data_max = 0, data_mean = 0;
+    std::vector<double> style_max(d.styles.size(), 0.0);
     std::size_t count = 0;
     for (const auto& take : d.takes) {
       for (double s : joint_steps(downsample(take.motion, d.pipeline.downsample_factor()), root)) {
         data_max = std::max(data_max, s);
+        style_max[static_cast<std::size_t>(take.style)] = std::max(style_max[static_cast<std::size_t>(take.style)], s);
         data_mean += s;
         ++count;
       }
@@ -135,8 +137,8 @@ int main(int argc, char** argv) {
                                   d.takes.front().motion.frame_time * d.pipeline.downsample_factor());
     };
     bool ok = true;
-    std::printf("\n  %-16s %14s %14s  (data: mean %.3f, largest %.3f)\n", "style", "mean step", "largest step",
-                data_mean, data_max);
+    std::printf("\n  %-16s %14s %14s %14s  (all data: mean %.3f, largest %.3f)\n", "style", "mean step",
+                "largest step", "style's data", data_mean, data_max);
     for (std::size_t s = 0; s < d.styles.size(); ++s) {
       std::vector<float> schedule(static_cast<std::size_t>(frames * c.labels), 0.0f);
       for (std::int64_t f = 0; f < frames; ++f) schedule[static_cast<std::size_t>(f * c.labels) + s] = 1.0f;
@@ -148,7 +150,8 @@ int main(int argc, char** argv) {
       for (double v : steps) mean += v / double(steps.size());
       const bool good = mx <= data_max;
       ok = ok && good;
-      std::printf("  %-16s %14.3f %14.3f  %s\n", d.styles[s].c_str(), mean, mx, good ? "ok" : "FASTER THAN THE DATA");
+      std::printf("  %-16s %14.3f %14.3f %14.3f  %s\n", d.styles[s].c_str(), mean, mx, style_max[s],
+                  good ? "ok" : "FASTER THAN THE DATA");
     }
     // A transition from the first style to the last, cross-faded over 60 frames at mid-clip.
     std::vector<float> schedule(static_cast<std::size_t>(frames * c.labels), 0.0f);
