@@ -198,3 +198,12 @@ TEST_CASE("model files hold everything generation needs and refuse damage", "[io
     CHECK_THROWS_WITH(bundle_from_safetensors(be, f, "m"), Catch::Contains("not a crbm model file"));
   }
 }
+
+TEST_CASE("fuzzer findings stay fixed", "[core][io][fuzz]") {
+  // fuzz_csv: a NUL-led first row counted as a row of zero values, and the next row then set the
+  // width, so rows * dim no longer matched the values.
+  CHECK_THROWS_WITH(parse_csv_sequence(std::string("\0,,1j\0 23\n3\n", 11), "f.csv"), Catch::Contains("binary data"));
+  const HostSequence s = parse_csv_sequence(",\n1,2\n", "f.csv");  // an empty first "row" is a header
+  CHECK(s.rows == 1);
+  CHECK(s.dim == 2);
+}

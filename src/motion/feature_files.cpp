@@ -102,6 +102,7 @@ std::vector<HostSequence> read_mat_sequences(const std::string& path, const std:
 HostSequence parse_csv_sequence(const std::string& text, const std::string& source) {
   HostSequence s;
   s.name = source;
+  if (text.find('\0') != std::string::npos) throw FormatError("binary data (NUL bytes) in a CSV file", source, 0);
   std::istringstream in(text);
   std::string line;
   long line_no = 0;
@@ -130,11 +131,11 @@ HostSequence parse_csv_sequence(const std::string& text, const std::string& sour
         break;
       }
     }
-    if (!numeric) {
-      if (s.rows == 0 && s.dim == 0) continue;  // a header of column names
+    if (!numeric || row.empty()) {
+      if (s.rows == 0) continue;  // a header of column names
       throw FormatError("not a list of numbers: '" + line.substr(0, 60) + "'", source, line_no);
     }
-    if (s.dim == 0) s.dim = static_cast<std::int64_t>(row.size());
+    if (s.rows == 0) s.dim = static_cast<std::int64_t>(row.size());
     if (static_cast<std::int64_t>(row.size()) != s.dim) {
       throw FormatError(std::to_string(row.size()) + " values where earlier rows have " +
                             std::to_string(s.dim), source, line_no);
