@@ -288,7 +288,13 @@ Motion to_motion(ModelBundle& b, const std::vector<float>& features) {
   const std::int64_t frames = static_cast<std::int64_t>(features.size()) / b.frame_dim();
   const double frame_time = b.pipeline.downsample_factor() * [&] {
     const auto it = b.info.find("frame_time");
-    return it == b.info.end() ? 1.0 / 30 : std::stod(it->second);
+    if (it == b.info.end()) return 1.0 / 30;
+    try {
+      const double t = std::stod(it->second);
+      if (t > 0 && t < 10) return t;
+    } catch (const std::exception&) {
+    }
+    throw FormatError("crbm.info.frame_time '" + it->second + "' is not a frame time in seconds", "model file", 0);
   }();
   return b.pipeline.to_motion(b.pipeline.denormalize(features), frames, RootOrigin{}, frame_time);
 }
