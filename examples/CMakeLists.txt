@@ -17,16 +17,9 @@ target_link_libraries(example_mit_prediction PRIVATE crbm)
 target_compile_options(example_mit_prediction PRIVATE ${CRBM_WARNINGS})
 if(CRBM_BUILD_TESTS)
   # Real data (../shared/data; skipped where absent): the CRBM must beat both baselines.
-  foreach(backend cpu opencl)
-    set(needs "")
-    if(backend STREQUAL "opencl")
-      set(needs -DNEEDS_OPENCL=1)
-    endif()
-    crbm_cli_test(${backend}.example.mit_prediction "${backend};example;data"
-      -DPROGRAM=$<TARGET_FILE:example_mit_prediction> -DENV=CRBM_BACKEND=${backend} ${needs}
-      "-DARGS=--epochs 500 --chains 4 --require-beats-baselines" -DEXPECT_RC=0
-      "-DEXPECT=AR\\(3\\)")
-  endforeach()
+  crbm_cli_test_each_backend(example.mit_prediction "example;data"
+    -DPROGRAM=$<TARGET_FILE:example_mit_prediction> -DENV=CRBM_BACKEND=@BACKEND@
+    "-DARGS=--epochs 500 --chains 4 --require-beats-baselines" -DEXPECT_RC=0 "-DEXPECT=AR\\(3\\)")
 endif()
 
 add_executable(example_style_check style_check.cpp)

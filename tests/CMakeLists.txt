@@ -208,32 +208,20 @@ add_test(NAME cpu.workflow.interrupt COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/in
 set_tests_properties(cpu.workflow.interrupt PROPERTIES FIXTURES_REQUIRED wf_data LABELS "cpu;cli;workflow")
 
 # crbm bench at small shapes (the figures are printed, never asserted: this only keeps it working).
-foreach(backend cpu opencl)
-  set(needs "")
-  if(backend STREQUAL "opencl")
-    set(needs -DNEEDS_OPENCL=1)
-  endif()
-  crbm_cli_test(${backend}.cli.bench_train "${backend};cli"
-    "-DARGS=bench train --backend ${backend} --hidden 50 --factors 20 --style-features 10 --order 3 --steps 2 --reps 1 --json"
-    -DEXPECT_RC=0 "-DEXPECT=\"ratio\": [0-9.]+.*\"downloads_per_step\": 0.5000.*\"allocations_per_step\": 0.0000" ${needs})
-  crbm_cli_test(${backend}.cli.bench_generate "${backend};cli"
-    "-DARGS=bench generate --backend ${backend} --hidden 50 --factors 20 --style-features 10 --order 3 --streams 4 --frames 5 --gibbs 5 --reps 1 --json"
-    -DEXPECT_RC=0 "-DEXPECT=\"downloads_per_frame\": 0.0000, \"allocations_per_frame\": 0.0000" ${needs})
-endforeach()
+crbm_cli_test_each_backend(cli.bench_train cli
+  "-DARGS=bench train --backend @BACKEND@ --hidden 50 --factors 20 --style-features 10 --order 3 --steps 2 --reps 1 --json"
+  -DEXPECT_RC=0 "-DEXPECT=\"ratio\": [0-9.]+.*\"downloads_per_step\": 0.5000.*\"allocations_per_step\": 0.0000")
+crbm_cli_test_each_backend(cli.bench_generate cli
+  "-DARGS=bench generate --backend @BACKEND@ --hidden 50 --factors 20 --style-features 10 --order 3 --streams 4 --frames 5 --gibbs 5 --reps 1 --json"
+  -DEXPECT_RC=0 "-DEXPECT=\"downloads_per_frame\": 0.0000, \"allocations_per_frame\": 0.0000")
 
 # ---- the C API, from C ----------------------------------------------------------------------------
 add_executable(test_c_api test_c_api.c)
 target_link_libraries(test_c_api PRIVATE crbm m)
 set_target_properties(test_c_api PROPERTIES C_STANDARD 99)
-foreach(backend cpu opencl)
-  set(needs "")
-  if(backend STREQUAL "opencl")
-    set(needs -DNEEDS_OPENCL=1)
-  endif()
-  crbm_cli_test(${backend}.c_api "${backend};c_api" -DPROGRAM=$<TARGET_FILE:test_c_api> -DENV=CRBM_BACKEND=${backend}
-    -DARGS=${WF}/m.crbm -DEXPECT_RC=0 "-DEXPECT=[0-9]+ passed, 0 failed" ${needs})
-  set_tests_properties(${backend}.c_api PROPERTIES FIXTURES_REQUIRED wf_model)
-endforeach()
+crbm_cli_test_each_backend(c_api c_api -DPROGRAM=$<TARGET_FILE:test_c_api> -DENV=CRBM_BACKEND=@BACKEND@
+  -DARGS=${WF}/m.crbm -DEXPECT_RC=0 "-DEXPECT=[0-9]+ passed, 0 failed")
+set_tests_properties(cpu.c_api opencl.c_api PROPERTIES FIXTURES_REQUIRED wf_model)
 
 # Install into a temporary prefix and build a consumer project (C++ and C) against it.
 add_test(NAME core.install_and_consume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh

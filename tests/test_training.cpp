@@ -69,6 +69,19 @@ std::pair<double, double> prediction_errors(Model& m, const SequenceData& data, 
   return {model_err / frames.size(), prev_err / frames.size()};
 }
 
+// The learning checks shared by the model tests: the reconstruction error halves over training
+// and a one-step mean-field prediction beats the previous frame.
+void check_learned(Model& m, const SequenceData& data, const std::vector<double>& errors) {
+  REQUIRE(!errors.empty());
+  INFO("reconstruction error: first " << errors.front() << ", last " << errors.back());
+  CHECK(errors.back() < 0.5 * errors.front());
+  SamplerConfig mean_field = SamplerConfig::for_model(m.type());
+  mean_field.gibbs_steps = 0;
+  const auto [model_err, prev_err] = prediction_errors(m, data, mean_field);
+  INFO("one-step MSE: model " << model_err << ", previous frame " << prev_err);
+  CHECK(model_err < prev_err);
+}
+
 std::vector<std::vector<float>> snapshot(Model& m) {
   std::vector<std::vector<float>> out;
   for (auto& p : m.parameters()) out.push_back(m.backend().download(p.value));
@@ -98,13 +111,7 @@ TEST_CASE("a CRBM learns an oscillator and predicts better than the previous fra
     return true;
   });
   REQUIRE(errors.size() == 30);
-  INFO("reconstruction error: first " << errors.front() << ", last " << errors.back());
-  CHECK(errors.back() < 0.5 * errors.front());
-  SamplerConfig mean_field = SamplerConfig::for_model("crbm");
-  mean_field.gibbs_steps = 0;
-  const auto [model_err, prev_err] = prediction_errors(m, data, mean_field);
-  INFO("one-step MSE: model " << model_err << ", previous frame " << prev_err);
-  CHECK(model_err < prev_err);
+  check_learned(m, data, errors);
 }
 
 TEST_CASE("an FCRBM learns three styles and generates the one it is conditioned on",
@@ -122,13 +129,7 @@ TEST_CASE("an FCRBM learns three styles and generates the one it is conditioned 
     errors.push_back(r.reconstruction_error);
     return true;
   });
-  INFO("reconstruction error: first " << errors.front() << ", last " << errors.back());
-  CHECK(errors.back() < 0.5 * errors.front());
-  SamplerConfig mean_field = SamplerConfig::for_model("fcrbm");
-  mean_field.gibbs_steps = 0;
-  const auto [model_err, prev_err] = prediction_errors(m, data, mean_field);
-  INFO("one-step MSE: model " << model_err << ", previous frame " << prev_err);
-  CHECK(model_err < prev_err);
+  check_learned(m, data, errors);
 
   // Three streams at once, stream k conditioned on style k, each started from the history of
   // another style (so only the labels can bring it to style k).
