@@ -19,6 +19,8 @@ option(CRBM_BUILD_TESTS "Build the Catch2 tests" ON)
 option(CRBM_BUILD_BENCH "Build the benchmark programs" ON)
 option(CRBM_BUILD_EXAMPLES "Build the examples" ON)
 option(CRBM_NATIVE "Compile the CPU backend for this machine's vector units (-march=native)" ON)
+set(CRBM_SANITIZE "" CACHE STRING "Build everything with these sanitizers (address,undefined | thread)")
+option(CRBM_FUZZ "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
 
 include(GNUInstallDirs)
 # Everything lands in two folders so the core library finds its plugin beside itself (dladdr).
@@ -32,6 +34,19 @@ set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 # comparisons need the same rounding on every backend (DESIGN.md, "Random numbers").
 set(CRBM_WARNINGS -Wall -Wextra -Wshadow)
 add_compile_options(-ffp-contract=off)
+if(CRBM_SANITIZE)
+  # One flag set for every target (library, plugins, tests), so the plugins' and the tests'
+  # allocations are tracked together; a sanitizer report aborts the test that caused it.
+  add_compile_options(-fsanitize=${CRBM_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${CRBM_SANITIZE})
+endif()
+if(CRBM_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "CRBM_FUZZ needs clang (cmake -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
@@ -41,6 +56,7 @@ find_package(BLAS REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+find_package(ZLIB REQUIRED)  # zlib1g-dev comes with libmatio-dev; checks MAT files before libmatio
 find_path(CRBM_CBLAS_INCLUDE_DIR cblas.h
   HINTS /usr/include/${CMAKE_LIBRARY_ARCHITECTURE}/openblas-pthread
         /usr/include/${CMAKE_LIBRARY_ARCHITECTURE} /usr/include/openblas REQUIRED)
@@ -94,7 +110,7 @@ target_compile_definitions(crbm PRIVATE CRBM_BUILDING_LIBRARY
   CRBM_INSTALL_LIBDIR="${CMAKE_INSTALL_FULL_LIBDIR}"
   CRBM_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 target_link_libraries(crbm PRIVATE Eigen3::Eigen OpenMP::OpenMP_CXX BLAS::BLAS nlohmann_json::nlohmann_json
-  PkgConfig::MATIO ${CMAKE_DL_LIBS}
+  PkgConfig::MATIO ZLIB::ZLIB ${CMAKE_DL_LIBS}
   Threads::Threads)
 set_target_properties(crbm PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 
@@ -143,6 +159,9 @@ if(CRBM_BUILD_BENCH)
 endif()
 if(CRBM_BUILD_EXAMPLES)
   add_subdirectory(examples)
+endif()
+if(CRBM_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 if(CRBM_BUILD_TESTS)
   add_subdirectory(tests)

@@ -1,29 +1,36 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer targets with clang (ASan + UBSan) and runs each for SECONDS (default 60)
-# on a seed corpus made here; crashes are written to fuzz/out/<target>/.
-#   fuzz/run.sh [SECONDS]
+# Builds the libFuzzer targets with clang (ASan + UBSan, folder build-fuzz), makes their seed
+# corpora with fuzz_make_seeds, and runs each target for SECONDS (default 60) on its corpus.
+# Findings (crash-*, leak-*, timeout-*, oom-*) land in fuzz/out/<target>/; the script exits 1 if
+# any target found something.
+#   fuzz/run.sh [SECONDS]            TARGETS="fuzz_bvh fuzz_mat" fuzz/run.sh 600
 set -eu
 cd "$(dirname "$0")/.."
 seconds=${1:-60}
 out=fuzz/out
+targets=${TARGETS:-fuzz_bvh fuzz_model fuzz_csv fuzz_labels fuzz_mat}
+cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
+  -DCRBM_FUZZ=ON -DCRBM_BUILD_TESTS=OFF -DCRBM_BUILD_BENCH=OFF -DCRBM_BUILD_EXAMPLES=OFF -DCRBM_BUILD_OPENCL=OFF \
+  -DCRBM_NATIVE=OFF > /dev/null
+# shellcheck disable=SC2086
+cmake --build build-fuzz -j2 --target fuzz_make_seeds $targets > /dev/null
 mkdir -p "$out"
-flags=(-std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined
-       -Iinclude -Ibuild/include -Isrc -DCRBM_INSTALL_LIBDIR='"/nonexistent"' -DCRBM_SOURCE_DATA_DIR='"/nonexistent"')
-[[ -f build/include/crbm/version.hpp ]] || cmake -S . -B build > /dev/null
-core=(src/error.cpp src/tensor.cpp src/backend.cpp src/log.cpp src/models/model.cpp src/io/safetensors.cpp
-      src/motion/bvh.cpp)
-declare -A extra=([fuzz_bvh]="" [fuzz_safetensors]="" [fuzz_csv]="src/motion/feature_files.cpp")
-for target in ${TARGETS:-fuzz_bvh fuzz_safetensors fuzz_csv}; do
-  mkdir -p "$out/bin"
-  clang++ "${flags[@]}" fuzz/$target.cpp "${core[@]}" ${extra[$target]} -o "$out/bin/$target" $(pkg-config --libs matio)
+ASAN_OPTIONS=detect_leaks=1 build-fuzz/bin/fuzz_make_seeds "$out/seeds" > /dev/null
+found=0
+for target in $targets; do
   corpus="$out/$target.corpus"
   mkdir -p "$corpus" "$out/$target"
-  case $target in
-    fuzz_bvh) cp build/tests/fixtures/*.bvh "$corpus/" 2>/dev/null || true ;;
-    fuzz_csv) printf 'a,b\n1,2\n3,4\n' > "$corpus/seed.csv" ;;
-    fuzz_safetensors) ls build/tests/workflow/*.crbm > /dev/null 2>&1 && cp build/tests/workflow/m.crbm "$corpus/" || true ;;
-  esac
+  cp -n "$out/seeds/$target"/* "$corpus/"
   echo "== $target for ${seconds}s"
-  "$out/bin/$target" "$corpus" -max_total_time="$seconds" -max_len=65536 -artifact_prefix="$out/$target/" \
-    -print_final_stats=1 2>&1 | grep -E "stat::number_of_executed_units|ERROR|SUMMARY|Done" || true
+  set +e
+  build-fuzz/bin/$target "$corpus" -max_total_time="$seconds" -max_len=65536 -rss_limit_mb=2048 -timeout=10 \
+    -artifact_prefix="$out/$target/" -print_final_stats=1 > "$out/$target.log" 2>&1
+  rc=$?
+  set -e
+  grep -E "stat::number_of_executed_units|stat::peak_rss_mb|ERROR|SUMMARY" "$out/$target.log" || true
+  if [[ $rc -ne 0 ]]; then
+    echo "$target: finding (exit $rc), see $out/$target.log and $out/$target/"
+    found=1
+  fi
 done
+exit $found

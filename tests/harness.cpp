@@ -1,6 +1,8 @@
 #include "harness.hpp"
 
 #include <cstdlib>
+#include <filesystem>
+#include <stdexcept>
 #include <map>
 #include <memory>
 
@@ -48,6 +50,17 @@ Tensor make_tensor(Backend& be, std::int64_t rows, std::int64_t cols,
   Tensor t = be.alloc(rows, cols);
   be.upload(t, values.data(), values.size());
   return t;
+}
+
+TempDir::TempDir(const std::string& tag) {
+  std::string name = "/tmp/crbm-" + tag + "-XXXXXX";
+  if (!::mkdtemp(name.data())) throw std::runtime_error("mkdtemp failed for " + name);
+  path_ = name;
+}
+
+TempDir::~TempDir() {
+  std::error_code ignored;
+  std::filesystem::remove_all(path_, ignored);
 }
 
 }  // namespace crbm::test

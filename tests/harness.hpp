@@ -28,6 +28,21 @@ std::vector<float> random_values(std::size_t n, std::uint32_t seed, float lo = -
 /// A tensor on `be` holding `values` (rows x cols).
 Tensor make_tensor(Backend& be, std::int64_t rows, std::int64_t cols, const std::vector<float>& values);
 
+/// A fresh folder under /tmp, removed with its contents when the object goes.
+class TempDir {
+ public:
+  explicit TempDir(const std::string& tag = "test");
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::string& path() const { return path_; }
+  /// path() + "/" + name
+  std::string operator/(const std::string& name) const { return path_ + "/" + name; }
+
+ private:
+  std::string path_;
+};
+
 }  // namespace crbm::test
 
 /// Declares `be` (Backend&) for the backend under test, or returns from the test after a skip.

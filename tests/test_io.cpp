@@ -79,15 +79,14 @@ TEST_CASE("damaged or foreign safetensors files give FormatError", "[core][io]")
 }
 
 TEST_CASE("atomic writes leave the old file intact on failure and no temp files", "[core][io]") {
-  char dir[] = "/tmp/crbm-io-XXXXXX";
-  REQUIRE(mkdtemp(dir));
-  const std::string path = std::string(dir) + "/model.safetensors";
+  const test::TempDir dir("io");
+  const std::string path = dir / "model.safetensors";
   write_safetensors(path, sample_file());
   CHECK(read_safetensors(path).tensors.size() == 2);
-  CHECK_THROWS_WITH(write_safetensors(std::string(dir) + "/missing/x.safetensors", sample_file()),
+  CHECK_THROWS_WITH(write_safetensors(dir / "missing/x.safetensors", sample_file()),
                     Catch::Contains("does not exist"));
   std::remove(path.c_str());
-  CHECK(rmdir(dir) == 0);  // empty: no temp file left behind
+  CHECK(rmdir(dir.path().c_str()) == 0);  // empty: no temp file left behind
 }
 
 TEST_CASE("model parameters save and load; other model types are refused", "[io][models]") {
@@ -123,6 +122,38 @@ TEST_CASE("CSV feature files: numbers, a header line, clear errors with line num
   CHECK_THROWS_WITH(parse_csv_sequence("1,2\n3,abc\n", "f.csv"), Catch::Contains("f.csv:2"));
   CHECK_THROWS_WITH(parse_csv_sequence("1,nan\n", "f.csv"), Catch::Contains("holds no rows"));
   CHECK_THROWS_AS(parse_csv_sequence("", "f.csv"), FormatError);
+}
+
+TEST_CASE("MAT v5 files written by crbm read back exactly, and damaged ones are refused", "[core][io]") {
+  const test::TempDir tmp("mat");
+  const std::string& dir = tmp.path();
+  std::vector<HostSequence> seqs(2);
+  seqs[0].rows = 3;
+  seqs[0].dim = 2;
+  seqs[0].frames = {1, 2, 3, 4, 5, 6.5f};
+  seqs[1].rows = 1;
+  seqs[1].dim = 2;
+  seqs[1].frames = {-1, 0.25f};
+  const std::string path = dir + "/f.mat";
+  write_mat_sequences(path, "train_data", seqs);
+  CHECK(mat_variables(path) == std::vector<std::string>{"train_data"});
+  const auto back = read_mat_sequences(path, "train_data");
+  REQUIRE(back.size() == 2);
+  CHECK(back[0].rows == 3);
+  CHECK(back[0].dim == 2);
+  CHECK(back[0].frames == seqs[0].frames);
+  CHECK(back[1].frames == seqs[1].frames);
+  CHECK_THROWS_WITH(write_mat_sequences(dir + "/missing/f.mat", "x", seqs), Catch::Contains("does not exist"));
+  // Truncated at every eighth byte: a FormatError (or, where the cut leaves whole variables, a
+  // result), never a crash.
+  const std::string bytes = read_file_bytes(path);
+  for (std::size_t cut = 0; cut < bytes.size(); cut += 8) {
+    write_file_atomically(dir + "/cut.mat", bytes.substr(0, cut));
+    try {
+      for (const auto& name : mat_variables(dir + "/cut.mat")) (void)read_mat_sequences(dir + "/cut.mat", name);
+    } catch (const FormatError&) {
+    }
+  }
 }
 
 TEST_CASE("MAT v5 cell arrays of frames: the MIT benchmark split", "[core][io][data]") {

@@ -200,9 +200,8 @@ TEST_CASE("the synthetic gait set is deterministic and its styles differ", "[cor
 }
 
 TEST_CASE("datasets: labels from labels.csv, JSON, a pattern or given; balancing", "[core][motion][dataset]") {
-  char tmpl[] = "/tmp/crbm-dataset-XXXXXX";
-  REQUIRE(mkdtemp(tmpl));
-  const fs::path dir = tmpl;
+  const test::TempDir tmp("dataset");
+  const fs::path dir = tmp.path();
   const auto write = [&](const std::string& name, int style, std::int64_t frames) {
     write_bvh((dir / name).string(), synthetic_gait(style, frames, 1));
   };
@@ -243,5 +242,4 @@ TEST_CASE("datasets: labels from labels.csv, JSON, a pattern or given; balancing
   CHECK_THROWS_WITH(load_motion_dataset({dir.string()}, DatasetOptions{}), Catch::Contains("skeleton"));
   CHECK_THROWS_WITH(load_motion_dataset({(dir / "nope").string()}, DatasetOptions{}),
                     Catch::Contains("neither a BVH file nor a folder"));
-  fs::remove_all(dir);
 }

@@ -42,10 +42,9 @@ void check_backend_works(crbm::Backend& be) {
 
 TEST_CASE("the on-disk kernel cache is written, reused and rebuilt when damaged", "[opencl]") {
   if (!crbm::test::backend_or_skip()) return;
-  char tmpl[] = "/tmp/crbm-cl-cache-XXXXXX";
-  REQUIRE(mkdtemp(tmpl) != nullptr);
-  const fs::path dir = tmpl;
-  setenv("CRBM_CL_CACHE_DIR", tmpl, 1);
+  const crbm::test::TempDir tmp("cl-cache");
+  const fs::path dir = tmp.path();
+  setenv("CRBM_CL_CACHE_DIR", tmp.path().c_str(), 1);
   {
     auto be = crbm::create_backend("opencl");
     check_backend_works(*be);
@@ -74,7 +73,6 @@ TEST_CASE("the on-disk kernel cache is written, reused and rebuilt when damaged"
   CHECK(read_file(entries[0]) == good);
   CHECK(cache_entries(dir).size() == 1);  // no stray temp files
   unsetenv("CRBM_CL_CACHE_DIR");
-  fs::remove_all(dir);
 }
 
 TEST_CASE("a backend made from the host's own context, device and queue retains them",

@@ -36,38 +36,8 @@ std::vector<std::string> split_csv_line(const std::string& line) {
   return out;
 }
 
-// file name -> style from a labels.csv with `file` and `style` columns.
 std::map<std::string, std::string> read_labels_csv(const std::string& path) {
-  const std::string text = read_file_bytes(path);
-  std::istringstream in(text);
-  std::string line;
-  long line_no = 0;
-  int file_col = -1, style_col = -1;
-  std::map<std::string, std::string> out;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    const auto cells = split_csv_line(line);
-    if (file_col < 0) {
-      for (std::size_t i = 0; i < cells.size(); ++i) {
-        if (cells[i] == "file") file_col = static_cast<int>(i);
-        if (cells[i] == "style") style_col = static_cast<int>(i);
-      }
-      if (file_col < 0 || style_col < 0) {
-        throw FormatError("the header needs columns 'file' and 'style'", path, line_no);
-      }
-      continue;
-    }
-    if (static_cast<int>(cells.size()) <= std::max(file_col, style_col)) {
-      throw FormatError("a row with " + std::to_string(cells.size()) + " cells", path, line_no);
-    }
-    if (cells[static_cast<std::size_t>(file_col)].empty() || cells[static_cast<std::size_t>(style_col)].empty()) {
-      throw FormatError("empty file or style", path, line_no);
-    }
-    out[cells[static_cast<std::size_t>(file_col)]] = cells[static_cast<std::size_t>(style_col)];
-  }
-  if (file_col < 0) throw FormatError("no header line", path, 0);
-  return out;
+  return parse_labels_csv(read_file_bytes(path), path);
 }
 
 std::string json_style(const fs::path& bvh) {
@@ -171,6 +141,40 @@ MotionDataset make_motion_dataset(std::vector<Take> takes, std::vector<std::stri
   d.pipeline.fit(raws);
   d.takes = std::move(takes);
   return d;
+}
+
+// file name -> style from a labels.csv with `file` and `style` columns.
+std::map<std::string, std::string> parse_labels_csv(const std::string& text, const std::string& source) {
+  if (text.find('\0') != std::string::npos) throw FormatError("binary data (NUL bytes) in a labels file", source, 0);
+  std::istringstream in(text);
+  std::string line;
+  long line_no = 0;
+  int file_col = -1, style_col = -1;
+  std::map<std::string, std::string> out;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const auto cells = split_csv_line(line);
+    if (file_col < 0) {
+      for (std::size_t i = 0; i < cells.size(); ++i) {
+        if (cells[i] == "file") file_col = static_cast<int>(i);
+        if (cells[i] == "style") style_col = static_cast<int>(i);
+      }
+      if (file_col < 0 || style_col < 0) {
+        throw FormatError("the header needs columns 'file' and 'style'", source, line_no);
+      }
+      continue;
+    }
+    if (static_cast<int>(cells.size()) <= std::max(file_col, style_col)) {
+      throw FormatError("a row with " + std::to_string(cells.size()) + " cells", source, line_no);
+    }
+    if (cells[static_cast<std::size_t>(file_col)].empty() || cells[static_cast<std::size_t>(style_col)].empty()) {
+      throw FormatError("empty file or style", source, line_no);
+    }
+    out[cells[static_cast<std::size_t>(file_col)]] = cells[static_cast<std::size_t>(style_col)];
+  }
+  if (file_col < 0) throw FormatError("no header line", source, 0);
+  return out;
 }
 
 MotionDataset load_motion_dataset(const std::vector<std::string>& paths, const DatasetOptions& options) {

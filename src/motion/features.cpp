@@ -11,7 +11,6 @@ namespace crbm {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr int kRootDims = 6;  // forward, lateral, height, heading change, tilt x, tilt z
 
 double wrap(double a) {
   while (a > kPi) a -= 2 * kPi;

@@ -55,6 +55,11 @@ struct CRBM_API MotionDataset {
   std::pair<MotionDataset, MotionDataset> split(const std::function<bool(const Take&)>& held_out) const;
 };
 
+/// Parses a labels.csv (a header with columns `file` and `style`, then one row per file) into
+/// file name -> style. FormatError with `source` and line on a missing column or a short row.
+CRBM_API std::map<std::string, std::string> parse_labels_csv(const std::string& text,
+                                                             const std::string& source);
+
 /// Loads BVH files and folders (every *.bvh inside, sorted), labels them, checks they share one
 /// skeleton and fits the feature pipeline. Throws FormatError / InvalidArgument with the file.
 CRBM_API MotionDataset load_motion_dataset(const std::vector<std::string>& paths,

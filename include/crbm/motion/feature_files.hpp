@@ -15,6 +15,10 @@ namespace crbm {
 /// variable (listing the variables present when it is missing).
 CRBM_API std::vector<HostSequence> read_mat_sequences(const std::string& path,
                                                       const std::string& variable);
+/// Writes `sequences` as MAT v5 variable `variable`, a cell array of frames x dims double matrices
+/// (the releases' layout, which read_mat_sequences reads back), atomically (temp file + rename).
+CRBM_API void write_mat_sequences(const std::string& path, const std::string& variable,
+                                  const std::vector<HostSequence>& sequences);
 /// Names of the variables in a MAT file.
 CRBM_API std::vector<std::string> mat_variables(const std::string& path);
 /// A CSV file of numbers, one frame per line (a header line of names is skipped), as one
