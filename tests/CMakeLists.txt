@@ -207,6 +207,15 @@ add_test(NAME cpu.workflow.interrupt COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/in
   $<TARGET_FILE:crbm_cli> ${WF}/data ${WF}/interrupt)
 set_tests_properties(cpu.workflow.interrupt PROPERTIES FIXTURES_REQUIRED wf_data LABELS "cpu;cli;workflow")
 
+# The malformed-input corpus (BVH, model, label and MAT files, options, environment variables).
+add_test(NAME cpu.malformed_inputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/malformed_inputs.sh
+  $<TARGET_FILE:crbm_cli> ${CMAKE_CURRENT_SOURCE_DIR}/data)
+set_tests_properties(cpu.malformed_inputs PROPERTIES LABELS "cpu;cli;reliability")
+# SIGKILL at random moments while training writes checkpoints and models: both always load.
+add_test(NAME cpu.kill_while_writing COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kill_test.sh
+  $<TARGET_FILE:crbm_cli> ${CMAKE_CURRENT_BINARY_DIR}/kill_test 40)
+set_tests_properties(cpu.kill_while_writing PROPERTIES LABELS "cpu;cli;reliability")
+
 # crbm bench at small shapes (the figures are printed, never asserted: this only keeps it working).
 crbm_cli_test_each_backend(cli.bench_train cli
   "-DARGS=bench train --backend @BACKEND@ --hidden 50 --factors 20 --style-features 10 --order 3 --steps 2 --reps 1 --json"

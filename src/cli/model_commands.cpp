@@ -1,4 +1,6 @@
 // crbm train / generate / predict / demo.
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -603,9 +605,15 @@ struct DemoOptions {
 
 int run_demo(const DemoOptions& o, const std::string& backend_name) {
   install_interrupt_handler();
-  std::error_code ec;
-  fs::create_directories(o.output, ec);
-  if (ec) throw Error("cannot create '" + o.output + "': " + ec.message());
+  // The output folder is made only once there is something to put in it, but a folder that
+  // cannot be made is reported before any training.
+  {
+    fs::path existing = fs::absolute(o.output);
+    while (!fs::exists(existing) && existing.has_parent_path() && existing != existing.parent_path()) existing = existing.parent_path();
+    if (!fs::is_directory(existing) || ::access(existing.c_str(), W_OK) != 0) {
+      throw Error("cannot create '" + o.output + "': '" + existing.string() + "' is not a writable folder");
+    }
+  }
   auto backend = make_backend(backend_name);
   Backend& be = *backend;
   LoadedData data;
@@ -656,6 +664,9 @@ int run_demo(const DemoOptions& o, const std::string& backend_name) {
   progress.done();
   if (g_interrupted) return 130;
   add_seeds(b, data);
+  std::error_code ec;
+  fs::create_directories(o.output, ec);
+  if (ec) throw Error("cannot create '" + o.output + "': " + ec.message());
   const std::string model_path = (fs::path(o.output) / "demo.crbm").string();
   save_bundle(model_path, b, nullptr);
   if (text) {

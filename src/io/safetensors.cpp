@@ -159,6 +159,20 @@ std::string read_file_bytes(const std::string& path) {
   return buf.str();
 }
 
+namespace {
+
+bool write_all(int fd, const std::string& bytes) {
+  for (std::size_t done = 0; done < bytes.size();) {
+    const ssize_t w = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (w < 0 && errno == EINTR) continue;
+    if (w <= 0) return false;
+    done += static_cast<std::size_t>(w);
+  }
+  return ::fsync(fd) == 0;
+}
+
+}  // namespace
+
 void write_file_atomically(const std::string& path, const std::string& bytes) {
   const auto slash = path.rfind('/');
   const std::string dir = slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
@@ -166,25 +180,46 @@ void write_file_atomically(const std::string& path, const std::string& bytes) {
   if (::stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) {
     throw Error("cannot write '" + path + "': folder '" + dir + "' does not exist");
   }
+  // The bytes go to an unnamed file in the target folder (O_TMPFILE), which gets a name only
+  // once complete and synced, and then replaces `path` by rename: a process killed at any moment
+  // leaves either the old file or the new one, and no temp file. Where the file system has no
+  // O_TMPFILE, a named temp file (mkstemp) does the same except that a kill may leave it behind.
   std::string tmp = path + ".tmp.XXXXXX";
   std::vector<char> name(tmp.begin(), tmp.end());
   name.push_back('\0');
-  const int fd = ::mkstemp(name.data());
-  if (fd < 0) throw Error("cannot write '" + path + "': " + std::strerror(errno));
-  bool ok = true;
-  for (std::size_t done = 0; ok && done < bytes.size();) {
-    const ssize_t w = ::write(fd, bytes.data() + done, bytes.size() - done);
-    if (w < 0 && errno == EINTR) continue;
-    if (w <= 0) ok = false; else done += static_cast<std::size_t>(w);
-  }
-  const int saved = errno;
-  ok = ok && ::fsync(fd) == 0;
-  ok = (::close(fd) == 0) && ok;
-  if (!ok || std::rename(name.data(), path.c_str()) != 0) {
-    const int err = ok ? errno : saved;
-    ::unlink(name.data());
+  const auto fail = [&](int err, bool named) {
+    if (named) ::unlink(name.data());
     throw Error("cannot write '" + path + "': " + std::strerror(err));
+  };
+#ifdef O_TMPFILE
+  const int anon = ::open(dir.c_str(), O_TMPFILE | O_WRONLY | O_CLOEXEC, 0644);
+  if (anon >= 0) {
+    bool ok = write_all(anon, bytes);
+    int err = errno;
+    if (ok) {
+      // linkat needs a fresh name: take one from mkstemp, then drop it and link in its place.
+      const int probe = ::mkstemp(name.data());
+      ok = probe >= 0;
+      if (ok) {
+        ::close(probe);
+        ::unlink(name.data());
+        const std::string proc = "/proc/self/fd/" + std::to_string(anon);
+        ok = ::linkat(AT_FDCWD, proc.c_str(), AT_FDCWD, name.data(), AT_SYMLINK_FOLLOW) == 0;
+      }
+      err = errno;
+    }
+    ::close(anon);
+    if (!ok) fail(err, false);
+  } else
+#endif
+  {
+    const int fd = ::mkstemp(name.data());
+    if (fd < 0) fail(errno, false);
+    const bool ok = write_all(fd, bytes);
+    const int err = errno;
+    if ((::close(fd) != 0 || !ok)) fail(ok ? errno : err, true);
   }
+  if (std::rename(name.data(), path.c_str()) != 0) fail(errno, true);
   // Make the rename itself durable.
   const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
   if (dfd >= 0) {
