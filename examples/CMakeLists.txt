@@ -25,8 +25,13 @@ endif()
 add_executable(example_style_check style_check.cpp)
 target_link_libraries(example_style_check PRIVATE crbm)
 target_compile_options(example_style_check PRIVATE ${CRBM_WARNINGS})
-# Not registered as a test: on bandai2-walk the "active" style still exceeds the data's largest
-# joint step by 1-13% (README, "Real-data checks"); the check stays strict until the model meets it.
+if(CRBM_BUILD_TESTS)
+  # Real data (bandai2-walk, 7 styles; skipped where absent): every style's 600 frames finite and
+  # never faster than the data's largest joint step; a smooth transition. CPU only: on PoCL the
+  # 40 epochs of this small FCRBM take over 10 minutes (per-launch cost; see README, Performance).
+  crbm_cli_test(cpu.example.style_check "cpu;example;data" -DPROGRAM=$<TARGET_FILE:example_style_check>
+    -DENV=CRBM_BACKEND=cpu -DEXPECT_RC=0 "-DEXPECT=transition .*: smooth")
+endif()
 
 find_package(OpenCL REQUIRED)
 add_executable(example_opencl_host opencl_host.cpp)

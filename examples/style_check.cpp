@@ -53,7 +53,10 @@ int main(int argc, char** argv) {
   std::string dir = shared_data_dir() + "/bandai2-walk";
   int epochs = 40, cd = 10, gibbs = 100, order = 12;  // the release's CD-10 and 12 frames of history
   std::int64_t frames = 600, hidden = 150, factors = 60;
-  float past_noise = 1.0f;
+  // The release adds unit-variance noise to the (z-scored) past; on bandai2-walk that let the
+  // energetic styles walk up to 27% faster than their data (2 of 4 seeds over the data's largest
+  // step). 0.3 kept every style inside on seeds 1-5 (README, "Real-data checks").
+  float past_noise = 0.3f;
   std::uint64_t seed = 1;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -108,17 +111,21 @@ int main(int argc, char** argv) {
     // The data's own largest joint step.
     const int root = d.pipeline.body_root();
     double data_max = 0, data_mean = 0;
-    std::vector<double> style_max(d.styles.size(), 0.0);
+    std::vector<double> style_max(d.styles.size(), 0.0), style_mean(d.styles.size(), 0.0);
+    std::vector<std::size_t> style_count(d.styles.size(), 0);
     std::size_t count = 0;
     for (const auto& take : d.takes) {
       for (double s : joint_steps(downsample(take.motion, d.pipeline.downsample_factor()), root)) {
         data_max = std::max(data_max, s);
         style_max[static_cast<std::size_t>(take.style)] = std::max(style_max[static_cast<std::size_t>(take.style)], s);
         data_mean += s;
+        style_mean[static_cast<std::size_t>(take.style)] += s;
+        ++style_count[static_cast<std::size_t>(take.style)];
         ++count;
       }
     }
     data_mean /= double(count);
+    for (std::size_t s = 0; s < style_mean.size(); ++s) style_mean[s] /= double(std::max<std::size_t>(1, style_count[s]));
     const auto all = be.download(data.frames);
     const auto generate = [&](const std::vector<float>& schedule, std::size_t seed_take) {
       SamplerConfig sc = SamplerConfig::for_model("fcrbm");
@@ -137,8 +144,8 @@ int main(int argc, char** argv) {
                                   d.takes.front().motion.frame_time * d.pipeline.downsample_factor());
     };
     bool ok = true;
-    std::printf("\n  %-16s %14s %14s %14s  (all data: mean %.3f, largest %.3f)\n", "style", "mean step",
-                "largest step", "style's data", data_mean, data_max);
+    std::printf("\n  %-12s %22s %22s %10s  (all data: mean %.3f, largest %.3f)\n", "style",
+                "mean step (data)", "largest step (data)", "p99", data_mean, data_max);
     for (std::size_t s = 0; s < d.styles.size(); ++s) {
       std::vector<float> schedule(static_cast<std::size_t>(frames * c.labels), 0.0f);
       for (std::int64_t f = 0; f < frames; ++f) schedule[static_cast<std::size_t>(f * c.labels) + s] = 1.0f;
@@ -148,10 +155,13 @@ int main(int argc, char** argv) {
       const double mx = *std::max_element(steps.begin(), steps.end());
       double mean = 0;
       for (double v : steps) mean += v / double(steps.size());
+      auto sorted = steps;
+      std::sort(sorted.begin(), sorted.end());
+      const double p99 = sorted[sorted.size() * 99 / 100];
       const bool good = mx <= data_max;
       ok = ok && good;
-      std::printf("  %-16s %14.3f %14.3f %14.3f  %s\n", d.styles[s].c_str(), mean, mx, style_max[s],
-                  good ? "ok" : "FASTER THAN THE DATA");
+      std::printf("  %-12s %10.3f (%9.3f) %10.3f (%9.3f) %10.3f  %s\n", d.styles[s].c_str(), mean, style_mean[s],
+                  mx, style_max[s], p99, good ? "ok" : "FASTER THAN THE DATA");
     }
     // A transition from the first style to the last, cross-faded over 60 frames at mid-clip.
     std::vector<float> schedule(static_cast<std::size_t>(frames * c.labels), 0.0f);

@@ -9,6 +9,7 @@ namespace crbm {
 Error::~Error() = default;
 InvalidArgument::~InvalidArgument() = default;
 BackendLoadError::~BackendLoadError() = default;
+TrainingDiverged::~TrainingDiverged() = default;
 
 DeviceError::DeviceError(const std::string& message, int code, std::string call, std::string where)
     : Error(message), code_(code), call_(std::move(call)), where_(std::move(where)) {}

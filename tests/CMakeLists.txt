@@ -216,6 +216,11 @@ add_test(NAME cpu.kill_while_writing COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/ki
   $<TARGET_FILE:crbm_cli> ${CMAKE_CURRENT_BINARY_DIR}/kill_test 40)
 set_tests_properties(cpu.kill_while_writing PROPERTIES LABELS "cpu;cli;reliability")
 
+# A diverging training run: clear message, no model, the last checkpoint intact.
+add_test(NAME cpu.diverge_keeps_checkpoint COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/diverge_test.sh
+  $<TARGET_FILE:crbm_cli> ${CMAKE_CURRENT_BINARY_DIR}/diverge_test)
+set_tests_properties(cpu.diverge_keeps_checkpoint PROPERTIES LABELS "cpu;cli;reliability")
+
 # crbm bench at small shapes (the figures are printed, never asserted: this only keeps it working).
 crbm_cli_test_each_backend(cli.bench_train cli
   "-DARGS=bench train --backend @BACKEND@ --hidden 50 --factors 20 --style-features 10 --order 3 --steps 2 --reps 1 --json"

@@ -5,6 +5,7 @@
 
 #include "crbm/error.hpp"
 #include "crbm/registry.hpp"
+#include "crbm/rng.hpp"
 #include "harness.hpp"
 #include "philox.h"
 
@@ -157,16 +158,36 @@ TEST_CASE("elementwise ops and broadcasts match a double reference", "[ops][elem
   }
 }
 
-TEST_CASE("sigmoid stays finite and in [0, 1] for extreme inputs", "[ops][elementwise]") {
+TEST_CASE("sigmoid, the samplers and softplus stay finite for extreme inputs", "[ops][elementwise]") {
   CRBM_BACKEND_UNDER_TEST(be);
-  const std::vector<float> xs = {-1e30f, -1000.0f, -88.0f, -20.0f, 0.0f, 20.0f, 88.0f, 1000.0f, 1e30f};
-  Tensor x = make_tensor(be, 1, static_cast<std::int64_t>(xs.size()), xs);
-  Tensor out = be.alloc(1, x.cols());
+  const float big = std::numeric_limits<float>::max();
+  const std::vector<float> xs = {-big, -1e30f, -1000.0f, -88.0f, -20.0f, 0.0f, 20.0f, 88.0f, 1000.0f, 1e30f, big};
+  const std::int64_t n = static_cast<std::int64_t>(xs.size());
+  Tensor x = make_tensor(be, 1, n, xs);
+  Tensor zero = be.alloc(1, n), out = be.alloc(1, n), prob = be.alloc(1, n), sample = be.alloc(1, n);
+  be.fill(zero, 0.0f);
+  const auto in_unit_interval = [&](const Tensor& t) {
+    for (float v : be.download(t)) {
+      CHECK(std::isfinite(v));
+      CHECK(v >= 0.0f);
+      CHECK(v <= 1.0f);
+    }
+  };
   be.sigmoid(x, out);
-  for (float v : be.download(out)) {
-    CHECK(std::isfinite(v));
-    CHECK(v >= 0.0f);
-    CHECK(v <= 1.0f);
+  in_unit_interval(out);
+  crbm::Rng rng(5, 0);
+  be.bias_sigmoid_bernoulli(x, zero.row(0), prob, sample, rng.next(n));
+  in_unit_interval(prob);
+  in_unit_interval(sample);
+  be.sigmoid_bernoulli(x, prob, sample, rng.next(n));
+  in_unit_interval(prob);
+  in_unit_interval(sample);
+  // softplus(x) = log(1 + e^x): finite wherever x is, and never below max(x, 0).
+  be.softplus(x, out);
+  const auto sp = be.download(out);
+  for (std::size_t i = 0; i < xs.size(); ++i) {
+    CHECK(std::isfinite(sp[i]));
+    CHECK(sp[i] >= std::max(xs[i], 0.0f));
   }
 }
 

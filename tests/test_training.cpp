@@ -10,6 +10,7 @@
 #include "crbm/crbm.hpp"
 #include "crbm/dbn.hpp"
 #include "crbm/error.hpp"
+#include "crbm/io.hpp"
 #include "crbm/fcrbm.hpp"
 #include "crbm/generation.hpp"
 #include "crbm/registry.hpp"
@@ -227,8 +228,23 @@ TEST_CASE("training is bit-identical for a seed, and resume equals the uninterru
   close(fd);
   train(2, "", path);
   const auto resumed = train(4, path, "");
-  std::remove(path);
   CHECK(resumed == a);
+  {  // Resuming at half the rate halves the stored increments (momentum) as well.
+    FactoredConditionalRbm m(be, small_fcrbm());
+    TrainingConfig t = quick(4, 2);
+    t.learning_rate_scale = 0.5f;
+    Trainer trainer(m, data, t);
+    trainer.load_checkpoint(path);
+    const SafetensorsFile file = read_safetensors(path);
+    for (const auto& p : m.parameters()) {
+      INFO(p.name);
+      const auto stored = file.find("increment." + p.name, path).data;
+      const auto now = be.download(p.increment);
+      REQUIRE(now.size() == stored.size());
+      for (std::size_t i = 0; i < now.size(); i += 7) CHECK(now[i] == 0.5f * stored[i]);
+    }
+  }
+  std::remove(path);
   const auto other_seed = [&] {
     auto m = std::make_unique<FactoredConditionalRbm>(be, small_fcrbm());
     TrainingConfig t = quick(4, 2);
@@ -281,7 +297,9 @@ TEST_CASE("training diverging to NaN stops with a clear message", "[training][er
   TrainingConfig t = quick(20, 1);
   t.learning_rate_scale = 1e6f;
   Trainer trainer(m, data, t);
-  CHECK_THROWS_WITH(trainer.run(), Catch::Contains("diverged"));
+  CHECK_THROWS_AS(trainer.run(), TrainingDiverged);
+  Trainer again(m, data, t);
+  CHECK_THROWS_WITH(again.run(), Catch::Contains("diverged in epoch 1") && Catch::Contains("parameter norm"));
 }
 
 TEST_CASE("CPU and OpenCL agree after a few CD steps from the same seed", "[cross]") {

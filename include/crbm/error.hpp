@@ -57,6 +57,14 @@ class CRBM_API BackendLoadError : public Error {
   ~BackendLoadError() override;
 };
 
+/// Training produced NaN or Inf (reconstruction error or parameters), e.g. from a learning rate
+/// far too high. The model is no longer usable; checkpoints written before stay good.
+class CRBM_API TrainingDiverged : public Error {
+ public:
+  using Error::Error;
+  ~TrainingDiverged() override;
+};
+
 /// A file is damaged or not of the expected format. `file` and `line` locate the problem
 /// (line 0 where a line makes no sense, e.g. a binary file).
 class CRBM_API FormatError : public Error {

@@ -42,6 +42,7 @@ struct EpochReport {
   int epoch = 0;                      ///< 1-based epoch just finished
   int epochs = 0;                     ///< epochs planned
   double reconstruction_error = 0;    ///< mean over frames of |v - v_neg|^2 after the first step
+  double parameter_norm = 0;          ///< sqrt of the sum of squares of every parameter
   double seconds = 0;                 ///< this epoch
   double elapsed_seconds = 0;         ///< since run() started
   std::int64_t batches = 0;
@@ -100,6 +101,7 @@ class CRBM_API Trainer {
   TrainingConfig config_;
   std::vector<std::int32_t> frames_;
   Tensor order_;  // this epoch's minibatch order (device, i32)
+  Tensor health_;  // 3 x 1: the epoch's error sum, the parameters' sum of squares, scratch
   CdWorkspace ws_;
   int epoch_ = 0;
 };

@@ -52,8 +52,8 @@ void Progress::epoch(const std::string& what, const EpochReport& r) {
   } else {
     const int every = std::max(1, r.epochs / 50);
     if (r.epoch == 1 || r.epoch % every == 0 || r.epoch == r.epochs) {
-      std::printf("%s epoch %d/%d reconstruction %.5f elapsed %.1fs eta %d:%02d\n", what.c_str(), r.epoch,
-                  r.epochs, r.reconstruction_error, r.elapsed_seconds, m, s);
+      std::printf("%s epoch %d/%d reconstruction %.5f |params| %.4g elapsed %.1fs eta %d:%02d\n", what.c_str(),
+                  r.epoch, r.epochs, r.reconstruction_error, r.parameter_norm, r.elapsed_seconds, m, s);
       std::fflush(stdout);
     }
   }

@@ -377,11 +377,26 @@ int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions&
     if (!data.styles.empty() && !to.no_balance) frames = data.dataset.balanced_frames(device, bundle.model->order());
     Trainer trainer(*bundle.model, device, config, frames);
     if (!to.resume.empty()) trainer.restore_state(resume_file, to.resume);
-    last = trainer.run([&](const EpochReport& r) {
-      progress.epoch(mo.type, r);
-      if (to.checkpoint_every > 0 && r.epoch % to.checkpoint_every == 0) save_bundle(checkpoint, bundle, &trainer);
-      return !g_interrupted;
-    });
+    int checkpoint_epoch = 0;
+    try {
+      last = trainer.run([&](const EpochReport& r) {
+        progress.epoch(mo.type, r);
+        if (to.checkpoint_every > 0 && r.epoch % to.checkpoint_every == 0) {
+          save_bundle(checkpoint, bundle, &trainer);
+          checkpoint_epoch = r.epoch;
+        }
+        return !g_interrupted;
+      });
+    } catch (const TrainingDiverged& e) {
+      progress.done();
+      // Checkpoints are written only after an epoch that passed the check, so the last is good.
+      const std::string kept = checkpoint_epoch > 0
+          ? "; the last checkpoint, " + checkpoint + " (epoch " + std::to_string(checkpoint_epoch) +
+                "), is intact with finite parameters, though they may already be on the way up: "
+                "train again with a lower --lr-scale, or --resume it with one"
+          : (to.resume.empty() ? "; no checkpoint had been written" : "; " + to.resume + " is unchanged");
+      throw TrainingDiverged(std::string(e.what()) + "; " + to.output + " was not written" + kept);
+    }
     progress.done();
     if (g_interrupted) {
       std::fprintf(stderr, "crbm: interrupted after epoch %d; %s was not written%s\n", trainer.epoch(),

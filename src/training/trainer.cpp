@@ -1,6 +1,7 @@
 #include "crbm/training.hpp"
 
 #include <chrono>
+#include <sstream>
 #include <cmath>
 
 #include "crbm/error.hpp"
@@ -127,6 +128,7 @@ Trainer::Trainer(Model& model, const SequenceData& data, const TrainingConfig& c
     }
   }
   order_ = model.backend().alloc(static_cast<std::int64_t>(frames_.size()), 1, DType::kI32);
+  health_ = model.backend().alloc(3, 1);
   model.reserve(config.batch_size);
 }
 
@@ -173,21 +175,31 @@ EpochReport Trainer::train_epoch() {
     step(first, std::min(config_.batch_size, n - first), rng, momentum);
     ++batches;
   }
-  float error_sum = 0;
-  be.download(ws_.error_sum, &error_sum, 1);  // the one wait of the epoch
+  // The error sum and the parameters' sum of squares come back in one download, the one wait of
+  // the epoch; a NaN or Inf anywhere in the parameters shows in the second.
+  be.copy(ws_.error_sum, health_.row(0));
+  be.fill(health_.row(1), 0.0f);
+  for (const auto& p : model_.parameters()) {
+    be.sum_squares(p.value, health_.row(2));
+    be.axpby(1.0f, health_.row(2), 1.0f, health_.row(1));
+  }
+  float health[2] = {0, 0};
+  be.download(health_.rows(0, 2), health, 2);
   ++epoch_;
   EpochReport report;
   report.epoch = epoch_;
   report.epochs = config_.epochs;
-  report.reconstruction_error = error_sum / static_cast<double>(n);
+  report.reconstruction_error = health[0] / static_cast<double>(n);
+  report.parameter_norm = std::sqrt(static_cast<double>(health[1]));
   report.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   report.batches = batches;
   report.frames = n;
-  if (!std::isfinite(report.reconstruction_error)) {
-    throw Error("training diverged in epoch " + std::to_string(epoch_) +
-                ": the reconstruction error is " + std::to_string(report.reconstruction_error) +
-                " (lower the learning rate; the last checkpoint is kept)");
+  if (!std::isfinite(report.reconstruction_error) || !std::isfinite(report.parameter_norm)) {
+    throw TrainingDiverged("training diverged in epoch " + std::to_string(epoch_) + ": the reconstruction error is " +
+                           std::to_string(report.reconstruction_error) + " and the parameter norm " +
+                           std::to_string(report.parameter_norm) +
+                           " (lower the learning rate)");
   }
   return report;
 }
@@ -210,6 +222,10 @@ void Trainer::add_state(SafetensorsFile& file) const {
   }
   file.metadata["crbm.epoch"] = std::to_string(epoch_);
   file.metadata["crbm.training.seed"] = std::to_string(config_.seed);
+  std::ostringstream rate;
+  rate.precision(9);  // round-trips a float
+  rate << config_.learning_rate_scale;
+  file.metadata["crbm.training.learning_rate_scale"] = rate.str();
 }
 
 void Trainer::restore_state(const SafetensorsFile& file, const std::string& source) {
@@ -226,6 +242,23 @@ void Trainer::restore_state(const SafetensorsFile& file, const std::string& sour
     throw FormatError("crbm.epoch '" + epoch->second + "' is not a number", source, 0);
   }
   if (epoch_ < 0) throw FormatError("negative crbm.epoch", source, 0);
+  // The increments (momentum) are in units of the rate they were made with: resuming at another
+  // rate (e.g. lower, after a divergence) rescales them, or the old velocity would carry on.
+  const auto rate = file.metadata.find("crbm.training.learning_rate_scale");
+  if (rate != file.metadata.end()) {
+    float old_rate = 0;
+    try {
+      old_rate = std::stof(rate->second);
+    } catch (const std::exception&) {
+      throw FormatError("crbm.training.learning_rate_scale '" + rate->second + "' is not a number", source, 0);
+    }
+    if (!(old_rate > 0) || !std::isfinite(old_rate)) {
+      throw FormatError("crbm.training.learning_rate_scale must be positive, got " + rate->second, source, 0);
+    }
+    if (old_rate != config_.learning_rate_scale) {
+      for (auto& p : model_.parameters()) model_.backend().scale(p.increment, config_.learning_rate_scale / old_rate);
+    }
+  }
 }
 
 void Trainer::save_checkpoint(const std::string& path) const {
