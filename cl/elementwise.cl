@@ -69,3 +69,25 @@ __kernel void crbm_shift_history(__global const float* past, ulong past_off,
   const ulong i = e / width, c = e - i * width;
   out[out_off + e] = c + d < width ? past[past_off + e + d] : frame[frame_off + i * d + (c + d - width)];
 }
+
+// out(r, i * m + k) = a(r, i) * b(r, k): row-wise outer products (three-way interactions).
+__kernel void crbm_row_outer(__global const float* a, ulong a_off, __global const float* b, ulong b_off,
+                             __global float* out, ulong out_off, ulong total, ulong n, ulong m) {
+  const ulong e = get_global_id(0);
+  if (e >= total) return;
+  const ulong r = e / (n * m), c = e - r * n * m, i = c / m, k = c - i * m;
+  out[out_off + e] = a[a_off + r * n + i] * b[b_off + r * m + k];
+}
+
+// out(r, i) = sum_k t(r, i * m + k) * b(r, k), summed in k order (as the CPU backend does).
+__kernel void crbm_row_contract(__global const float* t, ulong t_off, __global const float* b, ulong b_off,
+                                __global float* out, ulong out_off, ulong total, ulong n, ulong m) {
+  const ulong e = get_global_id(0);
+  if (e >= total) return;
+  const ulong r = e / n;
+  __global const float* tr = t + t_off + e * m;
+  __global const float* br = b + b_off + r * m;
+  float acc = 0.0f;
+  for (ulong k = 0; k < m; ++k) acc += tr[k] * br[k];
+  out[out_off + e] = acc;
+}

@@ -263,6 +263,28 @@ void Backend::shift_history(const Tensor& past, const Tensor& frame, const Tenso
   if (out.size()) do_shift_history(past, frame, out);
 }
 
+void Backend::row_outer(const Tensor& a, const Tensor& b, const Tensor& out) {
+  const char* op = "row_outer";
+  check_f32(op, {{"a", &a}, {"b", &b}, {"out", &out}});
+  if (b.rows() != a.rows() || out.rows() != a.rows() || out.cols() != a.cols() * b.cols()) {
+    fail(op, "need a R x n, b R x m, out R x (n * m); got a " + a.describe() + ", b " + b.describe() +
+                 ", out " + out.describe());
+  }
+  ++counters_.ops;
+  if (out.size()) do_row_outer(a, b, out);
+}
+
+void Backend::row_contract(const Tensor& t, const Tensor& b, const Tensor& out) {
+  const char* op = "row_contract";
+  check_f32(op, {{"t", &t}, {"b", &b}, {"out", &out}});
+  if (b.rows() != t.rows() || out.rows() != t.rows() || t.cols() != out.cols() * b.cols()) {
+    fail(op, "need t R x (n * m), b R x m, out R x n; got t " + t.describe() + ", b " + b.describe() +
+                 ", out " + out.describe());
+  }
+  ++counters_.ops;
+  if (out.size()) do_row_contract(t, b, out);
+}
+
 void Backend::column_sums(const Tensor& x, const Tensor& out, float alpha, float beta) {
   check_f32("column_sums", {{"x", &x}, {"out", &out}});
   check_row_vector("column_sums", "out", out, x.cols());

@@ -55,7 +55,7 @@ inline double sigmoid(double x) { return 1.0 / (1.0 + std::exp(-x)); }
 
 /// The reference model: parameters by their stored names, logical names resolved through sharing.
 struct RefModel {
-  std::string type;  // "crbm" / "rbm" / "fcrbm"
+  std::string type;  // "crbm" / "rbm" / "style-crbm" / "gated-crbm" / "fcrbm" / "factored-crbm"
   bool binary = false;
   std::map<std::string, Mat> params;
 
@@ -69,8 +69,18 @@ struct RefModel {
   const Vec& bias(const char* name) const { return p(name).v; }
 
   // hidden input and visible "extra bias" (dynamic part) given p, y
-  void dynamic(const Vec& past, const Vec& y, Vec& a_dyn, Vec& b_dyn, Vec& yz) const {
-    if (type == "fcrbm") {
+  bool factored() const { return type == "fcrbm" || type == "factored-crbm"; }
+  bool gated() const { return type == "gated-crbm"; }
+  // The factored CRBM has no labels: one constant input of 1 in their place.
+  Vec labels(const Vec& y) const { return type == "factored-crbm" ? Vec{1.0} : y; }
+  static Vec outer(const Vec& v, const Vec& y) {  // v (x) y, index i * L + l
+    Vec o;
+    for (double vi : v) for (double yl : y) o.push_back(vi * yl);
+    return o;
+  }
+  void dynamic(const Vec& past, const Vec& y_in, Vec& a_dyn, Vec& b_dyn, Vec& yz) const {
+    const Vec y = labels(y_in);
+    if (factored()) {
       const Vec z = times(y, p("R"));
       yz = times(z, p("Wz"));
       a_dyn = times_t(mul(times(past, p("Ap")), times(z, p("Az"))), p("Av"));
@@ -78,6 +88,9 @@ struct RefModel {
     } else if (type == "crbm") {
       a_dyn = times(past, p("A"));
       b_dyn = times(past, p("B"));
+    } else if (type == "style-crbm" || gated()) {
+      a_dyn = add(times(past, p("A")), times(y, p("Lv")));
+      b_dyn = add(times(past, p("B")), times(y, p("Lh")));
     } else {
       a_dyn.assign(p("a").v.size(), 0.0);
       b_dyn.assign(p("b").v.size(), 0.0);
@@ -86,7 +99,9 @@ struct RefModel {
   Vec hidden_input(const Vec& v, const Vec& past, const Vec& y) const {
     Vec a_dyn, b_dyn, yz;
     dynamic(past, y, a_dyn, b_dyn, yz);
-    const Vec vw = type == "fcrbm" ? times_t(mul(times(v, p("Wv")), yz), p("Wh")) : times(v, p("W"));
+    const Vec vw = factored() ? times_t(mul(times(v, p("Wv")), yz), p("Wh"))
+                   : gated()  ? times(outer(v, y), p("W"))
+                              : times(v, p("W"));
     return add(add(bias("b"), b_dyn), vw);
   }
   Vec up(const Vec& v, const Vec& past, const Vec& y) const {
@@ -97,7 +112,17 @@ struct RefModel {
   Vec down(const Vec& h, const Vec& past, const Vec& y) const {
     Vec a_dyn, b_dyn, yz;
     dynamic(past, y, a_dyn, b_dyn, yz);
-    const Vec hw = type == "fcrbm" ? times_t(mul(times(h, p("Wh")), yz), p("Wv")) : times_t(h, p("W"));
+    Vec hw;
+    if (factored()) {
+      hw = times_t(mul(times(h, p("Wh")), yz), p("Wv"));
+    } else if (gated()) {  // sum_jl W(iL + l, j) h_j y_l
+      const Vec t = times_t(h, p("W"));
+      hw.assign(t.size() / y.size(), 0.0);
+      for (std::size_t i = 0; i < hw.size(); ++i)
+        for (std::size_t l = 0; l < y.size(); ++l) hw[i] += t[i * y.size() + l] * y[l];
+    } else {
+      hw = times_t(h, p("W"));
+    }
     Vec m = add(add(bias("a"), a_dyn), hw);
     if (binary) for (auto& e : m) e = sigmoid(e);
     return m;
@@ -112,8 +137,9 @@ struct RefModel {
   double energy(const Vec& v, const Vec& h, const Vec& past, const Vec& y) const {
     Vec a_dyn, b_dyn, yz;
     dynamic(past, y, a_dyn, b_dyn, yz);
-    const double inter = type == "fcrbm" ? dot(mul(times(v, p("Wv")), yz), times(h, p("Wh")))
-                                         : dot(times(v, p("W")), h);
+    const double inter = factored() ? dot(mul(times(v, p("Wv")), yz), times(h, p("Wh")))
+                         : gated()  ? dot(times(outer(v, y), p("W")), h)
+                                    : dot(times(v, p("W")), h);
     return visible_term(v, a_dyn) - dot(h, add(bias("b"), b_dyn)) - inter;
   }
   double free_energy(const Vec& v, const Vec& past, const Vec& y) const {

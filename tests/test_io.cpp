@@ -177,22 +177,24 @@ TEST_CASE("MAT v5 cell arrays of frames: the MIT benchmark split", "[core][io][d
 TEST_CASE("model files hold everything generation needs and refuse damage", "[io][models]") {
   CRBM_BACKEND_UNDER_TEST(be);
   const MotionDataset d = synthetic_gait_dataset(1, 80, 2);
-  for (const std::string type : {"crbm", "fcrbm", "cdbn"}) {
+  for (const std::string type : {"crbm", "style-crbm", "gated-crbm", "factored-crbm", "fcrbm", "cdbn"}) {
     INFO(type);
     ModelBundle b;
     b.type = type;
     const std::int64_t dim = d.pipeline.dim();
-    if (type == "crbm") {
+    if (type == "crbm" || type == "style-crbm" || type == "gated-crbm") {
       CrbmConfig c;
       c.visible = dim;
       c.hidden = 8;
+      c.labels = type == "crbm" ? 0 : static_cast<std::int64_t>(d.styles.size());
+      c.gated = type == "gated-crbm";
       b.model = std::make_unique<ConditionalRbm>(be, c);
-    } else if (type == "fcrbm") {
+    } else if (type == "fcrbm" || type == "factored-crbm") {
       FcrbmConfig c;
       c.visible = dim;
       c.hidden = 8;
       c.order = 3;
-      c.labels = static_cast<std::int64_t>(d.styles.size());
+      c.labels = type == "fcrbm" ? static_cast<std::int64_t>(d.styles.size()) : 0;
       c.style_features = 4;
       c.factors = {5, 5, 5};
       b.model = std::make_unique<FactoredConditionalRbm>(be, c);
@@ -227,6 +229,11 @@ TEST_CASE("model files hold everything generation needs and refuse damage", "[io
     f = parse_safetensors(bytes, "m");
     f.metadata.erase("crbm.format");
     CHECK_THROWS_WITH(bundle_from_safetensors(be, f, "m"), Catch::Contains("not a crbm model file"));
+    if (type == "style-crbm") {  // a type that its hyperparameters contradict
+      f = parse_safetensors(bytes, "m");
+      f.metadata["crbm.hyper.gated"] = "1";
+      CHECK_THROWS_WITH(bundle_from_safetensors(be, f, "m"), Catch::Contains("make a gated-crbm"));
+    }
   }
 }
 

@@ -25,12 +25,12 @@ constexpr std::int64_t kD = 3, kH = 4, kL = 2, kB = 5;
 constexpr int kOrder = 2;
 
 std::unique_ptr<Model> tiny_model(Backend& be, const std::string& kind, FactorSharing sharing) {
-  if (kind == "fcrbm") {
+  if (kind == "fcrbm" || kind == "factored-crbm") {
     FcrbmConfig c;
     c.visible = kD;
     c.hidden = kH;
     c.order = kOrder;
-    c.labels = kL;
+    c.labels = kind == "fcrbm" ? kL : 0;
     c.style_features = 2;
     c.factors = {3, 3, 3};
     c.sharing = sharing;
@@ -41,6 +41,8 @@ std::unique_ptr<Model> tiny_model(Backend& be, const std::string& kind, FactorSh
   c.hidden = kH;
   c.order = kOrder;
   c.visible_type = kind == "crbm-binary" ? VisibleType::kBinary : VisibleType::kGaussian;
+  c.labels = kind == "style-crbm" || kind == "gated-crbm" ? kL : 0;
+  c.gated = kind == "gated-crbm";
   return std::make_unique<ConditionalRbm>(be, c);
 }
 
@@ -90,6 +92,9 @@ void check_gradients(Model& m, const std::map<std::string, Vec>& want, double to
 const std::vector<std::pair<std::string, FactorSharing>> kVariants = {
     {"crbm", FactorSharing::kNone},
     {"crbm-binary", FactorSharing::kNone},
+    {"style-crbm", FactorSharing::kNone},
+    {"gated-crbm", FactorSharing::kNone},
+    {"factored-crbm", FactorSharing::kStyle},
     {"fcrbm", FactorSharing::kNone},
     {"fcrbm", FactorSharing::kStyle},
     {"fcrbm", FactorSharing::kStylePast},
@@ -224,6 +229,40 @@ TEST_CASE("parameter counts of every sharing variant", "[models][params]") {
   cc.visible = 49;
   ConditionalRbm crbm_model(be, cc);  // the MIT demo: D=49, n=3, H=150
   CHECK(crbm_model.parameter_count() == 49 * 150 + 147 * 49 + 147 * 150 + 49 + 150);
+  // Style as effective biases adds L x (D + H); the gated CRBM's W is (D L) x H.
+  cc.labels = 7;
+  ConditionalRbm style_model(be, cc);
+  CHECK(style_model.type() == "style-crbm");
+  CHECK(style_model.parameter_count() == crbm_model.parameter_count() + 7 * (49 + 150));
+  cc.gated = true;
+  ConditionalRbm gated_model(be, cc);
+  CHECK(gated_model.type() == "gated-crbm");
+  CHECK(gated_model.parameter_count() == style_model.parameter_count() + 6 * 49 * 150);
+  // The factored CRBM: the FCRBM without labels has R as a 1 x Z row.
+  c.labels = 0;
+  c.sharing = FactorSharing::kStyle;
+  FactoredConditionalRbm factored(be, c);
+  CHECK(factored.type() == "factored-crbm");
+  CHECK(factored.label_dim() == 0);
+  CHECK(factored.parameter_count() == (d + h + z) * f + (d + nd) * f + (nd + h) * f + z + biases);
+}
+
+TEST_CASE("the gated CRBM refuses three-way tensors above its memory limit", "[models][errors]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  CrbmConfig c;
+  c.visible = 60;
+  c.hidden = 600;
+  c.labels = 7;
+  c.gated = true;
+  CHECK_NOTHROW(ConditionalRbm(be, c));  // 60 x 600 x 7 floats: 0.96 MiB
+  c.hidden = 2000;
+  c.labels = 1000;  // 60 x 2000 x 1000 floats: 457 MiB
+  CHECK_THROWS_WITH(ConditionalRbm(be, c), Catch::Contains("60 x 2000 x 1000") && Catch::Contains("457 MiB") &&
+                                               Catch::Contains("limit of 256 MiB") && Catch::Contains("FCRBM"));
+  c.max_gated_weight_bytes = std::int64_t(400) << 20;  // the limit is the caller's to set
+  CHECK_THROWS_WITH(ConditionalRbm(be, c), Catch::Contains("limit of 400 MiB"));
+  c.labels = 0;
+  CHECK_THROWS_WITH(ConditionalRbm(be, c), Catch::Contains("needs labels"));
 }
 
 TEST_CASE("bad hyperparameters are refused with a clear message", "[models][errors]") {
@@ -240,7 +279,7 @@ TEST_CASE("bad hyperparameters are refused with a clear message", "[models][erro
   CHECK_THROWS_AS(ConditionalRbm(be, c), InvalidArgument);
   FcrbmConfig f;
   f.visible = 10;
-  f.labels = 0;
+  f.labels = -1;
   CHECK_THROWS_WITH(FactoredConditionalRbm(be, f), Catch::Contains("label count"));
   f.labels = 3;
   f.factors = {200, 100, 200};

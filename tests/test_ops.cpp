@@ -1,5 +1,6 @@
 // Every backend op against a double-precision reference written with plain loops, on odd shapes,
 // all transposes and row-range views. Runs once per backend (cpu.*, opencl.*).
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -376,6 +377,34 @@ TEST_CASE("ops refuse bad shapes, types and foreign tensors with the shapes in t
   Tensor foreign = other->alloc(3, 4);
   CHECK_THROWS_WITH(be.axpby(1, foreign, 1, a), Catch::Contains("another backend"));
   CHECK_THROWS_AS(be.copy(foreign, a), crbm::InvalidArgument);
+}
+
+TEST_CASE("row_outer and row_contract match a double reference", "[ops][elementwise]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  for (const auto& [r, n, m] : {std::array<std::int64_t, 3>{1, 1, 1}, {3, 7, 2}, {17, 33, 7}, {100, 66, 7}}) {
+    INFO(r << "x" << n << " (x) " << r << "x" << m);
+    const auto av = random_values(static_cast<std::size_t>(r * n), 91), bv = random_values(static_cast<std::size_t>(r * m), 92);
+    const auto tv = random_values(static_cast<std::size_t>(r * n * m), 93);
+    Tensor a = make_tensor(be, r, n, av), b = make_tensor(be, r, m, bv), t = make_tensor(be, r, n * m, tv);
+    Tensor outer = be.alloc(r, n * m), contracted = be.alloc(r, n);
+    be.row_outer(a, b, outer);
+    be.row_contract(t, b, contracted);
+    const auto o = be.download(outer), c = be.download(contracted);
+    for (std::int64_t row = 0; row < r; ++row) {
+      for (std::int64_t i = 0; i < n; ++i) {
+        double want = 0;
+        for (std::int64_t k = 0; k < m; ++k) {
+          const std::size_t e = static_cast<std::size_t>(row * n * m + i * m + k);
+          CHECK(o[e] == Approx(double(av[static_cast<std::size_t>(row * n + i)]) * bv[static_cast<std::size_t>(row * m + k)]).margin(1e-7));
+          want += double(tv[e]) * bv[static_cast<std::size_t>(row * m + k)];
+        }
+        CHECK(c[static_cast<std::size_t>(row * n + i)] == Approx(want).margin(1e-6 * double(m)));
+      }
+    }
+  }
+  Tensor a = be.alloc(3, 4), b = be.alloc(3, 2);
+  CHECK_THROWS_WITH(be.row_outer(a, b, be.alloc(3, 9)), Catch::Contains("R x (n * m)") && Catch::Contains("3x9"));
+  CHECK_THROWS_AS(be.row_contract(be.alloc(3, 8), b, be.alloc(2, 4)), crbm::InvalidArgument);
 }
 
 TEST_CASE("softplus, momentum_update, sigmoid_bernoulli and shift_history match references",

@@ -83,6 +83,44 @@ void check_learned(Model& m, const SequenceData& data, const std::vector<double>
   CHECK(model_err < prev_err);
 }
 
+// Three streams at once, stream k conditioned on style k, each started from the history of
+// another style (so only the labels can bring it to style k): each must oscillate at its own
+// style's frequency.
+void check_generates_styles(Model& m, const SequenceData& data) {
+  Backend& be = m.backend();
+  const auto& styles = oscillator_styles();
+  const std::int64_t streams = 3, frames = 400, d = 4;
+  Sampler sampler(m, streams, SamplerConfig::for_model(m.type()));
+  const auto all = be.download(data.frames);
+  std::vector<float> history;
+  for (std::int64_t s = 0; s < streams; ++s) {
+    const std::int64_t other = (s + 1) % streams;
+    const std::int64_t start = data.starts[static_cast<std::size_t>(other * 2)] + 100;
+    history.insert(history.end(), all.begin() + start * d, all.begin() + (start + m.order()) * d);
+  }
+  sampler.set_history(history);
+  std::vector<float> schedule;
+  for (std::int64_t f = 0; f < frames; ++f)
+    for (std::int64_t s = 0; s < streams; ++s)
+      for (std::int64_t l = 0; l < 3; ++l) schedule.push_back(l == s ? 1.0f : 0.0f);
+  Tensor labels = be.alloc(frames, streams * 3), out = be.alloc(frames, streams * d);
+  be.upload(labels, schedule.data(), schedule.size());
+  sampler.generate(frames, labels, out);
+  const auto gen = be.download(out);
+  for (float v : gen) REQUIRE(std::isfinite(v));
+  for (std::int64_t s = 0; s < streams; ++s) {
+    const double f = crossing_frequency(gen, d, 100, frames - 100, streams, s * d);
+    INFO("stream conditioned on style " << s << ": frequency " << f << " (styles: "
+                                        << styles[0].omega << ", " << styles[1].omega << ", "
+                                        << styles[2].omega << ")");
+    std::size_t closest = 0;
+    for (std::size_t k = 1; k < styles.size(); ++k) {
+      if (std::fabs(f - styles[k].omega) < std::fabs(f - styles[closest].omega)) closest = k;
+    }
+    CHECK(closest == static_cast<std::size_t>(s));
+  }
+}
+
 std::vector<std::vector<float>> snapshot(Model& m) {
   std::vector<std::vector<float>> out;
   for (auto& p : m.parameters()) out.push_back(m.backend().download(p.value));
@@ -132,38 +170,75 @@ TEST_CASE("an FCRBM learns three styles and generates the one it is conditioned 
   });
   check_learned(m, data, errors);
 
-  // Three streams at once, stream k conditioned on style k, each started from the history of
-  // another style (so only the labels can bring it to style k).
-  const auto& styles = oscillator_styles();
-  const std::int64_t streams = 3, frames = 400, d = 4;
-  Sampler sampler(m, streams, SamplerConfig::for_model("fcrbm"));
-  const auto all = be.download(data.frames);
-  std::vector<float> history;
-  for (std::int64_t s = 0; s < streams; ++s) {
-    const std::int64_t other = (s + 1) % streams;
-    const std::int64_t start = data.starts[static_cast<std::size_t>(other * 2)] + 100;
-    history.insert(history.end(), all.begin() + start * d, all.begin() + (start + m.order()) * d);
-  }
-  sampler.set_history(history);
-  std::vector<float> schedule;
-  for (std::int64_t f = 0; f < frames; ++f)
-    for (std::int64_t s = 0; s < streams; ++s)
-      for (std::int64_t l = 0; l < 3; ++l) schedule.push_back(l == s ? 1.0f : 0.0f);
-  Tensor labels = be.alloc(frames, streams * 3), out = be.alloc(frames, streams * d);
-  be.upload(labels, schedule.data(), schedule.size());
-  sampler.generate(frames, labels, out);
-  const auto gen = be.download(out);
-  for (float v : gen) REQUIRE(std::isfinite(v));
-  for (std::int64_t s = 0; s < streams; ++s) {
-    const double f = crossing_frequency(gen, d, 100, frames - 100, streams, s * d);
-    INFO("stream conditioned on style " << s << ": frequency " << f << " (styles: "
-                                        << styles[0].omega << ", " << styles[1].omega << ", "
-                                        << styles[2].omega << ")");
-    std::size_t closest = 0;
-    for (std::size_t k = 1; k < styles.size(); ++k) {
-      if (std::fabs(f - styles[k].omega) < std::fabs(f - styles[closest].omega)) closest = k;
+  check_generates_styles(m, data);
+}
+
+TEST_CASE("the comparison models train and generate: style biases, gated, factored without labels",
+          "[training][models]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const auto labelled = oscillator_sequences(2, 400, 2);
+  for (const std::string type : {"style-crbm", "gated-crbm", "factored-crbm"}) {
+    INFO(type);
+    const bool styled = type != "factored-crbm";
+    auto seqs = labelled;
+    if (!styled) {
+      seqs.resize(2);  // style 0 only
+      seqs = without_labels(seqs);
     }
-    CHECK(closest == static_cast<std::size_t>(s));
+    const SequenceData data = upload_sequences(be, seqs);
+    std::unique_ptr<Model> m;
+    TrainingConfig t = quick(150, 3, 10);
+    t.learning_rate_scale = 10;
+    if (styled) {
+      CrbmConfig c;
+      c.visible = 4;
+      c.hidden = 40;
+      c.order = 4;
+      c.labels = 3;
+      c.gated = type == "gated-crbm";
+      m = std::make_unique<ConditionalRbm>(be, c);
+    } else {
+      FcrbmConfig c = small_fcrbm();
+      c.labels = 0;
+      m = std::make_unique<FactoredConditionalRbm>(be, c);
+      t = quick(40, 3, 10);  // as the FCRBM test trains
+      t.learning_rate_scale = 10;
+      t.past_noise = 0.0f;
+    }
+    REQUIRE(m->type() == type);
+    std::vector<double> errors;
+    Trainer(*m, data, t).run([&](const EpochReport& r) {
+      errors.push_back(r.reconstruction_error);
+      return true;
+    });
+    check_learned(*m, data, errors);
+    // Two streams from the same history generate finite frames; for the style-aware models,
+    // conditioned on styles 0 and 2, and the labels must make them differ. (How well each model
+    // reproduces its style is what `crbm compare` measures.)
+    Sampler sampler(*m, 2, SamplerConfig::for_model(type));
+    const auto all = be.download(data.frames);
+    std::vector<float> history(all.begin() + 100 * 4, all.begin() + (100 + m->order()) * 4);
+    history.insert(history.end(), history.begin(), history.end());
+    sampler.set_history(history);
+    const std::int64_t frames = 200;
+    Tensor labels = be.alloc(frames, 2 * m->label_dim()), out = be.alloc(frames, 2 * 4);
+    if (styled) {
+      std::vector<float> y(static_cast<std::size_t>(frames * 2 * 3), 0.0f);
+      for (std::size_t f = 0; f < static_cast<std::size_t>(frames); ++f) y[f * 6] = y[f * 6 + 5] = 1.0f;
+      be.upload(labels, y.data(), y.size());
+    }
+    sampler.generate(frames, labels, out);
+    const auto gen = be.download(out);
+    double differ = 0;
+    for (std::size_t i = 0; i < gen.size(); i += 8) {
+      for (std::size_t k = 0; k < 4; ++k) {
+        REQUIRE(std::isfinite(gen[i + k]));
+        REQUIRE(std::isfinite(gen[i + 4 + k]));
+        differ += std::fabs(gen[i + k] - gen[i + 4 + k]) / double(gen.size() / 2);
+      }
+    }
+    INFO("mean |stream 0 - stream 1| = " << differ);
+    if (styled) CHECK(differ > 0.05);
   }
 }
 

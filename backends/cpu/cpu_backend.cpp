@@ -331,6 +331,34 @@ class CpuBackend final : public Backend {
     }
   }
 
+  void do_row_outer(const Tensor& a, const Tensor& b, const Tensor& out) override {
+    count_launches();
+    const std::int64_t n = a.cols(), m = b.cols();
+    for (std::int64_t r = 0; r < a.rows(); ++r) {
+      const float* ar = ptr(a) + r * n;
+      const float* br = ptr(b) + r * m;
+      float* o = ptr(out) + r * n * m;
+      for (std::int64_t i = 0; i < n; ++i) {
+        for (std::int64_t k = 0; k < m; ++k) o[i * m + k] = ar[i] * br[k];
+      }
+    }
+  }
+
+  void do_row_contract(const Tensor& t, const Tensor& b, const Tensor& out) override {
+    count_launches();
+    const std::int64_t n = out.cols(), m = b.cols();
+    for (std::int64_t r = 0; r < t.rows(); ++r) {
+      const float* tr = ptr(t) + r * n * m;
+      const float* br = ptr(b) + r * m;
+      float* o = ptr(out) + r * n;
+      for (std::int64_t i = 0; i < n; ++i) {
+        float acc = 0.0f;  // in k order, as the OpenCL kernel sums
+        for (std::int64_t k = 0; k < m; ++k) acc += tr[i * m + k] * br[k];
+        o[i] = acc;
+      }
+    }
+  }
+
   void do_column_sums(const Tensor& x, const Tensor& out, float alpha, float beta) override {
     count_launches();
     auto o = mat(out);

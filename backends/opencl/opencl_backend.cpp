@@ -71,7 +71,7 @@ cl_ulong u64(std::int64_t v) { return static_cast<cl_ulong>(v); }
 struct OpenclBackend::Kernels {
   cl_kernel fill, axpby, hadamard, add_row_vector, sigmoid, uniform, bernoulli, gaussian,
       bias_sigmoid_bernoulli, column_sums, sum_squares, gather, softplus, momentum_update,
-      shift_history;
+      shift_history, row_outer, row_contract;
 
   Kernels(cl_program program) {
     const auto make = [&](const char* name) {
@@ -95,11 +95,13 @@ struct OpenclBackend::Kernels {
     softplus = make("crbm_softplus");
     momentum_update = make("crbm_momentum_update");
     shift_history = make("crbm_shift_history");
+    row_outer = make("crbm_row_outer");
+    row_contract = make("crbm_row_contract");
   }
   ~Kernels() {
     for (cl_kernel k : {fill, axpby, hadamard, add_row_vector, sigmoid, uniform, bernoulli,
                         gaussian, bias_sigmoid_bernoulli, column_sums, sum_squares, gather,
-                        softplus, momentum_update, shift_history}) {
+                        softplus, momentum_update, shift_history, row_outer, row_contract}) {
       if (k) clReleaseKernel(k);
     }
   }
@@ -321,6 +323,14 @@ void OpenclBackend::do_momentum_update(const Tensor& value, const Tensor& gradie
 void OpenclBackend::do_shift_history(const Tensor& past, const Tensor& frame, const Tensor& out) {
   launch(kernels_->shift_history, out.size(), past, frame, out, u64(out.size()), u64(past.cols()),
          u64(frame.cols()));
+}
+
+void OpenclBackend::do_row_outer(const Tensor& a, const Tensor& b, const Tensor& out) {
+  launch(kernels_->row_outer, out.size(), a, b, out, u64(out.size()), u64(a.cols()), u64(b.cols()));
+}
+
+void OpenclBackend::do_row_contract(const Tensor& t, const Tensor& b, const Tensor& out) {
+  launch(kernels_->row_contract, out.size(), t, b, out, u64(out.size()), u64(out.cols()), u64(b.cols()));
 }
 
 void OpenclBackend::do_column_sums(const Tensor& x, const Tensor& out, float alpha, float beta) {

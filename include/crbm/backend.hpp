@@ -122,6 +122,13 @@ class CRBM_API Backend {
   /// frame.cols(), so the oldest frame drops out. out must not alias past.
   void shift_history(const Tensor& past, const Tensor& frame, const Tensor& out);
 
+  /// Row-wise outer products: out(r, i * m + k) = a(r, i) * b(r, k), with a R x n, b R x m and
+  /// out R x (n * m) (the inputs of three-way interactions, e.g. v (x) y of a gated CRBM).
+  void row_outer(const Tensor& a, const Tensor& b, const Tensor& out);
+  /// Row-wise contraction, the adjoint of row_outer: out(r, i) = sum_k t(r, i * m + k) * b(r, k),
+  /// with t R x (n * m), b R x m and out R x n.
+  void row_contract(const Tensor& t, const Tensor& b, const Tensor& out);
+
   // ---- reductions ------------------------------------------------------------------------------
   /// out(0, j) = alpha * sum_i x(i, j) + beta * out(0, j); out is 1 x cols (bias gradients).
   void column_sums(const Tensor& x, const Tensor& out, float alpha = 1.0f, float beta = 0.0f);
@@ -184,6 +191,8 @@ class CRBM_API Backend {
                                   const Tensor& increment, float rate, float momentum,
                                   float decay) = 0;
   virtual void do_shift_history(const Tensor& past, const Tensor& frame, const Tensor& out) = 0;
+  virtual void do_row_outer(const Tensor& a, const Tensor& b, const Tensor& out) = 0;
+  virtual void do_row_contract(const Tensor& t, const Tensor& b, const Tensor& out) = 0;
   virtual void do_column_sums(const Tensor& x, const Tensor& out, float alpha, float beta) = 0;
   /// out = sum (a - b)^2, or sum a^2 where b is null.
   virtual void do_sum_squares(const Tensor& a, const Tensor* b, const Tensor& out) = 0;

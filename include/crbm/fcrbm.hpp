@@ -36,7 +36,8 @@ struct FcrbmConfig {
   std::int64_t visible = 0;          ///< D, required
   std::int64_t hidden = 600;         ///< H
   int order = 12;                    ///< n
-  std::int64_t labels = 0;           ///< L, required (style labels or real-valued controls)
+  std::int64_t labels = 0;           ///< L: style labels or real-valued controls; 0 gives the
+                                     ///< releases' factored CRBM (no style; type "factored-crbm")
   std::int64_t style_features = 100; ///< Z
   /// Factors of the undirected, autoregressive and past->hidden interactions.
   std::array<std::int64_t, 3> factors = {200, 200, 200};
@@ -54,7 +55,8 @@ class CRBM_API FactoredConditionalRbm : public Model {
   /// release: 0.01), biases 0.
   FactoredConditionalRbm(Backend& backend, const FcrbmConfig& config);
 
-  std::string type() const override { return "fcrbm"; }
+  /// "fcrbm", or "factored-crbm" without labels (FcrbmConfig::labels = 0).
+  std::string type() const override { return label_dim() > 0 ? "fcrbm" : "factored-crbm"; }
   const FcrbmConfig& config() const { return config_; }
   std::map<std::string, std::string> hyperparameters() const override;
   void reserve(std::int64_t rows) override;
@@ -87,6 +89,7 @@ class CRBM_API FactoredConditionalRbm : public Model {
   std::vector<Tensor> act_;  // per parameter: its variable times it (R x F), factor weights only
   std::vector<Tensor> msg_;  // per parameter: summed products of the other two sides
   Tensor tmp_f_, z_, dz_, vis_bias_, hid_bias_, hid_in_, vis_tmp_, ones_h_, ones_d_;
+  Tensor constant_label_;  // rows x 1 of ones: the input in place of labels without labels
 };
 
 }  // namespace crbm

@@ -23,7 +23,8 @@ struct CRBM_API SamplerConfig {
   int gibbs_steps = 30;     ///< per frame (CRBM demo 30, FCRBM release 100); 0: mean-field only
   float init_noise = 0.01f; ///< stddev around the previous frame (CRBM demo 0.01, FCRBM 0.05)
   std::uint64_t seed = 1;
-  /// The reference defaults for a model type ("crbm", "fcrbm", "cdbn").
+  /// The reference defaults for a model type: the FCRBM release's for fcrbm and factored-crbm,
+  /// the CRBM demo's for the others.
   static SamplerConfig for_model(const std::string& type);
 };
 

@@ -20,10 +20,12 @@ namespace crbm {
 
 /// The model-file format this crbm writes and reads.
 constexpr int kModelFormatVersion = 1;
+/// The model types a file can hold (ModelBundle::type).
+constexpr const char* kModelTypeList = "crbm, style-crbm, gated-crbm, factored-crbm, fcrbm, cdbn";
 
 struct CRBM_API ModelBundle {
-  std::string type;                       ///< "crbm", "fcrbm" or "cdbn"
-  std::unique_ptr<Model> model;           ///< crbm / fcrbm
+  std::string type;                       ///< one of kModelTypeList
+  std::unique_ptr<Model> model;           ///< every type but cdbn
   std::unique_ptr<ConditionalDbn> dbn;    ///< cdbn
   bool has_pipeline = false;              ///< false for models trained on feature files
   FeaturePipeline pipeline;

@@ -33,6 +33,9 @@ struct CRBM_API TrainingConfig {
   static TrainingConfig crbm_demo();
   /// Taylor & Hinton's FCRBM release: 200 epochs, batch 100, CD-10, unit noise on the past.
   static TrainingConfig fcrbm_release();
+  /// The reference defaults for a model type: fcrbm_release() for the factored models (fcrbm,
+  /// factored-crbm), crbm_demo() for the others (crbm, style-crbm, gated-crbm, cdbn, rbm).
+  static TrainingConfig for_model(const std::string& type);
   /// Throws InvalidArgument naming the first bad field.
   void validate() const;
 };

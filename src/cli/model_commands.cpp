@@ -36,6 +36,7 @@ struct ModelOptions {
   float init_scale = 0;      // 0: default
   std::int64_t hidden2 = 0;  // cdbn layer 2
   int order2 = 0;
+  std::int64_t max_gated_mib = 0;  // gated-crbm: the three-way tensor's limit (0: the default)
 };
 
 struct TrainOptions {
@@ -54,7 +55,7 @@ struct TrainOptions {
 };
 
 TrainingConfig training_config(const std::string& type, const TrainOptions& t) {
-  TrainingConfig c = type == "fcrbm" ? TrainingConfig::fcrbm_release() : TrainingConfig::crbm_demo();
+  TrainingConfig c = TrainingConfig::for_model(type);
   if (t.epochs > 0) c.epochs = t.epochs;
   if (t.cd > 0) c.cd_steps = t.cd;
   if (t.past_noise >= 0) c.past_noise = t.past_noise;
@@ -69,20 +70,25 @@ ModelBundle make_bundle(Backend& be, const ModelOptions& m, std::int64_t dim, st
                         std::uint64_t seed) {
   ModelBundle b;
   b.type = m.type;
-  if (m.type == "crbm") {
+  const bool styled = m.type == "style-crbm" || m.type == "gated-crbm" || m.type == "fcrbm";
+  if (styled && labels == 0) {
+    throw InvalidArgument("a " + m.type + " needs style labels: give --labels, --label-pattern or --style, "
+                          "or use --model crbm or factored-crbm");
+  }
+  if (m.type == "crbm" || m.type == "style-crbm" || m.type == "gated-crbm") {
     CrbmConfig c;
     c.visible = dim;
     if (m.hidden) c.hidden = m.hidden;
     if (m.order) c.order = m.order;
+    c.labels = styled ? labels : 0;
+    c.gated = m.type == "gated-crbm";
+    if (m.max_gated_mib > 0) c.max_gated_weight_bytes = m.max_gated_mib << 20;
     c.seed = seed;
     b.model = std::make_unique<ConditionalRbm>(be, c);
-  } else if (m.type == "fcrbm") {
-    if (labels == 0) {
-      throw InvalidArgument("an fcrbm needs style labels: give --labels, --label-pattern or --style, or use --model crbm");
-    }
+  } else if (m.type == "fcrbm" || m.type == "factored-crbm") {
     FcrbmConfig c;
     c.visible = dim;
-    c.labels = labels;
+    c.labels = styled ? labels : 0;
     if (m.hidden) c.hidden = m.hidden;
     if (m.order) c.order = m.order;
     if (m.factors) c.factors = {m.factors, m.factors, m.factors};
@@ -96,7 +102,7 @@ ModelBundle make_bundle(Backend& be, const ModelOptions& m, std::int64_t dim, st
     CdbnLayerSpec l2{m.hidden2 ? m.hidden2 : 150, m.order2 ? m.order2 : 3};
     b.dbn = std::make_unique<ConditionalDbn>(be, dim, std::vector<CdbnLayerSpec>{l1, l2}, 1e-3f, seed);
   } else {
-    throw InvalidArgument("--model must be crbm, fcrbm or cdbn, not '" + m.type + "'");
+    throw InvalidArgument("--model must be one of " + std::string(kModelTypeList) + ", not '" + m.type + "'");
   }
   return b;
 }
@@ -727,7 +733,9 @@ Runner add_model_commands(CLI::App& app, std::string& backend_name) {
   auto to = std::make_shared<TrainOptions>();
   auto dop = std::make_shared<DataOptions>();
   auto* train = app.add_subcommand("train", "Train a crbm, fcrbm or cdbn on motion (BVH) or feature files (.mat, .csv)");
-  train->add_option("--model", mo->type, "crbm, fcrbm or cdbn")->required()->check(CLI::IsMember({"crbm", "fcrbm", "cdbn"}));
+  train->add_option("--model", mo->type, kModelTypeList)
+      ->required()
+      ->check(CLI::IsMember({"crbm", "style-crbm", "gated-crbm", "factored-crbm", "fcrbm", "cdbn"}));
   dop->add_to(train);
   train->add_option("--hidden", mo->hidden, "Hidden units (crbm/cdbn 150, fcrbm 600)")->check(CLI::PositiveNumber);
   train->add_option("--order", mo->order, "Frames of history (crbm/cdbn 3, fcrbm 12)")->check(CLI::PositiveNumber);
@@ -738,6 +746,7 @@ Runner add_model_commands(CLI::App& app, std::string& backend_name) {
   train->add_option("--init-scale", mo->init_scale, "fcrbm: weights start as this times N(0,1) (0.01)");
   train->add_option("--hidden2", mo->hidden2, "cdbn: hidden units of layer 2 (150)")->check(CLI::PositiveNumber);
   train->add_option("--order2", mo->order2, "cdbn: order of layer 2 (3)")->check(CLI::PositiveNumber);
+  train->add_option("--max-gated-mib", mo->max_gated_mib, "gated-crbm: refuse three-way weights above this many MiB (256)")->check(CLI::PositiveNumber);
   train->add_option("--epochs", to->epochs, "Epochs (crbm/cdbn 2000, fcrbm 200)")->check(CLI::PositiveNumber);
   train->add_option("--batch", to->batch, "Minibatch size (100)")->check(CLI::PositiveNumber);
   train->add_option("--cd", to->cd, "CD-k steps (crbm 1, fcrbm 10)")->check(CLI::PositiveNumber);

@@ -6,7 +6,7 @@ namespace crbm {
 
 SamplerConfig SamplerConfig::for_model(const std::string& type) {
   SamplerConfig c;
-  if (type == "fcrbm") {
+  if (type == "fcrbm" || type == "factored-crbm") {  // the FCRBM release's generation
     c.gibbs_steps = 100;
     c.init_noise = 0.05f;
   }

@@ -67,6 +67,9 @@ CrbmConfig crbm_config(const SafetensorsFile& f, const std::string& prefix, cons
   c.visible = integer(f, h + "visible", source, 1, 1 << 24);
   c.hidden = integer(f, h + "hidden", source, 1, 1 << 24);
   c.order = static_cast<int>(integer(f, h + "order", source, 1, 10000));
+  // Files before style labels and gating hold neither key: a plain CRBM.
+  c.labels = f.metadata.count(h + "labels") ? integer(f, h + "labels", source, 0, 1 << 20) : 0;
+  c.gated = f.metadata.count(h + "gated") && integer(f, h + "gated", source, 0, 1) == 1;
   const std::string& vt = meta(f, h + "visible_type", source);
   if (vt != "gaussian" && vt != "binary") throw FormatError("visible_type '" + vt + "' is not gaussian or binary", source, 0);
   c.visible_type = vt == "gaussian" ? VisibleType::kGaussian : VisibleType::kBinary;
@@ -138,16 +141,23 @@ ModelBundle bundle_from_safetensors(Backend& backend, const SafetensorsFile& f, 
   }
   ModelBundle b;
   b.type = meta(f, "crbm.model", source);
-  if (b.type == "crbm") {
-    b.model = std::make_unique<ConditionalRbm>(backend, crbm_config(f, "", source));
+  if (b.type == "crbm" || b.type == "style-crbm" || b.type == "gated-crbm") {
+    try {
+      b.model = std::make_unique<ConditionalRbm>(backend, crbm_config(f, "", source));
+    } catch (const InvalidArgument& e) {
+      throw FormatError(std::string("bad hyperparameters: ") + e.what(), source, 0);
+    }
+    if (b.model->type() != b.type) {
+      throw FormatError("the file says '" + b.type + "' but its hyperparameters make a " + b.model->type(), source, 0);
+    }
     get_parameters(*b.model, f, "", source);
-  } else if (b.type == "fcrbm") {
+  } else if (b.type == "fcrbm" || b.type == "factored-crbm") {
     FcrbmConfig c;
     const std::string h = "crbm.hyper.";
     c.visible = integer(f, h + "visible", source, 1, 1 << 24);
     c.hidden = integer(f, h + "hidden", source, 1, 1 << 24);
     c.order = static_cast<int>(integer(f, h + "order", source, 1, 10000));
-    c.labels = integer(f, h + "labels", source, 1, 1 << 20);
+    c.labels = integer(f, h + "labels", source, b.type == "fcrbm" ? 1 : 0, b.type == "fcrbm" ? 1 << 20 : 0);
     c.style_features = integer(f, h + "style_features", source, 1, 1 << 20);
     const std::string& factors = meta(f, h + "factors", source);
     std::stringstream in(factors);
@@ -189,7 +199,7 @@ ModelBundle bundle_from_safetensors(Backend& backend, const SafetensorsFile& f, 
       get_parameters(b.dbn->layer(static_cast<std::size_t>(i)), f, "layer" + std::to_string(i + 1) + ".", source);
     }
   } else {
-    throw FormatError("model type '" + b.type + "' is not crbm, fcrbm or cdbn", source, 0);
+    throw FormatError("model type '" + b.type + "' is not one of " + std::string(kModelTypeList), source, 0);
   }
   if (f.metadata.count("crbm.skeleton.bvh")) {
     b.pipeline = FeaturePipeline::from_metadata(f.metadata, source);

@@ -14,6 +14,19 @@ CrbmConfig checked(const CrbmConfig& c, bool allow_order_zero) {
   if (c.order < (allow_order_zero ? 0 : 1)) {
     bad("order (frames of history) must be >= 1, got " + std::to_string(c.order));
   }
+  if (c.labels < 0) bad("labels must be >= 0, got " + std::to_string(c.labels));
+  if (c.gated) {
+    if (c.labels < 1) bad("the gated CRBM needs labels >= 1 (its weights are gated by them)");
+    const double bytes = 4.0 * double(c.visible) * double(c.labels) * double(c.hidden);
+    if (bytes > double(c.max_gated_weight_bytes)) {
+      const auto mib = [](double b) { return std::to_string(static_cast<long long>(b / (1 << 20))) + " MiB"; };
+      bad("the gated CRBM's three-way weights D x H x L = " + std::to_string(c.visible) + " x " +
+          std::to_string(c.hidden) + " x " + std::to_string(c.labels) + " need " + mib(bytes) +
+          " (and as much again for gradient and momentum each), above the limit of " +
+          mib(double(c.max_gated_weight_bytes)) + "; use fewer hidden units, or the FCRBM, whose "
+          "factored weights grow as (D + H + L) x F");
+    }
+  }
   if (!std::isfinite(c.learning_rate) || c.learning_rate < 0) {
     bad("learning rate must be finite and >= 0, got " + std::to_string(c.learning_rate));
   }
@@ -26,14 +39,18 @@ ConditionalRbm::ConditionalRbm(Backend& backend, const CrbmConfig& config)
     : ConditionalRbm(backend, checked(config, false), Unchecked{}) {}
 
 ConditionalRbm::ConditionalRbm(Backend& backend, const CrbmConfig& config, Unchecked)
-    : Model(backend, config.visible, config.hidden, config.order, 0, config.visible_type),
+    : Model(backend, config.visible, config.hidden, config.order, config.labels, config.visible_type),
       config_(checked(config, true)) {
   const std::int64_t d = config.visible, h = config.hidden, nd = config.order * d;
   const float lr = config.learning_rate;
-  w_ = add_parameter("W", d, h, lr, true);
+  w_ = add_parameter("W", config.gated ? d * config.labels : d, h, lr, true);
   if (nd > 0) {
     A_ = add_parameter("A", nd, d, lr, true);
     B_ = add_parameter("B", nd, h, lr, true);
+  }
+  if (config.labels > 0) {
+    Lv_ = add_parameter("Lv", config.labels, d, lr, true);
+    Lh_ = add_parameter("Lh", config.labels, h, lr, true);
   }
   a_ = add_parameter("a", 1, d, lr, false);
   b_ = add_parameter("b", 1, h, lr, false);
@@ -42,6 +59,10 @@ ConditionalRbm::ConditionalRbm(Backend& backend, const CrbmConfig& config, Unche
   if (nd > 0) {
     init_gaussian(parameters()[A_], 0.0f, 0.01f, rng);
     init_gaussian(parameters()[B_], 0.0f, 0.01f, rng);
+  }
+  if (config.labels > 0) {
+    init_gaussian(parameters()[Lv_], 0.0f, 0.01f, rng);
+    init_gaussian(parameters()[Lh_], 0.0f, 0.01f, rng);
   }
   init_gaussian(parameters()[a_], 0.0f, 0.01f, rng);
   init_gaussian(parameters()[b_], -1.0f, 0.01f, rng);
@@ -55,6 +76,8 @@ std::map<std::string, std::string> ConditionalRbm::hyperparameters() const {
   return {{"visible", std::to_string(config_.visible)},
           {"hidden", std::to_string(config_.hidden)},
           {"order", std::to_string(config_.order)},
+          {"labels", std::to_string(config_.labels)},
+          {"gated", config_.gated ? "1" : "0"},
           {"visible_type", config_.visible_type == VisibleType::kGaussian ? "gaussian" : "binary"},
           {"learning_rate", std::to_string(config_.learning_rate)},
           {"seed", std::to_string(config_.seed)}};
@@ -67,6 +90,10 @@ void ConditionalRbm::reserve(std::int64_t rows) {
   hid_bias_ = be.alloc(rows, hidden_dim());
   hid_in_ = be.alloc(rows, hidden_dim());
   vis_tmp_ = be.alloc(rows, visible_dim());
+  if (config_.gated) {
+    outer_ = be.alloc(rows, visible_dim() * label_dim());
+    gated_tmp_ = be.alloc(rows, visible_dim() * label_dim());
+  }
   reserved_rows_ = rows;
 }
 
@@ -88,9 +115,14 @@ void ConditionalRbm::condition(const Batch& batch) {
     throw InvalidArgument("CRBM::condition: past is " + batch.past.describe() + ", need " +
                           std::to_string(r) + "x" + std::to_string(order() * visible_dim()));
   }
+  if (label_dim() > 0 && (batch.labels.rows() != r || batch.labels.cols() != label_dim())) {
+    throw InvalidArgument("CRBM::condition: labels are " + batch.labels.describe() + ", need " +
+                          std::to_string(r) + "x" + std::to_string(label_dim()));
+  }
   reserve(r);
   rows_ = r;
   past_ = batch.past;
+  labels_ = batch.labels;
   Backend& be = backend();
   const Tensor a_hat = vis_bias_.rows(0, r), b_hat = hid_bias_.rows(0, r);
   if (order() > 0) {
@@ -100,16 +132,31 @@ void ConditionalRbm::condition(const Batch& batch) {
     be.fill(a_hat, 0.0f);
     be.fill(b_hat, 0.0f);
   }
+  if (label_dim() > 0) {
+    be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, labels_, parameters()[Lv_].value, 1.0f, a_hat);
+    be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, labels_, parameters()[Lh_].value, 1.0f, b_hat);
+  }
   be.add_row_vector(a_hat, parameters()[a_].value);
   be.add_row_vector(b_hat, parameters()[b_].value);
+}
+
+void ConditionalRbm::hidden_input(const Tensor& v, const Tensor& in) {
+  Backend& be = backend();
+  be.copy(hid_bias_.rows(0, rows_), in);
+  if (config_.gated) {
+    const Tensor vy = outer_.rows(0, rows_);
+    be.row_outer(v, labels_, vy);
+    be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, vy, parameters()[w_].value, 1.0f, in);
+  } else {
+    be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, v, parameters()[w_].value, 1.0f, in);
+  }
 }
 
 void ConditionalRbm::up(const Tensor& v, const Tensor& prob, const Tensor& sample, RandomDraw draw) {
   check_rows("up", v);
   Backend& be = backend();
   const Tensor in = hid_in_.rows(0, rows_);
-  be.copy(hid_bias_.rows(0, rows_), in);
-  be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, v, parameters()[w_].value, 1.0f, in);
+  hidden_input(v, in);
   if (sample.empty()) {
     be.sigmoid(in, prob);
   } else {
@@ -120,8 +167,17 @@ void ConditionalRbm::up(const Tensor& v, const Tensor& prob, const Tensor& sampl
 void ConditionalRbm::down(const Tensor& h, const Tensor& mean) {
   check_rows("down", h);
   Backend& be = backend();
-  be.copy(vis_bias_.rows(0, rows_), mean);
-  be.gemm(Transpose::kNo, Transpose::kYes, 1.0f, h, parameters()[w_].value, 1.0f, mean);
+  if (config_.gated) {
+    // sum_jl W(iL + l, j) h_j y_l: h W^T (R x DL), then contracted with y.
+    const Tensor hw = gated_tmp_.rows(0, rows_), tmp = vis_tmp_.rows(0, rows_);
+    be.gemm(Transpose::kNo, Transpose::kYes, 1.0f, h, parameters()[w_].value, 0.0f, hw);
+    be.row_contract(hw, labels_, tmp);
+    be.copy(vis_bias_.rows(0, rows_), mean);
+    be.axpby(1.0f, tmp, 1.0f, mean);
+  } else {
+    be.copy(vis_bias_.rows(0, rows_), mean);
+    be.gemm(Transpose::kNo, Transpose::kYes, 1.0f, h, parameters()[w_].value, 1.0f, mean);
+  }
   if (visible_type() == VisibleType::kBinary) be.sigmoid(mean, mean);
 }
 
@@ -131,10 +187,20 @@ void ConditionalRbm::statistics(const Tensor& v, const Tensor& h, float scale, b
   Backend& be = backend();
   const float beta = accumulate ? 1.0f : 0.0f;
   auto& ps = parameters();
-  be.gemm(Transpose::kYes, Transpose::kNo, scale, v, h, beta, ps[w_].gradient);
+  if (config_.gated) {
+    const Tensor vy = outer_.rows(0, rows_);
+    be.row_outer(v, labels_, vy);
+    be.gemm(Transpose::kYes, Transpose::kNo, scale, vy, h, beta, ps[w_].gradient);
+  } else {
+    be.gemm(Transpose::kYes, Transpose::kNo, scale, v, h, beta, ps[w_].gradient);
+  }
   if (order() > 0) {
     be.gemm(Transpose::kYes, Transpose::kNo, scale, past_, v, beta, ps[A_].gradient);
     be.gemm(Transpose::kYes, Transpose::kNo, scale, past_, h, beta, ps[B_].gradient);
+  }
+  if (label_dim() > 0) {
+    be.gemm(Transpose::kYes, Transpose::kNo, scale, labels_, v, beta, ps[Lv_].gradient);
+    be.gemm(Transpose::kYes, Transpose::kNo, scale, labels_, h, beta, ps[Lh_].gradient);
   }
   // -dE/da = v - a (Gaussian) or v (binary); -dE/db = h.
   be.column_sums(v, ps[a_].gradient, scale, beta);
@@ -152,8 +218,7 @@ void ConditionalRbm::free_energy(const Tensor& v, const Tensor& out) {
   }
   Backend& be = backend();
   const Tensor in = hid_in_.rows(0, rows_), tmp = vis_tmp_.rows(0, rows_);
-  be.copy(hid_bias_.rows(0, rows_), in);
-  be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, v, parameters()[w_].value, 1.0f, in);
+  hidden_input(v, in);
   be.softplus(in, in);
   be.gemm(Transpose::kNo, Transpose::kNo, -1.0f, in, ones_h_, 0.0f, out);  // - sum softplus
   const Tensor& a = parameters()[a_].value;
@@ -172,9 +237,22 @@ void ConditionalRbm::free_energy(const Tensor& v, const Tensor& out) {
   be.gemm(Transpose::kNo, Transpose::kNo, -1.0f, tmp, ones_d_, 1.0f, out);
 }
 
+namespace {
+CrbmConfig rbm_config(std::int64_t visible, std::int64_t hidden, VisibleType visible_type,
+                      float learning_rate, std::uint64_t seed) {
+  CrbmConfig c;
+  c.visible = visible;
+  c.hidden = hidden;
+  c.order = 0;
+  c.visible_type = visible_type;
+  c.learning_rate = learning_rate;
+  c.seed = seed;
+  return c;
+}
+}  // namespace
+
 Rbm::Rbm(Backend& backend, std::int64_t visible, std::int64_t hidden, VisibleType visible_type,
          float learning_rate, std::uint64_t seed)
-    : ConditionalRbm(backend, CrbmConfig{visible, hidden, 0, visible_type, learning_rate, seed},
-                     Unchecked{}) {}
+    : ConditionalRbm(backend, rbm_config(visible, hidden, visible_type, learning_rate, seed), Unchecked{}) {}
 
 }  // namespace crbm

@@ -36,7 +36,7 @@ void validate(const FcrbmConfig& c) {
   positive("visible dimension", c.visible);
   positive("hidden units", c.hidden);
   positive("order (frames of history)", c.order);
-  positive("label count", c.labels);
+  if (c.labels < 0) bad("label count must be >= 0 (0: the factored CRBM, no style), got " + std::to_string(c.labels));
   positive("style features", c.style_features);
   for (auto f : c.factors) positive("factor count", f);
   const bool s = c.sharing != FactorSharing::kNone;
@@ -58,7 +58,9 @@ FactoredConditionalRbm::FactoredConditionalRbm(Backend& backend, const FcrbmConf
       config_(config) {
   validate(config);
   const std::int64_t d = config.visible, h = config.hidden, nd = config.order * d;
-  const std::int64_t z = config.style_features, l = config.labels;
+  // Without labels (the factored CRBM) one constant input of 1 stands for them: z = R is then a
+  // learned constant gating, the same model with style taken out.
+  const std::int64_t z = config.style_features, l = std::max<std::int64_t>(1, config.labels);
   const auto& f = config.factors;
   const float fast = config.fast_rate, slow = config.slow_rate;
   const FactorSharing sh = config.sharing;
@@ -131,6 +133,10 @@ void FactoredConditionalRbm::reserve(std::int64_t rows) {
   hid_bias_ = be.alloc(rows, hidden_dim());
   hid_in_ = be.alloc(rows, hidden_dim());
   vis_tmp_ = be.alloc(rows, visible_dim());
+  if (label_dim() == 0) {
+    constant_label_ = be.alloc(rows, 1);
+    be.fill(constant_label_, 1.0f);
+  }
   reserved_rows_ = rows;
 }
 
@@ -174,8 +180,8 @@ void FactoredConditionalRbm::compute_acts(bool varying, const Tensor& v, const T
 void FactoredConditionalRbm::condition(const Batch& batch) {
   const std::int64_t r = batch.size();
   if (batch.visible.cols() != visible_dim() || batch.past.rows() != r ||
-      batch.past.cols() != order() * visible_dim() || batch.labels.rows() != r ||
-      batch.labels.cols() != label_dim()) {
+      batch.past.cols() != order() * visible_dim() ||
+      (label_dim() > 0 && (batch.labels.rows() != r || batch.labels.cols() != label_dim()))) {
     throw InvalidArgument("FCRBM::condition: need visible Bx" + std::to_string(visible_dim()) +
                           ", past Bx" + std::to_string(order() * visible_dim()) + ", labels Bx" +
                           std::to_string(label_dim()) + "; got visible " +
@@ -185,7 +191,7 @@ void FactoredConditionalRbm::condition(const Batch& batch) {
   reserve(r);
   rows_ = r;
   past_ = batch.past;
-  labels_ = batch.labels;
+  labels_ = label_dim() > 0 ? batch.labels : constant_label_.rows(0, r);
   Backend& be = backend();
   auto& ps = parameters();
   be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, labels_, ps[r_].value, 0.0f, z_.rows(0, r));

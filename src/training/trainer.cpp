@@ -25,6 +25,10 @@ TrainingConfig TrainingConfig::fcrbm_release() {
   return c;
 }
 
+TrainingConfig TrainingConfig::for_model(const std::string& type) {
+  return type == "fcrbm" || type == "factored-crbm" ? fcrbm_release() : crbm_demo();
+}
+
 void TrainingConfig::validate() const {
   const auto bad = [](const std::string& what) { throw InvalidArgument("training: " + what); };
   if (epochs < 1) bad("epochs must be >= 1, got " + std::to_string(epochs));
