@@ -122,7 +122,7 @@ endif()
 # ---- command-line tool ---------------------------------------------------------------------------
 find_package(CLI11 CONFIG REQUIRED)
 add_executable(crbm_cli src/cli/main.cpp src/cli/common.cpp src/cli/data_commands.cpp
-  src/cli/model_commands.cpp src/cli/bench_commands.cpp)
+  src/cli/model_setup.cpp src/cli/model_commands.cpp src/cli/compare_command.cpp src/cli/bench_commands.cpp)
 set_target_properties(crbm_cli PROPERTIES OUTPUT_NAME crbm)
 target_compile_options(crbm_cli PRIVATE ${CRBM_WARNINGS})
 target_link_libraries(crbm_cli PRIVATE crbm)

@@ -23,31 +23,6 @@
 
 using namespace crbm;
 
-namespace {
-
-// Largest frame-to-frame displacement of any joint, relative to the root (so walking speed does
-// not count), per frame.
-std::vector<double> joint_steps(const Motion& m, int root) {
-  const auto w = world_positions(m);
-  const std::size_t nj = m.skeleton.joints.size();
-  std::vector<double> out;
-  for (std::int64_t f = 1; f < m.frames; ++f) {
-    double worst = 0;
-    for (std::size_t j = 0; j < nj; ++j) {
-      double d2 = 0;
-      for (int k = 0; k < 3; ++k) {
-        const auto at = [&](std::int64_t g, std::size_t jj) { return w[(static_cast<std::size_t>(g) * nj + jj) * 3 + static_cast<std::size_t>(k)]; };
-        const double a = at(f, j) - at(f, static_cast<std::size_t>(root)), b = at(f - 1, j) - at(f - 1, static_cast<std::size_t>(root));
-        d2 += (a - b) * (a - b);
-      }
-      worst = std::max(worst, std::sqrt(d2));
-    }
-    out.push_back(worst);
-  }
-  return out;
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   std::string dir = shared_data_dir() + "/bandai2-walk";
@@ -115,7 +90,7 @@ int main(int argc, char** argv) {
     std::vector<std::size_t> style_count(d.styles.size(), 0);
     std::size_t count = 0;
     for (const auto& take : d.takes) {
-      for (double s : joint_steps(downsample(take.motion, d.pipeline.downsample_factor()), root)) {
+      for (double s : largest_joint_steps(downsample(take.motion, d.pipeline.downsample_factor()), root)) {
         data_max = std::max(data_max, s);
         style_max[static_cast<std::size_t>(take.style)] = std::max(style_max[static_cast<std::size_t>(take.style)], s);
         data_mean += s;
@@ -151,7 +126,7 @@ int main(int argc, char** argv) {
       for (std::int64_t f = 0; f < frames; ++f) schedule[static_cast<std::size_t>(f * c.labels) + s] = 1.0f;
       std::size_t take = 0;
       while (d.takes[take].style != static_cast<int>(s)) ++take;
-      const auto steps = joint_steps(generate(schedule, take), root);
+      const auto steps = largest_joint_steps(generate(schedule, take), root);
       const double mx = *std::max_element(steps.begin(), steps.end());
       double mean = 0;
       for (double v : steps) mean += v / double(steps.size());
@@ -171,7 +146,7 @@ int main(int argc, char** argv) {
       schedule[static_cast<std::size_t>(f * c.labels)] = 1 - a;
       schedule[static_cast<std::size_t>(f * c.labels + c.labels - 1)] += a;
     }
-    const auto steps = joint_steps(generate(schedule, 0), root);
+    const auto steps = largest_joint_steps(generate(schedule, 0), root);
     const double mx = *std::max_element(steps.begin(), steps.end());
     const bool smooth = mx <= data_max;
     ok = ok && smooth;

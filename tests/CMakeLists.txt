@@ -239,5 +239,5 @@ set_tests_properties(cpu.c_api opencl.c_api PROPERTIES FIXTURES_REQUIRED wf_mode
 
 # Install into a temporary prefix and build a consumer project (C++ and C) against it.
 add_test(NAME core.install_and_consume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh
-  ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} "${CRBM_SANITIZE}")
 set_tests_properties(core.install_and_consume PROPERTIES LABELS "core;install" RUN_SERIAL TRUE)

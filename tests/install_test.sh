@@ -3,7 +3,9 @@
 # pkg-config) against it, and runs both with the installed library finding its own plugin: no
 # CRBM_BACKEND_PATH, LD_LIBRARY_PATH or build tree in sight.
 set -eu
-build=$1; source_dir=$2; work=$(mktemp -d)
+build=$1; source_dir=$2; sanitize=${3:-}; work=$(mktemp -d)
+# A sanitizer build's library needs its consumers built with the same runtime.
+if [[ -n $sanitize ]]; then export CFLAGS="-fsanitize=$sanitize" CXXFLAGS="-fsanitize=$sanitize" LDFLAGS="-fsanitize=$sanitize"; fi
 trap 'rm -rf "$work"' EXIT
 cmake --install "$build" --prefix "$work/prefix" > "$work/install.log"
 ls "$work/prefix/lib"*/libcrbm-backend-opencl.so > /dev/null

@@ -243,3 +243,22 @@ TEST_CASE("datasets: labels from labels.csv, JSON, a pattern or given; balancing
   CHECK_THROWS_WITH(load_motion_dataset({(dir / "nope").string()}, DatasetOptions{}),
                     Catch::Contains("neither a BVH file nor a folder"));
 }
+
+TEST_CASE("largest joint steps: world positions, or relative to a joint", "[core][motion]") {
+  Motion m = parse_bvh(kSmall, "small.bvh");
+  const auto world = largest_joint_steps(m);
+  const auto relative = largest_joint_steps(m, 0);
+  REQUIRE(world.size() == static_cast<std::size_t>(m.frames - 1));
+  REQUIRE(relative.size() == world.size());
+  // Moving the root 10 units further along x every frame adds to every world step (the root
+  // moves more than the limbs swing here) but leaves the root-relative ones alone.
+  const std::size_t channels = m.values.size() / static_cast<std::size_t>(m.frames);
+  for (std::int64_t f = 0; f < m.frames; ++f) m.values[static_cast<std::size_t>(f) * channels] += 10.0 * double(f);
+  const auto moved = largest_joint_steps(m);
+  const auto moved_relative = largest_joint_steps(m, 0);
+  for (std::size_t i = 0; i < world.size(); ++i) {
+    CHECK(moved[i] > world[i] + 5);
+    CHECK(moved_relative[i] == Approx(relative[i]).margin(1e-9));
+  }
+  CHECK_THROWS_AS(largest_joint_steps(m, 99), InvalidArgument);
+}

@@ -127,6 +127,7 @@ int main(int argc, char** argv) {
   std::string model_backend;
   const crbm::cli::Runner run_models = crbm::cli::add_model_commands(app, model_backend);
   const crbm::cli::Runner run_bench = crbm::cli::add_bench_commands(app, model_backend);
+  const crbm::cli::Runner run_compare = crbm::cli::add_compare_command(app, model_backend);
 
   if (argc > 1 && argv[1][0] != '-') {
     std::string valid;
@@ -152,6 +153,7 @@ int main(int argc, char** argv) {
     if (const int rc = run_data(); rc >= 0) return rc;
     if (const int rc = run_models(); rc >= 0) return rc;
     if (const int rc = run_bench(); rc >= 0) return rc;
+    if (const int rc = run_compare(); rc >= 0) return rc;
   } catch (const crbm::Error& e) {
     std::fprintf(stderr, "crbm: error: %s\n", e.what());
     return 1;

@@ -173,4 +173,28 @@ std::vector<double> world_positions(const Motion& m) {
   return out;
 }
 
+std::vector<double> largest_joint_steps(const Motion& motion, int relative_to) {
+  const auto w = world_positions(motion);
+  const std::size_t nj = motion.skeleton.joints.size();
+  if (relative_to >= static_cast<int>(nj)) {
+    throw InvalidArgument("largest_joint_steps: joint " + std::to_string(relative_to) + " of " + std::to_string(nj));
+  }
+  const auto at = [&](std::int64_t f, std::size_t j, int k) {
+    const std::size_t base = static_cast<std::size_t>(f) * nj;
+    const double rel = relative_to < 0 ? 0.0 : w[(base + static_cast<std::size_t>(relative_to)) * 3 + static_cast<std::size_t>(k)];
+    return w[(base + j) * 3 + static_cast<std::size_t>(k)] - rel;
+  };
+  std::vector<double> out;
+  for (std::int64_t f = 1; f < motion.frames; ++f) {
+    double worst = 0;
+    for (std::size_t j = 0; j < nj; ++j) {
+      double d2 = 0;
+      for (int k = 0; k < 3; ++k) d2 += (at(f, j, k) - at(f - 1, j, k)) * (at(f, j, k) - at(f - 1, j, k));
+      worst = std::max(worst, d2);
+    }
+    out.push_back(std::sqrt(worst));
+  }
+  return out;
+}
+
 }  // namespace crbm

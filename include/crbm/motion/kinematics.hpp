@@ -45,5 +45,9 @@ CRBM_API void world_transforms(const Skeleton& skeleton, const Pose& local, std:
                                std::vector<Vec3>& position);
 /// World positions of every joint at every frame: frames x joints x 3.
 CRBM_API std::vector<double> world_positions(const Motion& motion);
+/// Per frame f >= 1, the largest distance any joint moved since frame f - 1, with positions taken
+/// relative to joint `relative_to` (e.g. the body root, so that walking speed does not count; -1:
+/// world positions). frames - 1 values, in the skeleton's length unit.
+CRBM_API std::vector<double> largest_joint_steps(const Motion& motion, int relative_to = -1);
 
 }  // namespace crbm

@@ -1,0 +1,49 @@
+// Model and training options shared by crbm train, demo and compare: what the command line
+// says, turned into a model bundle and a training configuration.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "crbm/backend.hpp"
+#include "crbm/model_file.hpp"
+#include "crbm/training.hpp"
+
+namespace crbm::cli {
+
+struct ModelOptions {
+  std::string type;
+  std::int64_t hidden = 0;   // 0: the model's default
+  int order = 0;
+  std::int64_t factors = 0;
+  std::int64_t style_features = 0;
+  std::string sharing = "style";
+  float init_scale = 0;      // 0: default
+  std::int64_t hidden2 = 0;  // cdbn layer 2
+  int order2 = 0;
+  std::int64_t max_gated_mib = 0;  // gated-crbm: the three-way tensor's limit (0: the default)
+};
+
+struct TrainOptions {
+  int epochs = 0;  // 0: the reference default
+  std::int64_t batch = 100;
+  int cd = 0;
+  float lr_scale = 1;
+  float past_noise = -1;  // -1: the model's default
+  std::uint64_t seed = 1;
+  int checkpoint_every = 0;
+  std::string resume;
+  bool no_balance = false;
+  std::string output;
+  bool json = false;
+  bool quiet = false;
+};
+
+/// The model type's reference training defaults, overridden by what the options give.
+TrainingConfig training_config(const std::string& type, const TrainOptions& t);
+
+/// A fresh model of type m.type for frames of `dim` values and `labels` style labels.
+ModelBundle make_bundle(Backend& be, const ModelOptions& m, std::int64_t dim, std::int64_t labels,
+                        std::uint64_t seed);
+
+}  // namespace crbm::cli
