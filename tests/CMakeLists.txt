@@ -45,7 +45,10 @@ catch_discover_tests(test_cross_backend TEST_PREFIX "opencl.cross." PROPERTIES L
   SKIP_REGULAR_EXPRESSION "CRBM_SKIP:" ENVIRONMENT "${CRBM_TEST_ENV}")
 
 find_package(OpenCL REQUIRED)
-add_executable(test_opencl test_opencl.cpp)
+# The OpenCL tests also compile the plugin's program cache, to make it fail a build on purpose.
+add_executable(test_opencl test_opencl.cpp ${PROJECT_SOURCE_DIR}/backends/opencl/program_cache.cpp
+  ${PROJECT_SOURCE_DIR}/backends/opencl/cl_common.cpp)
+target_include_directories(test_opencl PRIVATE ${PROJECT_SOURCE_DIR}/backends/opencl)
 target_link_libraries(test_opencl PRIVATE crbm_test_harness OpenCL::OpenCL)
 add_dependencies(test_opencl crbm-backend-opencl)
 catch_discover_tests(test_opencl TEST_PREFIX "opencl." EXTRA_ARGS --backend opencl
@@ -215,6 +218,14 @@ set_tests_properties(cpu.malformed_inputs PROPERTIES LABELS "cpu;cli;reliability
 add_test(NAME cpu.kill_while_writing COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kill_test.sh
   $<TARGET_FILE:crbm_cli> ${CMAKE_CURRENT_BINARY_DIR}/kill_test 40)
 set_tests_properties(cpu.kill_while_writing PROPERTIES LABELS "cpu;cli;reliability")
+
+# Out of device memory (PoCL's POCL_MEMORY_LIMIT, in GB): a DeviceError naming it, exit 1, no
+# model, no crash (CLBlast's own scratch allocation would end the process: crbm makes it).
+crbm_cli_test(opencl.cli.out_of_device_memory "opencl;cli;reliability"
+  "-DARGS=train --model crbm --data ${WF}/data --hidden 300000 --epochs 1 --quiet -o ${WF}/oom.crbm"
+  "-DENV=CRBM_BACKEND=opencl\;POCL_MEMORY_LIMIT=1" -DNEEDS_OPENCL=1 -DEXPECT_RC=1
+  "-DEXPECT=out of device memory" -DNO_FILE=${WF}/oom.crbm)
+set_tests_properties(opencl.cli.out_of_device_memory PROPERTIES FIXTURES_REQUIRED wf_data)
 
 # A diverging training run: clear message, no model, the last checkpoint intact.
 add_test(NAME cpu.diverge_keeps_checkpoint COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/diverge_test.sh

@@ -9,9 +9,11 @@
 #include <filesystem>
 #include <fstream>
 
+#include "crbm/error.hpp"
 #include "crbm/opencl.hpp"
 #include "crbm/registry.hpp"
 #include "harness.hpp"
+#include "program_cache.hpp"
 
 namespace fs = std::filesystem;
 
@@ -183,4 +185,29 @@ TEST_CASE("host buffers wrap without a copy; ordering on one queue and across qu
   clReleaseCommandQueue(q1);
   clReleaseCommandQueue(q2);
   clReleaseContext(ctx);
+}
+
+TEST_CASE("a kernel that fails to build is a BuildError with the compiler's log", "[opencl][errors]") {
+  if (!crbm::test::backend_or_skip()) return;
+  cl_platform_id platform = nullptr;
+  cl_device_id device = nullptr;
+  REQUIRE(clGetPlatformIDs(1, &platform, nullptr) == CL_SUCCESS);
+  REQUIRE(clGetDeviceIDs(platform, CL_DEVICE_TYPE_ALL, 1, &device, nullptr) == CL_SUCCESS);
+  cl_int err = CL_SUCCESS;
+  cl_context context = clCreateContext(nullptr, 1, &device, nullptr, nullptr, &err);
+  REQUIRE(err == CL_SUCCESS);
+  {
+    unsetenv("CRBM_CL_CACHE_DIR");
+    crbm::opencl::ProgramCache cache(context, device);
+    try {
+      cache.get("__kernel void broken(__global float* x) { x[0] = undeclared; }", "");
+      FAIL("a broken kernel built");
+    } catch (const crbm::BuildError& e) {
+      CHECK(std::string(e.what()).find("OpenCL kernel build failed") != std::string::npos);
+      CHECK(e.log().find("undeclared") != std::string::npos);
+    }
+    // The cache still builds good programs afterwards.
+    CHECK(cache.get("__kernel void fine(__global float* x) { x[0] = 1.0f; }", "") != nullptr);
+  }
+  clReleaseContext(context);
 }

@@ -172,6 +172,7 @@ OpenclBackend::~OpenclBackend() {
   if (queue_ && clFinish(queue_) != CL_SUCCESS) log(LogLevel::kWarn, "clFinish failed at exit");
   kernels_.reset();
   programs_.reset();
+  if (gemm_scratch_) clReleaseMemObject(gemm_scratch_);
   if (queue_) clReleaseCommandQueue(queue_);
   if (context_) clReleaseContext(context_);
 }
@@ -266,11 +267,15 @@ void OpenclBackend::do_gemm(Transpose trans_a, Transpose trans_b, std::int64_t m
   }
   const auto ta = trans_a == Transpose::kYes ? clblast::Transpose::kYes : clblast::Transpose::kNo;
   const auto tb = trans_b == Transpose::kYes ? clblast::Transpose::kYes : clblast::Transpose::kNo;
+  const cl_mem scratch = gemm_scratch({std::size_t(trans_a == Transpose::kYes), std::size_t(trans_b == Transpose::kYes),
+                                       static_cast<size_t>(m), static_cast<size_t>(n), static_cast<size_t>(k),
+                                       a.offset(), static_cast<size_t>(a.cols()), b.offset(),
+                                       static_cast<size_t>(b.cols()), c.offset(), static_cast<size_t>(c.cols()), 0});
   const auto status = clblast::Gemm<float>(
       clblast::Layout::kRowMajor, ta, tb, static_cast<size_t>(m), static_cast<size_t>(n),
       static_cast<size_t>(k), alpha, buffer_of(a), a.offset(), static_cast<size_t>(a.cols()),
       buffer_of(b), b.offset(), static_cast<size_t>(b.cols()), beta, buffer_of(c), c.offset(),
-      static_cast<size_t>(c.cols()), &queue_, nullptr);
+      static_cast<size_t>(c.cols()), &queue_, nullptr, scratch);
   if (status != clblast::StatusCode::kSuccess) {
     const int code = static_cast<int>(status);
     throw DeviceError("CLBlast Gemm failed with status " + std::to_string(code) +
@@ -280,6 +285,39 @@ void OpenclBackend::do_gemm(Transpose trans_a, Transpose trans_b, std::int64_t m
                       code, "clblast::Gemm", std::string(__FILE__) + ":" + std::to_string(__LINE__));
   }
   count_launches();
+}
+
+cl_mem OpenclBackend::gemm_scratch(const std::array<std::size_t, 12>& shape) {
+  auto it = gemm_scratch_bytes_.find(shape);
+  if (it == gemm_scratch_bytes_.end()) {
+    std::size_t bytes = 0;
+    const auto t = [](std::size_t yes) { return yes ? clblast::Transpose::kYes : clblast::Transpose::kNo; };
+    const auto status = clblast::GemmTempBufferSize<float>(clblast::Layout::kRowMajor, t(shape[0]), t(shape[1]), shape[2],
+                                                           shape[3], shape[4], shape[5], shape[6], shape[7], shape[8],
+                                                           shape[9], shape[10], &queue_, bytes);
+    if (status != clblast::StatusCode::kSuccess) {
+      const int code = static_cast<int>(status);
+      throw DeviceError("CLBlast GemmTempBufferSize failed with status " + std::to_string(code), code,
+                        "clblast::GemmTempBufferSize", std::string(__FILE__) + ":" + std::to_string(__LINE__));
+    }
+    it = gemm_scratch_bytes_.emplace(shape, bytes).first;
+  }
+  if (it->second == 0) return nullptr;
+  if (it->second > gemm_scratch_capacity_) {
+    cl_int err = CL_SUCCESS;
+    cl_mem grown = clCreateBuffer(context_, CL_MEM_READ_WRITE, it->second, nullptr, &err);
+    if (err != CL_SUCCESS) {
+      throw DeviceError("out of device memory: CLBlast needs a " + std::to_string(it->second >> 20) +
+                            " MiB scratch buffer for a " + std::to_string(shape[2]) + "x" + std::to_string(shape[3]) +
+                            "x" + std::to_string(shape[4]) + " product (" + error_name(err) + ")",
+                        err, "clCreateBuffer", std::string(__FILE__) + ":" + std::to_string(__LINE__));
+    }
+    if (gemm_scratch_) clReleaseMemObject(gemm_scratch_);
+    gemm_scratch_ = grown;
+    gemm_scratch_capacity_ = it->second;
+    count_allocation();
+  }
+  return gemm_scratch_;
 }
 
 void OpenclBackend::do_axpby(float alpha, const Tensor& x, float beta, const Tensor& y) {

@@ -3,6 +3,8 @@
 // synchronize(). One backend is used by one thread at a time.
 #pragma once
 
+#include <array>
+#include <map>
 #include <memory>
 #include <string>
 
@@ -75,11 +77,18 @@ class OpenclBackend final : public Backend {
   void launch(cl_kernel kernel, std::size_t work_items, const Args&... args);
   void gather(const Tensor& data, const Tensor& index, int count, int back, const Tensor& out);
 
+  /// CLBlast's scratch buffer for a GEMM of this shape: made (and grown) here, never inside
+  /// CLBlast, whose own allocation failures end the process from a destructor (CLBlast 1.5).
+  cl_mem gemm_scratch(const std::array<std::size_t, 12>& shape);
+
   cl_context context_ = nullptr;
   cl_device_id device_ = nullptr;
   cl_command_queue queue_ = nullptr;
   std::unique_ptr<ProgramCache> programs_;
   std::unique_ptr<Kernels> kernels_;
+  std::map<std::array<std::size_t, 12>, std::size_t> gemm_scratch_bytes_;  // by GEMM shape
+  cl_mem gemm_scratch_ = nullptr;
+  std::size_t gemm_scratch_capacity_ = 0;
 };
 
 }  // namespace crbm::opencl

@@ -169,6 +169,8 @@ class CRBM_API Backend {
 
   /// Kernel launches are counted by the implementations (a reduction may take two).
   void count_launches(std::uint64_t n = 1) { counters_.launches += n; }
+  /// For device memory a backend allocates on its own (scratch buffers), beside alloc()'s.
+  void count_allocation() { ++counters_.allocations; }
 
   virtual std::shared_ptr<Buffer> do_alloc(std::size_t bytes) = 0;
   virtual void do_upload(const Tensor& dst, const void* src, std::size_t bytes) = 0;
