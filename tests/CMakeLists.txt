@@ -199,6 +199,21 @@ crbm_workflow_test(mit_predict "" wf_mit
 crbm_workflow_test(demo wf_demo ""
   "-DARGS=demo -o ${WF}/demo --epochs 10 --quiet" -DEXPECT_RC=0 "-DEXPECT=viewer.html")
 
+# crbm compare at small sizes: every model type gets a row (the style-aware ones with their
+# generation figures), on both backends; unlabelled data is refused.
+set(SMALL_COMPARE "--hidden 20 --order 3 --factors 10 --style-features 5 --cd 2 --epochs 2 --frames 40 --quiet")
+crbm_cli_test_each_backend(workflow.compare "cli;workflow"
+  "-DARGS=compare --backend @BACKEND@ --data ${WF}/data ${SMALL_COMPARE} --json"
+  -DEXPECT_RC=0 "-DEXPECT=\"test_takes\": 5.*\"model\": \"previous frame\".*\"model\": \"AR\\(3\\) least squares\".*\"model\": \"crbm\", \"parameters\": [1-9][0-9]*.*\"model\": \"style-crbm\".*\"styles_recognised\": [0-5], \"speed_error\": [0-9.e+-]+, \"transition_jump\": [0-9.e+-]+.*\"model\": \"gated-crbm\".*\"model\": \"factored-crbm\".*\"model\": \"fcrbm\".*\"transition_jump\"")
+set_tests_properties(cpu.workflow.compare opencl.workflow.compare PROPERTIES FIXTURES_REQUIRED wf_data)
+crbm_workflow_test(compare_table "" wf_data
+  "-DARGS=compare --data ${WF}/data ${SMALL_COMPARE} --models crbm,fcrbm"
+  -DEXPECT_RC=0 "-DEXPECT=\\| previous frame \\| - \\| - \\| [0-9.]+ \\|.*\\| fcrbm \\| [0-9]+ \\| [0-9.]+ s \\| [0-9.]+ \\| [0-9.]+ \\| [0-5]/5 \\|.*per held-out style")
+crbm_workflow_test(compare_unlabelled "" ""
+  "-DARGS=compare --data ${FIXTURES}/small.bvh --epochs 1" -DEXPECT_RC=1 "-DEXPECT=needs BVH takes labelled")
+crbm_workflow_test(compare_bad_model "" ""
+  "-DARGS=compare --data ${FIXTURES}/small.bvh --models crbm,rbm3" -DEXPECT_RC=nonzero "-DEXPECT=rbm3")
+
 # The viewer renders in headless Chromium: a picture that is not blank, and frames that advance.
 add_test(NAME cpu.viewer.chromium COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viewer_test.sh
   ${WF}/demo/viewer.html ${CMAKE_CURRENT_BINARY_DIR}/viewer.png)

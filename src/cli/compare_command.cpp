@@ -324,15 +324,20 @@ int run_compare(const CompareOptions& o, const DataOptions& dop, const std::stri
               long(o.hidden), o.order, o.cd, static_cast<unsigned long long>(o.seed), be.name().c_str());
   std::printf("| model | parameters | training | prediction, mean-field | prediction, one chain | styles recognised | speed error | transition jump |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
+  const auto fixed = [](double v, int decimals) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+    return std::string(buf);
+  };
   for (const Row& r : rows) {
-    std::printf("| %s | %s | %s | %.3f | %s | %s | %s | %s |\n", r.name.c_str(),
-                r.parameters ? std::to_string(r.parameters).c_str() : "-",
-                r.train_seconds > 0 ? (std::to_string(std::lround(r.train_seconds * 10) / 10.0).substr(0, std::to_string(std::lround(r.train_seconds * 10) / 10.0).find(".") + 2) + " s").c_str() : "-",
-                r.mean_field.all,
-                r.chain.per_style.empty() ? "-" : std::to_string(r.chain.all).substr(0, 5).c_str(),
-                r.styled ? (std::to_string(r.recognised) + "/" + std::to_string(styles)).c_str() : "-",
-                r.styled ? (std::to_string(static_cast<int>(std::lround(100 * r.speed_error))) + "%").c_str() : "-",
-                r.styled ? std::to_string(r.transition_jump).substr(0, 4).c_str() : "-");
+    const std::string params = r.parameters ? std::to_string(r.parameters) : "-";
+    const std::string time = r.train_seconds > 0 ? fixed(r.train_seconds, 1) + " s" : "-";
+    const std::string chain = r.chain.per_style.empty() ? "-" : fixed(r.chain.all, 3);
+    const std::string recognised = r.styled ? std::to_string(r.recognised) + "/" + std::to_string(styles) : "-";
+    const std::string speed = r.styled ? std::to_string(std::lround(100 * r.speed_error)) + "%" : "-";
+    const std::string jump = r.styled ? fixed(r.transition_jump, 2) : "-";
+    std::printf("| %s | %s | %s | %.3f | %s | %s | %s | %s |\n", r.name.c_str(), params.c_str(), time.c_str(),
+                r.mean_field.all, chain.c_str(), recognised.c_str(), speed.c_str(), jump.c_str());
   }
   std::printf("\nmean-field prediction error per held-out style:\n\n| model |");
   for (const auto& s : all.styles) std::printf(" %s |", s.c_str());
