@@ -118,8 +118,10 @@ class Mat5Checker {
     sub(type, data, bytes);  // array flags
     if (bytes < 8) fail("array flags are missing");
     const std::uint32_t cls = u32(data) & 0xff;
+    const bool complex = (u32(data) & 0x800) != 0;
     sub(type, data, bytes);  // dimensions (int32)
     if (type != 5 || bytes % 4 != 0 || bytes < 8) fail("array dimensions are not int32 pairs");
+    const std::uint64_t columns = u32(data + 4);
     std::uint64_t count = 1;
     for (std::size_t i = 0; i < bytes; i += 4) {
       std::uint32_t d = u32(data + i);
@@ -138,6 +140,17 @@ class Mat5Checker {
       if ((bytes / len) * count > n) fail("a struct claims more fields than its bytes hold");
     }
     if (cls == 1 || cls == 2 || cls == 3) elements(p + at, n - at, depth + 1, false);  // nested arrays
+    if (cls == 5) {  // sparse: row indices, column starts (columns + 1 of them), real [and imaginary] values
+      sub(type, data, bytes);
+      if (type != 5 || bytes % 4) fail("a sparse array's row indices are not int32");
+      sub(type, data, bytes);
+      if (type != 5 || bytes % 4 || bytes / 4 != columns + 1) fail("a sparse array's column starts do not match its columns");
+      sub(type, data, bytes);
+      if (complex) sub(type, data, bytes);
+    } else if (cls >= 4 && cls <= 15 && (count > 0 || at < n)) {  // char and numeric: real [and imaginary] part
+      sub(type, data, bytes);
+      if (complex) sub(type, data, bytes);
+    }
   }
 
   std::string path_;
