@@ -63,7 +63,7 @@ Tensor Backend::alloc(std::int64_t rows, std::int64_t cols, DType dtype) {
   }
   // Zero-sized tensors still get a (tiny) buffer so views and checks work uniformly.
   const std::size_t bytes = static_cast<std::size_t>(rows * cols) * 4;
-  ++counters_.allocations;
+  count_allocation(bytes == 0 ? 4 : bytes);
   return Tensor(do_alloc(bytes == 0 ? 4 : bytes), 0, rows, cols, dtype);
 }
 

@@ -255,6 +255,10 @@ crbm_cli_test_each_backend(cli.bench_generate cli
   "-DARGS=bench generate --backend @BACKEND@ --hidden 50 --factors 20 --style-features 10 --order 3 --streams 4 --frames 5 --gibbs 5 --reps 1 --json"
   -DEXPECT_RC=0 "-DEXPECT=\"downloads_per_frame\": 0.0000, \"allocations_per_frame\": 0.0000")
 
+crbm_cli_test_each_backend(cli.bench_scaling cli
+  "-DARGS=bench scaling --backend @BACKEND@ --hidden 50 --factors 20 --style-features 10 --order 3 --cd 1 --reps 1 --batches 1,20 --hiddens 30 --orders 2 --json"
+  -DEXPECT_RC=0 "-DEXPECT=\"device_mib\": [0-9.]+, \"peak_rss_mib\": [0-9.]+}, \"points\": .{\"vary\": \"batch\", \"value\": 1,.*\"vary\": \"batch\", \"value\": 20,.*\"vary\": \"hidden\", \"value\": 30,.*\"vary\": \"order\", \"value\": 2,")
+
 # ---- the C API, from C ----------------------------------------------------------------------------
 add_executable(test_c_api test_c_api.c)
 target_link_libraries(test_c_api PRIVATE crbm m)

@@ -315,7 +315,7 @@ cl_mem OpenclBackend::gemm_scratch(const std::array<std::size_t, 12>& shape) {
     if (gemm_scratch_) clReleaseMemObject(gemm_scratch_);
     gemm_scratch_ = grown;
     gemm_scratch_capacity_ = it->second;
-    count_allocation();
+    count_allocation(it->second);
   }
   return gemm_scratch_;
 }

@@ -42,6 +42,7 @@ struct BackendCounters {
   std::uint64_t upload_bytes = 0;
   std::uint64_t download_bytes = 0;
   std::uint64_t allocations = 0;     ///< device buffers allocated
+  std::uint64_t allocated_bytes = 0; ///< their sizes summed (buffers are freed by their tensors)
   std::uint64_t ops = 0;             ///< operations enqueued through the public API
   std::uint64_t launches = 0;        ///< device kernel launches (GEMM calls count once)
   std::uint64_t gemm_flops = 0;      ///< 2 m n k summed over GEMM calls
@@ -170,7 +171,10 @@ class CRBM_API Backend {
   /// Kernel launches are counted by the implementations (a reduction may take two).
   void count_launches(std::uint64_t n = 1) { counters_.launches += n; }
   /// For device memory a backend allocates on its own (scratch buffers), beside alloc()'s.
-  void count_allocation() { ++counters_.allocations; }
+  void count_allocation(std::size_t bytes) {
+    ++counters_.allocations;
+    counters_.allocated_bytes += bytes;
+  }
 
   virtual std::shared_ptr<Buffer> do_alloc(std::size_t bytes) = 0;
   virtual void do_upload(const Tensor& dst, const void* src, std::size_t bytes) = 0;

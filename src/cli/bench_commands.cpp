@@ -1,11 +1,14 @@
-// crbm bench train | generate: an FCRBM CD-k step against its own GEMMs replayed alone in the
-// same run (the ratio the performance target is about), and generated frames per second.
+// crbm bench train | generate | scaling: an FCRBM CD-k step against its own GEMMs replayed alone
+// in the same run (the ratio the performance target is about), generated frames per second, and
+// how the step's cost grows with batch, hidden units and order.
 #include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstdio>
 #include <map>
 #include <tuple>
+
+#include <sys/resource.h>
 
 #include "commands.hpp"
 #include "common.hpp"
@@ -33,6 +36,8 @@ struct BenchOptions {
   int cd = 10, steps = 20, reps = 5;
   std::int64_t streams = 64, frames = 200;
   int gibbs = 100;
+  std::vector<std::int64_t> batches = {1, 10, 30, 100, 300, 1000}, hiddens = {100, 300, 600, 1000, 2000},
+                            orders = {1, 3, 6, 12, 24};  // bench scaling's sweeps
   bool json = false;
 };
 
@@ -69,7 +74,17 @@ FactoredConditionalRbm make_model(Backend& be, BenchOptions o) {
   return FactoredConditionalRbm(be, o.model);
 }
 
-int bench_train(Backend& be, const BenchOptions& o) {
+// One configuration's training figures (bench train prints them; bench scaling sweeps them).
+struct TrainFigures {
+  std::int64_t steps_per_epoch = 0;
+  double step_ms = 0, gemm_ms = 0, flops = 0;  // flops: GEMM FLOPs per step
+  double launches = 0, downloads = 0, allocations = 0;  // per step
+  double first_epoch_s = 0;
+  std::uint64_t device_bytes = 0;  // what the model, its trainer and the data allocated
+};
+
+TrainFigures measure_train(Backend& be, const BenchOptions& o) {
+  be.reset_counters();
   FactoredConditionalRbm model = make_model(be, o);
   const FcrbmConfig& c = model.config();
   HostSequence seq;  // synthetic frames: the cost does not depend on the values
@@ -86,45 +101,126 @@ int bench_train(Backend& be, const BenchOptions& o) {
   t.batch_size = o.batch;
   t.cd_steps = o.cd;
   Trainer trainer(model, data, t);
+  TrainFigures f;
   const auto cold = Clock::now();
   trainer.train_epoch();  // warm-up: kernels compiled, workspaces made
-  const double first_epoch = seconds_since(cold);
+  f.first_epoch_s = seconds_since(cold);
+  f.device_bytes = be.counters().allocated_bytes;
   std::vector<GemmCall> gemms;
   be.record_gemms(&gemms);
   be.reset_counters();
   const EpochReport r = trainer.train_epoch();
   be.record_gemms(nullptr);
   const BackendCounters counters = be.counters();
-  const double steps = double(r.batches), flops = double(counters.gemm_flops) / steps;
+  const double steps = double(r.batches);
+  f.steps_per_epoch = r.batches;
+  f.flops = double(counters.gemm_flops) / steps;
+  f.launches = double(counters.launches) / steps;
+  f.downloads = double(counters.downloads) / steps;
+  f.allocations = double(counters.allocations) / steps;
   std::vector<double> step_times;
   for (int i = 0; i < o.reps; ++i) step_times.push_back(trainer.train_epoch().seconds / steps);
   // The same GEMMs alone, on tensors of the same shapes (one epoch's worth, per step).
-  const double gemm_seconds = replay_gemms(be, gemms, o.reps) / steps;
-  const double step_ms = median(step_times) * 1e3, gemm_ms = gemm_seconds * 1e3;
+  f.gemm_ms = replay_gemms(be, gemms, o.reps) / steps * 1e3;
+  f.step_ms = median(step_times) * 1e3;
+  return f;
+}
+
+// The process's peak resident memory so far, in MiB (host memory: all of it on the CPU backend
+// and on PoCL, whose device memory is host memory).
+double peak_rss_mib() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_maxrss) / 1024.0;
+}
+
+int bench_train(Backend& be, const BenchOptions& o) {
+  const TrainFigures f = measure_train(be, o);
+  const double rss = peak_rss_mib();
+  const FcrbmConfig& c = o.model;
   if (o.json) {
     std::printf("{\"backend\": \"%s\", \"device\": \"%s\", \"visible\": %ld, \"hidden\": %ld, \"order\": %d, "
                 "\"factors\": %ld, \"style_features\": %ld, \"batch\": %ld, \"cd\": %d, \"step_ms\": %.4f, "
                 "\"gemm_only_ms\": %.4f, \"ratio\": %.4f, \"gflop_per_step\": %.5f, \"step_gflops\": %.2f, "
                 "\"gemm_gflops\": %.2f, \"launches_per_step\": %.1f, \"downloads_per_step\": %.4f, "
-                "\"allocations_per_step\": %.4f, \"first_epoch_s\": %.3f}\n",
+                "\"allocations_per_step\": %.4f, \"first_epoch_s\": %.3f, \"device_mib\": %.2f, "
+                "\"peak_rss_mib\": %.1f}\n",
                 be.name().c_str(), json_escape(be.device().name).c_str(), long(c.visible), long(c.hidden), c.order,
-                long(o.factors), long(c.style_features), long(o.batch), o.cd, step_ms, gemm_ms, step_ms / gemm_ms,
-                flops * 1e-9, flops / step_ms * 1e-6, flops / gemm_ms * 1e-6, double(counters.launches) / steps,
-                double(counters.downloads) / steps, double(counters.allocations) / steps, first_epoch);
+                long(o.factors), long(c.style_features), long(o.batch), o.cd, f.step_ms, f.gemm_ms,
+                f.step_ms / f.gemm_ms, f.flops * 1e-9, f.flops / f.step_ms * 1e-6, f.flops / f.gemm_ms * 1e-6,
+                f.launches, f.downloads, f.allocations, f.first_epoch_s, double(f.device_bytes) / 1048576.0, rss);
   } else {
     std::printf("backend %s (%s)\n", be.name().c_str(), be.device().name.c_str());
     std::printf("FCRBM D=%ld n=%d H=%ld F=%ld Z=%ld L=%ld sharing=%s, batch %ld, CD-%d\n", long(c.visible), c.order,
                 long(c.hidden), long(o.factors), long(c.style_features), long(c.labels), o.sharing.c_str(),
                 long(o.batch), o.cd);
-    std::printf("  CD step (gather, CD, updates)  %9.3f ms   median of %d epochs of %ld steps\n", step_ms, o.reps,
-                long(r.batches));
-    std::printf("  its GEMMs alone                %9.3f ms   %.3f GFLOP per step, %.1f GFLOP/s\n", gemm_ms,
-                flops * 1e-9, flops / gemm_ms * 1e-6);
-    std::printf("  ratio step / GEMMs             %9.3f\n", step_ms / gemm_ms);
-    std::printf("  per step: %.1f kernel launches, %.3f downloads, %.3f allocations\n",
-                double(counters.launches) / steps, double(counters.downloads) / steps,
-                double(counters.allocations) / steps);
-    std::printf("  first epoch (cold start)       %9.3f s\n", first_epoch);
+    std::printf("  CD step (gather, CD, updates)  %9.3f ms   median of %d epochs of %ld steps\n", f.step_ms, o.reps,
+                long(f.steps_per_epoch));
+    std::printf("  its GEMMs alone                %9.3f ms   %.3f GFLOP per step, %.1f GFLOP/s\n", f.gemm_ms,
+                f.flops * 1e-9, f.flops / f.gemm_ms * 1e-6);
+    std::printf("  ratio step / GEMMs             %9.3f\n", f.step_ms / f.gemm_ms);
+    std::printf("  per step: %.1f kernel launches, %.3f downloads, %.3f allocations\n", f.launches, f.downloads,
+                f.allocations);
+    std::printf("  first epoch (cold start)       %9.3f s\n", f.first_epoch_s);
+    std::printf("  memory: %.1f MiB on the device (model, trainer, data), process peak %.0f MiB\n",
+                double(f.device_bytes) / 1048576.0, rss);
+  }
+  return 0;
+}
+
+// Time per CD step against batch size, hidden units and order, each swept with the others at
+// the given (reference) values, beside the GEMM FLOPs it needs: the cost per GFLOP relative to
+// the reference configuration shows whether cost grows as the FLOP count predicts.
+int bench_scaling(Backend& be, const BenchOptions& o) {
+  const TrainFigures ref = measure_train(be, o);
+  const double rss = peak_rss_mib();
+  struct Point {
+    std::string what;
+    std::int64_t value;
+    TrainFigures f;
+  };
+  std::vector<Point> points;
+  const auto sweep = [&](const char* what, std::vector<std::int64_t> values, auto set) {
+    for (std::int64_t v : values) {
+      BenchOptions p = o;
+      set(p, v);
+      // About 2000 frames per timed epoch, at least 3 steps, so small batches time many steps.
+      p.steps = static_cast<int>(std::clamp<std::int64_t>(2000 / p.batch, 3, 200));
+      p.reps = std::min(o.reps, 3);
+      points.push_back({what, v, measure_train(be, p)});
+      if (!o.json) {
+        const Point& q = points.back();
+        std::printf("  %-7s %5ld  %9.3f ms  %8.4f GFLOP  %7.1f GFLOP/s  cost per GFLOP x%.2f  step/GEMMs %.2f\n",
+                    what, long(v), q.f.step_ms, q.f.flops * 1e-9, q.f.flops / q.f.step_ms * 1e-6,
+                    (q.f.step_ms / q.f.flops) / (ref.step_ms / ref.flops), q.f.step_ms / q.f.gemm_ms);
+        std::fflush(stdout);
+      }
+    }
+  };
+  if (!o.json) {
+    std::printf("backend %s (%s): FCRBM CD-%d, reference D=%ld n=%d H=%ld F=%ld Z=%ld batch %ld\n", be.name().c_str(),
+                be.device().name.c_str(), o.cd, long(o.model.visible), o.model.order, long(o.model.hidden),
+                long(o.factors), long(o.model.style_features), long(o.batch));
+    std::printf("  reference  %9.3f ms per step, %.4f GFLOP, %.1f GFLOP/s; memory %.1f MiB on the device, "
+                "process peak %.0f MiB\n",
+                ref.step_ms, ref.flops * 1e-9, ref.flops / ref.step_ms * 1e-6, double(ref.device_bytes) / 1048576.0,
+                rss);
+  }
+  sweep("batch", o.batches, [](BenchOptions& p, std::int64_t v) { p.batch = v; });
+  sweep("hidden", o.hiddens, [](BenchOptions& p, std::int64_t v) { p.model.hidden = v; });
+  sweep("order", o.orders, [](BenchOptions& p, std::int64_t v) { p.model.order = static_cast<int>(v); });
+  if (o.json) {
+    std::printf("{\"backend\": \"%s\", \"cd\": %d, \"reference\": {\"step_ms\": %.4f, \"gflop_per_step\": %.5f, "
+                "\"device_mib\": %.2f, \"peak_rss_mib\": %.1f}, \"points\": [",
+                be.name().c_str(), o.cd, ref.step_ms, ref.flops * 1e-9, double(ref.device_bytes) / 1048576.0, rss);
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const Point& q = points[i];
+      std::printf("%s{\"vary\": \"%s\", \"value\": %ld, \"step_ms\": %.4f, \"gemm_only_ms\": %.4f, "
+                  "\"gflop_per_step\": %.5f, \"relative_cost_per_gflop\": %.4f, \"device_mib\": %.2f}",
+                  i ? ", " : "", q.what.c_str(), long(q.value), q.f.step_ms, q.f.gemm_ms, q.f.flops * 1e-9,
+                  (q.f.step_ms / q.f.flops) / (ref.step_ms / ref.flops), double(q.f.device_bytes) / 1048576.0);
+    }
+    std::printf("]}\n");
   }
   return 0;
 }
@@ -195,7 +291,8 @@ Runner add_bench_commands(CLI::App& app, std::string& backend_name) {
   bench->require_subcommand(1);
   auto* train = bench->add_subcommand("train", "ms per CD step against the time of its GEMMs alone");
   auto* gen = bench->add_subcommand("generate", "Generated frames per second, 1 stream and many");
-  for (auto* sub : {train, gen}) {
+  auto* scaling = bench->add_subcommand("scaling", "ms per CD step against batch (1-1000), hidden units (100-2000) and order (1-24)");
+  for (auto* sub : {train, gen, scaling}) {
     sub->add_option("--visible", o->model.visible, "D (60)")->check(CLI::PositiveNumber);
     sub->add_option("--hidden", o->model.hidden, "H (600)")->check(CLI::PositiveNumber);
     sub->add_option("--order", o->model.order, "n (12)")->check(CLI::PositiveNumber);
@@ -208,8 +305,15 @@ Runner add_bench_commands(CLI::App& app, std::string& backend_name) {
     sub->add_flag("--json", o->json, "Machine-readable output");
     sub->add_option("--backend", backend_name, "Override CRBM_BACKEND (cpu, opencl)");
   }
-  train->add_option("--batch", o->batch, "Minibatch (100)")->check(CLI::PositiveNumber);
-  train->add_option("--cd", o->cd, "CD-k (10)")->check(CLI::PositiveNumber);
+  for (auto* sub : {train, scaling}) {
+    sub->add_option("--batch", o->batch, "Minibatch (100)")->check(CLI::PositiveNumber);
+    sub->add_option("--cd", o->cd, "CD-k (10)")->check(CLI::PositiveNumber);
+  }
+  scaling->add_option("--batches", o->batches, "Batch sizes swept (1,10,30,100,300,1000)")
+      ->delimiter(',')->check(CLI::PositiveNumber);
+  scaling->add_option("--hiddens", o->hiddens, "Hidden unit counts swept (100,300,600,1000,2000)")
+      ->delimiter(',')->check(CLI::PositiveNumber);
+  scaling->add_option("--orders", o->orders, "Orders swept (1,3,6,12,24)")->delimiter(',')->check(CLI::PositiveNumber);
   train->add_option("--steps", o->steps, "Steps per timed epoch (20)")->check(CLI::PositiveNumber);
   gen->add_option("--streams", o->streams, "Streams for the batched figure (64)")->check(CLI::PositiveNumber);
   gen->add_option("--frames", o->frames, "Frames timed (200)")->check(CLI::PositiveNumber);
@@ -217,7 +321,9 @@ Runner add_bench_commands(CLI::App& app, std::string& backend_name) {
   return [=, &backend_name]() -> int {
     if (!*bench) return -1;
     auto backend = make_backend(backend_name);
-    return *train ? bench_train(*backend, *o) : bench_generate(*backend, *o);
+    if (*train) return bench_train(*backend, *o);
+    if (*scaling) return bench_scaling(*backend, *o);
+    return bench_generate(*backend, *o);
   };
 }
 
