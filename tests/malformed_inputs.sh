@@ -104,7 +104,7 @@ printf 'file,style\nsomething_else.bvh,fast\n' > "$work/unknown.csv"
 expect labels.covers_no_file "(label|style)" -- train --model fcrbm --data "$work/gaits" --labels "$work/unknown.csv" --quiet -o "$out/result.crbm"
 
 # ---- MAT and CSV feature files (crbm train) ----------------------------------------------------
-for f in mat_dims_tag_1gb mat_name_tag_4gb mat_sparse_cell_4gb; do
+for f in mat_dims_tag_1gb mat_name_tag_4gb mat_sparse_cell_4gb mat_empty_variable_8tb; do
   cp "$src/fuzz/$f.mat.in" "$work/$f.mat"
   expect "mat.fuzz_$f" "$f.mat.*damaged MAT" -- train --model crbm --data "$work/$f.mat" --variable train_data --quiet -o "$out/result.crbm"
 done

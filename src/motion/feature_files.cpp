@@ -54,6 +54,10 @@ class Mat5Checker {
       }
       at += 8;
       if (bytes > n - at) fail("an element of " + std::to_string(bytes) + " bytes runs past the end");
+      // A variable is an array, compressed or not, and not empty (libmatio reads on past an empty one).
+      if (top && ((type != 14 && type != 15) || bytes == 0)) {
+        fail("a variable is an element of type " + std::to_string(type) + " and " + std::to_string(bytes) + " bytes");
+      }
       if (type == 15) inflated(p + at, bytes, depth);
       else if (type == 14) matrix(p + at, bytes, depth);
       at += type == 15 ? bytes : pad8(bytes, n - at);
@@ -88,7 +92,9 @@ class Mat5Checker {
     }
     inflateEnd(&z);
     if (rc != Z_STREAM_END) fail("a compressed variable does not inflate");
-    elements(reinterpret_cast<const unsigned char*>(out.data()), out.size(), depth + 1, false);
+    const auto* q = reinterpret_cast<const unsigned char*>(out.data());
+    if (out.size() < 8 || u32(q) != 14 || u32(q + 4) == 0) fail("a compressed variable does not hold an array");
+    elements(q, out.size(), depth + 1, false);
   }
 
   // miMATRIX: array flags, dimensions, name, then the class's data elements.
