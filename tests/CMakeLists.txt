@@ -86,6 +86,9 @@ crbm_cli_test(opencl.cli.cache_dir_is_a_file "opencl;cli" -DARGS=info
 crbm_cli_test(opencl.cli.wrong_abi_plugin "opencl;cli" -DARGS=info
   "-DENV=CRBM_BACKEND=opencl\;CRBM_BACKEND_PATH=${CMAKE_CURRENT_BINARY_DIR}/fake-plugin"
   -DEXPECT_RC=1 "-DEXPECT=plugin ABI version 999")
+# The stored CLBlast parameters are applied on PoCL's CPU device (the log says which).
+crbm_cli_test(opencl.cli.clblast_tuning "opencl;cli" -DARGS=info "-DENV=CRBM_BACKEND=opencl\;CRBM_LOG=debug"
+  -DEXPECT_RC=0 "-DEXPECT=CLBlast: XgemmDirect parameters for Portable Computing Language" -DNEEDS_OPENCL=1)
 # A plugin folder without the plugin, and libcrbm copied away from its own plugin.
 crbm_cli_test(opencl.cli.missing_plugin "opencl;cli" -DARGS=info -DISOLATE_CORE=$<TARGET_FILE:crbm>
   "-DENV=CRBM_BACKEND=opencl\;CRBM_BACKEND_PATH=${CMAKE_CURRENT_BINARY_DIR}/empty-plugin-dir"

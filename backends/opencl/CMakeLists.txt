@@ -15,6 +15,7 @@ crbm_embed_files(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/embedded_kernels.cpp
 add_library(crbm-backend-opencl MODULE
   cl_common.cpp
   device_select.cpp
+  gemm_tuning.cpp
   program_cache.cpp
   opencl_backend.cpp
   plugin.cpp

@@ -39,6 +39,7 @@ struct BenchOptions {
   std::vector<std::int64_t> batches = {1, 10, 30, 100, 300, 1000}, hiddens = {100, 300, 600, 1000, 2000},
                             orders = {1, 3, 6, 12, 24};  // bench scaling's sweeps
   bool json = false;
+  Clock::time_point started = Clock::now();  // before the backend was made (the start-up figure)
 };
 
 // Replays recorded GEMM calls on tensors of the same shapes: the median time of one replay of
@@ -80,6 +81,7 @@ struct TrainFigures {
   double step_ms = 0, gemm_ms = 0, flops = 0;  // flops: GEMM FLOPs per step
   double launches = 0, downloads = 0, allocations = 0;  // per step
   double first_epoch_s = 0;
+  double startup_s = 0;  // from before the backend was made to the end of the first CD step
   std::uint64_t device_bytes = 0;  // what the model, its trainer and the data allocated
 };
 
@@ -95,17 +97,29 @@ TrainFigures measure_train(Backend& be, const BenchOptions& o) {
   for (std::size_t i = 0; i < seq.frames.size(); ++i) seq.frames[i] = float((i * 2654435761u) % 1000) / 500.0f - 1.0f;
   seq.labels.assign(static_cast<std::size_t>(seq.rows * seq.label_dim), 0.0f);
   for (std::int64_t t = 0; t < seq.rows; ++t) seq.labels[static_cast<std::size_t>(t * c.labels + t % c.labels)] = 1.0f;
-  const SequenceData data = upload_sequences(be, {seq});
   TrainingConfig t = TrainingConfig::fcrbm_release();
   t.epochs = 1 << 20;
   t.batch_size = o.batch;
   t.cd_steps = o.cd;
-  Trainer trainer(model, data, t);
   TrainFigures f;
+  std::uint64_t once_bytes = be.counters().allocated_bytes;
+  {  // one CD step on the first batch: what a user waits for before training runs (freed after)
+    HostSequence first = seq;
+    first.rows = o.batch + c.order;
+    first.frames.resize(static_cast<std::size_t>(first.rows * first.dim));
+    first.labels.resize(static_cast<std::size_t>(first.rows * first.label_dim));
+    const SequenceData first_data = upload_sequences(be, {first});
+    Trainer once(model, first_data, t);
+    once.train_epoch();
+    f.startup_s = seconds_since(o.started);
+  }
+  once_bytes = be.counters().allocated_bytes - once_bytes;
+  const SequenceData data = upload_sequences(be, {seq});
+  Trainer trainer(model, data, t);
   const auto cold = Clock::now();
   trainer.train_epoch();  // warm-up: kernels compiled, workspaces made
   f.first_epoch_s = seconds_since(cold);
-  f.device_bytes = be.counters().allocated_bytes;
+  f.device_bytes = be.counters().allocated_bytes - once_bytes;
   std::vector<GemmCall> gemms;
   be.record_gemms(&gemms);
   be.reset_counters();
@@ -143,12 +157,12 @@ int bench_train(Backend& be, const BenchOptions& o) {
                 "\"factors\": %ld, \"style_features\": %ld, \"batch\": %ld, \"cd\": %d, \"step_ms\": %.4f, "
                 "\"gemm_only_ms\": %.4f, \"ratio\": %.4f, \"gflop_per_step\": %.5f, \"step_gflops\": %.2f, "
                 "\"gemm_gflops\": %.2f, \"launches_per_step\": %.1f, \"downloads_per_step\": %.4f, "
-                "\"allocations_per_step\": %.4f, \"first_epoch_s\": %.3f, \"device_mib\": %.2f, "
+                "\"allocations_per_step\": %.4f, \"first_epoch_s\": %.3f, \"startup_s\": %.3f, \"device_mib\": %.2f, "
                 "\"peak_rss_mib\": %.1f}\n",
                 be.name().c_str(), json_escape(be.device().name).c_str(), long(c.visible), long(c.hidden), c.order,
                 long(o.factors), long(c.style_features), long(o.batch), o.cd, f.step_ms, f.gemm_ms,
                 f.step_ms / f.gemm_ms, f.flops * 1e-9, f.flops / f.step_ms * 1e-6, f.flops / f.gemm_ms * 1e-6,
-                f.launches, f.downloads, f.allocations, f.first_epoch_s, double(f.device_bytes) / 1048576.0, rss);
+                f.launches, f.downloads, f.allocations, f.first_epoch_s, f.startup_s, double(f.device_bytes) / 1048576.0, rss);
   } else {
     std::printf("backend %s (%s)\n", be.name().c_str(), be.device().name.c_str());
     std::printf("FCRBM D=%ld n=%d H=%ld F=%ld Z=%ld L=%ld sharing=%s, batch %ld, CD-%d\n", long(c.visible), c.order,
@@ -161,7 +175,8 @@ int bench_train(Backend& be, const BenchOptions& o) {
     std::printf("  ratio step / GEMMs             %9.3f\n", f.step_ms / f.gemm_ms);
     std::printf("  per step: %.1f kernel launches, %.3f downloads, %.3f allocations\n", f.launches, f.downloads,
                 f.allocations);
-    std::printf("  first epoch (cold start)       %9.3f s\n", f.first_epoch_s);
+    std::printf("  start-up to the first CD step  %9.3f s   (backend, kernels, model, one step)\n", f.startup_s);
+    std::printf("  first full epoch               %9.3f s\n", f.first_epoch_s);
     std::printf("  memory: %.1f MiB on the device (model, trainer, data), process peak %.0f MiB\n",
                 double(f.device_bytes) / 1048576.0, rss);
   }
@@ -320,6 +335,7 @@ Runner add_bench_commands(CLI::App& app, std::string& backend_name) {
   gen->add_option("--gibbs", o->gibbs, "Gibbs steps per frame (100)")->check(CLI::NonNegativeNumber);
   return [=, &backend_name]() -> int {
     if (!*bench) return -1;
+    o->started = Clock::now();
     auto backend = make_backend(backend_name);
     if (*train) return bench_train(*backend, *o);
     if (*scaling) return bench_scaling(*backend, *o);
