@@ -45,7 +45,9 @@ void reference_gemm(bool ta, bool tb, std::int64_t m, std::int64_t n, std::int64
 
 TEST_CASE("gemm matches a double reference on odd shapes and every transpose", "[ops][gemm]") {
   CRBM_BACKEND_UNDER_TEST(be);
-  const Shape shapes[] = {{1, 1, 1}, {3, 7, 5}, {17, 33, 9}, {100, 600, 744}, {100, 200, 600}};
+  // Few rows (one generated stream: the OpenCL backend's own kernel) and many (CLBlast, OpenBLAS).
+  const Shape shapes[] = {{1, 1, 1}, {3, 7, 5}, {1, 600, 200}, {4, 200, 600}, {5, 60, 200}, {17, 33, 9},
+                          {100, 600, 744}, {100, 200, 600}};
   for (const auto& s : shapes) {
     for (int t = 0; t < 4; ++t) {
       const bool ta = t & 1, tb = t & 2;
@@ -104,6 +106,18 @@ TEST_CASE("gemm works on row-range views and leaves the rest alone", "[ops][gemm
       for (int p = 0; p < 9; ++p) want += double(big_a[(2 + p) * 9 + i]) * big_b[p * 13 + j];
       CHECK(got2[i * 13 + j] == Approx(want).margin(1e-5));
     }
+  }
+  // One row (the few-rows path): row 4 of A times B into the middle row of three.
+  Tensor c3 = be.alloc(3, 13);
+  be.fill(c3, 7.0f);
+  be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, a.rows(4, 1), b, 0.0f, c3.rows(1, 1));
+  const auto got3 = be.download(c3);
+  for (std::int64_t j = 0; j < 13; ++j) {
+    double want = 0;
+    for (int p = 0; p < 9; ++p) want += double(big_a[4 * 9 + p]) * big_b[p * 13 + j];
+    CHECK(got3[j] == 7.0f);
+    CHECK(got3[13 + j] == Approx(want).margin(1e-5));
+    CHECK(got3[26 + j] == 7.0f);
   }
 }
 

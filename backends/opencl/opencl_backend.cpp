@@ -20,6 +20,9 @@ namespace {
 // One work-group size for every elementwise kernel: PoCL compiles a kernel again for each new
 // local size, and must not see non-uniform work-groups (global sizes are rounded up).
 constexpr std::size_t kLocalSize = 64;
+// Products with at most this many rows run crbm_gemm_small (cl/gemm.cl) instead of CLBlast: at
+// one row CLBlast's tiled kernel costs ~200 us on PoCL.
+constexpr std::int64_t kSmallGemmRows = 4;
 constexpr std::size_t kReduceLocalSize = 256;
 
 class ClBuffer final : public Buffer {
@@ -56,7 +59,7 @@ struct ArgSetter {
 std::string kernel_source() {
   std::string source =
       "/* crbm prelude */\n#define CRBM_REDUCE_LOCAL_SIZE " + std::to_string(kReduceLocalSize) + "\n";
-  for (const char* file : {"philox.h", "elementwise.cl", "random.cl", "reduce.cl", "gather.cl"}) {
+  for (const char* file : {"philox.h", "elementwise.cl", "random.cl", "reduce.cl", "gather.cl", "gemm.cl"}) {
     const std::string_view text = kernels::find(file);
     source += "/* ---- " + std::string(file) + " ---- */\n";
     source.append(text.data(), text.size());
@@ -72,7 +75,7 @@ cl_ulong u64(std::int64_t v) { return static_cast<cl_ulong>(v); }
 struct OpenclBackend::Kernels {
   cl_kernel fill, axpby, hadamard, add_row_vector, sigmoid, uniform, bernoulli, gaussian,
       bias_sigmoid_bernoulli, column_sums, sum_squares, gather, softplus, momentum_update,
-      shift_history, row_outer, row_contract;
+      shift_history, row_outer, row_contract, gemm_small;
 
   Kernels(cl_program program) {
     const auto make = [&](const char* name) {
@@ -98,11 +101,12 @@ struct OpenclBackend::Kernels {
     shift_history = make("crbm_shift_history");
     row_outer = make("crbm_row_outer");
     row_contract = make("crbm_row_contract");
+    gemm_small = make("crbm_gemm_small");
   }
   ~Kernels() {
     for (cl_kernel k : {fill, axpby, hadamard, add_row_vector, sigmoid, uniform, bernoulli,
                         gaussian, bias_sigmoid_bernoulli, column_sums, sum_squares, gather,
-                        softplus, momentum_update, shift_history, row_outer, row_contract}) {
+                        softplus, momentum_update, shift_history, row_outer, row_contract, gemm_small}) {
       if (k) clReleaseKernel(k);
     }
   }
@@ -266,6 +270,11 @@ void OpenclBackend::do_gemm(Transpose trans_a, Transpose trans_b, std::int64_t m
                             float beta, const Tensor& c) {
   if (k == 0) {  // C = beta * C, as on the CPU backend
     do_axpby(0.0f, c, beta, c);
+    return;
+  }
+  if (m <= kSmallGemmRows) {  // one stream's products: our kernel, not CLBlast's tiles
+    launch(kernels_->gemm_small, static_cast<std::size_t>(m * n), a, b, c, u64(m), u64(n), u64(k),
+           cl_int(trans_a == Transpose::kYes), cl_int(trans_b == Transpose::kYes), alpha, beta);
     return;
   }
   const auto ta = trans_a == Transpose::kYes ? clblast::Transpose::kYes : clblast::Transpose::kNo;
