@@ -100,12 +100,15 @@ target_include_directories(crbm
   PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/backends ${PROJECT_SOURCE_DIR}/cl
           ${CRBM_CBLAS_INCLUDE_DIR})
 target_compile_options(crbm PRIVATE ${CRBM_WARNINGS})
+# The CPU backend's loops over random draws vectorize only when sqrt need not set errno (its
+# arguments are never negative there; the result is the same IEEE square root).
+set(CRBM_CPU_BACKEND_OPTIONS -fno-math-errno)
 if(CRBM_NATIVE)
   # Eigen's elementwise passes and the Philox rounds vectorize to the machine's widest units.
   # (GCC 12 warns falsely inside its own AVX-512 intrinsics headers.)
-  set_source_files_properties(backends/cpu/cpu_backend.cpp PROPERTIES
-    COMPILE_OPTIONS "-march=native;-Wno-maybe-uninitialized")
+  list(APPEND CRBM_CPU_BACKEND_OPTIONS -march=native -Wno-maybe-uninitialized)
 endif()
+set_source_files_properties(backends/cpu/cpu_backend.cpp PROPERTIES COMPILE_OPTIONS "${CRBM_CPU_BACKEND_OPTIONS}")
 target_compile_definitions(crbm PRIVATE CRBM_BUILDING_LIBRARY
   CRBM_INSTALL_LIBDIR="${CMAKE_INSTALL_FULL_LIBDIR}"
   CRBM_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")

@@ -87,10 +87,9 @@ CRBM_FN float crbm_log_basic(float u) {
   const crbm_u32 bits = CRBM_AS_U32(u);
   int e = (int)((bits >> 23) & 0xffu) - 127;
   float m = CRBM_AS_F32((bits & 0x007fffffu) | 0x3f800000u);
-  if (m > 1.41421356f) {
-    m = m * 0.5f;
-    e = e + 1;
-  }
+  const int high = m > 1.41421356f;
+  m = high ? m * 0.5f : m;
+  e = e + high;
   const float s = (m - 1.0f) / (m + 1.0f);
   const float s2 = s * s;
   const float p =
@@ -111,20 +110,13 @@ CRBM_FN void crbm_cos_sin_turn(float t, float* c, float* s) {
       r * (1.0f + r2 * (-0.166666667f + r2 * (0.00833333333f + r2 * (-0.000198412698f + r2 * 2.75573192e-06f))));
   const float cs =
       1.0f + r2 * (-0.5f + r2 * (0.0416666667f + r2 * (-0.00138888889f + r2 * (2.48015873e-05f + r2 * -2.75573192e-07f))));
+  /* Quadrant 0: (cs, sn), 1: (-sn, cs), 2: (-cs, -sn), 3: (sn, -cs); as selects, so that a
+   * loop over many draws vectorizes. */
   const int quadrant = q & 3;
-  if (quadrant == 0) {
-    *c = cs;
-    *s = sn;
-  } else if (quadrant == 1) {
-    *c = -sn;
-    *s = cs;
-  } else if (quadrant == 2) {
-    *c = -cs;
-    *s = -sn;
-  } else {
-    *c = sn;
-    *s = -cs;
-  }
+  const float a = (quadrant & 1) ? sn : cs;
+  const float b = (quadrant & 1) ? cs : sn;
+  *c = (quadrant == 1 || quadrant == 2) ? -a : a;
+  *s = (quadrant & 2) ? -b : b;
 }
 
 /* Standard normal at `lane` (0..3) of a block: lanes 0/1 are cos/sin of the pair (x0, x1),
