@@ -19,7 +19,9 @@ namespace {
 
 // One work-group size for every elementwise kernel: PoCL compiles a kernel again for each new
 // local size, and must not see non-uniform work-groups (global sizes are rounded up).
-constexpr std::size_t kLocalSize = 64;
+// Work-items per group of the elementwise kernels. PoCL's CPU device pays per work-group: 256
+// instead of 64 cut the non-GEMM part of a CD step from ~15 to ~4 ms there; GPUs run 256 well.
+constexpr std::size_t kLocalSize = 256;
 // Products with at most this many rows run crbm_gemm_small (cl/gemm.cl) instead of CLBlast: at
 // one row CLBlast's tiled kernel costs ~200 us on PoCL.
 constexpr std::int64_t kSmallGemmRows = 4;
