@@ -199,6 +199,9 @@ set_tests_properties(cpu.workflow.mit_train PROPERTIES FIXTURES_SETUP wf_mit LAB
 crbm_workflow_test(mit_predict "" wf_mit
   "-DARGS=predict ${WF}/mit.crbm --data ${CRBM_TEST_DATA}/mit-normal-walk/mit_mocap.mat --variable test_data --chains 2 --ar-data ${CRBM_TEST_DATA}/mit-normal-walk/mit_mocap.mat"
   -DEXPECT_RC=0 "-DEXPECT=previous frame +4.90.*fitted on --ar-data +2.58" -DNEEDS_FILE=${CRBM_TEST_DATA}/mit-normal-walk/mit_mocap.mat)
+# A data test too: without the label, excluding `data` (the ASan run) would still pull in the
+# training it needs as its fixture.
+set_tests_properties(cpu.workflow.mit_predict PROPERTIES LABELS "cpu;cli;workflow;data")
 crbm_workflow_test(demo wf_demo ""
   "-DARGS=demo -o ${WF}/demo --epochs 10 --quiet" -DEXPECT_RC=0 "-DEXPECT=viewer.html")
 
