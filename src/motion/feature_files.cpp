@@ -56,7 +56,8 @@ class Mat5Checker {
       if (bytes > n - at) fail("an element of " + std::to_string(bytes) + " bytes runs past the end");
       // A variable is an array, compressed or not, and not empty (libmatio reads on past an empty one).
       if (top && ((type != 14 && type != 15) || bytes == 0)) {
-        fail("a variable is an element of type " + std::to_string(type) + " and " + std::to_string(bytes) + " bytes");
+        fail("a top-level element (type " + std::to_string(type) + ", " + std::to_string(bytes) +
+             " bytes) is not a variable: expected a non-empty array or compressed array");
       }
       if (type == 15) inflated(p + at, bytes, depth);
       else if (type == 14) matrix(p + at, bytes, depth);
