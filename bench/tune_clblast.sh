@@ -18,4 +18,4 @@ for c in "${candidates[@]}"; do
   timeout 180 "$tool" $c | tee -a "$results" || echo "$c: failed or over 180 s"
 done
 echo "best:"
-grep "harmonic" "$results" | sort -t' ' -k1 -g -k1 | awk '{print $NF, $0}' | sort -g | tail -1 | cut -d' ' -f2-
+grep "harmonic" "$results" | awk '{print $NF, $0}' | sort -g | tail -1 | cut -d' ' -f2-

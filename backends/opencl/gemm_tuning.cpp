@@ -21,12 +21,13 @@ struct Tuning {
 
 // XgemmDirect is what CLBlast runs at this library's shapes (below its 896^3 indirect limit).
 // PoCL on the CPU: CLBlast's defaults (WGD 16, 8x8 threads, no vectors) reach 12 GFLOP/s at the
-// model's products; 4x4 threads of 8x8 vector tiles reach 29 (NN 100x600x744: 11.8 -> 29.3,
-// NT 100x200x600: 10.4 -> 19.4, TN 744x600x100: 15.3 -> 55.6 GFLOP/s).
+// model's products; 4x4 threads of 8x8 vector tiles, without local-memory padding, reach 26-32
+// (NN 100x600x744: 11.4 -> 34.7, NT 100x200x600: 10.0 -> 20.8, TN 744x600x100: 10.5 -> 54.7
+// GFLOP/s in one run of bench/tune_clblast.sh; with padding 21-26).
 const Tuning kTunings[] = {
     {"Portable Computing Language", CL_DEVICE_TYPE_CPU, "XgemmDirect",
      {{"WGD", 32}, {"MDIMCD", 4}, {"NDIMCD", 4}, {"MDIMAD", 4}, {"NDIMBD", 4}, {"KWID", 2}, {"VWMD", 8},
-      {"VWND", 8}, {"PADA", 1}, {"PADB", 1}},
+      {"VWND", 8}, {"PADA", 0}, {"PADB", 0}},
      "measured with PoCL 3.1 on a 2-core AMD EPYC, skylake-avx512 target, 2026-12-15"},
 };
 
