@@ -112,6 +112,13 @@ crbm_cli_test(cpu.cli.data_synthetic "cpu;cli"
 crbm_cli_test(cpu.cli.data_inspect "cpu;cli"
   "-DARGS=data inspect ${FIXTURES}/small.bvh --json" -DEXPECT_RC=0
   "-DEXPECT=\"joints\": 3, \"end_sites\": 1, \"channels\": 10")
+configure_file(data/cells.mat.in ${FIXTURES}/cells.mat COPYONLY)
+configure_file(data/fuzz/mat_empty_variable_8tb.mat.in ${FIXTURES}/damaged.mat COPYONLY)
+crbm_cli_test(cpu.cli.data_inspect_mat "cpu;cli"
+  "-DARGS=data inspect ${FIXTURES}/cells.mat --json" -DEXPECT_RC=0
+  "-DEXPECT=\"name\": \"train_data\", \"sequences\": [1-9][0-9]*, \"dim\": [1-9][0-9]*, \"frames\": [1-9]")
+crbm_cli_test(cpu.cli.data_inspect_damaged_mat "cpu;cli"
+  "-DARGS=data inspect ${FIXTURES}/damaged.mat" -DEXPECT_RC=1 "-DEXPECT=damaged.mat: damaged MAT file")
 crbm_cli_test(cpu.cli.data_convert "cpu;cli"
   "-DARGS=data convert ${FIXTURES}/small.bvh -o ${CMAKE_CURRENT_BINARY_DIR}/small_rt.bvh"
   -DEXPECT_RC=0 "-DEXPECT=largest joint position error")

@@ -10,6 +10,7 @@
 #include "crbm/error.hpp"
 #include "crbm/io.hpp"
 #include "crbm/motion/bvh.hpp"
+#include "crbm/motion/feature_files.hpp"
 #include "crbm/motion/features.hpp"
 #include "crbm/motion/kinematics.hpp"
 #include "crbm/motion/synthetic_gait.hpp"
@@ -31,6 +32,71 @@ int factor_for_fps(const Motion& m, double fps, const std::string& path) {
   return k;
 }
 
+bool is_feature_file(const std::string& path) {
+  const auto ext = std::filesystem::path(path).extension().string();
+  return ext == ".mat" || ext == ".csv";
+}
+
+// A MAT file's variables (each read as feature sequences, or why it is not one) or a CSV file's
+// shape; a damaged file is a FormatError as anywhere else.
+void inspect_feature_file(const std::string& path, bool json, bool first) {
+  struct Entry {
+    std::string name, error;
+    std::size_t sequences = 0;
+    std::int64_t dim = 0, frames = 0;
+  };
+  std::vector<Entry> entries;
+  const auto describe = [](Entry& e, const std::vector<HostSequence>& seqs) {
+    e.sequences = seqs.size();
+    for (const auto& q : seqs) {
+      e.dim = q.dim;
+      e.frames += q.rows;
+    }
+  };
+  if (std::filesystem::path(path).extension() == ".mat") {
+    for (const auto& name : mat_variables(path)) {
+      Entry e;
+      e.name = name;
+      try {
+        describe(e, read_mat_sequences(path, name));
+      } catch (const FormatError& err) {
+        e.error = err.what();
+        const std::string prefix = path + ": ";
+        if (e.error.rfind(prefix, 0) == 0) e.error = e.error.substr(prefix.size());
+      }
+      entries.push_back(e);
+    }
+  } else {
+    Entry e;
+    describe(e, {read_csv_sequence(path)});
+    entries.push_back(e);
+  }
+  if (json) {
+    std::printf("%s{\"file\": \"%s\", \"variables\": [", first ? "" : ", ", json_escape(path).c_str());
+    for (std::size_t i = 0; i < entries.size(); ++i) {
+      const Entry& e = entries[i];
+      std::printf("%s{\"name\": \"%s\", ", i ? ", " : "", json_escape(e.name).c_str());
+      if (e.error.empty()) {
+        std::printf("\"sequences\": %zu, \"dim\": %ld, \"frames\": %ld}", e.sequences, long(e.dim), long(e.frames));
+      } else {
+        std::printf("\"error\": \"%s\"}", json_escape(e.error).c_str());
+      }
+    }
+    std::printf("]}");
+    return;
+  }
+  std::printf("%s\n", path.c_str());
+  for (const Entry& e : entries) {
+    const std::string name = e.name.empty() ? "features" : e.name;
+    if (e.error.empty()) {
+      std::printf("  %s: %zu sequence%s, %ld dims, %ld frames\n", name.c_str(), e.sequences,
+                  e.sequences == 1 ? "" : "s", long(e.dim), long(e.frames));
+    } else {
+      std::printf("  %s: not feature sequences (%s)\n", name.c_str(), e.error.c_str());
+    }
+  }
+}
+
 }  // namespace
 
 Runner add_data_commands(CLI::App& app) {
@@ -49,7 +115,8 @@ Runner add_data_commands(CLI::App& app) {
   auto o = std::make_shared<Options>();
 
   auto* inspect = data->add_subcommand("inspect", "Joints, channels, frames, fps, rotation orders and feature dimensions of BVH files");
-  inspect->add_option("files", o->files, "BVH files")->required()->check(CLI::ExistingFile);
+  inspect->add_option("files", o->files, "BVH files, or .mat / .csv feature files (their variables and shapes)")
+      ->required()->check(CLI::ExistingFile);
   inspect->add_option("--fps", o->fps, "Feature dimensions after resampling to this frame rate");
   inspect->add_flag("--json", o->json, "Machine-readable output");
 
@@ -70,6 +137,11 @@ Runner add_data_commands(CLI::App& app) {
       if (o->json) std::printf("[");
       bool first = true;
       for (const auto& path : o->files) {
+        if (is_feature_file(path)) {
+          inspect_feature_file(path, o->json, first);
+          first = false;
+          continue;
+        }
         const Motion m = read_bvh(path);
         const int k = factor_for_fps(m, o->fps, path);
         FeaturePipeline pipeline(m.skeleton, k, FeaturePipeline::choose_body_root(m));
