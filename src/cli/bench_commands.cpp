@@ -140,6 +140,13 @@ TrainFigures measure_train(Backend& be, const BenchOptions& o) {
   return f;
 }
 
+double mib(std::uint64_t bytes) { return double(bytes) / 1048576.0; }
+
+// The cost per GFLOP of `f` relative to that of `ref` (1: grows exactly as the FLOP count).
+double relative_cost(const TrainFigures& f, const TrainFigures& ref) {
+  return (f.step_ms / f.flops) / (ref.step_ms / ref.flops);
+}
+
 // The process's peak resident memory so far, in MiB (host memory: all of it on the CPU backend
 // and on PoCL, whose device memory is host memory).
 double peak_rss_mib() {
@@ -162,7 +169,7 @@ int bench_train(Backend& be, const BenchOptions& o) {
                 be.name().c_str(), json_escape(be.device().name).c_str(), long(c.visible), long(c.hidden), c.order,
                 long(o.factors), long(c.style_features), long(o.batch), o.cd, f.step_ms, f.gemm_ms,
                 f.step_ms / f.gemm_ms, f.flops * 1e-9, f.flops / f.step_ms * 1e-6, f.flops / f.gemm_ms * 1e-6,
-                f.launches, f.downloads, f.allocations, f.first_epoch_s, f.startup_s, double(f.device_bytes) / 1048576.0, rss);
+                f.launches, f.downloads, f.allocations, f.first_epoch_s, f.startup_s, mib(f.device_bytes), rss);
   } else {
     std::printf("backend %s (%s)\n", be.name().c_str(), be.device().name.c_str());
     std::printf("FCRBM D=%ld n=%d H=%ld F=%ld Z=%ld L=%ld sharing=%s, batch %ld, CD-%d\n", long(c.visible), c.order,
@@ -178,7 +185,7 @@ int bench_train(Backend& be, const BenchOptions& o) {
     std::printf("  start-up to the first CD step  %9.3f s   (backend, kernels, model, one step)\n", f.startup_s);
     std::printf("  first full epoch               %9.3f s\n", f.first_epoch_s);
     std::printf("  memory: %.1f MiB on the device (model, trainer, data), process peak %.0f MiB\n",
-                double(f.device_bytes) / 1048576.0, rss);
+                mib(f.device_bytes), rss);
   }
   return 0;
 }
@@ -207,7 +214,7 @@ int bench_scaling(Backend& be, const BenchOptions& o) {
         const Point& q = points.back();
         std::printf("  %-7s %5ld  %9.3f ms  %8.4f GFLOP  %7.1f GFLOP/s  cost per GFLOP x%.2f  step/GEMMs %.2f\n",
                     what, long(v), q.f.step_ms, q.f.flops * 1e-9, q.f.flops / q.f.step_ms * 1e-6,
-                    (q.f.step_ms / q.f.flops) / (ref.step_ms / ref.flops), q.f.step_ms / q.f.gemm_ms);
+                    relative_cost(q.f, ref), q.f.step_ms / q.f.gemm_ms);
         std::fflush(stdout);
       }
     }
@@ -218,7 +225,7 @@ int bench_scaling(Backend& be, const BenchOptions& o) {
                 long(o.factors), long(o.model.style_features), long(o.batch));
     std::printf("  reference  %9.3f ms per step, %.4f GFLOP, %.1f GFLOP/s; memory %.1f MiB on the device, "
                 "process peak %.0f MiB\n",
-                ref.step_ms, ref.flops * 1e-9, ref.flops / ref.step_ms * 1e-6, double(ref.device_bytes) / 1048576.0,
+                ref.step_ms, ref.flops * 1e-9, ref.flops / ref.step_ms * 1e-6, mib(ref.device_bytes),
                 rss);
   }
   sweep("batch", o.batches, [](BenchOptions& p, std::int64_t v) { p.batch = v; });
@@ -227,13 +234,13 @@ int bench_scaling(Backend& be, const BenchOptions& o) {
   if (o.json) {
     std::printf("{\"backend\": \"%s\", \"cd\": %d, \"reference\": {\"step_ms\": %.4f, \"gflop_per_step\": %.5f, "
                 "\"device_mib\": %.2f, \"peak_rss_mib\": %.1f}, \"points\": [",
-                be.name().c_str(), o.cd, ref.step_ms, ref.flops * 1e-9, double(ref.device_bytes) / 1048576.0, rss);
+                be.name().c_str(), o.cd, ref.step_ms, ref.flops * 1e-9, mib(ref.device_bytes), rss);
     for (std::size_t i = 0; i < points.size(); ++i) {
       const Point& q = points[i];
       std::printf("%s{\"vary\": \"%s\", \"value\": %ld, \"step_ms\": %.4f, \"gemm_only_ms\": %.4f, "
                   "\"gflop_per_step\": %.5f, \"relative_cost_per_gflop\": %.4f, \"device_mib\": %.2f}",
                   i ? ", " : "", q.what.c_str(), long(q.value), q.f.step_ms, q.f.gemm_ms, q.f.flops * 1e-9,
-                  (q.f.step_ms / q.f.flops) / (ref.step_ms / ref.flops), double(q.f.device_bytes) / 1048576.0);
+                  relative_cost(q.f, ref), mib(q.f.device_bytes));
     }
     std::printf("]}\n");
   }

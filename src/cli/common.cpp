@@ -23,6 +23,9 @@ bool ends_with(const std::string& s, const std::string& suffix) {
 }
 }  // namespace
 
+bool is_mat_file(const std::string& path) { return ends_with(path, ".mat"); }
+bool is_feature_file(const std::string& path) { return is_mat_file(path) || ends_with(path, ".csv"); }
+
 void install_interrupt_handler() {
   struct sigaction sa {};
   sa.sa_handler = on_interrupt;
@@ -77,12 +80,12 @@ LoadedData load_data(const DataOptions& o, const FeaturePipeline* pipeline, cons
   LoadedData out;
   bool features = false, bvh = false;
   for (const auto& p : o.paths) {
-    (ends_with(p, ".mat") || ends_with(p, ".csv") ? features : bvh) = true;
+    (is_feature_file(p) ? features : bvh) = true;
   }
   if (features && bvh) throw InvalidArgument("--data mixes feature files (.mat, .csv) with BVH motion");
   if (features) {
     for (const auto& p : o.paths) {
-      if (ends_with(p, ".mat")) {
+      if (is_mat_file(p)) {
         const auto seqs = read_mat_sequences(p, o.variable.empty() ? default_variable : o.variable);
         out.sequences.insert(out.sequences.end(), seqs.begin(), seqs.end());
       } else {

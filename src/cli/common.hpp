@@ -62,5 +62,8 @@ LoadedData load_data(const DataOptions& options, const FeaturePipeline* pipeline
 
 /// Throws when an output's folder does not exist (checked before long work starts).
 void check_output_path(const std::string& path);
+/// Whether a --data path is a feature file (.mat or .csv) rather than BVH motion.
+bool is_feature_file(const std::string& path);
+bool is_mat_file(const std::string& path);
 
 }  // namespace crbm::cli

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "common.hpp"
 #include "crbm/error.hpp"
 #include "crbm/io.hpp"
 #include "crbm/motion/bvh.hpp"
@@ -32,11 +33,6 @@ int factor_for_fps(const Motion& m, double fps, const std::string& path) {
   return k;
 }
 
-bool is_feature_file(const std::string& path) {
-  const auto ext = std::filesystem::path(path).extension().string();
-  return ext == ".mat" || ext == ".csv";
-}
-
 // A MAT file's variables (each read as feature sequences, or why it is not one) or a CSV file's
 // shape; a damaged file is a FormatError as anywhere else.
 void inspect_feature_file(const std::string& path, bool json, bool first) {
@@ -53,7 +49,7 @@ void inspect_feature_file(const std::string& path, bool json, bool first) {
       e.frames += q.rows;
     }
   };
-  if (std::filesystem::path(path).extension() == ".mat") {
+  if (is_mat_file(path)) {
     for (const auto& name : mat_variables(path)) {
       Entry e;
       e.name = name;
