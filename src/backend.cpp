@@ -34,6 +34,14 @@ void check_row_vector(const char* op, const char* role, const Tensor& v, std::in
   }
 }
 
+// Whether two views share any element of one buffer.
+bool overlaps(const Tensor& x, const Tensor& y) {
+  if (x.buffer() != y.buffer()) return false;
+  const auto x0 = x.offset(), x1 = x.offset() + static_cast<std::size_t>(x.size());
+  const auto y0 = y.offset(), y1 = y.offset() + static_cast<std::size_t>(y.size());
+  return x0 < y1 && y0 < x1;
+}
+
 }  // namespace
 
 Backend::Backend(std::string name) : name_(std::move(name)) {}
@@ -147,15 +155,8 @@ void Backend::gemm(Transpose trans_a, Transpose trans_b, float alpha, const Tens
         << b.describe() << "), C = " << c.describe() << "; need op(A) m x k, op(B) k x n, C m x n";
     fail("gemm", msg.str());
   }
-  if (c.buffer() == a.buffer() || c.buffer() == b.buffer()) {
-    // Views of one buffer may overlap; refuse rather than compute garbage.
-    const auto overlaps = [&](const Tensor& x) {
-      const auto x0 = x.offset(), x1 = x.offset() + static_cast<std::size_t>(x.size());
-      const auto c0 = c.offset(), c1 = c.offset() + static_cast<std::size_t>(c.size());
-      return x.buffer() == c.buffer() && x0 < c1 && c0 < x1;
-    };
-    if (overlaps(a) || overlaps(b)) fail("gemm", "C overlaps A or B");
-  }
+  // Views of one buffer may overlap; refuse rather than compute garbage.
+  if (overlaps(a, c) || overlaps(b, c)) fail("gemm", "C overlaps A or B");
   ++counters_.ops;
   counters_.gemm_flops += static_cast<std::uint64_t>(2 * m * n * k);
   if (gemm_sink_) gemm_sink_->push_back({trans_a, trans_b, m, n, k, beta});
@@ -225,6 +226,69 @@ void Backend::sigmoid_bernoulli(const Tensor& x, const Tensor& prob, const Tenso
   check_same_shape(op, "x", x, "sample", sample);
   ++counters_.ops;
   if (x.size()) do_bias_sigmoid_bernoulli(x, nullptr, prob, sample, draw);
+}
+
+void Backend::gibbs_hidden(const Tensor& x, const Tensor& gate, Transpose trans_w, const Tensor& w,
+                           const Tensor& bias, const Tensor& prob, const Tensor& sample,
+                           RandomDraw draw, const Tensor& out) {
+  const char* op = "gibbs_hidden";
+  check_f32(op, {{"x", &x}, {"W", &w}, {"bias", &bias}, {"prob", &prob}, {"sample", &sample},
+                 {"out", &out}});
+  if (!gate.empty()) check_f32(op, {{"gate", &gate}});
+  const bool hidden_major = trans_w == Transpose::kYes;
+  const std::int64_t rows = x.rows(), f = x.cols(), h = bias.cols();
+  const std::int64_t w_rows = hidden_major ? h : f, w_cols = hidden_major ? f : h;
+  if (w.rows() != w_rows || w.cols() != w_cols || bias.rows() != rows) {
+    fail(op, "need x R x F, bias R x H and W " + std::string(hidden_major ? "H x F" : "F x H") +
+                 "; got x " + x.describe() + ", bias " + bias.describe() + ", W " + w.describe());
+  }
+  check_same_shape(op, "bias", bias, "prob", prob);
+  check_same_shape(op, "bias", bias, "sample", sample);
+  check_same_shape(op, "x", x, "out", out);
+  if (!gate.empty()) check_same_shape(op, "x", x, "gate", gate);
+  for (const Tensor* result : {&prob, &sample}) {
+    for (const Tensor* input : {&x, &w, &bias, &out, &gate, result == &prob ? &sample : &prob}) {
+      if (!input->empty() && overlaps(*result, *input)) {
+        fail(op, "prob and sample may not overlap each other, x, W, bias, gate or out");
+      }
+    }
+  }
+  if (overlaps(out, w) || overlaps(out, bias) || (!gate.empty() && overlaps(out, gate))) {
+    fail(op, "out may alias x but not W, bias or gate");
+  }
+  ++counters_.ops;
+  counters_.gemm_flops += static_cast<std::uint64_t>(4 * rows * h * f);
+  if (gemm_sink_) {
+    gemm_sink_->push_back({Transpose::kNo, trans_w, rows, h, f, 1.0f});
+    gemm_sink_->push_back({Transpose::kNo, hidden_major ? Transpose::kNo : Transpose::kYes, rows, f, h, 0.0f});
+  }
+  if (rows == 0 || h == 0 || f == 0) {
+    // No rows, no hiddens or no inputs: the GEMM path's rules (empty sums are 0).
+    if (out.size()) do_fill(out, 0.0f);
+    if (prob.size()) {
+      do_copy(bias, prob);
+      do_bias_sigmoid_bernoulli(prob, nullptr, prob, sample, draw);
+    }
+    return;
+  }
+  do_gibbs_hidden(x, gate.empty() ? nullptr : &gate, trans_w, w, bias, prob, sample, draw, out);
+}
+
+void Backend::do_gibbs_hidden(const Tensor& x, const Tensor* gate, Transpose trans_w,
+                              const Tensor& w, const Tensor& bias, const Tensor& prob,
+                              const Tensor& sample, RandomDraw draw, const Tensor& out) {
+  const std::int64_t rows = x.rows(), f = x.cols(), h = bias.cols();
+  const Tensor* input = &x;
+  if (gate) {  // out holds x .* gate until the second product overwrites it
+    do_hadamard(x, *gate, out);
+    input = &out;
+  }
+  do_copy(bias, prob);
+  do_gemm(Transpose::kNo, trans_w, rows, h, f, 1.0f, *input, w, 1.0f, prob);
+  do_bias_sigmoid_bernoulli(prob, nullptr, prob, sample, draw);
+  const Transpose back = trans_w == Transpose::kYes ? Transpose::kNo : Transpose::kYes;
+  do_gemm(Transpose::kNo, back, rows, f, h, 1.0f, sample, w, 0.0f, out);
+  if (gate) do_hadamard(out, *gate, out);
 }
 
 void Backend::softplus(const Tensor& x, const Tensor& out) {

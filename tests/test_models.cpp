@@ -106,6 +106,19 @@ std::string variant_name(const std::pair<std::string, FactorSharing>& v) {
   return v.first == "fcrbm" ? "fcrbm/" + std::string(sharing_name(v.second)) : v.first;
 }
 
+// Bernoulli samples of prob (rows x kH) with the backends' draw: element (i, j) is i * kH + j.
+std::vector<Vec> sample_with(const std::vector<Vec>& prob, RandomDraw d) {
+  std::vector<Vec> s = prob;
+  for (std::size_t i = 0; i < prob.size(); ++i) {
+    for (std::int64_t j = 0; j < kH; ++j) {
+      const std::int64_t e = static_cast<std::int64_t>(i) * kH + j;
+      const auto blk = crbm_philox_block_at(d.seed, d.stream, d.offset + e / 4);
+      s[i][j] = crbm_uniform_from_bits(blk.x[e % 4]) < prob[i][j] ? 1.0 : 0.0;
+    }
+  }
+  return s;
+}
+
 }  // namespace
 
 TEST_CASE("data statistics equal minus the free energy's derivative (finite differences)",
@@ -158,17 +171,7 @@ TEST_CASE("CD-k statistics match the reference given the same random draws",
       // The reference CD-k, row by row, sampling with the same Philox draws.
       const RefModel ref = test::reference_of(*model);
       Rng rr(5, 3);
-      const auto sample = [](const std::vector<Vec>& prob, RandomDraw d) {
-        std::vector<Vec> s = prob;
-        for (std::int64_t i = 0; i < kB; ++i) {
-          for (std::int64_t j = 0; j < kH; ++j) {
-            const std::int64_t e = i * kH + j;
-            const auto blk = crbm_philox_block_at(d.seed, d.stream, d.offset + e / 4);
-            s[i][j] = crbm_uniform_from_bits(blk.x[e % 4]) < prob[i][j] ? 1.0 : 0.0;
-          }
-        }
-        return s;
-      };
+      const auto sample = sample_with;
       std::vector<Vec> v(kB), past(kB), y(kB), ph(kB);
       for (std::int64_t i = 0; i < kB; ++i) {
         v[i] = hb.row(hb.v, i, kD);
@@ -198,6 +201,53 @@ TEST_CASE("CD-k statistics match the reference given the same random draws",
       });
       check_gradients(*model, want, 2e-5);
       CHECK(be.download(ws.error_sum)[0] == Approx(err).epsilon(1e-5));
+    }
+  }
+}
+
+TEST_CASE("Gibbs chains of generation match the reference given the same random draws",
+          "[models][gibbs]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  for (const auto& variant : kVariants) {
+    // One row: a single generated stream (the FCRBM's collapsed weights from 3 steps on, its
+    // cost rule at these sizes); kB rows: the factored steps. 1 step stays factored everywhere.
+    for (std::int64_t rows : {std::int64_t{1}, kB}) {
+      for (int steps : {1, 3}) {
+        INFO("model " << variant_name(variant) << ", " << rows << " rows, " << steps << " steps");
+        auto model = tiny_model(be, variant.first, variant.second);
+        randomize(*model, 500);
+        const HostBatch hb = host_batch(model->visible_type() == VisibleType::kBinary, 13);
+        Batch batch = device_batch(be, *model, hb);
+        batch.visible = batch.visible.rows(0, rows);
+        batch.past = batch.past.rows(0, rows);
+        if (!batch.labels.empty()) batch.labels = batch.labels.rows(0, rows);
+        Tensor v = be.alloc(rows, kD), prob = be.alloc(rows, kH), sample = be.alloc(rows, kH);
+        be.copy(batch.visible, v);
+        model->condition(batch);
+        Rng rng(9, 4);
+        model->gibbs_chain(v, prob, sample, steps, rng);
+        const RefModel ref = test::reference_of(*model);
+        Rng rr(9, 4);
+        std::vector<Vec> vr(rows), past(rows), y(rows), ph(rows), hs;
+        for (std::int64_t i = 0; i < rows; ++i) {
+          vr[i] = hb.row(hb.v, i, kD);
+          past[i] = hb.row(hb.past, i, kOrder * kD);
+          y[i] = hb.row(hb.y, i, kL);
+        }
+        for (int s = 0; s < steps; ++s) {
+          for (std::int64_t i = 0; i < rows; ++i) ph[i] = ref.up(vr[i], past[i], y[i]);
+          hs = sample_with(ph, rr.next(rows * kH));
+          for (std::int64_t i = 0; i < rows; ++i) vr[i] = ref.down(hs[i], past[i], y[i]);
+        }
+        const auto got_v = be.download(v), got_p = be.download(prob), got_s = be.download(sample);
+        for (std::int64_t i = 0; i < rows; ++i) {
+          for (std::int64_t j = 0; j < kH; ++j) {
+            CHECK(got_p[i * kH + j] == Approx(ph[i][j]).margin(1e-5));
+            CHECK(got_s[i * kH + j] == hs[i][j]);
+          }
+          for (std::int64_t d = 0; d < kD; ++d) CHECK(got_v[i * kD + d] == Approx(vr[i][d]).margin(1e-5));
+        }
+      }
     }
   }
 }

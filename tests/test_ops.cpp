@@ -11,6 +11,7 @@
 #include "philox.h"
 
 using crbm::DType;
+using crbm::GemmCall;
 using crbm::Tensor;
 using crbm::Transpose;
 using crbm::test::make_tensor;
@@ -347,6 +348,84 @@ TEST_CASE("gather_rows and gather_history read frames by index", "[ops][gather]"
   CHECK(std::isnan(got[0]));                      // frame 1 - 3 < 0
   CHECK(got[2 * dim] == float(0 * 100));          // frame 1 - 3 + 2 = 0 is valid
   CHECK(std::isnan(got[order * dim + 2 * dim]));  // frame 39 >= 23
+}
+
+TEST_CASE("gibbs_hidden, the fused Gibbs half-sweep, matches a double reference", "[ops][gibbs]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  struct Case {
+    std::int64_t rows, f, h;
+  };
+  // Few rows (the backends' fused paths) and many (the GEMMs); widths off and on the vector size.
+  const Case cases[] = {{1, 37, 53}, {3, 37, 53}, {9, 37, 53}, {1, 8, 16}, {1, 200, 600}, {2, 60, 600}};
+  int seed = 900;
+  for (const auto& c : cases) {
+    for (int variant = 0; variant < 8; ++variant) {
+      const bool hidden_major = variant & 1, gated = variant & 2, in_place = variant & 4;
+      INFO("rows " << c.rows << " F " << c.f << " H " << c.h << (hidden_major ? " W H x F" : " W F x H")
+                   << (gated ? " gated" : "") << (in_place ? " out = x" : ""));
+      const auto xv = random_values(c.rows * c.f, ++seed);
+      const auto gv = random_values(c.rows * c.f, ++seed, 0.0f, 2.0f);
+      const auto wv = random_values(c.h * c.f, ++seed, -0.3f, 0.3f);
+      const auto bv = random_values(c.rows * c.h, ++seed);
+      Tensor x = make_tensor(be, c.rows, c.f, xv);
+      Tensor gate = gated ? make_tensor(be, c.rows, c.f, gv) : Tensor();
+      Tensor w = hidden_major ? make_tensor(be, c.h, c.f, wv) : make_tensor(be, c.f, c.h, wv);
+      Tensor bias = make_tensor(be, c.rows, c.h, bv);
+      Tensor prob = be.alloc(c.rows, c.h), sample = be.alloc(c.rows, c.h);
+      Tensor out = in_place ? x : be.alloc(c.rows, c.f);
+      const auto weight = [&](std::int64_t j, std::int64_t f) {
+        return double(hidden_major ? wv[j * c.f + f] : wv[f * c.h + j]);
+      };
+      const crbm::RandomDraw draw{7, 11, 13};
+      std::vector<GemmCall> gemms;
+      be.reset_counters();
+      be.record_gemms(&gemms);
+      be.gibbs_hidden(x, gate, hidden_major ? Transpose::kYes : Transpose::kNo, w, bias, prob, sample,
+                      draw, out);
+      be.record_gemms(nullptr);
+      CHECK(be.counters().ops == 1);
+      CHECK(be.counters().gemm_flops == std::uint64_t(4 * c.rows * c.h * c.f));
+      CHECK(gemms.size() == 2);
+      CHECK(be.counters().downloads == 0);
+      const auto pg = be.download(prob), sg = be.download(sample), og = be.download(out);
+      std::size_t bad_p = 0, bad_s = 0, bad_o = 0;
+      for (std::int64_t r = 0; r < c.rows; ++r) {
+        for (std::int64_t j = 0; j < c.h; ++j) {
+          double in = bv[r * c.h + j];
+          for (std::int64_t f = 0; f < c.f; ++f) {
+            in += double(xv[r * c.f + f]) * (gated ? gv[r * c.f + f] : 1.0) * weight(j, f);
+          }
+          const std::int64_t e = r * c.h + j;
+          if (!(std::fabs(pg[e] - 1 / (1 + std::exp(-in))) <= 2e-6)) ++bad_p;
+          const auto blk = crbm_philox_block_at(draw.seed, draw.stream, draw.offset + e / 4);
+          if (sg[e] != (crbm_uniform_from_bits(blk.x[e % 4]) < pg[e] ? 1.0f : 0.0f)) ++bad_s;
+        }
+        for (std::int64_t f = 0; f < c.f; ++f) {
+          double acc = 0, mag = 0;
+          for (std::int64_t j = 0; j < c.h; ++j) {
+            acc += sg[r * c.h + j] * weight(j, f);
+            mag += std::fabs(sg[r * c.h + j] * weight(j, f));
+          }
+          const double g = gated ? gv[r * c.f + f] : 1.0;
+          if (!(std::fabs(og[r * c.f + f] - acc * g) <= (4e-6 * mag + 1e-7) * g)) ++bad_o;
+        }
+      }
+      CHECK(bad_p == 0);
+      CHECK(bad_s == 0);
+      CHECK(bad_o == 0);
+    }
+  }
+  // Bad shapes and aliasing are refused with the shapes in the message.
+  Tensor x = be.alloc(2, 5), w = be.alloc(7, 5), bias = be.alloc(2, 7), prob = be.alloc(2, 7),
+         sample = be.alloc(2, 7), out = be.alloc(2, 5);
+  CHECK_THROWS_WITH(be.gibbs_hidden(x, Tensor(), Transpose::kNo, w, bias, prob, sample, {}, out),
+                    Catch::Contains("7x5") && Catch::Contains("F x H"));
+  CHECK_THROWS_WITH(be.gibbs_hidden(x, Tensor(), Transpose::kYes, w, bias, prob, prob, {}, out),
+                    Catch::Contains("overlap"));
+  CHECK_THROWS_AS(be.gibbs_hidden(x, be.alloc(2, 4), Transpose::kYes, w, bias, prob, sample, {}, out),
+                  crbm::InvalidArgument);
+  CHECK_THROWS_AS(be.gibbs_hidden(x, Tensor(), Transpose::kYes, w, bias, prob, sample, {}, w.view(2, 5)),
+                  crbm::InvalidArgument);
 }
 
 TEST_CASE("queued ops never wait for or copy from the device", "[ops][counters]") {

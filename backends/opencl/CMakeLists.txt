@@ -9,7 +9,8 @@ set(CRBM_KERNEL_FILES
   ${PROJECT_SOURCE_DIR}/cl/random.cl
   ${PROJECT_SOURCE_DIR}/cl/reduce.cl
   ${PROJECT_SOURCE_DIR}/cl/gather.cl
-  ${PROJECT_SOURCE_DIR}/cl/gemm.cl)
+  ${PROJECT_SOURCE_DIR}/cl/gemm.cl
+  ${PROJECT_SOURCE_DIR}/cl/gibbs.cl)
 crbm_embed_files(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/embedded_kernels.cpp
   NAMESPACE crbm::kernels FILES ${CRBM_KERNEL_FILES})
 

@@ -42,6 +42,11 @@ class ClBuffer final : public Buffer {
   cl_mem mem_;
 };
 
+// A __local float array argument of `count` elements.
+struct LocalFloats {
+  std::size_t count;
+};
+
 // Kernel arguments: tensors become (cl_mem, element offset) pairs.
 struct ArgSetter {
   cl_kernel kernel;
@@ -56,12 +61,16 @@ struct ArgSetter {
     CRBM_CL_CHECK(clSetKernelArg(kernel, index++, sizeof(cl_mem), &mem));
     CRBM_CL_CHECK(clSetKernelArg(kernel, index++, sizeof(cl_ulong), &offset));
   }
+  void operator()(const LocalFloats& local) {
+    CRBM_CL_CHECK(clSetKernelArg(kernel, index++, local.count * sizeof(float), nullptr));
+  }
 };
 
 std::string kernel_source() {
   std::string source =
       "/* crbm prelude */\n#define CRBM_REDUCE_LOCAL_SIZE " + std::to_string(kReduceLocalSize) + "\n";
-  for (const char* file : {"philox.h", "elementwise.cl", "random.cl", "reduce.cl", "gather.cl", "gemm.cl"}) {
+  for (const char* file : {"philox.h", "elementwise.cl", "random.cl", "reduce.cl", "gather.cl", "gemm.cl",
+                           "gibbs.cl"}) {
     const std::string_view text = kernels::find(file);
     source += "/* ---- " + std::string(file) + " ---- */\n";
     source.append(text.data(), text.size());
@@ -77,7 +86,7 @@ cl_ulong u64(std::int64_t v) { return static_cast<cl_ulong>(v); }
 struct OpenclBackend::Kernels {
   cl_kernel fill, axpby, hadamard, add_row_vector, sigmoid, uniform, bernoulli, gaussian,
       bias_sigmoid_bernoulli, column_sums, sum_squares, gather, softplus, momentum_update,
-      shift_history, row_outer, row_contract, gemm_small;
+      shift_history, row_outer, row_contract, gemm_small, gibbs_hidden;
 
   Kernels(cl_program program) {
     const auto make = [&](const char* name) {
@@ -104,11 +113,13 @@ struct OpenclBackend::Kernels {
     row_outer = make("crbm_row_outer");
     row_contract = make("crbm_row_contract");
     gemm_small = make("crbm_gemm_small");
+    gibbs_hidden = make("crbm_gibbs_hidden");
   }
   ~Kernels() {
     for (cl_kernel k : {fill, axpby, hadamard, add_row_vector, sigmoid, uniform, bernoulli,
                         gaussian, bias_sigmoid_bernoulli, column_sums, sum_squares, gather,
-                        softplus, momentum_update, shift_history, row_outer, row_contract, gemm_small}) {
+                        softplus, momentum_update, shift_history, row_outer, row_contract, gemm_small,
+                        gibbs_hidden}) {
       if (k) clReleaseKernel(k);
     }
   }
@@ -174,6 +185,9 @@ void OpenclBackend::build_programs() {
                          "from the CPU backend in the last bits");
   }
   kernels_ = std::make_unique<Kernels>(programs_->get(kernel_source(), options));
+  cl_ulong local_bytes = 0;
+  CRBM_CL_CHECK(clGetDeviceInfo(device_, CL_DEVICE_LOCAL_MEM_SIZE, sizeof local_bytes, &local_bytes, nullptr));
+  local_mem_bytes_ = static_cast<std::size_t>(local_bytes);
 }
 
 OpenclBackend::~OpenclBackend() {
@@ -275,7 +289,7 @@ void OpenclBackend::do_gemm(Transpose trans_a, Transpose trans_b, std::int64_t m
     return;
   }
   if (m <= kSmallGemmRows) {  // one stream's products: our kernel, not CLBlast's tiles
-    launch(kernels_->gemm_small, static_cast<std::size_t>(m * n), a, b, c, u64(m), u64(n), u64(k),
+    launch(kernels_->gemm_small, static_cast<std::size_t>(m * ((n + 7) / 8)), a, b, c, u64(m), u64(n), u64(k),
            cl_int(trans_a == Transpose::kYes), cl_int(trans_b == Transpose::kYes), alpha, beta);
     return;
   }
@@ -359,6 +373,40 @@ void OpenclBackend::do_bias_sigmoid_bernoulli(const Tensor& x, const Tensor* bia
   launch(kernels_->bias_sigmoid_bernoulli, (x.size() + 3) / 4, x, bias ? *bias : x, has_bias, prob,
          sample, u64(x.size()), u64(x.cols()), cl_ulong{draw.seed}, cl_ulong{draw.stream},
          cl_ulong{draw.offset});
+}
+
+void OpenclBackend::do_gibbs_hidden(const Tensor& x, const Tensor* gate, Transpose trans_w,
+                                    const Tensor& w, const Tensor& bias, const Tensor& prob,
+                                    const Tensor& sample, RandomDraw draw, const Tensor& out) {
+  const std::int64_t rows = x.rows(), f = x.cols(), h = bias.cols();
+  // One work-group per row holds the row's inputs and samples in local memory (half of it at
+  // most); more rows, or wider layers, run as GEMMs.
+  const std::size_t local_floats = static_cast<std::size_t>(f + h);
+  if (rows > kSmallGemmRows || local_floats * sizeof(float) > local_mem_bytes_ / 2) {
+    Backend::do_gibbs_hidden(x, gate, trans_w, w, bias, prob, sample, draw, out);
+    return;
+  }
+  ArgSetter set{kernels_->gibbs_hidden};
+  set(x);
+  set(gate ? *gate : x);
+  set(cl_int(gate != nullptr));
+  set(w);
+  set(cl_int(trans_w == Transpose::kYes));
+  set(bias);
+  set(prob);
+  set(sample);
+  set(out);
+  set(u64(f));
+  set(u64(h));
+  set(cl_ulong{draw.seed});
+  set(cl_ulong{draw.stream});
+  set(cl_ulong{draw.offset});
+  set(LocalFloats{static_cast<std::size_t>(f)});
+  set(LocalFloats{static_cast<std::size_t>(h)});
+  const std::size_t global = static_cast<std::size_t>(rows) * kLocalSize, local = kLocalSize;
+  CRBM_CL_CHECK(clEnqueueNDRangeKernel(queue_, kernels_->gibbs_hidden, 1, nullptr, &global, &local,
+                                       0, nullptr, nullptr));
+  count_launches();
 }
 
 void OpenclBackend::do_softplus(const Tensor& x, const Tensor& out) {

@@ -53,6 +53,9 @@ class OpenclBackend final : public Backend {
   void do_sigmoid(const Tensor& x, const Tensor* bias, const Tensor& out) override;
   void do_bias_sigmoid_bernoulli(const Tensor& x, const Tensor* bias, const Tensor& prob,
                                  const Tensor& sample, RandomDraw draw) override;
+  void do_gibbs_hidden(const Tensor& x, const Tensor* gate, Transpose trans_w, const Tensor& w,
+                       const Tensor& bias, const Tensor& prob, const Tensor& sample,
+                       RandomDraw draw, const Tensor& out) override;
   void do_softplus(const Tensor& x, const Tensor& out) override;
   void do_momentum_update(const Tensor& value, const Tensor& gradient, const Tensor& increment,
                           float rate, float momentum, float decay) override;
@@ -88,6 +91,7 @@ class OpenclBackend final : public Backend {
   std::unique_ptr<Kernels> kernels_;
   std::map<std::array<std::size_t, 12>, std::size_t> gemm_scratch_bytes_;  // by GEMM shape
   cl_mem gemm_scratch_ = nullptr;
+  std::size_t local_mem_bytes_ = 0;  // CL_DEVICE_LOCAL_MEM_SIZE
   std::size_t gemm_scratch_capacity_ = 0;
 };
 

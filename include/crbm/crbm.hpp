@@ -55,6 +55,7 @@ class CRBM_API ConditionalRbm : public Model {
   void condition(const Batch& batch) override;
   void up(const Tensor& v, const Tensor& prob, const Tensor& sample, RandomDraw draw) override;
   void down(const Tensor& h, const Tensor& mean) override;
+  void gibbs_step(const Tensor& v, const Tensor& prob, const Tensor& sample, RandomDraw draw) override;
   void statistics(const Tensor& v, const Tensor& h, float scale, bool accumulate) override;
   void free_energy(const Tensor& v, const Tensor& out) override;
 

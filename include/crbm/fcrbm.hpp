@@ -64,6 +64,12 @@ class CRBM_API FactoredConditionalRbm : public Model {
   void condition(const Batch& batch) override;
   void up(const Tensor& v, const Tensor& prob, const Tensor& sample, RandomDraw draw) override;
   void down(const Tensor& h, const Tensor& mean) override;
+  void gibbs_step(const Tensor& v, const Tensor& prob, const Tensor& sample, RandomDraw draw) override;
+  /// For one row and enough steps, the chain runs on the collapsed weights
+  /// G = Wv diag(z Wz) Wh^T (D x H) of the conditioned style, as a CRBM would: 2 D H multiply-adds
+  /// per step instead of 2 F (D + H), after D F H once.
+  void gibbs_chain(const Tensor& v, const Tensor& prob, const Tensor& sample, int steps,
+                   Rng& rng) override;
   void statistics(const Tensor& v, const Tensor& h, float scale, bool accumulate) override;
   void free_energy(const Tensor& v, const Tensor& out) override;
 
@@ -90,6 +96,7 @@ class CRBM_API FactoredConditionalRbm : public Model {
   std::vector<Tensor> msg_;  // per parameter: summed products of the other two sides
   Tensor tmp_f_, z_, dz_, vis_bias_, hid_bias_, hid_in_, vis_tmp_, ones_h_, ones_d_;
   Tensor constant_label_;  // rows x 1 of ones: the input in place of labels without labels
+  Tensor collapsed_, gated_wv_;  // gibbs_chain's G (D x H) and Wv diag(z Wz) (D x F)
 };
 
 }  // namespace crbm

@@ -87,6 +87,17 @@ class CRBM_API Model {
   virtual void up(const Tensor& v, const Tensor& prob, const Tensor& sample, RandomDraw draw) = 0;
   /// mean = E[v | h, condition]: a^ + (h terms) for Gaussian, sigma(...) for binary visibles.
   virtual void down(const Tensor& h, const Tensor& mean) = 0;
+  /// One Gibbs step in place, the inner loop of generation: sample ~ p(h | v, condition) with
+  /// probabilities prob, then v = E[v | sample, condition]. The same as up(v, prob, sample, draw)
+  /// then down(sample, v); models override it with Backend::gibbs_hidden (fewer launches, one
+  /// pass over the hidden weights for few rows).
+  virtual void gibbs_step(const Tensor& v, const Tensor& prob, const Tensor& sample, RandomDraw draw);
+  /// `steps` Gibbs steps in place from v, each drawing rng.next(sample.size()): what generation
+  /// runs per frame. The default calls gibbs_step `steps` times; a model may first rearrange its
+  /// weights for the conditioned batch when that costs less over the whole chain (the same
+  /// distribution, rounded differently).
+  virtual void gibbs_chain(const Tensor& v, const Tensor& prob, const Tensor& sample, int steps,
+                           Rng& rng);
   /// Adds scale * statistics(v, h) to every parameter's gradient; `accumulate` false first
   /// overwrites. With h the hidden probabilities this is -dF/dtheta of the free energy.
   virtual void statistics(const Tensor& v, const Tensor& h, float scale, bool accumulate) = 0;

@@ -15,7 +15,7 @@
 
 namespace crbm {
 
-constexpr std::uint32_t kPluginAbiVersion = 2;
+constexpr std::uint32_t kPluginAbiVersion = 3;
 
 struct PluginInterface {
   std::uint32_t abi_version;

@@ -139,10 +139,7 @@ void Sampler::step(const Tensor& labels, const Tensor& frame) {
   if (config_.gibbs_steps > 0 && config_.init_noise > 0) {
     be.add_gaussian(ts.visible, config_.init_noise, rng_.next(ts.visible.size()));
   }
-  for (int s = 0; s < config_.gibbs_steps; ++s) {
-    tm.up(ts.visible, h_prob_, h_sample_, rng_.next(h_sample_.size()));
-    tm.down(h_sample_, ts.visible);
-  }
+  tm.gibbs_chain(ts.visible, h_prob_, h_sample_, config_.gibbs_steps, rng_);
   tm.up(ts.visible, h_prob_, Tensor(), RandomDraw{});  // final mean-field step
   tm.down(h_prob_, ts.visible);
   // Deterministic top-down pass through the lower layers.

@@ -181,6 +181,21 @@ void ConditionalRbm::down(const Tensor& h, const Tensor& mean) {
   if (visible_type() == VisibleType::kBinary) be.sigmoid(mean, mean);
 }
 
+void ConditionalRbm::gibbs_step(const Tensor& v, const Tensor& prob, const Tensor& sample,
+                                RandomDraw draw) {
+  if (config_.gated) {  // the label gating is a row-wise outer product, not a fused op
+    Model::gibbs_step(v, prob, sample, draw);
+    return;
+  }
+  check_rows("gibbs_step", v);
+  Backend& be = backend();
+  // v = sample W^T, then + a^: the sums of up() and down() in the same order.
+  be.gibbs_hidden(v, Tensor(), Transpose::kNo, parameters()[w_].value, hid_bias_.rows(0, rows_),
+                  prob, sample, draw, v);
+  be.axpby(1.0f, vis_bias_.rows(0, rows_), 1.0f, v);
+  if (visible_type() == VisibleType::kBinary) be.sigmoid(v, v);
+}
+
 void ConditionalRbm::statistics(const Tensor& v, const Tensor& h, float scale, bool accumulate) {
   check_rows("statistics", v);
   check_rows("statistics", h);

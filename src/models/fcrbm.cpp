@@ -133,6 +133,10 @@ void FactoredConditionalRbm::reserve(std::int64_t rows) {
   hid_bias_ = be.alloc(rows, hidden_dim());
   hid_in_ = be.alloc(rows, hidden_dim());
   vis_tmp_ = be.alloc(rows, visible_dim());
+  if (collapsed_.empty()) {
+    collapsed_ = be.alloc(visible_dim(), hidden_dim());
+    gated_wv_ = be.alloc(visible_dim(), config_.factors[0]);
+  }
   if (label_dim() == 0) {
     constant_label_ = be.alloc(rows, 1);
     be.fill(constant_label_, 1.0f);
@@ -240,6 +244,47 @@ void FactoredConditionalRbm::down(const Tensor& h, const Tensor& mean) {
   be.hadamard(yhf, act(un[2].param), yhf);
   be.copy(vis_bias_.rows(0, rows_), mean);
   be.gemm(Transpose::kNo, Transpose::kYes, 1.0f, yhf, ps[un[0].param].value, 1.0f, mean);
+}
+
+void FactoredConditionalRbm::gibbs_step(const Tensor& v, const Tensor& prob, const Tensor& sample,
+                                        RandomDraw draw) {
+  check_rows("gibbs_step", v);
+  Backend& be = backend();
+  const auto& un = interactions_[0];  // (v, h, z)
+  const auto& ps = parameters();
+  // up(): yvf = (v Wv) .* yz; the hiddens; yhf = (h Wh) .* yz in the same buffer; then down().
+  const Tensor yf = msg_[un[0].param].rows(0, rows_);
+  be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, v, ps[un[0].param].value, 0.0f, yf);
+  be.gibbs_hidden(yf, act(un[2].param), Transpose::kYes, ps[un[1].param].value,
+                  hid_bias_.rows(0, rows_), prob, sample, draw, yf);
+  be.copy(vis_bias_.rows(0, rows_), v);
+  be.gemm(Transpose::kNo, Transpose::kYes, 1.0f, yf, ps[un[0].param].value, 1.0f, v);
+}
+
+void FactoredConditionalRbm::gibbs_chain(const Tensor& v, const Tensor& prob, const Tensor& sample,
+                                         int steps, Rng& rng) {
+  check_rows("gibbs_chain", v);
+  const double d = static_cast<double>(visible_dim()), h = static_cast<double>(hidden_dim());
+  const double f = static_cast<double>(config_.factors[0]);
+  // Multiply-adds per row: factored 2 F (D + H) per step; collapsed D F H once, 2 D H per step.
+  const bool collapse = rows_ == 1 && d * f * h + steps * 2.0 * d * h < steps * 2.0 * f * (d + h);
+  if (!collapse) {
+    Model::gibbs_chain(v, prob, sample, steps, rng);
+    return;
+  }
+  Backend& be = backend();
+  const auto& un = interactions_[0];  // (v, h, z)
+  const auto& ps = parameters();
+  // Wv diag(yz): every row of Wv times this row's style factors, then G = (Wv diag(yz)) Wh^T.
+  be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, ones_d_, act(un[2].param), 0.0f, gated_wv_);
+  be.hadamard(ps[un[0].param].value, gated_wv_, gated_wv_);
+  be.gemm(Transpose::kNo, Transpose::kYes, 1.0f, gated_wv_, ps[un[1].param].value, 0.0f, collapsed_);
+  const Tensor hid_bias = hid_bias_.rows(0, 1), vis_bias = vis_bias_.rows(0, 1);
+  for (int s = 0; s < steps; ++s) {
+    be.gibbs_hidden(v, Tensor(), Transpose::kNo, collapsed_, hid_bias, prob, sample,
+                    rng.next(sample.size()), v);
+    be.axpby(1.0f, vis_bias, 1.0f, v);
+  }
 }
 
 void FactoredConditionalRbm::statistics(const Tensor& v, const Tensor& h, float scale,

@@ -51,6 +51,16 @@ std::size_t Model::add_parameter(const std::string& name, std::int64_t rows, std
   return parameters_.size() - 1;
 }
 
+void Model::gibbs_step(const Tensor& v, const Tensor& prob, const Tensor& sample, RandomDraw draw) {
+  up(v, prob, sample, draw);
+  down(sample, v);
+}
+
+void Model::gibbs_chain(const Tensor& v, const Tensor& prob, const Tensor& sample, int steps,
+                        Rng& rng) {
+  for (int s = 0; s < steps; ++s) gibbs_step(v, prob, sample, rng.next(sample.size()));
+}
+
 void Model::init_gaussian(Parameter& p, float mean, float stddev, Rng& rng) {
   backend_->gaussian(p.value, mean, stddev, rng.next(p.value.size()));
 }
