@@ -89,6 +89,16 @@ crbm_cli_test(opencl.cli.wrong_abi_plugin "opencl;cli" -DARGS=info
 # The stored CLBlast parameters are applied on PoCL's CPU device (the log says which).
 crbm_cli_test(opencl.cli.clblast_tuning "opencl;cli" -DARGS=info "-DENV=CRBM_BACKEND=opencl\;CRBM_LOG=debug"
   -DEXPECT_RC=0 "-DEXPECT=CLBlast: XgemmDirect parameters for Portable Computing Language" -DNEEDS_OPENCL=1)
+# Our tiled GEMM kernels run on PoCL's CPU device by default; CRBM_OPENCL_GEMM picks CLBlast's,
+# whose path (GPUs, and the shapes ours leave) the same gemm cases check; a bad value is refused.
+crbm_cli_test(opencl.cli.gemm_choice "opencl;cli" -DARGS=info "-DENV=CRBM_BACKEND=opencl\;CRBM_LOG=debug"
+  -DEXPECT_RC=0 "-DEXPECT=GEMM: crbm's tiled kernels" -DNEEDS_OPENCL=1)
+crbm_cli_test(opencl.cli.bad_gemm_choice "opencl;cli" -DARGS=info
+  "-DENV=CRBM_BACKEND=opencl\;CRBM_OPENCL_GEMM=cublas" -DEXPECT_RC=1
+  "-DEXPECT=not one of: auto, crbm, clblast" -DNEEDS_OPENCL=1)
+add_test(NAME opencl.clblast_gemm COMMAND test_ops --backend opencl "[gemm]")
+set_tests_properties(opencl.clblast_gemm PROPERTIES LABELS opencl SKIP_REGULAR_EXPRESSION "CRBM_SKIP:"
+  ENVIRONMENT "${CRBM_TEST_ENV};CRBM_OPENCL_GEMM=clblast")
 # A plugin folder without the plugin, and libcrbm copied away from its own plugin.
 crbm_cli_test(opencl.cli.missing_plugin "opencl;cli" -DARGS=info -DISOLATE_CORE=$<TARGET_FILE:crbm>
   "-DENV=CRBM_BACKEND=opencl\;CRBM_BACKEND_PATH=${CMAKE_CURRENT_BINARY_DIR}/empty-plugin-dir"
@@ -247,13 +257,19 @@ add_test(NAME cpu.kill_while_writing COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/ki
   $<TARGET_FILE:crbm_cli> ${CMAKE_CURRENT_BINARY_DIR}/kill_test 40)
 set_tests_properties(cpu.kill_while_writing PROPERTIES LABELS "cpu;cli;reliability")
 
-# Out of device memory (PoCL's POCL_MEMORY_LIMIT, in GB): a DeviceError naming it, exit 1, no
-# model, no crash (CLBlast's own scratch allocation would end the process: crbm makes it).
+# Out of device memory (PoCL's POCL_MEMORY_LIMIT, in GB; a buffer may take a quarter): a
+# DeviceError naming it, exit 1, no model, no crash. Once for a tensor too large, once for
+# CLBlast's scratch buffer (its own allocation would end the process: crbm makes it).
 crbm_cli_test(opencl.cli.out_of_device_memory "opencl;cli;reliability"
-  "-DARGS=train --model crbm --data ${WF}/data --hidden 300000 --epochs 1 --quiet -o ${WF}/oom.crbm"
+  "-DARGS=train --model crbm --data ${WF}/data --hidden 1000000 --epochs 1 --quiet -o ${WF}/oom.crbm"
   "-DENV=CRBM_BACKEND=opencl\;POCL_MEMORY_LIMIT=1" -DNEEDS_OPENCL=1 -DEXPECT_RC=1
-  "-DEXPECT=out of device memory" -DNO_FILE=${WF}/oom.crbm)
-set_tests_properties(opencl.cli.out_of_device_memory PROPERTIES FIXTURES_REQUIRED wf_data)
+  "-DEXPECT=out of device memory: a 320 MiB tensor" -DNO_FILE=${WF}/oom.crbm)
+crbm_cli_test(opencl.cli.out_of_device_memory_clblast "opencl;cli;reliability"
+  "-DARGS=train --model crbm --data ${WF}/data --hidden 300000 --epochs 1 --quiet -o ${WF}/oom2.crbm"
+  "-DENV=CRBM_BACKEND=opencl\;CRBM_OPENCL_GEMM=clblast\;POCL_MEMORY_LIMIT=1" -DNEEDS_OPENCL=1 -DEXPECT_RC=1
+  "-DEXPECT=out of device memory: CLBlast needs" -DNO_FILE=${WF}/oom2.crbm)
+set_tests_properties(opencl.cli.out_of_device_memory opencl.cli.out_of_device_memory_clblast
+  PROPERTIES FIXTURES_REQUIRED wf_data)
 
 # A diverging training run: clear message, no model, the last checkpoint intact.
 add_test(NAME cpu.diverge_keeps_checkpoint COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/diverge_test.sh

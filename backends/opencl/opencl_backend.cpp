@@ -3,6 +3,7 @@
 #include <clblast.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <string_view>
 
 #include "crbm/error.hpp"
@@ -26,6 +27,9 @@ constexpr std::size_t kLocalSize = 256;
 // one row CLBlast's tiled kernel costs ~200 us on PoCL.
 constexpr std::int64_t kSmallGemmRows = 4;
 constexpr std::size_t kReduceLocalSize = 256;
+// Work-items per group of our tiled GEMMs (one tile each): small enough that the products of a
+// CD step (100 x 200 and the like: ~200 tiles) still spread over the device's threads.
+constexpr std::size_t kGemmLocalSize = 32;
 
 class ClBuffer final : public Buffer {
  public:
@@ -81,12 +85,28 @@ std::string kernel_source() {
 
 cl_ulong u64(std::int64_t v) { return static_cast<cl_ulong>(v); }
 
+// CRBM_OPENCL_GEMM: whose GEMM runs the products. auto (default): our tiled kernels on CPU
+// devices, where they run 4x faster than CLBlast's tuned ones (see the README's Performance), and
+// CLBlast on GPUs and accelerators, whose kernels it tunes for them; crbm or clblast forces one.
+bool use_own_gemm(cl_device_id device) {
+  const char* env = std::getenv("CRBM_OPENCL_GEMM");
+  const std::string choice = env ? env : "";
+  if (choice == "crbm") return true;
+  if (choice == "clblast") return false;
+  if (!choice.empty() && choice != "auto") {
+    throw InvalidArgument("CRBM_OPENCL_GEMM='" + choice + "' is not one of: auto, crbm, clblast");
+  }
+  cl_device_type type = 0;
+  CRBM_CL_CHECK(clGetDeviceInfo(device, CL_DEVICE_TYPE, sizeof type, &type, nullptr));
+  return (type & CL_DEVICE_TYPE_CPU) != 0;
+}
+
 }  // namespace
 
 struct OpenclBackend::Kernels {
   cl_kernel fill, axpby, hadamard, add_row_vector, sigmoid, uniform, bernoulli, gaussian,
       bias_sigmoid_bernoulli, column_sums, sum_squares, gather, softplus, momentum_update,
-      shift_history, row_outer, row_contract, gemm_small, gibbs_hidden;
+      shift_history, row_outer, row_contract, gemm_small, gemm_rows, gemm_dots, gibbs_hidden;
 
   Kernels(cl_program program) {
     const auto make = [&](const char* name) {
@@ -113,13 +133,15 @@ struct OpenclBackend::Kernels {
     row_outer = make("crbm_row_outer");
     row_contract = make("crbm_row_contract");
     gemm_small = make("crbm_gemm_small");
+    gemm_rows = make("crbm_gemm_rows");
+    gemm_dots = make("crbm_gemm_dots");
     gibbs_hidden = make("crbm_gibbs_hidden");
   }
   ~Kernels() {
     for (cl_kernel k : {fill, axpby, hadamard, add_row_vector, sigmoid, uniform, bernoulli,
                         gaussian, bias_sigmoid_bernoulli, column_sums, sum_squares, gather,
                         softplus, momentum_update, shift_history, row_outer, row_contract, gemm_small,
-                        gibbs_hidden}) {
+                        gemm_rows, gemm_dots, gibbs_hidden}) {
       if (k) clReleaseKernel(k);
     }
   }
@@ -188,6 +210,8 @@ void OpenclBackend::build_programs() {
   cl_ulong local_bytes = 0;
   CRBM_CL_CHECK(clGetDeviceInfo(device_, CL_DEVICE_LOCAL_MEM_SIZE, sizeof local_bytes, &local_bytes, nullptr));
   local_mem_bytes_ = static_cast<std::size_t>(local_bytes);
+  own_gemm_ = use_own_gemm(device_);
+  log(LogLevel::kDebug, "GEMM: ", own_gemm_ ? "crbm's tiled kernels (cl/gemm.cl), CLBlast for the rest" : "CLBlast");
 }
 
 OpenclBackend::~OpenclBackend() {
@@ -210,10 +234,15 @@ cl_mem OpenclBackend::buffer_of(const Tensor& tensor) {
 
 template <typename... Args>
 void OpenclBackend::launch(cl_kernel kernel, std::size_t work_items, const Args&... args) {
+  launch_in_groups(kernel, work_items, kLocalSize, args...);
+}
+
+template <typename... Args>
+void OpenclBackend::launch_in_groups(cl_kernel kernel, std::size_t work_items, std::size_t local,
+                                     const Args&... args) {
   ArgSetter set{kernel};
   (set(args), ...);
-  const std::size_t global = (work_items + kLocalSize - 1) / kLocalSize * kLocalSize;
-  const std::size_t local = kLocalSize;
+  const std::size_t global = (work_items + local - 1) / local * local;
   CRBM_CL_CHECK(clEnqueueNDRangeKernel(queue_, kernel, 1, nullptr, &global, &local, 0, nullptr,
                                        nullptr));
   count_launches();
@@ -254,6 +283,16 @@ cl_event OpenclBackend::marker() {
 std::shared_ptr<Buffer> OpenclBackend::do_alloc(std::size_t bytes) {
   cl_int status = CL_SUCCESS;
   cl_mem mem = clCreateBuffer(context_, CL_MEM_READ_WRITE, bytes, nullptr, &status);
+  if (status == CL_INVALID_BUFFER_SIZE || status == CL_MEM_OBJECT_ALLOCATION_FAILURE ||
+      status == CL_OUT_OF_RESOURCES) {
+    cl_ulong max_alloc = 0, global = 0;
+    clGetDeviceInfo(device_, CL_DEVICE_MAX_MEM_ALLOC_SIZE, sizeof max_alloc, &max_alloc, nullptr);
+    clGetDeviceInfo(device_, CL_DEVICE_GLOBAL_MEM_SIZE, sizeof global, &global, nullptr);
+    throw DeviceError("out of device memory: a " + std::to_string(bytes >> 20) + " MiB tensor (the device allows " +
+                          std::to_string(max_alloc >> 20) + " MiB per buffer, " + std::to_string(global >> 20) +
+                          " MiB in all; " + error_name(status) + ")",
+                      status, "clCreateBuffer", std::string(__FILE__) + ":" + std::to_string(__LINE__));
+  }
   if (status != CL_SUCCESS) throw_device_error(status, "clCreateBuffer", __FILE__, __LINE__);
   return std::make_shared<ClBuffer>(this, bytes, mem);
 }
@@ -291,6 +330,17 @@ void OpenclBackend::do_gemm(Transpose trans_a, Transpose trans_b, std::int64_t m
   if (m <= kSmallGemmRows) {  // one stream's products: our kernel, not CLBlast's tiles
     launch(kernels_->gemm_small, static_cast<std::size_t>(m * ((n + 7) / 8)), a, b, c, u64(m), u64(n), u64(k),
            cl_int(trans_a == Transpose::kYes), cl_int(trans_b == Transpose::kYes), alpha, beta);
+    return;
+  }
+  if (own_gemm_ && trans_b == Transpose::kNo && n >= 32) {
+    launch_in_groups(kernels_->gemm_rows, static_cast<std::size_t>(((m + 3) / 4) * ((n + 31) / 32)),
+                     kGemmLocalSize, a, b, c, cl_uint(m), cl_uint(n), cl_uint(k),
+                     cl_int(trans_a == Transpose::kYes), alpha, beta);
+    return;
+  }
+  if (own_gemm_ && trans_b == Transpose::kYes && trans_a == Transpose::kNo) {
+    launch_in_groups(kernels_->gemm_dots, static_cast<std::size_t>(((m + 3) / 4) * ((n + 3) / 4)),
+                     kGemmLocalSize, a, b, c, cl_uint(m), cl_uint(n), cl_uint(k), alpha, beta);
     return;
   }
   const auto ta = trans_a == Transpose::kYes ? clblast::Transpose::kYes : clblast::Transpose::kNo;

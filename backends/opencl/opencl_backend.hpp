@@ -78,6 +78,9 @@ class OpenclBackend final : public Backend {
   void build_programs();
   template <typename... Args>
   void launch(cl_kernel kernel, std::size_t work_items, const Args&... args);
+  /// launch() with work-groups of `local` items.
+  template <typename... Args>
+  void launch_in_groups(cl_kernel kernel, std::size_t work_items, std::size_t local, const Args&... args);
   void gather(const Tensor& data, const Tensor& index, int count, int back, const Tensor& out);
 
   /// CLBlast's scratch buffer for a GEMM of this shape: made (and grown) here, never inside
@@ -92,6 +95,7 @@ class OpenclBackend final : public Backend {
   std::map<std::array<std::size_t, 12>, std::size_t> gemm_scratch_bytes_;  // by GEMM shape
   cl_mem gemm_scratch_ = nullptr;
   std::size_t local_mem_bytes_ = 0;  // CL_DEVICE_LOCAL_MEM_SIZE
+  bool own_gemm_ = false;            // our tiled GEMM kernels instead of CLBlast's (CPU devices)
   std::size_t gemm_scratch_capacity_ = 0;
 };
 
