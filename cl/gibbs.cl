@@ -1,5 +1,5 @@
 /* One Gibbs half-sweep through binary hiddens (Backend::gibbs_hidden), one work-group per row:
- *   prob = sigma(bias + xg op(W)),  sample = (u < prob),  out = (sample op(W)^T) .* gate,
+ *   prob = sigma(bias + xg op(W)),  sample = (u < prob),  out = (sample op(W)^T) .* gate + out_bias,
  * xg = x .* gate. hidden_major: W is H x F (a factored model's Wh, op(W) = W^T); else W is F x H.
  * The row's xg and hidden inputs / samples live in local memory, so one launch replaces the
  * GEMM, sampling and GEMM of the unfused path. Element (r, j) uses Philox block (r H + j) / 4,
@@ -44,7 +44,9 @@ __kernel void crbm_gibbs_hidden(__global const float* x, ulong x_off, __global c
                                 ulong gate_off, int has_gate, __global const float* w, ulong w_off,
                                 int hidden_major, __global const float* bias, ulong bias_off,
                                 __global float* prob, ulong prob_off, __global float* sample,
-                                ulong sample_off, __global float* out, ulong out_off, ulong f_dim,
+                                ulong sample_off, __global float* out, ulong out_off,
+                                __global const float* out_bias, ulong out_bias_off, int has_out_bias,
+                                ulong f_dim,
                                 ulong h_dim, ulong seed, ulong stream, ulong offset,
                                 __local float* xg, __local float* s) {
   const ulong r = get_group_id(0);
@@ -78,16 +80,21 @@ __kernel void crbm_gibbs_hidden(__global const float* x, ulong x_off, __global c
   barrier(CLK_LOCAL_MEM_FENCE);
   /* out = (s op(W)^T) .* gate */
   __global float* outr = out + out_off + r * f_dim;
+  __global const float* obr = out_bias + out_bias_off + r * f_dim;
   if (hidden_major) {
     for (uint c0 = 8 * lid; c0 < f_n; c0 += 8 * lsize) {
       float part[8];
       crbm_columns8(wm, f_n, c0, f_n, s, h_n, part);
-      for (uint c = c0; c < min(c0 + 8, f_n); ++c) outr[c] = has_gate ? part[c - c0] * gr[c] : part[c - c0];
+      for (uint c = c0; c < min(c0 + 8, f_n); ++c) {
+        const float g = has_gate ? part[c - c0] * gr[c] : part[c - c0];
+        outr[c] = has_out_bias ? g + obr[c] : g;
+      }
     }
   } else {
     for (uint f = lid; f < f_n; f += lsize) {
       const float acc = crbm_row_dot(wm + (ulong)f * h_dim, s, h_n);
-      outr[f] = has_gate ? acc * gr[f] : acc;
+      const float g = has_gate ? acc * gr[f] : acc;
+      outr[f] = has_out_bias ? g + obr[f] : g;
     }
   }
 }

@@ -230,11 +230,12 @@ void Backend::sigmoid_bernoulli(const Tensor& x, const Tensor& prob, const Tenso
 
 void Backend::gibbs_hidden(const Tensor& x, const Tensor& gate, Transpose trans_w, const Tensor& w,
                            const Tensor& bias, const Tensor& prob, const Tensor& sample,
-                           RandomDraw draw, const Tensor& out) {
+                           RandomDraw draw, const Tensor& out, const Tensor& out_bias) {
   const char* op = "gibbs_hidden";
   check_f32(op, {{"x", &x}, {"W", &w}, {"bias", &bias}, {"prob", &prob}, {"sample", &sample},
                  {"out", &out}});
   if (!gate.empty()) check_f32(op, {{"gate", &gate}});
+  if (!out_bias.empty()) check_f32(op, {{"out_bias", &out_bias}});
   const bool hidden_major = trans_w == Transpose::kYes;
   const std::int64_t rows = x.rows(), f = x.cols(), h = bias.cols();
   const std::int64_t w_rows = hidden_major ? h : f, w_cols = hidden_major ? f : h;
@@ -246,15 +247,17 @@ void Backend::gibbs_hidden(const Tensor& x, const Tensor& gate, Transpose trans_
   check_same_shape(op, "bias", bias, "sample", sample);
   check_same_shape(op, "x", x, "out", out);
   if (!gate.empty()) check_same_shape(op, "x", x, "gate", gate);
+  if (!out_bias.empty()) check_same_shape(op, "x", x, "out_bias", out_bias);
   for (const Tensor* result : {&prob, &sample}) {
-    for (const Tensor* input : {&x, &w, &bias, &out, &gate, result == &prob ? &sample : &prob}) {
+    for (const Tensor* input : {&x, &w, &bias, &out, &gate, &out_bias, result == &prob ? &sample : &prob}) {
       if (!input->empty() && overlaps(*result, *input)) {
-        fail(op, "prob and sample may not overlap each other, x, W, bias, gate or out");
+        fail(op, "prob and sample may not overlap each other, x, W, bias, gate, out or out_bias");
       }
     }
   }
-  if (overlaps(out, w) || overlaps(out, bias) || (!gate.empty() && overlaps(out, gate))) {
-    fail(op, "out may alias x but not W, bias or gate");
+  if (overlaps(out, w) || overlaps(out, bias) || (!gate.empty() && overlaps(out, gate)) ||
+      (!out_bias.empty() && overlaps(out, out_bias))) {
+    fail(op, "out may alias x but not W, bias, gate or out_bias");
   }
   ++counters_.ops;
   counters_.gemm_flops += static_cast<std::uint64_t>(4 * rows * h * f);
@@ -264,19 +267,23 @@ void Backend::gibbs_hidden(const Tensor& x, const Tensor& gate, Transpose trans_
   }
   if (rows == 0 || h == 0 || f == 0) {
     // No rows, no hiddens or no inputs: the GEMM path's rules (empty sums are 0).
-    if (out.size()) do_fill(out, 0.0f);
+    if (out.size()) {
+      if (out_bias.empty()) do_fill(out, 0.0f); else do_copy(out_bias, out);
+    }
     if (prob.size()) {
       do_copy(bias, prob);
       do_bias_sigmoid_bernoulli(prob, nullptr, prob, sample, draw);
     }
     return;
   }
-  do_gibbs_hidden(x, gate.empty() ? nullptr : &gate, trans_w, w, bias, prob, sample, draw, out);
+  do_gibbs_hidden(x, gate.empty() ? nullptr : &gate, trans_w, w, bias, prob, sample, draw, out,
+                  out_bias.empty() ? nullptr : &out_bias);
 }
 
 void Backend::do_gibbs_hidden(const Tensor& x, const Tensor* gate, Transpose trans_w,
                               const Tensor& w, const Tensor& bias, const Tensor& prob,
-                              const Tensor& sample, RandomDraw draw, const Tensor& out) {
+                              const Tensor& sample, RandomDraw draw, const Tensor& out,
+                              const Tensor* out_bias) {
   const std::int64_t rows = x.rows(), f = x.cols(), h = bias.cols();
   const Tensor* input = &x;
   if (gate) {  // out holds x .* gate until the second product overwrites it
@@ -289,6 +296,7 @@ void Backend::do_gibbs_hidden(const Tensor& x, const Tensor* gate, Transpose tra
   const Transpose back = trans_w == Transpose::kYes ? Transpose::kNo : Transpose::kYes;
   do_gemm(Transpose::kNo, back, rows, f, h, 1.0f, sample, w, 0.0f, out);
   if (gate) do_hadamard(out, *gate, out);
+  if (out_bias) do_axpby(1.0f, *out_bias, 1.0f, out);
 }
 
 void Backend::softplus(const Tensor& x, const Tensor& out) {

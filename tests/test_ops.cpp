@@ -359,20 +359,22 @@ TEST_CASE("gibbs_hidden, the fused Gibbs half-sweep, matches a double reference"
   const Case cases[] = {{1, 37, 53}, {3, 37, 53}, {9, 37, 53}, {1, 8, 16}, {1, 200, 600}, {2, 60, 600}};
   int seed = 900;
   for (const auto& c : cases) {
-    for (int variant = 0; variant < 8; ++variant) {
-      const bool hidden_major = variant & 1, gated = variant & 2, in_place = variant & 4;
+    for (int variant = 0; variant < 16; ++variant) {
+      const bool hidden_major = variant & 1, gated = variant & 2, in_place = variant & 4, biased = variant & 8;
       INFO("rows " << c.rows << " F " << c.f << " H " << c.h << (hidden_major ? " W H x F" : " W F x H")
-                   << (gated ? " gated" : "") << (in_place ? " out = x" : ""));
+                   << (gated ? " gated" : "") << (in_place ? " out = x" : "") << (biased ? " out_bias" : ""));
       const auto xv = random_values(c.rows * c.f, ++seed);
       const auto gv = random_values(c.rows * c.f, ++seed, 0.0f, 2.0f);
       const auto wv = random_values(c.h * c.f, ++seed, -0.3f, 0.3f);
       const auto bv = random_values(c.rows * c.h, ++seed);
+      const auto obv = random_values(c.rows * c.f, ++seed);
       Tensor x = make_tensor(be, c.rows, c.f, xv);
       Tensor gate = gated ? make_tensor(be, c.rows, c.f, gv) : Tensor();
       Tensor w = hidden_major ? make_tensor(be, c.h, c.f, wv) : make_tensor(be, c.f, c.h, wv);
       Tensor bias = make_tensor(be, c.rows, c.h, bv);
       Tensor prob = be.alloc(c.rows, c.h), sample = be.alloc(c.rows, c.h);
       Tensor out = in_place ? x : be.alloc(c.rows, c.f);
+      Tensor out_bias = biased ? make_tensor(be, c.rows, c.f, obv) : Tensor();
       const auto weight = [&](std::int64_t j, std::int64_t f) {
         return double(hidden_major ? wv[j * c.f + f] : wv[f * c.h + j]);
       };
@@ -381,7 +383,7 @@ TEST_CASE("gibbs_hidden, the fused Gibbs half-sweep, matches a double reference"
       be.reset_counters();
       be.record_gemms(&gemms);
       be.gibbs_hidden(x, gate, hidden_major ? Transpose::kYes : Transpose::kNo, w, bias, prob, sample,
-                      draw, out);
+                      draw, out, out_bias);
       be.record_gemms(nullptr);
       CHECK(be.counters().ops == 1);
       CHECK(be.counters().gemm_flops == std::uint64_t(4 * c.rows * c.h * c.f));
@@ -406,8 +408,8 @@ TEST_CASE("gibbs_hidden, the fused Gibbs half-sweep, matches a double reference"
             acc += sg[r * c.h + j] * weight(j, f);
             mag += std::fabs(sg[r * c.h + j] * weight(j, f));
           }
-          const double g = gated ? gv[r * c.f + f] : 1.0;
-          if (!(std::fabs(og[r * c.f + f] - acc * g) <= (4e-6 * mag + 1e-7) * g)) ++bad_o;
+          const double g = gated ? gv[r * c.f + f] : 1.0, ob = biased ? obv[r * c.f + f] : 0.0;
+          if (!(std::fabs(og[r * c.f + f] - (acc * g + ob)) <= (4e-6 * mag + 1e-7) * g + 1e-7)) ++bad_o;
         }
       }
       CHECK(bad_p == 0);
@@ -426,6 +428,8 @@ TEST_CASE("gibbs_hidden, the fused Gibbs half-sweep, matches a double reference"
                   crbm::InvalidArgument);
   CHECK_THROWS_AS(be.gibbs_hidden(x, Tensor(), Transpose::kYes, w, bias, prob, sample, {}, w.view(2, 5)),
                   crbm::InvalidArgument);
+  CHECK_THROWS_WITH(be.gibbs_hidden(x, Tensor(), Transpose::kYes, w, bias, prob, sample, {}, out, out),
+                    Catch::Contains("out_bias"));
 }
 
 TEST_CASE("queued ops never wait for or copy from the device", "[ops][counters]") {

@@ -427,13 +427,14 @@ void OpenclBackend::do_bias_sigmoid_bernoulli(const Tensor& x, const Tensor* bia
 
 void OpenclBackend::do_gibbs_hidden(const Tensor& x, const Tensor* gate, Transpose trans_w,
                                     const Tensor& w, const Tensor& bias, const Tensor& prob,
-                                    const Tensor& sample, RandomDraw draw, const Tensor& out) {
+                                    const Tensor& sample, RandomDraw draw, const Tensor& out,
+                                    const Tensor* out_bias) {
   const std::int64_t rows = x.rows(), f = x.cols(), h = bias.cols();
   // One work-group per row holds the row's inputs and samples in local memory (half of it at
   // most); more rows, or wider layers, run as GEMMs.
   const std::size_t local_floats = static_cast<std::size_t>(f + h);
   if (rows > kSmallGemmRows || local_floats * sizeof(float) > local_mem_bytes_ / 2) {
-    Backend::do_gibbs_hidden(x, gate, trans_w, w, bias, prob, sample, draw, out);
+    Backend::do_gibbs_hidden(x, gate, trans_w, w, bias, prob, sample, draw, out, out_bias);
     return;
   }
   ArgSetter set{kernels_->gibbs_hidden};
@@ -446,6 +447,8 @@ void OpenclBackend::do_gibbs_hidden(const Tensor& x, const Tensor* gate, Transpo
   set(prob);
   set(sample);
   set(out);
+  set(out_bias ? *out_bias : x);
+  set(cl_int(out_bias != nullptr));
   set(u64(f));
   set(u64(h));
   set(cl_ulong{draw.seed});

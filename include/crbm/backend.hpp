@@ -114,16 +114,17 @@ class CRBM_API Backend {
   /// already added). prob may alias x.
   void sigmoid_bernoulli(const Tensor& x, const Tensor& prob, const Tensor& sample, RandomDraw draw);
   /// One Gibbs half-sweep through a layer of binary hiddens, fused (the inner loop of generation):
-  ///   prob = sigma(bias + (x .* gate) op(W)),  sample = (u < prob),  out = (sample op(W)^T) .* gate
+  ///   prob = sigma(bias + (x .* gate) op(W)),  sample = (u < prob),
+  ///   out = (sample op(W)^T) .* gate + out_bias
   /// with op(W) = W^T for trans_w = kYes (W stored H x F: a factored model's hidden weights) and
   /// op(W) = W for kNo (W stored F x H: a CRBM's weights). x and out are R x F; bias, prob and
-  /// sample R x H; gate R x F, or empty for no gating. out may alias x; prob and sample may not
-  /// alias any input. The draw's element (r, j) is r * H + j, as in sigmoid_bernoulli. Backends
+  /// sample R x H; gate and out_bias R x F, or empty for none. out may alias x; prob and sample
+  /// may not alias any input, nor out_bias the output. The draw's element (r, j) is r * H + j, as in sigmoid_bernoulli. Backends
   /// run a few rows in one pass over W and many as two GEMMs; either way the op counts as those
   /// two products in gemm_flops and record_gemms.
   void gibbs_hidden(const Tensor& x, const Tensor& gate, Transpose trans_w, const Tensor& w,
                     const Tensor& bias, const Tensor& prob, const Tensor& sample, RandomDraw draw,
-                    const Tensor& out);
+                    const Tensor& out, const Tensor& out_bias = Tensor());
   /// out = log(1 + exp(x)) computed without overflow (free energies; out may alias x).
   void softplus(const Tensor& x, const Tensor& out);
   /// The learning step for one parameter, fused:
@@ -203,11 +204,12 @@ class CRBM_API Backend {
   /// bias may be null (no bias).
   virtual void do_bias_sigmoid_bernoulli(const Tensor& x, const Tensor* bias, const Tensor& prob,
                                          const Tensor& sample, RandomDraw draw) = 0;
-  /// The fused Gibbs half-sweep (gate null: no gating). This default runs it as GEMMs and
+  /// The fused Gibbs half-sweep (gate, out_bias null: none). This default runs it as GEMMs and
   /// elementwise passes, with out as the scratch of x .* gate; backends override it for few rows.
   virtual void do_gibbs_hidden(const Tensor& x, const Tensor* gate, Transpose trans_w,
                                const Tensor& w, const Tensor& bias, const Tensor& prob,
-                               const Tensor& sample, RandomDraw draw, const Tensor& out);
+                               const Tensor& sample, RandomDraw draw, const Tensor& out,
+                               const Tensor* out_bias);
   virtual void do_softplus(const Tensor& x, const Tensor& out) = 0;
   virtual void do_momentum_update(const Tensor& value, const Tensor& gradient,
                                   const Tensor& increment, float rate, float momentum,

@@ -189,10 +189,9 @@ void ConditionalRbm::gibbs_step(const Tensor& v, const Tensor& prob, const Tenso
   }
   check_rows("gibbs_step", v);
   Backend& be = backend();
-  // v = sample W^T, then + a^: the sums of up() and down() in the same order.
+  // v = sample W^T + a^: the sums of up() and down() in the same order.
   be.gibbs_hidden(v, Tensor(), Transpose::kNo, parameters()[w_].value, hid_bias_.rows(0, rows_),
-                  prob, sample, draw, v);
-  be.axpby(1.0f, vis_bias_.rows(0, rows_), 1.0f, v);
+                  prob, sample, draw, v, vis_bias_.rows(0, rows_));
   if (visible_type() == VisibleType::kBinary) be.sigmoid(v, v);
 }
 

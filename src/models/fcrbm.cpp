@@ -282,8 +282,7 @@ void FactoredConditionalRbm::gibbs_chain(const Tensor& v, const Tensor& prob, co
   const Tensor hid_bias = hid_bias_.rows(0, 1), vis_bias = vis_bias_.rows(0, 1);
   for (int s = 0; s < steps; ++s) {
     be.gibbs_hidden(v, Tensor(), Transpose::kNo, collapsed_, hid_bias, prob, sample,
-                    rng.next(sample.size()), v);
-    be.axpby(1.0f, vis_bias, 1.0f, v);
+                    rng.next(sample.size()), v, vis_bias);
   }
 }
 
