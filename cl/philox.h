@@ -16,7 +16,10 @@
 typedef uint crbm_u32;
 typedef ulong crbm_u64;
 #define CRBM_FN inline
-#define CRBM_MULHI(a, b) mul_hi((a), (b))
+/* The 64-bit product's high half rather than mul_hi(), which PoCL's CPU device builds from 16-bit
+ * pieces in scalar code; compilers lower this to one widening multiply (x86: vpmuludq; GPUs:
+ * mul.hi / mul.wide), the same bits. */
+#define CRBM_MULHI(a, b) ((crbm_u32)(((crbm_u64)(a) * (crbm_u64)(b)) >> 32))
 #define CRBM_AS_U32(f) as_uint(f)
 #define CRBM_AS_F32(u) as_float(u)
 #define CRBM_SQRT(x) sqrt(x)
