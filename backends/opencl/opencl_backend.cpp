@@ -2,6 +2,7 @@
 
 #include <clblast.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <string_view>
@@ -332,15 +333,17 @@ void OpenclBackend::do_gemm(Transpose trans_a, Transpose trans_b, std::int64_t m
            cl_int(trans_a == Transpose::kYes), cl_int(trans_b == Transpose::kYes), alpha, beta);
     return;
   }
-  if (own_gemm_ && trans_b == Transpose::kNo && n >= 32) {
-    launch_in_groups(kernels_->gemm_rows, static_cast<std::size_t>(((m + 3) / 4) * ((n + 31) / 32)),
-                     kGemmLocalSize, a, b, c, cl_uint(m), cl_uint(n), cl_uint(k),
-                     cl_int(trans_a == Transpose::kYes), alpha, beta);
+  // Our kernels index tiles and sizes in 32 bits; larger products go to CLBlast.
+  const std::int64_t row_tiles = (m + 3) / 4, wide_col_tiles = (n + 31) / 32, dot_col_tiles = (n + 3) / 4;
+  const bool fits = std::max({m, n, k}) < (std::int64_t{1} << 31) && row_tiles * dot_col_tiles < (std::int64_t{1} << 31);
+  if (own_gemm_ && fits && trans_b == Transpose::kNo && n >= 32) {
+    launch_in_groups(kernels_->gemm_rows, static_cast<std::size_t>(row_tiles * wide_col_tiles), kGemmLocalSize,
+                     a, b, c, cl_uint(m), cl_uint(n), cl_uint(k), cl_int(trans_a == Transpose::kYes), alpha, beta);
     return;
   }
-  if (own_gemm_ && trans_b == Transpose::kYes && trans_a == Transpose::kNo) {
-    launch_in_groups(kernels_->gemm_dots, static_cast<std::size_t>(((m + 3) / 4) * ((n + 3) / 4)),
-                     kGemmLocalSize, a, b, c, cl_uint(m), cl_uint(n), cl_uint(k), alpha, beta);
+  if (own_gemm_ && fits && trans_b == Transpose::kYes && trans_a == Transpose::kNo) {
+    launch_in_groups(kernels_->gemm_dots, static_cast<std::size_t>(row_tiles * dot_col_tiles), kGemmLocalSize,
+                     a, b, c, cl_uint(m), cl_uint(n), cl_uint(k), alpha, beta);
     return;
   }
   const auto ta = trans_a == Transpose::kYes ? clblast::Transpose::kYes : clblast::Transpose::kNo;
