@@ -259,6 +259,7 @@ void Backend::gibbs_hidden(const Tensor& x, const Tensor& gate, Transpose trans_
       (!out_bias.empty() && overlaps(out, out_bias))) {
     fail(op, "out may alias x but not W, bias, gate or out_bias");
   }
+  if (overlaps(out, x) && out.offset() != x.offset()) fail(op, "out must be x itself or not overlap it");
   ++counters_.ops;
   counters_.gemm_flops += static_cast<std::uint64_t>(4 * rows * h * f);
   if (gemm_sink_) {

@@ -430,6 +430,10 @@ TEST_CASE("gibbs_hidden, the fused Gibbs half-sweep, matches a double reference"
                   crbm::InvalidArgument);
   CHECK_THROWS_WITH(be.gibbs_hidden(x, Tensor(), Transpose::kYes, w, bias, prob, sample, {}, out, out),
                     Catch::Contains("out_bias"));
+  Tensor two = be.alloc(3, 5);
+  CHECK_THROWS_WITH(be.gibbs_hidden(two.rows(0, 2), Tensor(), Transpose::kYes, w, bias, prob, sample, {},
+                                    two.rows(1, 2)),
+                    Catch::Contains("x itself"));
 }
 
 TEST_CASE("queued ops never wait for or copy from the device", "[ops][counters]") {

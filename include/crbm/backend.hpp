@@ -118,10 +118,11 @@ class CRBM_API Backend {
   ///   out = (sample op(W)^T) .* gate + out_bias
   /// with op(W) = W^T for trans_w = kYes (W stored H x F: a factored model's hidden weights) and
   /// op(W) = W for kNo (W stored F x H: a CRBM's weights). x and out are R x F; bias, prob and
-  /// sample R x H; gate and out_bias R x F, or empty for none. out may alias x; prob and sample
-  /// may not alias any input, nor out_bias the output. The draw's element (r, j) is r * H + j, as in sigmoid_bernoulli. Backends
-  /// run a few rows in one pass over W and many as two GEMMs; either way the op counts as those
-  /// two products in gemm_flops and record_gemms.
+  /// sample R x H; gate and out_bias R x F, or empty for none. out may be x itself (not a part
+  /// of it); prob and sample may not alias any input, nor out_bias the output. The draw's
+  /// element (r, j) is r * H + j, as in sigmoid_bernoulli. Backends run a few rows in one pass
+  /// over W and many as two GEMMs; either way the op counts as those two products in gemm_flops
+  /// and record_gemms.
   void gibbs_hidden(const Tensor& x, const Tensor& gate, Transpose trans_w, const Tensor& w,
                     const Tensor& bias, const Tensor& prob, const Tensor& sample, RandomDraw draw,
                     const Tensor& out, const Tensor& out_bias = Tensor());
