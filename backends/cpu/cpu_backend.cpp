@@ -56,8 +56,6 @@ std::int32_t* iptr(const Tensor& t) {
 ArrayMap arr(const Tensor& t) { return ArrayMap(ptr(t), t.size()); }
 MatrixMap mat(const Tensor& t) { return MatrixMap(ptr(t), t.rows(), t.cols()); }
 
-inline float sigmoid_scalar(float x) { return 1.0f / (1.0f + std::exp(-x)); }
-
 // Runs body(begin, end) over [0, n) in contiguous chunks, one per thread when n is large.
 template <typename Body>
 void parallel_range(std::int64_t n, std::int64_t grain, Body body) {
@@ -262,10 +260,14 @@ class CpuBackend final : public Backend {
     float* os = ptr(out);
     parallel_range(x.rows(), 1, [&](std::int64_t r0, std::int64_t r1) {
       for (std::int64_t r = r0; r < r1; ++r) {
-        const float* xr = xs + r * cols;
-        float* orow = os + r * cols;
-        for (std::int64_t c = 0; c < cols; ++c) {
-          orow[c] = sigmoid_scalar(bs ? xr[c] + bs[c] : xr[c]);
+        // Eigen's vectorized exp, as in do_bias_sigmoid_bernoulli (a scalar std::exp per element
+        // cost 2 ns here).
+        Eigen::Map<const Eigen::ArrayXf> xr(xs + r * cols, cols);
+        Eigen::Map<Eigen::ArrayXf> orow(os + r * cols, cols);
+        if (bs) {
+          orow = 1.0f / (1.0f + (-(xr + Eigen::Map<const Eigen::ArrayXf>(bs, cols))).exp());
+        } else {
+          orow = 1.0f / (1.0f + (-xr).exp());
         }
       }
     });
