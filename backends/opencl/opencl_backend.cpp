@@ -440,29 +440,11 @@ void OpenclBackend::do_gibbs_hidden(const Tensor& x, const Tensor* gate, Transpo
     Backend::do_gibbs_hidden(x, gate, trans_w, w, bias, prob, sample, draw, out, out_bias);
     return;
   }
-  ArgSetter set{kernels_->gibbs_hidden};
-  set(x);
-  set(gate ? *gate : x);
-  set(cl_int(gate != nullptr));
-  set(w);
-  set(cl_int(trans_w == Transpose::kYes));
-  set(bias);
-  set(prob);
-  set(sample);
-  set(out);
-  set(out_bias ? *out_bias : x);
-  set(cl_int(out_bias != nullptr));
-  set(u64(f));
-  set(u64(h));
-  set(cl_ulong{draw.seed});
-  set(cl_ulong{draw.stream});
-  set(cl_ulong{draw.offset});
-  set(LocalFloats{static_cast<std::size_t>(f)});
-  set(LocalFloats{static_cast<std::size_t>(h)});
-  const std::size_t global = static_cast<std::size_t>(rows) * kLocalSize, local = kLocalSize;
-  CRBM_CL_CHECK(clEnqueueNDRangeKernel(queue_, kernels_->gibbs_hidden, 1, nullptr, &global, &local,
-                                       0, nullptr, nullptr));
-  count_launches();
+  launch_in_groups(kernels_->gibbs_hidden, static_cast<std::size_t>(rows) * kLocalSize, kLocalSize, x,
+                   gate ? *gate : x, cl_int(gate != nullptr), w, cl_int(trans_w == Transpose::kYes), bias, prob,
+                   sample, out, out_bias ? *out_bias : x, cl_int(out_bias != nullptr), u64(f), u64(h),
+                   cl_ulong{draw.seed}, cl_ulong{draw.stream}, cl_ulong{draw.offset},
+                   LocalFloats{static_cast<std::size_t>(f)}, LocalFloats{static_cast<std::size_t>(h)});
 }
 
 void OpenclBackend::do_softplus(const Tensor& x, const Tensor& out) {
