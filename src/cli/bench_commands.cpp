@@ -142,6 +142,17 @@ TrainFigures measure_train(Backend& be, const BenchOptions& o) {
 
 double mib(std::uint64_t bytes) { return double(bytes) / 1048576.0; }
 
+// A timed workload cannot run faster than its own GEMMs alone: when it seems to (by more than
+// timing noise), the replay was disturbed, e.g. by another process on the cores, and the
+// figures are not worth comparing. Says so on stderr, so that JSON on stdout stays clean.
+void warn_if_disturbed(double work_over_gemms) {
+  if (work_over_gemms < 0.9) {
+    std::fprintf(stderr, "crbm bench: warning: the work took %.2fx the time of its GEMMs alone, which cannot "
+                         "be: the machine was busy during the measurement; run it again on a quiet one\n",
+                 work_over_gemms);
+  }
+}
+
 // The cost per GFLOP of `f` relative to that of `ref` (1: grows exactly as the FLOP count).
 double relative_cost(const TrainFigures& f, const TrainFigures& ref) {
   return (f.step_ms / f.flops) / (ref.step_ms / ref.flops);
@@ -158,6 +169,7 @@ double peak_rss_mib() {
 int bench_train(Backend& be, const BenchOptions& o) {
   const TrainFigures f = measure_train(be, o);
   const double rss = peak_rss_mib();
+  warn_if_disturbed(f.step_ms / f.gemm_ms);
   const FcrbmConfig& c = o.model;
   if (o.json) {
     std::printf("{\"backend\": \"%s\", \"device\": \"%s\", \"visible\": %ld, \"hidden\": %ld, \"order\": %d, "
@@ -284,6 +296,7 @@ int bench_generate(Backend& be, const BenchOptions& o) {
   double flops = 0;
   for (const auto& g : gemms) flops += 2.0 * double(g.m) * double(g.n) * double(g.k);
   const double bound = double(o.streams) / replay_gemms(be, gemms, o.reps);
+  warn_if_disturbed(bound / many);
   if (o.json) {
     std::printf("{\"backend\": \"%s\", \"gibbs\": %d, \"frames_per_s_1\": %.2f, \"streams\": %ld, "
                 "\"frames_per_s_streams\": %.2f, \"gemm_bound_frames_per_s\": %.2f, \"fraction_of_bound\": %.4f, "
