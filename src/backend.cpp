@@ -230,7 +230,7 @@ void Backend::sigmoid_bernoulli(const Tensor& x, const Tensor& prob, const Tenso
 
 void Backend::gibbs_hidden(const Tensor& x, const Tensor& gate, Transpose trans_w, const Tensor& w,
                            const Tensor& bias, const Tensor& prob, const Tensor& sample,
-                           RandomDraw draw, const Tensor& out, const Tensor& out_bias) {
+                           RandomDraw draw, const Tensor& out, const Tensor& out_bias, int steps) {
   const char* op = "gibbs_hidden";
   check_f32(op, {{"x", &x}, {"W", &w}, {"bias", &bias}, {"prob", &prob}, {"sample", &sample},
                  {"out", &out}});
@@ -260,44 +260,54 @@ void Backend::gibbs_hidden(const Tensor& x, const Tensor& gate, Transpose trans_
     fail(op, "out may alias x but not W, bias, gate or out_bias");
   }
   if (overlaps(out, x) && out.offset() != x.offset()) fail(op, "out must be x itself or not overlap it");
+  if (steps < 1) fail(op, "steps must be >= 1, got " + std::to_string(steps));
+  if (steps > 1 && !(out.buffer() == x.buffer() && out.offset() == x.offset())) {
+    fail(op, "with steps > 1 the sweep repeats in place: out must be x");
+  }
   ++counters_.ops;
-  counters_.gemm_flops += static_cast<std::uint64_t>(4 * rows * h * f);
-  if (gemm_sink_) {
+  counters_.gemm_flops += static_cast<std::uint64_t>(steps) * static_cast<std::uint64_t>(4 * rows * h * f);
+  for (int s = 0; gemm_sink_ && s < steps; ++s) {
     gemm_sink_->push_back({Transpose::kNo, trans_w, rows, h, f, 1.0f});
     gemm_sink_->push_back({Transpose::kNo, hidden_major ? Transpose::kNo : Transpose::kYes, rows, f, h, 0.0f});
   }
   if (rows == 0 || h == 0 || f == 0) {
-    // No rows, no hiddens or no inputs: the GEMM path's rules (empty sums are 0).
+    // No rows, no hiddens or no inputs: the GEMM path's rules (empty sums are 0); every step
+    // gives the same out, and prob and sample from the last step's draw.
     if (out.size()) {
       if (out_bias.empty()) do_fill(out, 0.0f); else do_copy(out_bias, out);
     }
     if (prob.size()) {
+      RandomDraw last = draw;
+      last.offset += static_cast<std::uint64_t>(steps - 1) * static_cast<std::uint64_t>((rows * h + 3) / 4);
       do_copy(bias, prob);
-      do_bias_sigmoid_bernoulli(prob, nullptr, prob, sample, draw);
+      do_bias_sigmoid_bernoulli(prob, nullptr, prob, sample, last);
     }
     return;
   }
   do_gibbs_hidden(x, gate.empty() ? nullptr : &gate, trans_w, w, bias, prob, sample, draw, out,
-                  out_bias.empty() ? nullptr : &out_bias);
+                  out_bias.empty() ? nullptr : &out_bias, steps);
 }
 
 void Backend::do_gibbs_hidden(const Tensor& x, const Tensor* gate, Transpose trans_w,
                               const Tensor& w, const Tensor& bias, const Tensor& prob,
                               const Tensor& sample, RandomDraw draw, const Tensor& out,
-                              const Tensor* out_bias) {
+                              const Tensor* out_bias, int steps) {
   const std::int64_t rows = x.rows(), f = x.cols(), h = bias.cols();
-  const Tensor* input = &x;
-  if (gate) {  // out holds x .* gate until the second product overwrites it
-    do_hadamard(x, *gate, out);
-    input = &out;
-  }
-  do_copy(bias, prob);
-  do_gemm(Transpose::kNo, trans_w, rows, h, f, 1.0f, *input, w, 1.0f, prob);
-  do_bias_sigmoid_bernoulli(prob, nullptr, prob, sample, draw);
   const Transpose back = trans_w == Transpose::kYes ? Transpose::kNo : Transpose::kYes;
-  do_gemm(Transpose::kNo, back, rows, f, h, 1.0f, sample, w, 0.0f, out);
-  if (gate) do_hadamard(out, *gate, out);
-  if (out_bias) do_axpby(1.0f, *out_bias, 1.0f, out);
+  for (int s = 0; s < steps; ++s) {  // with steps > 1, out is x
+    const Tensor* input = &x;
+    if (gate) {  // out holds x .* gate until the second product overwrites it
+      do_hadamard(x, *gate, out);
+      input = &out;
+    }
+    do_copy(bias, prob);
+    do_gemm(Transpose::kNo, trans_w, rows, h, f, 1.0f, *input, w, 1.0f, prob);
+    do_bias_sigmoid_bernoulli(prob, nullptr, prob, sample, draw);
+    do_gemm(Transpose::kNo, back, rows, f, h, 1.0f, sample, w, 0.0f, out);
+    if (gate) do_hadamard(out, *gate, out);
+    if (out_bias) do_axpby(1.0f, *out_bias, 1.0f, out);
+    draw.offset += static_cast<std::uint64_t>((rows * h + 3) / 4);
+  }
 }
 
 void Backend::softplus(const Tensor& x, const Tensor& out) {

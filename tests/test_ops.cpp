@@ -436,6 +436,57 @@ TEST_CASE("gibbs_hidden, the fused Gibbs half-sweep, matches a double reference"
                     Catch::Contains("x itself"));
 }
 
+TEST_CASE("gibbs_hidden with steps repeats the sweep in place, on the draws of successive steps",
+          "[ops][gibbs]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const std::int64_t f = 37, h = 53;
+  int seed = 950;
+  for (std::int64_t rows : {1, 3, 9}) {  // the fused chain kernel (OpenCL, <= 4 rows) and the GEMMs
+    for (int variant = 0; variant < 8; ++variant) {
+      const bool hidden_major = variant & 1, gated = variant & 2, biased = variant & 4;
+      INFO(rows << " rows" << (hidden_major ? ", W H x F" : ", W F x H") << (gated ? ", gated" : "")
+                << (biased ? ", out_bias" : ""));
+      const auto xv = random_values(rows * f, ++seed);
+      const auto gv = random_values(rows * f, ++seed, 0.0f, 1.5f);
+      const auto wv = random_values(h * f, ++seed, -0.3f, 0.3f);
+      const auto bv = random_values(rows * h, ++seed);
+      const auto obv = random_values(rows * f, ++seed);
+      Tensor gate = gated ? make_tensor(be, rows, f, gv) : Tensor();
+      Tensor w = hidden_major ? make_tensor(be, h, f, wv) : make_tensor(be, f, h, wv);
+      Tensor bias = make_tensor(be, rows, h, bv);
+      Tensor out_bias = biased ? make_tensor(be, rows, f, obv) : Tensor();
+      const Transpose t = hidden_major ? Transpose::kYes : Transpose::kNo;
+      // Three steps in one op, and three ops of one step on the draws crbm::Rng hands out.
+      Tensor chain = make_tensor(be, rows, f, xv), prob = be.alloc(rows, h), sample = be.alloc(rows, h);
+      crbm::Rng rng(4, 8);
+      be.reset_counters();
+      be.gibbs_hidden(chain, gate, t, w, bias, prob, sample, rng.next_run(rows * h, 3), chain, out_bias, 3);
+      CHECK(be.counters().ops == 1);
+      CHECK(be.counters().gemm_flops == std::uint64_t(3 * 4 * rows * h * f));
+      Tensor steps = make_tensor(be, rows, f, xv), prob1 = be.alloc(rows, h), sample1 = be.alloc(rows, h);
+      crbm::Rng rng1(4, 8);
+      for (int s = 0; s < 3; ++s) {
+        be.gibbs_hidden(steps, gate, t, w, bias, prob1, sample1, rng1.next(rows * h), steps, out_bias);
+      }
+      CHECK(rng.offset() == rng1.offset());
+      const auto cv = be.download(chain), sv = be.download(steps);
+      const auto cp = be.download(prob), sp = be.download(prob1);
+      const auto cs = be.download(sample), ss = be.download(sample1);
+      for (std::size_t i = 0; i < cv.size(); ++i) CHECK(cv[i] == Approx(sv[i]).margin(1e-5));
+      for (std::size_t i = 0; i < cp.size(); ++i) {
+        CHECK(cp[i] == Approx(sp[i]).margin(1e-6));
+        CHECK(cs[i] == ss[i]);
+      }
+    }
+  }
+  Tensor x = be.alloc(2, 5), w = be.alloc(7, 5), bias = be.alloc(2, 7), prob = be.alloc(2, 7),
+         sample = be.alloc(2, 7), out = be.alloc(2, 5);
+  CHECK_THROWS_WITH(be.gibbs_hidden(x, Tensor(), Transpose::kYes, w, bias, prob, sample, {}, out, Tensor(), 2),
+                    Catch::Contains("out must be x"));
+  CHECK_THROWS_WITH(be.gibbs_hidden(x, Tensor(), Transpose::kYes, w, bias, prob, sample, {}, x, Tensor(), 0),
+                    Catch::Contains("steps must be >= 1"));
+}
+
 TEST_CASE("queued ops never wait for or copy from the device", "[ops][counters]") {
   CRBM_BACKEND_UNDER_TEST(be);
   Tensor a = make_tensor(be, 50, 40, random_values(2000, 51));

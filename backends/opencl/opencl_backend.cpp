@@ -431,19 +431,20 @@ void OpenclBackend::do_bias_sigmoid_bernoulli(const Tensor& x, const Tensor* bia
 void OpenclBackend::do_gibbs_hidden(const Tensor& x, const Tensor* gate, Transpose trans_w,
                                     const Tensor& w, const Tensor& bias, const Tensor& prob,
                                     const Tensor& sample, RandomDraw draw, const Tensor& out,
-                                    const Tensor* out_bias) {
+                                    const Tensor* out_bias, int steps) {
   const std::int64_t rows = x.rows(), f = x.cols(), h = bias.cols();
   // One work-group per row holds the row's inputs and samples in local memory (half of it at
-  // most); more rows, or wider layers, run as GEMMs.
-  const std::size_t local_floats = static_cast<std::size_t>(f + h);
+  // most) through all the steps; more rows, or wider layers, run as GEMMs.
+  const std::size_t local_floats = static_cast<std::size_t>(2 * f + h);
   if (rows > kSmallGemmRows || local_floats * sizeof(float) > local_mem_bytes_ / 2) {
-    Backend::do_gibbs_hidden(x, gate, trans_w, w, bias, prob, sample, draw, out, out_bias);
+    Backend::do_gibbs_hidden(x, gate, trans_w, w, bias, prob, sample, draw, out, out_bias, steps);
     return;
   }
   launch_in_groups(kernels_->gibbs_hidden, static_cast<std::size_t>(rows) * kLocalSize, kLocalSize, x,
                    gate ? *gate : x, cl_int(gate != nullptr), w, cl_int(trans_w == Transpose::kYes), bias, prob,
                    sample, out, out_bias ? *out_bias : x, cl_int(out_bias != nullptr), u64(f), u64(h),
                    cl_ulong{draw.seed}, cl_ulong{draw.stream}, cl_ulong{draw.offset},
+                   cl_ulong((rows * h + 3) / 4), cl_int(steps), LocalFloats{static_cast<std::size_t>(f)},
                    LocalFloats{static_cast<std::size_t>(f)}, LocalFloats{static_cast<std::size_t>(h)});
 }
 

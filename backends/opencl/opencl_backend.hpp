@@ -55,7 +55,7 @@ class OpenclBackend final : public Backend {
                                  const Tensor& sample, RandomDraw draw) override;
   void do_gibbs_hidden(const Tensor& x, const Tensor* gate, Transpose trans_w, const Tensor& w,
                        const Tensor& bias, const Tensor& prob, const Tensor& sample,
-                       RandomDraw draw, const Tensor& out, const Tensor* out_bias) override;
+                       RandomDraw draw, const Tensor& out, const Tensor* out_bias, int steps) override;
   void do_softplus(const Tensor& x, const Tensor& out) override;
   void do_momentum_update(const Tensor& value, const Tensor& gradient, const Tensor& increment,
                           float rate, float momentum, float decay) override;

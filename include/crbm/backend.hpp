@@ -120,12 +120,15 @@ class CRBM_API Backend {
   /// op(W) = W for kNo (W stored F x H: a CRBM's weights). x and out are R x F; bias, prob and
   /// sample R x H; gate and out_bias R x F, or empty for none. out may be x itself (not a part
   /// of it); prob and sample may not alias any input, nor out_bias the output. The draw's
-  /// element (r, j) is r * H + j, as in sigmoid_bernoulli. Backends run a few rows in one pass
-  /// over W and many as two GEMMs; either way the op counts as those two products in gemm_flops
-  /// and record_gemms.
+  /// element (r, j) is r * H + j, as in sigmoid_bernoulli. With steps > 1 the sweep repeats in
+  /// place (out must be x): step s reads the draw `steps` consecutive Rng::next(R * H) calls give
+  /// (offset + s * ceil(R H / 4) blocks; see Rng::next_run), and prob and sample end as the last
+  /// step left them. Backends run a few rows in one launch (all steps, the rows in fast memory)
+  /// and many as two GEMMs a step; either way each step counts as those two products in
+  /// gemm_flops and record_gemms.
   void gibbs_hidden(const Tensor& x, const Tensor& gate, Transpose trans_w, const Tensor& w,
                     const Tensor& bias, const Tensor& prob, const Tensor& sample, RandomDraw draw,
-                    const Tensor& out, const Tensor& out_bias = Tensor());
+                    const Tensor& out, const Tensor& out_bias = Tensor(), int steps = 1);
   /// out = log(1 + exp(x)) computed without overflow (free energies; out may alias x).
   void softplus(const Tensor& x, const Tensor& out);
   /// The learning step for one parameter, fused:
@@ -205,12 +208,13 @@ class CRBM_API Backend {
   /// bias may be null (no bias).
   virtual void do_bias_sigmoid_bernoulli(const Tensor& x, const Tensor* bias, const Tensor& prob,
                                          const Tensor& sample, RandomDraw draw) = 0;
-  /// The fused Gibbs half-sweep (gate, out_bias null: none). This default runs it as GEMMs and
-  /// elementwise passes, with out as the scratch of x .* gate; backends override it for few rows.
+  /// The fused Gibbs half-sweep, `steps` times (gate, out_bias null: none). This default runs
+  /// each step as GEMMs and elementwise passes, with out as the scratch of x .* gate; backends
+  /// override it for few rows.
   virtual void do_gibbs_hidden(const Tensor& x, const Tensor* gate, Transpose trans_w,
                                const Tensor& w, const Tensor& bias, const Tensor& prob,
                                const Tensor& sample, RandomDraw draw, const Tensor& out,
-                               const Tensor* out_bias);
+                               const Tensor* out_bias, int steps);
   virtual void do_softplus(const Tensor& x, const Tensor& out) = 0;
   virtual void do_momentum_update(const Tensor& value, const Tensor& gradient,
                                   const Tensor& increment, float rate, float momentum,

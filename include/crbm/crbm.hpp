@@ -56,6 +56,8 @@ class CRBM_API ConditionalRbm : public Model {
   void up(const Tensor& v, const Tensor& prob, const Tensor& sample, RandomDraw draw) override;
   void down(const Tensor& h, const Tensor& mean) override;
   void gibbs_step(const Tensor& v, const Tensor& prob, const Tensor& sample, RandomDraw draw) override;
+  void gibbs_chain(const Tensor& v, const Tensor& prob, const Tensor& sample, int steps,
+                   Rng& rng) override;
   void statistics(const Tensor& v, const Tensor& h, float scale, bool accumulate) override;
   void free_energy(const Tensor& v, const Tensor& out) override;
 

@@ -28,6 +28,14 @@ class Rng {
     return draw;
   }
 
+  /// The first of `steps` consecutive draws of `count` elements each, advancing past all of them:
+  /// the same as `steps` calls of next(count), as Backend::gibbs_hidden's steps read them.
+  RandomDraw next_run(std::int64_t count, int steps) {
+    RandomDraw draw{seed_, stream_, offset_};
+    offset_ += static_cast<std::uint64_t>(steps) * static_cast<std::uint64_t>((count + 3) / 4);
+    return draw;
+  }
+
   std::uint64_t seed() const { return seed_; }
   std::uint64_t stream() const { return stream_; }
   /// Current block counter (saved in checkpoints so a resumed run continues the same stream).

@@ -195,6 +195,19 @@ void ConditionalRbm::gibbs_step(const Tensor& v, const Tensor& prob, const Tenso
   if (visible_type() == VisibleType::kBinary) be.sigmoid(v, v);
 }
 
+void ConditionalRbm::gibbs_chain(const Tensor& v, const Tensor& prob, const Tensor& sample, int steps,
+                                 Rng& rng) {
+  // Gaussian visibles without gating: the whole chain is one op (binary visibles take a sigmoid
+  // between the steps, gated ones a row-wise product).
+  if (config_.gated || visible_type() == VisibleType::kBinary || steps < 1) {
+    Model::gibbs_chain(v, prob, sample, steps, rng);
+    return;
+  }
+  check_rows("gibbs_chain", v);
+  backend().gibbs_hidden(v, Tensor(), Transpose::kNo, parameters()[w_].value, hid_bias_.rows(0, rows_), prob,
+                         sample, rng.next_run(sample.size(), steps), v, vis_bias_.rows(0, rows_), steps);
+}
+
 void ConditionalRbm::statistics(const Tensor& v, const Tensor& h, float scale, bool accumulate) {
   check_rows("statistics", v);
   check_rows("statistics", h);

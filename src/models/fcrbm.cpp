@@ -279,10 +279,9 @@ void FactoredConditionalRbm::gibbs_chain(const Tensor& v, const Tensor& prob, co
   be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, ones_d_, act(un[2].param), 0.0f, gated_wv_);
   be.hadamard(ps[un[0].param].value, gated_wv_, gated_wv_);
   be.gemm(Transpose::kNo, Transpose::kYes, 1.0f, gated_wv_, ps[un[1].param].value, 0.0f, collapsed_);
-  const Tensor hid_bias = hid_bias_.rows(0, 1), vis_bias = vis_bias_.rows(0, 1);
-  for (int s = 0; s < steps; ++s) {
-    be.gibbs_hidden(v, Tensor(), Transpose::kNo, collapsed_, hid_bias, prob, sample,
-                    rng.next(sample.size()), v, vis_bias);
+  if (steps > 0) {
+    be.gibbs_hidden(v, Tensor(), Transpose::kNo, collapsed_, hid_bias_.rows(0, 1), prob, sample,
+                    rng.next_run(sample.size(), steps), v, vis_bias_.rows(0, 1), steps);
   }
 }
 
