@@ -89,8 +89,7 @@ class CRBM_API Model {
   virtual void down(const Tensor& h, const Tensor& mean) = 0;
   /// One Gibbs step in place, the inner loop of generation: sample ~ p(h | v, condition) with
   /// probabilities prob, then v = E[v | sample, condition]. The same as up(v, prob, sample, draw)
-  /// then down(sample, v); models override it with Backend::gibbs_hidden (fewer launches, one
-  /// pass over the hidden weights for few rows).
+  /// then down(sample, v); models override it with Backend::gibbs_hidden (fewer launches).
   virtual void gibbs_step(const Tensor& v, const Tensor& prob, const Tensor& sample, RandomDraw draw);
   /// `steps` Gibbs steps in place from v, each drawing rng.next(sample.size()): what generation
   /// runs per frame. The default calls gibbs_step `steps` times; a model may first rearrange its

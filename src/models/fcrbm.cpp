@@ -279,10 +279,8 @@ void FactoredConditionalRbm::gibbs_chain(const Tensor& v, const Tensor& prob, co
   be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, ones_d_, act(un[2].param), 0.0f, gated_wv_);
   be.hadamard(ps[un[0].param].value, gated_wv_, gated_wv_);
   be.gemm(Transpose::kNo, Transpose::kYes, 1.0f, gated_wv_, ps[un[1].param].value, 0.0f, collapsed_);
-  if (steps > 0) {
-    be.gibbs_hidden(v, Tensor(), Transpose::kNo, collapsed_, hid_bias_.rows(0, 1), prob, sample,
-                    rng.next_run(sample.size(), steps), v, vis_bias_.rows(0, 1), steps);
-  }
+  be.gibbs_hidden(v, Tensor(), Transpose::kNo, collapsed_, hid_bias_.rows(0, 1), prob, sample,
+                  rng.next_run(sample.size(), steps), v, vis_bias_.rows(0, 1), steps);  // steps >= 1 here
 }
 
 void FactoredConditionalRbm::statistics(const Tensor& v, const Tensor& h, float scale,
