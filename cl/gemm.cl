@@ -8,13 +8,18 @@
 // (PoCL) then runs vector code instead of one strided scalar chain per work-item.
 #pragma OPENCL FP_CONTRACT OFF
 
+/* The sum of a float8's lanes, pairwise (the reduction of every float8 dot product here). */
+float crbm_sum8(float8 s) {
+  return ((s.s0 + s.s1) + (s.s2 + s.s3)) + ((s.s4 + s.s5) + (s.s6 + s.s7));
+}
+
 float crbm_dot_rows(__global const float* a, ulong a_step, __global const float* b, ulong k) {
   float acc = 0.0f;
   ulong i = 0;
   if (a_step == 1) {
     float8 acc8 = (float8)(0.0f);
     for (; i + 8 <= k; i += 8) acc8 = fma(vload8(0, a + i), vload8(0, b + i), acc8);
-    acc = ((acc8.s0 + acc8.s1) + (acc8.s2 + acc8.s3)) + ((acc8.s4 + acc8.s5) + (acc8.s6 + acc8.s7));
+    acc = crbm_sum8(acc8);
   }
   for (; i < k; ++i) acc = fma(a[i * a_step], b[i], acc);
   return acc;
@@ -112,10 +117,6 @@ __kernel void crbm_gemm_rows(__global const float* a, ulong a_off, __global cons
 // of two contiguous rows. Tile: 4 x 4 elements in float8 pieces along k (16 multiply-adds for 8
 // loads; named registers, which PoCL keeps in vector registers where arrays would spill), the
 // k % 8 rest scalar. Edge tiles clamp their row indices and store only their own elements.
-float crbm_sum8(float8 s) {
-  return ((s.s0 + s.s1) + (s.s2 + s.s3)) + ((s.s4 + s.s5) + (s.s6 + s.s7));
-}
-
 __kernel void crbm_gemm_dots(__global const float* a, ulong a_off, __global const float* b, ulong b_off,
                              __global float* c, ulong c_off, uint m, uint n, uint k, float alpha,
                              float beta) {

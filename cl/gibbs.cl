@@ -23,8 +23,7 @@ float crbm_row_dot(__global const float* w, __local const float* v, uint n) {
     bcc8 = fma(vload8(0, w + i + 8), vload8(0, v + i + 8), bcc8);
   }
   for (; i + 8 <= n; i += 8) acc8 = fma(vload8(0, w + i), vload8(0, v + i), acc8);
-  acc8 += bcc8;
-  float acc = ((acc8.s0 + acc8.s1) + (acc8.s2 + acc8.s3)) + ((acc8.s4 + acc8.s5) + (acc8.s6 + acc8.s7));
+  float acc = crbm_sum8(acc8 + bcc8);  /* crbm_sum8: cl/gemm.cl, earlier in the program */
   for (; i < n; ++i) acc = fma(w[i], v[i], acc);
   return acc;
 }
