@@ -122,17 +122,25 @@ CRBM_FN void crbm_cos_sin_turn(float t, float* c, float* s) {
   *s = (quadrant & 2) ? -b : b;
 }
 
+/* The Box-Muller pair of two uniforms' bits: *z0 = r cos, *z1 = r sin, r = sqrt(-2 log u1). The
+ * one place the arithmetic is written, so every backend's Gaussians have the same bits. */
+CRBM_FN void crbm_gaussian_pair(crbm_u32 bits1, crbm_u32 bits2, float* z0, float* z1) {
+  const float radius = CRBM_SQRT(-2.0f * crbm_log_basic(crbm_uniform_open_from_bits(bits1)));
+  float c;
+  float s;
+  crbm_cos_sin_turn(crbm_uniform_from_bits(bits2), &c, &s);
+  *z0 = radius * c;
+  *z1 = radius * s;
+}
+
 /* Standard normal at `lane` (0..3) of a block: lanes 0/1 are cos/sin of the pair (x0, x1),
  * lanes 2/3 of the pair (x2, x3). */
 CRBM_FN float crbm_gaussian_from_block(crbm_philox_block b, int lane) {
   const int pair = lane >> 1;
-  const float u1 = crbm_uniform_open_from_bits(b.x[2 * pair]);
-  const float u2 = crbm_uniform_from_bits(b.x[2 * pair + 1]);
-  const float radius = CRBM_SQRT(-2.0f * crbm_log_basic(u1));
-  float c;
-  float s;
-  crbm_cos_sin_turn(u2, &c, &s);
-  return (lane & 1) ? radius * s : radius * c;
+  float z0;
+  float z1;
+  crbm_gaussian_pair(b.x[2 * pair], b.x[2 * pair + 1], &z0, &z1);
+  return (lane & 1) ? z1 : z0;
 }
 
 #endif /* CRBM_PHILOX_H */

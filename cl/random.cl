@@ -49,13 +49,11 @@ __kernel void crbm_gaussian(__global float* out, ulong out_off, ulong n, float m
   if (4 * b >= n) return;
   const crbm_philox_block blk = crbm_philox_block_at(seed, stream, offset + b);
   if (4 * b + 4 <= n) {
-    /* Both Box-Muller pairs once each: crbm_gaussian_from_block's arithmetic. */
-    float c0, s0, c1, s1;
-    const float r0 = CRBM_SQRT(-2.0f * crbm_log_basic(crbm_uniform_open_from_bits(blk.x[0])));
-    const float r1 = CRBM_SQRT(-2.0f * crbm_log_basic(crbm_uniform_open_from_bits(blk.x[2])));
-    crbm_cos_sin_turn(crbm_uniform_from_bits(blk.x[1]), &c0, &s0);
-    crbm_cos_sin_turn(crbm_uniform_from_bits(blk.x[3]), &c1, &s1);
-    const float4 z = stddev * (float4)(r0 * c0, r0 * s0, r1 * c1, r1 * s1);
+    /* Both Box-Muller pairs, once each. */
+    float z0, z1, z2, z3;
+    crbm_gaussian_pair(blk.x[0], blk.x[1], &z0, &z1);
+    crbm_gaussian_pair(blk.x[2], blk.x[3], &z2, &z3);
+    const float4 z = stddev * (float4)(z0, z1, z2, z3);
     __global float* o = out + out_off + 4 * b;
     vstore4(accumulate ? vload4(0, o) + z : mean + z, 0, o);
     return;

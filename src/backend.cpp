@@ -277,10 +277,8 @@ void Backend::gibbs_hidden(const Tensor& x, const Tensor& gate, Transpose trans_
       if (out_bias.empty()) do_fill(out, 0.0f); else do_copy(out_bias, out);
     }
     if (prob.size()) {
-      RandomDraw last = draw;
-      last.offset += static_cast<std::uint64_t>(steps - 1) * static_cast<std::uint64_t>((rows * h + 3) / 4);
       do_copy(bias, prob);
-      do_bias_sigmoid_bernoulli(prob, nullptr, prob, sample, last);
+      do_bias_sigmoid_bernoulli(prob, nullptr, prob, sample, draw_after(draw, rows * h, steps - 1));
     }
     return;
   }
@@ -306,7 +304,7 @@ void Backend::do_gibbs_hidden(const Tensor& x, const Tensor* gate, Transpose tra
     do_gemm(Transpose::kNo, back, rows, f, h, 1.0f, sample, w, 0.0f, out);
     if (gate) do_hadamard(out, *gate, out);
     if (out_bias) do_axpby(1.0f, *out_bias, 1.0f, out);
-    draw.offset += static_cast<std::uint64_t>((rows * h + 3) / 4);
+    draw = draw_after(draw, rows * h, 1);
   }
 }
 

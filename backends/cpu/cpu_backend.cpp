@@ -400,18 +400,11 @@ class CpuBackend final : public Backend {
     count_launches();
     float* os = ptr(out);
     for_each_draw_tile(out.size(), draw, [&](std::int64_t j0, std::int64_t len, const crbm_u32* bits) {
-      // Element 2p and 2p+1 are the cos and sin of Box-Muller pair p (bits 2p, 2p+1): the
-      // arithmetic of crbm_gaussian_from_block, once per pair and in a loop the compiler
-      // vectorizes (same bits: no contraction, exact negations).
+      // Element 2p and 2p+1 are the cos and sin of Box-Muller pair p (bits 2p, 2p+1), each pair
+      // once, in a loop the compiler vectorizes (same bits: no contraction, exact negations).
       alignas(64) float z[4 * kTileBlocks];
       const std::int64_t pairs = (len + 1) / 2;
-      for (std::int64_t p = 0; p < pairs; ++p) {
-        const float radius = CRBM_SQRT(-2.0f * crbm_log_basic(crbm_uniform_open_from_bits(bits[2 * p])));
-        float c, sn;
-        crbm_cos_sin_turn(crbm_uniform_from_bits(bits[2 * p + 1]), &c, &sn);
-        z[2 * p] = radius * c;
-        z[2 * p + 1] = radius * sn;
-      }
+      for (std::int64_t p = 0; p < pairs; ++p) crbm_gaussian_pair(bits[2 * p], bits[2 * p + 1], &z[2 * p], &z[2 * p + 1]);
       float* o = os + j0;
       if (accumulate) {
         for (std::int64_t k = 0; k < len; ++k) o[k] = o[k] + stddev * z[k];

@@ -444,7 +444,7 @@ void OpenclBackend::do_gibbs_hidden(const Tensor& x, const Tensor* gate, Transpo
                    gate ? *gate : x, cl_int(gate != nullptr), w, cl_int(trans_w == Transpose::kYes), bias, prob,
                    sample, out, out_bias ? *out_bias : x, cl_int(out_bias != nullptr), u64(f), u64(h),
                    cl_ulong{draw.seed}, cl_ulong{draw.stream}, cl_ulong{draw.offset},
-                   cl_ulong((rows * h + 3) / 4), cl_int(steps), LocalFloats{static_cast<std::size_t>(f)},
+                   cl_ulong{draw_blocks(rows * h)}, cl_int(steps), LocalFloats{static_cast<std::size_t>(f)},
                    LocalFloats{static_cast<std::size_t>(f)}, LocalFloats{static_cast<std::size_t>(h)});
 }
 

@@ -16,6 +16,16 @@ struct RandomDraw {
   std::uint64_t offset = 0;
 };
 
+/// Philox blocks a draw of `count` elements consumes: ceil(count / 4).
+inline std::uint64_t draw_blocks(std::int64_t count) { return static_cast<std::uint64_t>((count + 3) / 4); }
+
+/// `draw` moved on by `draws` whole draws of `count` elements: the draw that many Rng::next(count)
+/// calls later.
+inline RandomDraw draw_after(RandomDraw draw, std::int64_t count, std::int64_t draws) {
+  draw.offset += static_cast<std::uint64_t>(draws) * draw_blocks(count);
+  return draw;
+}
+
 /// Hands out consecutive, non-overlapping draws of one (seed, stream).
 class Rng {
  public:
@@ -23,16 +33,14 @@ class Rng {
 
   /// The next draw of `count` elements; advances the counter by ceil(count / 4) blocks.
   RandomDraw next(std::int64_t count) {
-    RandomDraw draw{seed_, stream_, offset_};
-    offset_ += static_cast<std::uint64_t>((count + 3) / 4);
-    return draw;
+    return next_run(count, 1);
   }
 
   /// The first of `steps` consecutive draws of `count` elements each, advancing past all of them:
   /// the same as `steps` calls of next(count), as Backend::gibbs_hidden's steps read them.
   RandomDraw next_run(std::int64_t count, int steps) {
-    RandomDraw draw{seed_, stream_, offset_};
-    offset_ += static_cast<std::uint64_t>(steps) * static_cast<std::uint64_t>((count + 3) / 4);
+    const RandomDraw draw{seed_, stream_, offset_};
+    offset_ = draw_after(draw, count, steps).offset;
     return draw;
   }
 
