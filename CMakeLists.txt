@@ -49,7 +49,6 @@ if(CRBM_FUZZ)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(Threads REQUIRED)
 set(BLA_VENDOR OpenBLAS)
 find_package(BLAS REQUIRED)
@@ -91,7 +90,8 @@ add_library(crbm SHARED
   src/motion/viewer.cpp
   src/motion/feature_files.cpp
   src/training/evaluation.cpp
-  backends/cpu/cpu_backend.cpp)
+  backends/cpu/cpu_backend.cpp
+  backends/cpu/worker_pool.cpp)
 add_library(crbm::crbm ALIAS crbm)
 target_include_directories(crbm
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
@@ -112,7 +112,7 @@ set_source_files_properties(backends/cpu/cpu_backend.cpp PROPERTIES COMPILE_OPTI
 target_compile_definitions(crbm PRIVATE CRBM_BUILDING_LIBRARY
   CRBM_INSTALL_LIBDIR="${CMAKE_INSTALL_FULL_LIBDIR}"
   CRBM_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
-target_link_libraries(crbm PRIVATE Eigen3::Eigen OpenMP::OpenMP_CXX BLAS::BLAS nlohmann_json::nlohmann_json
+target_link_libraries(crbm PRIVATE Eigen3::Eigen BLAS::BLAS nlohmann_json::nlohmann_json
   PkgConfig::MATIO ZLIB::ZLIB ${CMAKE_DL_LIBS}
   Threads::Threads)
 set_target_properties(crbm PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})

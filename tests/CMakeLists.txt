@@ -34,8 +34,11 @@ target_link_libraries(test_training PRIVATE Threads::Threads)
 
 crbm_backend_test(test_io test_io.cpp)
 
-add_executable(test_core test_core.cpp test_motion.cpp)
-target_link_libraries(test_core PRIVATE crbm_test_harness)
+# test_cpu_threads also compiles the CPU backend's WorkerPool, to test it directly.
+add_executable(test_core test_core.cpp test_motion.cpp test_cpu_threads.cpp
+  ${PROJECT_SOURCE_DIR}/backends/cpu/worker_pool.cpp)
+target_include_directories(test_core PRIVATE ${PROJECT_SOURCE_DIR}/backends)
+target_link_libraries(test_core PRIVATE crbm_test_harness Threads::Threads)
 catch_discover_tests(test_core TEST_PREFIX "core." PROPERTIES LABELS core)
 
 add_executable(test_cross_backend test_cross_backend.cpp)

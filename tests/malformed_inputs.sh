@@ -137,6 +137,7 @@ mkdir -p "$work/plugins" && echo "not a library" > "$work/plugins/libcrbm-backen
 expect env.backend_path "plugins/libcrbm-backend-opencl.so" CRBM_BACKEND=opencl CRBM_BACKEND_PATH="$work/plugins" -- info
 expect env.cache_dir_is_file "CRBM_CL_CACHE_DIR" CRBM_BACKEND=opencl CRBM_CL_CACHE_DIR="$good" -- info
 expect env.cpu_gemm "CRBM_CPU_GEMM.*(auto|openblas|eigen)" CRBM_CPU_GEMM=bogus -- info
+expect env.cpu_threads "CRBM_CPU_THREADS.*1 to 256" CRBM_CPU_THREADS=zero -- info
 expect cli.demo_missing_data "neither a BVH file nor a folder" -- demo --data /nonexistent/x -o "$out/result"
 expect cli.demo_output_in_a_file "not a writable folder" -- demo -o "$good/x"
 

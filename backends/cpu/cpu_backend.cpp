@@ -1,12 +1,11 @@
-// CPU backend. GEMMs go to OpenBLAS, which is faster than Eigen's own GEMM at the model's shapes
-// on these machines (DESIGN.md, "The CPU backend's GEMM"); Eigen maps do the elementwise passes,
-// split over OpenMP threads when a pass is large enough to pay for the fork.
+// CPU backend. Eigen maps do the elementwise passes and the products, each pass split by rows over
+// the backend's WorkerPool when it is large enough to pay for the split; OpenBLAS runs the
+// products on request (CRBM_CPU_GEMM=openblas). See "How the CPU backend uses the cores" below.
 #include "cpu/cpu_backend.hpp"
 
 #include <cblas.h>
-#include <omp.h>
 
-// Eigen must not start OpenMP threads of its own inside products (see kParallelThreshold).
+// Eigen must not start threads of its own inside products: the WorkerPool splits them.
 #define EIGEN_DONT_PARALLELIZE
 #include <Eigen/Core>
 #include <algorithm>
@@ -18,6 +17,7 @@
 #include <limits>
 #include <new>
 
+#include "cpu/worker_pool.hpp"
 #include "crbm/error.hpp"
 #include "philox.h"
 
@@ -27,11 +27,38 @@ namespace {
 using MatrixMap = Eigen::Map<Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>;
 using ArrayMap = Eigen::Map<Eigen::ArrayXf>;
 
-// Elementwise passes below this many elements run on one thread. OpenMP workers spin after a
-// parallel region and then steal the cores from OpenBLAS's own threads: at the model's sizes
-// (1e4-1e6 elements) a parallel pass made the FCRBM CD-10 step 4x slower (50.9 ms against
-// 12.0 ms single-threaded, bench_training), so only very large passes use OpenMP.
-constexpr std::int64_t kParallelThreshold = std::int64_t{1} << 22;
+// How the CPU backend uses the cores. OpenBLAS splits a product over its own threads its own way,
+// and the next elementwise pass, on the calling thread, then reads and writes the rows that sit in
+// the other core's cache: on these 2-vCPU machines that doubled the cost of the elementwise work of
+// a CD step (writing back a 240 KB operand that the other core had read: 25 against 2.4 us). So
+// every pass here, products included, splits its rows the same way over the backend's threads:
+// part p of a pass over n rows is always the same rows, on the same thread, and the rows a thread
+// writes in one pass are the rows it reads in the next. (OpenMP was worse still: its workers spin
+// without yielding after a region and took the cores from OpenBLAS's threads, 4x slower steps.)
+//
+// A pass is split when its work (elements times a cost per element) reaches kSplitWork, a
+// product when it has kSplitFlops; below that the calling thread does it alone.
+constexpr std::int64_t kSplitWork = std::int64_t{1} << 13;
+constexpr double kSplitFlops = 1e6;
+constexpr std::int64_t kMinRowsPerPart = 8;
+
+// Runs body(begin, end) over [0, n): one contiguous chunk (a multiple of grain) per thread of the
+// pool when n * cost >= kSplitWork, else all of it on the calling thread.
+template <typename Body>
+void parallel_range(WorkerPool& pool, std::int64_t n, std::int64_t grain, std::int64_t cost, Body body) {
+  const int parts = pool.threads();
+  if (parts == 1 || n * cost < kSplitWork || n < 2 * grain) {
+    body(std::int64_t{0}, n);
+    return;
+  }
+  std::int64_t chunk = (n + parts - 1) / parts;
+  chunk = (chunk + grain - 1) / grain * grain;
+  pool.run(parts, [&](int p) {
+    const std::int64_t begin = std::min(n, p * chunk);
+    const std::int64_t end = std::min(n, begin + chunk);
+    if (begin < end) body(begin, end);
+  });
+}
 
 class HostBuffer final : public Buffer {
  public:
@@ -56,29 +83,11 @@ std::int32_t* iptr(const Tensor& t) {
 ArrayMap arr(const Tensor& t) { return ArrayMap(ptr(t), t.size()); }
 MatrixMap mat(const Tensor& t) { return MatrixMap(ptr(t), t.rows(), t.cols()); }
 
-// Runs body(begin, end) over [0, n) in contiguous chunks, one per thread when n is large.
-template <typename Body>
-void parallel_range(std::int64_t n, std::int64_t grain, Body body) {
-  if (n < kParallelThreshold) {
-    body(std::int64_t{0}, n);
-    return;
-  }
-#pragma omp parallel
-  {
-    const std::int64_t threads = omp_get_num_threads();
-    const std::int64_t t = omp_get_thread_num();
-    std::int64_t chunk = (n + threads - 1) / threads;
-    chunk = (chunk + grain - 1) / grain * grain;
-    const std::int64_t begin = std::min(n, t * chunk);
-    const std::int64_t end = std::min(n, begin + chunk);
-    if (begin < end) body(begin, end);
-  }
-}
-
 // Philox bits for blocks [first, first + count) of a draw, written lane by lane into
 // bits[4 * i + lane]: the same numbers as crbm_philox_block_at, computed a tile at a time in
 // struct-of-arrays form so the compiler vectorizes the rounds.
 constexpr int kTileBlocks = 64;  // 256 elements per tile
+constexpr std::int64_t kDrawCost = 4;  // a random draw costs ~4 plain elementwise passes
 
 void philox_tile(const RandomDraw& draw, std::uint64_t first, int count, crbm_u32* bits) {
   crbm_u32 c0[kTileBlocks], c1[kTileBlocks], c2[kTileBlocks], c3[kTileBlocks];
@@ -115,10 +124,10 @@ void philox_tile(const RandomDraw& draw, std::uint64_t first, int count, crbm_u3
 // Runs visit(j0, n, bits) over tiles of a draw of n elements: elements [j0, j0 + n) with their
 // Philox bits (bits[k] belongs to element j0 + k). Tiles are split over threads when large.
 template <typename Visit>
-void for_each_draw_tile(std::int64_t n, const RandomDraw& draw, Visit visit) {
+void for_each_draw_tile(WorkerPool& pool, std::int64_t n, const RandomDraw& draw, Visit visit) {
   constexpr std::int64_t kTile = 4 * kTileBlocks;
   const std::int64_t tiles = (n + kTile - 1) / kTile;
-  parallel_range(tiles * kTile, kTile, [&](std::int64_t e0, std::int64_t e1) {
+  parallel_range(pool, tiles * kTile, kTile, kDrawCost, [&](std::int64_t e0, std::int64_t e1) {
     alignas(64) crbm_u32 bits[kTile];
     for (std::int64_t j0 = e0; j0 < std::min(e1, n); j0 += kTile) {
       const std::int64_t len = std::min(kTile, n - j0);
@@ -128,54 +137,54 @@ void for_each_draw_tile(std::int64_t n, const RandomDraw& draw, Visit visit) {
   });
 }
 
-// Which GEMM runs a product. OpenBLAS's threads pay off on large products but cost several
-// microseconds of start-up on small ones, where Eigen on the calling thread is much faster (a
-// generated frame is ~900 products of one row: 870 against 160 frames/s). CRBM_CPU_GEMM=
-// auto (default: Eigen below kEigenFlops, OpenBLAS above), openblas, or eigen.
-enum class GemmChoice { kAuto, kOpenblas, kEigen };
-
-// Products below this many FLOPs go to Eigen under `auto`. When OpenBLAS runs an older kernel
-// than the vector units Eigen was compiled for (e.g. OPENBLAS_CORETYPE=Haswell on an AVX-512
-// CPU), Eigen on one thread beats it up to the model's mid-size products (100x200x600: 142
-// against 125 GFLOP/s here), so the threshold rises; with OpenBLAS's own kernel it wins above
-// a few MFLOP (208 against 142).
-double eigen_flops_limit() {
-#if defined(EIGEN_VECTORIZE_AVX512)
-  // OpenBLAS kernels for AVX-512 machines; any other name is an older kernel.
-  std::string core = openblas_get_corename();
-  for (auto& ch : core) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-  bool avx512_kernel = false;
-  for (const char* name : {"skylakex", "cooperlake", "sapphire", "zen"}) {
-    avx512_kernel = avx512_kernel || core.find(name) != std::string::npos;
-  }
-  if (!avx512_kernel) return 6.4e7;
-#endif
-  return 4e6;
-}
+// Which GEMM runs the products: CRBM_CPU_GEMM=auto (the default) or eigen: Eigen, split by rows
+// over the backend's threads with every other pass; openblas: OpenBLAS on its own threads, and
+// then every other pass on the calling thread alone (two teams of spinning threads on the same
+// cores slow each other down: a CD step took 9.9 ms with both, 6.4 with the pool alone).
+// OpenBLAS's products are as fast alone (185 against 187 GFLOP/s over a CD step's products
+// here), but it splits them its own way, which costs the passes around them (see above).
+enum class GemmChoice { kEigen, kOpenblas };
 
 GemmChoice gemm_choice() {
   const char* env = std::getenv("CRBM_CPU_GEMM");
-  if (!env || !*env || std::string(env) == "auto") return GemmChoice::kAuto;
+  if (!env || !*env || std::string(env) == "auto" || std::string(env) == "eigen") return GemmChoice::kEigen;
   if (std::string(env) == "openblas") return GemmChoice::kOpenblas;
-  if (std::string(env) == "eigen") return GemmChoice::kEigen;
   throw InvalidArgument(std::string("CRBM_CPU_GEMM='") + env + "' is not one of: auto, openblas, eigen");
 }
 
-void eigen_gemm(Transpose ta, Transpose tb, float alpha, const Tensor& a, const Tensor& b, float beta,
-                const Tensor& c) {
-  auto cm = mat(c);
+// Rows [r0, r1) of C = alpha op(A) op(B) + beta C, with Eigen on the calling thread.
+void eigen_gemm_rows(Transpose ta, Transpose tb, float alpha, const Tensor& a, const Tensor& b,
+                     float beta, const Tensor& c, std::int64_t r0, std::int64_t r1) {
+  auto cm = mat(c).middleRows(r0, r1 - r0);
   const auto am = mat(a), bm = mat(b);
   if (beta == 0.0f) cm.setZero(); else if (beta != 1.0f) cm *= beta;
   const bool tA = ta == Transpose::kYes, tB = tb == Transpose::kYes;
-  if (!tA && !tB) cm.noalias() += alpha * am * bm;
-  else if (tA && !tB) cm.noalias() += alpha * am.transpose() * bm;
-  else if (!tA && tB) cm.noalias() += alpha * am * bm.transpose();
-  else cm.noalias() += alpha * am.transpose() * bm.transpose();
+  if (!tA && !tB) cm.noalias() += alpha * am.middleRows(r0, r1 - r0) * bm;
+  else if (tA && !tB) cm.noalias() += alpha * am.middleCols(r0, r1 - r0).transpose() * bm;
+  else if (!tA && tB) cm.noalias() += alpha * am.middleRows(r0, r1 - r0) * bm.transpose();
+  else cm.noalias() += alpha * am.middleCols(r0, r1 - r0).transpose() * bm.transpose();
+}
+
+// C = alpha op(A) op(B) + beta C with Eigen, C's rows split over the pool like every other pass.
+void eigen_gemm(WorkerPool& pool, Transpose ta, Transpose tb, float alpha, const Tensor& a,
+                const Tensor& b, float beta, const Tensor& c, double flops) {
+  const std::int64_t m = c.rows();
+  const int parts = pool.threads();
+  if (parts == 1 || flops < kSplitFlops || m < 2 * kMinRowsPerPart) {
+    eigen_gemm_rows(ta, tb, alpha, a, b, beta, c, 0, m);
+    return;
+  }
+  const std::int64_t chunk = (m + parts - 1) / parts;
+  pool.run(parts, [&](int p) {
+    const std::int64_t r0 = std::min(m, p * chunk), r1 = std::min(m, r0 + chunk);
+    if (r0 < r1) eigen_gemm_rows(ta, tb, alpha, a, b, beta, c, r0, r1);
+  });
 }
 
 class CpuBackend final : public Backend {
  public:
-  CpuBackend() : Backend("cpu"), gemm_(gemm_choice()), eigen_limit_(eigen_flops_limit()) {}
+  CpuBackend()
+      : Backend("cpu"), gemm_(gemm_choice()), pool_(gemm_ == GemmChoice::kOpenblas ? 1 : cpu_thread_count()) {}
   DeviceInfo device() const override { return cpu_device_info(); }
 
  protected:
@@ -190,11 +199,18 @@ class CpuBackend final : public Backend {
   }
   void do_copy(const Tensor& src, const Tensor& dst) override {
     count_launches();
-    std::memcpy(ptr(dst), ptr(src), static_cast<std::size_t>(src.size()) * 4);
+    const float* from = ptr(src);
+    float* to = ptr(dst);
+    parallel_range(pool_, src.size(), src.cols(), 1, [&](std::int64_t i0, std::int64_t i1) {
+      std::memcpy(to + i0, from + i0, static_cast<std::size_t>(i1 - i0) * 4);
+    });
   }
   void do_fill(const Tensor& dst, float value) override {
     count_launches();
-    arr(dst).setConstant(value);
+    float* to = ptr(dst);
+    parallel_range(pool_, dst.size(), dst.cols(), 1, [&](std::int64_t i0, std::int64_t i1) {
+      std::fill(to + i0, to + i1, value);
+    });
   }
   void do_synchronize() override {}
 
@@ -206,10 +222,9 @@ class CpuBackend final : public Backend {
       if (beta == 0.0f) arr(c).setZero(); else arr(c) *= beta;
       return;
     }
-    const bool eigen = gemm_ == GemmChoice::kEigen ||
-                       (gemm_ == GemmChoice::kAuto && 2.0 * double(m) * double(n) * double(k) < eigen_limit_);
-    if (eigen) {
-      eigen_gemm(trans_a, trans_b, alpha, a, b, beta, c);
+    const double flops = 2.0 * double(m) * double(n) * double(k);
+    if (gemm_ == GemmChoice::kEigen) {
+      eigen_gemm(pool_, trans_a, trans_b, alpha, a, b, beta, c, flops);
       return;
     }
     cblas_sgemm(CblasRowMajor, trans_a == Transpose::kYes ? CblasTrans : CblasNoTrans,
@@ -222,7 +237,7 @@ class CpuBackend final : public Backend {
     count_launches();
     const float* xs = ptr(x);
     float* ys = ptr(y);
-    parallel_range(y.size(), 64, [&](std::int64_t i0, std::int64_t i1) {
+    parallel_range(pool_, y.size(), y.cols(), 1, [&](std::int64_t i0, std::int64_t i1) {
       Eigen::Map<Eigen::ArrayXf> yy(ys + i0, i1 - i0);
       Eigen::Map<const Eigen::ArrayXf> xx(xs + i0, i1 - i0);
       if (alpha == 0.0f) {
@@ -240,16 +255,18 @@ class CpuBackend final : public Backend {
     const float* as = ptr(a);
     const float* bs = ptr(b);
     float* os = ptr(out);
-    parallel_range(out.size(), 64, [&](std::int64_t i0, std::int64_t i1) {
+    parallel_range(pool_, out.size(), out.cols(), 1, [&](std::int64_t i0, std::int64_t i1) {
       for (std::int64_t i = i0; i < i1; ++i) os[i] = as[i] * bs[i];
     });
   }
 
   void do_add_row_vector(const Tensor& x, const Tensor& row, float alpha) override {
     count_launches();
-    auto xm = mat(x);
     const auto r = mat(row);
-    if (alpha == 1.0f) xm.rowwise() += r.row(0); else xm.rowwise() += alpha * r.row(0);
+    parallel_range(pool_, x.rows(), 1, x.cols(), [&](std::int64_t r0, std::int64_t r1) {
+      auto xm = mat(x).middleRows(r0, r1 - r0);
+      if (alpha == 1.0f) xm.rowwise() += r.row(0); else xm.rowwise() += alpha * r.row(0);
+    });
   }
 
   void do_sigmoid(const Tensor& x, const Tensor* bias, const Tensor& out) override {
@@ -258,7 +275,7 @@ class CpuBackend final : public Backend {
     const float* xs = ptr(x);
     const float* bs = bias ? ptr(*bias) : nullptr;
     float* os = ptr(out);
-    parallel_range(x.rows(), 1, [&](std::int64_t r0, std::int64_t r1) {
+    parallel_range(pool_, x.rows(), 1, 4 * x.cols(), [&](std::int64_t r0, std::int64_t r1) {
       for (std::int64_t r = r0; r < r1; ++r) {
         // Eigen's vectorized exp, as in do_bias_sigmoid_bernoulli (a scalar std::exp per element
         // cost 2 ns here).
@@ -281,7 +298,7 @@ class CpuBackend final : public Backend {
     const float* bs = bias ? ptr(*bias) : nullptr;
     float* ps = ptr(prob);
     float* ss = ptr(sample);
-    for_each_draw_tile(x.size(), draw, [&](std::int64_t j0, std::int64_t len, const crbm_u32* bits) {
+    for_each_draw_tile(pool_, x.size(), draw, [&](std::int64_t j0, std::int64_t len, const crbm_u32* bits) {
       alignas(64) float t[4 * kTileBlocks];
       if (bs) {
         for (std::int64_t k = 0, c = j0 % cols; k < len; ++k, c = c + 1 == cols ? 0 : c + 1) {
@@ -315,7 +332,7 @@ class CpuBackend final : public Backend {
     float* w = ptr(value);
     const float* g = ptr(gradient);
     float* inc = ptr(increment);
-    parallel_range(value.size(), 64, [&](std::int64_t i0, std::int64_t i1) {
+    parallel_range(pool_, value.size(), value.cols(), 1, [&](std::int64_t i0, std::int64_t i1) {
       for (std::int64_t i = i0; i < i1; ++i) {
         inc[i] = momentum * inc[i] + rate * (g[i] - decay * w[i]);
         w[i] += inc[i];
@@ -363,12 +380,16 @@ class CpuBackend final : public Backend {
 
   void do_column_sums(const Tensor& x, const Tensor& out, float alpha, float beta) override {
     count_launches();
-    auto o = mat(out);
-    if (beta == 0.0f) {
-      o.noalias() = alpha * mat(x).colwise().sum();
-    } else {
-      o = alpha * mat(x).colwise().sum() + beta * o;
-    }
+    // Split by columns: each column's sum is the same on any number of threads.
+    parallel_range(pool_, x.cols(), 16, x.rows(), [&](std::int64_t c0, std::int64_t c1) {
+      auto o = mat(out).middleCols(c0, c1 - c0);
+      const auto xs = mat(x).middleCols(c0, c1 - c0);
+      if (beta == 0.0f) {
+        o.noalias() = alpha * xs.colwise().sum();
+      } else {
+        o = alpha * xs.colwise().sum() + beta * o;
+      }
+    });
   }
 
   void do_sum_squares(const Tensor& a, const Tensor* b, const Tensor& out) override {
@@ -379,7 +400,7 @@ class CpuBackend final : public Backend {
   void do_uniform(const Tensor& out, RandomDraw draw) override {
     count_launches();
     float* os = ptr(out);
-    for_each_draw_tile(out.size(), draw, [&](std::int64_t j0, std::int64_t len, const crbm_u32* bits) {
+    for_each_draw_tile(pool_, out.size(), draw, [&](std::int64_t j0, std::int64_t len, const crbm_u32* bits) {
       for (std::int64_t k = 0; k < len; ++k) os[j0 + k] = crbm_uniform_from_bits(bits[k]);
     });
   }
@@ -388,7 +409,7 @@ class CpuBackend final : public Backend {
     count_launches();
     const float* ps = ptr(prob);
     float* os = ptr(out);
-    for_each_draw_tile(out.size(), draw, [&](std::int64_t j0, std::int64_t len, const crbm_u32* bits) {
+    for_each_draw_tile(pool_, out.size(), draw, [&](std::int64_t j0, std::int64_t len, const crbm_u32* bits) {
       for (std::int64_t k = 0; k < len; ++k) {
         os[j0 + k] = crbm_uniform_from_bits(bits[k]) < ps[j0 + k] ? 1.0f : 0.0f;
       }
@@ -399,7 +420,7 @@ class CpuBackend final : public Backend {
                    RandomDraw draw) override {
     count_launches();
     float* os = ptr(out);
-    for_each_draw_tile(out.size(), draw, [&](std::int64_t j0, std::int64_t len, const crbm_u32* bits) {
+    for_each_draw_tile(pool_, out.size(), draw, [&](std::int64_t j0, std::int64_t len, const crbm_u32* bits) {
       // Element 2p and 2p+1 are the cos and sin of Box-Muller pair p (bits 2p, 2p+1), each pair
       // once, in a loop the compiler vectorizes (same bits: no contraction, exact negations).
       alignas(64) float z[4 * kTileBlocks];
@@ -416,36 +437,38 @@ class CpuBackend final : public Backend {
 
   void do_gather_rows(const Tensor& data, const Tensor& index, const Tensor& out) override {
     count_launches();
-    gather(data, index, 1, 0, out);
+    gather(pool_, data, index, 1, 0, out);
   }
 
   void do_gather_history(const Tensor& data, const Tensor& index, int order,
                          const Tensor& out) override {
     count_launches();
-    gather(data, index, order, order, out);
+    gather(pool_, data, index, order, order, out);
   }
 
  private:
   GemmChoice gemm_;
-  double eigen_limit_;
+  WorkerPool pool_;
   // out(i, k*D..) = data(index(i) - back + k, :) for k < count; rows outside data become NaN.
-  static void gather(const Tensor& data, const Tensor& index, int count, int back,
+  static void gather(WorkerPool& pool, const Tensor& data, const Tensor& index, int count, int back,
                      const Tensor& out) {
     const std::int64_t d = data.cols();
     const std::int32_t* idx = iptr(index);
     const float* src = ptr(data);
     float* dst = ptr(out);
-    for (std::int64_t i = 0; i < out.rows(); ++i) {
-      for (int k = 0; k < count; ++k) {
-        const std::int64_t frame = static_cast<std::int64_t>(idx[i]) - back + k;
-        float* o = dst + (i * count + k) * d;
-        if (frame < 0 || frame >= data.rows()) {
-          std::fill(o, o + d, std::numeric_limits<float>::quiet_NaN());
-        } else {
-          std::memcpy(o, src + frame * d, static_cast<std::size_t>(d) * 4);
+    parallel_range(pool, out.rows(), 1, out.cols(), [&](std::int64_t r0, std::int64_t r1) {
+      for (std::int64_t i = r0; i < r1; ++i) {
+        for (int k = 0; k < count; ++k) {
+          const std::int64_t frame = static_cast<std::int64_t>(idx[i]) - back + k;
+          float* o = dst + (i * count + k) * d;
+          if (frame < 0 || frame >= data.rows()) {
+            std::fill(o, o + d, std::numeric_limits<float>::quiet_NaN());
+          } else {
+            std::memcpy(o, src + frame * d, static_cast<std::size_t>(d) * 4);
+          }
         }
       }
-    }
+    });
   }
 };
 
@@ -473,7 +496,7 @@ DeviceInfo cpu_device_info() {
   info.name = model;
   info.platform = "host";
   info.kind = "CPU";
-  info.compute_units = omp_get_max_threads();
+  info.compute_units = cpu_thread_count();
   info.version = "Eigen " + std::to_string(EIGEN_WORLD_VERSION) + "." +
                  std::to_string(EIGEN_MAJOR_VERSION) + "." + std::to_string(EIGEN_MINOR_VERSION) +
                  ", " + openblas_get_config();

@@ -1,5 +1,6 @@
-// The CPU backend: Eigen for elementwise work, OpenBLAS (cblas_sgemm) for matrix products, OpenMP
-// threads for large elementwise passes. Always available (built into libcrbm).
+// The CPU backend: Eigen for the elementwise passes and the matrix products, each split by rows
+// over the backend's own threads (WorkerPool, CRBM_CPU_THREADS); OpenBLAS (cblas_sgemm) for the
+// products on request (CRBM_CPU_GEMM=openblas). Always available (built into libcrbm).
 #pragma once
 
 #include <memory>

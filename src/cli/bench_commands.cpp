@@ -5,7 +5,10 @@
 #include <array>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <map>
+#include <memory>
+#include <string>
 #include <tuple>
 
 #include <sys/resource.h>
@@ -13,6 +16,7 @@
 #include "commands.hpp"
 #include "common.hpp"
 #include "crbm/fcrbm.hpp"
+#include "crbm/registry.hpp"
 #include "crbm/generation.hpp"
 #include "crbm/training.hpp"
 
@@ -39,6 +43,7 @@ struct BenchOptions {
   std::vector<std::int64_t> batches = {1, 10, 30, 100, 300, 1000}, hiddens = {100, 300, 600, 1000, 2000},
                             orders = {1, 3, 6, 12, 24};  // bench scaling's sweeps
   bool json = false;
+  bool compare_openblas = false;  // bench train on the CPU: also replay the GEMMs through OpenBLAS
   Clock::time_point started = Clock::now();  // before the backend was made (the start-up figure)
 };
 
@@ -69,6 +74,28 @@ double replay_gemms(Backend& be, const std::vector<GemmCall>& gemms, int reps) {
   return median(times);
 }
 
+// On the CPU backend, the same GEMMs through OpenBLAS on its own threads (a second CPU backend
+// made with CRBM_CPU_GEMM=openblas), so that the step is also measured against the fastest GEMM
+// here, whichever library runs it. 0 on other backends, or when the backend is that one already.
+double openblas_replay_ms(const Backend& be, const std::vector<GemmCall>& gemms, int reps, double steps) {
+  const char* env = std::getenv("CRBM_CPU_GEMM");
+  const std::string saved = env ? env : "";
+  if (be.name() != "cpu" || saved == "openblas") return 0.0;
+  const auto restore = [&] {
+    if (env) setenv("CRBM_CPU_GEMM", saved.c_str(), 1); else unsetenv("CRBM_CPU_GEMM");
+  };
+  setenv("CRBM_CPU_GEMM", "openblas", 1);  // read once, when the backend is made
+  std::unique_ptr<Backend> openblas;
+  try {
+    openblas = create_backend("cpu");
+  } catch (...) {
+    restore();
+    throw;
+  }
+  restore();
+  return replay_gemms(*openblas, gemms, reps) / steps * 1e3;
+}
+
 FactoredConditionalRbm make_model(Backend& be, BenchOptions o) {
   o.model.factors = {o.factors, o.factors, o.factors};
   o.model.sharing = parse_sharing(o.sharing);
@@ -79,6 +106,8 @@ FactoredConditionalRbm make_model(Backend& be, BenchOptions o) {
 struct TrainFigures {
   std::int64_t steps_per_epoch = 0;
   double step_ms = 0, gemm_ms = 0, flops = 0;  // flops: GEMM FLOPs per step
+  double openblas_gemm_ms = 0;  // the same GEMMs through OpenBLAS (CPU, bench train only)
+  double fastest_gemm_ms() const { return openblas_gemm_ms > 0 ? std::min(gemm_ms, openblas_gemm_ms) : gemm_ms; }
   double launches = 0, downloads = 0, allocations = 0;  // per step
   double first_epoch_s = 0;
   double startup_s = 0;  // from before the backend was made to the end of the first CD step
@@ -136,6 +165,7 @@ TrainFigures measure_train(Backend& be, const BenchOptions& o) {
   for (int i = 0; i < o.reps; ++i) step_times.push_back(trainer.train_epoch().seconds / steps);
   // The same GEMMs alone, on tensors of the same shapes (one epoch's worth, per step).
   f.gemm_ms = replay_gemms(be, gemms, o.reps) / steps * 1e3;
+  if (o.compare_openblas) f.openblas_gemm_ms = openblas_replay_ms(be, gemms, o.reps, steps);
   f.step_ms = median(step_times) * 1e3;
   return f;
 }
@@ -166,21 +196,23 @@ double peak_rss_mib() {
   return double(u.ru_maxrss) / 1024.0;
 }
 
-int bench_train(Backend& be, const BenchOptions& o) {
+int bench_train(Backend& be, BenchOptions o) {
+  o.compare_openblas = true;
   const TrainFigures f = measure_train(be, o);
   const double rss = peak_rss_mib();
-  warn_if_disturbed(f.step_ms / f.gemm_ms);
+  warn_if_disturbed(f.step_ms / f.fastest_gemm_ms());
   const FcrbmConfig& c = o.model;
   if (o.json) {
     std::printf("{\"backend\": \"%s\", \"device\": \"%s\", \"visible\": %ld, \"hidden\": %ld, \"order\": %d, "
                 "\"factors\": %ld, \"style_features\": %ld, \"batch\": %ld, \"cd\": %d, \"step_ms\": %.4f, "
-                "\"gemm_only_ms\": %.4f, \"ratio\": %.4f, \"gflop_per_step\": %.5f, \"step_gflops\": %.2f, "
+                "\"gemm_only_ms\": %.4f, \"ratio\": %.4f, \"openblas_gemm_only_ms\": %.4f, "
+                "\"ratio_to_fastest_gemms\": %.4f, \"gflop_per_step\": %.5f, \"step_gflops\": %.2f, "
                 "\"gemm_gflops\": %.2f, \"launches_per_step\": %.1f, \"downloads_per_step\": %.4f, "
                 "\"allocations_per_step\": %.4f, \"first_epoch_s\": %.3f, \"startup_s\": %.3f, \"device_mib\": %.2f, "
                 "\"peak_rss_mib\": %.1f}\n",
                 be.name().c_str(), json_escape(be.device().name).c_str(), long(c.visible), long(c.hidden), c.order,
                 long(o.factors), long(c.style_features), long(o.batch), o.cd, f.step_ms, f.gemm_ms,
-                f.step_ms / f.gemm_ms, f.flops * 1e-9, f.flops / f.step_ms * 1e-6, f.flops / f.gemm_ms * 1e-6,
+                f.step_ms / f.gemm_ms, f.openblas_gemm_ms, f.step_ms / f.fastest_gemm_ms(), f.flops * 1e-9, f.flops / f.step_ms * 1e-6, f.flops / f.gemm_ms * 1e-6,
                 f.launches, f.downloads, f.allocations, f.first_epoch_s, f.startup_s, mib(f.device_bytes), rss);
   } else {
     std::printf("backend %s (%s)\n", be.name().c_str(), be.device().name.c_str());
@@ -191,7 +223,14 @@ int bench_train(Backend& be, const BenchOptions& o) {
                 long(f.steps_per_epoch));
     std::printf("  its GEMMs alone                %9.3f ms   %.3f GFLOP per step, %.1f GFLOP/s\n", f.gemm_ms,
                 f.flops * 1e-9, f.flops / f.gemm_ms * 1e-6);
+    if (f.openblas_gemm_ms > 0) {
+      std::printf("  the same GEMMs through OpenBLAS%9.3f ms   %.1f GFLOP/s (its own threads: CRBM_CPU_GEMM=openblas)\n",
+                  f.openblas_gemm_ms, f.flops / f.openblas_gemm_ms * 1e-6);
+    }
     std::printf("  ratio step / GEMMs             %9.3f\n", f.step_ms / f.gemm_ms);
+    if (f.openblas_gemm_ms > 0) {
+      std::printf("  ratio step / fastest GEMMs     %9.3f\n", f.step_ms / f.fastest_gemm_ms());
+    }
     std::printf("  per step: %.1f kernel launches, %.3f downloads, %.3f allocations\n", f.launches, f.downloads,
                 f.allocations);
     std::printf("  start-up to the first CD step  %9.3f s   (backend, kernels, model, one step)\n", f.startup_s);

@@ -1,0 +1,140 @@
+#include "cpu/worker_pool.hpp"
+
+#include <sched.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <string>
+
+#include "crbm/error.hpp"
+
+namespace crbm {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// A worker waiting for the next pass spins (cheap to wake: a pass starts in ~0.1 us), then
+// yields its core to any other runnable thread while it keeps looking, then sleeps. The passes
+// of a CD step or a generated frame come microseconds apart; between epochs or frames of a
+// paced viewer the workers are asleep after kYieldFor.
+constexpr auto kSpinFor = std::chrono::microseconds(50);
+constexpr auto kYieldFor = std::chrono::milliseconds(2);
+constexpr int kDefaultMaxThreads = 8;  // the model's passes (~100 rows) split no further
+
+inline void cpu_relax() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#else
+  std::this_thread::yield();
+#endif
+}
+
+}  // namespace
+
+WorkerPool::WorkerPool(int threads) {
+  if (threads < 1) throw InvalidArgument("WorkerPool: threads must be >= 1, got " + std::to_string(threads));
+  workers_.reserve(static_cast<std::size_t>(threads - 1));
+  for (int i = 1; i < threads; ++i) workers_.emplace_back([this, i] { work(i); });
+}
+
+WorkerPool::~WorkerPool() {
+  quit_.store(true);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    wake_.notify_all();
+  }
+  for (auto& w : workers_) w.join();
+}
+
+void WorkerPool::run_part(int part) noexcept {
+  try {
+    task_(ctx_, part);
+  } catch (...) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!error_) error_ = std::current_exception();
+  }
+}
+
+void WorkerPool::run_parts(int parts, Task task, void* ctx) {
+  parts = std::min(parts, threads());
+  bool idle = false;
+  if (parts <= 1 || !busy_.compare_exchange_strong(idle, true, std::memory_order_acquire)) {
+    for (int p = 0; p < std::max(parts, 1); ++p) task(ctx, p);  // alone, or another thread's pass is running
+    return;
+  }
+  struct Release {
+    std::atomic<bool>& busy;
+    ~Release() { busy.store(false, std::memory_order_release); }
+  } release{busy_};
+  task_ = task;
+  ctx_ = ctx;
+  parts_ = parts;
+  error_ = nullptr;
+  // Every worker acknowledges every pass (those without a part too), so that none can still be
+  // reading this pass's fields when the next one is written.
+  pending_.store(static_cast<int>(workers_.size()), std::memory_order_relaxed);
+  generation_.fetch_add(1);  // seq_cst: ordered with the load of sleepers_ (see work())
+  if (sleepers_.load() > 0) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    wake_.notify_all();
+  }
+  run_part(0);
+  for (int spins = 0; pending_.load(std::memory_order_acquire) != 0; ++spins) {
+    if (spins < 4096) cpu_relax(); else std::this_thread::yield();
+  }
+  if (error_) {
+    std::exception_ptr e = error_;
+    error_ = nullptr;
+    std::rethrow_exception(e);
+  }
+}
+
+void WorkerPool::work(int index) {
+  std::uint64_t seen = 0;
+  for (;;) {
+    // Wait for a new pass: spin, then yield, then sleep.
+    const Clock::time_point idle_since = Clock::now();
+    std::uint64_t g = generation_.load(std::memory_order_acquire);
+    bool yielding = false;
+    for (int spins = 1; g == seen && !quit_.load(std::memory_order_relaxed); ++spins) {
+      if (spins % 256 == 0) {  // the clock costs more than a pause: read it now and then
+        const auto idle = Clock::now() - idle_since;
+        if (idle > kYieldFor) {
+          // seq_cst increment, then a seq_cst load of generation_ under the mutex: either the
+          // publisher sees this sleeper and notifies, or this load sees its new generation.
+          sleepers_.fetch_add(1);
+          std::unique_lock<std::mutex> lock(mutex_);
+          wake_.wait(lock, [&] { return generation_.load() != seen || quit_.load(); });
+          sleepers_.fetch_sub(1);
+        }
+        yielding = idle > kSpinFor;
+      }
+      if (yielding) std::this_thread::yield(); else cpu_relax();
+      g = generation_.load(std::memory_order_acquire);
+    }
+    if (quit_.load()) return;
+    seen = g;
+    if (index < parts_) run_part(index);
+    pending_.fetch_sub(1, std::memory_order_release);
+  }
+}
+
+int cpu_thread_count() {
+  if (const char* env = std::getenv("CRBM_CPU_THREADS"); env && *env) {
+    char* end = nullptr;
+    const long n = std::strtol(env, &end, 10);
+    if (*end != '\0' || n < 1 || n > 256) {
+      throw InvalidArgument(std::string("CRBM_CPU_THREADS='") + env + "' is not a thread count: use 1 to 256");
+    }
+    return static_cast<int>(n);
+  }
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  int cpus = 0;
+  if (sched_getaffinity(0, sizeof set, &set) == 0) cpus = CPU_COUNT(&set);
+  if (cpus < 1) cpus = static_cast<int>(std::thread::hardware_concurrency());
+  return std::clamp(cpus, 1, kDefaultMaxThreads);
+}
+
+}  // namespace crbm

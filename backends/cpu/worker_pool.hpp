@@ -1,0 +1,67 @@
+// The CPU backend's threads: the calling thread and a few workers that split one pass between
+// them. Why not OpenMP or OpenBLAS's threads: a pass at the model's sizes takes 5-200 us, so the
+// team must start in well under a microsecond and must give the cores back between passes
+// (OpenMP's workers spin without yielding and took the cores from OpenBLAS's threads; OpenBLAS
+// splits a product its own way, and the next pass then reads and writes rows held in the other
+// core's cache: 2x the cost of the elementwise work of a CD step on these machines).
+//
+// With the same split for every pass (part p of n rows is always the same rows), the rows a
+// thread writes in one pass are the rows it reads in the next: they stay in its core's cache.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <exception>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace crbm {
+
+class WorkerPool {
+ public:
+  /// A team of `threads` (the caller and threads - 1 workers); threads >= 1.
+  explicit WorkerPool(int threads);
+  ~WorkerPool();
+  WorkerPool(const WorkerPool&) = delete;
+  WorkerPool& operator=(const WorkerPool&) = delete;
+
+  /// How many threads a pass can use (the caller included).
+  int threads() const { return static_cast<int>(workers_.size()) + 1; }
+
+  /// Runs body(part) for every part in [0, parts) and returns when all are done: part 0 on the
+  /// calling thread, the others on workers. parts is capped at threads(). An exception thrown by
+  /// a part is rethrown here (the first one, after every part has finished). A call made while
+  /// another thread's call is running runs all its parts on its own thread.
+  template <typename Body>
+  void run(int parts, Body&& body) {
+    run_parts(parts, [](void* ctx, int part) { (*static_cast<Body*>(ctx))(part); }, &body);
+  }
+
+ private:
+  using Task = void (*)(void* ctx, int part);
+  void run_parts(int parts, Task task, void* ctx);
+  void work(int index);
+  void run_part(int part) noexcept;
+
+  std::vector<std::thread> workers_;
+  std::atomic<bool> busy_{false};     // a run() is in progress
+  // The current pass, published by a release increment of generation_.
+  Task task_ = nullptr;
+  void* ctx_ = nullptr;
+  int parts_ = 0;
+  std::atomic<std::uint64_t> generation_{0};
+  std::atomic<int> pending_{0};       // parts of the current pass not yet finished by workers
+  std::atomic<int> sleepers_{0};      // workers blocked on wake_
+  std::atomic<bool> quit_{false};
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  std::exception_ptr error_;          // the first exception of the current pass (under mutex_)
+};
+
+/// The CPU backend's thread count: CRBM_CPU_THREADS if set (1-256), else the CPUs this process
+/// may run on. Throws InvalidArgument for a bad value.
+int cpu_thread_count();
+
+}  // namespace crbm
