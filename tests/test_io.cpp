@@ -1,9 +1,12 @@
 // Model files (safetensors) and feature files (MAT, CSV): round trips and damaged inputs.
+#include <sys/wait.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 
 #include "crbm/crbm.hpp"
 #include "crbm/error.hpp"
@@ -244,4 +247,32 @@ TEST_CASE("fuzzer findings stay fixed", "[core][io][fuzz]") {
   const HostSequence s = parse_csv_sequence(",\n1,2\n", "f.csv");  // an empty first "row" is a header
   CHECK(s.rows == 1);
   CHECK(s.dim == 2);
+}
+
+TEST_CASE("an atomic write removes the temp files of killed writers and keeps those of live ones", "[core][io]") {
+  const test::TempDir tmp("atomic");
+  const std::string path = tmp.path() + "/model.crbm";
+  // A pid that no longer exists: a child that has exited and been reaped.
+  const pid_t dead = fork();
+  if (dead == 0) _exit(0);
+  REQUIRE(dead > 0);
+  int status = 0;
+  REQUIRE(waitpid(dead, &status, 0) == dead);
+  const auto touch = [](const std::string& p) { std::ofstream(p) << "partial"; };
+  const std::string stale = path + ".tmp." + std::to_string(dead) + ".abcdefgh";
+  const std::string live = path + ".tmp." + std::to_string(getpid()) + ".abcdefgh";
+  const std::string other = tmp.path() + "/other.crbm.tmp." + std::to_string(dead) + ".abcdefgh";
+  const std::string unrelated = path + ".tmp.notapid";
+  for (const auto& p : {stale, live, other, unrelated}) touch(p);
+  write_file_atomically(path, "new bytes");
+  CHECK(read_file_bytes(path) == "new bytes");
+  CHECK(!std::filesystem::exists(stale));      // a killed writer's temp file of this path
+  CHECK(std::filesystem::exists(live));        // a live writer's: left alone
+  CHECK(std::filesystem::exists(other));       // another path's: left alone
+  CHECK(std::filesystem::exists(unrelated));   // not one of ours
+  std::size_t temps = 0;
+  for (const auto& e : std::filesystem::directory_iterator(tmp.path())) {
+    temps += e.path().filename().string().find(".tmp.") != std::string::npos;
+  }
+  CHECK(temps == 3);  // the write itself left none
 }
