@@ -69,10 +69,15 @@ class HostBuffer final : public Buffer {
   }
   ~HostBuffer() override { std::free(data_); }
   float* data() const { return data_; }
+  // Whether the last product that wrote this buffer was split over the pool's threads: the
+  // parameter update follows it (see do_momentum_update).
+  bool rows_split = false;
 
  private:
   float* data_;
 };
+
+HostBuffer& host(const Tensor& t) { return *static_cast<HostBuffer*>(t.buffer()); }
 
 float* ptr(const Tensor& t) {
   return static_cast<HostBuffer*>(t.buffer())->data() + t.offset();
@@ -166,19 +171,25 @@ void eigen_gemm_rows(Transpose ta, Transpose tb, float alpha, const Tensor& a, c
 }
 
 // C = alpha op(A) op(B) + beta C with Eigen, C's rows split over the pool like every other pass.
-void eigen_gemm(WorkerPool& pool, Transpose ta, Transpose tb, float alpha, const Tensor& a,
+// Returns whether it was split.
+bool eigen_gemm(WorkerPool& pool, Transpose ta, Transpose tb, float alpha, const Tensor& a,
                 const Tensor& b, float beta, const Tensor& c, double flops) {
   const std::int64_t m = c.rows();
   const int parts = pool.threads();
-  if (parts == 1 || flops < kSplitFlops || m < 2 * kMinRowsPerPart) {
+  // A^T B sums over the rows of A and B, which are the batch in the models' gradient products:
+  // it splits only when the batch's own products (as many rows as A has) would, so that a
+  // parameter's passes (its gradient, its update, the products that read it) split together.
+  const std::int64_t sum_rows = ta == Transpose::kYes ? a.rows() : 2 * kMinRowsPerPart;
+  if (parts == 1 || flops < kSplitFlops || m < 2 * kMinRowsPerPart || sum_rows < 2 * kMinRowsPerPart) {
     eigen_gemm_rows(ta, tb, alpha, a, b, beta, c, 0, m);
-    return;
+    return false;
   }
   const std::int64_t chunk = (m + parts - 1) / parts;
   pool.run(parts, [&](int p) {
     const std::int64_t r0 = std::min(m, p * chunk), r1 = std::min(m, r0 + chunk);
     if (r0 < r1) eigen_gemm_rows(ta, tb, alpha, a, b, beta, c, r0, r1);
   });
+  return true;
 }
 
 class CpuBackend final : public Backend {
@@ -224,9 +235,10 @@ class CpuBackend final : public Backend {
     }
     const double flops = 2.0 * double(m) * double(n) * double(k);
     if (gemm_ == GemmChoice::kEigen) {
-      eigen_gemm(pool_, trans_a, trans_b, alpha, a, b, beta, c, flops);
+      host(c).rows_split = eigen_gemm(pool_, trans_a, trans_b, alpha, a, b, beta, c, flops);
       return;
     }
+    host(c).rows_split = false;
     cblas_sgemm(CblasRowMajor, trans_a == Transpose::kYes ? CblasTrans : CblasNoTrans,
                 trans_b == Transpose::kYes ? CblasTrans : CblasNoTrans, static_cast<int>(m),
                 static_cast<int>(n), static_cast<int>(k), alpha, ptr(a), static_cast<int>(a.cols()),
@@ -332,7 +344,12 @@ class CpuBackend final : public Backend {
     float* w = ptr(value);
     const float* g = ptr(gradient);
     float* inc = ptr(increment);
-    parallel_range(pool_, value.size(), value.cols(), 1, [&](std::int64_t i0, std::int64_t i1) {
+    // Split only when the products that made the gradient were (so, most likely, the products
+    // that read the parameter are too): at batch 1 they run on the calling thread, and a split
+    // update would hand half of every parameter to the other core and back at each step (a CD
+    // step took 0.60 against 0.42 ms).
+    const std::int64_t cost = host(gradient).rows_split ? 1 : 0;
+    parallel_range(pool_, value.size(), value.cols(), cost, [&](std::int64_t i0, std::int64_t i1) {
       for (std::int64_t i = i0; i < i1; ++i) {
         inc[i] = momentum * inc[i] + rate * (g[i] - decay * w[i]);
         w[i] += inc[i];
