@@ -9,7 +9,6 @@
 #define EIGEN_DONT_PARALLELIZE
 #include <Eigen/Core>
 #include <algorithm>
-#include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -146,8 +145,9 @@ void for_each_draw_tile(WorkerPool& pool, std::int64_t n, const RandomDraw& draw
 // over the backend's threads with every other pass; openblas: OpenBLAS on its own threads, and
 // then every other pass on the calling thread alone (two teams of spinning threads on the same
 // cores slow each other down: a CD step took 9.9 ms with both, 6.4 with the pool alone).
-// OpenBLAS's products are as fast alone (185 against 187 GFLOP/s over a CD step's products
-// here), but it splits them its own way, which costs the passes around them (see above).
+// OpenBLAS's products alone are about as fast (10-15% faster or slower over a CD step's products
+// here, with the machine's load), but it splits them its own way, which costs the passes around
+// them (see above).
 enum class GemmChoice { kEigen, kOpenblas };
 
 GemmChoice gemm_choice() {
@@ -230,6 +230,7 @@ class CpuBackend final : public Backend {
                const Tensor& c) override {
     count_launches();
     if (k == 0) {  // BLAS leaves C alone for k = 0; we define C = beta * C.
+      host(c).rows_split = false;
       if (beta == 0.0f) arr(c).setZero(); else arr(c) *= beta;
       return;
     }
@@ -347,7 +348,7 @@ class CpuBackend final : public Backend {
     // Split only when the products that made the gradient were (so, most likely, the products
     // that read the parameter are too): at batch 1 they run on the calling thread, and a split
     // update would hand half of every parameter to the other core and back at each step (a CD
-    // step took 0.60 against 0.42 ms).
+    // step at batch 1 took 0.60 ms on two threads, 0.42 on one).
     const std::int64_t cost = host(gradient).rows_split ? 1 : 0;
     parallel_range(pool_, value.size(), value.cols(), cost, [&](std::int64_t i0, std::int64_t i1) {
       for (std::int64_t i = i0; i < i1; ++i) {
