@@ -1,6 +1,9 @@
 // The CPU backend's threads: the WorkerPool itself (every part once, errors, concurrent callers,
-// waking from sleep), CRBM_CPU_THREADS, and that a pass gives the same numbers however many
-// threads split it.
+// waking from sleep, a forked child), CRBM_CPU_THREADS, and that a pass gives the same numbers
+// however many threads split it.
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <atomic>
 #include <chrono>
 #include <cstdlib>
@@ -174,4 +177,32 @@ TEST_CASE("the CPU backend gives the same numbers on 1, 2 or 3 threads", "[core]
     }
     CHECK(same_inputs > one.product.size() / 2);
   }
+}
+
+TEST_CASE("a child made by fork() runs the CPU backend's passes on its own thread", "[core][pool]") {
+  ScopedEnv env("CRBM_CPU_THREADS", "2");
+  auto be = crbm::create_backend("cpu");
+  auto a = be->alloc(64, 300), b = be->alloc(300, 200), c = be->alloc(64, 200);
+  be->uniform(a, {3, 1, 0});
+  be->uniform(b, {3, 2, 0});
+  be->gemm(crbm::Transpose::kNo, crbm::Transpose::kNo, 1.0f, a, b, 0.0f, c);  // splits: 7.7 MFLOP
+  const std::vector<float> parent = be->download(c);
+  const pid_t child = fork();
+  REQUIRE(child >= 0);
+  if (child == 0) {
+    alarm(30);  // a pass waiting for the parent's workers would hang: fail instead
+    be->fill(c, 0.0f);
+    be->gemm(crbm::Transpose::kNo, crbm::Transpose::kNo, 1.0f, a, b, 0.0f, c);
+    auto u = be->alloc(100, 600);
+    be->uniform(u, {3, 3, 0});
+    const bool same = be->download(c) == parent;
+    be.reset();  // the pool lets go of the parent's threads
+    _exit(same ? 0 : 1);
+  }
+  int status = 0;
+  REQUIRE(waitpid(child, &status, 0) == child);
+  REQUIRE(WIFEXITED(status));  // not killed by the alarm
+  CHECK(WEXITSTATUS(status) == 0);
+  be->gemm(crbm::Transpose::kNo, crbm::Transpose::kNo, 1.0f, a, b, 0.0f, c);  // the parent's pool still works
+  CHECK(be->download(c) == parent);
 }

@@ -1,5 +1,6 @@
 #include "cpu/worker_pool.hpp"
 
+#include <pthread.h>
 #include <sched.h>
 
 #include <algorithm>
@@ -22,6 +23,16 @@ constexpr auto kSpinFor = std::chrono::microseconds(50);
 constexpr auto kYieldFor = std::chrono::milliseconds(2);
 constexpr int kDefaultMaxThreads = 8;  // the model's passes (~100 rows) split no further
 
+// A child made by fork() has none of its parent's workers: its pools run every pass on the
+// calling thread, and let go of the (absent) threads when destroyed.
+std::atomic<unsigned> forks{0};
+
+unsigned fork_count() {
+  static const int registered = pthread_atfork(nullptr, nullptr, [] { forks.fetch_add(1); });
+  (void)registered;
+  return forks.load(std::memory_order_relaxed);
+}
+
 inline void cpu_relax() {
 #if defined(__x86_64__) || defined(__i386__)
   __builtin_ia32_pause();
@@ -34,11 +45,16 @@ inline void cpu_relax() {
 
 WorkerPool::WorkerPool(int threads) {
   if (threads < 1) throw InvalidArgument("WorkerPool: threads must be >= 1, got " + std::to_string(threads));
+  forks_ = fork_count();
   workers_.reserve(static_cast<std::size_t>(threads - 1));
   for (int i = 1; i < threads; ++i) workers_.emplace_back([this, i] { work(i); });
 }
 
 WorkerPool::~WorkerPool() {
+  if (fork_count() != forks_) {  // in a forked child: the workers are the parent's
+    for (auto& w : workers_) w.detach();
+    return;
+  }
   quit_.store(true);
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -59,8 +75,10 @@ void WorkerPool::run_part(int part) noexcept {
 void WorkerPool::run_parts(int parts, Task task, void* ctx) {
   parts = std::min(parts, threads());
   bool idle = false;
-  if (parts <= 1 || !busy_.compare_exchange_strong(idle, true, std::memory_order_acquire)) {
-    for (int p = 0; p < std::max(parts, 1); ++p) task(ctx, p);  // alone, or another thread's pass is running
+  if (parts <= 1 || fork_count() != forks_ ||
+      !busy_.compare_exchange_strong(idle, true, std::memory_order_acquire)) {
+    // Alone: one part, a forked child, or another thread's pass is running.
+    for (int p = 0; p < std::max(parts, 1); ++p) task(ctx, p);
     return;
   }
   struct Release {

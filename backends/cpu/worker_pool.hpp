@@ -33,7 +33,8 @@ class WorkerPool {
   /// Runs body(part) for every part in [0, parts) and returns when all are done: part 0 on the
   /// calling thread, the others on workers. parts is capped at threads(). An exception thrown by
   /// a part is rethrown here (the first one, after every part has finished). A call made while
-  /// another thread's call is running runs all its parts on its own thread.
+  /// another thread's call is running, or in a child made by fork() (which has no workers), runs
+  /// all its parts on its own thread.
   template <typename Body>
   void run(int parts, Body&& body) {
     run_parts(parts, [](void* ctx, int part) { (*static_cast<Body*>(ctx))(part); }, &body);
@@ -46,6 +47,7 @@ class WorkerPool {
   void run_part(int part) noexcept;
 
   std::vector<std::thread> workers_;
+  unsigned forks_ = 0;                // fork() count when made: another count means a child
   std::atomic<bool> busy_{false};     // a run() is in progress
   // The current pass, published by a release increment of generation_.
   Task task_ = nullptr;
