@@ -30,6 +30,13 @@ struct ScopedEnv {
 
 }  // namespace
 
+// Waits up to a second for `count` to reach `target` (so that a test does not hang when a
+// worker never comes; the checks after it then fail).
+void wait_for(const std::atomic<int>& count, int target) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+  while (count.load() < target && std::chrono::steady_clock::now() < until) std::this_thread::yield();
+}
+
 TEST_CASE("a WorkerPool runs every part once, part 0 on the caller, the rest on other threads", "[core][pool]") {
   for (int threads : {1, 2, 4}) {
     crbm::WorkerPool pool(threads);
@@ -37,13 +44,18 @@ TEST_CASE("a WorkerPool runs every part once, part 0 on the caller, the rest on 
     for (int parts = 1; parts <= 6; ++parts) {
       std::vector<std::atomic<int>> runs(6);
       std::vector<std::thread::id> who(6);
+      const int used = std::min(parts, threads);  // parts beyond the team are not run
       for (int pass = 0; pass < 50; ++pass) {
+        std::atomic<int> started{0};
         pool.run(parts, [&](int p) {
           runs[p].fetch_add(1);
           who[p] = std::this_thread::get_id();
+          started.fetch_add(1);
+          // Part 0 waits for the others to start, or the caller would take them itself once its
+          // own part is done (as it does for a worker that has not come: a busy machine).
+          if (p == 0) wait_for(started, used);
         });
       }
-      const int used = std::min(parts, threads);  // parts beyond the team are not run
       for (int p = 0; p < 6; ++p) CHECK(runs[p].load() == (p < used ? 50 : 0));
       CHECK(who[0] == std::this_thread::get_id());
       std::set<std::thread::id> distinct(who.begin(), who.begin() + used);
@@ -56,7 +68,7 @@ TEST_CASE("a WorkerPool rethrows a part's exception after every part has finishe
   crbm::WorkerPool pool(3);
   for (int failing = 0; failing < 3; ++failing) {
     std::atomic<int> finished{0};
-    CHECK_THROWS_WITH(pool.run(3, [&](int p) {
+    CHECK_THROWS_WITH(pool.run(3, [&](int p) {  // by workers or, when they are late, the caller
                         if (p == failing) throw std::runtime_error("part " + std::to_string(p) + " failed");
                         std::this_thread::sleep_for(std::chrono::milliseconds(2));
                         finished.fetch_add(1);
@@ -75,8 +87,11 @@ TEST_CASE("a WorkerPool wakes its sleeping workers and serves callers on several
     for (int pass = 0; pass < 4; ++pass) {
       std::this_thread::sleep_for(std::chrono::milliseconds(10));  // > the 2 ms before sleeping
       std::thread::id worker;
+      std::atomic<int> started{0};
       pool.run(2, [&](int p) {
         if (p == 1) worker = std::this_thread::get_id();
+        started.fetch_add(1);
+        if (p == 0) wait_for(started, 2);  // the sleeping worker, not the caller, takes part 1
       });
       CHECK(worker != std::thread::id());
       CHECK(worker != std::this_thread::get_id());

@@ -43,7 +43,7 @@ inline void cpu_relax() {
 
 }  // namespace
 
-WorkerPool::WorkerPool(int threads) {
+WorkerPool::WorkerPool(int threads) : slots_(static_cast<std::size_t>(std::max(threads, 1) - 1)) {
   if (threads < 1) throw InvalidArgument("WorkerPool: threads must be >= 1, got " + std::to_string(threads));
   forks_ = fork_count();
   workers_.reserve(static_cast<std::size_t>(threads - 1));
@@ -61,6 +61,12 @@ WorkerPool::~WorkerPool() {
     wake_.notify_all();
   }
   for (auto& w : workers_) w.join();
+}
+
+bool WorkerPool::claim(int part, std::uint64_t pass) {
+  std::uint64_t offered = pass << 1;
+  return slots_[static_cast<std::size_t>(part - 1)].state.compare_exchange_strong(
+      offered, offered | 1, std::memory_order_acquire, std::memory_order_relaxed);
 }
 
 void WorkerPool::run_part(int part) noexcept {
@@ -87,18 +93,27 @@ void WorkerPool::run_parts(int parts, Task task, void* ctx) {
   } release{busy_};
   task_ = task;
   ctx_ = ctx;
-  parts_ = parts;
   error_ = nullptr;
-  // Every worker acknowledges every pass (those without a part too), so that none can still be
-  // reading this pass's fields when the next one is written.
-  pending_.store(static_cast<int>(workers_.size()), std::memory_order_relaxed);
-  generation_.fetch_add(1);  // seq_cst: ordered with the load of sleepers_ (see work())
+  const std::uint64_t pass = ++pass_;
+  finished_.store(0, std::memory_order_relaxed);
+  for (int p = 1; p < parts; ++p) {
+    slots_[static_cast<std::size_t>(p - 1)].state.store(pass << 1, std::memory_order_release);
+  }
+  generation_.store(pass);  // seq_cst: ordered with the load of sleepers_ (see work())
   if (sleepers_.load() > 0) {
     std::lock_guard<std::mutex> lock(mutex_);
     wake_.notify_all();
   }
   run_part(0);
-  for (int spins = 0; pending_.load(std::memory_order_acquire) != 0; ++spins) {
+  // Parts no worker has come for yet (its core is busy with another process): do them here.
+  int stolen = 0;
+  for (int p = 1; p < parts; ++p) {
+    if (claim(p, pass)) {
+      run_part(p);
+      ++stolen;
+    }
+  }
+  for (int spins = 0; finished_.load(std::memory_order_acquire) + stolen < parts - 1; ++spins) {
     if (spins < 4096) cpu_relax(); else std::this_thread::yield();
   }
   if (error_) {
@@ -120,7 +135,7 @@ void WorkerPool::work(int index) {
         const auto idle = Clock::now() - idle_since;
         if (idle > kYieldFor) {
           // seq_cst increment, then a seq_cst load of generation_ under the mutex: either the
-          // publisher sees this sleeper and notifies, or this load sees its new generation.
+          // publisher sees this sleeper and notifies, or this load sees its new pass.
           sleepers_.fetch_add(1);
           std::unique_lock<std::mutex> lock(mutex_);
           wake_.wait(lock, [&] { return generation_.load() != seen || quit_.load(); });
@@ -133,8 +148,11 @@ void WorkerPool::work(int index) {
     }
     if (quit_.load()) return;
     seen = g;
-    if (index < parts_) run_part(index);
-    pending_.fetch_sub(1, std::memory_order_release);
+    // This worker's part of pass g, unless the pass has none for it or the caller took it.
+    if (claim(index, g)) {
+      run_part(index);
+      finished_.fetch_add(1, std::memory_order_release);
+    }
   }
 }
 

@@ -31,7 +31,9 @@ class WorkerPool {
   int threads() const { return static_cast<int>(workers_.size()) + 1; }
 
   /// Runs body(part) for every part in [0, parts) and returns when all are done: part 0 on the
-  /// calling thread, the others on workers. parts is capped at threads(). An exception thrown by
+  /// calling thread, part p on worker p, or on the calling thread when that worker has not come
+  /// for it by the time part 0 is done (its core busy with other work), so that a pass never
+  /// waits for a thread that is not running. parts is capped at threads(). An exception thrown by
   /// a part is rethrown here (the first one, after every part has finished). A call made while
   /// another thread's call is running, or in a child made by fork() (which has no workers), runs
   /// all its parts on its own thread.
@@ -45,16 +47,27 @@ class WorkerPool {
   void run_parts(int parts, Task task, void* ctx);
   void work(int index);
   void run_part(int part) noexcept;
+  // Claims part `part` of pass `pass` for the calling thread; false when it is taken already.
+  bool claim(int part, std::uint64_t pass);
 
+  // Part p > 0 of a pass is offered to worker p in slot p - 1 (the pass number times 2); the
+  // worker, or the caller when the worker has not come for it by the time its own part is done
+  // (a busy machine), takes it by setting the low bit. A part runs once, and a worker that comes
+  // late finds its part taken and never reads the pass's fields, which stay unchanged until
+  // every part of the pass has finished.
+  struct alignas(64) Slot {
+    std::atomic<std::uint64_t> state{1};  // taken, of no pass
+  };
   std::vector<std::thread> workers_;
+  std::vector<Slot> slots_;
   unsigned forks_ = 0;                // fork() count when made: another count means a child
   std::atomic<bool> busy_{false};     // a run() is in progress
-  // The current pass, published by a release increment of generation_.
+  // The current pass: written before its parts are offered, read by whoever takes one.
   Task task_ = nullptr;
   void* ctx_ = nullptr;
-  int parts_ = 0;
-  std::atomic<std::uint64_t> generation_{0};
-  std::atomic<int> pending_{0};       // parts of the current pass not yet finished by workers
+  std::uint64_t pass_ = 0;
+  std::atomic<std::uint64_t> generation_{0};  // the last pass offered: what idle workers watch
+  std::atomic<int> finished_{0};      // parts > 0 of the current pass that have finished
   std::atomic<int> sleepers_{0};      // workers blocked on wake_
   std::atomic<bool> quit_{false};
   std::mutex mutex_;
