@@ -47,7 +47,12 @@ WorkerPool::WorkerPool(int threads) : slots_(static_cast<std::size_t>(std::max(t
   if (threads < 1) throw InvalidArgument("WorkerPool: threads must be >= 1, got " + std::to_string(threads));
   forks_ = fork_count();
   workers_.reserve(static_cast<std::size_t>(threads - 1));
-  for (int i = 1; i < threads; ++i) workers_.emplace_back([this, i] { work(i); });
+  try {
+    for (int i = 1; i < threads; ++i) workers_.emplace_back([this, i] { work(i); });
+  } catch (...) {  // a thread could not be made: stop the ones that were
+    stop_workers();
+    throw;
+  }
 }
 
 WorkerPool::~WorkerPool() {
@@ -55,6 +60,10 @@ WorkerPool::~WorkerPool() {
     for (auto& w : workers_) w.detach();
     return;
   }
+  stop_workers();
+}
+
+void WorkerPool::stop_workers() {
   quit_.store(true);
   {
     std::lock_guard<std::mutex> lock(mutex_);

@@ -15,6 +15,7 @@
 #include <exception>
 #include <mutex>
 #include <thread>
+#include <type_traits>
 #include <vector>
 
 namespace crbm {
@@ -39,13 +40,16 @@ class WorkerPool {
   /// all its parts on its own thread.
   template <typename Body>
   void run(int parts, Body&& body) {
-    run_parts(parts, [](void* ctx, int part) { (*static_cast<Body*>(ctx))(part); }, &body);
+    using Callable = std::remove_reference_t<Body>;
+    run_parts(parts, [](void* ctx, int part) { (*static_cast<Callable*>(ctx))(part); },
+              const_cast<void*>(static_cast<const void*>(&body)));
   }
 
  private:
   using Task = void (*)(void* ctx, int part);
   void run_parts(int parts, Task task, void* ctx);
   void work(int index);
+  void stop_workers();
   void run_part(int part) noexcept;
   // Claims part `part` of pass `pass` for the calling thread; false when it is taken already.
   bool claim(int part, std::uint64_t pass);
@@ -76,7 +80,7 @@ class WorkerPool {
 };
 
 /// The CPU backend's thread count: CRBM_CPU_THREADS if set (1-256), else the CPUs this process
-/// may run on. Throws InvalidArgument for a bad value.
+/// may run on, at most 8. Throws InvalidArgument for a bad value.
 int cpu_thread_count();
 
 }  // namespace crbm
