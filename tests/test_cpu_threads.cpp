@@ -200,24 +200,32 @@ TEST_CASE("a child made by fork() runs the CPU backend's passes on its own threa
   auto a = be->alloc(64, 300), b = be->alloc(300, 200), c = be->alloc(64, 200);
   be->uniform(a, {3, 1, 0});
   be->uniform(b, {3, 2, 0});
-  be->gemm(crbm::Transpose::kNo, crbm::Transpose::kNo, 1.0f, a, b, 0.0f, c);  // splits: 7.7 MFLOP
-  const std::vector<float> parent = be->download(c);
-  const pid_t child = fork();
-  REQUIRE(child >= 0);
-  if (child == 0) {
-    alarm(30);  // a pass waiting for the parent's workers would hang: fail instead
-    be->fill(c, 0.0f);
+  const auto product = [&] {  // splits: 7.7 MFLOP
     be->gemm(crbm::Transpose::kNo, crbm::Transpose::kNo, 1.0f, a, b, 0.0f, c);
-    auto u = be->alloc(100, 600);
-    be->uniform(u, {3, 3, 0});
-    const bool same = be->download(c) == parent;
-    be.reset();  // the pool lets go of the parent's threads
-    _exit(same ? 0 : 1);
+    return be->download(c);
+  };
+  const std::vector<float> parent = product();
+  // The worker is spinning right after a pass, and asleep after 10 ms without one (it sleeps
+  // after 2 ms): fork in both states.
+  for (const int idle_ms : {0, 10}) {
+    INFO("fork " << idle_ms << " ms after the last pass");
+    product();
+    std::this_thread::sleep_for(std::chrono::milliseconds(idle_ms));
+    const pid_t child = fork();
+    REQUIRE(child >= 0);
+    if (child == 0) {
+      alarm(30);  // a pass waiting for the parent's workers, or a wait on their state, would hang
+      be->fill(c, 0.0f);
+      const bool same = product() == parent;
+      auto u = be->alloc(100, 600);
+      be->uniform(u, {3, 3, 0});
+      be.reset();  // the pool lets go of the parent's threads and of what they may be waiting on
+      _exit(same ? 0 : 1);
+    }
+    int status = 0;
+    REQUIRE(waitpid(child, &status, 0) == child);
+    REQUIRE(WIFEXITED(status));  // not killed by the alarm
+    CHECK(WEXITSTATUS(status) == 0);
+    CHECK(product() == parent);  // the parent's pool still works
   }
-  int status = 0;
-  REQUIRE(waitpid(child, &status, 0) == child);
-  REQUIRE(WIFEXITED(status));  // not killed by the alarm
-  CHECK(WEXITSTATUS(status) == 0);
-  be->gemm(crbm::Transpose::kNo, crbm::Transpose::kNo, 1.0f, a, b, 0.0f, c);  // the parent's pool still works
-  CHECK(be->download(c) == parent);
 }

@@ -58,6 +58,7 @@ WorkerPool::WorkerPool(int threads) : slots_(static_cast<std::size_t>(std::max(t
 WorkerPool::~WorkerPool() {
   if (fork_count() != forks_) {  // in a forked child: the workers are the parent's
     for (auto& w : workers_) w.detach();
+    (void)sync_.release();  // may count the parent's sleeping workers as waiters: left alone
     return;
   }
   stop_workers();
@@ -66,8 +67,8 @@ WorkerPool::~WorkerPool() {
 void WorkerPool::stop_workers() {
   quit_.store(true);
   {
-    std::lock_guard<std::mutex> lock(mutex_);
-    wake_.notify_all();
+    std::lock_guard<std::mutex> lock(sync_->mutex);
+    sync_->wake.notify_all();
   }
   for (auto& w : workers_) w.join();
 }
@@ -82,7 +83,7 @@ void WorkerPool::run_part(int part) noexcept {
   try {
     task_(ctx_, part);
   } catch (...) {
-    std::lock_guard<std::mutex> lock(mutex_);
+    std::lock_guard<std::mutex> lock(sync_->mutex);
     if (!error_) error_ = std::current_exception();
   }
 }
@@ -110,8 +111,8 @@ void WorkerPool::run_parts(int parts, Task task, void* ctx) {
   }
   generation_.store(pass);  // seq_cst: ordered with the load of sleepers_ (see work())
   if (sleepers_.load() > 0) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    wake_.notify_all();
+    std::lock_guard<std::mutex> lock(sync_->mutex);
+    sync_->wake.notify_all();
   }
   run_part(0);
   // Parts no worker has come for yet (its core is busy with another process): do them here.
@@ -146,8 +147,8 @@ void WorkerPool::work(int index) {
           // seq_cst increment, then a seq_cst load of generation_ under the mutex: either the
           // publisher sees this sleeper and notifies, or this load sees its new pass.
           sleepers_.fetch_add(1);
-          std::unique_lock<std::mutex> lock(mutex_);
-          wake_.wait(lock, [&] { return generation_.load() != seen || quit_.load(); });
+          std::unique_lock<std::mutex> lock(sync_->mutex);
+          sync_->wake.wait(lock, [&] { return generation_.load() != seen || quit_.load(); });
           sleepers_.fetch_sub(1);
         }
         yielding = idle > kSpinFor;

@@ -13,6 +13,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <exception>
+#include <memory>
 #include <mutex>
 #include <thread>
 #include <type_traits>
@@ -72,11 +73,17 @@ class WorkerPool {
   std::uint64_t pass_ = 0;
   std::atomic<std::uint64_t> generation_{0};  // the last pass offered: what idle workers watch
   std::atomic<int> finished_{0};      // parts > 0 of the current pass that have finished
-  std::atomic<int> sleepers_{0};      // workers blocked on wake_
+  std::atomic<int> sleepers_{0};      // workers blocked on sync_->wake
   std::atomic<bool> quit_{false};
-  std::mutex mutex_;
-  std::condition_variable wake_;
-  std::exception_ptr error_;          // the first exception of the current pass (under mutex_)
+  // What idle workers sleep on. On the heap, so that a child made by fork() can leave it alone:
+  // its copy still counts the parent's sleeping workers as waiters, and destroying a condition
+  // variable with waiters waits for them forever.
+  struct Sync {
+    std::mutex mutex;
+    std::condition_variable wake;
+  };
+  std::unique_ptr<Sync> sync_ = std::make_unique<Sync>();
+  std::exception_ptr error_;          // the first exception of the current pass (under sync_->mutex)
 };
 
 /// The CPU backend's thread count: CRBM_CPU_THREADS if set (1-256), else the CPUs this process
