@@ -78,12 +78,8 @@ class HostBuffer final : public Buffer {
 
 HostBuffer& host(const Tensor& t) { return *static_cast<HostBuffer*>(t.buffer()); }
 
-float* ptr(const Tensor& t) {
-  return static_cast<HostBuffer*>(t.buffer())->data() + t.offset();
-}
-std::int32_t* iptr(const Tensor& t) {
-  return reinterpret_cast<std::int32_t*>(static_cast<HostBuffer*>(t.buffer())->data()) + t.offset();
-}
+float* ptr(const Tensor& t) { return host(t).data() + t.offset(); }
+std::int32_t* iptr(const Tensor& t) { return reinterpret_cast<std::int32_t*>(host(t).data()) + t.offset(); }
 ArrayMap arr(const Tensor& t) { return ArrayMap(ptr(t), t.size()); }
 MatrixMap mat(const Tensor& t) { return MatrixMap(ptr(t), t.rows(), t.cols()); }
 

@@ -1,12 +1,8 @@
 // The CPU backend's threads: the calling thread and a few workers that split one pass between
-// them. Why not OpenMP or OpenBLAS's threads: a pass at the model's sizes takes 5-200 us, so the
-// team must start in well under a microsecond and must give the cores back between passes
-// (OpenMP's workers spin without yielding and took the cores from OpenBLAS's threads; OpenBLAS
-// splits a product its own way, and the next pass then reads and writes rows held in the other
-// core's cache: 2x the cost of the elementwise work of a CD step on these machines).
-//
-// With the same split for every pass (part p of n rows is always the same rows), the rows a
-// thread writes in one pass are the rows it reads in the next: they stay in its core's cache.
+// them. A pass at the model's sizes takes 5-200 us, so the team starts one in well under a
+// microsecond and gives the cores back between passes. Why crbm has its own threads rather than
+// OpenMP's or OpenBLAS's, and why every pass splits its rows the same way: "How the CPU backend
+// uses the cores" in cpu_backend.cpp.
 #pragma once
 
 #include <atomic>
