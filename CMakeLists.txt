@@ -14,11 +14,14 @@ set(CMAKE_CXX_VISIBILITY_PRESET hidden)
 set(CMAKE_VISIBILITY_INLINES_HIDDEN ON)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
+include(CMakeDependentOption)
 option(CRBM_BUILD_OPENCL "Build the OpenCL backend plugin" ON)
-option(CRBM_BUILD_TESTS "Build the Catch2 tests" ON)
+option(CRBM_BUILD_CLI "Build the crbm command-line tool (needs CLI11: libcli11-dev)" ON)
+# The tests drive the command-line tool: without it they are off.
+cmake_dependent_option(CRBM_BUILD_TESTS "Build the Catch2 tests" ON "CRBM_BUILD_CLI" OFF)
 option(CRBM_BUILD_BENCH "Build the benchmark programs" ON)
 option(CRBM_BUILD_EXAMPLES "Build the examples" ON)
-option(CRBM_NATIVE "Compile the CPU backend for this machine's vector units (-march=native)" ON)
+option(CRBM_NATIVE "Compile the library for this machine's vector units (-march=native)" ON)
 set(CRBM_SANITIZE "" CACHE STRING "Build everything with these sanitizers (address,undefined | thread)")
 option(CRBM_FUZZ "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
 
@@ -49,6 +52,16 @@ if(CRBM_FUZZ)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# The instruction set of every unit that compiles Eigen (crbm_use_eigen gives these flags to all
+# sources of a target, and its guard stops the build when two Eigen units of one binary differ:
+# cmake/EigenUnits.cmake says why that crashes). With CRBM_NATIVE, Eigen's elementwise passes and
+# the Philox rounds vectorize to the machine's widest units; GCC 12 then warns falsely inside its
+# own AVX-512 intrinsics headers (-Wmaybe-uninitialized), so that warning is off in native builds.
+set(CRBM_ISA_OPTIONS "")
+if(CRBM_NATIVE)
+  set(CRBM_ISA_OPTIONS -march=native -Wno-maybe-uninitialized)
+endif()
+include(cmake/EigenUnits.cmake)
 find_package(Threads REQUIRED)
 set(BLA_VENDOR OpenBLAS)
 find_package(BLAS REQUIRED)
@@ -100,19 +113,17 @@ target_include_directories(crbm
   PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/backends ${PROJECT_SOURCE_DIR}/cl
           ${CRBM_CBLAS_INCLUDE_DIR})
 target_compile_options(crbm PRIVATE ${CRBM_WARNINGS})
+# Every unit of libcrbm gets the same instruction set (CRBM_ISA_OPTIONS), the CPU backend's and
+# evaluation.cpp's Eigen alike. Never give one Eigen unit -m flags of its own: the guard fails.
+crbm_use_eigen(crbm)
 # The CPU backend's loops over random draws vectorize only when sqrt need not set errno (its
 # arguments are never negative there; the result is the same IEEE square root).
-set(CRBM_CPU_BACKEND_OPTIONS -fno-math-errno)
-if(CRBM_NATIVE)
-  # Eigen's elementwise passes and the Philox rounds vectorize to the machine's widest units.
-  # (GCC 12 warns falsely inside its own AVX-512 intrinsics headers.)
-  list(APPEND CRBM_CPU_BACKEND_OPTIONS -march=native -Wno-maybe-uninitialized)
-endif()
-set_source_files_properties(backends/cpu/cpu_backend.cpp PROPERTIES COMPILE_OPTIONS "${CRBM_CPU_BACKEND_OPTIONS}")
+set_source_files_properties(backends/cpu/cpu_backend.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
 target_compile_definitions(crbm PRIVATE CRBM_BUILDING_LIBRARY
   CRBM_INSTALL_LIBDIR="${CMAKE_INSTALL_FULL_LIBDIR}"
-  CRBM_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
-target_link_libraries(crbm PRIVATE Eigen3::Eigen BLAS::BLAS nlohmann_json::nlohmann_json
+  CRBM_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
+  $<$<NOT:$<BOOL:${CRBM_BUILD_OPENCL}>>:CRBM_NO_OPENCL_PLUGIN>)
+target_link_libraries(crbm PRIVATE BLAS::BLAS nlohmann_json::nlohmann_json
   PkgConfig::MATIO ZLIB::ZLIB ${CMAKE_DL_LIBS}
   Threads::Threads)
 set_target_properties(crbm PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
@@ -123,15 +134,21 @@ if(CRBM_BUILD_OPENCL)
 endif()
 
 # ---- command-line tool ---------------------------------------------------------------------------
-find_package(CLI11 CONFIG REQUIRED)
-add_executable(crbm_cli src/cli/main.cpp src/cli/common.cpp src/cli/data_commands.cpp
-  src/cli/model_setup.cpp src/cli/model_commands.cpp src/cli/compare_command.cpp src/cli/bench_commands.cpp)
-set_target_properties(crbm_cli PROPERTIES OUTPUT_NAME crbm)
-target_compile_options(crbm_cli PRIVATE ${CRBM_WARNINGS})
-target_link_libraries(crbm_cli PRIVATE crbm)
-target_link_libraries(crbm_cli PRIVATE CLI11::CLI11)
-if(TARGET crbm-backend-opencl)
-  add_dependencies(crbm_cli crbm-backend-opencl)  # `crbm` is useless without its plugin
+if(CRBM_BUILD_CLI)
+  find_package(CLI11 CONFIG)
+  if(NOT CLI11_FOUND)
+    message(FATAL_ERROR "The crbm command-line tool needs CLI11: install libcli11-dev "
+      "(.ci/install-deps does), or build the library alone with -DCRBM_BUILD_CLI=OFF")
+  endif()
+  add_executable(crbm_cli src/cli/main.cpp src/cli/common.cpp src/cli/data_commands.cpp
+    src/cli/model_setup.cpp src/cli/model_commands.cpp src/cli/compare_command.cpp src/cli/bench_commands.cpp)
+  set_target_properties(crbm_cli PROPERTIES OUTPUT_NAME crbm)
+  target_compile_options(crbm_cli PRIVATE ${CRBM_WARNINGS})
+  target_link_libraries(crbm_cli PRIVATE crbm)
+  target_link_libraries(crbm_cli PRIVATE CLI11::CLI11)
+  if(TARGET crbm-backend-opencl)
+    add_dependencies(crbm_cli crbm-backend-opencl)  # `crbm` is useless without its plugin
+  endif()
 endif()
 
 if(CRBM_BUILD_TESTS)
@@ -144,10 +161,15 @@ if(CRBM_BUILD_TESTS)
       -P ${PROJECT_SOURCE_DIR}/tests/run_expect.cmake)
     set_tests_properties(${name} PROPERTIES LABELS "${labels}" SKIP_REGULAR_EXPRESSION "CRBM_SKIP:")
   endfunction()
+  # The backends the tests run on: the OpenCL tests exist only where its plugin is built.
+  set(CRBM_TEST_BACKENDS cpu)
+  if(CRBM_BUILD_OPENCL)
+    list(APPEND CRBM_TEST_BACKENDS opencl)
+  endif()
   # crbm_cli_test_each_backend(<suffix> <labels> ...): cpu.<suffix> and opencl.<suffix>, with
   # "@BACKEND@" in the arguments replaced by the backend's name; the OpenCL one needs a device.
   function(crbm_cli_test_each_backend suffix labels)
-    foreach(backend cpu opencl)
+    foreach(backend IN LISTS CRBM_TEST_BACKENDS)
       string(REPLACE "@BACKEND@" "${backend}" args "${ARGN}")
       set(needs "")
       if(backend STREQUAL "opencl")
@@ -176,7 +198,9 @@ include(CMakePackageConfigHelpers)
 install(TARGETS crbm EXPORT crbmTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(TARGETS crbm_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+if(CRBM_BUILD_CLI)
+  install(TARGETS crbm_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
 install(EXPORT crbmTargets NAMESPACE crbm:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/crbm)
 configure_package_config_file(cmake/crbmConfig.cmake.in ${PROJECT_BINARY_DIR}/crbmConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/crbm)

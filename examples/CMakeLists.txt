@@ -2,14 +2,18 @@
 add_executable(example_backend_tour backend_tour.cpp)
 target_link_libraries(example_backend_tour PRIVATE crbm)
 target_compile_options(example_backend_tour PRIVATE ${CRBM_WARNINGS})
-add_dependencies(example_backend_tour crbm_cli)
+if(TARGET crbm-backend-opencl)
+  add_dependencies(example_backend_tour crbm-backend-opencl)  # its OpenCL run loads the plugin
+endif()
 
 if(CRBM_BUILD_TESTS)
   crbm_cli_test(cpu.example.backend_tour "cpu;example" -DPROGRAM=$<TARGET_FILE:example_backend_tour>
     -DENV=CRBM_BACKEND=cpu -DEXPECT_RC=0 "-DEXPECT=backend cpu.*downloads 2, waits 2")
-  crbm_cli_test(opencl.example.backend_tour "opencl;example"
-    -DPROGRAM=$<TARGET_FILE:example_backend_tour> -DENV=CRBM_BACKEND=opencl -DNEEDS_OPENCL=1
-    -DEXPECT_RC=0 "-DEXPECT=backend opencl.*downloads 2, waits 2")
+  if(CRBM_BUILD_OPENCL)
+    crbm_cli_test(opencl.example.backend_tour "opencl;example"
+      -DPROGRAM=$<TARGET_FILE:example_backend_tour> -DENV=CRBM_BACKEND=opencl -DNEEDS_OPENCL=1
+      -DEXPECT_RC=0 "-DEXPECT=backend opencl.*downloads 2, waits 2")
+  endif()
 endif()
 
 add_executable(example_mit_prediction mit_prediction.cpp)
@@ -33,13 +37,16 @@ if(CRBM_BUILD_TESTS)
     -DENV=CRBM_BACKEND=cpu -DEXPECT_RC=0 "-DEXPECT=transition .*: smooth")
 endif()
 
-find_package(OpenCL REQUIRED)
-add_executable(example_opencl_host opencl_host.cpp)
-target_link_libraries(example_opencl_host PRIVATE crbm OpenCL::OpenCL)
-target_compile_options(example_opencl_host PRIVATE ${CRBM_WARNINGS})
-add_dependencies(example_opencl_host crbm-backend-opencl)
-if(CRBM_BUILD_TESTS)
-  crbm_cli_test(opencl.example.opencl_host "opencl;example" -DPROGRAM=$<TARGET_FILE:example_opencl_host>
-    "-DARGS=--frames 100" -DEXPECT_RC=0 -DNEEDS_OPENCL=1
-    "-DEXPECT=transfers in the generation loop: 0 uploads, 0 downloads, 0 waits")
+# A host application that hands crbm its own OpenCL context (needs the plugin).
+if(CRBM_BUILD_OPENCL)
+  find_package(OpenCL REQUIRED)
+  add_executable(example_opencl_host opencl_host.cpp)
+  target_link_libraries(example_opencl_host PRIVATE crbm OpenCL::OpenCL)
+  target_compile_options(example_opencl_host PRIVATE ${CRBM_WARNINGS})
+  add_dependencies(example_opencl_host crbm-backend-opencl)
+  if(CRBM_BUILD_TESTS)
+    crbm_cli_test(opencl.example.opencl_host "opencl;example" -DPROGRAM=$<TARGET_FILE:example_opencl_host>
+      "-DARGS=--frames 100" -DEXPECT_RC=0 -DNEEDS_OPENCL=1
+      "-DEXPECT=transfers in the generation loop: 0 uploads, 0 downloads, 0 waits")
+  endif()
 endif()

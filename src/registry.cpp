@@ -121,9 +121,14 @@ struct Registry::Impl {
       plugins[known.name] = iface;
       return iface;
     }
+    std::string hint = "\n  (set CRBM_BACKEND_PATH to the folder that holds the plugin)";
+#ifdef CRBM_NO_OPENCL_PLUGIN
+    if (std::string(known.name) == "opencl")
+      hint = "\n  (this crbm was built without its OpenCL backend, CRBM_BUILD_OPENCL=OFF: rebuild "
+             "with it, or set CRBM_BACKEND_PATH to a folder that holds the plugin)";
+#endif
     throw BackendLoadError("backend '" + std::string(known.name) + "' could not be loaded (" +
-                           known.plugin_file + "); searched:" + tried.str() +
-                           "\n  (set CRBM_BACKEND_PATH to the folder that holds the plugin)");
+                           known.plugin_file + "); searched:" + tried.str() + hint);
   }
 };
 

@@ -11,20 +11,22 @@ target_compile_options(crbm_test_harness PUBLIC ${CRBM_WARNINGS})
 
 set(CRBM_TEST_ENV "CRBM_CL_CACHE_DIR=${PROJECT_BINARY_DIR}/cl-cache")
 
-# A test program whose cases run on every backend; cases tagged [cross] compare CPU with OpenCL
-# in one process and are registered once, as opencl.cross.*.
+# A test program whose cases run on every backend of CRBM_TEST_BACKENDS; cases tagged [cross]
+# compare CPU with OpenCL in one process and are registered once, as opencl.cross.*.
 function(crbm_backend_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE crbm_test_harness)
-  add_dependencies(${name} crbm-backend-opencl)
-  foreach(backend cpu opencl)
+  foreach(backend IN LISTS CRBM_TEST_BACKENDS)
     catch_discover_tests(${name} TEST_PREFIX "${backend}." TEST_SPEC "~[cross]"
       EXTRA_ARGS --backend ${backend}
       PROPERTIES LABELS ${backend} SKIP_REGULAR_EXPRESSION "CRBM_SKIP:"
                  ENVIRONMENT "${CRBM_TEST_ENV}")
   endforeach()
-  catch_discover_tests(${name} TEST_PREFIX "opencl.cross." TEST_SPEC "[cross]"
-    PROPERTIES LABELS opencl SKIP_REGULAR_EXPRESSION "CRBM_SKIP:" ENVIRONMENT "${CRBM_TEST_ENV}")
+  if(CRBM_BUILD_OPENCL)
+    add_dependencies(${name} crbm-backend-opencl)
+    catch_discover_tests(${name} TEST_PREFIX "opencl.cross." TEST_SPEC "[cross]"
+      PROPERTIES LABELS opencl SKIP_REGULAR_EXPRESSION "CRBM_SKIP:" ENVIRONMENT "${CRBM_TEST_ENV}")
+  endif()
 endfunction()
 
 crbm_backend_test(test_ops test_ops.cpp)
@@ -41,71 +43,78 @@ target_include_directories(test_core PRIVATE ${PROJECT_SOURCE_DIR}/backends)
 target_link_libraries(test_core PRIVATE crbm_test_harness Threads::Threads)
 catch_discover_tests(test_core TEST_PREFIX "core." PROPERTIES LABELS core)
 
-add_executable(test_cross_backend test_cross_backend.cpp)
-target_link_libraries(test_cross_backend PRIVATE crbm_test_harness)
-add_dependencies(test_cross_backend crbm-backend-opencl)
-catch_discover_tests(test_cross_backend TEST_PREFIX "opencl.cross." PROPERTIES LABELS opencl
-  SKIP_REGULAR_EXPRESSION "CRBM_SKIP:" ENVIRONMENT "${CRBM_TEST_ENV}")
-
-find_package(OpenCL REQUIRED)
-# The OpenCL tests also compile the plugin's program cache, to make it fail a build on purpose.
-add_executable(test_opencl test_opencl.cpp ${PROJECT_SOURCE_DIR}/backends/opencl/program_cache.cpp
-  ${PROJECT_SOURCE_DIR}/backends/opencl/cl_common.cpp)
-target_include_directories(test_opencl PRIVATE ${PROJECT_SOURCE_DIR}/backends/opencl)
-target_link_libraries(test_opencl PRIVATE crbm_test_harness OpenCL::OpenCL)
-add_dependencies(test_opencl crbm-backend-opencl)
-catch_discover_tests(test_opencl TEST_PREFIX "opencl." EXTRA_ARGS --backend opencl
-  PROPERTIES LABELS opencl SKIP_REGULAR_EXPRESSION "CRBM_SKIP:")
-
 # ---- the command line, the plugin boundary and the link rule ------------------------------------
-# A stand-in plugin with a wrong ABI version, in a folder of its own.
-add_library(fake_abi_plugin MODULE fake_abi_plugin.cpp)
-target_link_libraries(fake_abi_plugin PRIVATE crbm)
-set_target_properties(fake_abi_plugin PROPERTIES OUTPUT_NAME crbm-backend-opencl
-  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/fake-plugin)
-
-
 crbm_cli_test(cpu.cli.info "cpu;cli" -DARGS=info -DEXPECT_RC=0 "-DEXPECT=backend: cpu")
 crbm_cli_test(cpu.cli.backends "cpu;cli" -DARGS=backends -DEXPECT_RC=0 "-DEXPECT=cpu +available")
 crbm_cli_test(cpu.cli.bogus_backend "cpu;cli" -DARGS=info -DENV=CRBM_BACKEND=bogus -DEXPECT_RC=1
   "-DEXPECT=valid choices: cpu, opencl")
 crbm_cli_test(cpu.cli.bad_subcommand "cpu;cli" -DARGS=frobnicate -DEXPECT_RC=nonzero "-DEXPECT=frobnicate")
-crbm_cli_test(opencl.cli.info "opencl;cli" -DARGS=info -DENV=CRBM_BACKEND=OpenCL -DEXPECT_RC=0
-  "-DEXPECT=backend: opencl" -DNEEDS_OPENCL=1)
-crbm_cli_test(opencl.cli.backends "opencl;cli" -DARGS=backends -DEXPECT_RC=0
-  "-DEXPECT=opencl +available" -DNEEDS_OPENCL=1)
-crbm_cli_test(opencl.cli.no_platform "opencl;cli" -DARGS=info
-  "-DENV=CRBM_BACKEND=opencl\;OCL_ICD_VENDORS=/nonexistent" -DEXPECT_RC=1
-  "-DEXPECT=no OpenCL platform found")
-crbm_cli_test(opencl.cli.bad_device_spec "opencl;cli" -DARGS=info
-  "-DENV=CRBM_BACKEND=opencl\;CRBM_OPENCL_DEVICE=nosuchplatform:GPU" -DEXPECT_RC=1
-  "-DEXPECT=no OpenCL device matches" -DNEEDS_OPENCL=1)
-crbm_cli_test(opencl.cli.bad_device_type "opencl;cli" -DARGS=info
-  "-DENV=CRBM_BACKEND=opencl\;CRBM_OPENCL_DEVICE=:FPGA" -DEXPECT_RC=1
-  "-DEXPECT=not one of CPU, GPU" -DNEEDS_OPENCL=1)
-crbm_cli_test(opencl.cli.cache_dir_is_a_file "opencl;cli" -DARGS=info
-  "-DENV=CRBM_BACKEND=opencl\;CRBM_CL_CACHE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt"
-  -DEXPECT_RC=1 "-DEXPECT=is not a directory" -DNEEDS_OPENCL=1)
-crbm_cli_test(opencl.cli.wrong_abi_plugin "opencl;cli" -DARGS=info
-  "-DENV=CRBM_BACKEND=opencl\;CRBM_BACKEND_PATH=${CMAKE_CURRENT_BINARY_DIR}/fake-plugin"
-  -DEXPECT_RC=1 "-DEXPECT=plugin ABI version 999")
-# The stored CLBlast parameters are applied on PoCL's CPU device (the log says which).
-crbm_cli_test(opencl.cli.clblast_tuning "opencl;cli" -DARGS=info "-DENV=CRBM_BACKEND=opencl\;CRBM_LOG=debug"
-  -DEXPECT_RC=0 "-DEXPECT=CLBlast: XgemmDirect parameters for Portable Computing Language" -DNEEDS_OPENCL=1)
-# Our tiled GEMM kernels run on PoCL's CPU device by default; CRBM_OPENCL_GEMM picks CLBlast's,
-# whose path (GPUs, and the shapes ours leave) the same gemm cases check; a bad value is refused.
-crbm_cli_test(opencl.cli.gemm_choice "opencl;cli" -DARGS=info "-DENV=CRBM_BACKEND=opencl\;CRBM_LOG=debug"
-  -DEXPECT_RC=0 "-DEXPECT=GEMM: crbm's tiled kernels" -DNEEDS_OPENCL=1)
-crbm_cli_test(opencl.cli.bad_gemm_choice "opencl;cli" -DARGS=info
-  "-DENV=CRBM_BACKEND=opencl\;CRBM_OPENCL_GEMM=cublas" -DEXPECT_RC=1
-  "-DEXPECT=not one of: auto, crbm, clblast" -DNEEDS_OPENCL=1)
-add_test(NAME opencl.clblast_gemm COMMAND test_ops --backend opencl "[gemm]")
-set_tests_properties(opencl.clblast_gemm PROPERTIES LABELS opencl SKIP_REGULAR_EXPRESSION "CRBM_SKIP:"
-  ENVIRONMENT "${CRBM_TEST_ENV};CRBM_OPENCL_GEMM=clblast")
-# A plugin folder without the plugin, and libcrbm copied away from its own plugin.
-crbm_cli_test(opencl.cli.missing_plugin "opencl;cli" -DARGS=info -DISOLATE_CORE=$<TARGET_FILE:crbm>
-  "-DENV=CRBM_BACKEND=opencl\;CRBM_BACKEND_PATH=${CMAKE_CURRENT_BINARY_DIR}/empty-plugin-dir"
-  -DEXPECT_RC=1 "-DEXPECT=could not be loaded")
+
+# The OpenCL tests: the plugin, its programs, the CPU-against-OpenCL comparisons and the plugin
+# boundary. A build without the plugin checks instead that asking for it says why it is missing.
+if(CRBM_BUILD_OPENCL)
+  add_executable(test_cross_backend test_cross_backend.cpp)
+  target_link_libraries(test_cross_backend PRIVATE crbm_test_harness)
+  add_dependencies(test_cross_backend crbm-backend-opencl)
+  catch_discover_tests(test_cross_backend TEST_PREFIX "opencl.cross." PROPERTIES LABELS opencl
+    SKIP_REGULAR_EXPRESSION "CRBM_SKIP:" ENVIRONMENT "${CRBM_TEST_ENV}")
+
+  find_package(OpenCL REQUIRED)
+  # The OpenCL tests also compile the plugin's program cache, to make it fail a build on purpose.
+  add_executable(test_opencl test_opencl.cpp ${PROJECT_SOURCE_DIR}/backends/opencl/program_cache.cpp
+    ${PROJECT_SOURCE_DIR}/backends/opencl/cl_common.cpp)
+  target_include_directories(test_opencl PRIVATE ${PROJECT_SOURCE_DIR}/backends/opencl)
+  target_link_libraries(test_opencl PRIVATE crbm_test_harness OpenCL::OpenCL)
+  add_dependencies(test_opencl crbm-backend-opencl)
+  catch_discover_tests(test_opencl TEST_PREFIX "opencl." EXTRA_ARGS --backend opencl
+    PROPERTIES LABELS opencl SKIP_REGULAR_EXPRESSION "CRBM_SKIP:")
+
+  # A stand-in plugin with a wrong ABI version, in a folder of its own.
+  add_library(fake_abi_plugin MODULE fake_abi_plugin.cpp)
+  target_link_libraries(fake_abi_plugin PRIVATE crbm)
+  set_target_properties(fake_abi_plugin PROPERTIES OUTPUT_NAME crbm-backend-opencl
+    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/fake-plugin)
+
+  crbm_cli_test(opencl.cli.info "opencl;cli" -DARGS=info -DENV=CRBM_BACKEND=OpenCL -DEXPECT_RC=0
+    "-DEXPECT=backend: opencl" -DNEEDS_OPENCL=1)
+  crbm_cli_test(opencl.cli.backends "opencl;cli" -DARGS=backends -DEXPECT_RC=0
+    "-DEXPECT=opencl +available" -DNEEDS_OPENCL=1)
+  crbm_cli_test(opencl.cli.no_platform "opencl;cli" -DARGS=info
+    "-DENV=CRBM_BACKEND=opencl\;OCL_ICD_VENDORS=/nonexistent" -DEXPECT_RC=1
+    "-DEXPECT=no OpenCL platform found")
+  crbm_cli_test(opencl.cli.bad_device_spec "opencl;cli" -DARGS=info
+    "-DENV=CRBM_BACKEND=opencl\;CRBM_OPENCL_DEVICE=nosuchplatform:GPU" -DEXPECT_RC=1
+    "-DEXPECT=no OpenCL device matches" -DNEEDS_OPENCL=1)
+  crbm_cli_test(opencl.cli.bad_device_type "opencl;cli" -DARGS=info
+    "-DENV=CRBM_BACKEND=opencl\;CRBM_OPENCL_DEVICE=:FPGA" -DEXPECT_RC=1
+    "-DEXPECT=not one of CPU, GPU" -DNEEDS_OPENCL=1)
+  crbm_cli_test(opencl.cli.cache_dir_is_a_file "opencl;cli" -DARGS=info
+    "-DENV=CRBM_BACKEND=opencl\;CRBM_CL_CACHE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt"
+    -DEXPECT_RC=1 "-DEXPECT=is not a directory" -DNEEDS_OPENCL=1)
+  crbm_cli_test(opencl.cli.wrong_abi_plugin "opencl;cli" -DARGS=info
+    "-DENV=CRBM_BACKEND=opencl\;CRBM_BACKEND_PATH=${CMAKE_CURRENT_BINARY_DIR}/fake-plugin"
+    -DEXPECT_RC=1 "-DEXPECT=plugin ABI version 999")
+  # The stored CLBlast parameters are applied on PoCL's CPU device (the log says which).
+  crbm_cli_test(opencl.cli.clblast_tuning "opencl;cli" -DARGS=info "-DENV=CRBM_BACKEND=opencl\;CRBM_LOG=debug"
+    -DEXPECT_RC=0 "-DEXPECT=CLBlast: XgemmDirect parameters for Portable Computing Language" -DNEEDS_OPENCL=1)
+  # Our tiled GEMM kernels run on PoCL's CPU device by default; CRBM_OPENCL_GEMM picks CLBlast's,
+  # whose path (GPUs, and the shapes ours leave) the same gemm cases check; a bad value is refused.
+  crbm_cli_test(opencl.cli.gemm_choice "opencl;cli" -DARGS=info "-DENV=CRBM_BACKEND=opencl\;CRBM_LOG=debug"
+    -DEXPECT_RC=0 "-DEXPECT=GEMM: crbm's tiled kernels" -DNEEDS_OPENCL=1)
+  crbm_cli_test(opencl.cli.bad_gemm_choice "opencl;cli" -DARGS=info
+    "-DENV=CRBM_BACKEND=opencl\;CRBM_OPENCL_GEMM=cublas" -DEXPECT_RC=1
+    "-DEXPECT=not one of: auto, crbm, clblast" -DNEEDS_OPENCL=1)
+  add_test(NAME opencl.clblast_gemm COMMAND test_ops --backend opencl "[gemm]")
+  set_tests_properties(opencl.clblast_gemm PROPERTIES LABELS opencl SKIP_REGULAR_EXPRESSION "CRBM_SKIP:"
+    ENVIRONMENT "${CRBM_TEST_ENV};CRBM_OPENCL_GEMM=clblast")
+  # A plugin folder without the plugin, and libcrbm copied away from its own plugin.
+  crbm_cli_test(opencl.cli.missing_plugin "opencl;cli" -DARGS=info -DISOLATE_CORE=$<TARGET_FILE:crbm>
+    "-DENV=CRBM_BACKEND=opencl\;CRBM_BACKEND_PATH=${CMAKE_CURRENT_BINARY_DIR}/empty-plugin-dir"
+    -DEXPECT_RC=1 "-DEXPECT=could not be loaded")
+else()
+  crbm_cli_test(cpu.cli.opencl_not_built "cpu;cli" -DARGS=info -DENV=CRBM_BACKEND=opencl -DEXPECT_RC=1
+    "-DEXPECT=could not be loaded.*built without its OpenCL backend, CRBM_BUILD_OPENCL=OFF")
+endif()
 
 add_test(NAME core.no_opencl_link
   COMMAND ${CMAKE_COMMAND} -DFILES=$<TARGET_FILE:crbm>\;$<TARGET_FILE:crbm_cli>
@@ -231,7 +240,9 @@ set(SMALL_COMPARE "--hidden 20 --order 3 --factors 10 --style-features 5 --cd 2 
 crbm_cli_test_each_backend(workflow.compare "cli;workflow"
   "-DARGS=compare --backend @BACKEND@ --data ${WF}/data ${SMALL_COMPARE} --json"
   -DEXPECT_RC=0 "-DEXPECT=\"test_takes\": 5.*\"model\": \"previous frame\".*\"model\": \"AR\\(3\\) least squares\".*\"model\": \"crbm\", \"parameters\": [1-9][0-9]*.*\"model\": \"style-crbm\".*\"styles_recognised\": [0-5], \"speed_error\": [0-9.e+-]+, \"transition_jump\": [0-9.e+-]+.*\"model\": \"gated-crbm\".*\"model\": \"factored-crbm\".*\"model\": \"fcrbm\".*\"transition_jump\"")
-set_tests_properties(cpu.workflow.compare opencl.workflow.compare PROPERTIES FIXTURES_REQUIRED wf_data)
+foreach(backend IN LISTS CRBM_TEST_BACKENDS)
+  set_tests_properties(${backend}.workflow.compare PROPERTIES FIXTURES_REQUIRED wf_data)
+endforeach()
 crbm_workflow_test(compare_table "" wf_data
   "-DARGS=compare --data ${WF}/data ${SMALL_COMPARE} --models crbm,fcrbm"
   -DEXPECT_RC=0 "-DEXPECT=\\| previous frame \\| - \\| - \\| [0-9.]+ \\|.*\\| fcrbm \\| [0-9]+ \\| [0-9.]+ s \\| [0-9.]+ \\| [0-9.]+ \\| [0-5]/5 \\|.*per held-out style")
@@ -253,26 +264,28 @@ set_tests_properties(cpu.workflow.interrupt PROPERTIES FIXTURES_REQUIRED wf_data
 
 # The malformed-input corpus (BVH, model, label and MAT files, options, environment variables).
 add_test(NAME cpu.malformed_inputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/malformed_inputs.sh
-  $<TARGET_FILE:crbm_cli> ${CMAKE_CURRENT_SOURCE_DIR}/data)
+  $<TARGET_FILE:crbm_cli> ${CMAKE_CURRENT_SOURCE_DIR}/data ${CRBM_BUILD_OPENCL})
 set_tests_properties(cpu.malformed_inputs PROPERTIES LABELS "cpu;cli;reliability")
 # SIGKILL at random moments while training writes checkpoints and models: both always load.
 add_test(NAME cpu.kill_while_writing COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kill_test.sh
   $<TARGET_FILE:crbm_cli> ${CMAKE_CURRENT_BINARY_DIR}/kill_test 40)
 set_tests_properties(cpu.kill_while_writing PROPERTIES LABELS "cpu;cli;reliability")
 
-# Out of device memory (PoCL's POCL_MEMORY_LIMIT, in GB; a buffer may take a quarter): a
-# DeviceError naming it, exit 1, no model, no crash. Once for a tensor too large, once for
-# CLBlast's scratch buffer (its own allocation would end the process: crbm makes it).
-crbm_cli_test(opencl.cli.out_of_device_memory "opencl;cli;reliability"
-  "-DARGS=train --model crbm --data ${WF}/data --hidden 1000000 --epochs 1 --quiet -o ${WF}/oom.crbm"
-  "-DENV=CRBM_BACKEND=opencl\;POCL_MEMORY_LIMIT=1" -DNEEDS_OPENCL=1 -DEXPECT_RC=1
-  "-DEXPECT=out of device memory: a 320 MiB tensor" -DNO_FILE=${WF}/oom.crbm)
-crbm_cli_test(opencl.cli.out_of_device_memory_clblast "opencl;cli;reliability"
-  "-DARGS=train --model crbm --data ${WF}/data --hidden 300000 --epochs 1 --quiet -o ${WF}/oom2.crbm"
-  "-DENV=CRBM_BACKEND=opencl\;CRBM_OPENCL_GEMM=clblast\;POCL_MEMORY_LIMIT=1" -DNEEDS_OPENCL=1 -DEXPECT_RC=1
-  "-DEXPECT=out of device memory: CLBlast needs" -DNO_FILE=${WF}/oom2.crbm)
-set_tests_properties(opencl.cli.out_of_device_memory opencl.cli.out_of_device_memory_clblast
-  PROPERTIES FIXTURES_REQUIRED wf_data)
+if(CRBM_BUILD_OPENCL)
+  # Out of device memory (PoCL's POCL_MEMORY_LIMIT, in GB; a buffer may take a quarter): a
+  # DeviceError naming it, exit 1, no model, no crash. Once for a tensor too large, once for
+  # CLBlast's scratch buffer (its own allocation would end the process: crbm makes it).
+  crbm_cli_test(opencl.cli.out_of_device_memory "opencl;cli;reliability"
+    "-DARGS=train --model crbm --data ${WF}/data --hidden 1000000 --epochs 1 --quiet -o ${WF}/oom.crbm"
+    "-DENV=CRBM_BACKEND=opencl\;POCL_MEMORY_LIMIT=1" -DNEEDS_OPENCL=1 -DEXPECT_RC=1
+    "-DEXPECT=out of device memory: a 320 MiB tensor" -DNO_FILE=${WF}/oom.crbm)
+  crbm_cli_test(opencl.cli.out_of_device_memory_clblast "opencl;cli;reliability"
+    "-DARGS=train --model crbm --data ${WF}/data --hidden 300000 --epochs 1 --quiet -o ${WF}/oom2.crbm"
+    "-DENV=CRBM_BACKEND=opencl\;CRBM_OPENCL_GEMM=clblast\;POCL_MEMORY_LIMIT=1" -DNEEDS_OPENCL=1 -DEXPECT_RC=1
+    "-DEXPECT=out of device memory: CLBlast needs" -DNO_FILE=${WF}/oom2.crbm)
+  set_tests_properties(opencl.cli.out_of_device_memory opencl.cli.out_of_device_memory_clblast
+    PROPERTIES FIXTURES_REQUIRED wf_data)
+endif()
 
 # A diverging training run: clear message, no model, the last checkpoint intact.
 add_test(NAME cpu.diverge_keeps_checkpoint COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/diverge_test.sh
@@ -297,9 +310,33 @@ target_link_libraries(test_c_api PRIVATE crbm m)
 set_target_properties(test_c_api PROPERTIES C_STANDARD 99)
 crbm_cli_test_each_backend(c_api c_api -DPROGRAM=$<TARGET_FILE:test_c_api> -DENV=CRBM_BACKEND=@BACKEND@
   -DARGS=${WF}/m.crbm -DEXPECT_RC=0 "-DEXPECT=[0-9]+ passed, 0 failed")
-set_tests_properties(cpu.c_api opencl.c_api PROPERTIES FIXTURES_REQUIRED wf_model)
+foreach(backend IN LISTS CRBM_TEST_BACKENDS)
+  set_tests_properties(${backend}.c_api PROPERTIES FIXTURES_REQUIRED wf_model)
+endforeach()
 
 # Install into a temporary prefix and build a consumer project (C++ and C) against it.
 add_test(NAME core.install_and_consume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh
-  ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} "${CRBM_SANITIZE}")
+  ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} "${CRBM_SANITIZE}" "${CRBM_BUILD_OPENCL}")
 set_tests_properties(core.install_and_consume PROPERTIES LABELS "core;install" RUN_SERIAL TRUE)
+
+# The build-time guard against Eigen compiled two ways in one binary (cmake/EigenUnits.cmake): a
+# small project with two Eigen units builds when they agree and stops when one has its own
+# alignment macro or instruction set.
+foreach(mismatch none align isa)
+  if(mismatch STREQUAL "isa" AND NOT CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+    continue()  # -mavx2 is an x86 flag
+  endif()
+  add_test(NAME core.eigen_guard.${mismatch} COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test
+    ${CMAKE_CURRENT_SOURCE_DIR}/eigen_guard ${CMAKE_CURRENT_BINARY_DIR}/eigen_guard_${mismatch}
+    --build-generator ${CMAKE_GENERATOR}
+    --build-options -DCRBM_SOURCE_DIR=${PROJECT_SOURCE_DIR} -DMISMATCH=${mismatch}
+      -DCMAKE_BUILD_TYPE=Debug)
+  if(mismatch STREQUAL "none")
+    set_tests_properties(core.eigen_guard.none PROPERTIES
+      PASS_REGULAR_EXPRESSION "two_units: 2 Eigen units, all with: \\(none\\)")
+  else()
+    set_tests_properties(core.eigen_guard.${mismatch} PROPERTIES
+      PASS_REGULAR_EXPRESSION "Eigen is compiled two ways in one binary:.*first_unit.cpp.o: .*second_unit.cpp.o: ")
+  endif()
+  set_tests_properties(core.eigen_guard.${mismatch} PROPERTIES LABELS "core;build")
+endforeach()

@@ -3,24 +3,29 @@
 # pkg-config) against it, and runs both with the installed library finding its own plugin: no
 # CRBM_BACKEND_PATH, LD_LIBRARY_PATH or build tree in sight.
 set -eu
-build=$1; source_dir=$2; sanitize=${3:-}; work=$(mktemp -d)
+# A build without the OpenCL plugin (4th argument OFF) installs and runs the CPU backend only.
+build=$1; source_dir=$2; sanitize=${3:-}; opencl=${4:-ON}; work=$(mktemp -d)
 # A sanitizer build's library needs its consumers built with the same runtime.
 if [[ -n $sanitize ]]; then export CFLAGS="-fsanitize=$sanitize" CXXFLAGS="-fsanitize=$sanitize" LDFLAGS="-fsanitize=$sanitize"; fi
 trap 'rm -rf "$work"' EXIT
 cmake --install "$build" --prefix "$work/prefix" > "$work/install.log"
-ls "$work/prefix/lib"*/libcrbm-backend-opencl.so > /dev/null
+if [[ $opencl == ON ]]; then ls "$work/prefix/lib"*/libcrbm-backend-opencl.so > /dev/null; fi
 PKG_CONFIG_PATH=$(ls -d "$work/prefix"/lib*/pkgconfig) cmake -S "$source_dir/tests/consumer" -B "$work/consumer" \
   -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release > "$work/configure.log" \
   || { cat "$work/configure.log"; exit 1; }
 cmake --build "$work/consumer" > "$work/build.log" || { cat "$work/build.log"; exit 1; }
 unset CRBM_BACKEND_PATH LD_LIBRARY_PATH
+status=0
+CRBM_BACKEND=cpu "$work/consumer/consumer_cpp" || status=1
+CRBM_BACKEND=cpu "$work/consumer/consumer_c" || status=1
+if [[ $opencl != ON ]]; then
+  [[ $status == 0 ]] && echo "install OK (CPU backend only: built without the OpenCL plugin)"
+  exit $status
+fi
 # Hide the build tree's plugin: the installed copy must be the one found.
 mv "$build/lib/libcrbm-backend-opencl.so" "$work/hidden-plugin.so"
 restore() { mv "$work/hidden-plugin.so" "$build/lib/libcrbm-backend-opencl.so"; }
 trap 'restore; rm -rf "$work"' EXIT
-status=0
-CRBM_BACKEND=cpu "$work/consumer/consumer_cpp" || status=1
-CRBM_BACKEND=cpu "$work/consumer/consumer_c" || status=1
 if "$work/prefix/bin/crbm" backends | grep -q "opencl *available"; then
   CRBM_BACKEND=opencl "$work/consumer/consumer_cpp" || status=1
   CRBM_BACKEND=opencl "$work/consumer/consumer_c" || status=1

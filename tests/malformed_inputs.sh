@@ -3,10 +3,11 @@
 # and bad environment variables, each given to the crbm tool. Every case must exit non-zero
 # without a crash (no signal, no sanitizer report), print a message matching its pattern, and
 # leave no output file (nor a temp file) behind.
-#   malformed_inputs.sh CRBM_BINARY TESTS_DATA_DIR
+#   malformed_inputs.sh CRBM_BINARY TESTS_DATA_DIR [OPENCL_PLUGIN_BUILT=ON|OFF]
 set -u
 crbm=$1
 src=$2
+opencl_built=${3:-ON}
 work=$(mktemp -d /tmp/crbm-malformed-XXXXXX)
 trap 'rm -rf "$work"' EXIT
 out=$work/out
@@ -132,10 +133,14 @@ expect cli.bad_backend_option "cpu.*opencl" -- info --backend bogus
 
 # ---- environment variables --------------------------------------------------------------------
 expect env.backend "bogus.*cpu.*opencl" CRBM_BACKEND=bogus -- generate "$model" --frames 10 -o "$out/result.bvh"
-expect env.opencl_device "CRBM_OPENCL_DEVICE|device" CRBM_BACKEND=opencl CRBM_OPENCL_DEVICE=99 -- info
+# Without the plugin (CRBM_BUILD_OPENCL=OFF) the OpenCL settings are never read: asking for the
+# backend must say that it was not built.
+no_plugin="built without its OpenCL backend"
+[[ $opencl_built == ON ]] && no_plugin=""
+expect env.opencl_device "${no_plugin:-CRBM_OPENCL_DEVICE|device}" CRBM_BACKEND=opencl CRBM_OPENCL_DEVICE=99 -- info
 mkdir -p "$work/plugins" && echo "not a library" > "$work/plugins/libcrbm-backend-opencl.so"
 expect env.backend_path "plugins/libcrbm-backend-opencl.so" CRBM_BACKEND=opencl CRBM_BACKEND_PATH="$work/plugins" -- info
-expect env.cache_dir_is_file "CRBM_CL_CACHE_DIR" CRBM_BACKEND=opencl CRBM_CL_CACHE_DIR="$good" -- info
+expect env.cache_dir_is_file "${no_plugin:-CRBM_CL_CACHE_DIR}" CRBM_BACKEND=opencl CRBM_CL_CACHE_DIR="$good" -- info
 expect env.cpu_gemm "CRBM_CPU_GEMM.*(auto|openblas|eigen)" CRBM_CPU_GEMM=bogus -- info
 expect env.cpu_threads "CRBM_CPU_THREADS.*1 to 256" CRBM_CPU_THREADS=zero -- info
 expect cli.demo_missing_data "neither a BVH file nor a folder" -- demo --data /nonexistent/x -o "$out/result"
