@@ -11,21 +11,52 @@ target_compile_options(crbm_test_harness PUBLIC ${CRBM_WARNINGS})
 
 set(CRBM_TEST_ENV "CRBM_CL_CACHE_DIR=${PROJECT_BINARY_DIR}/cl-cache")
 
+# crbm_discover(<program> <prefix> <catch spec> <label> [extra catch_discover_tests arguments]):
+# registers the program's cases matching the spec, each named <prefix><case> with the CTest label
+# <label>. Cases tagged [slow] (a minute or more at -O0 or under a sanitizer at -O0/-O1) are
+# labelled <label>-slow instead: `-L cpu` still selects them and `-LE slow` leaves them out, as
+# the Debug and ASan -O1 configurations do (docs/testing.md). (One label, because
+# catch_discover_tests flattens a list of labels into separate words.)
+# A discovery whose spec matches no case warns at every build, so a tag's discovery is added only
+# where the program's sources use the tag.
+function(crbm_program_has_tag program tag out)
+  get_target_property(sources ${program} SOURCES)
+  set(found FALSE)
+  foreach(source IN LISTS sources)
+    get_filename_component(path ${source} ABSOLUTE BASE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
+    file(READ ${path} text)
+    string(FIND "${text}" "[${tag}]" at)
+    if(NOT at EQUAL -1)
+      set(found TRUE)
+    endif()
+  endforeach()
+  set(${out} ${found} PARENT_SCOPE)
+endfunction()
+function(crbm_discover program prefix spec label)
+  catch_discover_tests(${program} TEST_PREFIX "${prefix}" TEST_SPEC "${spec}~[slow]" ${ARGN}
+    PROPERTIES LABELS ${label} SKIP_REGULAR_EXPRESSION "CRBM_SKIP:" ENVIRONMENT "${CRBM_TEST_ENV}")
+  crbm_program_has_tag(${program} slow has_slow)
+  if(has_slow)
+    catch_discover_tests(${program} TEST_PREFIX "${prefix}" TEST_SPEC "${spec}[slow]" ${ARGN}
+      PROPERTIES LABELS ${label}-slow SKIP_REGULAR_EXPRESSION "CRBM_SKIP:" ENVIRONMENT "${CRBM_TEST_ENV}")
+  endif()
+endfunction()
+
 # A test program whose cases run on every backend of CRBM_TEST_BACKENDS; cases tagged [cross]
 # compare CPU with OpenCL in one process and are registered once, as opencl.cross.*.
 function(crbm_backend_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE crbm_test_harness)
   foreach(backend IN LISTS CRBM_TEST_BACKENDS)
-    catch_discover_tests(${name} TEST_PREFIX "${backend}." TEST_SPEC "~[cross]"
-      EXTRA_ARGS --backend ${backend}
-      PROPERTIES LABELS ${backend} SKIP_REGULAR_EXPRESSION "CRBM_SKIP:"
-                 ENVIRONMENT "${CRBM_TEST_ENV}")
+    crbm_discover(${name} "${backend}." "~[cross]" ${backend} EXTRA_ARGS --backend ${backend})
   endforeach()
+  crbm_program_has_tag(${name} cross has_cross)
   if(CRBM_BUILD_OPENCL)
     add_dependencies(${name} crbm-backend-opencl)
-    catch_discover_tests(${name} TEST_PREFIX "opencl.cross." TEST_SPEC "[cross]"
-      PROPERTIES LABELS opencl SKIP_REGULAR_EXPRESSION "CRBM_SKIP:" ENVIRONMENT "${CRBM_TEST_ENV}")
+    if(has_cross)  # (no [cross] case is [slow])
+      catch_discover_tests(${name} TEST_PREFIX "opencl.cross." TEST_SPEC "[cross]"
+        PROPERTIES LABELS opencl SKIP_REGULAR_EXPRESSION "CRBM_SKIP:" ENVIRONMENT "${CRBM_TEST_ENV}")
+    endif()
   endif()
 endfunction()
 
@@ -41,7 +72,7 @@ add_executable(test_core test_core.cpp test_motion.cpp test_cpu_threads.cpp
   ${PROJECT_SOURCE_DIR}/backends/cpu/worker_pool.cpp)
 target_include_directories(test_core PRIVATE ${PROJECT_SOURCE_DIR}/backends)
 target_link_libraries(test_core PRIVATE crbm_test_harness Threads::Threads)
-catch_discover_tests(test_core TEST_PREFIX "core." PROPERTIES LABELS core)
+crbm_discover(test_core "core." "" core)
 
 # ---- the command line, the plugin boundary and the link rule ------------------------------------
 crbm_cli_test(cpu.cli.info "cpu;cli" -DARGS=info -DEXPECT_RC=0 "-DEXPECT=backend: cpu")
@@ -56,8 +87,7 @@ if(CRBM_BUILD_OPENCL)
   add_executable(test_cross_backend test_cross_backend.cpp)
   target_link_libraries(test_cross_backend PRIVATE crbm_test_harness)
   add_dependencies(test_cross_backend crbm-backend-opencl)
-  catch_discover_tests(test_cross_backend TEST_PREFIX "opencl.cross." PROPERTIES LABELS opencl
-    SKIP_REGULAR_EXPRESSION "CRBM_SKIP:" ENVIRONMENT "${CRBM_TEST_ENV}")
+  crbm_discover(test_cross_backend "opencl.cross." "" opencl)
 
   find_package(OpenCL REQUIRED)
   # The OpenCL tests also compile the plugin's program cache, to make it fail a build on purpose.
@@ -66,8 +96,7 @@ if(CRBM_BUILD_OPENCL)
   target_include_directories(test_opencl PRIVATE ${PROJECT_SOURCE_DIR}/backends/opencl)
   target_link_libraries(test_opencl PRIVATE crbm_test_harness OpenCL::OpenCL)
   add_dependencies(test_opencl crbm-backend-opencl)
-  catch_discover_tests(test_opencl TEST_PREFIX "opencl." EXTRA_ARGS --backend opencl
-    PROPERTIES LABELS opencl SKIP_REGULAR_EXPRESSION "CRBM_SKIP:")
+  crbm_discover(test_opencl "opencl." "" opencl EXTRA_ARGS --backend opencl)
 
   # A stand-in plugin with a wrong ABI version, in a folder of its own.
   add_library(fake_abi_plugin MODULE fake_abi_plugin.cpp)
@@ -340,3 +369,9 @@ foreach(mismatch none align isa)
   endif()
   set_tests_properties(core.eigen_guard.${mismatch} PROPERTIES LABELS "core;build")
 endforeach()
+
+# Command-line tests that take a minute or more at -O0 or under a sanitizer at -O0/-O1 (the
+# Catch cases tagged [slow] have this label too): the Debug and ASan -O1 configurations leave
+# them out; the default, portable and ASan (RelWithDebInfo) ones run them.
+set_property(TEST cpu.workflow.demo cpu.viewer.chromium cpu.kill_while_writing cpu.cli.bench_scaling
+  cpu.workflow.predict APPEND PROPERTY LABELS slow)

@@ -151,7 +151,7 @@ TEST_CASE("features round-trip on the synthetic gaits and the small file", "[cor
 }
 
 TEST_CASE("features round-trip within 1e-3 of the skeleton's height on every BVH set",
-          "[core][motion][features][data]") {
+          "[core][motion][features][data][slow]") {
   const std::string root = shared_data_dir();
   if (!fs::is_directory(root)) {
     WARN("CRBM_SKIP: " << root << " not found");

@@ -154,7 +154,7 @@ TEST_CASE("a CRBM learns an oscillator and predicts better than the previous fra
 }
 
 TEST_CASE("an FCRBM learns three styles and generates the one it is conditioned on",
-          "[training][fcrbm]") {
+          "[training][fcrbm][slow]") {
   CRBM_BACKEND_UNDER_TEST(be);
   const SequenceData data = upload_sequences(be, oscillator_sequences(2, 400, 2));
   FactoredConditionalRbm m(be, small_fcrbm());
@@ -174,7 +174,7 @@ TEST_CASE("an FCRBM learns three styles and generates the one it is conditioned 
 }
 
 TEST_CASE("the comparison models train and generate: style biases, gated, factored without labels",
-          "[training][models]") {
+          "[training][models][slow]") {
   CRBM_BACKEND_UNDER_TEST(be);
   const auto labelled = oscillator_sequences(2, 400, 2);
   for (const std::string type : {"style-crbm", "gated-crbm", "factored-crbm"}) {
