@@ -59,7 +59,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 # own AVX-512 intrinsics headers (-Wmaybe-uninitialized), so that warning is off in native builds.
 set(CRBM_ISA_OPTIONS "")
 if(CRBM_NATIVE)
-  set(CRBM_ISA_OPTIONS -march=native -Wno-maybe-uninitialized)
+  set(CRBM_ISA_OPTIONS -march=native $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 endif()
 include(cmake/EigenUnits.cmake)
 find_package(Threads REQUIRED)

@@ -13,9 +13,9 @@ set(CRBM_TEST_ENV "CRBM_CL_CACHE_DIR=${PROJECT_BINARY_DIR}/cl-cache")
 
 # crbm_discover(<program> <prefix> <catch spec> <label> [extra catch_discover_tests arguments]):
 # registers the program's cases matching the spec, each named <prefix><case> with the CTest label
-# <label>. Cases tagged [slow] (a minute or more at -O0 or under a sanitizer at -O0/-O1) are
+# <label>. Cases tagged [slow] (a minute or more at -O0 or under a sanitizer) are
 # labelled <label>-slow instead: `-L cpu` still selects them and `-LE slow` leaves them out, as
-# the Debug and ASan -O1 configurations do (docs/testing.md). (One label, because
+# the Debug and ASan configurations do (docs/testing.md). (One label, because
 # catch_discover_tests flattens a list of labels into separate words.)
 # A discovery whose spec matches no case warns at every build, so a tag's discovery is added only
 # where the program's sources use the tag.
@@ -370,8 +370,8 @@ foreach(mismatch none align isa)
   set_tests_properties(core.eigen_guard.${mismatch} PROPERTIES LABELS "core;build")
 endforeach()
 
-# Command-line tests that take a minute or more at -O0 or under a sanitizer at -O0/-O1 (the
-# Catch cases tagged [slow] have this label too): the Debug and ASan -O1 configurations leave
-# them out; the default, portable and ASan (RelWithDebInfo) ones run them.
+# Command-line tests that take a minute or more at -O0 or under a sanitizer (the
+# Catch cases tagged [slow] have this label too): the Debug and ASan configurations leave
+# them out; the default and portable ones run them.
 set_property(TEST cpu.workflow.demo cpu.viewer.chromium cpu.kill_while_writing cpu.cli.bench_scaling
   cpu.workflow.predict APPEND PROPERTY LABELS slow)
