@@ -7,6 +7,7 @@
 #include "crbm/crbm.hpp"
 #include "crbm/error.hpp"
 #include "crbm/fcrbm.hpp"
+#include "crbm/generation.hpp"
 #include "crbm/training.hpp"
 #include "harness.hpp"
 #include "model_reference.hpp"
@@ -249,6 +250,53 @@ TEST_CASE("Gibbs chains of generation match the reference given the same random 
         }
       }
     }
+  }
+}
+
+TEST_CASE("the autoregressive part of a prediction is the reference's mean with the hiddens off",
+          "[models][predict]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  // One sequence of 9 frames with per-frame mixture labels; frames kOrder.. have a history.
+  const std::int64_t rows = 9;
+  HostSequence seq;
+  seq.rows = rows;
+  seq.dim = kD;
+  seq.frames = random_values(rows * kD, 71, -1.5f, 1.5f);
+  seq.label_dim = kL;
+  seq.labels = random_values(rows * kL, 72, 0.0f, 1.0f);
+  const std::vector<std::int32_t> frames = {kOrder, 5, 8, 6};
+  for (const auto& variant : kVariants) {
+    INFO("model " << variant_name(variant));
+    auto model = tiny_model(be, variant.first, variant.second);
+    randomize(*model, 900);
+    HostSequence s = seq;
+    if (model->label_dim() == 0) {
+      s.labels.clear();
+      s.label_dim = 0;
+    }
+    const SequenceData data = upload_sequences(be, {s});
+    Tensor out = be.alloc(static_cast<std::int64_t>(frames.size()), kD);
+    if (model->visible_type() == VisibleType::kBinary) {
+      CHECK_THROWS_WITH(predict_autoregressive_part(*model, data, frames, out),
+                        Catch::Contains("Gaussian visibles"));
+      continue;
+    }
+    predict_autoregressive_part(*model, data, frames, out);
+    const auto got = be.download(out);
+    const RefModel ref = test::reference_of(*model);
+    const Vec hidden_off(kH, 0.0);
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      const std::int64_t t = frames[i];
+      const Vec past(seq.frames.begin() + (t - kOrder) * kD, seq.frames.begin() + t * kD);
+      const Vec y(seq.labels.begin() + t * kL, seq.labels.begin() + (t + 1) * kL);
+      const Vec want = ref.down(hidden_off, past, y);
+      for (std::int64_t d = 0; d < kD; ++d) CHECK(got[i * kD + d] == Approx(want[d]).margin(1e-5));
+    }
+    // A frame without its history and an output of the wrong shape are refused.
+    CHECK_THROWS_WITH(predict_autoregressive_part(*model, data, {1}, out.rows(0, 1)),
+                      Catch::Contains("history"));
+    CHECK_THROWS_WITH(predict_autoregressive_part(*model, data, frames, out.rows(0, 1)),
+                      Catch::Contains("out must be"));
   }
 }
 

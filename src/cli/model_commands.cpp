@@ -517,6 +517,11 @@ int run_predict(const PredictOptions& p, const DataOptions& dop, const std::stri
     for (std::size_t i = 0; i < one.size(); ++i) mean[i] += one[i] / static_cast<float>(p.chains);
   }
   rows.push_back({b.type + ", mean of " + std::to_string(p.chains) + " chains", score_predictions(mean, truth, d, frames)});
+  if (b.layers().size() == 1 && b.layers().front()->visible_type() == VisibleType::kGaussian) {
+    predict_autoregressive_part(*b.layers().front(), device, frames, out);
+    rows.push_back({b.type + ", autoregressive part alone (hiddens off)",
+                    score_predictions(be.download(out), truth, d, frames)});
+  }
   if (p.json) {
     std::printf("{\"frames\": %zu, \"dims\": %ld, \"results\": [", frames.size(), long(d));
     for (std::size_t i = 0; i < rows.size(); ++i) {

@@ -199,4 +199,41 @@ void predict_frames(std::vector<Model*> layers, const SequenceData& data,
   sampler.step(labels, out);
 }
 
+void predict_autoregressive_part(Model& model, const SequenceData& data,
+                                 const std::vector<std::int32_t>& frames, const Tensor& out) {
+  if (frames.empty()) throw InvalidArgument("predict_autoregressive_part: nothing to predict");
+  if (model.order() < 1 || model.visible_type() != VisibleType::kGaussian) {
+    throw InvalidArgument("predict_autoregressive_part: needs a model with a past (order >= 1) "
+                          "and Gaussian visibles, got a " + model.type());
+  }
+  Backend& be = model.backend();
+  const auto m = static_cast<std::int64_t>(frames.size());
+  const int n = model.order();
+  if (out.rows() != m || out.cols() != model.visible_dim()) {
+    throw InvalidArgument("predict_autoregressive_part: out must be " + std::to_string(m) + "x" +
+                          std::to_string(model.visible_dim()) + ", got " + out.describe());
+  }
+  for (auto f : frames) {
+    if (f < n || f >= data.total_frames()) {
+      throw InvalidArgument("predict_autoregressive_part: frame " + std::to_string(f) +
+                            " has no " + std::to_string(n) + "-frame history");
+    }
+  }
+  Tensor index = be.alloc(m, 1, DType::kI32);
+  be.upload(index, frames.data(), frames.size());
+  Batch batch;
+  batch.visible = out;  // not read by condition(); its shape gives the batch size
+  batch.past = be.alloc(m, n * data.dim());
+  be.gather_history(data.frames, index, n, batch.past);
+  if (model.label_dim() > 0) {
+    batch.labels = be.alloc(m, model.label_dim());
+    be.gather_rows(data.labels, index, batch.labels);
+  }
+  Tensor hidden_off = be.alloc(m, model.hidden_dim());
+  be.fill(hidden_off, 0.0f);
+  model.reserve(m);
+  model.condition(batch);
+  model.down(hidden_off, out);
+}
+
 }  // namespace crbm
