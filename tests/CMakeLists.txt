@@ -235,7 +235,7 @@ crbm_workflow_test(damaged_model "" ""
   "-DEXPECT=damaged.crbm: not a valid safetensors file" -DNO_FILE=${WF}/never.bvh)
 crbm_workflow_test(predict "" wf_model
   "-DARGS=predict ${WF}/m.crbm --data ${WF}/data --chains 2" -DEXPECT_RC=0
-  "-DEXPECT=previous frame.*AR\\(4\\).*fcrbm, autoregressive part alone \\(hiddens off\\) +[0-9.]+ +[0-9.]+")
+  "-DEXPECT=previous frame.*AR\\(4\\).*fcrbm, hiddens off \\(h = 0\\): the dynamic biases alone +[0-9.]+ +[0-9.]+")
 crbm_workflow_test(predict_other_skeleton "" wf_model
   "-DARGS=predict ${WF}/m.crbm --data ${FIXTURES}/small.bvh --style small.bvh=brisk" -DEXPECT_RC=1
   "-DEXPECT=another skeleton")

@@ -82,9 +82,10 @@ CRBM_API void predict_frames(std::vector<Model*> layers, const SequenceData& dat
 
 /// The autoregressive part of a one-step prediction alone: for every frame in `frames`, the
 /// visible mean with every hidden unit off, E[v | h = 0, past, labels] = a^ (for the FCRBM
-/// a + Av((Ap^T p) .* (Az^T z)), for the CRBM a + p A). Beside the full prediction it shows how
-/// much the hiddens add, and beside a least-squares AR(n) whether the directed weights are
-/// underfit. One model with Gaussian visibles and order >= 1; out is count x D.
+/// a + Av((Ap^T p) .* (Az^T z)), for the CRBM a + p A). A diagnostic beside the full prediction:
+/// note that the visible biases a are learnt together with the hiddens' average contribution
+/// E[h] W^T, which h = 0 also removes, so this is not by itself the best linear predictor the
+/// directed weights hold. One model with Gaussian visibles and order >= 1; out is count x D.
 CRBM_API void predict_autoregressive_part(Model& model, const SequenceData& data,
                                           const std::vector<std::int32_t>& frames,
                                           const Tensor& out);

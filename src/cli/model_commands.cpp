@@ -519,7 +519,7 @@ int run_predict(const PredictOptions& p, const DataOptions& dop, const std::stri
   rows.push_back({b.type + ", mean of " + std::to_string(p.chains) + " chains", score_predictions(mean, truth, d, frames)});
   if (b.layers().size() == 1 && b.layers().front()->visible_type() == VisibleType::kGaussian) {
     predict_autoregressive_part(*b.layers().front(), device, frames, out);
-    rows.push_back({b.type + ", autoregressive part alone (hiddens off)",
+    rows.push_back({b.type + ", hiddens off (h = 0): the dynamic biases alone",
                     score_predictions(be.download(out), truth, d, frames)});
   }
   if (p.json) {
