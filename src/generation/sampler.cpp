@@ -172,63 +172,62 @@ void Sampler::generate(std::int64_t count, const Tensor& label_schedule, const T
   }
 }
 
+namespace {
+
+// The inputs of a one-step prediction of `frames`: each frame's n-frame history (count x n*D,
+// oldest first) and, when label_dim > 0, its labels (count x L). `who` names the caller in errors.
+Batch gather_prediction_inputs(Backend& be, const SequenceData& data,
+                               const std::vector<std::int32_t>& frames, int n,
+                               std::int64_t label_dim, const char* who) {
+  if (frames.empty()) throw InvalidArgument(std::string(who) + ": nothing to predict");
+  for (auto f : frames) {
+    if (f < n || f >= data.total_frames()) {
+      throw InvalidArgument(std::string(who) + ": frame " + std::to_string(f) + " has no " +
+                            std::to_string(n) + "-frame history");
+    }
+  }
+  const auto m = static_cast<std::int64_t>(frames.size());
+  Tensor index = be.alloc(m, 1, DType::kI32);
+  be.upload(index, frames.data(), frames.size());
+  Batch in;
+  in.past = be.alloc(m, n * data.dim());
+  be.gather_history(data.frames, index, n, in.past);
+  if (label_dim > 0) {
+    in.labels = be.alloc(m, label_dim);
+    be.gather_rows(data.labels, index, in.labels);
+  }
+  return in;
+}
+
+}  // namespace
+
 void predict_frames(std::vector<Model*> layers, const SequenceData& data,
                     const std::vector<std::int32_t>& frames, const SamplerConfig& config,
                     const Tensor& out) {
   if (layers.empty() || frames.empty()) throw InvalidArgument("predict_frames: nothing to predict");
-  Backend& be = layers.front()->backend();
-  const auto m = static_cast<std::int64_t>(frames.size());
-  Sampler sampler(layers, m, config);
-  const int n = sampler.history_frames();
-  for (auto f : frames) {
-    if (f < n || f >= data.total_frames()) {
-      throw InvalidArgument("predict_frames: frame " + std::to_string(f) + " has no " +
-                            std::to_string(n) + "-frame history");
-    }
-  }
-  Tensor index = be.alloc(m, 1, DType::kI32);
-  be.upload(index, frames.data(), frames.size());
-  Tensor history = be.alloc(m, n * data.dim());
-  be.gather_history(data.frames, index, n, history);
-  sampler.set_history(history);
-  Tensor labels;
-  if (sampler.label_dim() > 0) {
-    labels = be.alloc(m, sampler.label_dim());
-    be.gather_rows(data.labels, index, labels);
-  }
-  sampler.step(labels, out);
+  Sampler sampler(layers, static_cast<std::int64_t>(frames.size()), config);
+  const Batch in = gather_prediction_inputs(layers.front()->backend(), data, frames,
+                                            sampler.history_frames(), sampler.label_dim(),
+                                            "predict_frames");
+  sampler.set_history(in.past);
+  sampler.step(in.labels, out);
 }
 
 void predict_autoregressive_part(Model& model, const SequenceData& data,
                                  const std::vector<std::int32_t>& frames, const Tensor& out) {
-  if (frames.empty()) throw InvalidArgument("predict_autoregressive_part: nothing to predict");
   if (model.order() < 1 || model.visible_type() != VisibleType::kGaussian) {
     throw InvalidArgument("predict_autoregressive_part: needs a model with a past (order >= 1) "
                           "and Gaussian visibles, got a " + model.type());
   }
-  Backend& be = model.backend();
   const auto m = static_cast<std::int64_t>(frames.size());
-  const int n = model.order();
   if (out.rows() != m || out.cols() != model.visible_dim()) {
     throw InvalidArgument("predict_autoregressive_part: out must be " + std::to_string(m) + "x" +
                           std::to_string(model.visible_dim()) + ", got " + out.describe());
   }
-  for (auto f : frames) {
-    if (f < n || f >= data.total_frames()) {
-      throw InvalidArgument("predict_autoregressive_part: frame " + std::to_string(f) +
-                            " has no " + std::to_string(n) + "-frame history");
-    }
-  }
-  Tensor index = be.alloc(m, 1, DType::kI32);
-  be.upload(index, frames.data(), frames.size());
-  Batch batch;
+  Backend& be = model.backend();
+  Batch batch = gather_prediction_inputs(be, data, frames, model.order(), model.label_dim(),
+                                         "predict_autoregressive_part");
   batch.visible = out;  // not read by condition(); its shape gives the batch size
-  batch.past = be.alloc(m, n * data.dim());
-  be.gather_history(data.frames, index, n, batch.past);
-  if (model.label_dim() > 0) {
-    batch.labels = be.alloc(m, model.label_dim());
-    be.gather_rows(data.labels, index, batch.labels);
-  }
   Tensor hidden_off = be.alloc(m, model.hidden_dim());
   be.fill(hidden_off, 0.0f);
   model.reserve(m);
