@@ -77,52 +77,77 @@ include(cmake/EmbedFiles.cmake)
 
 configure_file(include/crbm/version.hpp.in ${PROJECT_BINARY_DIR}/include/crbm/version.hpp @ONLY)
 
-# ---- core library: registry, tensor, backend checks, RNG, CPU backend --------------------------
-add_library(crbm SHARED
-  src/backend.cpp
-  src/c_api.cpp
-  src/error.cpp
-  src/log.cpp
-  src/paths.cpp
-  src/registry.cpp
-  src/tensor.cpp
-  src/models/model.cpp
-  src/models/crbm.cpp
-  src/models/fcrbm.cpp
-  src/models/dbn.cpp
-  src/training/sequence_data.cpp
-  src/training/trainer.cpp
-  src/generation/sampler.cpp
-  src/io/safetensors.cpp
-  src/io/model_file.cpp
-  src/motion/bvh.cpp
-  src/motion/kinematics.cpp
-  src/motion/features.cpp
-  src/motion/dataset.cpp
-  src/motion/synthetic_gait.cpp
-  src/motion/viewer.cpp
-  src/motion/feature_files.cpp
-  src/training/evaluation.cpp
-  backends/cpu/cpu_backend.cpp
-  backends/cpu/worker_pool.cpp)
+# ---- the library, layer by layer ---------------------------------------------------------------
+# Each layer is an OBJECT library that may use only the layers below it (cmake/Layers.cmake: its
+# sources see only those layers' headers, and a link-time guard refuses a call up the order);
+# libcrbm is made of all of them. The README's Layout section draws the order.
+set(CRBM_LAYER_HEADER_DIRS ${PROJECT_SOURCE_DIR}/include ${PROJECT_BINARY_DIR}/include)
+include(cmake/Layers.cmake)
+# base: errors, logging, files, paths, host-side sequences; nothing of devices.
+crbm_layer(base
+  HEADERS crbm/export.hpp crbm/error.hpp crbm/log.hpp crbm/paths.hpp crbm/files.hpp
+          crbm/host_sequence.hpp crbm/version.hpp
+  SOURCES src/base/error.cpp src/base/log.cpp src/base/paths.cpp src/base/files.cpp)
+# core: tensors, the backend interface and registry, random numbers, the CPU backend, device data.
+crbm_layer(core USES base
+  HEADERS crbm/tensor.hpp crbm/rng.hpp crbm/backend.hpp crbm/registry.hpp crbm/plugin.hpp
+          crbm/opencl.hpp crbm/sequence_data.hpp
+  SOURCES src/core/backend.cpp src/core/environment.cpp src/core/registry.cpp src/core/tensor.cpp
+          src/core/sequence_data.cpp backends/cpu/cpu_backend.cpp backends/cpu/worker_pool.cpp
+  PRIVATE_INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/src/core ${PROJECT_SOURCE_DIR}/backends ${PROJECT_SOURCE_DIR}/cl
+                       ${CRBM_CBLAS_INCLUDE_DIR})
+# models: the RBM family and the factory.
+crbm_layer(models USES core
+  HEADERS crbm/model.hpp crbm/crbm.hpp crbm/fcrbm.hpp crbm/dbn.hpp crbm/model_factory.hpp
+  SOURCES src/models/model.cpp src/models/crbm.cpp src/models/fcrbm.cpp src/models/dbn.cpp
+          src/models/model_factory.cpp)
+# training and generation, side by side: neither uses the other.
+crbm_layer(training USES models HEADERS crbm/training.hpp SOURCES src/training/trainer.cpp)
+crbm_layer(generation USES models HEADERS crbm/generation.hpp
+  SOURCES src/generation/sampler.cpp src/generation/generator.cpp)
+# motion: BVH, skeletons, features, datasets, the viewer; host-side, so it sees base alone.
+crbm_layer(motion USES base
+  HEADERS crbm/motion/bvh.hpp crbm/motion/dataset.hpp crbm/motion/feature_files.hpp
+          crbm/motion/features.hpp crbm/motion/kinematics.hpp crbm/motion/synthetic_gait.hpp
+          crbm/motion/viewer.hpp crbm/motion/motion_stream.hpp
+  SOURCES src/motion/bvh.cpp src/motion/kinematics.cpp src/motion/features.cpp
+          src/motion/dataset.cpp src/motion/synthetic_gait.cpp src/motion/viewer.cpp
+          src/motion/feature_files.cpp src/motion/motion_stream.cpp)
+# evaluation and io, side by side, over everything below.
+crbm_layer(evaluation USES motion training generation HEADERS crbm/evaluation.hpp
+  SOURCES src/evaluation/evaluation.cpp src/evaluation/prediction.cpp src/evaluation/comparison.cpp)
+crbm_layer(io USES motion training generation HEADERS crbm/io.hpp crbm/model_file.hpp
+  SOURCES src/io/safetensors.cpp src/io/checkpoint.cpp src/io/model_file.cpp)
+# The C API: a front end, like the command line, over the whole library.
+crbm_layer(c_api USES io evaluation HEADERS crbm/crbm.h SOURCES src/c_api/c_api.cpp)
+crbm_check_layer_headers(${PROJECT_SOURCE_DIR}/include)
+set(CRBM_LAYER_LIST base core models training generation motion evaluation io c_api)
+
+add_library(crbm SHARED)
+foreach(layer IN LISTS CRBM_LAYER_LIST)
+  target_sources(crbm PRIVATE $<TARGET_OBJECTS:crbm_${layer}>)
+  target_compile_options(crbm_${layer} PRIVATE ${CRBM_WARNINGS})
+  target_compile_definitions(crbm_${layer} PRIVATE CRBM_BUILDING_LIBRARY)
+endforeach()
+list(TRANSFORM CRBM_LAYER_LIST PREPEND crbm_ OUTPUT_VARIABLE CRBM_LAYER_TARGETS)
 add_library(crbm::crbm ALIAS crbm)
 target_include_directories(crbm
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
          $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
-         $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-  PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/backends ${PROJECT_SOURCE_DIR}/cl
-          ${CRBM_CBLAS_INCLUDE_DIR})
-target_compile_options(crbm PRIVATE ${CRBM_WARNINGS})
+         $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # Every unit of libcrbm gets the same instruction set (CRBM_ISA_OPTIONS), the CPU backend's and
 # evaluation.cpp's Eigen alike. Never give one Eigen unit -m flags of its own: the guard fails.
-crbm_use_eigen(crbm)
+crbm_use_eigen(crbm UNITS_FROM ${CRBM_LAYER_TARGETS})
+crbm_check_layers(crbm ${CRBM_LAYER_LIST})
 # The CPU backend's loops over random draws vectorize only when sqrt need not set errno (its
 # arguments are never negative there; the result is the same IEEE square root).
 set_source_files_properties(backends/cpu/cpu_backend.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
-target_compile_definitions(crbm PRIVATE CRBM_BUILDING_LIBRARY
+target_compile_definitions(crbm_core PRIVATE
   CRBM_INSTALL_LIBDIR="${CMAKE_INSTALL_FULL_LIBDIR}"
-  CRBM_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
   $<$<NOT:$<BOOL:${CRBM_BUILD_OPENCL}>>:CRBM_NO_OPENCL_PLUGIN>)
+target_compile_definitions(crbm_base PRIVATE CRBM_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+target_link_libraries(crbm_io PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(crbm_motion PRIVATE nlohmann_json::nlohmann_json PkgConfig::MATIO ZLIB::ZLIB)
 target_link_libraries(crbm PRIVATE BLAS::BLAS nlohmann_json::nlohmann_json
   PkgConfig::MATIO ZLIB::ZLIB ${CMAKE_DL_LIBS}
   Threads::Threads)
@@ -140,8 +165,10 @@ if(CRBM_BUILD_CLI)
     message(FATAL_ERROR "The crbm command-line tool needs CLI11: install libcli11-dev "
       "(.ci/install-deps does), or build the library alone with -DCRBM_BUILD_CLI=OFF")
   endif()
-  add_executable(crbm_cli src/cli/main.cpp src/cli/common.cpp src/cli/data_commands.cpp
-    src/cli/model_setup.cpp src/cli/model_commands.cpp src/cli/compare_command.cpp src/cli/bench_commands.cpp)
+  add_executable(crbm_cli src/cli/main.cpp src/cli/common.cpp src/cli/model_setup.cpp
+    src/cli/info_command.cpp src/cli/backends_command.cpp src/cli/data_commands.cpp
+    src/cli/train_command.cpp src/cli/generate_command.cpp src/cli/predict_command.cpp
+    src/cli/demo_command.cpp src/cli/compare_command.cpp src/cli/bench_commands.cpp)
   set_target_properties(crbm_cli PROPERTIES OUTPUT_NAME crbm)
   target_compile_options(crbm_cli PRIVATE ${CRBM_WARNINGS})
   target_link_libraries(crbm_cli PRIVATE crbm)

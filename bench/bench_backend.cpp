@@ -138,7 +138,7 @@ int main(int argc, char** argv) {
     for (const auto& n : names) {
       std::unique_ptr<Backend> be;
       try {
-        be = crbm::create_backend(n);
+        be = crbm::create_backend(n, crbm::BackendOptions::from_env());
       } catch (const crbm::BackendLoadError& e) {
         if (which != "all") throw;
         std::fprintf(stderr, "%s: skipped (%s)\n", n.c_str(), e.what());

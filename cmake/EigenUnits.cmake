@@ -11,9 +11,9 @@
 # "store to misaligned address ... for type '__m512'"). So every Eigen unit of a binary must be
 # compiled with the same -m flags and the same EIGEN_* macros.
 #
-#   crbm_use_eigen(<target>)
+#   crbm_use_eigen(<target> [UNITS_FROM <object library>...])
 #     links Eigen with the project's instruction-set flags (CRBM_ISA_OPTIONS) onto every source of
-#     <target>, and adds the guard: before <target> links, each of its objects that defines an
+#     <target> and of the OBJECT libraries whose objects it links, and adds the guard: before <target> links, each of its objects that defines an
 #     Eigen symbol must have been compiled with the same -m flags and EIGEN_* macros (read from
 #     compile_commands.json), or the build stops and names the two objects and their flags.
 #
@@ -24,14 +24,21 @@
 set(CRBM_EIGEN_UNITS_SCRIPT ${CMAKE_CURRENT_LIST_DIR}/CheckEigenUnits.cmake)
 
 function(crbm_use_eigen target)
+  cmake_parse_arguments(E "" "" "UNITS_FROM" ${ARGN})
   if(NOT TARGET Eigen3::Eigen)
     find_package(Eigen3 3.3 REQUIRED NO_MODULE)
   endif()
-  target_link_libraries(${target} PRIVATE Eigen3::Eigen)
-  target_compile_options(${target} PRIVATE ${CRBM_ISA_OPTIONS})
-  set_target_properties(${target} PROPERTIES EXPORT_COMPILE_COMMANDS ON)
+  set(objects "$<TARGET_OBJECTS:${target}>")
+  foreach(unit_target IN ITEMS ${target} ${E_UNITS_FROM})
+    target_link_libraries(${unit_target} PRIVATE Eigen3::Eigen)
+    target_compile_options(${unit_target} PRIVATE ${CRBM_ISA_OPTIONS})
+    set_target_properties(${unit_target} PROPERTIES EXPORT_COMPILE_COMMANDS ON)
+  endforeach()
+  foreach(lib IN LISTS E_UNITS_FROM)
+    list(APPEND objects "$<TARGET_OBJECTS:${lib}>")
+  endforeach()
   add_custom_command(TARGET ${target} PRE_LINK
-    COMMAND ${CMAKE_COMMAND} "-DTARGET=${target}" "-DOBJECTS=$<JOIN:$<TARGET_OBJECTS:${target}>,|>"
+    COMMAND ${CMAKE_COMMAND} "-DTARGET=${target}" "-DOBJECTS=$<JOIN:${objects},|>"
             "-DCOMMANDS=${CMAKE_BINARY_DIR}/compile_commands.json" "-DNM=${CMAKE_NM}"
             -P ${CRBM_EIGEN_UNITS_SCRIPT}
     COMMENT "Checking that every Eigen unit of ${target} has the same instruction set"

@@ -61,7 +61,8 @@ int main(int argc, char** argv) {
     Backend& be = *backend;
     const MotionDataset d = load_motion_dataset({dir}, DatasetOptions{});
     if (d.styles.size() < 2) throw InvalidArgument(dir + " needs at least two labelled styles");
-    const SequenceData data = upload_sequences(be, d.sequences());
+    const std::vector<HostSequence> sequences = d.sequences();
+    const SequenceData data = upload_sequences(be, sequences);
     FcrbmConfig c;  // the demo's quick preset
     c.visible = d.pipeline.dim();
     c.labels = static_cast<std::int64_t>(d.styles.size());
@@ -78,7 +79,7 @@ int main(int argc, char** argv) {
     t.batch_size = 50;
     t.past_noise = past_noise;
     t.seed = seed;
-    Trainer trainer(model, data, t, d.balanced_frames(data, c.order));
+    Trainer trainer(model, data, t, d.balanced_frames(sequences, c.order));
     const EpochReport r = trainer.run();
     std::printf("%s: %zu takes, %zu styles, %ld feature dims; FCRBM trained %d epochs in %.1f s "
                 "(reconstruction %.3f) on %s\n", dir.c_str(), d.takes.size(), d.styles.size(),

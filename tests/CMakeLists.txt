@@ -66,6 +66,7 @@ crbm_backend_test(test_training test_training.cpp)
 target_link_libraries(test_training PRIVATE Threads::Threads)
 
 crbm_backend_test(test_io test_io.cpp)
+crbm_backend_test(test_library test_library.cpp)
 
 # test_cpu_threads also compiles the CPU backend's WorkerPool, to test it directly.
 add_executable(test_core test_core.cpp test_motion.cpp test_cpu_threads.cpp
@@ -370,6 +371,24 @@ foreach(mismatch none align isa)
   endif()
   set_tests_properties(core.eigen_guard.${mismatch} PROPERTIES LABELS "core;build")
 endforeach()
+
+# The layer guard (cmake/Layers.cmake), as the library uses it: a small project with two layers
+# builds when the lower one uses nothing above it, and stops when it includes the upper one's
+# header (it is not visible: a compile error) or calls it through its own forward declaration
+# (the check before linking names the symbol and both layers).
+foreach(violation none include call)
+  add_test(NAME core.layer_guard.${violation} COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test
+    ${CMAKE_CURRENT_SOURCE_DIR}/layer_guard ${CMAKE_CURRENT_BINARY_DIR}/layer_guard_${violation}
+    --build-generator ${CMAKE_GENERATOR}
+    --build-options -DCRBM_SOURCE_DIR=${PROJECT_SOURCE_DIR} -DVIOLATION=${violation})
+  set_tests_properties(core.layer_guard.${violation} PROPERTIES LABELS "core;build")
+endforeach()
+set_tests_properties(core.layer_guard.none PROPERTIES
+  PASS_REGULAR_EXPRESSION "two_layers: 2 layers, no call up the order")
+set_tests_properties(core.layer_guard.include PROPERTIES
+  PASS_REGULAR_EXPRESSION "low.cpp.*crbm/high.hpp: No such file")
+set_tests_properties(core.layer_guard.call PROPERTIES
+  PASS_REGULAR_EXPRESSION "a layer calls a layer it may not use:.*low: low.cpp.o uses crbm::high_value\\(\\), defined in layer high")
 
 # Command-line tests that take a minute or more at -O0 or under a sanitizer (the
 # Catch cases tagged [slow] have this label too): the Debug and ASan configurations leave

@@ -91,10 +91,12 @@ TEST_CASE("the registry names the valid choices for an unknown backend", "[core]
   REQUIRE(!path.empty());
 }
 
-TEST_CASE("CRBM_BACKEND_PATH entries come first in the plugin search path", "[core][registry]") {
+TEST_CASE("plugin_path (CRBM_BACKEND_PATH) entries come first in the plugin search path", "[core][registry]") {
   setenv("CRBM_BACKEND_PATH", "/first:/second", 1);
-  const auto path = crbm::Registry::instance().plugin_search_path();
+  const crbm::BackendOptions options = crbm::BackendOptions::from_env();
   unsetenv("CRBM_BACKEND_PATH");
+  CHECK(options.plugin_path == std::vector<std::string>{"/first", "/second"});
+  const auto path = crbm::Registry::instance().plugin_search_path(options);
   REQUIRE(path.size() >= 3);
   CHECK(path[0] == "/first");
   CHECK(path[1] == "/second");

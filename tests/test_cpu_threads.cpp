@@ -110,19 +110,42 @@ TEST_CASE("a WorkerPool wakes its sleeping workers and serves callers on several
   }
 }
 
-TEST_CASE("CRBM_CPU_THREADS sets the CPU backend's threads and bad values are refused", "[core][pool]") {
+TEST_CASE("cpu_threads sets the CPU backend's threads, CRBM_CPU_THREADS gives it, and bad values are refused",
+          "[core][pool]") {
+  crbm::BackendOptions three;
+  three.cpu_threads = 3;
+  CHECK(crbm::cpu_thread_count(3) == 3);
+  CHECK(crbm::create_backend("cpu", three)->device().compute_units == 3);
+  CHECK(crbm::cpu_thread_count(0) >= 1);
+  for (int bad : {-2, 257}) {
+    crbm::BackendOptions o;
+    o.cpu_threads = bad;
+    CHECK_THROWS_WITH(crbm::create_backend("cpu", o), Catch::Contains("cpu_threads") && Catch::Contains("use 1 to 256"));
+  }
   {
     ScopedEnv env("CRBM_CPU_THREADS", "3");
-    CHECK(crbm::cpu_thread_count() == 3);
-    CHECK(crbm::create_backend("cpu")->device().compute_units == 3);
+    CHECK(crbm::BackendOptions::from_env().cpu_threads == 3);
+    CHECK(crbm::create_backend_from_env()->device().compute_units == 3);
+    // Only the from-environment functions read it.
+    CHECK(crbm::create_backend("cpu")->device().compute_units == crbm::cpu_thread_count(0));
   }
-  CHECK(crbm::cpu_thread_count() >= 1);
   for (const char* bad : {"0", "-2", "two", "3x", "257"}) {
     ScopedEnv env("CRBM_CPU_THREADS", bad);
-    CHECK_THROWS_AS(crbm::cpu_thread_count(), crbm::InvalidArgument);
-    CHECK_THROWS_WITH(crbm::create_backend("cpu"), Catch::Contains("CRBM_CPU_THREADS") &&
-                                                       Catch::Contains("use 1 to 256"));
+    CHECK_THROWS_WITH(crbm::BackendOptions::from_env(), Catch::Contains("CRBM_CPU_THREADS") &&
+                                                            Catch::Contains("use 1 to 256"));
+    CHECK_THROWS_AS(crbm::create_backend_from_env(), crbm::InvalidArgument);
   }
+}
+
+TEST_CASE("cpu_gemm chooses the CPU backend's GEMM, CRBM_CPU_GEMM gives it, and bad values are refused",
+          "[core][pool]") {
+  crbm::BackendOptions o;
+  o.cpu_gemm = "cublas";
+  CHECK_THROWS_WITH(crbm::create_backend("cpu", o), Catch::Contains("auto, openblas, eigen"));
+  ScopedEnv env("CRBM_CPU_GEMM", "openblas");
+  CHECK(crbm::BackendOptions::from_env().cpu_gemm == "openblas");
+  ScopedEnv bad("CRBM_CPU_GEMM", "cublas");
+  CHECK_THROWS_WITH(crbm::BackendOptions::from_env(), Catch::Contains("CRBM_CPU_GEMM='cublas'"));
 }
 
 namespace {
@@ -133,9 +156,10 @@ struct PassResults {
   std::vector<float> product, product_tn, hadamard, prob, sample, gaussian, updated;
 };
 
-PassResults run_passes(const char* threads) {
-  ScopedEnv env("CRBM_CPU_THREADS", threads);
-  auto be = crbm::create_backend("cpu");
+PassResults run_passes(int threads) {
+  crbm::BackendOptions options;
+  options.cpu_threads = threads;
+  auto be = crbm::create_backend("cpu", options);
   const std::int64_t rows = 101, k = 203, cols = 607;
   auto a = be->alloc(rows, k), b = be->alloc(cols, k), c = be->alloc(rows, cols);
   be->uniform(a, {1, 2, 0});
@@ -162,9 +186,9 @@ PassResults run_passes(const char* threads) {
 }  // namespace
 
 TEST_CASE("the CPU backend gives the same numbers on 1, 2 or 3 threads", "[core][pool]") {
-  const PassResults one = run_passes("1");
-  for (const char* threads : {"2", "3"}) {
-    INFO("CRBM_CPU_THREADS=" << threads);
+  const PassResults one = run_passes(1);
+  for (int threads : {2, 3}) {
+    INFO("cpu_threads = " << threads);
     const PassResults many = run_passes(threads);
     // Products: each row is the same sum, but Eigen may block k differently for fewer rows.
     REQUIRE(many.product.size() == one.product.size());
@@ -195,8 +219,9 @@ TEST_CASE("the CPU backend gives the same numbers on 1, 2 or 3 threads", "[core]
 }
 
 TEST_CASE("a child made by fork() runs the CPU backend's passes on its own thread", "[core][pool]") {
-  ScopedEnv env("CRBM_CPU_THREADS", "2");
-  auto be = crbm::create_backend("cpu");
+  crbm::BackendOptions two;
+  two.cpu_threads = 2;
+  auto be = crbm::create_backend("cpu", two);
   auto a = be->alloc(64, 300), b = be->alloc(300, 200), c = be->alloc(64, 200);
   be->uniform(a, {3, 1, 0});
   be->uniform(b, {3, 2, 0});

@@ -215,9 +215,7 @@ TEST_CASE("datasets: labels from labels.csv, JSON, a pattern or given; balancing
   CHECK(d.takes[0].style == 0);
   CHECK(d.frames_per_style() == std::vector<std::int64_t>{60, 240});
   // Balancing repeats the rarer style's takes.
-  auto be = create_backend("cpu");
-  const SequenceData data = upload_sequences(*be, d.sequences());
-  const auto frames = d.balanced_frames(data, 4);
+  const auto frames = d.balanced_frames(d.sequences(), 4);
   std::int64_t fast = 0, slow = 0;
   for (auto f : frames) (f < 60 ? fast : slow) += 1;
   CHECK(fast == 4 * 56);

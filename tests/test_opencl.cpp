@@ -46,9 +46,10 @@ TEST_CASE("the on-disk kernel cache is written, reused and rebuilt when damaged"
   if (!crbm::test::backend_or_skip()) return;
   const crbm::test::TempDir tmp("cl-cache");
   const fs::path dir = tmp.path();
-  setenv("CRBM_CL_CACHE_DIR", tmp.path().c_str(), 1);
+  crbm::BackendOptions options;
+  options.kernel_cache_dir = tmp.path();
   {
-    auto be = crbm::create_backend("opencl");
+    auto be = crbm::create_backend("opencl", options);
     check_backend_works(*be);
   }
   auto entries = cache_entries(dir);
@@ -62,19 +63,18 @@ TEST_CASE("the on-disk kernel cache is written, reused and rebuilt when damaged"
     std::ofstream(entries[0], std::ios::binary | std::ios::trunc) << bad;
   }
   {
-    auto be = crbm::create_backend("opencl");
+    auto be = crbm::create_backend("opencl", options);
     check_backend_works(*be);
   }
   CHECK(read_file(entries[0]) == good);
   // A truncated entry too.
   fs::resize_file(entries[0], 20);
   {
-    auto be = crbm::create_backend("opencl");
+    auto be = crbm::create_backend("opencl", options);
     check_backend_works(*be);
   }
   CHECK(read_file(entries[0]) == good);
   CHECK(cache_entries(dir).size() == 1);  // no stray temp files
-  unsetenv("CRBM_CL_CACHE_DIR");
 }
 
 TEST_CASE("a backend made from the host's own context, device and queue retains them",
@@ -197,7 +197,6 @@ TEST_CASE("a kernel that fails to build is a BuildError with the compiler's log"
   cl_context context = clCreateContext(nullptr, 1, &device, nullptr, nullptr, &err);
   REQUIRE(err == CL_SUCCESS);
   {
-    unsetenv("CRBM_CL_CACHE_DIR");
     crbm::opencl::ProgramCache cache(context, device);
     try {
       cache.get("__kernel void broken(__global float* x) { x[0] = undeclared; }", "");

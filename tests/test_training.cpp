@@ -250,7 +250,7 @@ TEST_CASE("a conditional DBN trains layer by layer and generates top-down", "[tr
   ConditionalDbn dbn(be, 4, {{30, 3}, {20, 2}}, 1e-2f);
   TrainingConfig t = quick(15, 1);
   std::vector<std::vector<double>> errors(2);
-  dbn.train(data, t, [&](std::size_t layer, const EpochReport& r) {
+  train_dbn(dbn, data, t, [&](std::size_t layer, const EpochReport& r) {
     errors.at(layer).push_back(r.reconstruction_error);
     return true;
   });
@@ -289,9 +289,9 @@ TEST_CASE("training is bit-identical for a seed, and resume equals the uninterru
     auto m = std::make_unique<FactoredConditionalRbm>(be, small_fcrbm());
     TrainingConfig t = quick(epochs, 2);
     Trainer trainer(*m, data, t);
-    if (!resume_from.empty()) trainer.load_checkpoint(resume_from);
+    if (!resume_from.empty()) load_checkpoint(resume_from, trainer);
     trainer.run();
-    if (!save_to.empty()) trainer.save_checkpoint(save_to);
+    if (!save_to.empty()) save_checkpoint(save_to, trainer);
     return snapshot(*m);
   };
   const auto a = train(4, "", "");
@@ -309,7 +309,7 @@ TEST_CASE("training is bit-identical for a seed, and resume equals the uninterru
     TrainingConfig t = quick(4, 2);
     t.learning_rate_scale = 0.5f;
     Trainer trainer(m, data, t);
-    trainer.load_checkpoint(path);
+    load_checkpoint(path, trainer);
     const SafetensorsFile file = read_safetensors(path);
     for (const auto& p : m.parameters()) {
       INFO(p.name);
@@ -405,7 +405,7 @@ TEST_CASE("two threads generate with separate backends and models at once", "[tr
   if (!test::backend_or_skip()) return;
   // One backend (with its model and sampler) per thread: the documented rule.
   const auto generate = [](std::uint64_t seed, std::vector<float>* out) {
-    auto be = create_backend(test::backend_name());
+    auto be = create_backend(test::backend_name(), BackendOptions::from_env());
     FcrbmConfig config = small_fcrbm();
     config.seed = seed;  // two different models
     FactoredConditionalRbm m(*be, config);

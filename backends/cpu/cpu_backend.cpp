@@ -137,7 +137,7 @@ void for_each_draw_tile(WorkerPool& pool, std::int64_t n, const RandomDraw& draw
   });
 }
 
-// Which GEMM runs the products: CRBM_CPU_GEMM=auto (the default) or eigen: Eigen, split by rows
+// Which GEMM runs the products (BackendOptions::cpu_gemm, CRBM_CPU_GEMM): auto (the default) or eigen: Eigen, split by rows
 // over the backend's threads with every other pass; openblas: OpenBLAS on its own threads, and
 // then every other pass on the calling thread alone (two teams of spinning threads on the same
 // cores slow each other down: a CD step took 9.9 ms with both, 6.4 with the pool alone).
@@ -146,11 +146,10 @@ void for_each_draw_tile(WorkerPool& pool, std::int64_t n, const RandomDraw& draw
 // them (see above).
 enum class GemmChoice { kEigen, kOpenblas };
 
-GemmChoice gemm_choice() {
-  const char* env = std::getenv("CRBM_CPU_GEMM");
-  if (!env || !*env || std::string(env) == "auto" || std::string(env) == "eigen") return GemmChoice::kEigen;
-  if (std::string(env) == "openblas") return GemmChoice::kOpenblas;
-  throw InvalidArgument(std::string("CRBM_CPU_GEMM='") + env + "' is not one of: auto, openblas, eigen");
+GemmChoice gemm_choice(const std::string& choice) {
+  if (choice.empty() || choice == "auto" || choice == "eigen") return GemmChoice::kEigen;
+  if (choice == "openblas") return GemmChoice::kOpenblas;
+  throw InvalidArgument("cpu_gemm '" + choice + "' is not one of: auto, openblas, eigen");
 }
 
 // Rows [r0, r1) of C = alpha op(A) op(B) + beta C, with Eigen on the calling thread.
@@ -190,9 +189,10 @@ bool eigen_gemm(WorkerPool& pool, Transpose ta, Transpose tb, float alpha, const
 
 class CpuBackend final : public Backend {
  public:
-  CpuBackend()
-      : Backend("cpu"), gemm_(gemm_choice()), pool_(gemm_ == GemmChoice::kOpenblas ? 1 : cpu_thread_count()) {}
-  DeviceInfo device() const override { return cpu_device_info(); }
+  explicit CpuBackend(const BackendOptions& options)
+      : Backend("cpu"), options_(options), gemm_(gemm_choice(options.cpu_gemm)),
+        pool_(gemm_ == GemmChoice::kOpenblas ? 1 : cpu_thread_count(options.cpu_threads)) {}
+  DeviceInfo device() const override { return cpu_device_info(options_); }
 
  protected:
   std::shared_ptr<Buffer> do_alloc(std::size_t bytes) override {
@@ -461,6 +461,7 @@ class CpuBackend final : public Backend {
   }
 
  private:
+  BackendOptions options_;
   GemmChoice gemm_;
   WorkerPool pool_;
   // out(i, k*D..) = data(index(i) - back + k, :) for k < count; rows outside data become NaN.
@@ -500,9 +501,11 @@ std::string cpu_model_name() {
 
 }  // namespace
 
-std::unique_ptr<Backend> create_cpu_backend() { return std::make_unique<CpuBackend>(); }
+std::unique_ptr<Backend> create_cpu_backend(const BackendOptions& options) {
+  return std::make_unique<CpuBackend>(options);
+}
 
-DeviceInfo cpu_device_info() {
+DeviceInfo cpu_device_info(const BackendOptions& options) {
   DeviceInfo info;
   info.backend = "cpu";
   info.index = 0;
@@ -510,7 +513,7 @@ DeviceInfo cpu_device_info() {
   info.name = model;
   info.platform = "host";
   info.kind = "CPU";
-  info.compute_units = cpu_thread_count();
+  info.compute_units = cpu_thread_count(options.cpu_threads);
   info.version = "Eigen " + std::to_string(EIGEN_WORLD_VERSION) + "." +
                  std::to_string(EIGEN_MAJOR_VERSION) + "." + std::to_string(EIGEN_MINOR_VERSION) +
                  ", " + openblas_get_config();

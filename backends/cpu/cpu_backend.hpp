@@ -6,12 +6,14 @@
 #include <memory>
 
 #include "crbm/backend.hpp"
+#include "crbm/registry.hpp"
 
 namespace crbm {
 
-/// A new CPU backend.
-std::unique_ptr<Backend> create_cpu_backend();
-/// The host CPU as a device (model name, threads, library versions).
-DeviceInfo cpu_device_info();
+/// A new CPU backend set up by `options` (cpu_gemm, cpu_threads). InvalidArgument for a bad
+/// choice.
+std::unique_ptr<Backend> create_cpu_backend(const BackendOptions& options);
+/// The host CPU as a device (model name, the threads `options` give, library versions).
+DeviceInfo cpu_device_info(const BackendOptions& options);
 
 }  // namespace crbm

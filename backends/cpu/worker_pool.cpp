@@ -166,14 +166,12 @@ void WorkerPool::work(int index) {
   }
 }
 
-int cpu_thread_count() {
-  if (const char* env = std::getenv("CRBM_CPU_THREADS"); env && *env) {
-    char* end = nullptr;
-    const long n = std::strtol(env, &end, 10);
-    if (*end != '\0' || n < 1 || n > 256) {
-      throw InvalidArgument(std::string("CRBM_CPU_THREADS='") + env + "' is not a thread count: use 1 to 256");
+int cpu_thread_count(int requested) {
+  if (requested != 0) {
+    if (requested < 1 || requested > 256) {
+      throw InvalidArgument("cpu_threads " + std::to_string(requested) + " is not a thread count: use 1 to 256");
     }
-    return static_cast<int>(n);
+    return requested;
   }
   cpu_set_t set;
   CPU_ZERO(&set);

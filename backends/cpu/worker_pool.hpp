@@ -82,8 +82,8 @@ class WorkerPool {
   std::exception_ptr error_;          // the first exception of the current pass (under sync_->mutex)
 };
 
-/// The CPU backend's thread count: CRBM_CPU_THREADS if set (1-256), else the CPUs this process
-/// may run on, at most 8. Throws InvalidArgument for a bad value.
-int cpu_thread_count();
+/// The CPU backend's thread count: `requested` (BackendOptions::cpu_threads, 1-256) when not 0,
+/// else the CPUs this process may run on, at most 8. Throws InvalidArgument for a bad value.
+int cpu_thread_count(int requested);
 
 }  // namespace crbm

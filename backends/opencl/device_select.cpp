@@ -92,8 +92,8 @@ DeviceEntry select_device(const std::string& spec) {
     if (!spec.empty() && spec.back() == ':') parts.emplace_back();
   }
   if (parts.size() > 3) {
-    throw BackendLoadError("CRBM_OPENCL_DEVICE='" + spec +
-                           "' has more than 3 parts; the form is "
+    throw BackendLoadError("the device choice '" + spec +
+                           "' (BackendOptions::device, CRBM_OPENCL_DEVICE) has more than 3 parts; the form is "
                            "<platform substring>:<CPU|GPU|ACCELERATOR|ALL>:<index or name>");
   }
   parts.resize(3);
@@ -101,7 +101,7 @@ DeviceEntry select_device(const std::string& spec) {
   const std::string kind = lower(parts[1]);
   const std::string& which = parts[2];
   if (!kind.empty() && kind != "cpu" && kind != "gpu" && kind != "accelerator" && kind != "all") {
-    throw BackendLoadError("CRBM_OPENCL_DEVICE='" + spec + "': device type '" + parts[1] +
+    throw BackendLoadError("the device choice '" + spec + "' (CRBM_OPENCL_DEVICE): device type '" + parts[1] +
                            "' is not one of CPU, GPU, ACCELERATOR, ALL");
   }
   std::vector<DeviceEntry> matching;
@@ -125,8 +125,8 @@ DeviceEntry select_device(const std::string& spec) {
     matching = chosen;
   }
   if (matching.empty()) {
-    throw BackendLoadError("no OpenCL device matches CRBM_OPENCL_DEVICE='" + spec +
-                           "' (form <platform substring>:<CPU|GPU|ACCELERATOR|ALL>:<index or "
+    throw BackendLoadError("no OpenCL device matches the device choice '" + spec +
+                           "' (BackendOptions::device, CRBM_OPENCL_DEVICE; form <platform substring>:<CPU|GPU|ACCELERATOR|ALL>:<index or "
                            "name>); devices found:" + listing(all));
   }
   std::stable_sort(matching.begin(), matching.end(), [](const DeviceEntry& a, const DeviceEntry& b) {

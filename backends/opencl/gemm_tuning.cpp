@@ -34,8 +34,6 @@ const Tuning kTunings[] = {
 }  // namespace
 
 std::string apply_gemm_tuning(cl_device_id device) {
-  const char* env = std::getenv("CRBM_CLBLAST_TUNING");
-  if (env && std::string(env) == "0") return "";
   const DeviceInfo info = describe_device(device, 0);
   cl_device_type type = 0;
   clGetDeviceInfo(device, CL_DEVICE_TYPE, sizeof type, &type, nullptr);
@@ -44,7 +42,7 @@ std::string apply_gemm_tuning(cl_device_id device) {
     const auto status = clblast::OverrideParameters(device, t.kernel, clblast::Precision::kSingle, t.parameters);
     if (status != clblast::StatusCode::kSuccess) {
       throw DeviceError("CLBlast refused the stored " + std::string(t.kernel) + " parameters (status " +
-                            std::to_string(static_cast<int>(status)) + "); CRBM_CLBLAST_TUNING=0 skips them",
+                            std::to_string(static_cast<int>(status)) + "); BackendOptions::clblast_tuning = false (CRBM_CLBLAST_TUNING=0) skips them",
                         static_cast<int>(status), "clblast::OverrideParameters", std::string(__FILE__) + ":" + std::to_string(__LINE__));
     }
     return std::string(t.kernel) + " parameters for " + t.platform + " (" + t.measured + ")";

@@ -86,16 +86,14 @@ std::string kernel_source() {
 
 cl_ulong u64(std::int64_t v) { return static_cast<cl_ulong>(v); }
 
-// CRBM_OPENCL_GEMM: whose GEMM runs the products. auto (default): our tiled kernels on CPU
+// BackendOptions::opencl_gemm (CRBM_OPENCL_GEMM): whose GEMM runs the products. auto (default): our tiled kernels on CPU
 // devices, where they run 4x faster than CLBlast's tuned ones (see the README's Performance), and
 // CLBlast on GPUs and accelerators, whose kernels it tunes for them; crbm or clblast forces one.
-bool use_own_gemm(cl_device_id device) {
-  const char* env = std::getenv("CRBM_OPENCL_GEMM");
-  const std::string choice = env ? env : "";
+bool use_own_gemm(cl_device_id device, const std::string& choice) {
   if (choice == "crbm") return true;
   if (choice == "clblast") return false;
   if (!choice.empty() && choice != "auto") {
-    throw InvalidArgument("CRBM_OPENCL_GEMM='" + choice + "' is not one of: auto, crbm, clblast");
+    throw InvalidArgument("opencl_gemm '" + choice + "' is not one of: auto, crbm, clblast");
   }
   cl_device_type type = 0;
   CRBM_CL_CHECK(clGetDeviceInfo(device, CL_DEVICE_TYPE, sizeof type, &type, nullptr));
@@ -148,7 +146,8 @@ struct OpenclBackend::Kernels {
   }
 };
 
-OpenclBackend::OpenclBackend(cl_context context, cl_device_id device, cl_command_queue queue)
+OpenclBackend::OpenclBackend(cl_context context, cl_device_id device, cl_command_queue queue,
+                             const BackendOptions& options)
     : Backend("opencl"), context_(context), device_(device), queue_(queue) {
   if (!context || !device || !queue) {
     throw InvalidArgument("OpenclBackend: context, device and queue must all be given");
@@ -160,10 +159,11 @@ OpenclBackend::OpenclBackend(cl_context context, cl_device_id device, cl_command
   }
   CRBM_CL_CHECK(clRetainContext(context_));
   CRBM_CL_CHECK(clRetainCommandQueue(queue_));
-  init();  // releases the queue and context itself when it fails
+  init(options);  // releases the queue and context itself when it fails
 }
 
-OpenclBackend::OpenclBackend(cl_device_id device) : Backend("opencl"), device_(device) {
+OpenclBackend::OpenclBackend(cl_device_id device, const BackendOptions& options)
+    : Backend("opencl"), device_(device) {
   const auto start = std::chrono::steady_clock::now();
   cl_int status = CL_SUCCESS;
   context_ = clCreateContext(nullptr, 1, &device_, nullptr, nullptr, &status);
@@ -173,16 +173,16 @@ OpenclBackend::OpenclBackend(cl_device_id device) : Backend("opencl"), device_(d
     clReleaseContext(context_);
     throw_device_error(status, "clCreateCommandQueue", __FILE__, __LINE__);
   }
-  init();  // releases the queue and context itself when it fails
+  init(options);  // releases the queue and context itself when it fails
   log(LogLevel::kDebug, "OpenCL backend ready in ",
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count(),
       " ms");
 }
 
-void OpenclBackend::init() {
+void OpenclBackend::init(const BackendOptions& options) {
   try {
-    build_programs();
-    const std::string tuned = apply_gemm_tuning(device_);
+    build_programs(options);
+    const std::string tuned = options.clblast_tuning ? apply_gemm_tuning(device_) : "";
     if (!tuned.empty()) log(LogLevel::kDebug, "CLBlast: ", tuned);
   } catch (...) {
     // The destructor does not run for a half-made backend: release what it holds.
@@ -196,8 +196,8 @@ void OpenclBackend::init() {
   }
 }
 
-void OpenclBackend::build_programs() {
-  programs_ = std::make_unique<ProgramCache>(context_, device_);
+void OpenclBackend::build_programs(const BackendOptions& backend_options) {
+  programs_ = std::make_unique<ProgramCache>(context_, device_, backend_options.kernel_cache_dir);
   cl_device_fp_config fp = 0;
   clGetDeviceInfo(device_, CL_DEVICE_SINGLE_FP_CONFIG, sizeof fp, &fp, nullptr);
   std::string options = "-cl-std=CL1.2";
@@ -211,7 +211,7 @@ void OpenclBackend::build_programs() {
   cl_ulong local_bytes = 0;
   CRBM_CL_CHECK(clGetDeviceInfo(device_, CL_DEVICE_LOCAL_MEM_SIZE, sizeof local_bytes, &local_bytes, nullptr));
   local_mem_bytes_ = static_cast<std::size_t>(local_bytes);
-  own_gemm_ = use_own_gemm(device_);
+  own_gemm_ = use_own_gemm(device_, backend_options.opencl_gemm);
   log(LogLevel::kDebug, "GEMM: ", own_gemm_ ? "crbm's tiled kernels (cl/gemm.cl), CLBlast for the rest" : "CLBlast");
 }
 

@@ -10,6 +10,7 @@
 
 #include "cl_common.hpp"
 #include "crbm/backend.hpp"
+#include "crbm/registry.hpp"
 #include "program_cache.hpp"
 
 namespace crbm::opencl {
@@ -18,9 +19,11 @@ class OpenclBackend final : public Backend {
  public:
   /// Runs on the given context, device and in-order queue. The backend retains all three and
   /// releases them when destroyed; it never creates a context of its own here.
-  OpenclBackend(cl_context context, cl_device_id device, cl_command_queue queue);
+  /// `options` set the GEMM choice, the CLBlast tuning and the kernel cache (not the device).
+  OpenclBackend(cl_context context, cl_device_id device, cl_command_queue queue,
+                const BackendOptions& options = {});
   /// Creates a context and queue on `device`.
-  explicit OpenclBackend(cl_device_id device);
+  OpenclBackend(cl_device_id device, const BackendOptions& options);
   ~OpenclBackend() override;
 
   DeviceInfo device() const override;
@@ -74,8 +77,8 @@ class OpenclBackend final : public Backend {
 
  private:
   struct Kernels;
-  void init();
-  void build_programs();
+  void init(const BackendOptions& options);
+  void build_programs(const BackendOptions& options);
   template <typename... Args>
   void launch(cl_kernel kernel, std::size_t work_items, const Args&... args);
   /// launch() with work-groups of `local` items.

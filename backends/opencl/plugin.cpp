@@ -20,17 +20,18 @@ std::vector<DeviceInfo> list_devices() {
   return out;
 }
 
-std::unique_ptr<Backend> create(const std::string& device_spec) {
-  std::string spec = device_spec;
-  if (spec.empty()) {
-    if (const char* env = std::getenv("CRBM_OPENCL_DEVICE")) spec = env;
-  }
-  return std::make_unique<OpenclBackend>(select_device(spec).device);
+std::unique_ptr<Backend> create(const BackendOptions& options) {
+  return std::make_unique<OpenclBackend>(select_device(options.device).device, options);
 }
 
 /// Creates a backend on a host application's own OpenCL context, device and in-order queue.
 Backend* create_from_handles(cl_context context, cl_device_id device, cl_command_queue queue) {
   return new OpenclBackend(context, device, queue);
+}
+
+Backend* create_from_handles_with(cl_context context, cl_device_id device, cl_command_queue queue,
+                                  const BackendOptions& options) {
+  return new OpenclBackend(context, device, queue, options);
 }
 
 /// CLBlast caches its compiled GEMM programs per context, process-wide, and those programs hold a
@@ -59,6 +60,7 @@ const OpenclInterop kInterop = {
     [](Backend& be, cl_uint n, const cl_event* events) { as_opencl(be).wait_for(n, events); },
     [](Backend& be) { return as_opencl(be).marker(); },
     &release_gemm_cache,
+    &create_from_handles_with,
 };
 
 void* plugin_proc(const char* name) {
@@ -67,6 +69,9 @@ void* plugin_proc(const char* name) {
   }
   if (std::strcmp(name, "crbm_opencl_create_from_handles") == 0) {
     return reinterpret_cast<void*>(&create_from_handles);
+  }
+  if (std::strcmp(name, "crbm_opencl_create_from_handles_with") == 0) {
+    return reinterpret_cast<void*>(&create_from_handles_with);
   }
   if (std::strcmp(name, "crbm_opencl_release_gemm_cache") == 0) {
     return reinterpret_cast<void*>(&release_gemm_cache);

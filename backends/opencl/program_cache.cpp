@@ -53,27 +53,25 @@ std::string hash_hex(const std::string& data) {
   return out;
 }
 
-std::string disk_cache_dir() {
-  const char* env = std::getenv("CRBM_CL_CACHE_DIR");
-  if (!env || !*env) return {};
-  const std::string dir = env;
+std::string disk_cache_dir(const std::string& dir) {
+  if (dir.empty()) return {};
   struct stat st {};
   if (::stat(dir.c_str(), &st) == 0) {
     if (!S_ISDIR(st.st_mode)) {
-      throw InvalidArgument("CRBM_CL_CACHE_DIR='" + dir + "' exists but is not a directory");
+      throw InvalidArgument("the kernel cache folder '" + dir + "' (kernel_cache_dir, CRBM_CL_CACHE_DIR) exists but is not a directory");
     }
   } else if (!make_dirs(dir)) {
-    throw InvalidArgument("CRBM_CL_CACHE_DIR='" + dir + "' cannot be created: " +
+    throw InvalidArgument("the kernel cache folder '" + dir + "' (kernel_cache_dir, CRBM_CL_CACHE_DIR) cannot be created: " +
                           std::strerror(errno));
   }
   if (::access(dir.c_str(), W_OK | X_OK) != 0) {
-    throw InvalidArgument("CRBM_CL_CACHE_DIR='" + dir + "' is not writable");
+    throw InvalidArgument("the kernel cache folder '" + dir + "' (kernel_cache_dir, CRBM_CL_CACHE_DIR) is not writable");
   }
   return dir;
 }
 
-ProgramCache::ProgramCache(cl_context context, cl_device_id device)
-    : context_(context), device_(device) {
+ProgramCache::ProgramCache(cl_context context, cl_device_id device, const std::string& cache_dir)
+    : context_(context), device_(device), cache_dir_(disk_cache_dir(cache_dir)) {
   cl_platform_id platform = nullptr;
   clGetDeviceInfo(device, CL_DEVICE_PLATFORM, sizeof platform, &platform, nullptr);
   device_key_ = device_string(device, CL_DEVICE_NAME) + "|" +
@@ -107,7 +105,7 @@ cl_program ProgramCache::get(const std::string& source, const std::string& optio
     return it->second;
   }
   const auto start = std::chrono::steady_clock::now();
-  const std::string dir = disk_cache_dir();
+  const std::string& dir = cache_dir_;
   std::string path;
   cl_program program = nullptr;
   if (!dir.empty()) {

@@ -1,5 +1,5 @@
 // Built OpenCL programs, cached per context (keyed by source hash and options) and optionally on
-// disk under CRBM_CL_CACHE_DIR (keyed by source, options, device, driver and crbm version;
+// disk in BackendOptions::kernel_cache_dir (CRBM_CL_CACHE_DIR) (keyed by source, options, device, driver and crbm version;
 // written as temp file + rename; verified by a checksum on load; rebuilt on any failure).
 #pragma once
 
@@ -12,7 +12,8 @@ namespace crbm::opencl {
 
 class ProgramCache {
  public:
-  ProgramCache(cl_context context, cl_device_id device);
+  /// `cache_dir`: the on-disk cache folder (created if missing), or "" for none.
+  ProgramCache(cl_context context, cl_device_id device, const std::string& cache_dir = "");
   ~ProgramCache();
   ProgramCache(const ProgramCache&) = delete;
   ProgramCache& operator=(const ProgramCache&) = delete;
@@ -35,13 +36,14 @@ class ProgramCache {
   std::string device_key_;  // device name, versions: part of the disk key
   std::map<std::string, cl_program> programs_;
   std::string last_origin_;
+  std::string cache_dir_;
 };
 
 /// 128-bit FNV-1a style hash as 32 hex digits (cache keys and checksums; not cryptographic).
 std::string hash_hex(const std::string& data);
 
-/// The on-disk cache folder from CRBM_CL_CACHE_DIR (created if missing), or "" when unset.
-/// Throws InvalidArgument when it names something that is not a usable directory.
-std::string disk_cache_dir();
+/// Checks (and creates if missing) an on-disk cache folder; "" stays "". Throws
+/// InvalidArgument when it names something that is not a usable directory.
+std::string disk_cache_dir(const std::string& dir);
 
 }  // namespace crbm::opencl

@@ -1,7 +1,7 @@
 // Conditional deep belief net (Taylor, Hinton & Roweis 2006): CRBMs stacked and trained greedily.
 // Layer 1 is a Gaussian-visible CRBM on the motion; each layer above is a binary-visible CRBM
 // trained on the hidden probabilities of the layer below over time (the "filtering
-// distribution"), with its own order. Generation (Sampler) runs Gibbs in the top layer, then maps
+// distribution"), with its own order. Greedy training is train_dbn (training.hpp). Generation (Sampler) runs Gibbs in the top layer, then maps
 // down deterministically through the lower layers.
 #pragma once
 
@@ -10,7 +10,6 @@
 
 #include "crbm/crbm.hpp"
 #include "crbm/sequence_data.hpp"
-#include "crbm/training.hpp"
 
 namespace crbm {
 
@@ -33,9 +32,6 @@ class CRBM_API ConditionalDbn {
   /// Frames of history generation needs (the sum of the orders).
   int history_frames() const;
 
-  /// Greedy layer-wise training with the shared Trainer. callback(layer, report) per epoch.
-  void train(const SequenceData& data, const TrainingConfig& config,
-             const std::function<bool(std::size_t, const EpochReport&)>& callback = {});
   /// Layer i's hidden probabilities at every frame of `input` with a full layer-i history: the
   /// data of layer i + 1 (same frame numbering; each sequence starts order_i frames later).
   SequenceData filter(std::size_t i, const SequenceData& input);

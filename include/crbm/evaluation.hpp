@@ -1,11 +1,18 @@
-// One-step-ahead prediction scores and their baselines (REFERENCE.md, "Evaluation protocol").
+// Measuring models: one-step-ahead prediction scores and their baselines (previous frame, AR(n)
+// by least squares), the prediction report of `crbm predict`, and the side-by-side comparison of
+// model types of `crbm compare` (docs/evaluation.md describes the protocol).
 #pragma once
 
 #include <cstdint>
+#include <functional>
+#include <string>
 #include <vector>
 
 #include "crbm/export.hpp"
+#include "crbm/model_factory.hpp"
+#include "crbm/motion/dataset.hpp"
 #include "crbm/sequence_data.hpp"
+#include "crbm/training.hpp"
 
 namespace crbm {
 
@@ -43,5 +50,97 @@ class CRBM_API AutoregressiveBaseline {
   std::int64_t dim_;
   std::vector<double> coef_;  // (n*D + 1) x D, row-major; last row is the constant
 };
+
+// ---- the prediction report ---------------------------------------------------------------------
+
+struct PredictionOptions {
+  int gibbs_steps = -1;  ///< Gibbs steps of the sampled predictions; -1: the model type's default
+  int chains = 10;       ///< chains averaged for the predictive mean
+  /// Sequences to fit the AR(n) baseline on (e.g. the training data). Empty: each sequence is
+  /// predicted by an AR fitted on the other sequences (in-sample with a single sequence).
+  std::vector<HostSequence> ar_training;
+};
+
+struct PredictionRow {
+  std::string predictor;  ///< e.g. "previous frame", "fcrbm, mean of 10 chains"
+  PredictionScore score;
+};
+
+struct PredictionReport {
+  std::int64_t frames = 0;  ///< frames predicted
+  std::int64_t dims = 0;
+  std::vector<PredictionRow> rows;
+};
+
+/// `sequences` labelled for a model: with label_dim 0 every label is dropped; else sequence i
+/// gets the one-hot label of style `sequence_styles[i]` in `model_styles` (InvalidArgument,
+/// naming the model's styles, for a style it does not know).
+CRBM_API std::vector<HostSequence> with_model_labels(std::vector<HostSequence> sequences,
+                                                     const std::vector<std::string>& sequence_styles,
+                                                     const std::vector<std::string>& model_styles,
+                                                     std::int64_t label_dim);
+
+/// One-step prediction of every frame of `sequences` (normalised features, with the model's
+/// labels when it takes them) that has the model's full history: the previous frame, AR(n) by
+/// least squares (n = the model's history), the model's mean-field step, one chain, the mean of
+/// `options.chains` chains and, for one Gaussian-visible model, the autoregressive part alone
+/// (predict_autoregressive_part). InvalidArgument when the data does not fit the model or no
+/// frame has a full history.
+CRBM_API PredictionReport evaluate_prediction(ModelStack& model, const std::vector<HostSequence>& sequences,
+                                              const PredictionOptions& options = {});
+
+// ---- comparing model types ----------------------------------------------------------------------
+
+/// One budget for every model of a comparison (the defaults: `crbm compare`'s).
+struct ComparisonConfig {
+  std::vector<std::string> models = {"crbm", "style-crbm", "gated-crbm", "factored-crbm", "fcrbm"};
+  int epochs = 40;
+  std::int64_t hidden = 150;
+  int order = 12;
+  std::int64_t factors = 60;
+  std::int64_t style_features = 20;
+  int cd = 10;
+  std::int64_t batch = 50;
+  float past_noise = 0.3f;
+  float init_scale = 0.1f;
+  std::uint64_t seed = 1;
+  std::int64_t frames = 600;  ///< frames generated per style
+};
+
+/// Prediction error (mean over frames of the summed squared error), overall and per style.
+struct StyleScores {
+  double all = 0;
+  std::vector<double> per_style;  ///< NaN for a style with no held-out frame
+};
+
+struct ComparisonRow {
+  std::string name;                 ///< model type or baseline
+  std::int64_t parameters = 0;
+  double train_seconds = 0;
+  StyleScores mean_field, chain;    ///< chain: empty per_style for the baselines
+  bool styled = false;              ///< the model takes style labels (the last three are set)
+  int recognised = 0;               ///< generated styles nearest their own data's statistics
+  double speed_error = 0;           ///< mean relative gap of generated and real mean joint step
+  double transition_jump = 0;       ///< largest step of a transition / the data's largest step
+};
+
+struct ComparisonReport {
+  std::vector<std::string> styles;
+  std::size_t train_takes = 0, test_takes = 0, test_frames = 0;
+  std::vector<ComparisonRow> rows;  ///< previous frame, AR(order), then the models in order
+  bool interrupted = false;         ///< the progress callback stopped it (rows so far)
+};
+
+/// Called after every epoch of every model (type, report); false stops the comparison.
+using ComparisonProgress = std::function<bool(const std::string& model, const EpochReport& report)>;
+
+/// Trains every model type of `config` under one budget on `data` (BVH takes of at least two
+/// styles) with the last take of every style that has several held out, and measures each:
+/// one-step prediction of the held-out takes beside the baselines, and for the style-aware
+/// models how well generated styles can be told apart, their speed and how smoothly a
+/// cross-faded transition moves.
+CRBM_API ComparisonReport compare_models(Backend& backend, const MotionDataset& data,
+                                         const ComparisonConfig& config,
+                                         const ComparisonProgress& progress = {});
 
 }  // namespace crbm

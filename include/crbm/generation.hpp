@@ -10,8 +10,10 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "crbm/model.hpp"
@@ -37,6 +39,7 @@ class CRBM_API Sampler {
       : Sampler(std::vector<Model*>{&model}, streams, config) {}
 
   std::int64_t streams() const { return streams_; }
+  Backend& backend() const { return layers_.front()->backend(); }
   /// Frames of history set_history() needs: the sum of the layers' orders.
   int history_frames() const { return history_frames_; }
   std::int64_t frame_dim() const { return layers_.front()->visible_dim(); }
@@ -71,6 +74,113 @@ class CRBM_API Sampler {
   int current_ = 0;
   Tensor h_prob_, h_sample_;
   Rng rng_;
+};
+
+/// Seed histories for generation, one per style: `history_frames` frames from the middle of the
+/// first sequence of each style that is long enough (sequence_styles[i] names sequence i's
+/// style; empty: one seed under "" from the first long-enough sequence).
+CRBM_API std::map<std::string, std::vector<float>> seed_histories(
+    const std::vector<HostSequence>& sequences, const std::vector<std::string>& sequence_styles,
+    int history_frames);
+
+/// The index of style `name` in `styles`; InvalidArgument listing the valid names otherwise.
+CRBM_API int style_index(const std::vector<std::string>& styles, const std::string& name);
+
+/// Style labels frame by frame: none, one style, a blend of styles, transitions from style to
+/// style with cross-fades, or raw label values (real-valued controls). Frame numbers count the
+/// frames generated.
+class CRBM_API LabelSchedule {
+ public:
+  /// A change of style at a frame (a transition key).
+  struct Key {
+    std::int64_t frame = 0;
+    int style = 0;
+  };
+  /// No labels (for models without them).
+  LabelSchedule() = default;
+  /// Style `index` (one-hot) at every frame. InvalidArgument outside [0, labels).
+  static LabelSchedule style(std::int64_t labels, int index);
+  /// A mixture: weights by style index, normalised to sum 1 (a style may appear twice: the
+  /// weights add). InvalidArgument for a negative weight or weights that are all 0.
+  static LabelSchedule blend(std::int64_t labels, const std::vector<std::pair<int, double>>& weights);
+  /// Style keys[k].style from frame keys[k].frame (sorted here; the first applies before its
+  /// frame too); over the `crossfade` frames before each key the weight moves linearly from the
+  /// old style to the new one. InvalidArgument for no keys, a negative frame or crossfade.
+  static LabelSchedule transition(std::int64_t labels, std::vector<Key> keys, int crossfade);
+  /// These label values at every frame.
+  static LabelSchedule values(std::vector<float> row);
+
+  std::int64_t label_dim() const { return labels_; }
+  /// The labels of frame `frame` (label_dim() values).
+  std::vector<float> at(std::int64_t frame) const;
+  /// Frames [first, first + count) as count x label_dim() values, row-major.
+  std::vector<float> rows(std::int64_t first, std::int64_t count) const;
+  /// The label with the most weight at `frame` (-1 without labels).
+  int dominant(std::int64_t frame) const;
+
+ private:
+  enum class Kind { kNone, kFixed, kTransition };
+  Kind kind_ = Kind::kNone;
+  std::int64_t labels_ = 0;
+  std::vector<float> fixed_;
+  std::vector<Key> keys_;
+  int crossfade_ = 0;
+};
+
+/// Generation from a trained model for the front ends (the command line, the C API, Python):
+/// streams that start from a per-style seed history (or a given one), follow a label schedule,
+/// and continue from call to call. One Sampler inside; the frames it returns are normalised
+/// features (motion/motion_stream.hpp turns them into a clip with its root path).
+class CRBM_API Generator {
+ public:
+  /// `layers` as the Sampler takes them; `styles` names the labels (may be empty; for a model
+  /// without labels it names only seeds); `seeds`:
+  /// history windows (history_frames x D normalised frames) by style name, "" for a model
+  /// without styles. The schedule starts as the first style (none for unlabelled models), and
+  /// every stream starts from that style's seed.
+  Generator(std::vector<Model*> layers, std::vector<std::string> styles,
+            std::map<std::string, std::vector<float>> seeds, std::int64_t streams,
+            const SamplerConfig& config);
+
+  std::int64_t streams() const { return sampler_.streams(); }
+  std::int64_t frame_dim() const { return sampler_.frame_dim(); }
+  std::int64_t label_dim() const { return sampler_.label_dim(); }
+  int history_frames() const { return sampler_.history_frames(); }
+  const std::vector<std::string>& styles() const { return styles_; }
+  /// Frames generated so far (the schedule's frame numbers count from the first).
+  std::int64_t frames() const { return frames_; }
+
+  /// Follows `schedule` from now on (its frame numbers still count from the first frame).
+  /// InvalidArgument when it has another label count than the model.
+  void set_schedule(LabelSchedule schedule);
+  const LabelSchedule& schedule() const { return schedule_; }
+  /// The seed history for the style the schedule weights most at the next frame: that style's
+  /// seed, else any seed, else the mean pose (zeros, in normalised units).
+  std::vector<float> seed_history() const;
+  /// Restarts every stream from `history` (history_frames x D, oldest first), e.g. the last
+  /// frames of a clip to continue.
+  void set_history(const std::vector<float>& history);
+  /// Restarts every stream from seed_history().
+  void reseed();
+
+  /// Generates `count` more frames of every stream: count x D normalised values per stream.
+  /// Error when a value is NaN or Inf (a diverged model).
+  std::vector<std::vector<float>> generate(std::int64_t count);
+  /// Generates one frame of every stream, staying on the device (streams x D: frame()).
+  void step();
+  /// The frame of every stream (streams x D) the last step() made, on the device; empty before
+  /// the first step and after generate().
+  const Tensor& frame() const { return frame_; }
+
+ private:
+  void upload_labels(std::int64_t first, std::int64_t count, Tensor& out);
+  Sampler sampler_;
+  std::vector<std::string> styles_;
+  std::map<std::string, std::vector<float>> seeds_;
+  LabelSchedule schedule_;
+  std::int64_t frames_ = 0;
+  Tensor frame_, step_labels_;
+  std::vector<float> step_row_;  // the labels in step_labels_
 };
 
 /// One-step-ahead prediction (REFERENCE.md, "Evaluation protocol"): for every frame in `frames`

@@ -10,7 +10,9 @@
 
 #include "crbm/backend.hpp"
 #include "crbm/export.hpp"
+#include "crbm/files.hpp"
 #include "crbm/model.hpp"
+#include "crbm/training.hpp"
 
 namespace crbm {
 
@@ -37,12 +39,6 @@ CRBM_API SafetensorsFile parse_safetensors(const std::string& bytes, const std::
 CRBM_API void write_safetensors(const std::string& path, const SafetensorsFile& file);
 CRBM_API SafetensorsFile read_safetensors(const std::string& path);
 
-/// Writes bytes to path through a temp file in the same folder, fsync and rename: readers see the
-/// old file or the new one, never a part. Throws Error with the reason.
-CRBM_API void write_file_atomically(const std::string& path, const std::string& bytes);
-/// The whole file; Error naming the path when it cannot be read.
-CRBM_API std::string read_file_bytes(const std::string& path);
-
 /// Downloads a tensor into a record.
 CRBM_API TensorRecord download_record(Backend& backend, const std::string& name, const Tensor& t);
 /// Uploads a record into dst, which must have its shape (FormatError naming source otherwise).
@@ -52,5 +48,20 @@ CRBM_API void upload_record(Backend& backend, const TensorRecord& record, const 
 CRBM_API SafetensorsFile model_to_safetensors(const Model& model);
 /// Loads parameter values from a file written for a model of the same type and shapes.
 CRBM_API void load_parameters(Model& model, const SafetensorsFile& file, const std::string& source);
+
+/// Adds a training state to a file that holds its model (e.g. a model file written by the command
+/// line tool): tensors "increment.<name>", metadata crbm.epoch, crbm.training.seed and
+/// crbm.training.learning_rate_scale.
+CRBM_API void put_training_state(SafetensorsFile& file, const TrainingState& state);
+/// The training state put_training_state stored; FormatError naming `source` when a key is
+/// missing or malformed.
+CRBM_API TrainingState get_training_state(const SafetensorsFile& file, const std::string& source);
+
+/// Writes the trainer's model and training state as a checkpoint (crbm.kind = "checkpoint"),
+/// atomically.
+CRBM_API void save_checkpoint(const std::string& path, const Trainer& trainer);
+/// Restores a checkpoint written by save_checkpoint for the same model shape into the trainer's
+/// model and state; training then continues exactly as the uninterrupted run would have.
+CRBM_API void load_checkpoint(const std::string& path, Trainer& trainer);
 
 }  // namespace crbm

@@ -14,32 +14,34 @@
 #include "crbm/export.hpp"
 #include "crbm/io.hpp"
 #include "crbm/model.hpp"
+#include "crbm/model_factory.hpp"
+#include "crbm/generation.hpp"
 #include "crbm/motion/features.hpp"
+#include "crbm/motion/motion_stream.hpp"
 
 namespace crbm {
 
 /// The model-file format this crbm writes and reads.
 constexpr int kModelFormatVersion = 1;
-/// The model types a file can hold (ModelBundle::type).
-constexpr const char* kModelTypeList = "crbm, style-crbm, gated-crbm, factored-crbm, fcrbm, cdbn";
 
-struct CRBM_API ModelBundle {
-  std::string type;                       ///< one of kModelTypeList
-  std::unique_ptr<Model> model;           ///< every type but cdbn
-  std::unique_ptr<ConditionalDbn> dbn;    ///< cdbn
+/// A model file's contents: the model (ModelStack: type, model or DBN) and what generation and
+/// evaluation need beside it.
+struct CRBM_API ModelBundle : ModelStack {
   bool has_pipeline = false;              ///< false for models trained on feature files
   FeaturePipeline pipeline;
   std::vector<std::string> styles;        ///< label names (may be empty)
   std::map<std::string, std::vector<float>> seeds;  ///< style (or "") -> history frames x D
   std::map<std::string, std::string> info;          ///< free-form (training data, epochs, ...)
 
-  /// The layers as the Sampler takes them.
-  std::vector<Model*> layers();
-  /// Frames of history generation needs.
-  int history_frames();
-  /// Feature dimension D of a frame.
-  std::int64_t frame_dim();
-  std::int64_t label_dim();
+  /// Seconds per frame of the model's motion: crbm.info.frame_time (the training takes') times
+  /// the pipeline's downsampling; 1/30 s when the file does not say. FormatError for a bad value.
+  double frame_time() const;
+  /// A generator over this model's layers, style names and seed histories (the bundle must
+  /// outlive it).
+  Generator generator(std::int64_t streams, const SamplerConfig& config);
+  /// A stream that turns this model's generated features into motion, its root path starting at
+  /// `origin`. InvalidArgument for a model trained on feature files (no skeleton).
+  MotionStream motion_stream(RootOrigin origin = {}) const;
 };
 
 /// The file's contents as safetensors (parameters downloaded from the device).

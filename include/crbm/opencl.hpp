@@ -44,6 +44,10 @@ struct OpenclInterop {
   /// Empties CLBlast's process-wide program cache, which holds a reference to every context it
   /// compiled for; call after destroying the last backend on a context you want freed.
   void (*release_gemm_cache)();
+  /// create_from_handles with options for the GEMM choice, the CLBlast tuning and the kernel
+  /// cache (create_from_handles uses the defaults: no disk cache).
+  Backend* (*create_from_handles_with)(cl_context, cl_device_id, cl_command_queue,
+                                       const BackendOptions& options);
 };
 
 /// The OpenCL backend's interop functions (loads the plugin if needed).

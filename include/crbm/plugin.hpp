@@ -12,10 +12,11 @@
 #include <vector>
 
 #include "crbm/backend.hpp"
+#include "crbm/registry.hpp"
 
 namespace crbm {
 
-constexpr std::uint32_t kPluginAbiVersion = 3;
+constexpr std::uint32_t kPluginAbiVersion = 4;
 
 struct PluginInterface {
   std::uint32_t abi_version;
@@ -24,9 +25,9 @@ struct PluginInterface {
   /// Devices this backend can use, without creating contexts. Throws BackendLoadError when the
   /// backend cannot run at all here (e.g. no OpenCL platform), with the reason.
   std::vector<DeviceInfo> (*list_devices)();
-  /// A backend on the device chosen by `device_spec` (empty: the backend's own default, e.g.
-  /// from CRBM_OPENCL_DEVICE). Throws BackendLoadError / DeviceError.
-  std::unique_ptr<Backend> (*create)(const std::string& device_spec);
+  /// A backend set up by `options` (its device, GEMM choice, kernel cache, ...); a plugin reads
+  /// no environment variable of crbm's. Throws BackendLoadError / DeviceError / InvalidArgument.
+  std::unique_ptr<Backend> (*create)(const BackendOptions& options);
   /// Backend-specific extras by name (e.g. creating from a host's OpenCL handles), or nullptr.
   void* (*get_proc_address)(const char* name);
 };

@@ -1,5 +1,6 @@
 // Registry: every backend crbm knows (built in or plugin), their devices, and creating one by
-// name or from the environment (CRBM_BACKEND, CRBM_OPENCL_DEVICE, CRBM_BACKEND_PATH).
+// name with BackendOptions. The environment (CRBM_BACKEND, CRBM_OPENCL_DEVICE, CRBM_CPU_GEMM, ...)
+// is read in one place, BackendOptions::from_env(), which create_backend_from_env() uses.
 #pragma once
 
 #include <memory>
@@ -10,6 +11,35 @@
 #include "crbm/export.hpp"
 
 namespace crbm {
+
+/// How a backend is set up: the one channel of configuration from a program (or from the
+/// environment, through from_env()) to the registry and the backends. Empty or 0: the default.
+struct CRBM_API BackendOptions {
+  /// The device, for backends with several (opencl), as
+  /// "<platform substring>:<CPU|GPU|ACCELERATOR|ALL>:<index or name substring>", any part may
+  /// be empty (CRBM_OPENCL_DEVICE). Empty: the backend's default device.
+  std::string device;
+  /// cpu: whose GEMM runs the products: "auto" (= "eigen", the default), "eigen" or "openblas"
+  /// (CRBM_CPU_GEMM).
+  std::string cpu_gemm;
+  /// cpu: worker threads, 1 to 256 (CRBM_CPU_THREADS); 0: the CPUs this process may run on, at
+  /// most 8.
+  int cpu_threads = 0;
+  /// opencl: whose GEMM runs the products: "auto" (crbm's kernels on CPU devices, CLBlast on
+  /// others), "crbm" or "clblast" (CRBM_OPENCL_GEMM).
+  std::string opencl_gemm;
+  /// opencl: apply the stored CLBlast tuning for known devices (CRBM_CLBLAST_TUNING=0: false).
+  bool clblast_tuning = true;
+  /// opencl: a folder for compiled kernel binaries (CRBM_CL_CACHE_DIR); empty: no disk cache.
+  std::string kernel_cache_dir;
+  /// Folders searched for backend plugins before libcrbm's own folder and the install libdir
+  /// (CRBM_BACKEND_PATH, ':'-separated).
+  std::vector<std::string> plugin_path;
+
+  /// The options the environment gives. InvalidArgument naming the variable and its valid
+  /// values when one is malformed (e.g. CRBM_CPU_THREADS=zero).
+  static BackendOptions from_env();
+};
 
 /// One known backend and whether it can be used here.
 struct BackendStatus {
@@ -29,23 +59,29 @@ class CRBM_API Registry {
 
   /// Names of every backend crbm knows, built in or not ("cpu", "opencl").
   std::vector<std::string> names() const;
-  /// Status and devices of every known backend (loads plugins, creates no context).
-  std::vector<BackendStatus> status();
+  /// Status and devices of every known backend (loads plugins from `options.plugin_path` first,
+  /// creates no context).
+  std::vector<BackendStatus> status(const BackendOptions& options = {});
   /// Devices of one backend. Throws BackendLoadError if the backend cannot be loaded.
-  std::vector<DeviceInfo> devices(const std::string& name);
-  /// A backend by name (case-insensitive) on the device chosen by `device_spec` (empty: the
-  /// backend's default, e.g. CRBM_OPENCL_DEVICE). Throws BackendLoadError with the reason and
-  /// never falls back to another backend.
-  std::unique_ptr<Backend> create(const std::string& name, const std::string& device_spec = "");
-  /// The backend the environment selects: CRBM_BACKEND (unset or empty: cpu).
+  std::vector<DeviceInfo> devices(const std::string& name, const BackendOptions& options = {});
+  /// A backend by name (case-insensitive) set up by `options`. Reads no environment variable.
+  /// Throws BackendLoadError with the reason and never falls back to another backend;
+  /// InvalidArgument for a bad option.
+  std::unique_ptr<Backend> create(const std::string& name, const BackendOptions& options = {});
+  /// The backend the environment selects: CRBM_BACKEND (unset or empty: cpu), set up by
+  /// BackendOptions::from_env().
   std::unique_ptr<Backend> create_from_env();
-  /// The name CRBM_BACKEND selects, validated and lower-cased (throws on an unknown name).
+  /// The name CRBM_BACKEND selects, validated and lower-cased (BackendLoadError naming the
+  /// valid choices for an unknown name).
   std::string selected_name() const;
+  /// The name, validated and lower-cased (BackendLoadError naming the valid choices).
+  std::string canonical_name(const std::string& name) const;
   /// A backend-specific extra exported by a plugin, or nullptr (loads the plugin if needed).
-  void* get_proc_address(const std::string& backend, const char* proc);
-  /// Directories searched for plugins, in order: CRBM_BACKEND_PATH entries, the directory of
+  void* get_proc_address(const std::string& backend, const char* proc,
+                         const BackendOptions& options = {});
+  /// Directories searched for plugins, in order: `options.plugin_path`, the directory of
   /// libcrbm itself, the install libdir.
-  std::vector<std::string> plugin_search_path() const;
+  std::vector<std::string> plugin_search_path(const BackendOptions& options = {}) const;
 
   Registry(const Registry&) = delete;
   Registry& operator=(const Registry&) = delete;
@@ -59,8 +95,8 @@ class CRBM_API Registry {
 
 /// Shorthand for Registry::instance().create_from_env().
 CRBM_API std::unique_ptr<Backend> create_backend_from_env();
-/// Shorthand for Registry::instance().create(name, device_spec).
+/// Shorthand for Registry::instance().create(name, options).
 CRBM_API std::unique_ptr<Backend> create_backend(const std::string& name,
-                                                 const std::string& device_spec = "");
+                                                 const BackendOptions& options = {});
 
 }  // namespace crbm

@@ -8,18 +8,9 @@
 
 #include "crbm/backend.hpp"
 #include "crbm/export.hpp"
+#include "crbm/host_sequence.hpp"
 
 namespace crbm {
-
-/// One sequence on the host: frames x dim values (row-major), optionally labels x label_dim.
-struct HostSequence {
-  std::vector<float> frames;  ///< rows * dim
-  std::int64_t rows = 0;
-  std::int64_t dim = 0;
-  std::vector<float> labels;  ///< rows * label_dim, or empty
-  std::int64_t label_dim = 0;
-  std::string name;           ///< where it came from (for messages)
-};
 
 /// Sequences on a backend, uploaded once.
 struct CRBM_API SequenceData {

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "crbm/io.hpp"
+#include "crbm/dbn.hpp"
 #include "crbm/model.hpp"
 #include "crbm/sequence_data.hpp"
 
@@ -38,6 +38,21 @@ struct CRBM_API TrainingConfig {
   static TrainingConfig for_model(const std::string& type);
   /// Throws InvalidArgument naming the first bad field.
   void validate() const;
+};
+
+/// Everything training has added beside the parameters, as host values: with the model's
+/// parameters it lets training stop and continue exactly as the uninterrupted run would have.
+/// io.hpp stores it in checkpoints and model files (save_checkpoint, put_training_state).
+struct TrainingState {
+  struct Increment {
+    std::string name;  ///< the parameter's name (Model::parameters())
+    std::int64_t rows = 0, cols = 0;
+    std::vector<float> values;  ///< the momentum increment, rows x cols
+  };
+  int epoch = 0;                    ///< epochs finished
+  std::uint64_t seed = 1;           ///< the TrainingConfig::seed it ran with
+  float learning_rate_scale = 1;    ///< the rate scale its increments were made with
+  std::vector<Increment> increments;  ///< one per parameter
 };
 
 /// What the trainer reports after each epoch.
@@ -85,17 +100,15 @@ class CRBM_API Trainer {
   int epoch() const { return epoch_; }
   const TrainingConfig& config() const { return config_; }
   Model& model() { return model_; }
+  const Model& model() const { return model_; }
 
-  /// Writes the model, the momentum increments and the epoch (safetensors, atomically).
-  void save_checkpoint(const std::string& path) const;
-  /// Adds the training state (momentum increments "increment.<name>", crbm.epoch) to a file that
-  /// holds the model, e.g. a model file written by the command line tool.
-  void add_state(SafetensorsFile& file) const;
-  /// Restores the training state written by add_state (the parameters are loaded separately).
-  void restore_state(const SafetensorsFile& file, const std::string& source);
-  /// Restores a checkpoint written by save_checkpoint for the same model shape; training then
-  /// continues exactly as the uninterrupted run would have (same seed, same result).
-  void load_checkpoint(const std::string& path);
+  /// The training state now (downloads the increments).
+  TrainingState state() const;
+  /// Continues from `state` (the parameters are restored separately, e.g. by load_checkpoint):
+  /// the epoch and every increment; increments made at another learning-rate scale are rescaled
+  /// to this one. Training then continues exactly as the uninterrupted run would have (same
+  /// seed, same result). InvalidArgument when an increment is missing or has another shape.
+  void restore(const TrainingState& state);
 
  private:
   void step(std::int64_t first, std::int64_t count, Rng& rng, float momentum);
@@ -108,5 +121,11 @@ class CRBM_API Trainer {
   CdWorkspace ws_;
   int epoch_ = 0;
 };
+
+/// Trains a conditional DBN greedily, layer by layer, with the one Trainer: layer 1 on `data`,
+/// each layer above on the filtered hidden probabilities of the layer below
+/// (ConditionalDbn::filter). callback(layer, report) after every epoch; false stops.
+CRBM_API void train_dbn(ConditionalDbn& dbn, const SequenceData& data, const TrainingConfig& config,
+                        const std::function<bool(std::size_t, const EpochReport&)>& callback = {});
 
 }  // namespace crbm

@@ -75,24 +75,13 @@ double replay_gemms(Backend& be, const std::vector<GemmCall>& gemms, int reps) {
 }
 
 // On the CPU backend, the same GEMMs through OpenBLAS on its own threads (a second CPU backend
-// made with CRBM_CPU_GEMM=openblas), so that the step is also measured against the fastest GEMM
+// made with cpu_gemm = openblas), so that the step is also measured against the fastest GEMM
 // here, whichever library runs it. 0 on other backends, or when the backend is that one already.
 double openblas_replay_ms(const Backend& be, const std::vector<GemmCall>& gemms, int reps, double steps) {
-  const char* env = std::getenv("CRBM_CPU_GEMM");
-  const std::string saved = env ? env : "";
-  if (be.name() != "cpu" || saved == "openblas") return 0.0;
-  const auto restore = [&] {
-    if (env) setenv("CRBM_CPU_GEMM", saved.c_str(), 1); else unsetenv("CRBM_CPU_GEMM");
-  };
-  setenv("CRBM_CPU_GEMM", "openblas", 1);  // read once, when the backend is made
-  std::unique_ptr<Backend> openblas;
-  try {
-    openblas = create_backend("cpu");
-  } catch (...) {
-    restore();
-    throw;
-  }
-  restore();
+  BackendOptions options = BackendOptions::from_env();
+  if (be.name() != "cpu" || options.cpu_gemm == "openblas") return 0.0;
+  options.cpu_gemm = "openblas";
+  const std::unique_ptr<Backend> openblas = create_backend("cpu", options);
   return replay_gemms(*openblas, gemms, reps) / steps * 1e3;
 }
 

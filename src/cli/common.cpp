@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "commands.hpp"
 #include "crbm/error.hpp"
 #include "crbm/motion/feature_files.hpp"
 #include "crbm/registry.hpp"
@@ -35,7 +36,8 @@ void install_interrupt_handler() {
 }
 
 std::unique_ptr<Backend> make_backend(const std::string& override_name) {
-  return override_name.empty() ? create_backend_from_env() : create_backend(override_name);
+  return override_name.empty() ? create_backend_from_env()
+                               : create_backend(override_name, BackendOptions::from_env());
 }
 
 Progress::Progress(bool quiet) : tty_(isatty(STDOUT_FILENO) != 0), quiet_(quiet) {}
@@ -74,6 +76,13 @@ void DataOptions::add_to(CLI::App* app) {
   app->add_option("--style", given, "FILE=STYLE, a label given here (repeatable)");
   app->add_option("--variable", variable, "MAT variable holding the sequences");
   app->add_option("--fps", fps, "Resample BVH input to this frame rate (it must divide theirs)");
+}
+
+std::vector<std::string> LoadedData::sequence_styles() const {
+  std::vector<std::string> out;
+  if (styles.empty()) return out;
+  for (const auto& t : dataset.takes) out.push_back(styles[static_cast<std::size_t>(t.style)]);
+  return out;
 }
 
 LoadedData load_data(const DataOptions& o, const FeaturePipeline* pipeline, const std::string& default_variable) {
@@ -150,6 +159,21 @@ void check_output_path(const std::string& path) {
     throw InvalidArgument("cannot write '" + path + "': folder '" + parent.string() + "' does not exist");
   }
   if (fs::is_directory(path)) throw InvalidArgument("cannot write '" + path + "': it is a folder");
+}
+
+std::string device_line(const DeviceInfo& d) {
+  std::string s = d.platform + " / " + d.name + " (" + d.kind;
+  if (d.compute_units) s += ", " + std::to_string(d.compute_units) + " compute units";
+  if (d.memory_bytes) s += ", " + std::to_string(d.memory_bytes >> 20) + " MiB";
+  return s + ")";
+}
+
+std::string device_json(const DeviceInfo& d) {
+  return "{\"index\": " + std::to_string(d.index) + ", \"name\": \"" + json_escape(d.name) +
+         "\", \"platform\": \"" + json_escape(d.platform) + "\", \"kind\": \"" + d.kind +
+         "\", \"version\": \"" + json_escape(d.version) + "\", \"compute_units\": " +
+         std::to_string(d.compute_units) + ", \"memory_bytes\": " + std::to_string(d.memory_bytes) +
+         "}";
 }
 
 }  // namespace crbm::cli

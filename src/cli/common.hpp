@@ -17,8 +17,12 @@
 
 namespace crbm::cli {
 
-/// CRBM_BACKEND (with CRBM_OPENCL_DEVICE), or --backend when given.
+/// CRBM_BACKEND, or --backend when given, set up by the environment (BackendOptions::from_env).
 std::unique_ptr<Backend> make_backend(const std::string& override_name);
+
+/// A device in one line ("platform / name (kind, units, memory)") and as a JSON object.
+std::string device_line(const DeviceInfo& d);
+std::string device_json(const DeviceInfo& d);
 
 /// Set by SIGINT (Ctrl-C) once install_interrupt_handler() ran.
 extern std::atomic<bool> g_interrupted;
@@ -53,6 +57,8 @@ struct LoadedData {
   MotionDataset dataset;            ///< when motion
   std::vector<HostSequence> sequences;
   std::vector<std::string> styles;
+  /// The style name of each sequence (empty when the data is unlabelled).
+  std::vector<std::string> sequence_styles() const;
 };
 
 /// Loads training data; with `pipeline`, BVH takes are mapped through it (the model's) instead

@@ -1,11 +1,12 @@
 #include "model_setup.hpp"
 
+#include <cmath>
 #include <memory>
+#include <sstream>
 
-#include "crbm/crbm.hpp"
-#include "crbm/dbn.hpp"
 #include "crbm/error.hpp"
-#include "crbm/fcrbm.hpp"
+#include "crbm/io.hpp"
+#include "crbm/model_factory.hpp"
 
 namespace crbm::cli {
 
@@ -23,43 +24,136 @@ TrainingConfig training_config(const std::string& type, const TrainOptions& t) {
 
 ModelBundle make_bundle(Backend& be, const ModelOptions& m, std::int64_t dim, std::int64_t labels,
                         std::uint64_t seed) {
-  ModelBundle b;
-  b.type = m.type;
-  const bool styled = m.type == "style-crbm" || m.type == "gated-crbm" || m.type == "fcrbm";
-  if (styled && labels == 0) {
+  if (model_type_takes_labels(m.type) && labels == 0) {
     throw InvalidArgument("a " + m.type + " needs style labels: give --labels, --label-pattern or --style, "
                           "or use --model crbm or factored-crbm");
   }
-  if (m.type == "crbm" || m.type == "style-crbm" || m.type == "gated-crbm") {
-    CrbmConfig c;
-    c.visible = dim;
-    if (m.hidden) c.hidden = m.hidden;
-    if (m.order) c.order = m.order;
-    c.labels = styled ? labels : 0;
-    c.gated = m.type == "gated-crbm";
-    if (m.max_gated_mib > 0) c.max_gated_weight_bytes = m.max_gated_mib << 20;
-    c.seed = seed;
-    b.model = std::make_unique<ConditionalRbm>(be, c);
-  } else if (m.type == "fcrbm" || m.type == "factored-crbm") {
-    FcrbmConfig c;
-    c.visible = dim;
-    c.labels = styled ? labels : 0;
-    if (m.hidden) c.hidden = m.hidden;
-    if (m.order) c.order = m.order;
-    if (m.factors) c.factors = {m.factors, m.factors, m.factors};
-    if (m.style_features) c.style_features = m.style_features;
-    if (m.init_scale > 0) c.init_scale = m.init_scale;
-    c.sharing = parse_sharing(m.sharing);
-    c.seed = seed;
-    b.model = std::make_unique<FactoredConditionalRbm>(be, c);
-  } else if (m.type == "cdbn") {
-    CdbnLayerSpec l1{m.hidden ? m.hidden : 150, m.order ? m.order : 3};
-    CdbnLayerSpec l2{m.hidden2 ? m.hidden2 : 150, m.order2 ? m.order2 : 3};
-    b.dbn = std::make_unique<ConditionalDbn>(be, dim, std::vector<CdbnLayerSpec>{l1, l2}, 1e-3f, seed);
+  // The options given, as the factory's hyperparameters; those left at 0 take its defaults.
+  Hyperparameters h;
+  h["visible"] = std::to_string(dim);
+  h["seed"] = std::to_string(seed);
+  const auto put = [&](const std::string& key, auto value) {
+    if (value > 0) h[key] = std::to_string(value);
+  };
+  if (m.type == "cdbn") {
+    put("layer1.hidden", m.hidden);
+    put("layer1.order", m.order);
+    put("layer2.hidden", m.hidden2);
+    put("layer2.order", m.order2);
   } else {
-    throw InvalidArgument("--model must be one of " + std::string(kModelTypeList) + ", not '" + m.type + "'");
+    put("hidden", m.hidden);
+    put("order", m.order);
+    if (model_type_takes_labels(m.type)) h["labels"] = std::to_string(labels);
+  }
+  if (m.type == "fcrbm" || m.type == "factored-crbm") {
+    put("factors", m.factors);
+    put("style_features", m.style_features);
+    if (m.init_scale > 0) {
+      std::ostringstream scale;
+      scale.precision(9);
+      scale << m.init_scale;
+      h["init_scale"] = scale.str();
+    }
+    h["sharing"] = m.sharing;
+  }
+  if (m.type == "gated-crbm") put("max_gated_weight_bytes", m.max_gated_mib << 20);
+  ModelBundle b;
+  try {
+    static_cast<ModelStack&>(b) = make_model(be, m.type, h);
+  } catch (const InvalidArgument& e) {
+    if (std::string(e.what()).find("is not one of " + std::string(kModelTypeList)) != std::string::npos) {
+      throw InvalidArgument("--model must be one of " + std::string(kModelTypeList) + ", not '" + m.type + "'");
+    }
+    throw;
   }
   return b;
+}
+
+void StyleOptions::add_to(CLI::App* app) {
+  app->add_option("--style", style, "One style");
+  app->add_option("--blend", blend, "NAME=W,NAME=W: a mixture of styles");
+  app->add_option("--transition", transition, "NAME@FRAME,NAME@FRAME,...: move from style to style");
+  app->add_option("--crossfade", crossfade, "Frames of cross-fade before each transition key (30)")->check(CLI::NonNegativeNumber);
+  app->add_option("--style-values", values, "v1,v2,...: raw label values (real-valued controls)");
+}
+
+namespace {
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  for (std::string item; std::getline(in, item, sep);) out.push_back(item);
+  return out;
+}
+
+double number(const std::string& text, const std::string& what) {
+  try {
+    std::size_t used = 0;
+    const double v = std::stod(text, &used);
+    if (used != text.size() || !std::isfinite(v)) throw std::invalid_argument(text);
+    return v;
+  } catch (const std::exception&) {
+    throw InvalidArgument(what + ": '" + text + "' is not a number");
+  }
+}
+
+}  // namespace
+
+LabelSchedule label_schedule(const StyleOptions& o, const std::vector<std::string>& styles, std::int64_t labels) {
+  const int given = !o.style.empty() + !o.blend.empty() + !o.transition.empty() + !o.values.empty();
+  if (given > 1) throw InvalidArgument("give one of --style, --blend, --transition, --style-values");
+  if (labels == 0) {
+    if (given) throw InvalidArgument("this model takes no style labels");
+    return {};
+  }
+  if (!o.values.empty()) {
+    const auto items = split(o.values, ',');
+    if (static_cast<std::int64_t>(items.size()) != labels) {
+      throw InvalidArgument("--style-values needs " + std::to_string(labels) + " comma-separated numbers");
+    }
+    std::vector<float> row;
+    for (const auto& item : items) row.push_back(static_cast<float>(number(item, "--style-values")));
+    return LabelSchedule::values(row);
+  }
+  if (!o.blend.empty()) {
+    std::vector<std::pair<int, double>> weights;
+    for (const auto& item : split(o.blend, ',')) {
+      const auto eq = item.find('=');
+      if (eq == std::string::npos) throw InvalidArgument("--blend wants NAME=WEIGHT,NAME=WEIGHT, got '" + item + "'");
+      const double w = number(item.substr(eq + 1), "--blend weight");
+      if (w < 0) throw InvalidArgument("--blend weights must be >= 0");
+      weights.push_back({style_index(styles, item.substr(0, eq)), w});
+    }
+    double total = 0;
+    for (const auto& [i, w] : weights) total += w;
+    if (!(total > 0)) throw InvalidArgument("--blend weights must not all be 0");
+    return LabelSchedule::blend(labels, weights);
+  }
+  if (!o.transition.empty()) {
+    std::vector<LabelSchedule::Key> keys;
+    for (const auto& item : split(o.transition, ',')) {
+      const auto at = item.find('@');
+      if (at == std::string::npos) throw InvalidArgument("--transition wants NAME@FRAME,NAME@FRAME, got '" + item + "'");
+      const double f = number(item.substr(at + 1), "--transition frame");
+      if (f < 0 || f != std::floor(f)) throw InvalidArgument("--transition frames must be whole numbers >= 0");
+      keys.push_back({static_cast<std::int64_t>(f), style_index(styles, item.substr(0, at))});
+    }
+    return LabelSchedule::transition(labels, keys, o.crossfade);
+  }
+  return LabelSchedule::style(labels, o.style.empty() ? 0 : style_index(styles, o.style));
+}
+
+void add_seeds(ModelBundle& b, const LoadedData& d) {
+  b.seeds = seed_histories(d.sequences, d.sequence_styles(), b.history_frames());
+}
+
+void save_bundle(const std::string& path, ModelBundle& b, const Trainer* trainer) {
+  SafetensorsFile file = bundle_to_safetensors(b);
+  if (trainer) {
+    file.metadata["crbm.kind"] = "checkpoint";
+    put_training_state(file, trainer->state());
+  }
+  write_safetensors(path, file);
 }
 
 }  // namespace crbm::cli

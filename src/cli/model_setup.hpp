@@ -1,11 +1,17 @@
-// Model and training options shared by crbm train, demo and compare: what the command line
-// says, turned into a model bundle and a training configuration.
+// What the model commands (train, generate, predict, demo) share: the command line's model,
+// training and style options, turned into the library's model, training configuration and
+// label schedule.
 #pragma once
 
 #include <cstdint>
 #include <string>
 
+#include <CLI/CLI.hpp>
+#include <vector>
+
+#include "common.hpp"
 #include "crbm/backend.hpp"
+#include "crbm/generation.hpp"
 #include "crbm/model_file.hpp"
 #include "crbm/training.hpp"
 
@@ -38,6 +44,22 @@ struct TrainOptions {
   bool json = false;
   bool quiet = false;
 };
+
+/// --style, --blend, --transition (with --crossfade) or --style-values.
+struct StyleOptions {
+  std::string style, blend, transition, values;
+  int crossfade = 30;
+  void add_to(CLI::App* app);
+};
+
+/// The schedule the options ask for (the first style when none is given; none for a model
+/// without labels). InvalidArgument naming the option for a malformed value or unknown style.
+LabelSchedule label_schedule(const StyleOptions& o, const std::vector<std::string>& styles, std::int64_t labels);
+
+/// The seed histories of the training data (one per style) and writing the model file (with
+/// the training state when `trainer` is given: a checkpoint).
+void add_seeds(ModelBundle& b, const LoadedData& d);
+void save_bundle(const std::string& path, ModelBundle& b, const Trainer* trainer);
 
 /// The model type's reference training defaults, overridden by what the options give.
 TrainingConfig training_config(const std::string& type, const TrainOptions& t);

@@ -1,5 +1,6 @@
 #include "crbm/model_file.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -19,36 +20,6 @@ const std::string& meta(const SafetensorsFile& f, const std::string& key, const 
   return it->second;
 }
 
-long long integer(const SafetensorsFile& f, const std::string& key, const std::string& source,
-                  long long lo, long long hi) {
-  const std::string& text = meta(f, key, source);
-  long long v = 0;
-  try {
-    std::size_t used = 0;
-    v = std::stoll(text, &used);
-    if (used != text.size()) throw std::invalid_argument(text);
-  } catch (const std::exception&) {
-    throw FormatError("metadata '" + key + "' = '" + text.substr(0, 30) + "' is not a whole number", source, 0);
-  }
-  if (v < lo || v > hi) {
-    throw FormatError("metadata '" + key + "' = " + text + " is outside [" + std::to_string(lo) + ", " +
-                          std::to_string(hi) + "]", source, 0);
-  }
-  return v;
-}
-
-float real(const SafetensorsFile& f, const std::string& key, const std::string& source) {
-  const std::string& text = meta(f, key, source);
-  try {
-    std::size_t used = 0;
-    const float v = std::stof(text, &used);
-    if (used != text.size() || !std::isfinite(v)) throw std::invalid_argument(text);
-    return v;
-  } catch (const std::exception&) {
-    throw FormatError("metadata '" + key + "' = '" + text.substr(0, 30) + "' is not a number", source, 0);
-  }
-}
-
 void put_model(SafetensorsFile& out, const Model& m, const std::string& prefix) {
   for (const auto& [k, v] : m.hyperparameters()) out.metadata["crbm." + prefix + "hyper." + k] = v;
   for (const auto& p : m.parameters()) {
@@ -61,38 +32,44 @@ void get_parameters(Model& m, const SafetensorsFile& f, const std::string& prefi
   for (auto& p : m.parameters()) upload_record(m.backend(), f.find(prefix + p.name, source), p.value, source);
 }
 
-CrbmConfig crbm_config(const SafetensorsFile& f, const std::string& prefix, const std::string& source) {
-  CrbmConfig c;
-  const std::string h = "crbm." + prefix + "hyper.";
-  c.visible = integer(f, h + "visible", source, 1, 1 << 24);
-  c.hidden = integer(f, h + "hidden", source, 1, 1 << 24);
-  c.order = static_cast<int>(integer(f, h + "order", source, 1, 10000));
-  // Files before style labels and gating hold neither key: a plain CRBM.
-  c.labels = f.metadata.count(h + "labels") ? integer(f, h + "labels", source, 0, 1 << 20) : 0;
-  c.gated = f.metadata.count(h + "gated") && integer(f, h + "gated", source, 0, 1) == 1;
-  const std::string& vt = meta(f, h + "visible_type", source);
-  if (vt != "gaussian" && vt != "binary") throw FormatError("visible_type '" + vt + "' is not gaussian or binary", source, 0);
-  c.visible_type = vt == "gaussian" ? VisibleType::kGaussian : VisibleType::kBinary;
-  c.learning_rate = real(f, h + "learning_rate", source);
-  c.seed = static_cast<std::uint64_t>(integer(f, h + "seed", source, 0, std::numeric_limits<long long>::max()));
-  return c;
+// The hyperparameters stored under crbm.<prefix>hyper.*.
+Hyperparameters hyperparameters_of(const SafetensorsFile& f, const std::string& prefix) {
+  Hyperparameters h;
+  const std::string key = "crbm." + prefix + "hyper.";
+  for (const auto& [k, v] : f.metadata) {
+    if (k.rfind(key, 0) == 0) h[prefix + k.substr(key.size())] = v;
+  }
+  return h;
 }
 
 }  // namespace
 
-std::vector<Model*> ModelBundle::layers() {
-  if (dbn) return dbn->layer_pointers();
-  return {model.get()};
+double ModelBundle::frame_time() const {
+  const auto it = info.find("frame_time");
+  double t = 1.0 / 30;
+  if (it != info.end()) {
+    try {
+      std::size_t used = 0;
+      t = std::stod(it->second, &used);
+      if (used != it->second.size()) throw std::invalid_argument(it->second);
+    } catch (const std::exception&) {
+      t = -1;
+    }
+    if (!(t > 0 && t < 10)) {
+      throw FormatError("crbm.info.frame_time '" + it->second + "' is not a frame time in seconds", "model file", 0);
+    }
+  }
+  return t * (has_pipeline ? pipeline.downsample_factor() : 1);
 }
 
-int ModelBundle::history_frames() {
-  int n = 0;
-  for (Model* m : layers()) n += m->order();
-  return n;
+Generator ModelBundle::generator(std::int64_t streams, const SamplerConfig& config) {
+  return Generator(layers(), styles, seeds, streams, config);
 }
 
-std::int64_t ModelBundle::frame_dim() { return layers().front()->visible_dim(); }
-std::int64_t ModelBundle::label_dim() { return layers().back()->label_dim(); }
+MotionStream ModelBundle::motion_stream(RootOrigin origin) const {
+  if (!has_pipeline) throw InvalidArgument("this model has no skeleton (it was trained on feature files)");
+  return MotionStream(pipeline, frame_time(), origin);
+}
 
 SafetensorsFile bundle_to_safetensors(ModelBundle& b) {
   SafetensorsFile out;
@@ -140,66 +117,38 @@ ModelBundle bundle_from_safetensors(Backend& backend, const SafetensorsFile& f, 
                           std::to_string(kModelFormatVersion), source, 0);
   }
   ModelBundle b;
-  b.type = meta(f, "crbm.model", source);
-  if (b.type == "crbm" || b.type == "style-crbm" || b.type == "gated-crbm") {
+  const std::string& type = meta(f, "crbm.model", source);
+  const auto& types = model_types();
+  if (std::find(types.begin(), types.end(), type) == types.end()) {
+    throw FormatError("model type '" + type + "' is not one of " + std::string(kModelTypeList), source, 0);
+  }
+  Hyperparameters hyper;
+  if (type == "cdbn") {
+    const std::string& layers = meta(f, "crbm.layers", source);
+    hyper["layers"] = layers;
+    int count = 0;
     try {
-      b.model = std::make_unique<ConditionalRbm>(backend, crbm_config(f, "", source));
-    } catch (const InvalidArgument& e) {
-      throw FormatError(std::string("bad hyperparameters: ") + e.what(), source, 0);
+      count = std::stoi(layers);
+    } catch (const std::exception&) {
     }
-    if (b.model->type() != b.type) {
-      throw FormatError("the file says '" + b.type + "' but its hyperparameters make a " + b.model->type(), source, 0);
-    }
-    get_parameters(*b.model, f, "", source);
-  } else if (b.type == "fcrbm" || b.type == "factored-crbm") {
-    FcrbmConfig c;
-    const std::string h = "crbm.hyper.";
-    c.visible = integer(f, h + "visible", source, 1, 1 << 24);
-    c.hidden = integer(f, h + "hidden", source, 1, 1 << 24);
-    c.order = static_cast<int>(integer(f, h + "order", source, 1, 10000));
-    c.labels = integer(f, h + "labels", source, b.type == "fcrbm" ? 1 : 0, b.type == "fcrbm" ? 1 << 20 : 0);
-    c.style_features = integer(f, h + "style_features", source, 1, 1 << 20);
-    const std::string& factors = meta(f, h + "factors", source);
-    std::stringstream in(factors);
-    std::string item;
-    for (auto& v : c.factors) {
-      if (!std::getline(in, item, ',')) throw FormatError("factors '" + factors + "' is not three numbers", source, 0);
-      try {
-        v = std::stoll(item);
-      } catch (const std::exception&) {
-        throw FormatError("factors '" + factors + "' is not three numbers", source, 0);
-      }
-    }
-    try {
-      c.sharing = parse_sharing(meta(f, h + "sharing", source));
-    } catch (const InvalidArgument& e) {
-      throw FormatError(e.what(), source, 0);
-    }
-    c.fast_rate = real(f, h + "fast_rate", source);
-    c.slow_rate = real(f, h + "slow_rate", source);
-    c.init_scale = real(f, h + "init_scale", source);
-    c.seed = static_cast<std::uint64_t>(integer(f, h + "seed", source, 0, std::numeric_limits<long long>::max()));
-    try {
-      b.model = std::make_unique<FactoredConditionalRbm>(backend, c);
-    } catch (const InvalidArgument& e) {
-      throw FormatError(std::string("bad hyperparameters: ") + e.what(), source, 0);
-    }
-    get_parameters(*b.model, f, "", source);
-  } else if (b.type == "cdbn") {
-    const auto layers = integer(f, "crbm.layers", source, 2, 100);
-    std::vector<CdbnLayerSpec> specs;
-    std::vector<CrbmConfig> configs;
-    for (long long i = 0; i < layers; ++i) {
-      configs.push_back(crbm_config(f, "layer" + std::to_string(i + 1) + ".", source));
-      specs.push_back({configs.back().hidden, configs.back().order});
-    }
-    b.dbn = std::make_unique<ConditionalDbn>(backend, configs[0].visible, specs, configs[0].learning_rate,
-                                             configs[0].seed);
-    for (long long i = 0; i < layers; ++i) {
-      get_parameters(b.dbn->layer(static_cast<std::size_t>(i)), f, "layer" + std::to_string(i + 1) + ".", source);
+    for (int i = 1; i <= std::clamp(count, 0, 100); ++i) {
+      const Hyperparameters layer = hyperparameters_of(f, "layer" + std::to_string(i) + ".");
+      hyper.insert(layer.begin(), layer.end());
     }
   } else {
-    throw FormatError("model type '" + b.type + "' is not one of " + std::string(kModelTypeList), source, 0);
+    hyper = hyperparameters_of(f, "");
+  }
+  try {
+    static_cast<ModelStack&>(b) = make_model(backend, type, hyper, HyperparameterSet::kComplete);
+  } catch (const InvalidArgument& e) {
+    throw FormatError(std::string("bad hyperparameters: ") + e.what(), source, 0);
+  }
+  if (b.dbn) {
+    for (std::size_t i = 0; i < b.dbn->layer_count(); ++i) {
+      get_parameters(b.dbn->layer(i), f, "layer" + std::to_string(i + 1) + ".", source);
+    }
+  } else {
+    get_parameters(*b.model, f, "", source);
   }
   if (f.metadata.count("crbm.skeleton.bvh")) {
     b.pipeline = FeaturePipeline::from_metadata(f.metadata, source);

@@ -70,15 +70,4 @@ SequenceData ConditionalDbn::filter(std::size_t i, const SequenceData& input) {
   return out;
 }
 
-void ConditionalDbn::train(const SequenceData& data, const TrainingConfig& config,
-                           const std::function<bool(std::size_t, const EpochReport&)>& callback) {
-  SequenceData current;  // the layer's input (the data itself for layer 0)
-  for (std::size_t i = 0; i < layers_.size(); ++i) {
-    const SequenceData& input = i == 0 ? data : current;
-    Trainer trainer(*layers_[i], input, config);
-    trainer.run([&](const EpochReport& r) { return !callback || callback(i, r); });
-    if (i + 1 < layers_.size()) current = filter(i, input);
-  }
-}
-
 }  // namespace crbm

@@ -9,7 +9,7 @@
 #include <sstream>
 
 #include "crbm/error.hpp"
-#include "crbm/io.hpp"
+#include "crbm/files.hpp"
 
 namespace crbm {
 namespace fs = std::filesystem;
@@ -96,11 +96,17 @@ std::vector<HostSequence> MotionDataset::sequences() const {
   return out;
 }
 
-std::vector<std::int32_t> MotionDataset::balanced_frames(const SequenceData& data, int order) const {
-  if (data.starts.size() != takes.size()) throw InvalidArgument("balanced_frames: data does not match the takes");
+std::vector<std::int32_t> MotionDataset::balanced_frames(const std::vector<HostSequence>& sequences,
+                                                         int order) const {
+  if (sequences.size() != takes.size()) {
+    throw InvalidArgument("balanced_frames: " + std::to_string(sequences.size()) + " sequences for " +
+                          std::to_string(takes.size()) + " takes");
+  }
+  std::vector<std::int64_t> starts(sequences.size(), 0);
+  for (std::size_t i = 1; i < sequences.size(); ++i) starts[i] = starts[i - 1] + sequences[i - 1].rows;
   std::vector<std::int64_t> count(styles.size(), 0);
   for (std::size_t i = 0; i < takes.size(); ++i) {
-    if (takes[i].style >= 0) count[static_cast<std::size_t>(takes[i].style)] += std::max<std::int64_t>(0, data.lengths[i] - order);
+    if (takes[i].style >= 0) count[static_cast<std::size_t>(takes[i].style)] += std::max<std::int64_t>(0, sequences[i].rows - order);
   }
   const std::int64_t most = count.empty() ? 0 : *std::max_element(count.begin(), count.end());
   std::vector<std::int32_t> out;
@@ -109,7 +115,7 @@ std::vector<std::int32_t> MotionDataset::balanced_frames(const SequenceData& dat
     const std::int64_t repeat =
         s < 0 || count[static_cast<std::size_t>(s)] == 0 ? 1 : std::max<std::int64_t>(1, (most + count[static_cast<std::size_t>(s)] / 2) / count[static_cast<std::size_t>(s)]);
     for (std::int64_t r = 0; r < repeat; ++r) {
-      for (std::int64_t t = order; t < data.lengths[i]; ++t) out.push_back(static_cast<std::int32_t>(data.starts[i] + t));
+      for (std::int64_t t = order; t < sequences[i].rows; ++t) out.push_back(static_cast<std::int32_t>(starts[i] + t));
     }
   }
   return out;

@@ -15,7 +15,7 @@
 #include <sstream>
 
 #include "crbm/error.hpp"
-#include "crbm/io.hpp"
+#include "crbm/files.hpp"
 
 namespace crbm {
 namespace {

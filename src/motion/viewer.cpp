@@ -4,7 +4,7 @@
 #include <cstdio>
 
 #include "crbm/error.hpp"
-#include "crbm/io.hpp"
+#include "crbm/files.hpp"
 #include "crbm/motion/kinematics.hpp"
 
 namespace crbm {

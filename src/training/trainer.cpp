@@ -1,11 +1,11 @@
 #include "crbm/training.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <sstream>
 #include <cmath>
 
 #include "crbm/error.hpp"
-#include "crbm/io.hpp"
 
 namespace crbm {
 
@@ -220,66 +220,57 @@ EpochReport Trainer::run(const EpochCallback& callback) {
   return report;
 }
 
-void Trainer::add_state(SafetensorsFile& file) const {
+TrainingState Trainer::state() const {
+  TrainingState state;
+  state.epoch = epoch_;
+  state.seed = config_.seed;
+  state.learning_rate_scale = config_.learning_rate_scale;
   for (const auto& p : model_.parameters()) {
-    file.tensors.push_back(download_record(model_.backend(), "increment." + p.name, p.increment));
+    state.increments.push_back({p.name, p.increment.rows(), p.increment.cols(), model_.backend().download(p.increment)});
   }
-  file.metadata["crbm.epoch"] = std::to_string(epoch_);
-  file.metadata["crbm.training.seed"] = std::to_string(config_.seed);
-  std::ostringstream rate;
-  rate.precision(9);  // round-trips a float
-  rate << config_.learning_rate_scale;
-  file.metadata["crbm.training.learning_rate_scale"] = rate.str();
+  return state;
 }
 
-void Trainer::restore_state(const SafetensorsFile& file, const std::string& source) {
-  for (auto& p : model_.parameters()) {
-    upload_record(model_.backend(), file.find("increment." + p.name, source), p.increment, source);
+void Trainer::restore(const TrainingState& state) {
+  if (state.epoch < 0) throw InvalidArgument("the training state's epoch is negative (" + std::to_string(state.epoch) + ")");
+  if (!(state.learning_rate_scale > 0) || !std::isfinite(state.learning_rate_scale)) {
+    throw InvalidArgument("the training state's learning-rate scale must be positive, got " +
+                          std::to_string(state.learning_rate_scale));
   }
-  const auto epoch = file.metadata.find("crbm.epoch");
-  if (epoch == file.metadata.end()) throw FormatError("no crbm.epoch: not a checkpoint", source, 0);
-  try {
-    std::size_t used = 0;
-    epoch_ = std::stoi(epoch->second, &used);
-    if (used != epoch->second.size()) throw std::invalid_argument(epoch->second);
-  } catch (const std::exception&) {
-    throw FormatError("crbm.epoch '" + epoch->second + "' is not a number", source, 0);
+  auto& params = model_.parameters();
+  std::vector<const TrainingState::Increment*> found;
+  for (const auto& p : params) {
+    const auto it = std::find_if(state.increments.begin(), state.increments.end(),
+                                 [&](const TrainingState::Increment& i) { return i.name == p.name; });
+    if (it == state.increments.end()) throw InvalidArgument("the training state has no increment for parameter '" + p.name + "'");
+    if (it->rows != p.increment.rows() || it->cols != p.increment.cols() ||
+        static_cast<std::int64_t>(it->values.size()) != it->rows * it->cols) {
+      throw InvalidArgument("the training state's increment for '" + p.name + "' is " + std::to_string(it->rows) + "x" +
+                            std::to_string(it->cols) + ", the model needs " + std::to_string(p.increment.rows()) + "x" +
+                            std::to_string(p.increment.cols()));
+    }
+    found.push_back(&*it);
   }
-  if (epoch_ < 0) throw FormatError("negative crbm.epoch", source, 0);
+  for (std::size_t i = 0; i < params.size(); ++i) {
+    model_.backend().upload(params[i].increment, found[i]->values.data(), found[i]->values.size());
+  }
+  epoch_ = state.epoch;
   // The increments (momentum) are in units of the rate they were made with: resuming at another
   // rate (e.g. lower, after a divergence) rescales them, or the old velocity would carry on.
-  const auto rate = file.metadata.find("crbm.training.learning_rate_scale");
-  if (rate != file.metadata.end()) {
-    float old_rate = 0;
-    try {
-      old_rate = std::stof(rate->second);
-    } catch (const std::exception&) {
-      throw FormatError("crbm.training.learning_rate_scale '" + rate->second + "' is not a number", source, 0);
-    }
-    if (!(old_rate > 0) || !std::isfinite(old_rate)) {
-      throw FormatError("crbm.training.learning_rate_scale must be positive, got " + rate->second, source, 0);
-    }
-    if (old_rate != config_.learning_rate_scale) {
-      for (auto& p : model_.parameters()) model_.backend().scale(p.increment, config_.learning_rate_scale / old_rate);
-    }
+  if (state.learning_rate_scale != config_.learning_rate_scale) {
+    for (auto& p : params) model_.backend().scale(p.increment, config_.learning_rate_scale / state.learning_rate_scale);
   }
 }
 
-void Trainer::save_checkpoint(const std::string& path) const {
-  SafetensorsFile file = model_to_safetensors(model_);
-  file.metadata["crbm.kind"] = "checkpoint";
-  add_state(file);
-  write_safetensors(path, file);
-}
-
-void Trainer::load_checkpoint(const std::string& path) {
-  const SafetensorsFile file = read_safetensors(path);
-  const auto kind = file.metadata.find("crbm.kind");
-  if (kind == file.metadata.end() || kind->second != "checkpoint") {
-    throw FormatError("not a crbm checkpoint (crbm.kind is not 'checkpoint')", path, 0);
+void train_dbn(ConditionalDbn& dbn, const SequenceData& data, const TrainingConfig& config,
+               const std::function<bool(std::size_t, const EpochReport&)>& callback) {
+  SequenceData current;  // the layer's input (the data itself for layer 0)
+  for (std::size_t i = 0; i < dbn.layer_count(); ++i) {
+    const SequenceData& input = i == 0 ? data : current;
+    Trainer trainer(dbn.layer(i), input, config);
+    trainer.run([&](const EpochReport& r) { return !callback || callback(i, r); });
+    if (i + 1 < dbn.layer_count()) current = dbn.filter(i, input);
   }
-  load_parameters(model_, file, path);
-  restore_state(file, path);
 }
 
 }  // namespace crbm

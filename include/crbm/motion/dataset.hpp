@@ -11,7 +11,7 @@
 #include "crbm/export.hpp"
 #include "crbm/motion/bvh.hpp"
 #include "crbm/motion/features.hpp"
-#include "crbm/sequence_data.hpp"
+#include "crbm/host_sequence.hpp"
 
 namespace crbm {
 
@@ -45,9 +45,10 @@ struct CRBM_API MotionDataset {
 
   /// Normalised feature sequences (one per take) with one-hot labels (none when unlabelled).
   std::vector<HostSequence> sequences() const;
-  /// Training frames (indices into the uploaded sequences) with a full history, where takes of
-  /// rarer styles are repeated so that every style has about as many frames as the largest.
-  std::vector<std::int32_t> balanced_frames(const SequenceData& data, int order) const;
+  /// Training frames with a full history, as indices into the concatenation of `sequences` (this
+  /// dataset's sequences(), in order, as upload_sequences lays them out), where takes of rarer
+  /// styles are repeated so that every style has about as many frames as the largest.
+  std::vector<std::int32_t> balanced_frames(const std::vector<HostSequence>& sequences, int order) const;
   /// Frames per style (after downsampling).
   std::vector<std::int64_t> frames_per_style() const;
   /// Splits by take: the takes for which `held_out` is true form the second dataset. Both keep

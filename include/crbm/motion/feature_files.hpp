@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "crbm/export.hpp"
-#include "crbm/sequence_data.hpp"
+#include "crbm/host_sequence.hpp"
 
 namespace crbm {
 

@@ -8,6 +8,7 @@
 
 #include "crbm/error.hpp"
 #include "crbm/generation.hpp"
+#include "crbm/motion/motion_stream.hpp"
 #include "crbm/model_file.hpp"
 #include "crbm/registry.hpp"
 
@@ -19,14 +20,13 @@ struct crbm_model {
 };
 struct crbm_generator {
   crbm_model* model;
-  std::unique_ptr<crbm::Sampler> sampler;
-  crbm::Tensor labels, frame;
+  std::unique_ptr<crbm::Generator> generator;
   std::vector<float> features;  // the last frame, downloaded on demand
   bool have_features = false;
-  crbm::RootOrigin origin;      // where the root of frame `origin_frame` stands
-  std::int64_t origin_frame = 1;
-  std::vector<double> last_raw; // raw features of the last frame whose channels were read
-  std::int64_t frames = 0;
+  // The frames whose channels were read, turned into motion (root path integrated over them).
+  std::unique_ptr<crbm::MotionStream> motion;
+  std::int64_t channels_frame = 0;  // the frame whose channels were read last (0: none)
+  std::vector<double> channels;     // and its values
 };
 
 namespace {
@@ -84,19 +84,21 @@ crbm_status crbm_backend_create(const char* name, crbm_backend** out) {
   return guard([&] {
     need(out, "out");
     need(name, "name");
-    *out = new crbm_backend{crbm::create_backend(name)};
+    // Like crbm_backend_from_env, the environment sets the backend up (CRBM_OPENCL_DEVICE, ...).
+    *out = new crbm_backend{crbm::create_backend(name, crbm::BackendOptions::from_env())};
   });
 }
 
 crbm_status crbm_backend_from_opencl(void* context, void* device, void* queue, crbm_backend** out) {
   return guard([&] {
     need(out, "out");
-    using Create = crbm::Backend* (*)(void*, void*, void*);
-    auto* table = crbm::Registry::instance().get_proc_address("opencl", "crbm_opencl_interop");
-    if (!table) throw crbm::BackendLoadError("the OpenCL plugin has no interop table");
-    // The first member of the interop table creates a backend from host handles.
-    const Create create = *reinterpret_cast<const Create*>(table);
-    *out = new crbm_backend{std::unique_ptr<crbm::Backend>(create(context, device, queue))};
+    using Create = crbm::Backend* (*)(void*, void*, void*, const crbm::BackendOptions&);
+    const crbm::BackendOptions options = crbm::BackendOptions::from_env();
+    auto* proc = crbm::Registry::instance().get_proc_address("opencl", "crbm_opencl_create_from_handles_with", options);
+    if (!proc) throw crbm::BackendLoadError("the OpenCL plugin cannot create a backend from host handles");
+    // Set up by the environment, like every backend the C API makes (the kernel cache, ...).
+    const Create create = reinterpret_cast<Create>(proc);
+    *out = new crbm_backend{std::unique_ptr<crbm::Backend>(create(context, device, queue, options))};
   });
 }
 
@@ -142,22 +144,9 @@ crbm_status crbm_generator_create(crbm_model* model, uint64_t seed, crbm_generat
     crbm::ModelBundle& b = model->bundle;
     crbm::SamplerConfig sc = crbm::SamplerConfig::for_model(b.type);
     sc.seed = seed;
-    g->sampler = std::make_unique<crbm::Sampler>(b.layers(), 1, sc);
-    std::vector<float> history;
-    if (!b.seeds.empty()) {
-      history = b.styles.empty() || !b.seeds.count(b.styles[0]) ? b.seeds.begin()->second : b.seeds.at(b.styles[0]);
-    } else {
-      history.assign(static_cast<std::size_t>(b.history_frames() * b.frame_dim()), 0.0f);
-    }
-    g->sampler->set_history(history);
-    crbm::Backend& be = b.layers().front()->backend();
-    if (b.label_dim() > 0) {
-      g->labels = be.alloc(1, b.label_dim());
-      std::vector<float> first(static_cast<std::size_t>(b.label_dim()), 0.0f);
-      first[0] = 1.0f;
-      be.upload(g->labels, first.data(), first.size());
-    }
-    g->frame = be.alloc(1, b.frame_dim());
+    // The first style, from its seed history (crbm::Generator's defaults).
+    g->generator = std::make_unique<crbm::Generator>(b.generator(1, sc));
+    if (b.has_pipeline) g->motion = std::make_unique<crbm::MotionStream>(b.motion_stream());
     *out = g.release();
   });
 }
@@ -168,11 +157,12 @@ crbm_status crbm_generator_set_labels(crbm_generator* g, const float* labels, si
   return guard([&] {
     need(g, "generator");
     need(labels, "labels");
-    if (g->labels.empty()) throw crbm::InvalidArgument("this model takes no labels");
-    if (count != static_cast<size_t>(g->labels.size())) {
-      throw crbm::InvalidArgument("need " + std::to_string(g->labels.size()) + " label values, got " + std::to_string(count));
+    const auto need_count = static_cast<size_t>(g->generator->label_dim());
+    if (need_count == 0) throw crbm::InvalidArgument("this model takes no labels");
+    if (count != need_count) {
+      throw crbm::InvalidArgument("need " + std::to_string(need_count) + " label values, got " + std::to_string(count));
     }
-    g->model->bundle.layers().front()->backend().upload(g->labels, labels, count);
+    g->generator->set_schedule(crbm::LabelSchedule::values(std::vector<float>(labels, labels + count)));
   });
 }
 
@@ -180,27 +170,16 @@ crbm_status crbm_generator_set_style(crbm_generator* g, const char* style) {
   return guard([&] {
     need(g, "generator");
     need(style, "style");
-    const auto& styles = g->model->bundle.styles;
-    std::vector<float> row(static_cast<std::size_t>(g->labels.size()), 0.0f);
-    for (std::size_t i = 0; i < styles.size(); ++i) {
-      if (styles[i] == style) {
-        row[i] = 1.0f;
-        g->model->bundle.layers().front()->backend().upload(g->labels, row.data(), row.size());
-        return;
-      }
-    }
-    std::string valid;
-    for (const auto& s : styles) valid += (valid.empty() ? "" : ", ") + s;
-    throw crbm::InvalidArgument(std::string("unknown style '") + style + "'; the model's styles are: " + valid);
+    const int index = crbm::style_index(g->generator->styles(), style);
+    g->generator->set_schedule(crbm::LabelSchedule::style(g->generator->label_dim(), index));
   });
 }
 
 crbm_status crbm_generator_step(crbm_generator* g) {
   return guard([&] {
     need(g, "generator");
-    g->sampler->step(g->labels, g->frame);
+    g->generator->step();
     g->have_features = false;
-    ++g->frames;
   });
 }
 
@@ -208,12 +187,13 @@ crbm_status crbm_generator_read_features(crbm_generator* g, float* out, size_t c
   return guard([&] {
     need(g, "generator");
     need(out, "out");
-    if (g->frames == 0) throw crbm::InvalidArgument("no frame yet: call crbm_generator_step first");
-    if (count != static_cast<size_t>(g->frame.size())) {
-      throw crbm::InvalidArgument("need room for " + std::to_string(g->frame.size()) + " features, got " + std::to_string(count));
+    if (g->generator->frames() == 0) throw crbm::InvalidArgument("no frame yet: call crbm_generator_step first");
+    const auto dim = static_cast<size_t>(g->generator->frame_dim());
+    if (count != dim) {
+      throw crbm::InvalidArgument("need room for " + std::to_string(dim) + " features, got " + std::to_string(count));
     }
     if (!g->have_features) {
-      g->features = g->model->bundle.layers().front()->backend().download(g->frame);
+      g->features = g->model->bundle.layers().front()->backend().download(g->generator->frame());
       g->have_features = true;
     }
     std::copy(g->features.begin(), g->features.end(), out);
@@ -225,22 +205,20 @@ crbm_status crbm_generator_read_channels(crbm_generator* g, double* out, size_t 
     need(g, "generator");
     need(out, "out");
     crbm::ModelBundle& b = g->model->bundle;
-    if (!b.has_pipeline) throw crbm::InvalidArgument("this model has no skeleton (it was trained on feature files)");
+    if (!g->motion) throw crbm::InvalidArgument("this model has no skeleton (it was trained on feature files)");
     if (count != static_cast<size_t>(b.pipeline.skeleton().channel_count)) {
       throw crbm::InvalidArgument("need room for " + std::to_string(b.pipeline.skeleton().channel_count) + " channels");
     }
-    std::vector<float> f(static_cast<std::size_t>(g->frame.size()));
-    const crbm_status s = crbm_generator_read_features(g, f.data(), f.size());
-    if (s != CRBM_OK) throw crbm::Error(g_last_error);
-    // The root moves on by the velocity of the previously read frame (read every frame to keep
-    // the whole trajectory).
-    if (g->frames > g->origin_frame && !g->last_raw.empty()) {
-      g->origin = b.pipeline.advance(g->origin, g->last_raw.data());
-      g->origin_frame = g->frames;
+    // Each frame goes into the motion once, when its channels are first read: the root path
+    // integrates the frames read (read every frame to keep the whole trajectory).
+    if (g->channels_frame != g->generator->frames()) {
+      std::vector<float> f(static_cast<std::size_t>(g->generator->frame_dim()));
+      const crbm_status s = crbm_generator_read_features(g, f.data(), f.size());
+      if (s != CRBM_OK) throw crbm::Error(g_last_error);
+      g->channels = g->motion->push(f.data());
+      g->channels_frame = g->generator->frames();
     }
-    g->last_raw = b.pipeline.denormalize(f);
-    const crbm::Motion m = b.pipeline.to_motion(g->last_raw, 1, g->origin, 1.0 / 30);
-    std::copy(m.values.begin(), m.values.end(), out);
+    std::copy(g->channels.begin(), g->channels.end(), out);
   });
 }
 

@@ -16,6 +16,7 @@
 #include "crbm/log.hpp"
 #include "crbm/plugin.hpp"
 #include "cpu/cpu_backend.hpp"
+#include "environment.hpp"
 
 namespace crbm {
 namespace {
@@ -146,14 +147,10 @@ std::vector<std::string> Registry::names() const {
   return out;
 }
 
-std::vector<std::string> Registry::plugin_search_path() const {
+std::vector<std::string> Registry::plugin_search_path(const BackendOptions& options) const {
   std::vector<std::string> dirs;
-  if (const char* env = std::getenv("CRBM_BACKEND_PATH"); env && *env) {
-    std::stringstream in(env);
-    std::string dir;
-    while (std::getline(in, dir, ':')) {
-      if (!dir.empty()) dirs.push_back(dir);
-    }
+  for (const auto& dir : options.plugin_path) {
+    if (!dir.empty()) dirs.push_back(dir);
   }
   if (auto own = library_directory(); !own.empty()) dirs.push_back(own);
   dirs.emplace_back(CRBM_INSTALL_LIBDIR);
@@ -165,14 +162,14 @@ std::vector<std::string> Registry::plugin_search_path() const {
   return unique;
 }
 
-std::vector<DeviceInfo> Registry::devices(const std::string& name) {
+std::vector<DeviceInfo> Registry::devices(const std::string& name, const BackendOptions& options) {
   const KnownBackend& known = find_known(name);
-  if (!known.plugin_file) return {cpu_device_info()};
+  if (!known.plugin_file) return {cpu_device_info(options)};
   std::lock_guard<std::mutex> lock(impl_->mutex);
-  return impl_->load(known, plugin_search_path())->list_devices();
+  return impl_->load(known, plugin_search_path(options))->list_devices();
 }
 
-std::vector<BackendStatus> Registry::status() {
+std::vector<BackendStatus> Registry::status(const BackendOptions& options) {
   std::vector<BackendStatus> out;
   for (const auto& k : kKnown) {
     BackendStatus s;
@@ -180,7 +177,7 @@ std::vector<BackendStatus> Registry::status() {
     s.description = k.description;
     s.builtin = k.plugin_file == nullptr;
     try {
-      s.devices = devices(k.name);
+      s.devices = devices(k.name, options);
       s.available = !s.devices.empty();
       if (!s.available) s.reason = "no device found";
       if (s.builtin) {
@@ -200,51 +197,49 @@ std::vector<BackendStatus> Registry::status() {
   return out;
 }
 
-std::unique_ptr<Backend> Registry::create(const std::string& name, const std::string& device_spec) {
+std::unique_ptr<Backend> Registry::create(const std::string& name, const BackendOptions& options) {
   const KnownBackend& known = find_known(name);
   if (!known.plugin_file) {
     log(LogLevel::kDebug, "creating the built-in cpu backend");
-    return create_cpu_backend();
+    return create_cpu_backend(options);
   }
   const PluginInterface* iface;
   {
     std::lock_guard<std::mutex> lock(impl_->mutex);
-    iface = impl_->load(known, plugin_search_path());
+    iface = impl_->load(known, plugin_search_path(options));
   }
-  return iface->create(device_spec);
+  return iface->create(options);
 }
 
+std::string Registry::canonical_name(const std::string& name) const { return find_known(name).name; }
+
 std::string Registry::selected_name() const {
-  const char* env = std::getenv("CRBM_BACKEND");
-  if (!env || !*env) return "cpu";
-  return find_known(env).name;
+  const std::string name = backend_name_from_env();
+  if (name.empty()) return "cpu";
+  try {
+    return find_known(name).name;
+  } catch (const BackendLoadError&) {
+    throw BackendLoadError("CRBM_BACKEND='" + name + "' is not a backend; valid choices: " + valid_names());
+  }
 }
 
 std::unique_ptr<Backend> Registry::create_from_env() {
-  const char* env = std::getenv("CRBM_BACKEND");
-  if (env && *env) {
-    try {
-      find_known(env);
-    } catch (const BackendLoadError&) {
-      throw BackendLoadError("CRBM_BACKEND='" + std::string(env) +
-                             "' is not a backend; valid choices: " + valid_names());
-    }
-  }
-  return create(selected_name());
+  const std::string name = selected_name();
+  return create(name, BackendOptions::from_env());
 }
 
-void* Registry::get_proc_address(const std::string& backend, const char* proc) {
+void* Registry::get_proc_address(const std::string& backend, const char* proc, const BackendOptions& options) {
   const KnownBackend& known = find_known(backend);
   if (!known.plugin_file) return nullptr;
   std::lock_guard<std::mutex> lock(impl_->mutex);
-  const PluginInterface* iface = impl_->load(known, plugin_search_path());
+  const PluginInterface* iface = impl_->load(known, plugin_search_path(options));
   return iface->get_proc_address ? iface->get_proc_address(proc) : nullptr;
 }
 
 std::unique_ptr<Backend> create_backend_from_env() { return Registry::instance().create_from_env(); }
 
-std::unique_ptr<Backend> create_backend(const std::string& name, const std::string& device_spec) {
-  return Registry::instance().create(name, device_spec);
+std::unique_ptr<Backend> create_backend(const std::string& name, const BackendOptions& options) {
+  return Registry::instance().create(name, options);
 }
 
 }  // namespace crbm

@@ -1,0 +1,18 @@
+// Whole-file reading and atomic writing: what every layer that touches files needs (motion's
+// BVH, CSV, MAT and viewer files, io's model files), and nothing of backends or models.
+#pragma once
+
+#include <string>
+
+#include "crbm/export.hpp"
+
+namespace crbm {
+
+/// Writes bytes to path through a temp file in the same folder, fsync and rename: readers see the
+/// old file or the new one, never a part. Throws Error with the reason.
+CRBM_API void write_file_atomically(const std::string& path, const std::string& bytes);
+
+/// The whole file; Error naming the path when it cannot be read.
+CRBM_API std::string read_file_bytes(const std::string& path);
+
+}  // namespace crbm

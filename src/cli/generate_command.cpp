@@ -1,0 +1,131 @@
+// crbm generate: motion from a model file, in a style, a blend, a transition or raw label values.
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+
+#include "commands.hpp"
+#include "common.hpp"
+#include "crbm/error.hpp"
+#include "crbm/files.hpp"
+#include "crbm/model_file.hpp"
+#include "crbm/motion/viewer.hpp"
+#include "model_setup.hpp"
+
+namespace crbm::cli {
+namespace fs = std::filesystem;
+namespace {
+
+struct GenerateOptions {
+  std::string model, output, html, features, init;
+  std::int64_t frames = 0, streams = 1;
+  std::uint64_t seed = 1;
+  int gibbs = -1;
+  bool json = false;
+};
+
+std::string stream_path(const std::string& path, std::int64_t s) {
+  if (s == 0) return path;
+  const fs::path p(path);
+  return (p.parent_path() / (p.stem().string() + "-" + std::to_string(s + 1) + p.extension().string())).string();
+}
+
+std::string features_csv(const std::vector<float>& features, std::int64_t dim) {
+  std::ostringstream out;
+  out.precision(7);
+  for (std::size_t i = 0; i < features.size(); ++i) {
+    out << features[i] << ((static_cast<std::int64_t>(i) + 1) % dim == 0 ? "\n" : ",");
+  }
+  return out.str();
+}
+
+// The last frames of a BVH clip as a seed history in the model's features.
+std::vector<float> init_history(ModelBundle& b, const std::string& path) {
+  if (!b.has_pipeline) throw InvalidArgument("--init needs a model trained on BVH motion");
+  const Motion init = read_bvh(path);
+  std::vector<double> raw;
+  try {
+    raw = b.pipeline.raw_features(init);
+  } catch (const InvalidArgument&) {
+    throw InvalidArgument("--init " + path + " has another skeleton than the model's");
+  }
+  const auto feats = b.pipeline.normalize(raw);
+  const std::int64_t need = b.history_frames() * b.frame_dim();
+  if (static_cast<std::int64_t>(feats.size()) < need) {
+    throw InvalidArgument("--init " + path + " has fewer than the " + std::to_string(b.history_frames()) +
+                          " frames of history the model needs");
+  }
+  return std::vector<float>(feats.end() - need, feats.end());
+}
+
+int run_generate(const GenerateOptions& g, const StyleOptions& so, const std::string& backend_name) {
+  if (g.frames < 1) throw InvalidArgument("--frames must be >= 1, got " + std::to_string(g.frames));
+  if (g.streams < 1) throw InvalidArgument("--streams must be >= 1");
+  for (const auto* p : {&g.output, &g.html, &g.features}) {
+    if (!p->empty()) check_output_path(*p);
+  }
+  auto backend = make_backend(backend_name);
+  ModelBundle b = load_model_file(*backend, g.model);
+  if (!b.has_pipeline && (!g.output.empty() || !g.html.empty())) {
+    throw InvalidArgument(g.model + " was trained on feature files (no skeleton): write --features OUT.csv");
+  }
+  if (g.output.empty() && g.features.empty() && g.html.empty()) throw InvalidArgument("give -o OUT.bvh, --html or --features");
+  SamplerConfig sc = SamplerConfig::for_model(b.type);
+  sc.seed = g.seed;
+  if (g.gibbs >= 0) sc.gibbs_steps = g.gibbs;
+  Generator generator = b.generator(g.streams, sc);
+  generator.set_schedule(label_schedule(so, b.styles, b.label_dim()));
+  if (g.init.empty()) {
+    generator.reseed();  // the seed of the schedule's first style
+  } else {
+    generator.set_history(init_history(b, g.init));
+  }
+  const auto features = generator.generate(g.frames);
+  const std::vector<float> schedule = generator.schedule().rows(0, g.frames);
+  std::vector<ViewerClip> clips;
+  for (std::int64_t s = 0; s < g.streams; ++s) {
+    const auto& f = features[static_cast<std::size_t>(s)];
+    if (b.has_pipeline) {
+      MotionStream stream = b.motion_stream();
+      stream.push_frames(f);
+      if (!g.output.empty()) write_bvh(stream_path(g.output, s), stream.motion());
+      clips.push_back({"stream " + std::to_string(s + 1), stream.motion(), b.styles, schedule});
+    }
+    if (!g.features.empty()) write_file_atomically(stream_path(g.features, s), features_csv(f, b.frame_dim()));
+  }
+  if (!g.html.empty()) write_viewer(g.html, clips, fs::path(g.model).filename().string());
+  if (g.json) {
+    std::printf("{\"frames\": %ld, \"streams\": %ld, \"output\": \"%s\", \"html\": \"%s\", \"features\": \"%s\"}\n",
+                long(g.frames), long(g.streams), json_escape(g.output).c_str(), json_escape(g.html).c_str(),
+                json_escape(g.features).c_str());
+  } else {
+    std::printf("generated %ld frames x %ld stream(s)", long(g.frames), long(g.streams));
+    for (const auto* p : {&g.output, &g.html, &g.features}) {
+      if (!p->empty()) std::printf("; wrote %s", p->c_str());
+    }
+    std::printf("\n");
+  }
+  return 0;
+}
+
+}  // namespace
+
+Runner add_generate_command(CLI::App& app, std::string& backend_name) {
+  auto go = std::make_shared<GenerateOptions>();
+  auto so = std::make_shared<StyleOptions>();
+  auto* gen = app.add_subcommand("generate", "Generate motion from a model file, in a style, a blend or a transition");
+  gen->add_option("model", go->model, "Model file")->required()->check(CLI::ExistingFile);
+  gen->add_option("--frames", go->frames, "Frames to generate")->required();
+  so->add_to(gen);
+  gen->add_option("--init", go->init, "BVH whose last frames seed the history")->check(CLI::ExistingFile);
+  gen->add_option("--seed", go->seed, "Seed (1)");
+  gen->add_option("--streams", go->streams, "Independent streams generated together (1)");
+  gen->add_option("--gibbs", go->gibbs, "Gibbs steps per frame (crbm 30, fcrbm 100)")->check(CLI::NonNegativeNumber);
+  gen->add_option("-o,--output", go->output, "BVH to write (more streams: OUT-2.bvh, ...)");
+  gen->add_option("--html", go->html, "Viewer page to write");
+  gen->add_option("--features", go->features, "CSV of the generated (normalised) features");
+  gen->add_flag("--json", go->json, "Machine-readable result");
+  gen->add_option("--backend", backend_name, "Override CRBM_BACKEND (cpu, opencl)");
+  return [=, &backend_name]() -> int { return *gen ? run_generate(*go, *so, backend_name) : -1; };
+}
+
+}  // namespace crbm::cli

@@ -1,0 +1,154 @@
+// crbm train: a model of any type on motion (BVH) or feature files, with checkpoints and resume.
+#include <cstdio>
+
+#include "commands.hpp"
+#include "common.hpp"
+#include "crbm/error.hpp"
+#include "crbm/io.hpp"
+#include "crbm/model_file.hpp"
+#include "model_setup.hpp"
+
+namespace crbm::cli {
+namespace {
+
+int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions& dop, const std::string& backend_name) {
+  check_output_path(to.output);
+  install_interrupt_handler();
+  auto backend = make_backend(backend_name);
+  Backend& be = *backend;
+  const LoadedData data = load_data(dop, nullptr, "train_data");
+  ModelBundle bundle;
+  SafetensorsFile resume_file;
+  if (!to.resume.empty()) {
+    resume_file = read_safetensors(to.resume);
+    bundle = bundle_from_safetensors(be, resume_file, to.resume);
+    if (bundle.type != mo.type) {
+      throw InvalidArgument("--resume " + to.resume + " holds a " + bundle.type + ", not a " + mo.type);
+    }
+  } else {
+    bundle = make_bundle(be, mo, data.sequences.front().dim, data.styles.size(), to.seed);
+  }
+  bundle.styles = data.styles;
+  bundle.has_pipeline = data.motion;
+  if (data.motion) {
+    bundle.pipeline = data.dataset.pipeline;
+    bundle.info["frame_time"] = std::to_string(data.dataset.takes.front().motion.frame_time);
+  }
+  bundle.info["data"] = std::to_string(data.sequences.size()) + " sequences";
+  std::vector<HostSequence> sequences = data.sequences;
+  if (bundle.label_dim() == 0) {
+    for (auto& s : sequences) {  // crbm and cdbn take no labels (styles still pick seeds)
+      s.labels.clear();
+      s.label_dim = 0;
+    }
+  }
+  const SequenceData device = upload_sequences(be, sequences);
+  const TrainingConfig config = training_config(mo.type, to);
+  Progress progress(to.quiet || to.json);
+  EpochReport last;
+  const std::string checkpoint = to.output + ".ckpt";
+  if (bundle.dbn) {
+    if (!to.resume.empty() || to.checkpoint_every > 0) {
+      throw InvalidArgument("--resume and --checkpoint-every are not supported for cdbn (train crbm/fcrbm)");
+    }
+    train_dbn(*bundle.dbn, device, config, [&](std::size_t layer, const EpochReport& r) {
+      progress.epoch("layer " + std::to_string(layer + 1), r);
+      last = r;
+      return !g_interrupted;
+    });
+  } else {
+    std::vector<std::int32_t> frames;
+    if (!data.styles.empty() && !to.no_balance) frames = data.dataset.balanced_frames(sequences, bundle.model->order());
+    Trainer trainer(*bundle.model, device, config, frames);
+    if (!to.resume.empty()) {
+      try {
+        trainer.restore(get_training_state(resume_file, to.resume));
+      } catch (const InvalidArgument& e) {
+        throw FormatError(e.what(), to.resume, 0);
+      }
+    }
+    int checkpoint_epoch = 0;
+    try {
+      last = trainer.run([&](const EpochReport& r) {
+        progress.epoch(mo.type, r);
+        if (to.checkpoint_every > 0 && r.epoch % to.checkpoint_every == 0) {
+          save_bundle(checkpoint, bundle, &trainer);
+          checkpoint_epoch = r.epoch;
+        }
+        return !g_interrupted;
+      });
+    } catch (const TrainingDiverged& e) {
+      progress.done();
+      // Checkpoints are written only after an epoch that passed the check, so the last is good.
+      const std::string kept = checkpoint_epoch > 0
+          ? "; the last checkpoint, " + checkpoint + " (epoch " + std::to_string(checkpoint_epoch) +
+                "), is intact with finite parameters, though they may already be on the way up: "
+                "train again with a lower --lr-scale, or --resume it with one"
+          : (to.resume.empty() ? "; no checkpoint had been written" : "; " + to.resume + " is unchanged");
+      throw TrainingDiverged(std::string(e.what()) + "; " + to.output + " was not written" + kept);
+    }
+    progress.done();
+    if (g_interrupted) {
+      std::fprintf(stderr, "crbm: interrupted after epoch %d; %s was not written%s\n", trainer.epoch(),
+                   to.output.c_str(),
+                   to.checkpoint_every > 0 ? ("; the last checkpoint is " + checkpoint).c_str() : "");
+      return 130;
+    }
+  }
+  progress.done();
+  if (g_interrupted) {
+    std::fprintf(stderr, "crbm: interrupted; %s was not written\n", to.output.c_str());
+    return 130;
+  }
+  bundle.info["epochs"] = std::to_string(config.epochs);
+  add_seeds(bundle, data);
+  save_bundle(to.output, bundle, nullptr);
+  if (to.json) {
+    std::printf("{\"model\": \"%s\", \"type\": \"%s\", \"epochs\": %d, \"reconstruction_error\": %.6f, "
+                "\"seconds\": %.2f, \"backend\": \"%s\"}\n", json_escape(to.output).c_str(), mo.type.c_str(),
+                config.epochs, last.reconstruction_error, last.elapsed_seconds, be.name().c_str());
+  } else {
+    std::printf("wrote %s (%s, %d epochs, reconstruction error %.4f, %.1f s on %s)\n", to.output.c_str(),
+                mo.type.c_str(), config.epochs, last.reconstruction_error, last.elapsed_seconds, be.name().c_str());
+  }
+  return 0;
+}
+
+}  // namespace
+
+Runner add_train_command(CLI::App& app, std::string& backend_name) {
+  auto mo = std::make_shared<ModelOptions>();
+  auto to = std::make_shared<TrainOptions>();
+  auto dop = std::make_shared<DataOptions>();
+  auto* train = app.add_subcommand("train", "Train a crbm, fcrbm or cdbn on motion (BVH) or feature files (.mat, .csv)");
+  train->add_option("--model", mo->type, kModelTypeList)
+      ->required()
+      ->check(CLI::IsMember({"crbm", "style-crbm", "gated-crbm", "factored-crbm", "fcrbm", "cdbn"}));
+  dop->add_to(train);
+  train->add_option("--hidden", mo->hidden, "Hidden units (crbm/cdbn 150, fcrbm 600)")->check(CLI::PositiveNumber);
+  train->add_option("--order", mo->order, "Frames of history (crbm/cdbn 3, fcrbm 12)")->check(CLI::PositiveNumber);
+  train->add_option("--factors", mo->factors, "fcrbm: factors per interaction (200)")->check(CLI::PositiveNumber);
+  train->add_option("--style-features", mo->style_features, "fcrbm: style features Z (100)")->check(CLI::PositiveNumber);
+  train->add_option("--sharing", mo->sharing, "fcrbm: none, style, style-past, style-past-visible, full")
+      ->check(CLI::IsMember({"none", "style", "style-past", "style-past-visible", "full"}));
+  train->add_option("--init-scale", mo->init_scale, "fcrbm: weights start as this times N(0,1) (0.01)");
+  train->add_option("--hidden2", mo->hidden2, "cdbn: hidden units of layer 2 (150)")->check(CLI::PositiveNumber);
+  train->add_option("--order2", mo->order2, "cdbn: order of layer 2 (3)")->check(CLI::PositiveNumber);
+  train->add_option("--max-gated-mib", mo->max_gated_mib, "gated-crbm: refuse three-way weights above this many MiB (256)")->check(CLI::PositiveNumber);
+  train->add_option("--epochs", to->epochs, "Epochs (crbm/cdbn 2000, fcrbm 200)")->check(CLI::PositiveNumber);
+  train->add_option("--batch", to->batch, "Minibatch size (100)")->check(CLI::PositiveNumber);
+  train->add_option("--cd", to->cd, "CD-k steps (crbm 1, fcrbm 10)")->check(CLI::PositiveNumber);
+  train->add_option("--lr-scale", to->lr_scale, "Multiply every learning rate by this (1)");
+  train->add_option("--past-noise", to->past_noise, "Noise stddev on the past in training (fcrbm 1, crbm 0)");
+  train->add_option("--seed", to->seed, "Seed (1)");
+  train->add_option("--checkpoint-every", to->checkpoint_every, "Write OUTPUT.ckpt every N epochs")->check(CLI::NonNegativeNumber);
+  train->add_option("--resume", to->resume, "Continue from a checkpoint")->check(CLI::ExistingFile);
+  train->add_flag("--no-balance", to->no_balance, "Do not repeat takes of rarer styles");
+  train->add_flag("--quiet", to->quiet, "No progress output");
+  train->add_flag("--json", to->json, "Machine-readable result");
+  train->add_option("-o,--output", to->output, "Model file to write")->required();
+  train->add_option("--backend", backend_name, "Override CRBM_BACKEND (cpu, opencl)");
+  return [=, &backend_name]() -> int { return *train ? run_train(*mo, *to, *dop, backend_name) : -1; };
+}
+
+}  // namespace crbm::cli

@@ -1,0 +1,90 @@
+// Training state in safetensors files: checkpoints, and the state a model file may carry so that
+// `crbm train --resume` continues it.
+#include <cmath>
+#include <sstream>
+
+#include "crbm/error.hpp"
+#include "crbm/io.hpp"
+
+namespace crbm {
+namespace {
+
+const std::string* find_meta(const SafetensorsFile& file, const std::string& key) {
+  const auto it = file.metadata.find(key);
+  return it == file.metadata.end() ? nullptr : &it->second;
+}
+
+// `text` read whole by `convert` (std::stoi and the like) into `out`; FormatError otherwise.
+template <typename T, typename Convert>
+void parse(const std::string& text, const char* key, const char* what, const std::string& source, T& out,
+           Convert convert) {
+  try {
+    std::size_t used = 0;
+    out = static_cast<T>(convert(text, &used));
+    if (used != text.size()) throw std::invalid_argument(text);
+  } catch (const std::exception&) {
+    throw FormatError(std::string(key) + " '" + text + "' is not " + what, source, 0);
+  }
+}
+
+}  // namespace
+
+void put_training_state(SafetensorsFile& file, const TrainingState& state) {
+  for (const auto& i : state.increments) file.tensors.push_back({"increment." + i.name, i.rows, i.cols, i.values});
+  file.metadata["crbm.epoch"] = std::to_string(state.epoch);
+  file.metadata["crbm.training.seed"] = std::to_string(state.seed);
+  std::ostringstream rate;
+  rate.precision(9);  // round-trips a float
+  rate << state.learning_rate_scale;
+  file.metadata["crbm.training.learning_rate_scale"] = rate.str();
+}
+
+TrainingState get_training_state(const SafetensorsFile& file, const std::string& source) {
+  TrainingState state;
+  const std::string* epoch = find_meta(file, "crbm.epoch");
+  if (!epoch) throw FormatError("no crbm.epoch: not a checkpoint", source, 0);
+  parse(*epoch, "crbm.epoch", "a number", source, state.epoch,
+        [](const std::string& t, std::size_t* used) { return std::stoi(t, used); });
+  if (state.epoch < 0) throw FormatError("negative crbm.epoch", source, 0);
+  if (const std::string* seed = find_meta(file, "crbm.training.seed")) {
+    parse(*seed, "crbm.training.seed", "a whole number", source, state.seed,
+          [](const std::string& t, std::size_t* used) { return std::stoull(t, used); });
+  }
+  // Files without the rate scale were written at scale 1.
+  if (const std::string* rate = find_meta(file, "crbm.training.learning_rate_scale")) {
+    parse(*rate, "crbm.training.learning_rate_scale", "a number", source, state.learning_rate_scale,
+          [](const std::string& t, std::size_t* used) { return std::stof(t, used); });
+    if (!(state.learning_rate_scale > 0) || !std::isfinite(state.learning_rate_scale)) {
+      throw FormatError("crbm.training.learning_rate_scale must be positive, got " + *rate, source, 0);
+    }
+  }
+  const std::string prefix = "increment.";
+  for (const auto& t : file.tensors) {
+    if (t.name.rfind(prefix, 0) == 0) state.increments.push_back({t.name.substr(prefix.size()), t.rows, t.cols, t.data});
+  }
+  return state;
+}
+
+void save_checkpoint(const std::string& path, const Trainer& trainer) {
+  SafetensorsFile file = model_to_safetensors(trainer.model());
+  file.metadata["crbm.kind"] = "checkpoint";
+  put_training_state(file, trainer.state());
+  write_safetensors(path, file);
+}
+
+void load_checkpoint(const std::string& path, Trainer& trainer) {
+  const SafetensorsFile file = read_safetensors(path);
+  const std::string* kind = find_meta(file, "crbm.kind");
+  if (!kind || *kind != "checkpoint") {
+    throw FormatError("not a crbm checkpoint (crbm.kind is not 'checkpoint')", path, 0);
+  }
+  load_parameters(trainer.model(), file, path);
+  const TrainingState state = get_training_state(file, path);
+  try {
+    trainer.restore(state);
+  } catch (const InvalidArgument& e) {
+    throw FormatError(e.what(), path, 0);
+  }
+}
+
+}  // namespace crbm

@@ -1,0 +1,4 @@
+#pragma once
+namespace crbm {
+int high_value();
+}  // namespace crbm

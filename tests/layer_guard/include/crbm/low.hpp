@@ -1,0 +1,4 @@
+#pragma once
+namespace crbm {
+int low_value();
+}  // namespace crbm

@@ -1,0 +1,255 @@
+// What the front ends share, tested once for every backend: the model factory, label schedules
+// and the Generator (its streaming step() and generate() agree), MotionStream (frame by frame as
+// the whole clip), the training state, and the prediction report.
+#include <algorithm>
+#include <cmath>
+
+#include "crbm/crbm.hpp"
+#include "crbm/error.hpp"
+#include "crbm/evaluation.hpp"
+#include "crbm/fcrbm.hpp"
+#include "crbm/generation.hpp"
+#include "crbm/io.hpp"
+#include "crbm/model_factory.hpp"
+#include "crbm/motion/motion_stream.hpp"
+#include "crbm/motion/synthetic_gait.hpp"
+#include "crbm/training.hpp"
+#include "harness.hpp"
+#include "synthetic.hpp"
+
+using namespace crbm;
+
+namespace {
+
+Hyperparameters small_fcrbm(std::int64_t labels) {
+  return {{"visible", "4"}, {"hidden", "30"}, {"order", "3"}, {"labels", std::to_string(labels)},
+          {"style_features", "5"}, {"factors", "12"}, {"init_scale", "0.1"}, {"seed", "7"}};
+}
+
+}  // namespace
+
+TEST_CASE("make_model makes every type from its name and hyperparameters, with the type's defaults", "[library][factory]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  for (const std::string& type : model_types()) {
+    INFO(type);
+    Hyperparameters h = {{"visible", "6"}};
+    if (model_type_takes_labels(type)) h["labels"] = "3";
+    ModelStack m = make_model(be, type, h);
+    CHECK(m.type == type);
+    CHECK(m.frame_dim() == 6);
+    CHECK(m.label_dim() == (model_type_takes_labels(type) ? 3 : 0));
+    if (type == "cdbn") {
+      REQUIRE(m.dbn);
+      CHECK(m.layers().size() == 2);
+      CHECK(m.history_frames() == 6);  // two layers of the demo's order 3
+    } else {
+      REQUIRE(m.model);
+      CHECK(m.model->type() == type);
+      CHECK(m.history_frames() == (type == "fcrbm" || type == "factored-crbm" ? 12 : 3));
+    }
+  }
+  // What a model reports, the factory makes again (a model file's round trip).
+  ModelStack a = make_model(be, "fcrbm", small_fcrbm(2));
+  ModelStack b = make_model(be, "fcrbm", a.model->hyperparameters(), HyperparameterSet::kComplete);
+  CHECK(b.model->hyperparameters() == a.model->hyperparameters());
+  CHECK(be.download(b.model->parameters().front().value) == be.download(a.model->parameters().front().value));
+  ModelStack d = make_model(be, "cdbn", {{"visible", "5"}, {"layer1.hidden", "8"}, {"layer2.order", "2"}, {"seed", "3"}});
+  CHECK(d.dbn->layer(0).hidden_dim() == 8);
+  CHECK(d.dbn->layer(1).order() == 2);
+  CHECK(d.dbn->layer(0).config().seed == 3);
+}
+
+TEST_CASE("make_model refuses unknown types and bad hyperparameters, naming them", "[library][factory][errors]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  CHECK_THROWS_WITH(make_model(be, "lstm", {{"visible", "4"}}),
+                    Catch::Contains("'lstm' is not one of crbm, style-crbm, gated-crbm, factored-crbm, fcrbm, cdbn"));
+  CHECK_THROWS_WITH(make_model(be, "crbm", {}), Catch::Contains("needs hyperparameter 'visible'"));
+  CHECK_THROWS_WITH(make_model(be, "crbm", {{"visible", "4"}, {"hidden", "many"}}),
+                    Catch::Contains("'hidden' = 'many' is not a whole number"));
+  CHECK_THROWS_WITH(make_model(be, "crbm", {{"visible", "4"}, {"order", "0"}}), Catch::Contains("'order' = 0 is outside [1, 10000]"));
+  CHECK_THROWS_WITH(make_model(be, "crbm", {{"visible", "4"}, {"factors", "10"}}),
+                    Catch::Contains("'factors' is not one of a crbm's"));
+  CHECK_THROWS_WITH(make_model(be, "crbm", {{"visible", "4"}, {"labels", "3"}}), Catch::Contains("make a style-crbm"));
+  CHECK_THROWS_WITH(make_model(be, "fcrbm", {{"visible", "4"}}), Catch::Contains("needs hyperparameter 'labels'"));
+  CHECK_THROWS_WITH(make_model(be, "fcrbm", {{"visible", "4"}, {"labels", "2"}, {"factors", "3,4"}}),
+                    Catch::Contains("not one factor count or three"));
+  CHECK_THROWS_WITH(make_model(be, "fcrbm", {{"visible", "4"}, {"labels", "2"}, {"sharing", "some"}}),
+                    Catch::Contains("some"));
+  CHECK_THROWS_WITH(make_model(be, "cdbn", {{"visible", "4"}, {"layer1.visible_type", "binary"}}),
+                    Catch::Contains("gaussian visibles"));
+  // A model file's set must be complete.
+  Hyperparameters partial = small_fcrbm(2);
+  CHECK_THROWS_WITH(make_model(be, "fcrbm", partial, HyperparameterSet::kComplete), Catch::Contains("needs hyperparameter 'sharing'"));
+}
+
+TEST_CASE("label schedules: a style, a normalised blend, transitions that cross-fade, raw values", "[library][generation]") {
+  const LabelSchedule one = LabelSchedule::style(3, 1);
+  CHECK(one.at(0) == std::vector<float>{0, 1, 0});
+  CHECK(one.at(1000) == std::vector<float>{0, 1, 0});
+  const LabelSchedule blend = LabelSchedule::blend(3, {{0, 1.0}, {2, 3.0}});
+  CHECK(blend.at(5) == std::vector<float>{0.25f, 0, 0.75f});
+  CHECK(blend.dominant(0) == 2);
+  // Style 0, then style 2 from frame 10 with a 4-frame cross-fade over frames 6-9.
+  const LabelSchedule t = LabelSchedule::transition(3, {{10, 2}, {0, 0}}, 4);
+  CHECK(t.at(5) == std::vector<float>{1, 0, 0});
+  CHECK(t.at(6)[0] == Approx(0.8));
+  CHECK(t.at(6)[2] == Approx(0.2));
+  CHECK(t.at(9)[2] == Approx(0.8));
+  CHECK(t.at(10) == std::vector<float>{0, 0, 1});
+  CHECK(t.rows(5, 3).size() == 9);
+  CHECK(LabelSchedule::values({0.3f, -2.0f}).at(7) == std::vector<float>{0.3f, -2.0f});
+  CHECK(LabelSchedule().label_dim() == 0);
+  CHECK(LabelSchedule().dominant(0) == -1);
+  CHECK_THROWS_WITH(LabelSchedule::style(3, 3), Catch::Contains("outside [0, 3)"));
+  CHECK_THROWS_WITH(LabelSchedule::blend(2, {{0, 0.0}}), Catch::Contains("must not all be 0"));
+  CHECK_THROWS_WITH(LabelSchedule::blend(2, {{0, -1.0}}), Catch::Contains(">= 0"));
+  CHECK_THROWS_WITH(LabelSchedule::transition(2, {}, 3), Catch::Contains("at least one key"));
+  CHECK_THROWS_WITH(style_index({"walk", "run"}, "hop"), Catch::Contains("the model's styles are: walk, run"));
+}
+
+TEST_CASE("the Generator starts from the style's seed, continues, and its step() gives generate()'s frames", "[library][generation]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  ModelStack m = make_model(be, "fcrbm", small_fcrbm(2));
+  const std::int64_t n = m.history_frames() * m.frame_dim();
+  std::map<std::string, std::vector<float>> seeds = {{"a", std::vector<float>(static_cast<std::size_t>(n), 0.5f)},
+                                                     {"b", std::vector<float>(static_cast<std::size_t>(n), -0.5f)}};
+  SamplerConfig sc;
+  sc.gibbs_steps = 3;
+  sc.seed = 11;
+  const auto make = [&] { return Generator(m.layers(), {"a", "b"}, seeds, 2, sc); };
+  Generator g = make();
+  CHECK(g.seed_history() == seeds["a"]);  // the first style by default
+  g.set_schedule(LabelSchedule::transition(2, {{0, 1}, {6, 0}}, 2));
+  CHECK(g.seed_history() == seeds["b"]);  // the style of frame 0
+  g.reseed();
+  const auto first = g.generate(4), second = g.generate(4);
+  CHECK(g.frames() == 8);
+  // In one go, the same eight frames.
+  Generator whole = make();
+  whole.set_schedule(LabelSchedule::transition(2, {{0, 1}, {6, 0}}, 2));
+  whole.reseed();
+  const auto all = whole.generate(8);
+  REQUIRE(all.size() == 2);
+  std::vector<float> joined = first[0];
+  joined.insert(joined.end(), second[0].begin(), second[0].end());
+  CHECK(joined == all[0]);
+  CHECK(all[0] != all[1]);  // the streams are independent
+  // Frame by frame on the device, as the C API does.
+  Generator streaming = make();
+  streaming.set_schedule(LabelSchedule::transition(2, {{0, 1}, {6, 0}}, 2));
+  streaming.reseed();
+  for (int f = 0; f < 8; ++f) {
+    streaming.step();
+    const auto frame = be.download(streaming.frame());
+    for (std::int64_t s = 0; s < 2; ++s) {
+      for (std::int64_t j = 0; j < m.frame_dim(); ++j) {
+        REQUIRE(frame[static_cast<std::size_t>(s * m.frame_dim() + j)] ==
+                all[static_cast<std::size_t>(s)][static_cast<std::size_t>(f * m.frame_dim() + j)]);
+      }
+    }
+  }
+  CHECK_THROWS_WITH(g.set_schedule(LabelSchedule::style(3, 0)), Catch::Contains("the model takes 2"));
+  CHECK_THROWS_WITH(g.set_history({1.0f}), Catch::Contains("need " + std::to_string(n)));
+  CHECK_THROWS_WITH(Generator(m.layers(), {"a"}, {}, 1, sc), Catch::Contains("1 style names for 2 labels"));
+  // A model without labels trained on labelled takes: the names are its seeds' only.
+  ModelStack plain = make_model(be, "crbm", {{"visible", "4"}, {"hidden", "10"}, {"order", "3"}});
+  const std::int64_t pn = plain.history_frames() * plain.frame_dim();
+  Generator unlabelled(plain.layers(), {"a", "b"}, {{"b", std::vector<float>(static_cast<std::size_t>(pn), 1.0f)}}, 1, sc);
+  CHECK(unlabelled.seed_history() == std::vector<float>(static_cast<std::size_t>(pn), 1.0f));
+  CHECK(unlabelled.generate(3).front().size() == 3 * 4);
+  CHECK_THROWS_WITH(unlabelled.set_schedule(LabelSchedule::style(2, 0)), Catch::Contains("takes no style labels"));
+}
+
+TEST_CASE("seed_histories takes the middle of each style's first long-enough sequence", "[library][generation]") {
+  HostSequence short_one{std::vector<float>(4, 9.0f), 2, 2, {}, 0, "short"};
+  HostSequence walk{{0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5}, 6, 2, {}, 0, "walk"};
+  const auto seeds = seed_histories({short_one, walk, walk}, {"walk", "walk", "run"}, 3);
+  REQUIRE(seeds.size() == 2);
+  CHECK(seeds.at("walk") == std::vector<float>{0, 0, 1, 1, 2, 2});  // from frame 6/2 - 3 = 0
+  CHECK(seeds.at("run") == seeds.at("walk"));
+  CHECK(seed_histories({walk}, {}, 2).at("") == std::vector<float>{1, 1, 2, 2});
+}
+
+TEST_CASE("MotionStream frame by frame gives the pipeline's whole clip, root path and all", "[library][motion]") {
+  const MotionDataset d = synthetic_gait_dataset(1, 120, 3);
+  const std::vector<HostSequence> seqs = d.sequences();
+  const HostSequence& s = seqs.front();
+  const Motion whole = d.pipeline.to_motion(d.pipeline.denormalize(s.frames), s.rows, RootOrigin{0.3, 1.0, -2.0}, 1.0 / 60);
+  MotionStream stream(d.pipeline, 1.0 / 60, RootOrigin{0.3, 1.0, -2.0});
+  stream.push_frames(s.frames);
+  const Motion& m = stream.motion();
+  REQUIRE(m.frames == whole.frames);
+  CHECK(m.frame_time == whole.frame_time);
+  REQUIRE(m.values.size() == whole.values.size());
+  for (std::size_t i = 0; i < m.values.size(); ++i) REQUIRE(m.values[i] == Approx(whole.values[i]).margin(1e-9));
+  CHECK_THROWS_WITH(stream.push_frames(std::vector<float>(3, 0.0f)), Catch::Contains("not whole frames"));
+}
+
+TEST_CASE("the training state goes into a file and back, and a mismatched one is refused", "[library][training][io]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const SequenceData data = upload_sequences(be, test::oscillator_sequences(1, 120, 2));  // 3 styles
+  ModelStack m = make_model(be, "fcrbm", small_fcrbm(3));
+  TrainingConfig t;
+  t.epochs = 2;
+  t.batch_size = 30;
+  t.cd_steps = 1;
+  Trainer trainer(*m.model, data, t);
+  trainer.run();
+  const TrainingState state = trainer.state();
+  CHECK(state.epoch == 2);
+  CHECK(state.increments.size() == m.model->parameters().size());
+  SafetensorsFile file;
+  put_training_state(file, state);
+  const TrainingState back = get_training_state(parse_safetensors(serialize_safetensors(file), "mem"), "mem");
+  CHECK(back.epoch == 2);
+  CHECK(back.seed == state.seed);
+  CHECK(back.learning_rate_scale == state.learning_rate_scale);
+  REQUIRE(back.increments.size() == state.increments.size());
+  Trainer again(*m.model, data, t);
+  again.restore(back);
+  CHECK(again.epoch() == 2);
+  for (const auto& p : m.model->parameters()) {
+    const auto it = std::find_if(state.increments.begin(), state.increments.end(), [&](const auto& i) { return i.name == p.name; });
+    REQUIRE(it != state.increments.end());
+    CHECK(be.download(p.increment) == it->values);
+  }
+  TrainingState wrong = state;
+  wrong.increments.front().rows += 1;
+  CHECK_THROWS_WITH(again.restore(wrong), Catch::Contains("the model needs"));
+  wrong = state;
+  wrong.increments.pop_back();
+  CHECK_THROWS_WITH(again.restore(wrong), Catch::Contains("has no increment for parameter"));
+  SafetensorsFile empty;
+  CHECK_THROWS_WITH(get_training_state(empty, "f"), Catch::Contains("not a checkpoint"));
+}
+
+TEST_CASE("the prediction report scores the model beside the baselines", "[library][evaluation]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  auto seqs = test::oscillator_sequences(2, 80, 2);  // 6 sequences of 3 styles
+  ModelStack m = make_model(be, "fcrbm", small_fcrbm(3));
+  PredictionOptions o;
+  o.gibbs_steps = 2;
+  o.chains = 2;
+  const PredictionReport r = evaluate_prediction(m, seqs, o);
+  CHECK(r.dims == 4);
+  CHECK(r.frames == 6 * (80 - 3));
+  REQUIRE(r.rows.size() == 6);
+  CHECK(r.rows[0].predictor == "previous frame");
+  CHECK(r.rows[1].predictor == "AR(3) least squares, leave one sequence out");
+  CHECK(r.rows[4].predictor == "fcrbm, mean of 2 chains");
+  for (const auto& row : r.rows) {
+    INFO(row.predictor);
+    CHECK(std::isfinite(row.score.mean_sum_squared));
+    CHECK(row.score.frames == r.frames);
+  }
+  // On smooth oscillators the least-squares AR beats the previous frame.
+  CHECK(r.rows[1].score.mean_sum_squared < r.rows[0].score.mean_sum_squared);
+  // Labels for the model by style name, and data that does not fit.
+  const auto relabelled = with_model_labels(test::without_labels(seqs), {"b", "a", "c", "a", "b", "c"}, {"a", "b", "c"}, 3);
+  CHECK(relabelled[0].labels[1] == 1.0f);
+  CHECK(relabelled[1].labels[0] == 1.0f);
+  CHECK(relabelled[2].labels[2] == 1.0f);
+  CHECK(with_model_labels(seqs, {}, {}, 0)[0].labels.empty());
+  CHECK_THROWS_WITH(with_model_labels(seqs, {"a", "d", "a", "a", "a", "a"}, {"a", "b", "c"}, 3), Catch::Contains("unknown style 'd'"));
+  CHECK_THROWS_WITH(evaluate_prediction(m, test::without_labels(seqs), o), Catch::Contains("label values per frame"));
+}
