@@ -114,8 +114,9 @@ crbm_layer(motion USES base
           src/motion/dataset.cpp src/motion/synthetic_gait.cpp src/motion/viewer.cpp
           src/motion/feature_files.cpp src/motion/motion_stream.cpp)
 # evaluation and io, side by side, over everything below.
-crbm_layer(evaluation USES motion training generation HEADERS crbm/evaluation.hpp
-  SOURCES src/evaluation/evaluation.cpp src/evaluation/prediction.cpp src/evaluation/comparison.cpp)
+crbm_layer(evaluation USES motion training generation HEADERS crbm/evaluation.hpp crbm/motion_quality.hpp
+  SOURCES src/evaluation/evaluation.cpp src/evaluation/prediction.cpp src/evaluation/comparison.cpp
+          src/evaluation/motion_quality.cpp)
 crbm_layer(io USES motion training generation HEADERS crbm/io.hpp crbm/model_file.hpp
   SOURCES src/io/safetensors.cpp src/io/checkpoint.cpp src/io/model_file.cpp)
 # The C API: a front end, like the command line, over the whole library.
@@ -168,7 +169,8 @@ if(CRBM_BUILD_CLI)
   add_executable(crbm_cli src/cli/main.cpp src/cli/common.cpp src/cli/model_setup.cpp
     src/cli/info_command.cpp src/cli/backends_command.cpp src/cli/data_commands.cpp
     src/cli/train_command.cpp src/cli/generate_command.cpp src/cli/predict_command.cpp
-    src/cli/demo_command.cpp src/cli/compare_command.cpp src/cli/bench_commands.cpp)
+    src/cli/demo_command.cpp src/cli/evaluate_command.cpp src/cli/view_command.cpp
+    src/cli/compare_command.cpp src/cli/bench_commands.cpp)
   set_target_properties(crbm_cli PROPERTIES OUTPUT_NAME crbm)
   target_compile_options(crbm_cli PRIVATE ${CRBM_WARNINGS})
   target_link_libraries(crbm_cli PRIVATE crbm)

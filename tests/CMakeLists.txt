@@ -69,7 +69,7 @@ crbm_backend_test(test_io test_io.cpp)
 crbm_backend_test(test_library test_library.cpp)
 
 # test_cpu_threads also compiles the CPU backend's WorkerPool, to test it directly.
-add_executable(test_core test_core.cpp test_motion.cpp test_cpu_threads.cpp
+add_executable(test_core test_core.cpp test_motion.cpp test_quality.cpp test_cpu_threads.cpp
   ${PROJECT_SOURCE_DIR}/backends/cpu/worker_pool.cpp)
 target_include_directories(test_core PRIVATE ${PROJECT_SOURCE_DIR}/backends)
 target_link_libraries(test_core PRIVATE crbm_test_harness Threads::Threads)
@@ -282,6 +282,14 @@ crbm_workflow_test(compare_unlabelled "" ""
 crbm_workflow_test(compare_bad_model "" ""
   "-DARGS=compare --data ${FIXTURES}/small.bvh --models crbm,rbm3" -DEXPECT_RC=nonzero "-DEXPECT=rbm3")
 
+# crbm evaluate and crbm view on clips generated on each backend from the workflow's model.
+foreach(backend IN LISTS CRBM_TEST_BACKENDS)
+  add_test(NAME ${backend}.workflow.evaluate COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/evaluate_test.sh
+    $<TARGET_FILE:crbm_cli> ${WF}/m.crbm ${WF}/data ${WF}/evaluate-${backend} ${backend})
+  set_tests_properties(${backend}.workflow.evaluate PROPERTIES FIXTURES_REQUIRED "wf_model;wf_data"
+    LABELS "${backend};cli;workflow" SKIP_REGULAR_EXPRESSION "CRBM_SKIP:" ENVIRONMENT "${CRBM_TEST_ENV}")
+endforeach()
+
 # The viewer renders in headless Chromium: a picture that is not blank, and frames that advance.
 add_test(NAME cpu.viewer.chromium COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viewer_test.sh
   ${WF}/demo/viewer.html ${CMAKE_CURRENT_BINARY_DIR}/viewer.png)
@@ -340,7 +348,7 @@ add_executable(test_c_api test_c_api.c)
 target_link_libraries(test_c_api PRIVATE crbm m)
 set_target_properties(test_c_api PROPERTIES C_STANDARD 99)
 crbm_cli_test_each_backend(c_api c_api -DPROGRAM=$<TARGET_FILE:test_c_api> -DENV=CRBM_BACKEND=@BACKEND@
-  -DARGS=${WF}/m.crbm -DEXPECT_RC=0 "-DEXPECT=[0-9]+ passed, 0 failed")
+  "-DARGS=${WF}/m.crbm ${WF}/data/synthetic_brisk_2.bvh" -DEXPECT_RC=0 "-DEXPECT=[0-9]+ passed, 0 failed")
 foreach(backend IN LISTS CRBM_TEST_BACKENDS)
   set_tests_properties(${backend}.c_api PROPERTIES FIXTURES_REQUIRED wf_model)
 endforeach()

@@ -19,8 +19,8 @@ static int passed = 0, failed = 0;
   } while (0)
 
 int main(int argc, char** argv) {
-  if (argc != 2) {
-    printf("usage: test_c_api MODEL\n");
+  if (argc != 3) {
+    printf("usage: test_c_api MODEL CLIP.bvh (a clip on the model's skeleton, to continue)\n");
     return 2;
   }
   crbm_backend* be = NULL;
@@ -85,7 +85,20 @@ int main(int argc, char** argv) {
   printf("root moved from %.2f to %.2f\n", first_root, last_root);
   CHECK(fabs(last_root - first_root) > 1e-3); /* the trajectory is integrated */
   CHECK(crbm_generator_step(NULL) == CRBM_ERROR_INVALID_ARGUMENT);
+  CHECK(crbm_generator_continue_bvh(gen, argv[2]) == CRBM_ERROR_INVALID_ARGUMENT); /* after a step */
   crbm_generator_free(gen);
+  /* Continuing a clip: its end is where the root goes on from. */
+  {
+    crbm_generator* cont = NULL;
+    CHECK(crbm_generator_create(model, 7, &cont) == CRBM_OK);
+    CHECK(crbm_generator_continue_bvh(cont, "/nonexistent/clip.bvh") != CRBM_OK);
+    CHECK(crbm_generator_continue_bvh(cont, argv[2]) == CRBM_OK);
+    CHECK(crbm_generator_step(cont) == CRBM_OK);
+    CHECK(crbm_generator_read_channels(cont, frame, channels) == CRBM_OK);
+    printf("continued %s: first root x %.2f, z %.2f\n", argv[2], frame[0], frame[2]);
+    CHECK(fabs(frame[0]) + fabs(frame[2]) > 1.0); /* not restarted at the origin */
+    crbm_generator_free(cont);
+  }
   crbm_model_free(model);
   crbm_backend_free(be);
   crbm_generator_free(NULL);

@@ -3,6 +3,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -11,6 +12,7 @@
 #include "crbm/crbm.hpp"
 #include "crbm/error.hpp"
 #include "crbm/fcrbm.hpp"
+#include "crbm/evaluation.hpp"
 #include "crbm/io.hpp"
 #include "crbm/dbn.hpp"
 #include "crbm/model_file.hpp"
@@ -208,8 +210,15 @@ TEST_CASE("model files hold everything generation needs and refuse damage", "[io
     b.pipeline = d.pipeline;
     b.styles = d.styles;
     b.seeds["normal"] = std::vector<float>(static_cast<std::size_t>(b.history_frames() * dim), 0.5f);
+    // The AR baseline fitted on the training takes travels with the model.
+    const std::vector<HostSequence> seqs = d.sequences();
+    b.ar_coefficients = AutoregressiveBaseline(seqs, b.history_frames()).coefficients();
     const std::string bytes = serialize_safetensors(bundle_to_safetensors(b));
     ModelBundle back = bundle_from_safetensors(be, parse_safetensors(bytes, "m"), "m");
+    REQUIRE(back.ar_coefficients.size() == b.ar_coefficients.size());
+    for (std::size_t i = 0; i < b.ar_coefficients.size(); i += 11) {
+      CHECK(back.ar_coefficients[i] == Approx(b.ar_coefficients[i]).epsilon(1e-6));  // stored as float32
+    }
     CHECK(back.type == type);
     CHECK(back.styles == d.styles);
     CHECK(back.pipeline.dim() == dim);
@@ -223,12 +232,19 @@ TEST_CASE("model files hold everything generation needs and refuse damage", "[io
     SafetensorsFile f = parse_safetensors(bytes, "m");
     f.metadata["crbm.format"] = "99";
     CHECK_THROWS_WITH(bundle_from_safetensors(be, f, "m"), Catch::Contains("format 99"));
-    f = parse_safetensors(bytes, "m");
-    f.tensors.erase(f.tensors.begin());
+    f = parse_safetensors(bytes, "m");  // a parameter missing ("ar." and "seed." tensors are optional)
+    f.tensors.erase(std::find_if(f.tensors.begin(), f.tensors.end(), [](const TensorRecord& t) {
+      return t.name.rfind("ar.", 0) != 0 && t.name.rfind("seed.", 0) != 0;
+    }));
     CHECK_THROWS_AS(bundle_from_safetensors(be, f, "m"), FormatError);
     f = parse_safetensors(bytes, "m");
     f.metadata[type == "cdbn" ? "crbm.layer1.hyper.hidden" : "crbm.hyper.hidden"] = "many";
     CHECK_THROWS_WITH(bundle_from_safetensors(be, f, "m"), Catch::Contains("not a whole number"));
+    f = parse_safetensors(bytes, "m");
+    for (auto& t : f.tensors) {
+      if (t.name == "ar.coefficients") t.rows -= 1, t.data.resize(t.data.size() - static_cast<std::size_t>(t.cols));
+    }
+    CHECK_THROWS_WITH(bundle_from_safetensors(be, f, "m"), Catch::Contains("ar.coefficients is"));
     f = parse_safetensors(bytes, "m");
     f.metadata.erase("crbm.format");
     CHECK_THROWS_WITH(bundle_from_safetensors(be, f, "m"), Catch::Contains("not a crbm model file"));

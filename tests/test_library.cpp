@@ -11,6 +11,8 @@
 #include "crbm/generation.hpp"
 #include "crbm/io.hpp"
 #include "crbm/model_factory.hpp"
+#include "crbm/model_file.hpp"
+#include "crbm/motion/kinematics.hpp"
 #include "crbm/motion/motion_stream.hpp"
 #include "crbm/motion/synthetic_gait.hpp"
 #include "crbm/training.hpp"
@@ -244,6 +246,17 @@ TEST_CASE("the prediction report scores the model beside the baselines", "[libra
   }
   // On smooth oscillators the least-squares AR beats the previous frame.
   CHECK(r.rows[1].score.mean_sum_squared < r.rows[0].score.mean_sum_squared);
+  // A stored fit (a model file's) is used by default, and gives --ar-data's figure for the same data.
+  PredictionOptions stored = o, given = o;
+  const auto train = test::oscillator_sequences(2, 200, 9);
+  stored.ar_coefficients = AutoregressiveBaseline(train, 3).coefficients();
+  given.ar_training = train;
+  const PredictionReport with_stored = evaluate_prediction(m, seqs, stored), with_given = evaluate_prediction(m, seqs, given);
+  CHECK(with_stored.rows[1].predictor == "AR(3) least squares, fitted on the training data");
+  CHECK(with_stored.rows[1].score.mean_sum_squared == Approx(with_given.rows[1].score.mean_sum_squared).epsilon(1e-12));
+  // Leave-one-out on too little data says so.
+  const auto tiny = test::oscillator_sequences(1, 20, 2);
+  CHECK_THAT(evaluate_prediction(m, tiny, o).rows[1].predictor, Catch::Contains("unreliable: "));
   // Labels for the model by style name, and data that does not fit.
   const auto relabelled = with_model_labels(test::without_labels(seqs), {"b", "a", "c", "a", "b", "c"}, {"a", "b", "c"}, 3);
   CHECK(relabelled[0].labels[1] == 1.0f);
@@ -252,4 +265,44 @@ TEST_CASE("the prediction report scores the model beside the baselines", "[libra
   CHECK(with_model_labels(seqs, {}, {}, 0)[0].labels.empty());
   CHECK_THROWS_WITH(with_model_labels(seqs, {"a", "d", "a", "a", "a", "a"}, {"a", "b", "c"}, 3), Catch::Contains("unknown style 'd'"));
   CHECK_THROWS_WITH(evaluate_prediction(m, test::without_labels(seqs), o), Catch::Contains("label values per frame"));
+}
+
+TEST_CASE("continuing a clip: its last frames are the history and the root goes on from its end", "[library][generation][motion]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const MotionDataset d = synthetic_gait_dataset(1, 200, 4);
+  ModelBundle b;
+  static_cast<ModelStack&>(b) = make_model(be, "fcrbm", {{"visible", std::to_string(d.pipeline.dim())},
+                                                         {"labels", std::to_string(d.styles.size())}, {"order", "3"},
+                                                         {"hidden", "20"}, {"factors", "10"}, {"style_features", "4"}});
+  b.has_pipeline = true;
+  b.pipeline = d.pipeline;
+  b.styles = d.styles;
+  const Motion& take = d.takes[1].motion;
+  b.info["frame_time"] = std::to_string(take.frame_time);
+  Motion clip = take;  // its first 120 frames
+  clip.frames = 120;
+  clip.values.resize(static_cast<std::size_t>(120 * take.skeleton.channel_count));
+  const ModelBundle::Continuation c = b.continuation(clip);
+  const auto features = d.pipeline.normalize(d.pipeline.raw_features(clip));
+  REQUIRE(c.history.size() == static_cast<std::size_t>(3 * d.pipeline.dim()));
+  CHECK(std::equal(c.history.begin(), c.history.end(), features.end() - static_cast<std::ptrdiff_t>(c.history.size())));
+  CHECK(c.clip.frames == 120);
+  // The take's own next frames, pushed after the clip from the continuation's origin, give the
+  // take back: position and heading carry on (to within the take's change of velocity in a frame).
+  const auto all = d.pipeline.normalize(d.pipeline.raw_features(take));
+  MotionStream stream = b.motion_stream(c.origin, &c.clip);
+  stream.push_frames(std::vector<float>(all.begin() + 120 * d.pipeline.dim(), all.end()));
+  REQUIRE(stream.motion().frames == 200);
+  const auto want = world_positions(take), got = world_positions(stream.motion());
+  REQUIRE(want.size() == got.size());
+  double worst = 0;
+  for (std::size_t i = 0; i < want.size(); ++i) worst = std::max(worst, std::fabs(want[i] - got[i]));
+  INFO("largest difference of a joint position: " << worst << " cm");
+  CHECK(worst < 3.0);  // 80 frames of a walk at ~190 cm/s, ~6 cm a frame
+  // Without --prepend's clip the stream starts at the clip's end, not at the origin.
+  const MotionStream alone = b.motion_stream(c.origin);
+  CHECK(std::hypot(c.origin.x, c.origin.z) > 100);
+  CHECK(alone.motion().frames == 0);
+  CHECK_THROWS_WITH(b.continuation(Motion{take.skeleton, take.frame_time, 2, std::vector<double>(static_cast<std::size_t>(2 * take.skeleton.channel_count), 0.0)}),
+                    Catch::Contains("fewer than the 3 frames"));
 }

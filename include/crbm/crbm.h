@@ -67,7 +67,11 @@ CRBM_C_API void crbm_generator_free(crbm_generator* generator);
  * real-valued controls). */
 CRBM_C_API crbm_status crbm_generator_set_style(crbm_generator* generator, const char* style);
 CRBM_C_API crbm_status crbm_generator_set_labels(crbm_generator* generator, const float* labels, size_t count);
-/* Generates the next frame (on the device; no host transfer). */
+/* Continues the BVH clip at `path` (on the model's skeleton, at least its history long): its last
+ * frames become the history, and the root goes on from where the clip ends, facing its way.
+ * Call before the first step. */
+CRBM_C_API crbm_status crbm_generator_continue_bvh(crbm_generator* generator, const char* path);
+/* Generates the next frame (on the device; labels are uploaded only when they change). */
 CRBM_C_API crbm_status crbm_generator_step(crbm_generator* generator);
 /* The last frame (one download): normalised features (feature_dim floats), or BVH channel values
  * in the model's skeleton order (channel_count doubles). The root's trajectory is integrated from

@@ -40,15 +40,23 @@ CRBM_API std::vector<float> previous_frame_predictions(const std::vector<float>&
 class CRBM_API AutoregressiveBaseline {
  public:
   AutoregressiveBaseline(const std::vector<HostSequence>& training, int order);
+  /// A fit from its coefficients ((order * dim + 1) x dim, row-major, the constant last), e.g.
+  /// as a model file stores them. InvalidArgument when the count does not match.
+  AutoregressiveBaseline(int order, std::int64_t dim, std::vector<double> coefficients);
   /// Predictions for `frames` of the concatenated host frames `truth` (each with n of history).
   std::vector<float> predict(const std::vector<float>& truth,
                              const std::vector<std::int32_t>& frames) const;
   int order() const { return order_; }
+  std::int64_t dim() const { return dim_; }
+  const std::vector<double>& coefficients() const { return coef_; }
+  /// Frames with a full history that the fit was made on (0 for one made from coefficients).
+  std::int64_t samples() const { return samples_; }
 
  private:
   int order_;
   std::int64_t dim_;
   std::vector<double> coef_;  // (n*D + 1) x D, row-major; last row is the constant
+  std::int64_t samples_ = 0;
 };
 
 // ---- the prediction report ---------------------------------------------------------------------
@@ -56,9 +64,13 @@ class CRBM_API AutoregressiveBaseline {
 struct PredictionOptions {
   int gibbs_steps = -1;  ///< Gibbs steps of the sampled predictions; -1: the model type's default
   int chains = 10;       ///< chains averaged for the predictive mean
-  /// Sequences to fit the AR(n) baseline on (e.g. the training data). Empty: each sequence is
-  /// predicted by an AR fitted on the other sequences (in-sample with a single sequence).
+  /// Sequences to fit the AR(n) baseline on (e.g. the training data); first choice.
   std::vector<HostSequence> ar_training;
+  /// Else the fit on the training data a model file stores (ModelBundle::ar_coefficients, for
+  /// the model's history). Else each sequence is predicted by an AR fitted on the other
+  /// sequences, and the row says when a fit has fewer than 10 frames per coefficient of an
+  /// output dimension (or the data is one sequence: in-sample).
+  std::vector<double> ar_coefficients;
 };
 
 struct PredictionRow {
@@ -119,8 +131,8 @@ struct ComparisonRow {
   double train_seconds = 0;
   StyleScores mean_field, chain;    ///< chain: empty per_style for the baselines
   bool styled = false;              ///< the model takes style labels (the last three are set)
-  int recognised = 0;               ///< generated styles nearest their own data's statistics
-  double speed_error = 0;           ///< mean relative gap of generated and real mean joint step
+  int recognised = 0;               ///< generated styles the classifier (fitted on the training takes) calls theirs
+  double speed_error = 0;           ///< mean relative gap of generated and real horizontal root speed
   double transition_jump = 0;       ///< largest step of a transition / the data's largest step
 };
 

@@ -32,6 +32,10 @@ struct CRBM_API ModelBundle : ModelStack {
   std::vector<std::string> styles;        ///< label names (may be empty)
   std::map<std::string, std::vector<float>> seeds;  ///< style (or "") -> history frames x D
   std::map<std::string, std::string> info;          ///< free-form (training data, epochs, ...)
+  /// The AR(history_frames()) least-squares fit on the training data, the baseline `crbm
+  /// predict` uses by default: (n * D + 1) x D coefficients, row-major, the constant last;
+  /// empty when the file has none (files written before it). Stored as tensor "ar.coefficients".
+  std::vector<double> ar_coefficients;
 
   /// Seconds per frame of the model's motion: crbm.info.frame_time (the training takes') times
   /// the pipeline's downsampling; 1/30 s when the file does not say. FormatError for a bad value.
@@ -41,7 +45,18 @@ struct CRBM_API ModelBundle : ModelStack {
   Generator generator(std::int64_t streams, const SamplerConfig& config);
   /// A stream that turns this model's generated features into motion, its root path starting at
   /// `origin`. InvalidArgument for a model trained on feature files (no skeleton).
-  MotionStream motion_stream(RootOrigin origin = {}) const;
+  MotionStream motion_stream(RootOrigin origin = {}, const Motion* prefix = nullptr) const;
+
+  /// What continuing `clip` (BVH motion on this model's skeleton) takes: its last
+  /// history_frames() frames as the seed history (Generator::set_history), where the body root
+  /// stands for the frame after its last (motion_stream(origin)), and the clip at the model's
+  /// frame rate (to prepend). InvalidArgument for another skeleton or too few frames.
+  struct Continuation {
+    std::vector<float> history;
+    RootOrigin origin;
+    Motion clip;
+  };
+  Continuation continuation(const Motion& clip) const;
 };
 
 /// The file's contents as safetensors (parameters downloaded from the device).

@@ -175,6 +175,17 @@ crbm_status crbm_generator_set_style(crbm_generator* g, const char* style) {
   });
 }
 
+crbm_status crbm_generator_continue_bvh(crbm_generator* g, const char* path) {
+  return guard([&] {
+    need(g, "generator");
+    need(path, "path");
+    if (g->generator->frames() > 0) throw crbm::InvalidArgument("continue a clip before the first step");
+    const crbm::ModelBundle::Continuation c = g->model->bundle.continuation(crbm::read_bvh(path));
+    g->generator->set_history(c.history);
+    g->motion = std::make_unique<crbm::MotionStream>(g->model->bundle.motion_stream(c.origin));
+  });
+}
+
 crbm_status crbm_generator_step(crbm_generator* g) {
   return guard([&] {
     need(g, "generator");

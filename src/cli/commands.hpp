@@ -27,6 +27,10 @@ Runner add_generate_command(CLI::App& app, std::string& backend);
 Runner add_predict_command(CLI::App& app, std::string& backend);
 /// crbm demo
 Runner add_demo_command(CLI::App& app, std::string& backend);
+/// crbm evaluate
+Runner add_evaluate_command(CLI::App& app);
+/// crbm view
+Runner add_view_command(CLI::App& app);
 /// crbm compare
 Runner add_compare_command(CLI::App& app, std::string& backend);
 /// crbm bench train | generate | scaling

@@ -106,10 +106,11 @@ int run_compare(const CompareOptions& o, const DataOptions& dop, const std::stri
     std::printf("\n");
   }
   std::printf("\nprediction: mean over held-out frames of the summed squared error of the normalised features;\n"
-              "styles recognised: generated clips (%ld frames per style) whose feature means and spreads are\n"
-              "nearest their own style's training data; speed error: mean relative gap between a style's\n"
-              "generated and real mean joint step; transition jump: largest frame-to-frame joint step of a\n"
-              "cross-faded transition (%s -> %s) over the data's largest (<= 1 is smooth).\n",
+              "styles recognised: generated clips (%ld frames per style) that a linear classifier of pose and\n"
+              "speed statistics, fitted on the training takes, calls their own style; speed error: mean relative\n"
+              "gap between a style's generated and real horizontal root speed; transition jump: largest\n"
+              "frame-to-frame joint step of a cross-faded transition (%s -> %s) over the data's largest (<= 1\n"
+              "is smooth). docs/evaluation.md defines each measure.\n",
               long(o.frames), all.styles.front().c_str(), all.styles.back().c_str());
   return 0;
 }

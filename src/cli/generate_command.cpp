@@ -20,7 +20,7 @@ struct GenerateOptions {
   std::int64_t frames = 0, streams = 1;
   std::uint64_t seed = 1;
   int gibbs = -1;
-  bool json = false;
+  bool json = false, prepend = false;
 };
 
 std::string stream_path(const std::string& path, std::int64_t s) {
@@ -38,25 +38,6 @@ std::string features_csv(const std::vector<float>& features, std::int64_t dim) {
   return out.str();
 }
 
-// The last frames of a BVH clip as a seed history in the model's features.
-std::vector<float> init_history(ModelBundle& b, const std::string& path) {
-  if (!b.has_pipeline) throw InvalidArgument("--init needs a model trained on BVH motion");
-  const Motion init = read_bvh(path);
-  std::vector<double> raw;
-  try {
-    raw = b.pipeline.raw_features(init);
-  } catch (const InvalidArgument&) {
-    throw InvalidArgument("--init " + path + " has another skeleton than the model's");
-  }
-  const auto feats = b.pipeline.normalize(raw);
-  const std::int64_t need = b.history_frames() * b.frame_dim();
-  if (static_cast<std::int64_t>(feats.size()) < need) {
-    throw InvalidArgument("--init " + path + " has fewer than the " + std::to_string(b.history_frames()) +
-                          " frames of history the model needs");
-  }
-  return std::vector<float>(feats.end() - need, feats.end());
-}
-
 int run_generate(const GenerateOptions& g, const StyleOptions& so, const std::string& backend_name) {
   if (g.frames < 1) throw InvalidArgument("--frames must be >= 1, got " + std::to_string(g.frames));
   if (g.streams < 1) throw InvalidArgument("--streams must be >= 1");
@@ -72,12 +53,21 @@ int run_generate(const GenerateOptions& g, const StyleOptions& so, const std::st
   SamplerConfig sc = SamplerConfig::for_model(b.type);
   sc.seed = g.seed;
   if (g.gibbs >= 0) sc.gibbs_steps = g.gibbs;
+  if (g.prepend && g.init.empty()) throw InvalidArgument("--prepend needs --init FILE.bvh (the clip to put first)");
   Generator generator = b.generator(g.streams, sc);
   generator.set_schedule(label_schedule(so, b.styles, b.label_dim()));
+  ModelBundle::Continuation continued;
   if (g.init.empty()) {
     generator.reseed();  // the seed of the schedule's first style
   } else {
-    generator.set_history(init_history(b, g.init));
+    // Continue the clip: its last frames are the history, and the root goes on from where it
+    // stands and the way it faces.
+    try {
+      continued = b.continuation(read_bvh(g.init));
+    } catch (const InvalidArgument& e) {
+      throw InvalidArgument("--init " + g.init + ": " + e.what());
+    }
+    generator.set_history(continued.history);
   }
   const auto features = generator.generate(g.frames);
   const std::vector<float> schedule = generator.schedule().rows(0, g.frames);
@@ -85,10 +75,16 @@ int run_generate(const GenerateOptions& g, const StyleOptions& so, const std::st
   for (std::int64_t s = 0; s < g.streams; ++s) {
     const auto& f = features[static_cast<std::size_t>(s)];
     if (b.has_pipeline) {
-      MotionStream stream = b.motion_stream();
+      // With --prepend the clip comes first, then its continuation: one clip.
+      MotionStream stream = b.motion_stream(continued.origin, g.prepend ? &continued.clip : nullptr);
       stream.push_frames(f);
-      if (!g.output.empty()) write_bvh(stream_path(g.output, s), stream.motion());
-      clips.push_back({"stream " + std::to_string(s + 1), stream.motion(), b.styles, schedule});
+      const Motion& out = stream.motion();
+      std::vector<float> labels = schedule;
+      if (g.prepend && !labels.empty()) {
+        labels.insert(labels.begin(), static_cast<std::size_t>(continued.clip.frames * b.label_dim()), 0.0f);
+      }
+      if (!g.output.empty()) write_bvh(stream_path(g.output, s), out);
+      clips.push_back({"stream " + std::to_string(s + 1), out, b.styles, labels});
     }
     if (!g.features.empty()) write_file_atomically(stream_path(g.features, s), features_csv(f, b.frame_dim()));
   }
@@ -116,7 +112,9 @@ Runner add_generate_command(CLI::App& app, std::string& backend_name) {
   gen->add_option("model", go->model, "Model file")->required()->check(CLI::ExistingFile);
   gen->add_option("--frames", go->frames, "Frames to generate")->required();
   so->add_to(gen);
-  gen->add_option("--init", go->init, "BVH whose last frames seed the history")->check(CLI::ExistingFile);
+  gen->add_option("--init", go->init, "BVH to continue: its last frames seed the history and the root goes on from its end")
+      ->check(CLI::ExistingFile);
+  gen->add_flag("--prepend", go->prepend, "With --init: write the --init clip's frames first, so that the output is one clip");
   gen->add_option("--seed", go->seed, "Seed (1)");
   gen->add_option("--streams", go->streams, "Independent streams generated together (1)");
   gen->add_option("--gibbs", go->gibbs, "Gibbs steps per frame (crbm 30, fcrbm 100)")->check(CLI::NonNegativeNumber);

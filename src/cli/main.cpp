@@ -45,7 +45,8 @@ int main(int argc, char** argv) {
       cli::add_info_command(app, backend),     cli::add_backends_command(app),
       cli::add_data_commands(app),             cli::add_train_command(app, backend),
       cli::add_generate_command(app, backend), cli::add_predict_command(app, backend),
-      cli::add_demo_command(app, backend),     cli::add_compare_command(app, backend),
+      cli::add_demo_command(app, backend),     cli::add_evaluate_command(app),
+      cli::add_view_command(app),              cli::add_compare_command(app, backend),
       cli::add_bench_commands(app, backend),
   };
 

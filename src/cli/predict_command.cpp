@@ -35,6 +35,7 @@ int run_predict(const PredictOptions& p, const DataOptions& dop, const std::stri
   PredictionOptions options;
   options.gibbs_steps = p.gibbs;
   options.chains = p.chains;
+  options.ar_coefficients = b.ar_coefficients;
   if (!p.ar_data.empty()) {
     DataOptions ad;
     ad.paths = p.ar_data;

@@ -4,6 +4,7 @@
 #include "commands.hpp"
 #include "common.hpp"
 #include "crbm/error.hpp"
+#include "crbm/evaluation.hpp"
 #include "crbm/io.hpp"
 #include "crbm/model_file.hpp"
 #include "model_setup.hpp"
@@ -102,6 +103,8 @@ int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions&
   }
   bundle.info["epochs"] = std::to_string(config.epochs);
   add_seeds(bundle, data);
+  // The AR(n) baseline on the training data, which `crbm predict` scores against by default.
+  bundle.ar_coefficients = AutoregressiveBaseline(sequences, bundle.history_frames()).coefficients();
   save_bundle(to.output, bundle, nullptr);
   if (to.json) {
     std::printf("{\"model\": \"%s\", \"type\": \"%s\", \"epochs\": %d, \"reconstruction_error\": %.6f, "

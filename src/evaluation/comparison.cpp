@@ -12,6 +12,7 @@
 #include "crbm/evaluation.hpp"
 #include "crbm/generation.hpp"
 #include "crbm/motion/kinematics.hpp"
+#include "crbm/motion_quality.hpp"
 
 namespace crbm {
 namespace {
@@ -39,23 +40,6 @@ StyleScores score_by_style(const std::vector<float>& pred, const std::vector<flo
   }
   for (std::size_t st = 0; st < styles; ++st) s.per_style.push_back(count[st] ? sum[st] / double(count[st]) : NAN);
   return s;
-}
-
-// Per-dimension mean and standard deviation of a clip of normalised features (frames x D): the
-// descriptor by which a generated clip is matched to the data's styles.
-std::vector<double> describe(const std::vector<float>& f, std::int64_t d) {
-  const std::size_t n = f.size() / static_cast<std::size_t>(d);
-  std::vector<double> mean(static_cast<std::size_t>(d), 0.0), sd(static_cast<std::size_t>(d), 0.0);
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t j = 0; j < static_cast<std::size_t>(d); ++j) mean[j] += f[i * static_cast<std::size_t>(d) + j] / double(n);
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t j = 0; j < static_cast<std::size_t>(d); ++j) {
-      const double x = f[i * static_cast<std::size_t>(d) + j] - mean[j];
-      sd[j] += x * x / double(n);
-    }
-  for (auto& v : sd) v = std::sqrt(v);
-  mean.insert(mean.end(), sd.begin(), sd.end());
-  return mean;
 }
 
 double mean_of(const std::vector<double>& v) {
@@ -104,31 +88,30 @@ ComparisonReport compare_models(Backend& be, const MotionDataset& all, const Com
     return takes_of[st] > 1 && ++seen[st] == takes_of[st];
   });
   const std::int64_t d = all.pipeline.dim();
-  const int root = all.pipeline.body_root();
   const double frame_time = all.takes.front().motion.frame_time * all.pipeline.downsample_factor();
 
-  // The data's joint speeds (relative to the body root) and per-style descriptors.
+  // The data's measures (motion_quality.hpp, as `crbm evaluate` takes them): each style's mean
+  // horizontal root speed over all its takes, the largest joint step, and the style classifier
+  // fitted on the training takes.
   double data_largest = 0;
   std::vector<double> style_speed(styles, 0.0);
-  std::vector<std::int64_t> style_steps(styles, 0);
+  std::vector<int> style_takes(styles, 0);
   for (const auto& take : all.takes) {
-    for (double s : largest_joint_steps(downsample(take.motion, all.pipeline.downsample_factor()), root)) {
-      data_largest = std::max(data_largest, s);
-      style_speed[static_cast<std::size_t>(take.style)] += s;
-      ++style_steps[static_cast<std::size_t>(take.style)];
-    }
+    const MotionMeasures m = measure_motion(downsample(take.motion, all.pipeline.downsample_factor()));
+    data_largest = std::max(data_largest, m.max_joint_step);
+    style_speed[static_cast<std::size_t>(take.style)] += m.root_speed;
+    ++style_takes[static_cast<std::size_t>(take.style)];
   }
-  for (std::size_t s = 0; s < styles; ++s) style_speed[s] /= double(std::max<std::int64_t>(1, style_steps[s]));
+  for (std::size_t s = 0; s < styles; ++s) style_speed[s] /= double(std::max(1, style_takes[s]));
+  std::vector<std::vector<std::vector<double>>> train_windows;
+  std::vector<int> train_style;
+  for (const auto& take : train.takes) {
+    const Motion m = downsample(take.motion, all.pipeline.downsample_factor());
+    train_windows.push_back(style_windows(m, measure_motion(m), std::max<std::int64_t>(4, std::lround(1.0 / frame_time))));
+    train_style.push_back(take.style);
+  }
+  const StyleClassifier classifier(train_windows, train_style, static_cast<int>(styles));
   const std::vector<HostSequence> train_seqs = train.sequences(), test_seqs = test.sequences();
-  std::vector<std::vector<double>> style_descriptor(styles);
-  {
-    std::vector<std::vector<float>> pooled(styles);
-    for (std::size_t i = 0; i < train_seqs.size(); ++i) {
-      auto& p = pooled[static_cast<std::size_t>(train.takes[i].style)];
-      p.insert(p.end(), train_seqs[i].frames.begin(), train_seqs[i].frames.end());
-    }
-    for (std::size_t s = 0; s < styles; ++s) style_descriptor[s] = describe(pooled[s], d);
-  }
   std::vector<int> test_style;
   for (const auto& t : test.takes) test_style.push_back(t.style);
 
@@ -231,17 +214,11 @@ ComparisonReport compare_models(Backend& be, const MotionDataset& all, const Com
         for (float v : clip) {
           if (!std::isfinite(v)) throw Error(type + " generated NaN or Inf");
         }
-        const auto desc = describe(clip, d);
-        std::size_t nearest = 0;
-        double best = std::numeric_limits<double>::infinity();
-        for (std::size_t k = 0; k < styles; ++k) {
-          double dist = 0;
-          for (std::size_t j = 0; j < desc.size(); ++j) dist += (desc[j] - style_descriptor[k][j]) * (desc[j] - style_descriptor[k][j]);
-          if (dist < best) best = dist, nearest = k;
-        }
-        row.recognised += nearest == s;
         const Motion motion = all.pipeline.to_motion(all.pipeline.denormalize(clip), o.frames, RootOrigin{}, frame_time);
-        speed_errors.push_back(std::fabs(mean_of(largest_joint_steps(motion, root)) - style_speed[s]) / style_speed[s]);
+        const MotionMeasures measured = measure_motion(motion);
+        const std::int64_t window = std::max<std::int64_t>(4, std::lround(1.0 / frame_time));
+        row.recognised += classifier.classify(style_windows(motion, measured, window)) == static_cast<int>(s);
+        speed_errors.push_back(std::fabs(measured.root_speed - style_speed[s]) / style_speed[s]);
       }
       row.speed_error = mean_of(speed_errors);
       // A transition from the first style to the last, cross-faded over 60 frames at mid-clip.
@@ -259,8 +236,7 @@ ComparisonReport compare_models(Backend& be, const MotionDataset& all, const Com
       one.generate(o.frames, fl, fo);
       const auto tf = be.download(fo);
       const Motion motion = all.pipeline.to_motion(all.pipeline.denormalize(tf), o.frames, RootOrigin{}, frame_time);
-      const auto steps = largest_joint_steps(motion, root);
-      row.transition_jump = *std::max_element(steps.begin(), steps.end()) / data_largest;
+      row.transition_jump = measure_motion(motion).max_joint_step / data_largest;
     }
     rows.push_back(row);
   }

@@ -60,12 +60,21 @@ AutoregressiveBaseline::AutoregressiveBaseline(const std::vector<HostSequence>& 
     }
   }
   if (samples == 0) throw InvalidArgument("AR baseline: no frame has a full history");
+  samples_ = samples;
   xtx = xtx.selfadjointView<Eigen::Lower>();
   xtx.diagonal().array() += 1e-6 * (xtx.trace() / double(in));
   const Eigen::MatrixXd coef = xtx.ldlt().solve(xty);
   coef_.resize(static_cast<std::size_t>(in * dim_));
   for (std::int64_t r = 0; r < in; ++r)
     for (std::int64_t c = 0; c < dim_; ++c) coef_[static_cast<std::size_t>(r * dim_ + c)] = coef(r, c);
+}
+
+AutoregressiveBaseline::AutoregressiveBaseline(int order, std::int64_t dim, std::vector<double> coefficients)
+    : order_(order), dim_(dim), coef_(std::move(coefficients)) {
+  if (order < 1 || dim < 1 || static_cast<std::int64_t>(coef_.size()) != (order * dim + 1) * dim) {
+    throw InvalidArgument("AR baseline: " + std::to_string(coef_.size()) + " coefficients for order " + std::to_string(order) +
+                          " and " + std::to_string(dim) + " dims, need " + std::to_string((order * dim + 1) * dim));
+  }
 }
 
 std::vector<float> AutoregressiveBaseline::predict(const std::vector<float>& truth,

@@ -67,14 +67,19 @@ PredictionReport evaluate_prediction(ModelStack& model, const std::vector<HostSe
   report.dims = d;
   auto& rows = report.rows;
   rows.push_back({"previous frame", score_predictions(previous_frame_predictions(truth, d, frames), truth, d, frames)});
-  // AR(n): fitted on the given training data; else each sequence is predicted by an AR fitted on
-  // the other sequences (in-sample only with a single sequence).
+  // AR(n): fitted on the given training data; else the fit the model file stores; else each
+  // sequence is predicted by an AR fitted on the other sequences (in-sample with one sequence).
   std::vector<float> ar_pred(frames.size() * static_cast<std::size_t>(d));
   std::string ar_name = "AR(" + std::to_string(n) + ") least squares, ";
+  const std::int64_t per_output = n * d + 1;  // coefficients of one output dimension
   if (!options.ar_training.empty()) {
     ar_pred = AutoregressiveBaseline(options.ar_training, n).predict(truth, frames);
     ar_name += "fitted on --ar-data";
+  } else if (!options.ar_coefficients.empty()) {
+    ar_pred = AutoregressiveBaseline(n, d, options.ar_coefficients).predict(truth, frames);
+    ar_name += "fitted on the training data";
   } else if (seqs.size() > 1) {
+    std::int64_t fewest = -1;
     for (std::size_t i = 0; i < seqs.size(); ++i) {
       std::vector<HostSequence> others;
       for (std::size_t j = 0; j < seqs.size(); ++j) if (j != i) others.push_back(seqs[j]);
@@ -87,12 +92,18 @@ PredictionReport evaluate_prediction(ModelStack& model, const std::vector<HostSe
         }
       }
       if (mine.empty()) continue;
-      const auto pr = AutoregressiveBaseline(others, n).predict(truth, mine);
+      const AutoregressiveBaseline fit(others, n);
+      fewest = fewest < 0 ? fit.samples() : std::min(fewest, fit.samples());
+      const auto pr = fit.predict(truth, mine);
       for (std::size_t k = 0; k < mine.size(); ++k)
         std::copy(pr.begin() + static_cast<std::ptrdiff_t>(k * d), pr.begin() + static_cast<std::ptrdiff_t>((k + 1) * d),
                   ar_pred.begin() + static_cast<std::ptrdiff_t>(where[k] * d));
     }
     ar_name += "leave one sequence out";
+    if (fewest >= 0 && fewest < 10 * per_output) {
+      ar_name += " (unreliable: " + std::to_string(fewest) + " frames for " + std::to_string(per_output) +
+                 " coefficients; give --ar-data)";
+    }
   } else {
     ar_pred = AutoregressiveBaseline(seqs, n).predict(truth, frames);
     ar_name += "in-sample (one sequence)";

@@ -66,9 +66,35 @@ Generator ModelBundle::generator(std::int64_t streams, const SamplerConfig& conf
   return Generator(layers(), styles, seeds, streams, config);
 }
 
-MotionStream ModelBundle::motion_stream(RootOrigin origin) const {
+MotionStream ModelBundle::motion_stream(RootOrigin origin, const Motion* prefix) const {
   if (!has_pipeline) throw InvalidArgument("this model has no skeleton (it was trained on feature files)");
-  return MotionStream(pipeline, frame_time(), origin);
+  return MotionStream(pipeline, frame_time(), origin, prefix);
+}
+
+ModelBundle::Continuation ModelBundle::continuation(const Motion& clip) const {
+  if (!has_pipeline) throw InvalidArgument("continuing a clip needs a model trained on BVH motion");
+  Continuation c;
+  std::vector<double> raw;
+  try {
+    raw = pipeline.raw_features(clip, &c.origin);
+  } catch (const InvalidArgument&) {
+    throw InvalidArgument("the clip has another skeleton than the model's");
+  }
+  const std::int64_t rd = pipeline.raw_dim(), frames = static_cast<std::int64_t>(raw.size()) / std::max<std::int64_t>(1, rd);
+  int n = 0;
+  for (const Model* m : const_cast<ModelBundle*>(this)->layers()) n += m->order();
+  if (frames < n) {
+    throw InvalidArgument("the clip has " + std::to_string(frames) + " frames at the model's rate, fewer than the " +
+                          std::to_string(n) + " frames of history the model needs");
+  }
+  // The root of the frame after the last: the start advanced through every frame's velocity,
+  // as to_motion integrates it.
+  for (std::int64_t f = 0; f < frames; ++f) c.origin = pipeline.advance(c.origin, raw.data() + f * rd);
+  const auto features = pipeline.normalize(raw);
+  const std::int64_t need = n * pipeline.dim();
+  c.history.assign(features.end() - need, features.end());
+  c.clip = downsample(clip, pipeline.downsample_factor());
+  return c;
 }
 
 SafetensorsFile bundle_to_safetensors(ModelBundle& b) {
@@ -96,6 +122,13 @@ SafetensorsFile bundle_to_safetensors(ModelBundle& b) {
   out.metadata["crbm.styles"] = styles;
   for (const auto& [k, v] : b.info) out.metadata["crbm.info." + k] = v;
   const std::int64_t d = b.frame_dim(), n = b.history_frames();
+  if (!b.ar_coefficients.empty()) {
+    if (static_cast<std::int64_t>(b.ar_coefficients.size()) != (n * d + 1) * d) {
+      throw InvalidArgument("the AR fit has " + std::to_string(b.ar_coefficients.size()) + " coefficients, need " +
+                            std::to_string((n * d + 1) * d));
+    }
+    out.tensors.push_back({"ar.coefficients", n * d + 1, d, std::vector<float>(b.ar_coefficients.begin(), b.ar_coefficients.end())});
+  }
   for (const auto& [style, frames] : b.seeds) {
     if (static_cast<std::int64_t>(frames.size()) != n * d) throw InvalidArgument("a seed history has the wrong size");
     out.tensors.push_back({"seed." + style, n, d, frames});
@@ -166,6 +199,15 @@ ModelBundle bundle_from_safetensors(Backend& backend, const SafetensorsFile& f, 
                           " labels", source, 0);
   }
   for (const auto& t : f.tensors) {
+    if (t.name == "ar.coefficients") {
+      if (t.rows != b.history_frames() * b.frame_dim() + 1 || t.cols != b.frame_dim()) {
+        throw FormatError("ar.coefficients is " + std::to_string(t.rows) + "x" + std::to_string(t.cols) + ", need " +
+                              std::to_string(b.history_frames() * b.frame_dim() + 1) + "x" + std::to_string(b.frame_dim()),
+                          source, 0);
+      }
+      b.ar_coefficients.assign(t.data.begin(), t.data.end());
+      continue;
+    }
     if (t.name.rfind("seed.", 0) != 0) continue;
     if (t.rows != b.history_frames() || t.cols != b.frame_dim()) {
       throw FormatError("seed history '" + t.name + "' is " + std::to_string(t.rows) + "x" +

@@ -183,7 +183,7 @@ std::map<std::string, std::string> parse_labels_csv(const std::string& text, con
   return out;
 }
 
-MotionDataset load_motion_dataset(const std::vector<std::string>& paths, const DatasetOptions& options) {
+std::vector<std::string> list_bvh_files(const std::vector<std::string>& paths) {
   std::vector<std::string> files;
   for (const auto& p : paths) {
     if (fs::is_directory(p)) {
@@ -201,6 +201,11 @@ MotionDataset load_motion_dataset(const std::vector<std::string>& paths, const D
     }
   }
   if (files.empty()) throw InvalidArgument("no motion files given");
+  return files;
+}
+
+MotionDataset load_motion_dataset(const std::vector<std::string>& paths, const DatasetOptions& options) {
+  const std::vector<std::string> files = list_bvh_files(paths);
   std::map<std::string, std::map<std::string, std::string>> csv_cache;  // folder -> labels
   std::map<std::string, std::string> explicit_csv;
   if (!options.labels_csv.empty()) explicit_csv = read_labels_csv(options.labels_csv);

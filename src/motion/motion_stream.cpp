@@ -4,11 +4,19 @@
 
 namespace crbm {
 
-MotionStream::MotionStream(const FeaturePipeline& pipeline, double frame_time, RootOrigin origin)
+MotionStream::MotionStream(const FeaturePipeline& pipeline, double frame_time, RootOrigin origin, const Motion* prefix)
     : pipeline_(pipeline), origin_(origin) {
   if (!(frame_time > 0)) throw InvalidArgument("MotionStream: the frame time must be > 0 seconds");
   motion_.skeleton = pipeline.skeleton();
   motion_.frame_time = frame_time;
+  if (prefix) {
+    if (prefix->skeleton.channel_count != motion_.skeleton.channel_count ||
+        prefix->skeleton.joints.size() != motion_.skeleton.joints.size()) {
+      throw InvalidArgument("MotionStream: the clip to continue has another skeleton");
+    }
+    motion_.values = prefix->values;
+    motion_.frames = prefix->frames;
+  }
 }
 
 std::vector<double> MotionStream::push(const float* features) {

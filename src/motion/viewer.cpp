@@ -1,10 +1,12 @@
 #include "crbm/motion/viewer.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 #include "crbm/error.hpp"
 #include "crbm/files.hpp"
+#include "crbm/motion/features.hpp"
 #include "crbm/motion/kinematics.hpp"
 
 namespace crbm {
@@ -52,7 +54,8 @@ document.getElementById("total").textContent = frames;
 let yaw = 0.3, pitch = 0.3, dist = 1.6 + 0.62 * clips.length, playing = true, t = 0, last = performance.now();
 const spacing = extent * 1.2;
 function clipFrame(c, f) { return Math.min(f, c.frames - 1); }
-function root(c, f) { const o = clipFrame(c, f) * c.parents.length * 3; return [c.pos[o], c.pos[o+1], c.pos[o+2]]; }
+// The body root: the first joint whose translation moves (Hips below a motionless joint_Root).
+function root(c, f) { const o = (clipFrame(c, f) * c.parents.length + c.body) * 3; return [c.pos[o], c.pos[o+1], c.pos[o+2]]; }
 function project(p, target, w, h) {
   const x = p[0]-target[0], y = p[1]-target[1], z = p[2]-target[2];
   const cy = Math.cos(yaw), sy = Math.sin(yaw), cp = Math.cos(pitch), sp = Math.sin(pitch);
@@ -86,11 +89,17 @@ function draw() {
     ctx.strokeStyle = palette[i % palette.length]; ctx.lineWidth = 3; ctx.lineCap = "round";
     for (let j = 0; j < c.parents.length; ++j) {
       const p = c.parents[j]; if (p < 0) continue;
+      // A bone whose translation channels carry the child away from a motionless parent (the
+      // Bandai joint_Root at the origin) is drawn only while the child is near it.
+      const a = o + p*3, b = o + j*3;
+      const len = Math.hypot(c.pos[a]-c.pos[b], c.pos[a+1]-c.pos[b+1], c.pos[a+2]-c.pos[b+2]);
+      if (len > 1.5 * c.rest[j] + 0.1 * c.size) continue;
       ctx.beginPath(); ctx.moveTo(pts[p][0], pts[p][1]); ctx.lineTo(pts[j][0], pts[j][1]); ctx.stroke();
     }
     ctx.fillStyle = "#dde";
-    for (const q of pts) { ctx.beginPath(); ctx.arc(q[0], q[1], 2.5, 0, 6.3); ctx.fill(); }
-    let top = pts[0]; for (const q of pts) if (q[1] < top[1]) top = q;
+    for (let j = 0; j < pts.length; ++j) if (c.inbody[j]) { const q = pts[j]; ctx.beginPath(); ctx.arc(q[0], q[1], 2.5, 0, 6.3); ctx.fill(); }
+    // The label above the moving body (the body root and the joints below it).
+    let top = pts[c.body]; for (let j = 0; j < pts.length; ++j) if (c.inbody[j] && pts[j][1] < top[1]) top = pts[j];
     ctx.fillText(c.name, top[0] - 20, top[1] - 12);
   });
   // Timeline: each clip's style weights per frame as stacked colours; the cursor is the frame.
@@ -189,7 +198,36 @@ std::string viewer_html(const std::vector<ViewerClip>& clips, const std::string&
     append_number(data, c.motion.fps());
     data += ", \"frames\": " + std::to_string(c.motion.frames) + ", \"ground\": ";
     append_number(data, ground);
-    data += ", \"parents\": [";
+    // The body root, the joints of the body (it and below it), each bone's rest length and the
+    // body's size in the first frame: what the page needs to follow the walker and to leave out
+    // a bone stretched by translation channels.
+    const int body = c.motion.frames > 0 ? FeaturePipeline::choose_body_root(c.motion) : 0;
+    std::vector<bool> in_body(js.size(), false);
+    for (std::size_t j = 0; j < js.size(); ++j) {
+      in_body[j] = static_cast<int>(j) == body || (js[j].parent >= 0 && in_body[static_cast<std::size_t>(js[j].parent)]);
+    }
+    double size = 0;
+    if (c.motion.frames > 0) {
+      for (int k = 0; k < 3; ++k) {
+        double lo = 1e300, hi = -1e300;
+        for (std::size_t j = 0; j < js.size(); ++j) {
+          if (!in_body[j]) continue;
+          lo = std::min(lo, pos[j * 3 + static_cast<std::size_t>(k)]);
+          hi = std::max(hi, pos[j * 3 + static_cast<std::size_t>(k)]);
+        }
+        size = std::max(size, hi - lo);
+      }
+    }
+    data += ", \"body\": " + std::to_string(body) + ", \"size\": ";
+    append_number(data, size);
+    data += ", \"inbody\": [";
+    for (std::size_t j = 0; j < js.size(); ++j) data += (j ? "," : "") + std::string(in_body[j] ? "1" : "0");
+    data += "], \"rest\": [";
+    for (std::size_t j = 0; j < js.size(); ++j) {
+      if (j) data += ',';
+      append_number(data, std::hypot(js[j].offset[0], js[j].offset[1], js[j].offset[2]));
+    }
+    data += "], \"parents\": [";
     for (std::size_t j = 0; j < js.size(); ++j) data += (j ? "," : "") + std::to_string(js[j].parent);
     data += "], \"styles\": [";
     for (std::size_t s = 0; s < c.styles.size(); ++s) data += (s ? "," : "") + json_string(c.styles[s]);

@@ -61,6 +61,10 @@ struct CRBM_API MotionDataset {
 CRBM_API std::map<std::string, std::string> parse_labels_csv(const std::string& text,
                                                              const std::string& source);
 
+/// The BVH files of `paths`: files as given, folders as every *.bvh inside (sorted).
+/// InvalidArgument for a path that is neither, a folder without BVH files, or no path.
+CRBM_API std::vector<std::string> list_bvh_files(const std::vector<std::string>& paths);
+
 /// Loads BVH files and folders (every *.bvh inside, sorted), labels them, checks they share one
 /// skeleton and fits the feature pipeline. Throws FormatError / InvalidArgument with the file.
 CRBM_API MotionDataset load_motion_dataset(const std::vector<std::string>& paths,

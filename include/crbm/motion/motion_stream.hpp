@@ -16,8 +16,11 @@ namespace crbm {
 class CRBM_API MotionStream {
  public:
   /// Frames of `pipeline`'s features at `frame_time` seconds each, whose root path starts at
-  /// `origin`. The pipeline must outlive the stream.
-  MotionStream(const FeaturePipeline& pipeline, double frame_time, RootOrigin origin = {});
+  /// `origin`. With `prefix` (a clip on the pipeline's skeleton, e.g. the one being continued)
+  /// the motion starts with its frames, and the Euler angles of the first pushed frame continue
+  /// from its last. The pipeline must outlive the stream.
+  MotionStream(const FeaturePipeline& pipeline, double frame_time, RootOrigin origin = {},
+               const Motion* prefix = nullptr);
 
   /// Adds one frame of normalised features (pipeline.dim() values); returns its channel values
   /// (the skeleton's channel_count). The root moves on by this frame's velocity afterwards.

@@ -1,0 +1,140 @@
+// Measures of motion quality on clips (BVH motion), real or generated: the body root and the up
+// axis found from the data, root speed, stride frequency, foot skate, joint steps and jerk,
+// freezing, and a style classifier fitted on real takes. docs/evaluation.md defines each.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "crbm/export.hpp"
+#include "crbm/motion/bvh.hpp"
+
+namespace crbm {
+
+struct MotionQualityOptions {
+  /// Foot joints by name; empty: every joint (End Sites too) whose name holds "foot", "toe" or
+  /// "ankle" (any case; "ToeBase" included).
+  std::vector<std::string> feet;
+  /// h0 of the contact weight w = clamp(2 - 2^(h / h0), 0, 1), as a fraction of the standing
+  /// height (1.5%).
+  double contact_fraction = 0.015;
+};
+
+/// The feet the measures use (joint indices); InvalidArgument naming a given name that is not a
+/// joint, or when the name rule finds none (with the joints to choose from).
+CRBM_API std::vector<int> foot_joints(const Skeleton& skeleton, const std::vector<std::string>& names = {});
+
+/// One clip's measures. Lengths in the skeleton's unit, times in seconds.
+struct MotionMeasures {
+  std::int64_t frames = 0;
+  double seconds = 0;
+  bool finite = true;          ///< every channel value finite (else the rest is not measured)
+  int body_root = -1;          ///< the first joint whose translation moves (else the first with position channels)
+  int up_axis = 1;             ///< 0, 1, 2: the axis of the largest per-frame extent of the body
+  double up_sign = 1;          ///< +1 when the feet lie at lower coordinates along it
+  double standing_height = 0;  ///< mean per-frame extent of the body along the up axis
+  double root_speed = 0;       ///< mean horizontal speed of the body root
+  double stride_frequency = 0; ///< ground contacts per second of the feet that lift (mean): strides/s
+  double foot_skate = 0;       ///< mean over feet and frames of the horizontal speed weighted by w
+  double max_joint_step = 0;   ///< largest frame-to-frame step of any body joint relative to the root
+  double mean_joint_step = 0;  ///< mean over frames of that frame's largest step
+  double jerk = 0;             ///< mean |third time derivative| of joint positions relative to the root
+  double joint_speed = 0;      ///< mean speed of the joints relative to the root
+  /// Per frame: horizontal root speed, and mean joint speed relative to the root (frames - 1
+  /// values each); per foot, per frame: height above its own lowest level and horizontal speed.
+  std::vector<double> root_speed_series, joint_speed_series;
+  std::vector<std::vector<double>> foot_height, foot_speed;
+  std::vector<int> feet;
+  std::vector<bool> body;      ///< per joint: the body root or below it (what the figure is)
+};
+
+/// Measures a clip (at least 4 frames).
+CRBM_API MotionMeasures measure_motion(const Motion& motion, const MotionQualityOptions& options = {});
+
+/// The longest stretch, in seconds, during which the clip is frozen: its root speed and its mean
+/// joint speed (relative to the root) both below `fraction` of the reference's means.
+CRBM_API double longest_freeze(const MotionMeasures& clip, const MotionMeasures& reference, double fraction = 0.1);
+
+/// Style statistics of a clip in windows of `window` frames (half overlapping): per window the
+/// mean and spread of each joint's height and of its horizontal distance from the root, and the
+/// root's and the joints' mean speeds, all divided by the standing height (so heading and
+/// position do not count). One row per window.
+CRBM_API std::vector<std::vector<double>> style_windows(const Motion& motion, const MotionMeasures& measures,
+                                                        std::int64_t window);
+
+/// A linear classifier of styles from window statistics: standardised features, ridge least
+/// squares onto one-hot styles; a clip's style is the one with the largest mean score over its
+/// windows.
+class CRBM_API StyleClassifier {
+ public:
+  /// Fits on windows[i] (rows of style_windows) labelled style[i] (0 .. styles - 1).
+  StyleClassifier(const std::vector<std::vector<std::vector<double>>>& clips, const std::vector<int>& style,
+                  int styles, double ridge = 1.0);
+  /// The style of a clip's windows.
+  int classify(const std::vector<std::vector<double>>& windows) const;
+
+ private:
+  int styles_ = 0;
+  std::vector<double> mean_, scale_, weights_;  // weights: (features + 1) x styles
+};
+
+/// A clip and what it shows: a style of the reference, a blend "a+b" (50/50) or a transition
+/// "a>b".
+struct LabelledClip {
+  std::string name;
+  std::string style;
+  Motion motion;
+};
+
+/// The measures of the clips of one style (means over its clips), beside the reference's.
+struct StyleQuality {
+  std::string style;
+  int clips = 0, finite = 0;
+  double root_speed = 0, stride_frequency = 0, foot_skate = 0, max_joint_step = 0, mean_joint_step = 0, jerk = 0;
+  double reference_root_speed = 0, reference_stride_frequency = 0, reference_foot_skate = 0,
+         reference_max_joint_step = 0, reference_jerk = 0;
+  double speed_error = 0;      ///< root_speed / reference_root_speed - 1
+  double skate_ratio = 0;      ///< foot_skate / reference_foot_skate
+  int recognised = 0;          ///< clips the classifier fitted on the reference calls this style
+  double longest_freeze = 0;   ///< seconds, the longest over its clips
+};
+
+/// A 50/50 blend "a+b": where its speed and its style statistics lie on the way from a to b (0 at
+/// a, 1 at b; between means in [0, 1]).
+struct BlendQuality {
+  std::string name, a, b;
+  double speed_position = 0, pose_position = 0;
+  bool between = false;  ///< both positions in [0, 1]
+};
+
+/// A transition "a>b": its largest joint step over the reference's largest (<= 1: no jump).
+struct TransitionQuality {
+  std::string name, a, b;
+  double jump = 0;
+  double longest_freeze = 0;
+};
+
+struct QualityReport {
+  std::vector<StyleQuality> styles;  ///< generated styles found in the reference, in its order
+  std::vector<BlendQuality> blends;
+  std::vector<TransitionQuality> transitions;
+  std::vector<std::string> reference_styles;
+  int reference_recognised = 0, reference_clips = 0;  ///< the classifier on the reference itself
+  double reference_max_joint_step = 0;
+  // Over every generated style clip:
+  int clips = 0, recognised = 0, finite = 0;
+  double mean_abs_speed_error = 0, mean_skate_ratio = 0, longest_freeze = 0;
+};
+
+/// Measures `generated` against `reference` (real takes labelled with their styles, at least
+/// two styles). The style classifier is fitted on `classifier_takes` (e.g. the training takes,
+/// when the reference is one held-out take per style), or on the reference when that is empty.
+/// InvalidArgument for a generated clip whose style, or a blend's or transition's styles, the
+/// reference does not have (naming them), or clips on different skeletons.
+CRBM_API QualityReport evaluate_motion(const std::vector<LabelledClip>& generated,
+                                       const std::vector<LabelledClip>& reference,
+                                       const MotionQualityOptions& options = {},
+                                       const std::vector<LabelledClip>& classifier_takes = {});
+
+}  // namespace crbm

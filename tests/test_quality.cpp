@@ -1,0 +1,161 @@
+// The motion-quality measures on clips whose answers are known: the built-in gaits (speed =
+// stride x cadence), a figure sliding without stepping, a frozen clip.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <filesystem>
+
+#include "crbm/error.hpp"
+#include "crbm/motion/synthetic_gait.hpp"
+#include "crbm/motion/viewer.hpp"
+#include "crbm/paths.hpp"
+#include "crbm/motion_quality.hpp"
+
+using namespace crbm;
+
+namespace {
+
+// The gait's root speed and cadence (synthetic_gait.cpp): normal, brisk, tired.
+struct Known {
+  int style;
+  double speed, cadence;
+};
+const Known kKnown[] = {{0, 140 * 0.90, 0.90}, {1, 175 * 1.10, 1.10}, {2, 95 * 0.65, 0.65}};
+
+// The first frame held for `frames` frames, the root moved on by `step` along X each frame: a
+// figure that slides without stepping.
+Motion sliding(const Motion& m, std::int64_t frames, double step) {
+  Motion out = m;
+  out.frames = frames;
+  const int cc = m.skeleton.channel_count;
+  out.values.assign(static_cast<std::size_t>(frames * cc), 0.0);
+  for (std::int64_t f = 0; f < frames; ++f) {
+    std::copy(m.values.begin(), m.values.begin() + cc, out.values.begin() + f * cc);
+    out.values[static_cast<std::size_t>(f * cc)] += step * static_cast<double>(f);  // Xposition of Hips
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("measures of the built-in gaits: body root, up axis, speed, cadence, feet", "[core][quality]") {
+  for (const Known& k : kKnown) {
+    const Motion m = synthetic_gait(k.style, 300, 1);
+    INFO(synthetic_gait_styles()[static_cast<std::size_t>(k.style)]);
+    const MotionMeasures q = measure_motion(m);
+    CHECK(q.finite);
+    CHECK(m.skeleton.joints[static_cast<std::size_t>(q.body_root)].name == "Hips");
+    CHECK(q.up_axis == 1);
+    CHECK(q.up_sign == 1);
+    CHECK(q.standing_height > 150);
+    CHECK(q.standing_height < 200);
+    // Each take's stride and cadence are jittered around the style's (synthetic_gait.cpp).
+    CHECK(q.root_speed == Approx(k.speed).epsilon(0.08));
+    // The built-in gait's feet clear the ground by only ~3.4 h0 and the heel of some takes dips
+    // twice in a stance, so contacts are counted only roughly here (real takes: the data test).
+    CHECK(q.stride_frequency > 0.6 * k.cadence);
+    CHECK(q.stride_frequency < 1.6 * k.cadence);
+    CHECK(q.feet.size() == 4);  // LeftFoot, its End Site, RightFoot, its End Site
+    CHECK(q.max_joint_step > 0);
+    CHECK(q.mean_joint_step <= q.max_joint_step);
+    CHECK(q.jerk > 0);
+  }
+  // Faster styles measure faster, and the slow style's feet slide less than a sliding figure's.
+  CHECK(measure_motion(synthetic_gait(1, 300, 1)).root_speed > measure_motion(synthetic_gait(2, 300, 1)).root_speed);
+}
+
+TEST_CASE("foot skate: a figure sliding without stepping skates at its speed; a real step hardly", "[core][quality]") {
+  const Motion walk = synthetic_gait(0, 300, 1);
+  const Motion slide = sliding(walk, 120, 2.0);  // 2 cm a frame at 30 fps: 60 cm/s
+  const MotionMeasures s = measure_motion(slide);
+  CHECK(s.root_speed == Approx(60).epsilon(0.01));
+  // One pose throughout: every foot stays at its own lowest level (h = 0, w = 1) and slides at
+  // the root's 60 cm/s, so the skate is exactly that.
+  CHECK(s.foot_skate == Approx(60).epsilon(0.01));
+  CHECK(s.stride_frequency == 0);
+  CHECK(s.joint_speed == Approx(0).margin(1e-9));  // the joints do not move relative to the root
+  const MotionMeasures w = measure_motion(walk);
+  CHECK(w.joint_speed > 10);
+  CHECK(w.foot_skate < s.foot_skate);
+}
+
+TEST_CASE("freezing: a clip that stops is frozen for as long as it stands still", "[core][quality]") {
+  const Motion walk = synthetic_gait(0, 300, 1);
+  const MotionMeasures reference = measure_motion(walk);
+  CHECK(longest_freeze(reference, reference) == 0);
+  const Motion still = sliding(walk, 90, 0.0);  // 3 s of one pose
+  const MotionMeasures q = measure_motion(still);
+  CHECK(longest_freeze(q, reference) == Approx(89.0 / 30).epsilon(0.02));
+}
+
+TEST_CASE("evaluate_motion: real takes against themselves, a blend, a transition, and bad labels", "[core][quality]") {
+  const auto& names = synthetic_gait_styles();
+  std::vector<LabelledClip> reference, generated;
+  for (int s = 0; s < 3; ++s) {
+    for (std::uint64_t seed = 1; seed <= 2; ++seed) {
+      reference.push_back({names[static_cast<std::size_t>(s)] + std::to_string(seed), names[static_cast<std::size_t>(s)],
+                           synthetic_gait(s, 240, seed)});
+    }
+  }
+  // The reference itself as the generated clips: every per-style mean is the reference's.
+  for (const auto& c : reference) generated.push_back({"copy of " + c.name, c.style, c.motion});
+  // "normal + brisk" as a normal walk (another take): its speed and pose sit near the normal end.
+  generated.push_back({"blend", "normal+brisk", synthetic_gait(0, 240, 9)});
+  generated.push_back({"transition", "normal>tired", synthetic_gait(0, 240, 9)});
+  const QualityReport r = evaluate_motion(generated, reference);
+  CHECK(r.reference_recognised == r.reference_clips);
+  REQUIRE(r.styles.size() == 3);
+  CHECK(r.clips == 6);
+  CHECK(r.recognised == 6);
+  for (const auto& q : r.styles) {
+    INFO(q.style);
+    CHECK(q.clips == 2);
+    CHECK(std::fabs(q.speed_error) < 1e-12);
+    CHECK(q.skate_ratio == Approx(1).epsilon(1e-12));
+    CHECK(q.longest_freeze == 0);
+  }
+  CHECK(r.mean_abs_speed_error < 1e-12);
+  REQUIRE(r.blends.size() == 1);
+  CHECK(std::fabs(r.blends[0].speed_position) < 0.1);
+  CHECK(std::fabs(r.blends[0].pose_position) < 0.25);
+  REQUIRE(r.transitions.size() == 1);
+  CHECK(r.transitions[0].jump <= 1.0);
+  // A style the reference does not have, and a reference of one style.
+  generated.push_back({"odd", "hopping", synthetic_gait(0, 60, 1)});
+  CHECK_THROWS_WITH(evaluate_motion(generated, reference), Catch::Contains("'hopping' is not one of the reference's: normal, brisk, tired"));
+  CHECK_THROWS_WITH(evaluate_motion({}, {reference[0]}), Catch::Contains("at least two styles"));
+  CHECK_THROWS_WITH(foot_joints(reference[0].motion.skeleton, {"Tail"}), Catch::Contains("'Tail' is not a joint"));
+}
+
+TEST_CASE("on real takes (bandai2): the body below a motionless root, Y up, plausible strides and speeds", "[core][quality][data]") {
+  const std::string dir = shared_data_dir() + "/bandai2-walk";
+  if (!std::filesystem::is_directory(dir)) {
+    WARN("CRBM_SKIP: " << dir << " not found");
+    return;
+  }
+  double speed[3] = {0, 0, 0};
+  const char* styles[3] = {"elderly", "normal", "active"};
+  for (int s = 0; s < 3; ++s) {
+    for (const char* take : {"001", "005"}) {
+      const Motion m = read_bvh(dir + "/dataset-2_walk_" + styles[s] + "_" + take + ".bvh");
+      INFO(styles[s] << " " << take);
+      const MotionMeasures q = measure_motion(m);
+      // joint_Root stays at the origin; Hips carries the walk.
+      CHECK(m.skeleton.joints[static_cast<std::size_t>(q.body_root)].name == "Hips");
+      CHECK_FALSE(q.body[0]);
+      CHECK(q.up_axis == 1);
+      CHECK(q.up_sign == 1);
+      CHECK(q.stride_frequency > 0.7);
+      CHECK(q.stride_frequency < 1.5);
+      // (Foot skate is not small for every real style: an elderly shuffle keeps its swinging
+      // feet within h0 of the ground, 19 cm/s at 76 cm/s in take 005.)
+      CHECK(q.foot_skate < 0.3 * q.root_speed);
+      speed[s] += q.root_speed / 2;
+      // The viewer follows the same body root.
+      const std::string page = viewer_html({{"take", m, {}, {}}}, "t");
+      CHECK(page.find("\"body\": " + std::to_string(q.body_root)) != std::string::npos);
+    }
+  }
+  CHECK(speed[0] < speed[1]);
+  CHECK(speed[1] < speed[2]);
+}
