@@ -116,7 +116,7 @@ crbm_layer(motion USES base
 # evaluation and io, side by side, over everything below.
 crbm_layer(evaluation USES motion training generation HEADERS crbm/evaluation.hpp crbm/motion_quality.hpp
   SOURCES src/evaluation/evaluation.cpp src/evaluation/prediction.cpp src/evaluation/comparison.cpp
-          src/evaluation/motion_quality.cpp)
+          src/evaluation/motion_quality.cpp src/evaluation/quality_page.cpp)
 crbm_layer(io USES motion training generation HEADERS crbm/io.hpp crbm/model_file.hpp
   SOURCES src/io/safetensors.cpp src/io/checkpoint.cpp src/io/model_file.cpp)
 # The C API: a front end, like the command line, over the whole library.

@@ -290,6 +290,15 @@ foreach(backend IN LISTS CRBM_TEST_BACKENDS)
     LABELS "${backend};cli;workflow" SKIP_REGULAR_EXPRESSION "CRBM_SKIP:" ENVIRONMENT "${CRBM_TEST_ENV}")
 endforeach()
 
+# Motion quality on the shared takes at a short budget (20 epochs, ~35 s): speed and foot skate
+# against the validation takes, and a 10,000-frame run that must not diverge or freeze. The
+# limits (mean |speed error| 0.15, mean skate ratio 1.6) are about twice the worst of training
+# seeds 1-3 at this budget (docs/quality.md); CI runs seed 1.
+add_test(NAME cpu.quality.bandai2 COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/quality_test.sh
+  $<TARGET_FILE:crbm_cli> ${CMAKE_CURRENT_BINARY_DIR}/quality 1 0.15 1.6)
+set_tests_properties(cpu.quality.bandai2 PROPERTIES LABELS "cpu;cli;data" SKIP_REGULAR_EXPRESSION "CRBM_SKIP:"
+  ENVIRONMENT "${CRBM_TEST_ENV}")
+
 # The viewer renders in headless Chromium: a picture that is not blank, and frames that advance.
 add_test(NAME cpu.viewer.chromium COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viewer_test.sh
   ${WF}/demo/viewer.html ${CMAKE_CURRENT_BINARY_DIR}/viewer.png)

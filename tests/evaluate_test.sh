@@ -32,7 +32,9 @@ grep -q 'the classifier on the reference takes: 10/10' <<< "$text" || fail "the 
 # Fitted on other takes (here: one take per style), and checked on the reference.
 fitted=$("$crbm" evaluate "$out/gen" --reference "$data" --classifier-data "$data"/synthetic_*_1.bvh --reference-labels "$data/labels.csv")
 grep -Eq 'the classifier on the reference takes: [0-9]+/10' <<< "$fitted" || fail "--classifier-data: $fitted"
-json=$("$crbm" evaluate "$out/gen" --reference "$data" --json)
+json=$("$crbm" evaluate "$out/gen" --reference "$data" --json --html "$out/quality.html")
+grep -q '<svg' "$out/quality.html" || fail "--html wrote no plots"
+grep -q 'brisk: brisk.bvh against' "$out/quality.html" || fail "--html lacks the brisk plots"
 grep -q '"styles": \[{"style": "brisk", "clips": 1, "finite": 1' <<< "$json" || fail "JSON: $json"
 # The continuation is one clip: the take's 150 frames, then 60 generated (the seam itself, and its
 # root path, are checked in test_library; this workflow's 5-epoch model is too weak to judge).

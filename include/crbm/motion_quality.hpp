@@ -132,6 +132,13 @@ struct QualityReport {
 /// when the reference is one held-out take per style), or on the reference when that is empty.
 /// InvalidArgument for a generated clip whose style, or a blend's or transition's styles, the
 /// reference does not have (naming them), or clips on different skeletons.
+/// A page of plots for a report: per style, the first generated clip's and the first reference
+/// take's first foot, its height and horizontal speed over the first frames (real against
+/// generated), and bars of root speed and foot skate per style. Self-contained HTML with SVG.
+CRBM_API std::string quality_page_html(const QualityReport& report, const std::vector<LabelledClip>& generated,
+                                       const std::vector<LabelledClip>& reference,
+                                       const MotionQualityOptions& options = {});
+
 CRBM_API QualityReport evaluate_motion(const std::vector<LabelledClip>& generated,
                                        const std::vector<LabelledClip>& reference,
                                        const MotionQualityOptions& options = {},

@@ -9,6 +9,7 @@
 #include "commands.hpp"
 #include "common.hpp"
 #include "crbm/error.hpp"
+#include "crbm/files.hpp"
 #include "crbm/motion/dataset.hpp"
 #include "crbm/motion_quality.hpp"
 
@@ -18,7 +19,7 @@ namespace {
 
 struct EvaluateOptions {
   std::vector<std::string> generated, reference, classifier, given, feet;
-  std::string labels_csv, pattern, reference_labels, reference_pattern;
+  std::string labels_csv, pattern, reference_labels, reference_pattern, html;
   bool json = false;
 };
 
@@ -60,6 +61,7 @@ std::string percent(double v) {
 
 int run_evaluate(const EvaluateOptions& o) {
   if (o.reference.empty()) throw InvalidArgument("crbm evaluate needs --reference (real takes, labelled with their styles)");
+  if (!o.html.empty()) check_output_path(o.html);
   DatasetOptions ro;
   ro.labels_csv = o.reference_labels;
   ro.pattern = o.reference_pattern;
@@ -98,7 +100,9 @@ int run_evaluate(const EvaluateOptions& o) {
     if (fit.styles.empty()) throw InvalidArgument("the --classifier-data takes need style labels (as --reference's)");
     classifier_takes = labelled(fit);
   }
-  const QualityReport r = evaluate_motion(labelled(generated), labelled(reference), mq, classifier_takes);
+  const std::vector<LabelledClip> gen_clips = labelled(generated), ref_clips = labelled(reference);
+  const QualityReport r = evaluate_motion(gen_clips, ref_clips, mq, classifier_takes);
+  if (!o.html.empty()) write_file_atomically(o.html, quality_page_html(r, gen_clips, ref_clips, mq));
   if (o.json) {
     std::ostringstream j;
     j.precision(6);
@@ -175,6 +179,7 @@ Runner add_evaluate_command(CLI::App& app) {
   cmd->add_option("--labels", o->labels_csv, "labels.csv for the generated files");
   cmd->add_option("--label-pattern", o->pattern, "Regex whose first group in a generated file name is its style");
   cmd->add_option("--feet", o->feet, "Foot joints (default: names with Foot, Toe or Ankle)")->delimiter(',');
+  cmd->add_option("--html", o->html, "Page of plots to write: feet height and speed over time, speed and skate per style");
   cmd->add_flag("--json", o->json, "Machine-readable result");
   return [=]() -> int { return *cmd ? run_evaluate(*o) : -1; };
 }
