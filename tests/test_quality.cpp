@@ -154,6 +154,7 @@ TEST_CASE("on real takes (bandai2): the body below a motionless root, Y up, plau
       // The viewer follows the same body root.
       const std::string page = viewer_html({{"take", m, {}, {}}}, "t");
       CHECK(page.find("\"body\": " + std::to_string(q.body_root)) != std::string::npos);
+      CHECK(page.find("\"inbody\": [0,1,") != std::string::npos);  // joint_Root is no part of the figure
     }
   }
   CHECK(speed[0] < speed[1]);

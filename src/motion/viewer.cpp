@@ -45,6 +45,7 @@ for (const c of clips) {
   frames = Math.max(frames, c.frames);
   let lo = [1e30,1e30,1e30], hi = [-1e30,-1e30,-1e30];
   for (let j = 0; j < c.parents.length; ++j) for (let k = 0; k < 3; ++k) {
+    if (!c.inbody[j]) continue;  // the figure's size, not its distance from a motionless root
     const v = c.pos[j*3+k]; lo[k] = Math.min(lo[k], v); hi[k] = Math.max(hi[k], v);
   }
   extent = Math.max(extent, hi[0]-lo[0], hi[1]-lo[1], hi[2]-lo[2]);
@@ -89,11 +90,12 @@ function draw() {
     ctx.strokeStyle = palette[i % palette.length]; ctx.lineWidth = 3; ctx.lineCap = "round";
     for (let j = 0; j < c.parents.length; ++j) {
       const p = c.parents[j]; if (p < 0) continue;
-      // A bone whose translation channels carry the child away from a motionless parent (the
-      // Bandai joint_Root at the origin) is drawn only while the child is near it.
+      // A bone from a joint outside the body (the Bandai joint_Root, motionless at the origin,
+      // whose rest offset to Hips is already 437 cm) is drawn only while the body is near it.
       const a = o + p*3, b = o + j*3;
       const len = Math.hypot(c.pos[a]-c.pos[b], c.pos[a+1]-c.pos[b+1], c.pos[a+2]-c.pos[b+2]);
-      if (len > 1.5 * c.rest[j] + 0.1 * c.size) continue;
+      if (!c.inbody[p] && len > 0.25 * c.size) continue;   // a joint outside the body: only when near it
+      if (len > 1.5 * c.rest[j] + 0.1 * c.size) continue;   // any bone stretched by translation
       ctx.beginPath(); ctx.moveTo(pts[p][0], pts[p][1]); ctx.lineTo(pts[j][0], pts[j][1]); ctx.stroke();
     }
     ctx.fillStyle = "#dde";
