@@ -306,3 +306,40 @@ TEST_CASE("continuing a clip: its last frames are the history and the root goes 
   CHECK_THROWS_WITH(b.continuation(Motion{take.skeleton, take.frame_time, 2, std::vector<double>(static_cast<std::size_t>(2 * take.skeleton.channel_count), 0.0)}),
                     Catch::Contains("fewer than the 3 frames"));
 }
+
+TEST_CASE("hiddens held at their training mean add E[h] W^T to the dynamic biases alone", "[library][evaluation]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const auto seqs = test::without_labels(test::oscillator_sequences(1, 120, 5));
+  ModelStack m = make_model(be, "crbm", {{"visible", "4"}, {"hidden", "12"}, {"order", "3"}, {"seed", "2"}});
+  const SequenceData data = upload_sequences(be, seqs);
+  const auto frames = data.valid_frames(3);
+  const std::vector<float> mean = mean_hidden_activation(*m.model, data, frames);
+  REQUIRE(mean.size() == 12);
+  for (float v : mean) {
+    CHECK(v > 0.0f);
+    CHECK(v < 1.0f);
+  }
+  const auto n = static_cast<std::int64_t>(frames.size());
+  Tensor off = be.alloc(n, 4), held = be.alloc(n, 4);
+  predict_autoregressive_part(*m.model, data, frames, off);
+  predict_with_fixed_hiddens(*m.model, data, frames, mean, held);
+  const auto a = be.download(off), b = be.download(held);
+  // W is D x H: the difference of the two is the same row h W^T for every frame.
+  const auto w = be.download(m.model->parameters().front().value);
+  REQUIRE(m.model->parameters().front().name == "W");
+  for (std::int64_t f = 0; f < n; f += 17) {
+    for (int i = 0; i < 4; ++i) {
+      double expect = 0;
+      for (int j = 0; j < 12; ++j) expect += double(w[static_cast<std::size_t>(i * 12 + j)]) * mean[static_cast<std::size_t>(j)];
+      CHECK(b[static_cast<std::size_t>(f * 4 + i)] - a[static_cast<std::size_t>(f * 4 + i)] == Approx(expect).margin(1e-5));
+    }
+  }
+  CHECK_THROWS_WITH(predict_with_fixed_hiddens(*m.model, data, frames, {0.5f}, held), Catch::Contains("1 hidden values for 12"));
+  // The report's row, given the training data.
+  PredictionOptions o;
+  o.gibbs_steps = 1;
+  o.chains = 1;
+  o.training = seqs;
+  const PredictionReport r = evaluate_prediction(m, seqs, o);
+  CHECK(r.rows.back().predictor == "crbm, hiddens at their training mean");
+}

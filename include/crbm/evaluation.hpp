@@ -71,6 +71,9 @@ struct PredictionOptions {
   /// sequences, and the row says when a fit has fewer than 10 frames per coefficient of an
   /// output dimension (or the data is one sequence: in-sample).
   std::vector<double> ar_coefficients;
+  /// The training sequences with the model's labels, for the row "hiddens at their training
+  /// mean" (one Gaussian-visible model; empty: no such row).
+  std::vector<HostSequence> training;
 };
 
 struct PredictionRow {

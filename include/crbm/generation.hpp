@@ -200,4 +200,17 @@ CRBM_API void predict_autoregressive_part(Model& model, const SequenceData& data
                                           const std::vector<std::int32_t>& frames,
                                           const Tensor& out);
 
+/// As predict_autoregressive_part, with every frame's hiddens held at `hidden` (1 x H values,
+/// e.g. mean_hidden_activation's) instead of 0: E[v | h = hidden, past, labels], the prediction
+/// of a model whose hiddens carry no information about the frame, keeping their average
+/// contribution to the visible mean.
+CRBM_API void predict_with_fixed_hiddens(Model& model, const SequenceData& data,
+                                         const std::vector<std::int32_t>& frames,
+                                         const std::vector<float>& hidden, const Tensor& out);
+
+/// The mean over `frames` of data (each with a full history) of the hidden probabilities
+/// P(h = 1 | v, past, labels): 1 x H values.
+CRBM_API std::vector<float> mean_hidden_activation(Model& model, const SequenceData& data,
+                                                   const std::vector<std::int32_t>& frames);
+
 }  // namespace crbm

@@ -39,7 +39,9 @@ int run_predict(const PredictOptions& p, const DataOptions& dop, const std::stri
   if (!p.ar_data.empty()) {
     DataOptions ad;
     ad.paths = p.ar_data;
-    options.ar_training = load_data(ad, b.has_pipeline ? &b.pipeline : nullptr, "train_data").sequences;
+    const LoadedData train = load_data(ad, b.has_pipeline ? &b.pipeline : nullptr, "train_data");
+    options.ar_training = train.sequences;
+    options.training = with_model_labels(train.sequences, train.sequence_styles(), b.styles, b.label_dim());
   }
   const PredictionReport report = evaluate_prediction(b, seqs, options);
   if (p.json) {

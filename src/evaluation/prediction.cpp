@@ -122,6 +122,16 @@ PredictionReport evaluate_prediction(ModelStack& model, const std::vector<HostSe
     predict_autoregressive_part(*model.layers().front(), device, frames, out);
     rows.push_back({model.type + ", hiddens off (h = 0): the dynamic biases alone",
                     score_predictions(be.download(out), truth, d, frames)});
+    if (!options.training.empty()) {
+      // The hiddens at their mean over the training frames: what the model predicts when its
+      // hiddens say nothing about the frame, keeping their average contribution E[h] W^T.
+      Model& top = *model.layers().front();
+      const SequenceData train = upload_sequences(be, options.training);
+      const auto train_frames = train.valid_frames(top.order());
+      if (train_frames.empty()) throw InvalidArgument("no training frame has the model's history");
+      predict_with_fixed_hiddens(top, device, frames, mean_hidden_activation(top, train, train_frames), out);
+      rows.push_back({model.type + ", hiddens at their training mean", score_predictions(be.download(out), truth, d, frames)});
+    }
   }
   return report;
 }

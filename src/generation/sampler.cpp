@@ -213,26 +213,54 @@ void predict_frames(std::vector<Model*> layers, const SequenceData& data,
   sampler.step(in.labels, out);
 }
 
-void predict_autoregressive_part(Model& model, const SequenceData& data,
-                                 const std::vector<std::int32_t>& frames, const Tensor& out) {
+void predict_with_fixed_hiddens(Model& model, const SequenceData& data, const std::vector<std::int32_t>& frames,
+                                const std::vector<float>& hidden, const Tensor& out) {
   if (model.order() < 1 || model.visible_type() != VisibleType::kGaussian) {
-    throw InvalidArgument("predict_autoregressive_part: needs a model with a past (order >= 1) "
+    throw InvalidArgument("predict_with_fixed_hiddens: needs a model with a past (order >= 1) "
                           "and Gaussian visibles, got a " + model.type());
   }
   const auto m = static_cast<std::int64_t>(frames.size());
   if (out.rows() != m || out.cols() != model.visible_dim()) {
-    throw InvalidArgument("predict_autoregressive_part: out must be " + std::to_string(m) + "x" +
+    throw InvalidArgument("predict_with_fixed_hiddens: out must be " + std::to_string(m) + "x" +
                           std::to_string(model.visible_dim()) + ", got " + out.describe());
   }
+  if (static_cast<std::int64_t>(hidden.size()) != model.hidden_dim()) {
+    throw InvalidArgument("predict_with_fixed_hiddens: " + std::to_string(hidden.size()) + " hidden values for " +
+                          std::to_string(model.hidden_dim()) + " hidden units");
+  }
   Backend& be = model.backend();
-  Batch batch = gather_prediction_inputs(be, data, frames, model.order(), model.label_dim(),
-                                         "predict_autoregressive_part");
+  Batch batch = gather_prediction_inputs(be, data, frames, model.order(), model.label_dim(), "predict_with_fixed_hiddens");
   batch.visible = out;  // not read by condition(); its shape gives the batch size
-  Tensor hidden_off = be.alloc(m, model.hidden_dim());
-  be.fill(hidden_off, 0.0f);
+  std::vector<float> rows(static_cast<std::size_t>(m) * hidden.size());
+  for (std::int64_t r = 0; r < m; ++r) std::copy(hidden.begin(), hidden.end(), rows.begin() + r * model.hidden_dim());
+  Tensor fixed = be.alloc(m, model.hidden_dim());
+  be.upload(fixed, rows.data(), rows.size());
   model.reserve(m);
   model.condition(batch);
-  model.down(hidden_off, out);
+  model.down(fixed, out);
+}
+
+void predict_autoregressive_part(Model& model, const SequenceData& data,
+                                 const std::vector<std::int32_t>& frames, const Tensor& out) {
+  predict_with_fixed_hiddens(model, data, frames, std::vector<float>(static_cast<std::size_t>(model.hidden_dim()), 0.0f), out);
+}
+
+std::vector<float> mean_hidden_activation(Model& model, const SequenceData& data, const std::vector<std::int32_t>& frames) {
+  Backend& be = model.backend();
+  const auto m = static_cast<std::int64_t>(frames.size());
+  Batch batch = gather_prediction_inputs(be, data, frames, model.order(), model.label_dim(), "mean_hidden_activation");
+  Tensor index = be.alloc(m, 1, DType::kI32);
+  be.upload(index, frames.data(), frames.size());
+  batch.visible = be.alloc(m, model.visible_dim());
+  be.gather_rows(data.frames, index, batch.visible);
+  Tensor prob = be.alloc(m, model.hidden_dim()), sums = be.alloc(1, model.hidden_dim());
+  model.reserve(m);
+  model.condition(batch);
+  model.up(batch.visible, prob, Tensor(), RandomDraw{});
+  be.column_sums(prob, sums);
+  std::vector<float> mean = be.download(sums);
+  for (auto& v : mean) v /= static_cast<float>(m);
+  return mean;
 }
 
 }  // namespace crbm
