@@ -338,6 +338,29 @@ std::vector<double> mean_row(const std::vector<std::vector<double>>& rows) {
   return out;
 }
 
+// The measures of several clips, added up; mean() divides the sums by their count (the largest
+// joint step is the largest, not a mean).
+struct MeasureSums {
+  MotionMeasures sum;
+  int count = 0;
+  void add(const MotionMeasures& m) {
+    sum.root_speed += m.root_speed;
+    sum.stride_frequency += m.stride_frequency;
+    sum.foot_skate += m.foot_skate;
+    sum.joint_speed += m.joint_speed;
+    sum.mean_joint_step += m.mean_joint_step;
+    sum.jerk += m.jerk;
+    sum.max_joint_step = std::max(sum.max_joint_step, m.max_joint_step);
+    ++count;
+  }
+  MotionMeasures mean() const {
+    MotionMeasures m = sum;
+    const double n = std::max(1, count);
+    for (double* v : {&m.root_speed, &m.stride_frequency, &m.foot_skate, &m.joint_speed, &m.mean_joint_step, &m.jerk}) *v /= n;
+    return m;
+  }
+};
+
 // Where x lies on the way from a to b (the projection onto the segment's line: 0 at a, 1 at b).
 double position_between(const std::vector<double>& a, const std::vector<double>& b, const std::vector<double>& x) {
   double num = 0, den = 0;
@@ -380,8 +403,7 @@ QualityReport evaluate_motion(const std::vector<LabelledClip>& generated, const 
   std::vector<MotionMeasures> ref_measures;
   std::vector<std::vector<std::vector<double>>> ref_windows;
   std::vector<int> ref_style;
-  std::vector<MotionMeasures> style_mean(styles);
-  std::vector<int> style_count(styles, 0);
+  std::vector<MeasureSums> reference_sums(styles);
   std::vector<std::vector<std::vector<double>>> style_window_rows(styles);
   for (const auto& c : reference) {
     same_skeleton(c);
@@ -390,26 +412,13 @@ QualityReport evaluate_motion(const std::vector<LabelledClip>& generated, const 
     const int s = index_of(c.style, c.name);
     ref_windows.push_back(style_windows(c.motion, m, window_frames(c.motion)));
     ref_style.push_back(s);
-    auto& sm = style_mean[static_cast<std::size_t>(s)];
-    sm.root_speed += m.root_speed;
-    sm.stride_frequency += m.stride_frequency;
-    sm.foot_skate += m.foot_skate;
-    sm.max_joint_step = std::max(sm.max_joint_step, m.max_joint_step);
-    sm.joint_speed += m.joint_speed;
-    sm.jerk += m.jerk;
-    ++style_count[static_cast<std::size_t>(s)];
+    reference_sums[static_cast<std::size_t>(s)].add(m);
     for (const auto& w : ref_windows.back()) style_window_rows[static_cast<std::size_t>(s)].push_back(w);
     report.reference_max_joint_step = std::max(report.reference_max_joint_step, m.max_joint_step);
     ref_measures.push_back(m);
   }
-  for (std::size_t s = 0; s < styles; ++s) {
-    const double n = std::max(1, style_count[s]);
-    style_mean[s].root_speed /= n;
-    style_mean[s].stride_frequency /= n;
-    style_mean[s].foot_skate /= n;
-    style_mean[s].joint_speed /= n;
-    style_mean[s].jerk /= n;
-  }
+  std::vector<MotionMeasures> style_mean(styles);
+  for (std::size_t s = 0; s < styles; ++s) style_mean[s] = reference_sums[s].mean();
   std::vector<std::vector<double>> style_pose(styles);
   for (std::size_t s = 0; s < styles; ++s) style_pose[s] = mean_row(style_window_rows[s]);
   // The classifier: fitted on the classifier takes when given, else on the reference; it is
@@ -439,6 +448,7 @@ QualityReport evaluate_motion(const std::vector<LabelledClip>& generated, const 
   }
   // The generated clips.
   std::vector<StyleQuality> quality(styles);
+  std::vector<MeasureSums> generated_sums(styles);
   for (std::size_t s = 0; s < styles; ++s) {
     StyleQuality& q = quality[s];
     q.style = names[s];
@@ -483,25 +493,22 @@ QualityReport evaluate_motion(const std::vector<LabelledClip>& generated, const 
     if (!m.finite) continue;
     ++q.finite;
     ++report.finite;
-    q.root_speed += m.root_speed;
-    q.stride_frequency += m.stride_frequency;
-    q.foot_skate += m.foot_skate;
-    q.max_joint_step = std::max(q.max_joint_step, m.max_joint_step);
-    q.mean_joint_step += m.mean_joint_step;
-    q.jerk += m.jerk;
+    generated_sums[s].add(m);
     const bool hit = classifier.classify(style_windows(c.motion, m, window_frames(c.motion))) == static_cast<int>(s);
     q.recognised += hit;
     report.recognised += hit;
   }
   int measured = 0;
-  for (auto& q : quality) {
+  for (std::size_t s = 0; s < styles; ++s) {
+    StyleQuality& q = quality[s];
     if (q.clips == 0) continue;
-    const double n = std::max(1, q.finite);
-    q.root_speed /= n;
-    q.stride_frequency /= n;
-    q.foot_skate /= n;
-    q.mean_joint_step /= n;
-    q.jerk /= n;
+    const MotionMeasures mean = generated_sums[s].mean();  // over the finite clips
+    q.root_speed = mean.root_speed;
+    q.stride_frequency = mean.stride_frequency;
+    q.foot_skate = mean.foot_skate;
+    q.max_joint_step = mean.max_joint_step;
+    q.mean_joint_step = mean.mean_joint_step;
+    q.jerk = mean.jerk;
     q.speed_error = q.reference_root_speed > 0 ? q.root_speed / q.reference_root_speed - 1 : 0;
     q.skate_ratio = q.reference_foot_skate > 0 ? q.foot_skate / q.reference_foot_skate : 0;
     report.longest_freeze = std::max(report.longest_freeze, q.longest_freeze);
