@@ -183,7 +183,7 @@ class CRBM_API Generator {
   std::vector<float> step_row_;  // the labels in step_labels_
 };
 
-/// One-step-ahead prediction (REFERENCE.md, "Evaluation protocol"): for every frame in `frames`
+/// One-step-ahead prediction (docs/evaluation.md): for every frame in `frames`
 /// (indices into data, each with a full history), predicts the frame from its true history (and
 /// labels) with the sampler's inner loop; writes predictions as rows of `out` (count x D).
 CRBM_API void predict_frames(std::vector<Model*> layers, const SequenceData& data,
