@@ -34,7 +34,7 @@ set(CMAKE_BUILD_RPATH_USE_ORIGIN ON)
 set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 
 # Warnings on, and no contraction of a*b+c into FMA: the random streams and the reference
-# comparisons need the same rounding on every backend (DESIGN.md, "Random numbers").
+# comparisons need the same rounding on every backend (docs/backend.md: random numbers).
 set(CRBM_WARNINGS -Wall -Wextra -Wshadow)
 add_compile_options(-ffp-contract=off)
 if(CRBM_SANITIZE)

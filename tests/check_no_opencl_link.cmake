@@ -1,5 +1,5 @@
 # The core library and the crbm tool must not link OpenCL or CLBlast, directly or through another
-# library: only the plugin does (DESIGN.md, "Plugins and selection").
+# library: only the plugin does (the plugin is loaded at run time: docs/backend.md, "Adding a backend").
 foreach(file IN LISTS FILES)
   execute_process(COMMAND ldd "${file}" OUTPUT_VARIABLE deps RESULT_VARIABLE rc)
   if(NOT rc EQUAL 0)

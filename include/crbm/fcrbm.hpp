@@ -17,7 +17,7 @@
 
 namespace crbm {
 
-/// Which factor weights the three interactions share (REFERENCE.md, "Parameter sharing").
+/// Which factor weights the three interactions share (docs/models.md: the sharing variants).
 enum class FactorSharing {
   kNone,               ///< separate Wz, Az, Bz
   kStyle,              ///< Wz = Az = Bz (the release's default)

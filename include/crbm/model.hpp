@@ -32,7 +32,7 @@ struct Parameter {
   Tensor value;
   Tensor gradient;
   Tensor increment;
-  float learning_rate = 0;  ///< per-group rate (REFERENCE.md defaults), overridable
+  float learning_rate = 0;  ///< per-group rate (the reference defaults, docs/models.md), overridable
   bool decay = true;        ///< weight decay applies (weights), or not (biases)
 };
 

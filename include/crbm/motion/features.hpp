@@ -1,4 +1,4 @@
-// The feature representation the models learn (REFERENCE.md, "Motion data pipeline"), and its
+// The feature representation the models learn (docs/motion.md), and its
 // exact inverse:
 //   1. downsample by an integer factor (keep every k-th frame);
 //   2. every joint rotation -> exponential map, kept continuous over time;
