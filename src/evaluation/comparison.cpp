@@ -83,10 +83,13 @@ ComparisonReport compare_models(Backend& be, const MotionDataset& all, const Com
   // Held out for prediction: the last take of every style that has more than one.
   std::vector<int> takes_of(styles, 0), seen(styles, 0);
   for (const auto& t : all.takes) ++takes_of[static_cast<std::size_t>(t.style)];
-  auto [train, test] = all.split([&](const Take& t) {
+  // (Named members, not a structured binding: C++17 does not let a lambda below capture one.)
+  const auto parts = all.split([&](const Take& t) {
     const auto st = static_cast<std::size_t>(t.style);
     return takes_of[st] > 1 && ++seen[st] == takes_of[st];
   });
+  const MotionDataset& train = parts.first;
+  const MotionDataset& test = parts.second;
   const std::int64_t d = all.pipeline.dim();
   const double frame_time = all.takes.front().motion.frame_time * all.pipeline.downsample_factor();
 
