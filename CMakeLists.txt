@@ -102,7 +102,8 @@ crbm_layer(models USES core
   SOURCES src/models/model.cpp src/models/crbm.cpp src/models/fcrbm.cpp src/models/dbn.cpp
           src/models/model_factory.cpp)
 # training and generation, side by side: neither uses the other.
-crbm_layer(training USES models HEADERS crbm/training.hpp SOURCES src/training/trainer.cpp)
+crbm_layer(training USES models HEADERS crbm/training.hpp crbm/autoregression.hpp
+  SOURCES src/training/trainer.cpp src/training/autoregression.cpp)
 crbm_layer(generation USES models HEADERS crbm/generation.hpp
   SOURCES src/generation/sampler.cpp src/generation/generator.cpp)
 # motion: BVH, skeletons, features, datasets, the viewer; host-side, so it sees base alone.
@@ -136,8 +137,9 @@ target_include_directories(crbm
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
          $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-# Every unit of libcrbm gets the same instruction set (CRBM_ISA_OPTIONS), the CPU backend's and
-# evaluation.cpp's Eigen alike. Never give one Eigen unit -m flags of its own: the guard fails.
+# Every unit of libcrbm gets the same instruction set (CRBM_ISA_OPTIONS): the CPU backend's Eigen,
+# the least-squares fit's and motion_quality.cpp's alike. Never give one Eigen unit -m flags of
+# its own: the guard fails.
 crbm_use_eigen(crbm UNITS_FROM ${CRBM_LAYER_TARGETS})
 crbm_check_layers(crbm ${CRBM_LAYER_LIST})
 # The CPU backend's loops over random draws vectorize only when sqrt need not set errno (its

@@ -240,6 +240,22 @@ crbm_workflow_test(predict "" wf_model
 crbm_workflow_test(predict_other_skeleton "" wf_model
   "-DARGS=predict ${WF}/m.crbm --data ${FIXTURES}/small.bvh --style small.bvh=brisk" -DEXPECT_RC=1
   "-DEXPECT=another skeleton")
+# Held-out validation during training, early stopping, and the unfactored autoregressive term
+# started at the least-squares fit (the file it writes loads and predicts).
+crbm_workflow_test(train_validate wf_validated wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --linear-ar --ar-init least-squares --past-noise 0 --epochs 6 --validate ${WF}/data --validate-every 2 --early-stop -o ${WF}/es.crbm"
+  -DEXPECT_RC=0 "-DEXPECT=validation: [0-9]+ held-out frames.*validation epoch 2: [0-9.]+ .*validation epoch 6: .*validation: best [0-9.]+ at epoch [246]; the model keeps that epoch's parameters")
+crbm_workflow_test(predict_validated "" wf_validated
+  "-DARGS=predict ${WF}/es.crbm --data ${WF}/data --chains 1" -DEXPECT_RC=0 "-DEXPECT=fcrbm, one mean-field step +[0-9.]+")
+crbm_workflow_test(early_stop_without_validation "" wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --early-stop -o ${WF}/never.crbm" -DEXPECT_RC=1
+  "-DEXPECT=need held-out data: give --validate" -DNO_FILE=${WF}/never.crbm)
+crbm_workflow_test(linear_ar_for_crbm "" wf_data
+  "-DARGS=train --model crbm --data ${WF}/data --epochs 2 --linear-ar -o ${WF}/never.crbm" -DEXPECT_RC=1
+  "-DEXPECT=--linear-ar is for fcrbm" -DNO_FILE=${WF}/never.crbm)
+crbm_workflow_test(ar_init_without_term "" wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --ar-init least-squares -o ${WF}/never.crbm" -DEXPECT_RC=1
+  "-DEXPECT=without an unfactored autoregressive term.*--linear-ar" -DNO_FILE=${WF}/never.crbm)
 crbm_workflow_test(fcrbm_without_labels "" wf_data
   "-DARGS=train --model fcrbm --data ${FIXTURES}/small.bvh --epochs 1 -o ${WF}/never.crbm" -DEXPECT_RC=1
   "-DEXPECT=needs style labels" -DNO_FILE=${WF}/never.crbm)

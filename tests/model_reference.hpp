@@ -85,6 +85,7 @@ struct RefModel {
       yz = times(z, p("Wz"));
       a_dyn = times_t(mul(times(past, p("Ap")), times(z, p("Az"))), p("Av"));
       b_dyn = times_t(mul(times(past, p("Bp")), times(z, p("Bz"))), p("Bh"));
+      if (params.count("A")) a_dyn = add(a_dyn, times(past, p("A")));  // the unfactored term
     } else if (type == "crbm") {
       a_dyn = times(past, p("A"));
       b_dyn = times(past, p("B"));

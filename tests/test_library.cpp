@@ -343,3 +343,81 @@ TEST_CASE("hiddens held at their training mean add E[h] W^T to the dynamic biase
   const PredictionReport r = evaluate_prediction(m, seqs, o);
   CHECK(r.rows.back().predictor == "crbm, hiddens at their training mean");
 }
+
+TEST_CASE("initialise_autoregression starts A and a at the least-squares fit: with the hiddens off the model predicts as AR(n)", "[library][training]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const auto seqs = test::oscillator_sequences(2, 90, 4);  // 6 sequences of 3 styles
+  const AutoregressiveBaseline fit(seqs, 3);
+  const SequenceData data = upload_sequences(be, seqs);
+  const auto frames = data.valid_frames(3);
+  const auto truth = be.download(data.frames);
+  const auto want = fit.predict(truth, frames);
+  const auto n = static_cast<std::int64_t>(frames.size());
+  Tensor out = be.alloc(n, 4);
+  Hyperparameters linear = small_fcrbm(3);
+  linear["linear_autoregression"] = "1";
+  const std::vector<std::pair<std::string, Hyperparameters>> models = {
+      {"crbm", {{"visible", "4"}, {"hidden", "12"}, {"order", "3"}, {"seed", "2"}}},
+      {"style-crbm", {{"visible", "4"}, {"hidden", "12"}, {"order", "3"}, {"labels", "3"}, {"seed", "2"}}},
+      {"fcrbm", linear}};
+  for (const auto& [type, hyper] : models) {
+    INFO(type);
+    ModelStack m = make_model(be, type, hyper);
+    // Style-as-bias adds its label rows Lv to the mean: take them out, as the fit has none.
+    if (type == "style-crbm") be.fill(m.model->parameter("Lv").value, 0.0f);
+    // The factored autoregressive path too (its Av is its own with the default sharing).
+    if (type == "fcrbm") be.fill(m.model->parameter("Av").value, 0.0f);
+    initialise_autoregression(*m.model, fit);
+    SequenceData d = type == "crbm" ? upload_sequences(be, test::without_labels(seqs)) : upload_sequences(be, seqs);
+    predict_autoregressive_part(*m.model, d, frames, out);
+    const auto got = be.download(out);
+    double worst = 0;
+    for (std::size_t i = 0; i < got.size(); ++i) worst = std::max(worst, std::fabs(double(got[i]) - double(want[i])));
+    INFO("worst difference from the fit " << worst);
+    CHECK(worst < 1e-4);
+  }
+  // A model without an unfactored term, and a fit of another order, are refused.
+  ModelStack plain = make_model(be, "fcrbm", small_fcrbm(3));
+  CHECK_THROWS_WITH(initialise_autoregression(*plain.model, fit), Catch::Contains("--linear-ar"));
+  ModelStack crbm = make_model(be, "crbm", {{"visible", "4"}, {"order", "2"}});
+  CHECK_THROWS_WITH(initialise_autoregression(*crbm.model, fit), Catch::Contains("a fit of order 3"));
+  // The term's hyperparameter is 0 or 1.
+  Hyperparameters bad = linear;
+  bad["linear_autoregression"] = "2";
+  CHECK_THROWS_WITH(make_model(be, "fcrbm", bad), Catch::Contains("linear_autoregression"));
+}
+
+TEST_CASE("the validation monitor scores held-out frames, keeps the best epoch's parameters and puts them back", "[library][training][evaluation]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const auto train = test::oscillator_sequences(2, 120, 3), held = test::oscillator_sequences(1, 80, 11);
+  ModelStack m = make_model(be, "fcrbm", small_fcrbm(3));
+  const SequenceData data = upload_sequences(be, train);
+  TrainingConfig tc = TrainingConfig::for_model("fcrbm");
+  tc.epochs = 6;
+  tc.cd_steps = 2;
+  tc.past_noise = 0;
+  Trainer trainer(*m.model, data, tc);
+  ValidationMonitor monitor(*m.model, held);
+  CHECK(monitor.frames() == 3 * (80 - 3));
+  CHECK(monitor.best_epoch() == -1);
+  CHECK_THROWS_WITH(monitor.restore_best(), Catch::Contains("nothing recorded"));
+  const double before = monitor.score();
+  CHECK(monitor.score() == before);  // a fixed seed: the same parameters score the same
+  trainer.run([&](const EpochReport& r) {
+    monitor.record(r.epoch);
+    return true;
+  });
+  REQUIRE(monitor.curve().size() == 6);
+  double best = monitor.curve().front().second;
+  for (const auto& [epoch, score] : monitor.curve()) best = std::min(best, score);
+  CHECK(monitor.best_score() == best);
+  CHECK(monitor.records_since_best() == 6 - monitor.best_epoch());
+  // Spoil the parameters, then restore: the best epoch's score comes back exactly.
+  for (auto& p : m.model->parameters()) be.fill(p.value, 0.25f);
+  CHECK(monitor.score() != best);
+  monitor.restore_best();
+  CHECK(monitor.score() == best);
+  // Data that does not fit the model is refused.
+  CHECK_THROWS_WITH(ValidationMonitor(*m.model, test::without_labels(held)), Catch::Contains("label values per frame"));
+  CHECK_THROWS_WITH(ValidationMonitor(*m.model, test::oscillator_sequences(1, 3, 2)), Catch::Contains("history"));
+}

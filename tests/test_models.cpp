@@ -26,12 +26,13 @@ constexpr std::int64_t kD = 3, kH = 4, kL = 2, kB = 5;
 constexpr int kOrder = 2;
 
 std::unique_ptr<Model> tiny_model(Backend& be, const std::string& kind, FactorSharing sharing) {
-  if (kind == "fcrbm" || kind == "factored-crbm") {
+  if (kind == "fcrbm" || kind == "factored-crbm" || kind == "fcrbm-linear") {
     FcrbmConfig c;
     c.visible = kD;
     c.hidden = kH;
     c.order = kOrder;
-    c.labels = kind == "fcrbm" ? kL : 0;
+    c.labels = kind == "factored-crbm" ? 0 : kL;
+    c.linear_autoregression = kind == "fcrbm-linear";  // the unfactored A beside the factored path
     c.style_features = 2;
     c.factors = {3, 3, 3};
     c.sharing = sharing;
@@ -101,6 +102,7 @@ const std::vector<std::pair<std::string, FactorSharing>> kVariants = {
     {"fcrbm", FactorSharing::kStylePast},
     {"fcrbm", FactorSharing::kStylePastVisible},
     {"fcrbm", FactorSharing::kFull},
+    {"fcrbm-linear", FactorSharing::kStyle},
 };
 
 std::string variant_name(const std::pair<std::string, FactorSharing>& v) {
@@ -343,6 +345,13 @@ TEST_CASE("parameter counts of every sharing variant", "[models][params]") {
   CHECK(factored.type() == "factored-crbm");
   CHECK(factored.label_dim() == 0);
   CHECK(factored.parameter_count() == (d + h + z) * f + (d + nd) * f + (nd + h) * f + z + biases);
+  // The unfactored autoregressive term adds A, n D x D.
+  c.labels = 7;
+  c.linear_autoregression = true;
+  FactoredConditionalRbm linear(be, c);
+  CHECK(linear.parameter_count() == (d + h + z) * f + (d + nd) * f + (nd + h) * f + r + biases + nd * d);
+  CHECK(linear.parameter("A").value.rows() == nd);
+  CHECK(linear.hyperparameters().at("linear_autoregression") == "1");
 }
 
 TEST_CASE("the gated CRBM refuses three-way tensors above its memory limit", "[models][errors]") {

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "crbm/autoregression.hpp"
 #include "crbm/export.hpp"
 #include "crbm/model_factory.hpp"
 #include "crbm/motion/dataset.hpp"
@@ -34,30 +35,6 @@ CRBM_API PredictionScore score_predictions(const std::vector<float>& predicted,
 CRBM_API std::vector<float> previous_frame_predictions(const std::vector<float>& truth,
                                                        std::int64_t dim,
                                                        const std::vector<std::int32_t>& frames);
-
-/// A linear autoregressive model of order n, x_t = c + sum_k x_{t-k} A_k, fitted by least
-/// squares (with a tiny ridge for stability) on the valid frames of training sequences.
-class CRBM_API AutoregressiveBaseline {
- public:
-  AutoregressiveBaseline(const std::vector<HostSequence>& training, int order);
-  /// A fit from its coefficients ((order * dim + 1) x dim, row-major, the constant last), e.g.
-  /// as a model file stores them. InvalidArgument when the count does not match.
-  AutoregressiveBaseline(int order, std::int64_t dim, std::vector<double> coefficients);
-  /// Predictions for `frames` of the concatenated host frames `truth` (each with n of history).
-  std::vector<float> predict(const std::vector<float>& truth,
-                             const std::vector<std::int32_t>& frames) const;
-  int order() const { return order_; }
-  std::int64_t dim() const { return dim_; }
-  const std::vector<double>& coefficients() const { return coef_; }
-  /// Frames with a full history that the fit was made on (0 for one made from coefficients).
-  std::int64_t samples() const { return samples_; }
-
- private:
-  int order_;
-  std::int64_t dim_;
-  std::vector<double> coef_;  // (n*D + 1) x D, row-major; last row is the constant
-  std::int64_t samples_ = 0;
-};
 
 // ---- the prediction report ---------------------------------------------------------------------
 
@@ -103,6 +80,44 @@ CRBM_API std::vector<HostSequence> with_model_labels(std::vector<HostSequence> s
 /// frame has a full history.
 CRBM_API PredictionReport evaluate_prediction(ModelStack& model, const std::vector<HostSequence>& sequences,
                                               const PredictionOptions& options = {});
+
+/// Held-out one-step prediction while a model trains: learning curves and early stopping.
+/// Each record() scores the mean-field step (Gibbs steps 0, the model type's initial noise with a
+/// fixed seed, so that epochs are comparable) on every validation frame with the model's history,
+/// and keeps a host copy of the parameters of the best epoch so far.
+class CRBM_API ValidationMonitor {
+ public:
+  /// `validation`: sequences normalised as the training data and labelled for the model
+  /// (with_model_labels). InvalidArgument when they do not fit the model or no frame has its
+  /// history. The model must outlive the monitor.
+  ValidationMonitor(Model& model, const std::vector<HostSequence>& validation);
+  /// The mean over validation frames of the summed squared error of the mean-field step now.
+  double score();
+  /// score(), added to the curve for `epoch`; keeps the parameters when it is the best so far.
+  double record(int epoch);
+  /// The best recorded epoch and score (-1 and infinity before the first record).
+  int best_epoch() const { return best_epoch_; }
+  double best_score() const { return best_score_; }
+  /// Records since the best one.
+  int records_since_best() const;
+  /// Puts the parameters of the best recorded epoch back into the model (InvalidArgument before
+  /// any record).
+  void restore_best();
+  /// (epoch, score) of every record, in order.
+  const std::vector<std::pair<int, double>>& curve() const { return curve_; }
+  std::int64_t frames() const { return static_cast<std::int64_t>(frames_.size()); }
+
+ private:
+  Model& model_;
+  SequenceData data_;
+  std::vector<std::int32_t> frames_;
+  std::vector<float> truth_;
+  Tensor out_;
+  std::vector<std::pair<int, double>> curve_;
+  std::vector<std::vector<float>> best_;
+  int best_epoch_ = -1;
+  double best_score_;
+};
 
 // ---- comparing model types ----------------------------------------------------------------------
 

@@ -7,6 +7,8 @@
 //   E = 0.5 |v - a|^2 - b.h - (the three terms)
 //   p(h = 1 | .) = sigma(b + (ypB .* yzB) Bh^T + (yv .* yz) Wh^T)
 //   E[v | .]     = a + (ypA .* yzA) Av^T + (yh .* yz) Wv^T
+// Optionally (FcrbmConfig::linear_autoregression) an unfactored, style-independent term beside
+// the factored one, as the CRBM's: E = ... - v.(p A), so E[v | .] gains p A (A is n*D x D).
 // Every weight matrix maps its variable to factors (rows: the variable's units, cols: factors).
 #pragma once
 
@@ -45,6 +47,9 @@ struct FcrbmConfig {
   float fast_rate = 1e-2f;  ///< Wv, Wz, Wh, Bp, Bz, Bh and the biases
   float slow_rate = 1e-3f;  ///< Av, Ap, Az and R
   float init_scale = 0.01f; ///< weights start as init_scale * N(0, 1)
+  /// Adds the unfactored autoregressive term A (n*D x D, learnt at slow_rate), which
+  /// initialise_autoregression can start at a least-squares fit (docs/models.md).
+  bool linear_autoregression = false;
   std::uint64_t seed = 1;
 };
 
@@ -90,6 +95,7 @@ class CRBM_API FactoredConditionalRbm : public Model {
 
   FcrbmConfig config_;
   std::size_t a_ = 0, b_ = 0, r_ = 0;
+  std::size_t linear_ = SIZE_MAX;  // the unfactored A, when linear_autoregression
   std::int64_t rows_ = 0;
   Tensor past_, labels_;
   std::vector<Tensor> act_;  // per parameter: its variable times it (R x F), factor weights only

@@ -64,6 +64,13 @@ void Progress::epoch(const std::string& what, const EpochReport& r) {
   }
 }
 
+void Progress::note(const std::string& line) {
+  if (quiet_) return;
+  done();
+  std::printf("%s\n", line.c_str());
+  std::fflush(stdout);
+}
+
 void Progress::done() {
   if (open_line_) std::printf("\n");
   open_line_ = false;

@@ -33,6 +33,8 @@ class Progress {
  public:
   explicit Progress(bool quiet);
   void epoch(const std::string& what, const EpochReport& r);
+  /// A line of its own (ends an open progress line first), unless quiet.
+  void note(const std::string& line);
   void done();
 
  private:

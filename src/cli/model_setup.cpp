@@ -55,6 +55,9 @@ ModelBundle make_bundle(Backend& be, const ModelOptions& m, std::int64_t dim, st
       h["init_scale"] = scale.str();
     }
     h["sharing"] = m.sharing;
+    if (m.linear_ar) h["linear_autoregression"] = "1";
+  } else if (m.linear_ar) {
+    throw InvalidArgument("--linear-ar is for fcrbm and factored-crbm (the " + m.type + " has its unfactored A already)");
   }
   if (m.type == "gated-crbm") put("max_gated_weight_bytes", m.max_gated_mib << 20);
   ModelBundle b;

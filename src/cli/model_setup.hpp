@@ -28,6 +28,8 @@ struct ModelOptions {
   std::int64_t hidden2 = 0;  // cdbn layer 2
   int order2 = 0;
   std::int64_t max_gated_mib = 0;  // gated-crbm: the three-way tensor's limit (0: the default)
+  bool linear_ar = false;          // fcrbm: the unfactored autoregressive term
+  std::string ar_init = "random";  // or "least-squares": A and a start at the AR(n) fit
 };
 
 struct TrainOptions {
@@ -43,6 +45,11 @@ struct TrainOptions {
   std::string output;
   bool json = false;
   bool quiet = false;
+  std::vector<std::string> validate;  // held-out data scored during training
+  std::string validate_variable;      // its MAT variable
+  int validate_every = 5;
+  bool early_stop = false;
+  int patience = 0;
 };
 
 /// --style, --blend, --transition (with --crossfade) or --style-values.

@@ -1,5 +1,6 @@
 // crbm train: a model of any type on motion (BVH) or feature files, with checkpoints and resume.
 #include <cstdio>
+#include <memory>
 
 #include "commands.hpp"
 #include "common.hpp"
@@ -43,9 +44,40 @@ int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions&
       s.label_dim = 0;
     }
   }
+  // The AR(n) fit on the training data: stored in the model file (`crbm predict` scores against
+  // it) and, with --ar-init least-squares, where the unfactored autoregressive weights start.
+  const AutoregressiveBaseline ar_fit(sequences, bundle.history_frames());
+  if (mo.ar_init == "least-squares") {
+    if (!to.resume.empty()) throw InvalidArgument("--ar-init applies to a new model, not to --resume");
+    if (bundle.dbn) throw InvalidArgument("--ar-init least-squares is for crbm, style-crbm, gated-crbm and fcrbm --linear-ar");
+    initialise_autoregression(*bundle.model, ar_fit);
+  }
   const SequenceData device = upload_sequences(be, sequences);
   const TrainingConfig config = training_config(mo.type, to);
   Progress progress(to.quiet || to.json);
+  // Held-out one-step prediction every --validate-every epochs: the learning curve, and with
+  // --early-stop the parameters of the best epoch.
+  if ((to.early_stop || to.patience > 0) && to.validate.empty()) {
+    throw InvalidArgument("--early-stop and --patience need held-out data: give --validate FILES");
+  }
+  std::unique_ptr<ValidationMonitor> monitor;
+  if (!to.validate.empty()) {
+    if (bundle.dbn) throw InvalidArgument("--validate is not supported for cdbn (train crbm/fcrbm)");
+    DataOptions vd = dop;
+    vd.paths = to.validate;
+    if (!to.validate_variable.empty()) vd.variable = to.validate_variable;
+    else if (!dop.variable.empty()) vd.variable.clear();  // the default below, not the training variable
+    const LoadedData v = load_data(vd, data.motion ? &data.dataset.pipeline : nullptr, "test_data");
+    if (v.motion != data.motion) {
+      throw InvalidArgument(data.motion ? "--validate: the training data is BVH motion: give BVH files"
+                                        : "--validate: the training data is feature files: give .mat or .csv data");
+    }
+    monitor = std::make_unique<ValidationMonitor>(
+        *bundle.model, with_model_labels(v.sequences, v.sequence_styles(), bundle.styles, bundle.label_dim()));
+    progress.note("validation: " + std::to_string(monitor->frames()) + " held-out frames, scored every " +
+                  std::to_string(to.validate_every) + " epochs (mean-field one-step prediction, summed squared error)");
+  }
+  bool stopped_early = false;
   EpochReport last;
   const std::string checkpoint = to.output + ".ckpt";
   if (bundle.dbn) {
@@ -76,6 +108,17 @@ int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions&
           save_bundle(checkpoint, bundle, &trainer);
           checkpoint_epoch = r.epoch;
         }
+        if (monitor && (r.epoch % to.validate_every == 0 || r.epoch == r.epochs)) {
+          const double score = monitor->record(r.epoch);
+          char line[160];
+          std::snprintf(line, sizeof line, "validation epoch %d: %.4f (best %.4f at epoch %d)", r.epoch, score,
+                        monitor->best_score(), monitor->best_epoch());
+          progress.note(line);
+          if (to.patience > 0 && monitor->records_since_best() >= to.patience) {
+            stopped_early = true;
+            return false;
+          }
+        }
         return !g_interrupted;
       });
     } catch (const TrainingDiverged& e) {
@@ -101,18 +144,44 @@ int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions&
     std::fprintf(stderr, "crbm: interrupted; %s was not written\n", to.output.c_str());
     return 130;
   }
-  bundle.info["epochs"] = std::to_string(config.epochs);
+  bundle.info["epochs"] = std::to_string(last.epoch);
+  if (monitor) {
+    std::string curve;
+    for (const auto& [epoch, score] : monitor->curve()) {
+      char item[48];
+      std::snprintf(item, sizeof item, "%s%d:%.5f", curve.empty() ? "" : ",", epoch, score);
+      curve += item;
+    }
+    bundle.info["validation_curve"] = curve;
+    bundle.info["validation_best_epoch"] = std::to_string(monitor->best_epoch());
+    if (to.early_stop) {
+      monitor->restore_best();
+      bundle.info["epochs"] = std::to_string(monitor->best_epoch());
+    }
+    char line[200];
+    std::snprintf(line, sizeof line, "validation: best %.4f at epoch %d%s%s", monitor->best_score(),
+                  monitor->best_epoch(), stopped_early ? "; stopped by --patience" : "",
+                  to.early_stop ? "; the model keeps that epoch's parameters" : "");
+    progress.note(line);
+  }
   add_seeds(bundle, data);
   // The AR(n) baseline on the training data, which `crbm predict` scores against by default.
-  bundle.ar_coefficients = AutoregressiveBaseline(sequences, bundle.history_frames()).coefficients();
+  bundle.ar_coefficients = ar_fit.coefficients();
   save_bundle(to.output, bundle, nullptr);
   if (to.json) {
+    std::string validation;
+    if (monitor) {
+      char v[120];
+      std::snprintf(v, sizeof v, ", \"validation_best\": %.6f, \"validation_best_epoch\": %d", monitor->best_score(),
+                    monitor->best_epoch());
+      validation = v;
+    }
     std::printf("{\"model\": \"%s\", \"type\": \"%s\", \"epochs\": %d, \"reconstruction_error\": %.6f, "
-                "\"seconds\": %.2f, \"backend\": \"%s\"}\n", json_escape(to.output).c_str(), mo.type.c_str(),
-                config.epochs, last.reconstruction_error, last.elapsed_seconds, be.name().c_str());
+                "\"seconds\": %.2f, \"backend\": \"%s\"%s}\n", json_escape(to.output).c_str(), mo.type.c_str(),
+                last.epoch, last.reconstruction_error, last.elapsed_seconds, be.name().c_str(), validation.c_str());
   } else {
     std::printf("wrote %s (%s, %d epochs, reconstruction error %.4f, %.1f s on %s)\n", to.output.c_str(),
-                mo.type.c_str(), config.epochs, last.reconstruction_error, last.elapsed_seconds, be.name().c_str());
+                mo.type.c_str(), last.epoch, last.reconstruction_error, last.elapsed_seconds, be.name().c_str());
   }
   return 0;
 }
@@ -135,6 +204,9 @@ Runner add_train_command(CLI::App& app, std::string& backend_name) {
   train->add_option("--sharing", mo->sharing, "fcrbm: none, style, style-past, style-past-visible, full")
       ->check(CLI::IsMember({"none", "style", "style-past", "style-past-visible", "full"}));
   train->add_option("--init-scale", mo->init_scale, "fcrbm: weights start as this times N(0,1) (0.01)");
+  train->add_flag("--linear-ar", mo->linear_ar, "fcrbm: add an unfactored autoregressive term A beside the factored one");
+  train->add_option("--ar-init", mo->ar_init, "random, or least-squares: A and a start at the AR(n) fit of the data")
+      ->check(CLI::IsMember({"random", "least-squares"}));
   train->add_option("--hidden2", mo->hidden2, "cdbn: hidden units of layer 2 (150)")->check(CLI::PositiveNumber);
   train->add_option("--order2", mo->order2, "cdbn: order of layer 2 (3)")->check(CLI::PositiveNumber);
   train->add_option("--max-gated-mib", mo->max_gated_mib, "gated-crbm: refuse three-way weights above this many MiB (256)")->check(CLI::PositiveNumber);
@@ -147,6 +219,12 @@ Runner add_train_command(CLI::App& app, std::string& backend_name) {
   train->add_option("--checkpoint-every", to->checkpoint_every, "Write OUTPUT.ckpt every N epochs")->check(CLI::NonNegativeNumber);
   train->add_option("--resume", to->resume, "Continue from a checkpoint")->check(CLI::ExistingFile);
   train->add_flag("--no-balance", to->no_balance, "Do not repeat takes of rarer styles");
+  train->add_option("--validate", to->validate, "Held-out data (as --data) scored every --validate-every epochs: one-step prediction");
+  train->add_option("--validate-variable", to->validate_variable, "MAT variable of --validate (test_data)");
+  train->add_option("--validate-every", to->validate_every, "Epochs between validations (5)")->check(CLI::PositiveNumber);
+  train->add_flag("--early-stop", to->early_stop, "Write the parameters of the best validated epoch, not the last");
+  train->add_option("--patience", to->patience, "Stop after this many validations without improvement (0: never)")
+      ->check(CLI::NonNegativeNumber);
   train->add_flag("--quiet", to->quiet, "No progress output");
   train->add_flag("--json", to->json, "Machine-readable result");
   train->add_option("-o,--output", to->output, "Model file to write")->required();

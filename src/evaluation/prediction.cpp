@@ -1,6 +1,7 @@
 // The one-step prediction report: the model's predictions beside the previous-frame and AR(n)
 // baselines, as `crbm predict` prints it.
 #include <algorithm>
+#include <limits>
 
 #include "crbm/error.hpp"
 #include "crbm/evaluation.hpp"
@@ -134,6 +135,56 @@ PredictionReport evaluate_prediction(ModelStack& model, const std::vector<HostSe
     }
   }
   return report;
+}
+
+ValidationMonitor::ValidationMonitor(Model& model, const std::vector<HostSequence>& validation)
+    : model_(model), best_score_(std::numeric_limits<double>::infinity()) {
+  if (validation.empty()) throw InvalidArgument("no validation data");
+  if (validation.front().dim != model.visible_dim() || validation.front().label_dim != model.label_dim()) {
+    throw InvalidArgument("the validation data has " + std::to_string(validation.front().dim) + " dims and " +
+                          std::to_string(validation.front().label_dim) + " label values per frame; the model takes " +
+                          std::to_string(model.visible_dim()) + " and " + std::to_string(model.label_dim()));
+  }
+  Backend& be = model.backend();
+  data_ = upload_sequences(be, validation);
+  frames_ = data_.valid_frames(model.order());
+  if (frames_.empty()) {
+    throw InvalidArgument("no validation frame has the " + std::to_string(model.order()) + "-frame history the model needs");
+  }
+  truth_ = be.download(data_.frames);
+  out_ = be.alloc(static_cast<std::int64_t>(frames_.size()), model.visible_dim());
+}
+
+double ValidationMonitor::score() {
+  SamplerConfig sc = SamplerConfig::for_model(model_.type());
+  sc.gibbs_steps = 0;
+  sc.seed = 1;
+  predict_frames({&model_}, data_, frames_, sc, out_);
+  return score_predictions(model_.backend().download(out_), truth_, model_.visible_dim(), frames_).mean_sum_squared;
+}
+
+double ValidationMonitor::record(int epoch) {
+  const double s = score();
+  curve_.emplace_back(epoch, s);
+  if (s < best_score_) {
+    best_score_ = s;
+    best_epoch_ = epoch;
+    best_.clear();
+    for (const auto& p : model_.parameters()) best_.push_back(model_.backend().download(p.value));
+  }
+  return s;
+}
+
+int ValidationMonitor::records_since_best() const {
+  int since = 0;
+  for (auto it = curve_.rbegin(); it != curve_.rend() && it->first != best_epoch_; ++it) ++since;
+  return since;
+}
+
+void ValidationMonitor::restore_best() {
+  if (best_epoch_ < 0) throw InvalidArgument("ValidationMonitor::restore_best: nothing recorded yet");
+  auto& ps = model_.parameters();
+  for (std::size_t i = 0; i < ps.size(); ++i) model_.backend().upload(ps[i].value, best_[i].data(), best_[i].size());
 }
 
 }  // namespace crbm

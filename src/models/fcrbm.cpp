@@ -79,6 +79,7 @@ FactoredConditionalRbm::FactoredConditionalRbm(Backend& backend, const FcrbmConf
   const std::size_t bp = share_past ? ap : add_parameter("Bp", nd, f[2], fast, true);
   const std::size_t bz = share_style ? wz : add_parameter("Bz", z, f[2], fast, true);
   const std::size_t bh = share_hid ? wh : add_parameter("Bh", h, f[2], fast, true);
+  if (config.linear_autoregression) linear_ = add_parameter("A", nd, d, slow, true);
   r_ = add_parameter("R", l, z, slow, true);
   a_ = add_parameter("a", 1, d, fast, false);
   b_ = add_parameter("b", 1, h, fast, false);
@@ -107,6 +108,7 @@ std::map<std::string, std::string> FactoredConditionalRbm::hyperparameters() con
           {"fast_rate", std::to_string(config_.fast_rate)},
           {"slow_rate", std::to_string(config_.slow_rate)},
           {"init_scale", std::to_string(config_.init_scale)},
+          {"linear_autoregression", config_.linear_autoregression ? "1" : "0"},
           {"seed", std::to_string(config_.seed)}};
 }
 
@@ -208,6 +210,7 @@ void FactoredConditionalRbm::condition(const Batch& batch) {
   be.gemm(Transpose::kNo, Transpose::kYes, 1.0f, t1, ps[ar[0].param].value, 0.0f,
           vis_bias_.rows(0, r));
   be.add_row_vector(vis_bias_.rows(0, r), ps[a_].value);
+  if (linear_ != SIZE_MAX) be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, past_, ps[linear_].value, 1.0f, vis_bias_.rows(0, r));
   const Tensor t2 = tmp_f_.view(r, ps[ph[2].param].value.cols());
   be.hadamard(act(ph[0].param), act(ph[1].param), t2);
   be.gemm(Transpose::kNo, Transpose::kYes, 1.0f, t2, ps[ph[2].param].value, 0.0f,
@@ -325,6 +328,8 @@ void FactoredConditionalRbm::statistics(const Tensor& v, const Tensor& h, float 
     }
   }
   be.gemm(Transpose::kYes, Transpose::kNo, scale, labels_, dz_.rows(0, rows_), beta, ps[r_].gradient);
+  // The unfactored term: -dE/dA = p^T v.
+  if (linear_ != SIZE_MAX) be.gemm(Transpose::kYes, Transpose::kNo, scale, past_, v, beta, ps[linear_].gradient);
   // Biases: -dE/da = v - a, -dE/db = h.
   be.column_sums(v, ps[a_].gradient, scale, beta);
   be.axpby(-scale * static_cast<float>(rows_), ps[a_].value, 1.0f, ps[a_].gradient);

@@ -200,6 +200,13 @@ ModelStack make_model(Backend& backend, const std::string& type, const Hyperpara
     r.real("fast_rate", c.fast_rate);
     r.real("slow_rate", c.slow_rate);
     r.real("init_scale", c.init_scale);
+    // Files written before the unfactored term hold no key: a model without it.
+    if (r.has("linear_autoregression")) {
+      int linear = 0;
+      r.integer("linear_autoregression", linear, 0, 1);
+      c.linear_autoregression = linear == 1;
+    }
+    r.mark("linear_autoregression");
     r.seed("seed", c.seed);
     r.check_all_used();
     out.model = std::make_unique<FactoredConditionalRbm>(backend, c);
