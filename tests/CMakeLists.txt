@@ -243,7 +243,7 @@ crbm_workflow_test(predict_other_skeleton "" wf_model
 # Held-out validation during training, early stopping, and the unfactored autoregressive term
 # started at the least-squares fit (the file it writes loads and predicts).
 crbm_workflow_test(train_validate wf_validated wf_data
-  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --linear-ar --ar-init least-squares --past-noise 0 --epochs 6 --validate ${WF}/data --validate-every 2 --early-stop -o ${WF}/es.crbm"
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --linear-ar --ar-init least-squares --past-noise 0 --epochs 6 --decay-epochs 2 --validate ${WF}/data --validate-every 2 --early-stop -o ${WF}/es.crbm"
   -DEXPECT_RC=0 "-DEXPECT=validation: [0-9]+ held-out frames.*validation epoch 2: [0-9.]+ .*validation epoch 6: .*validation: best [0-9.]+ at epoch [246]; the model keeps that epoch's parameters")
 crbm_workflow_test(predict_validated "" wf_validated
   "-DARGS=predict ${WF}/es.crbm --data ${WF}/data --chains 1" -DEXPECT_RC=0 "-DEXPECT=fcrbm, one mean-field step +[0-9.]+")
@@ -256,6 +256,9 @@ crbm_workflow_test(linear_ar_for_crbm "" wf_data
 crbm_workflow_test(ar_init_without_term "" wf_data
   "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --ar-init least-squares -o ${WF}/never.crbm" -DEXPECT_RC=1
   "-DEXPECT=without an unfactored autoregressive term.*--linear-ar" -DNO_FILE=${WF}/never.crbm)
+crbm_workflow_test(decay_longer_than_training "" wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 3 --decay-epochs 5 -o ${WF}/never.crbm" -DEXPECT_RC=1
+  "-DEXPECT=rate decay epochs must be in \\[0, epochs = 3\\], got 5" -DNO_FILE=${WF}/never.crbm)
 crbm_workflow_test(fcrbm_without_labels "" wf_data
   "-DARGS=train --model fcrbm --data ${FIXTURES}/small.bvh --epochs 1 -o ${WF}/never.crbm" -DEXPECT_RC=1
   "-DEXPECT=needs style labels" -DNO_FILE=${WF}/never.crbm)

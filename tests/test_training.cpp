@@ -330,6 +330,46 @@ TEST_CASE("training is bit-identical for a seed, and resume equals the uninterru
   CHECK(other_seed != a);
 }
 
+TEST_CASE("the learning-rate decay: its schedule, its effect, and resume across it", "[training][determinism]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  TrainingConfig t = quick(10, 2);
+  t.rate_decay_epochs = 4;
+  t.final_rate_fraction = 0.2f;
+  CHECK(t.rate_factor(0) == 1.0f);
+  CHECK(t.rate_factor(5) == 1.0f);
+  CHECK(t.rate_factor(6) == Approx(0.8));  // the first of the last 4 epochs
+  CHECK(t.rate_factor(8) == Approx(0.4));
+  CHECK(t.rate_factor(9) == Approx(0.2));  // the last epoch
+  TrainingConfig bad = t;
+  bad.rate_decay_epochs = 11;
+  CHECK_THROWS_WITH(bad.validate(), Catch::Contains("rate decay epochs must be in [0, epochs = 10]"));
+  bad = t;
+  bad.final_rate_fraction = 1.5f;
+  CHECK_THROWS_WITH(bad.validate(), Catch::Contains("final rate fraction"));
+  // Stopped in the middle of the decay and resumed, training ends where the uninterrupted run
+  // does; and the decay changes the result.
+  const SequenceData data = upload_sequences(be, oscillator_sequences(1, 200, 4));
+  char path[] = "/tmp/crbm-decay-XXXXXX";
+  const int fd = mkstemp(path);
+  REQUIRE(fd >= 0);
+  close(fd);
+  const auto train = [&](const TrainingConfig& config, int stop_after, const std::string& resume) {
+    auto m = std::make_unique<FactoredConditionalRbm>(be, small_fcrbm());
+    Trainer trainer(*m, data, config);
+    if (!resume.empty()) load_checkpoint(resume, trainer);
+    trainer.run([&](const EpochReport& r) { return r.epoch != stop_after; });
+    if (stop_after > 0) save_checkpoint(path, trainer);
+    return snapshot(*m);
+  };
+  const auto whole = train(t, 0, "");
+  train(t, 8, "");
+  CHECK(train(t, 0, path) == whole);
+  TrainingConfig constant = t;
+  constant.rate_decay_epochs = 0;
+  CHECK(train(constant, 0, "") != whole);
+  std::remove(path);
+}
+
 TEST_CASE("a CD step and a generated frame make no host round trip and no allocation",
           "[training][counters]") {
   CRBM_BACKEND_UNDER_TEST(be);

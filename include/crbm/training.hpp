@@ -27,6 +27,10 @@ struct CRBM_API TrainingConfig {
   int momentum_delay = 5;           ///< epochs with momentum 0
   float past_noise = 0.0f;          ///< stddev of Gaussian noise added to the past in training
   float learning_rate_scale = 1.0f; ///< multiplies every parameter's learning rate
+  /// Over the last rate_decay_epochs epochs the rates fall linearly, epoch by epoch, to
+  /// final_rate_fraction of their value in the last epoch (0: constant rates, the releases').
+  int rate_decay_epochs = 0;
+  float final_rate_fraction = 0.1f;
   std::uint64_t seed = 1;           ///< minibatch order and every random draw
 
   /// Taylor's CRBM demo: 2000 epochs, batch 100, CD-1, decay 2e-4, momentum 0 then 0.9.
@@ -36,6 +40,8 @@ struct CRBM_API TrainingConfig {
   /// The reference defaults for a model type: fcrbm_release() for the factored models (fcrbm,
   /// factored-crbm), crbm_demo() for the others (crbm, style-crbm, gated-crbm, cdbn, rbm).
   static TrainingConfig for_model(const std::string& type);
+  /// The factor on every learning rate in 0-based epoch `epoch` (1 before the decay starts).
+  float rate_factor(int epoch) const;
   /// Throws InvalidArgument naming the first bad field.
   void validate() const;
 };
@@ -111,7 +117,7 @@ class CRBM_API Trainer {
   void restore(const TrainingState& state);
 
  private:
-  void step(std::int64_t first, std::int64_t count, Rng& rng, float momentum);
+  void step(std::int64_t first, std::int64_t count, Rng& rng, float momentum, float rate_factor);
   Model& model_;
   const SequenceData& data_;
   TrainingConfig config_;

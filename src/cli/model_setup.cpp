@@ -17,6 +17,8 @@ TrainingConfig training_config(const std::string& type, const TrainOptions& t) {
   if (t.past_noise >= 0) c.past_noise = t.past_noise;
   c.batch_size = t.batch;
   c.learning_rate_scale = t.lr_scale;
+  c.rate_decay_epochs = t.decay_epochs;
+  c.final_rate_fraction = t.decay_to;
   c.seed = t.seed;
   c.validate();
   return c;

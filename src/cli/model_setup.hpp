@@ -37,6 +37,8 @@ struct TrainOptions {
   std::int64_t batch = 100;
   int cd = 0;
   float lr_scale = 1;
+  int decay_epochs = 0;     // the rates fall linearly over the last N epochs
+  float decay_to = 0.1f;    // to this fraction
   float past_noise = -1;  // -1: the model's default
   std::uint64_t seed = 1;
   int checkpoint_every = 0;

@@ -41,6 +41,20 @@ void TrainingConfig::validate() const {
   if (!std::isfinite(learning_rate_scale) || learning_rate_scale < 0) {
     bad("learning rate scale must be finite and >= 0, got " + std::to_string(learning_rate_scale));
   }
+  if (rate_decay_epochs < 0 || rate_decay_epochs > epochs) {
+    bad("rate decay epochs must be in [0, epochs = " + std::to_string(epochs) + "], got " +
+        std::to_string(rate_decay_epochs));
+  }
+  if (!std::isfinite(final_rate_fraction) || final_rate_fraction < 0 || final_rate_fraction > 1) {
+    bad("final rate fraction must be in [0, 1], got " + std::to_string(final_rate_fraction));
+  }
+}
+
+float TrainingConfig::rate_factor(int epoch) const {
+  const int start = epochs - rate_decay_epochs;  // the first epoch of the decay
+  if (rate_decay_epochs == 0 || epoch < start) return 1.0f;
+  const double progress = std::min(1.0, double(epoch - start + 1) / double(rate_decay_epochs));
+  return static_cast<float>(1.0 - (1.0 - double(final_rate_fraction)) * progress);
 }
 
 CdWorkspace::CdWorkspace(Backend& be, const Model& model, std::int64_t r) : rows(r) {
@@ -136,7 +150,7 @@ Trainer::Trainer(Model& model, const SequenceData& data, const TrainingConfig& c
   model.reserve(config.batch_size);
 }
 
-void Trainer::step(std::int64_t first, std::int64_t count, Rng& rng, float momentum) {
+void Trainer::step(std::int64_t first, std::int64_t count, Rng& rng, float momentum, float rate_factor) {
   Backend& be = model_.backend();
   const Tensor index = order_.rows(first, count);
   Batch batch;
@@ -153,7 +167,7 @@ void Trainer::step(std::int64_t first, std::int64_t count, Rng& rng, float momen
   }
   contrastive_divergence(model_, batch, config_.cd_steps, rng, ws_);
   for (auto& p : model_.parameters()) {
-    be.momentum_update(p.value, p.gradient, p.increment, p.learning_rate * config_.learning_rate_scale,
+    be.momentum_update(p.value, p.gradient, p.increment, p.learning_rate * config_.learning_rate_scale * rate_factor,
                        momentum, p.decay ? config_.weight_decay : 0.0f);
   }
 }
@@ -172,11 +186,12 @@ EpochReport Trainer::train_epoch() {
   be.upload(order_, order.data(), order.size());
   Rng rng(config_.seed, /*stream=*/1 + static_cast<std::uint64_t>(e));
   const float momentum = e < config_.momentum_delay ? 0.0f : config_.momentum;
+  const float rate_factor = config_.rate_factor(e);
   be.fill(ws_.error_sum, 0.0f);
   const std::int64_t n = static_cast<std::int64_t>(order.size());
   std::int64_t batches = 0;
   for (std::int64_t first = 0; first < n; first += config_.batch_size) {
-    step(first, std::min(config_.batch_size, n - first), rng, momentum);
+    step(first, std::min(config_.batch_size, n - first), rng, momentum, rate_factor);
     ++batches;
   }
   // The error sum and the parameters' sum of squares come back in one download, the one wait of
