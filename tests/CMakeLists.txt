@@ -243,7 +243,7 @@ crbm_workflow_test(predict_other_skeleton "" wf_model
 # Held-out validation during training, early stopping, and the unfactored autoregressive term
 # started at the least-squares fit (the file it writes loads and predicts).
 crbm_workflow_test(train_validate wf_validated wf_data
-  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --linear-ar --ar-init least-squares --past-noise 0 --epochs 6 --decay-epochs 2 --validate ${WF}/data --validate-every 2 --early-stop -o ${WF}/es.crbm"
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --linear-ar --ar-init least-squares --past-noise 0 --epochs 6 --decay-epochs 2 --chain-start previous-frame --validate ${WF}/data --validate-every 2 --early-stop -o ${WF}/es.crbm"
   -DEXPECT_RC=0 "-DEXPECT=validation: [0-9]+ held-out frames.*validation epoch 2: [0-9.]+ .*validation epoch 6: .*validation: best [0-9.]+ at epoch [246]; the model keeps that epoch's parameters")
 crbm_workflow_test(predict_validated "" wf_validated
   "-DARGS=predict ${WF}/es.crbm --data ${WF}/data --chains 1" -DEXPECT_RC=0 "-DEXPECT=fcrbm, one mean-field step +[0-9.]+")

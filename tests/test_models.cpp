@@ -163,47 +163,57 @@ TEST_CASE("CD-k statistics match the reference given the same random draws",
   CRBM_BACKEND_UNDER_TEST(be);
   for (const auto& variant : kVariants) {
     for (int k : {1, 3}) {
-      INFO("model " << variant_name(variant) << ", CD-" << k);
-      auto model = tiny_model(be, variant.first, variant.second);
-      randomize(*model, 300);
-      const HostBatch hb = host_batch(model->visible_type() == VisibleType::kBinary, 11);
-      const Batch batch = device_batch(be, *model, hb);
-      CdWorkspace ws(be, *model, kB);
-      Rng rng(5, 3);
-      contrastive_divergence(*model, batch, k, rng, ws);
-      // The reference CD-k, row by row, sampling with the same Philox draws.
-      const RefModel ref = test::reference_of(*model);
-      Rng rr(5, 3);
-      const auto sample = sample_with;
-      std::vector<Vec> v(kB), past(kB), y(kB), ph(kB);
-      for (std::int64_t i = 0; i < kB; ++i) {
-        v[i] = hb.row(hb.v, i, kD);
-        past[i] = hb.row(hb.past, i, kOrder * kD);
-        y[i] = hb.row(hb.y, i, kL);
-        ph[i] = ref.up(v[i], past[i], y[i]);
-      }
-      const auto hs = sample(ph, rr.next(kB * kH));
-      const std::vector<Vec> h_pos = model->positive_phase_uses_samples() ? hs : ph;
-      std::vector<Vec> h = hs, vn(kB), phn(kB);
-      double err = 0;
-      for (int step = 1; step <= k; ++step) {
+      // The negative chain from the positive hiddens (the releases'), or from its own start
+      // (TrainingConfig::chain_start: each row's previous frame in training).
+      for (bool own_start : {false, true}) {
+        INFO("model " << variant_name(variant) << ", CD-" << k << (own_start ? ", chain from its own start" : ""));
+        auto model = tiny_model(be, variant.first, variant.second);
+        randomize(*model, 300);
+        const HostBatch hb = host_batch(model->visible_type() == VisibleType::kBinary, 11);
+        const Batch batch = device_batch(be, *model, hb);
+        const HostBatch starts = host_batch(model->visible_type() == VisibleType::kBinary, 41);
+        CdWorkspace ws(be, *model, kB);
+        Rng rng(5, 3);
+        contrastive_divergence(*model, batch, k, rng, ws, own_start ? make_tensor(be, kB, kD, starts.v) : Tensor());
+        // The reference CD-k, row by row, sampling with the same Philox draws.
+        const RefModel ref = test::reference_of(*model);
+        Rng rr(5, 3);
+        const auto sample = sample_with;
+        std::vector<Vec> v(kB), past(kB), y(kB), ph(kB);
         for (std::int64_t i = 0; i < kB; ++i) {
-          vn[i] = ref.down(h[i], past[i], y[i]);
-          phn[i] = ref.up(vn[i], past[i], y[i]);
-          if (step == 1)
-            for (std::int64_t d = 0; d < kD; ++d) err += (v[i][d] - vn[i][d]) * (v[i][d] - vn[i][d]);
+          v[i] = hb.row(hb.v, i, kD);
+          past[i] = hb.row(hb.past, i, kOrder * kD);
+          y[i] = hb.row(hb.y, i, kL);
+          ph[i] = ref.up(v[i], past[i], y[i]);
         }
-        if (step < k) h = sample(phn, rr.next(kB * kH));
+        const auto hs = sample(ph, rr.next(kB * kH));
+        const std::vector<Vec> h_pos = model->positive_phase_uses_samples() ? hs : ph;
+        std::vector<Vec> h = hs, vn(kB), phn(kB);
+        if (own_start) {
+          std::vector<Vec> ps(kB);
+          for (std::int64_t i = 0; i < kB; ++i) ps[i] = ref.up(starts.row(starts.v, i, kD), past[i], y[i]);
+          h = sample(ps, rr.next(kB * kH));
+        }
+        double err = 0;
+        for (int step = 1; step <= k; ++step) {
+          for (std::int64_t i = 0; i < kB; ++i) {
+            vn[i] = ref.down(h[i], past[i], y[i]);
+            phn[i] = ref.up(vn[i], past[i], y[i]);
+            if (step == 1)
+              for (std::int64_t d = 0; d < kD; ++d) err += (v[i][d] - vn[i][d]) * (v[i][d] - vn[i][d]);
+          }
+          if (step < k) h = sample(phn, rr.next(kB * kH));
+        }
+        const auto want = ref.minus_gradient([&](const RefModel& r) {
+          double e = 0;
+          for (std::int64_t i = 0; i < kB; ++i) {
+            e += r.energy(v[i], h_pos[i], past[i], y[i]) - r.energy(vn[i], phn[i], past[i], y[i]);
+          }
+          return e / kB;
+        });
+        check_gradients(*model, want, 2e-5);
+        CHECK(be.download(ws.error_sum)[0] == Approx(err).epsilon(1e-5));
       }
-      const auto want = ref.minus_gradient([&](const RefModel& r) {
-        double e = 0;
-        for (std::int64_t i = 0; i < kB; ++i) {
-          e += r.energy(v[i], h_pos[i], past[i], y[i]) - r.energy(vn[i], phn[i], past[i], y[i]);
-        }
-        return e / kB;
-      });
-      check_gradients(*model, want, 2e-5);
-      CHECK(be.download(ws.error_sum)[0] == Approx(err).epsilon(1e-5));
     }
   }
 }

@@ -330,7 +330,7 @@ TEST_CASE("training is bit-identical for a seed, and resume equals the uninterru
   CHECK(other_seed != a);
 }
 
-TEST_CASE("the learning-rate decay: its schedule, its effect, and resume across it", "[training][determinism]") {
+TEST_CASE("the learning-rate decay and the chain start: schedules, effects, and resume across them", "[training][determinism]") {
   CRBM_BACKEND_UNDER_TEST(be);
   TrainingConfig t = quick(10, 2);
   t.rate_decay_epochs = 4;
@@ -367,6 +367,18 @@ TEST_CASE("the learning-rate decay: its schedule, its effect, and resume across 
   TrainingConfig constant = t;
   constant.rate_decay_epochs = 0;
   CHECK(train(constant, 0, "") != whole);
+  // The negative chain from each frame's previous frame: another result, as repeatable, and
+  // resumable as exactly.
+  TrainingConfig previous = t;
+  previous.chain_start = ChainStart::kPreviousFrame;
+  const auto from_previous = train(previous, 0, "");
+  CHECK(from_previous != whole);
+  CHECK(train(previous, 0, "") == from_previous);
+  train(previous, 7, "");
+  CHECK(train(previous, 0, path) == from_previous);
+  CHECK(parse_chain_start("previous-frame") == ChainStart::kPreviousFrame);
+  CHECK(std::string(chain_start_name(ChainStart::kData)) == "data");
+  CHECK_THROWS_WITH(parse_chain_start("noise"), Catch::Contains("valid choices: data, previous-frame"));
   std::remove(path);
 }
 

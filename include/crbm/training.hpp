@@ -18,6 +18,16 @@
 
 namespace crbm {
 
+/// Where CD's negative chain starts.
+enum class ChainStart {
+  kData,           ///< the sampled hiddens of the data frame (CD as the releases do it)
+  kPreviousFrame,  ///< the frame before it, as generation starts each frame: the model learns
+                   ///< to move from there to the data, and its hiddens cannot copy the frame
+};
+/// "data" or "previous-frame"; and back (InvalidArgument listing the choices).
+CRBM_API const char* chain_start_name(ChainStart start);
+CRBM_API ChainStart parse_chain_start(const std::string& name);
+
 struct CRBM_API TrainingConfig {
   int epochs = 2000;
   std::int64_t batch_size = 100;
@@ -31,6 +41,7 @@ struct CRBM_API TrainingConfig {
   /// final_rate_fraction of their value in the last epoch (0: constant rates, the releases').
   int rate_decay_epochs = 0;
   float final_rate_fraction = 0.1f;
+  ChainStart chain_start = ChainStart::kData;  ///< where the negative chain starts
   std::uint64_t seed = 1;           ///< minibatch order and every random draw
 
   /// Taylor's CRBM demo: 2000 epochs, batch 100, CD-1, decay 2e-4, momentum 0 then 0.9.
@@ -79,16 +90,17 @@ using EpochCallback = std::function<bool(const EpochReport&)>;
 /// CD-k workspaces for batches of up to `rows` frames (allocated once).
 struct CRBM_API CdWorkspace {
   CdWorkspace(Backend& backend, const Model& model, std::int64_t rows);
-  Tensor visible, past, labels, negative, h_prob, h_sample, error, error_sum;
+  Tensor visible, past, labels, negative, start, h_prob, h_sample, error, error_sum;
   std::int64_t rows;
 };
 
 /// One CD-k gradient on `batch`: writes every parameter's gradient (data minus model
 /// statistics, divided by the batch size) and adds |v - v_neg(1)|^2 to ws.error_sum.
-/// Negative phase: the first step starts from sampled positive hiddens, intermediate steps sample,
-/// the last uses probabilities; visibles are always mean-field.
+/// Negative phase: the first step starts from sampled positive hiddens (or, when `chain_start`
+/// is given, B x D, from hiddens sampled given those visibles, e.g. each row's previous frame),
+/// intermediate steps sample, the last uses probabilities; visibles are always mean-field.
 CRBM_API void contrastive_divergence(Model& model, const Batch& batch, int k, Rng& rng,
-                                     CdWorkspace& ws);
+                                     CdWorkspace& ws, const Tensor& chain_start = Tensor());
 
 class CRBM_API Trainer {
  public:

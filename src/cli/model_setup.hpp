@@ -39,6 +39,7 @@ struct TrainOptions {
   float lr_scale = 1;
   int decay_epochs = 0;     // the rates fall linearly over the last N epochs
   float decay_to = 0.1f;    // to this fraction
+  std::string chain_start = "data";
   float past_noise = -1;  // -1: the model's default
   std::uint64_t seed = 1;
   int checkpoint_every = 0;

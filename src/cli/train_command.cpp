@@ -217,6 +217,8 @@ Runner add_train_command(CLI::App& app, std::string& backend_name) {
   train->add_option("--decay-epochs", to->decay_epochs, "The learning rates fall linearly over the last N epochs (0)")
       ->check(CLI::NonNegativeNumber);
   train->add_option("--decay-to", to->decay_to, "... to this fraction of their value (0.1)")->check(CLI::Range(0.0, 1.0));
+  train->add_option("--chain-start", to->chain_start, "CD's negative chain starts at the data (as the releases) or the previous-frame")
+      ->check(CLI::IsMember({"data", "previous-frame"}));
   train->add_option("--past-noise", to->past_noise, "Noise stddev on the past in training (fcrbm 1, crbm 0)");
   train->add_option("--seed", to->seed, "Seed (1)");
   train->add_option("--checkpoint-every", to->checkpoint_every, "Write OUTPUT.ckpt every N epochs")->check(CLI::NonNegativeNumber);

@@ -9,6 +9,16 @@
 
 namespace crbm {
 
+const char* chain_start_name(ChainStart start) {
+  return start == ChainStart::kPreviousFrame ? "previous-frame" : "data";
+}
+
+ChainStart parse_chain_start(const std::string& name) {
+  if (name == "data") return ChainStart::kData;
+  if (name == "previous-frame") return ChainStart::kPreviousFrame;
+  throw InvalidArgument("unknown chain start '" + name + "'; valid choices: data, previous-frame");
+}
+
 TrainingConfig TrainingConfig::crbm_demo() {
   TrainingConfig c;
   c.epochs = 2000;
@@ -62,6 +72,7 @@ CdWorkspace::CdWorkspace(Backend& be, const Model& model, std::int64_t r) : rows
   if (model.order() > 0) past = be.alloc(r, model.order() * model.visible_dim());
   if (model.label_dim() > 0) labels = be.alloc(r, model.label_dim());
   negative = be.alloc(r, model.visible_dim());
+  start = be.alloc(r, model.visible_dim());
   h_prob = be.alloc(r, model.hidden_dim());
   h_sample = be.alloc(r, model.hidden_dim());
   error = be.alloc(1, 1);
@@ -69,7 +80,8 @@ CdWorkspace::CdWorkspace(Backend& be, const Model& model, std::int64_t r) : rows
   be.fill(error_sum, 0.0f);
 }
 
-void contrastive_divergence(Model& model, const Batch& batch, int k, Rng& rng, CdWorkspace& ws) {
+void contrastive_divergence(Model& model, const Batch& batch, int k, Rng& rng, CdWorkspace& ws,
+                            const Tensor& chain_start) {
   Backend& be = model.backend();
   const std::int64_t b = batch.size();
   if (b < 1 || b > ws.rows || k < 1) {
@@ -85,7 +97,15 @@ void contrastive_divergence(Model& model, const Batch& batch, int k, Rng& rng, C
   // Data statistics.
   model.up(v, hp, hs, rng.next(hs.size()));
   model.statistics(v, model.positive_phase_uses_samples() ? hs : hp, scale, false);
-  // Model statistics after k steps from the sampled positive hiddens.
+  // Model statistics after k steps from the sampled positive hiddens, or from hiddens sampled
+  // given the chain's own start.
+  if (!chain_start.empty()) {
+    if (chain_start.rows() != b || chain_start.cols() != v.cols()) {
+      throw InvalidArgument("contrastive_divergence: the chain start must be " + std::to_string(b) + "x" +
+                            std::to_string(v.cols()) + ", got " + chain_start.describe());
+    }
+    model.up(chain_start, hp, hs, rng.next(hs.size()));
+  }
   for (int step = 1; step <= k; ++step) {
     model.down(hs, vn);
     if (step == 1) {
@@ -135,6 +155,9 @@ Trainer::Trainer(Model& model, const SequenceData& data, const TrainingConfig& c
   if (data.frames.backend() != &model.backend()) {
     throw InvalidArgument("training: the data lives on another backend than the model");
   }
+  if (config_.chain_start == ChainStart::kPreviousFrame && model.order() < 1) {
+    throw InvalidArgument("training: a chain that starts at the previous frame needs a model with history");
+  }
   if (frames_.empty()) frames_ = data.valid_frames(model.order());
   if (frames_.empty()) {
     throw InvalidArgument("training: no frame has " + std::to_string(model.order()) +
@@ -165,7 +188,12 @@ void Trainer::step(std::int64_t first, std::int64_t count, Rng& rng, float momen
     batch.labels = ws_.labels.rows(0, count);
     be.gather_rows(data_.labels, index, batch.labels);
   }
-  contrastive_divergence(model_, batch, config_.cd_steps, rng, ws_);
+  Tensor start;
+  if (config_.chain_start == ChainStart::kPreviousFrame) {
+    start = ws_.start.rows(0, count);
+    be.gather_history(data_.frames, index, 1, start);  // each row's previous frame
+  }
+  contrastive_divergence(model_, batch, config_.cd_steps, rng, ws_, start);
   for (auto& p : model_.parameters()) {
     be.momentum_update(p.value, p.gradient, p.increment, p.learning_rate * config_.learning_rate_scale * rate_factor,
                        momentum, p.decay ? config_.weight_decay : 0.0f);
