@@ -169,6 +169,14 @@ configure_file(data/fuzz/mat_empty_variable_8tb.mat.in ${FIXTURES}/damaged.mat C
 crbm_cli_test(cpu.cli.data_inspect_mat "cpu;cli"
   "-DARGS=data inspect ${FIXTURES}/cells.mat --json" -DEXPECT_RC=0
   "-DEXPECT=\"name\": \"train_data\", \"sequences\": [1-9][0-9]*, \"dim\": [1-9][0-9]*, \"frames\": [1-9]")
+# A validation split of a MAT file: every 2nd of its 2 sequences held out; with one kept and one
+# held out, --every 3 holds none out and says so.
+crbm_cli_test(cpu.cli.data_split "cpu;cli"
+  "-DARGS=data split ${FIXTURES}/cells.mat --every 2 -o ${CMAKE_CURRENT_BINARY_DIR}/kept.mat --held-out ${CMAKE_CURRENT_BINARY_DIR}/held.mat"
+  -DEXPECT_RC=0 "-DEXPECT=wrote .*kept.mat \\(1 sequences, train_data\\) and .*held.mat \\(1 held out, test_data\\)")
+crbm_cli_test(cpu.cli.data_split_none_held "cpu;cli"
+  "-DARGS=data split ${FIXTURES}/cells.mat --every 3 -o ${CMAKE_CURRENT_BINARY_DIR}/never.mat --held-out ${CMAKE_CURRENT_BINARY_DIR}/never2.mat"
+  -DEXPECT_RC=1 "-DEXPECT=2 sequences, none to hold out with --every 3" -DNO_FILE=${CMAKE_CURRENT_BINARY_DIR}/never.mat)
 crbm_cli_test(cpu.cli.data_inspect_damaged_mat "cpu;cli"
   "-DARGS=data inspect ${FIXTURES}/damaged.mat" -DEXPECT_RC=1 "-DEXPECT=damaged.mat: damaged MAT file")
 crbm_cli_test(cpu.cli.data_convert "cpu;cli"

@@ -1,5 +1,5 @@
-// crbm data inspect / convert / synthetic: look at motion files, pass them through the feature
-// pipeline and back, write the built-in synthetic gait set.
+// crbm data inspect / convert / synthetic / split: look at motion files, pass them through the
+// feature pipeline and back, write the built-in synthetic gait set, hold sequences of a MAT file out.
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -107,6 +107,8 @@ Runner add_data_commands(CLI::App& app) {
     int takes = 4;
     std::int64_t frames = 300;
     std::uint64_t seed = 1;
+    std::string variable = "train_data", held_out;
+    int every = 5;
   };
   auto o = std::make_shared<Options>();
 
@@ -128,7 +130,33 @@ Runner add_data_commands(CLI::App& app) {
   synthetic->add_option("--frames", o->frames, "Frames per take (30 fps)")->check(CLI::Range(2, 1000000));
   synthetic->add_option("--seed", o->seed, "Seed");
 
+  auto* split = data->add_subcommand("split", "Hold every K-th sequence of a MAT feature file out (a validation split)");
+  split->add_option("input", o->input, "MAT file")->required()->check(CLI::ExistingFile);
+  split->add_option("--variable", o->variable, "Its variable to split (train_data)");
+  split->add_option("--every", o->every, "Hold out sequences K-1, 2K-1, ... (5)")->check(CLI::Range(2, 1000000));
+  split->add_option("-o,--output", o->output, "MAT file of the kept sequences (variable train_data)")->required();
+  split->add_option("--held-out", o->held_out, "MAT file of the held-out ones (variable test_data)")->required();
+
   return [=]() -> int {
+    if (*split) {
+      if (!is_mat_file(o->input)) throw InvalidArgument("data split takes a .mat feature file, not '" + o->input + "'");
+      check_output_path(o->output);
+      check_output_path(o->held_out);
+      const auto seqs = read_mat_sequences(o->input, o->variable);
+      std::vector<HostSequence> kept, held;
+      for (std::size_t i = 0; i < seqs.size(); ++i) {
+        (static_cast<int>(i % static_cast<std::size_t>(o->every)) == o->every - 1 ? held : kept).push_back(seqs[i]);
+      }
+      if (held.empty()) {
+        throw InvalidArgument(o->input + ": " + std::to_string(seqs.size()) + " sequences, none to hold out with --every " +
+                              std::to_string(o->every));
+      }
+      write_mat_sequences(o->output, "train_data", kept);
+      write_mat_sequences(o->held_out, "test_data", held);
+      std::printf("wrote %s (%zu sequences, train_data) and %s (%zu held out, test_data)\n", o->output.c_str(),
+                  kept.size(), o->held_out.c_str(), held.size());
+      return 0;
+    }
     if (*inspect) {
       if (o->json) std::printf("[");
       bool first = true;
