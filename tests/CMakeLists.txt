@@ -173,7 +173,7 @@ crbm_cli_test(cpu.cli.data_inspect_mat "cpu;cli"
 # held out, --every 3 holds none out and says so.
 crbm_cli_test(cpu.cli.data_split "cpu;cli"
   "-DARGS=data split ${FIXTURES}/cells.mat --every 2 -o ${CMAKE_CURRENT_BINARY_DIR}/kept.mat --held-out ${CMAKE_CURRENT_BINARY_DIR}/held.mat"
-  -DEXPECT_RC=0 "-DEXPECT=wrote .*kept.mat \\(1 sequences, train_data\\) and .*held.mat \\(1 held out, test_data\\)")
+  -DEXPECT_RC=0 "-DEXPECT=wrote .*kept.mat \\(1 sequence, train_data\\) and .*held.mat \\(1 held out, test_data\\)")
 crbm_cli_test(cpu.cli.data_split_none_held "cpu;cli"
   "-DARGS=data split ${FIXTURES}/cells.mat --every 3 -o ${CMAKE_CURRENT_BINARY_DIR}/never.mat --held-out ${CMAKE_CURRENT_BINARY_DIR}/never2.mat"
   -DEXPECT_RC=1 "-DEXPECT=2 sequences, none to hold out with --every 3" -DNO_FILE=${CMAKE_CURRENT_BINARY_DIR}/never.mat)

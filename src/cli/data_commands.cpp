@@ -153,8 +153,8 @@ Runner add_data_commands(CLI::App& app) {
       }
       write_mat_sequences(o->output, "train_data", kept);
       write_mat_sequences(o->held_out, "test_data", held);
-      std::printf("wrote %s (%zu sequences, train_data) and %s (%zu held out, test_data)\n", o->output.c_str(),
-                  kept.size(), o->held_out.c_str(), held.size());
+      std::printf("wrote %s (%zu sequence%s, train_data) and %s (%zu held out, test_data)\n", o->output.c_str(),
+                  kept.size(), kept.size() == 1 ? "" : "s", o->held_out.c_str(), held.size());
       return 0;
     }
     if (*inspect) {
