@@ -65,8 +65,7 @@ int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions&
     if (bundle.dbn) throw InvalidArgument("--validate is not supported for cdbn (train crbm/fcrbm)");
     DataOptions vd = dop;
     vd.paths = to.validate;
-    if (!to.validate_variable.empty()) vd.variable = to.validate_variable;
-    else if (!dop.variable.empty()) vd.variable.clear();  // the default below, not the training variable
+    vd.variable = to.validate_variable;  // empty: test_data, not the training variable
     const LoadedData v = load_data(vd, data.motion ? &data.dataset.pipeline : nullptr, "test_data");
     if (v.motion != data.motion) {
       throw InvalidArgument(data.motion ? "--validate: the training data is BVH motion: give BVH files"
