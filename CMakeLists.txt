@@ -110,10 +110,11 @@ crbm_layer(generation USES models HEADERS crbm/generation.hpp
 crbm_layer(motion USES base
   HEADERS crbm/motion/bvh.hpp crbm/motion/dataset.hpp crbm/motion/feature_files.hpp
           crbm/motion/features.hpp crbm/motion/kinematics.hpp crbm/motion/synthetic_gait.hpp
-          crbm/motion/viewer.hpp crbm/motion/motion_stream.hpp
+          crbm/motion/viewer.hpp crbm/motion/motion_stream.hpp crbm/motion/foot_cleanup.hpp
   SOURCES src/motion/bvh.cpp src/motion/kinematics.cpp src/motion/features.cpp
           src/motion/dataset.cpp src/motion/synthetic_gait.cpp src/motion/viewer.cpp
-          src/motion/feature_files.cpp src/motion/motion_stream.cpp)
+          src/motion/feature_files.cpp src/motion/motion_stream.cpp
+          src/motion/foot_cleanup.cpp)
 # evaluation and io, side by side, over everything below.
 crbm_layer(evaluation USES motion training generation HEADERS crbm/evaluation.hpp crbm/motion_quality.hpp
   SOURCES src/evaluation/evaluation.cpp src/evaluation/prediction.cpp src/evaluation/comparison.cpp

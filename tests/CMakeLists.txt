@@ -69,7 +69,7 @@ crbm_backend_test(test_io test_io.cpp)
 crbm_backend_test(test_library test_library.cpp)
 
 # test_cpu_threads also compiles the CPU backend's WorkerPool, to test it directly.
-add_executable(test_core test_core.cpp test_motion.cpp test_quality.cpp test_cpu_threads.cpp
+add_executable(test_core test_core.cpp test_motion.cpp test_quality.cpp test_foot_cleanup.cpp test_cpu_threads.cpp
   ${PROJECT_SOURCE_DIR}/backends/cpu/worker_pool.cpp)
 target_include_directories(test_core PRIVATE ${PROJECT_SOURCE_DIR}/backends)
 target_link_libraries(test_core PRIVATE crbm_test_harness Threads::Threads)
@@ -242,6 +242,22 @@ crbm_workflow_test(missing_output_folder "" wf_model
 crbm_workflow_test(damaged_model "" ""
   "-DARGS=generate ${FIXTURES}/damaged.crbm --frames 20 -o ${WF}/never.bvh" -DEXPECT_RC=1
   "-DEXPECT=damaged.crbm: not a valid safetensors file" -DNO_FILE=${WF}/never.bvh)
+# The foot clean-up: of a take, of generated motion, and its refusals (no file written).
+crbm_workflow_test(clean_feet "" wf_data
+  "-DARGS=data clean-feet ${WF}/data/synthetic_normal_1.bvh -o ${WF}/normal_clean.bvh --json" -DEXPECT_RC=0
+  "-DEXPECT=\"clean_up\": {\"frames_changed\": [0-9]+, \"legs\": \\[{\"ankle\": \"LeftFoot\", \"contacts\": [0-9]+")
+crbm_workflow_test(clean_feet_bad_ankle "" wf_data
+  "-DARGS=data clean-feet ${WF}/data/synthetic_normal_1.bvh -o ${WF}/never_clean.bvh --ankles LeftFoot,Tail"
+  -DEXPECT_RC=1 "-DEXPECT='Tail' is not a joint" -DNO_FILE=${WF}/never_clean.bvh)
+crbm_cli_test(cpu.cli.clean_feet_no_legs "cpu;cli"
+  "-DARGS=data clean-feet ${FIXTURES}/small.bvh -o ${CMAKE_CURRENT_BINARY_DIR}/never_clean.bvh"
+  -DEXPECT_RC=1 "-DEXPECT=no joint is named like an ankle" -DNO_FILE=${CMAKE_CURRENT_BINARY_DIR}/never_clean.bvh)
+crbm_workflow_test(generate_clean_feet "" wf_model
+  "-DARGS=generate ${WF}/m.crbm --frames 90 --style normal --clean-feet --contact-blend 3 -o ${WF}/normal_gen_clean.bvh"
+  -DEXPECT_RC=0 "-DEXPECT=stream 1: clean-up: [0-9]+ of 90 frames changed; LeftFoot: [0-9]+ contacts.*wrote .*normal_gen_clean.bvh")
+crbm_workflow_test(generate_cleanup_option_alone "" wf_model
+  "-DARGS=generate ${WF}/m.crbm --frames 30 --contact-speed 0.3 -o ${WF}/never_gen.bvh"
+  -DEXPECT_RC=1 "-DEXPECT=--contact-speed sets the clean-up: give --clean-feet too" -DNO_FILE=${WF}/never_gen.bvh)
 crbm_workflow_test(predict "" wf_model
   "-DARGS=predict ${WF}/m.crbm --data ${WF}/data --chains 2" -DEXPECT_RC=0
   "-DEXPECT=previous frame.*AR\\(4\\).*fcrbm, hiddens off \\(h = 0\\): the dynamic biases alone +[0-9.]+ +[0-9.]+")

@@ -99,6 +99,27 @@ int main(int argc, char** argv) {
     CHECK(fabs(frame[0]) + fabs(frame[2]) > 1.0); /* not restarted at the origin */
     crbm_generator_free(cont);
   }
+  /* The foot clean-up of a clip, file to file; a bad ankle name writes nothing. */
+  {
+    char cleaned[4096], never[4096];
+    snprintf(cleaned, sizeof cleaned, "%s.clean-%s.bvh", argv[2], crbm_backend_name(be));
+    snprintf(never, sizeof never, "%s.never-%s.bvh", argv[2], crbm_backend_name(be));
+    remove(never);
+    CHECK(crbm_clean_feet_bvh(argv[2], cleaned, NULL) == CRBM_OK);
+    FILE* f = fopen(cleaned, "r");
+    CHECK(f != NULL);
+    if (f) fclose(f);
+    remove(cleaned);
+    CHECK(crbm_clean_feet_bvh(argv[2], cleaned, "LeftFoot,RightFoot") == CRBM_OK);
+    remove(cleaned);
+    CHECK(crbm_clean_feet_bvh(argv[2], never, "Tail") == CRBM_ERROR_INVALID_ARGUMENT);
+    CHECK(strstr(crbm_last_error(), "'Tail' is not a joint") != NULL);
+    f = fopen(never, "r");
+    CHECK(f == NULL);
+    if (f) fclose(f);
+    CHECK(crbm_clean_feet_bvh(NULL, cleaned, NULL) == CRBM_ERROR_INVALID_ARGUMENT);
+    CHECK(crbm_clean_feet_bvh("/nonexistent/clip.bvh", never, NULL) != CRBM_OK);
+  }
   crbm_model_free(model);
   crbm_backend_free(be);
   crbm_generator_free(NULL);

@@ -79,6 +79,13 @@ CRBM_C_API crbm_status crbm_generator_step(crbm_generator* generator);
 CRBM_C_API crbm_status crbm_generator_read_features(crbm_generator* generator, float* out, size_t count);
 CRBM_C_API crbm_status crbm_generator_read_channels(crbm_generator* generator, double* out, size_t count);
 
+/* The foot clean-up, an optional step after generation (docs/motion.md, "Foot clean-up"): reads
+ * the BVH clip at `input`, pins its planted feet with a two-joint leg IK and writes the result to
+ * `output` (atomically: on an error nothing is written). `ankles`: the ankle joint of each leg,
+ * comma-separated, or NULL for the joints named like Foot or Ankle. It needs the whole clip (a
+ * contact's pin depends on its later frames): write the generated frames out first. */
+CRBM_C_API crbm_status crbm_clean_feet_bvh(const char* input, const char* output, const char* ankles);
+
 #ifdef __cplusplus
 }
 #endif

@@ -8,6 +8,7 @@
 
 #include "crbm/error.hpp"
 #include "crbm/generation.hpp"
+#include "crbm/motion/foot_cleanup.hpp"
 #include "crbm/motion/motion_stream.hpp"
 #include "crbm/model_file.hpp"
 #include "crbm/registry.hpp"
@@ -230,6 +231,24 @@ crbm_status crbm_generator_read_channels(crbm_generator* g, double* out, size_t 
       g->channels_frame = g->generator->frames();
     }
     std::copy(g->channels.begin(), g->channels.end(), out);
+  });
+}
+
+crbm_status crbm_clean_feet_bvh(const char* input, const char* output, const char* ankles) {
+  return guard([&] {
+    need(input, "input");
+    need(output, "output");
+    crbm::FootCleanupOptions options;
+    if (ankles != nullptr) {
+      const std::string list(ankles);
+      for (std::size_t start = 0; start <= list.size();) {
+        const std::size_t comma = std::min(list.find(',', start), list.size());
+        if (comma > start) options.ankles.push_back(list.substr(start, comma - start));
+        start = comma + 1;
+      }
+    }
+    const crbm::Motion motion = crbm::read_bvh(input);
+    crbm::write_bvh(output, crbm::clean_feet(motion, options));
   });
 }
 

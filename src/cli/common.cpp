@@ -85,6 +85,50 @@ void DataOptions::add_to(CLI::App* app) {
   app->add_option("--fps", fps, "Resample BVH input to this frame rate (it must divide theirs)");
 }
 
+void CleanFeetOptions::add_to(CLI::App* app) {
+  auto& o = settings;
+  app->add_option("--ankles", o.ankles, "Clean-up: the ankle joint of each leg (default: joints named Foot or Ankle)")
+      ->delimiter(',');
+  app->add_option("--contact-height", o.height_fraction,
+                  "Clean-up: a foot is planted below this fraction of the standing height above its floor (0.0075)")
+      ->check(CLI::PositiveNumber);
+  app->add_option("--contact-speed", o.speed_fraction,
+                  "Clean-up: ... and slower than this many standing heights per second (0.25)")
+      ->check(CLI::PositiveNumber);
+  app->add_option("--max-slide", o.max_slide,
+                  "Clean-up: hold a foot only within this fraction of the standing height of where it was (0.06)")
+      ->check(CLI::PositiveNumber);
+  app->add_option("--contact-blend", o.blend_frames, "Clean-up: frames to fade the correction in and out (4)")
+      ->check(CLI::NonNegativeNumber);
+}
+
+std::string CleanFeetOptions::summary(const Motion& motion, const FootCleanupReport& report) {
+  std::string s = "clean-up: " + std::to_string(report.frames_changed) + " of " + std::to_string(motion.frames) +
+                  " frames changed";
+  for (const auto& leg : report.legs) {
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "; %s: %zu contacts, ankle moved %.2f on average, at most %.2f",
+                  motion.skeleton.joints[static_cast<std::size_t>(leg.ankle)].name.c_str(), leg.contacts.size(),
+                  leg.mean_correction, leg.largest_correction);
+    s += buf;
+    if (leg.unreachable_frames > 0) s += " (" + std::to_string(leg.unreachable_frames) + " frames out of reach)";
+  }
+  return s;
+}
+
+std::string CleanFeetOptions::json(const Motion& motion, const FootCleanupReport& report) {
+  std::string s = "{\"frames_changed\": " + std::to_string(report.frames_changed) + ", \"legs\": [";
+  for (std::size_t i = 0; i < report.legs.size(); ++i) {
+    const auto& leg = report.legs[i];
+    char buf[300];
+    std::snprintf(buf, sizeof buf, "%s{\"ankle\": \"%s\", \"contacts\": %zu, \"mean_correction\": %.6g, \"largest_correction\": %.6g, \"unreachable_frames\": %ld}",
+                  i ? ", " : "", json_escape(motion.skeleton.joints[static_cast<std::size_t>(leg.ankle)].name).c_str(),
+                  leg.contacts.size(), leg.mean_correction, leg.largest_correction, long(leg.unreachable_frames));
+    s += buf;
+  }
+  return s + "]}";
+}
+
 std::vector<std::string> LoadedData::sequence_styles() const {
   std::vector<std::string> out;
   if (styles.empty()) return out;

@@ -12,6 +12,7 @@
 #include "crbm/backend.hpp"
 #include "crbm/model_file.hpp"
 #include "crbm/motion/dataset.hpp"
+#include "crbm/motion/foot_cleanup.hpp"
 #include "crbm/sequence_data.hpp"
 #include "crbm/training.hpp"
 
@@ -67,6 +68,15 @@ struct LoadedData {
 /// of fitting a new one, and must share its skeleton.
 LoadedData load_data(const DataOptions& options, const FeaturePipeline* pipeline,
                      const std::string& default_variable);
+
+/// The foot clean-up's settings (crbm generate --clean-feet, crbm data clean-feet).
+struct CleanFeetOptions {
+  FootCleanupOptions settings;
+  void add_to(CLI::App* app);
+  /// One line: the contacts found and the largest correction per leg.
+  static std::string summary(const Motion& motion, const FootCleanupReport& report);
+  static std::string json(const Motion& motion, const FootCleanupReport& report);
+};
 
 /// Throws when an output's folder does not exist (checked before long work starts).
 void check_output_path(const std::string& path);

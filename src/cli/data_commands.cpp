@@ -1,5 +1,6 @@
-// crbm data inspect / convert / synthetic / split: look at motion files, pass them through the
-// feature pipeline and back, write the built-in synthetic gait set, hold sequences of a MAT file out.
+// crbm data inspect / convert / synthetic / split / clean-feet: look at motion files, pass them
+// through the feature pipeline and back, write the built-in synthetic gait set, hold sequences of
+// a MAT file out, pin a clip's planted feet.
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -111,6 +112,7 @@ Runner add_data_commands(CLI::App& app) {
     int every = 5;
   };
   auto o = std::make_shared<Options>();
+  auto feet = std::make_shared<CleanFeetOptions>();
 
   auto* inspect = data->add_subcommand("inspect", "Joints, channels, frames, fps, rotation orders and feature dimensions of BVH files");
   inspect->add_option("files", o->files, "BVH files, or .mat / .csv feature files (their variables and shapes)")
@@ -137,7 +139,32 @@ Runner add_data_commands(CLI::App& app) {
   split->add_option("-o,--output", o->output, "MAT file of the kept sequences (variable train_data)")->required();
   split->add_option("--held-out", o->held_out, "MAT file of the held-out ones (variable test_data)")->required();
 
+  auto* clean = data->add_subcommand("clean-feet", "Pin the planted feet of a BVH clip (contacts, then a two-joint leg IK)");
+  clean->add_option("input", o->input, "Input BVH")->required()->check(CLI::ExistingFile);
+  clean->add_option("-o,--output", o->output, "Output BVH")->required();
+  feet->add_to(clean);
+  clean->add_flag("--json", o->json, "Machine-readable output");
+
   return [=]() -> int {
+    if (*clean) {
+      check_output_path(o->output);
+      const Motion in = read_bvh(o->input);
+      FootCleanupReport report;
+      Motion out;
+      try {
+        out = clean_feet(in, feet->settings, &report);
+      } catch (const InvalidArgument& e) {
+        throw InvalidArgument(o->input + ": " + e.what());
+      }
+      write_bvh(o->output, out);
+      if (o->json) {
+        std::printf("{\"input\": \"%s\", \"output\": \"%s\", \"clean_up\": %s}\n", json_escape(o->input).c_str(),
+                    json_escape(o->output).c_str(), CleanFeetOptions::json(in, report).c_str());
+      } else {
+        std::printf("wrote %s; %s\n", o->output.c_str(), CleanFeetOptions::summary(in, report).c_str());
+      }
+      return 0;
+    }
     if (*split) {
       if (!is_mat_file(o->input)) throw InvalidArgument("data split takes a .mat feature file, not '" + o->input + "'");
       check_output_path(o->output);

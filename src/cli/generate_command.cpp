@@ -20,7 +20,8 @@ struct GenerateOptions {
   std::int64_t frames = 0, streams = 1;
   std::uint64_t seed = 1;
   int gibbs = -1;
-  bool json = false, prepend = false;
+  bool json = false, prepend = false, clean_feet = false;
+  CleanFeetOptions feet;
 };
 
 std::string stream_path(const std::string& path, std::int64_t s) {
@@ -53,6 +54,8 @@ int run_generate(const GenerateOptions& g, const StyleOptions& so, const std::st
   SamplerConfig sc = SamplerConfig::for_model(b.type);
   sc.seed = g.seed;
   if (g.gibbs >= 0) sc.gibbs_steps = g.gibbs;
+  if (g.clean_feet && !b.has_pipeline) throw InvalidArgument("--clean-feet needs a model trained on BVH motion (a skeleton)");
+  if (g.clean_feet) cleanup_legs(b.pipeline.skeleton(), g.feet.settings.ankles);  // the legs exist, before generating
   if (g.prepend && g.init.empty()) throw InvalidArgument("--prepend needs --init FILE.bvh (the clip to put first)");
   Generator generator = b.generator(g.streams, sc);
   generator.set_schedule(label_schedule(so, b.styles, b.label_dim()));
@@ -78,7 +81,10 @@ int run_generate(const GenerateOptions& g, const StyleOptions& so, const std::st
       // With --prepend the clip comes first, then its continuation: one clip.
       MotionStream stream = b.motion_stream(continued.origin, g.prepend ? &continued.clip : nullptr);
       stream.push_frames(f);
-      const Motion& out = stream.motion();
+      // The model's raw output, or that with its planted feet pinned (a separate step).
+      FootCleanupReport report;
+      const Motion out = g.clean_feet ? clean_feet(stream.motion(), g.feet.settings, &report) : stream.motion();
+      if (g.clean_feet && !g.json) std::printf("stream %ld: %s\n", long(s + 1), CleanFeetOptions::summary(out, report).c_str());
       std::vector<float> labels = schedule;
       if (g.prepend && !labels.empty()) {
         labels.insert(labels.begin(), static_cast<std::size_t>(continued.clip.frames * b.label_dim()), 0.0f);
@@ -121,9 +127,17 @@ Runner add_generate_command(CLI::App& app, std::string& backend_name) {
   gen->add_option("-o,--output", go->output, "BVH to write (more streams: OUT-2.bvh, ...)");
   gen->add_option("--html", go->html, "Viewer page to write");
   gen->add_option("--features", go->features, "CSV of the generated (normalised) features");
+  gen->add_flag("--clean-feet", go->clean_feet, "Pin the planted feet of the output (crbm data clean-feet; BVH and viewer)");
+  go->feet.add_to(gen);
   gen->add_flag("--json", go->json, "Machine-readable result");
   gen->add_option("--backend", backend_name, "Override CRBM_BACKEND (cpu, opencl)");
-  return [=, &backend_name]() -> int { return *gen ? run_generate(*go, *so, backend_name) : -1; };
+  return [=, &backend_name]() -> int {
+    if (!*gen) return -1;
+    for (const char* name : {"--ankles", "--contact-height", "--contact-speed", "--max-slide", "--contact-blend"}) {
+      if (gen->count(name) > 0 && !go->clean_feet) throw InvalidArgument(std::string(name) + " sets the clean-up: give --clean-feet too");
+    }
+    return run_generate(*go, *so, backend_name);
+  };
 }
 
 }  // namespace crbm::cli

@@ -63,33 +63,12 @@ MotionMeasures measure_motion(const Motion& motion, const MotionQualityOptions& 
   m.body_root = FeaturePipeline::choose_body_root(motion);
   m.feet = foot_joints(motion.skeleton, options.feet);
   const auto root = static_cast<std::size_t>(m.body_root);
-  // The body: the body root and the joints below it (a motionless joint above it, such as the
-  // Bandai takes' joint_Root at the origin, is not part of the figure).
-  std::vector<bool>& in_body = m.body;
-  in_body.assign(nj, false);
-  for (std::size_t j = 0; j < nj; ++j) {
-    const int parent = motion.skeleton.joints[j].parent;
-    in_body[j] = j == root || (parent >= 0 && in_body[static_cast<std::size_t>(parent)]);
-  }
-  // The up axis: the body's largest extent within a frame.
-  double extent[3] = {0, 0, 0};
-  for (std::int64_t f = 0; f < motion.frames; ++f) {
-    for (int k = 0; k < 3; ++k) {
-      double lo = 1e300, hi = -1e300;
-      for (std::size_t j = 0; j < nj; ++j) {
-        if (!in_body[j]) continue;
-        lo = std::min(lo, at(f, j, k));
-        hi = std::max(hi, at(f, j, k));
-      }
-      extent[k] += (hi - lo) / static_cast<double>(motion.frames);
-    }
-  }
-  m.up_axis = static_cast<int>(std::max_element(extent, extent + 3) - extent);
-  m.standing_height = extent[m.up_axis];
-  double feet_below = 0;
-  for (std::int64_t f = 0; f < motion.frames; ++f)
-    for (int foot : m.feet) feet_below += at(f, root, m.up_axis) - at(f, static_cast<std::size_t>(foot), m.up_axis);
-  m.up_sign = feet_below >= 0 ? 1.0 : -1.0;
+  const BodyFrame frame = body_frame(motion, pos, m.body_root, m.feet);
+  m.body = frame.body;
+  const std::vector<bool>& in_body = m.body;
+  m.up_axis = frame.up_axis;
+  m.up_sign = frame.up_sign;
+  m.standing_height = frame.standing_height;
   const int h1 = (m.up_axis + 1) % 3, h2 = (m.up_axis + 2) % 3;
   const double dt = motion.frame_time;
   const auto horizontal = [&](std::int64_t f, std::size_t j) {

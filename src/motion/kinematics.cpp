@@ -197,4 +197,41 @@ std::vector<double> largest_joint_steps(const Motion& motion, int relative_to) {
   return out;
 }
 
+BodyFrame body_frame(const Motion& motion, const std::vector<double>& positions, int root,
+                     const std::vector<int>& feet) {
+  const std::size_t nj = motion.skeleton.joints.size();
+  if (root < 0 || static_cast<std::size_t>(root) >= nj || positions.size() != static_cast<std::size_t>(motion.frames) * nj * 3) {
+    throw InvalidArgument("body_frame: positions or root do not match the clip");
+  }
+  const auto at = [&](std::int64_t f, std::size_t j, int k) {
+    return positions[(static_cast<std::size_t>(f) * nj + j) * 3 + static_cast<std::size_t>(k)];
+  };
+  BodyFrame b;
+  b.root = root;
+  b.body.assign(nj, false);
+  for (std::size_t j = 0; j < nj; ++j) {
+    const int parent = motion.skeleton.joints[j].parent;
+    b.body[j] = static_cast<int>(j) == root || (parent >= 0 && b.body[static_cast<std::size_t>(parent)]);
+  }
+  double extent[3] = {0, 0, 0};
+  for (std::int64_t f = 0; f < motion.frames; ++f) {
+    for (int k = 0; k < 3; ++k) {
+      double lo = 1e300, hi = -1e300;
+      for (std::size_t j = 0; j < nj; ++j) {
+        if (!b.body[j]) continue;
+        lo = std::min(lo, at(f, j, k));
+        hi = std::max(hi, at(f, j, k));
+      }
+      extent[k] += (hi - lo) / static_cast<double>(std::max<std::int64_t>(1, motion.frames));
+    }
+  }
+  b.up_axis = static_cast<int>(std::max_element(extent, extent + 3) - extent);
+  b.standing_height = extent[b.up_axis];
+  double feet_below = 0;
+  for (std::int64_t f = 0; f < motion.frames; ++f)
+    for (int foot : feet) feet_below += at(f, static_cast<std::size_t>(root), b.up_axis) - at(f, static_cast<std::size_t>(foot), b.up_axis);
+  b.up_sign = feet_below >= 0 ? 1.0 : -1.0;
+  return b;
+}
+
 }  // namespace crbm

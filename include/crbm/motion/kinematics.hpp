@@ -50,4 +50,19 @@ CRBM_API std::vector<double> world_positions(const Motion& motion);
 /// world positions). frames - 1 values, in the skeleton's length unit.
 CRBM_API std::vector<double> largest_joint_steps(const Motion& motion, int relative_to = -1);
 
+/// Where a clip's figure stands: the body (its root and every joint below it; a motionless joint
+/// above the root, such as a scene root at the origin, is not part of the figure), the up axis
+/// (the axis of the body's largest mean extent within a frame), its sign (+1 when `feet` lie at
+/// lower coordinates along it than the root) and the standing height (that mean extent).
+struct CRBM_API BodyFrame {
+  int root = 0;
+  int up_axis = 1;
+  double up_sign = 1;
+  double standing_height = 0;
+  std::vector<bool> body;  ///< per joint
+};
+/// `positions` as world_positions(motion) returns them; `root` the body root's joint index.
+CRBM_API BodyFrame body_frame(const Motion& motion, const std::vector<double>& positions, int root,
+                              const std::vector<int>& feet);
+
 }  // namespace crbm
