@@ -2,14 +2,14 @@
 # Generated motion against real takes: for each model file, one clip per style (FRAMES frames,
 # generation seed SEED), then `crbm evaluate` against the reference takes, per style.
 #   bench/motion_quality.sh [--frames N] [--seed S] [--json] [--clean-feet] [--classifier "TAKE.bvh ..."]
-#                           --reference "TAKE.bvh ..." MODEL.crbm...
+#                           [--target-speed F] [--target-skate R] --reference "TAKE.bvh ..." MODEL.crbm...
 # (--classifier: the takes to fit the style classifier on, e.g. the training takes; default: the
 # reference. --clean-feet: the clips after the foot clean-up, `crbm generate --clean-feet`, which
 # leaves the model's raw output otherwise unchanged)
 # docs/quality.md gives the commands it was run with; the build is ./build (CRBM=... overrides).
 set -euo pipefail
 crbm=${CRBM:-$(dirname "$0")/../build/bin/crbm}
-frames=600 seed=1 reference="" json="" classifier=() clean=()
+frames=600 seed=1 reference="" json="" classifier=() clean=() targets=()
 while (($#)); do
   case $1 in
     --frames) frames=$2; shift 2 ;;
@@ -17,6 +17,7 @@ while (($#)); do
     --reference) reference=$2; shift 2 ;;
     --json) json=--json; shift ;;
     --clean-feet) clean=(--clean-feet); shift ;;
+    --target-speed | --target-skate) targets+=("$1" "$2"); shift 2 ;;
     --classifier) read -ra takes <<< "$(echo $2)"; classifier=(--classifier-data "${takes[@]}"); shift 2 ;;
     *) break ;;
   esac
@@ -35,5 +36,5 @@ for model in "$@"; do
   done
   echo "== $model (generation seed $seed, $frames frames per style${clean:+, feet cleaned up})"
   # shellcheck disable=SC2086
-  "$crbm" evaluate "$out" --reference $reference "${classifier[@]}" $json
+  "$crbm" evaluate "$out" --reference $reference "${classifier[@]}" "${targets[@]}" $json
 done

@@ -333,6 +333,13 @@ foreach(backend IN LISTS CRBM_TEST_BACKENDS)
     LABELS "${backend};cli;workflow" SKIP_REGULAR_EXPRESSION "CRBM_SKIP:" ENVIRONMENT "${CRBM_TEST_ENV}")
 endforeach()
 
+# bench/pick_by_motion.sh (the checkpoint choice of docs/quality.md) on the workflow's model.
+add_test(NAME cpu.workflow.pick_by_motion COMMAND bash ${PROJECT_SOURCE_DIR}/bench/pick_by_motion.sh --frames 60
+  --reference ${WF}/data ${WF}/m.crbm ${WF}/m.crbm)
+set_tests_properties(cpu.workflow.pick_by_motion PROPERTIES FIXTURES_REQUIRED "wf_model;wf_data" LABELS "cpu;cli;workflow"
+  ENVIRONMENT "CRBM=$<TARGET_FILE:crbm_cli>;CRBM_BACKEND=cpu"
+  PASS_REGULAR_EXPRESSION "m.crbm: \\(speed within 10%, skate at most 1.3x, recognised\\): [0-5] of 5 styles meet them.*best: .*m.crbm")
+
 # Motion quality on the shared takes at a short budget (20 epochs, ~35 s): speed and foot skate
 # against the validation takes, and a 10,000-frame run that must not diverge or freeze. The
 # limits (mean |speed error| 0.15, mean skate ratio 1.6) are about twice the worst of training

@@ -29,6 +29,9 @@ grep -q '^| tired | 1 |' <<< "$text" || fail "no tired row"
 grep -q 'blend blend_brisk_tired.bvh (brisk + tired): speed at' <<< "$text" || fail "no blend line"
 grep -q 'transition transition_normal_tired.bvh (normal -> tired): largest step' <<< "$text" || fail "no transition line"
 grep -q 'the classifier on the reference takes: 10/10' <<< "$text" || fail "the classifier does not know the reference"
+grep -Eq '^targets \(speed within 10%, skate at most 1.3x, recognised\): [0-3] of 3 styles meet them' <<< "$text" || fail "no targets line"
+grep -q '"targets": {"speed": 0.2, "skate": 2, "met": \[' <<< "$("$crbm" evaluate "$out/gen" --reference "$data" --json --target-speed 0.2 --target-skate 2)" ||
+  fail "no targets in the JSON"
 # Fitted on other takes (here: one take per style), and checked on the reference.
 fitted=$("$crbm" evaluate "$out/gen" --reference "$data" --classifier-data "$data"/synthetic_*_1.bvh --reference-labels "$data/labels.csv")
 grep -Eq 'the classifier on the reference takes: [0-9]+/10' <<< "$fitted" || fail "--classifier-data: $fitted"

@@ -120,6 +120,15 @@ TEST_CASE("evaluate_motion: real takes against themselves, a blend, a transition
   CHECK(std::fabs(r.blends[0].pose_position) < 0.25);
   REQUIRE(r.transitions.size() == 1);
   CHECK(r.transitions[0].jump <= 1.0);
+  // The per-style targets: the copies meet them all; a style 20% too fast, or skating 1.5x, or
+  // not recognised, misses them.
+  CHECK(styles_meeting(r).met == std::vector<std::string>{"normal", "brisk", "tired"});
+  QualityReport off = r;
+  off.styles[0].speed_error = 0.2;
+  off.styles[1].skate_ratio = 1.5;
+  off.styles[2].recognised = 1;
+  CHECK(styles_meeting(off).missed == std::vector<std::string>{"normal", "brisk", "tired"});
+  CHECK(styles_meeting(off, {0.25, 1.6}).missed == std::vector<std::string>{"tired"});
   // A style the reference does not have, and a reference of one style.
   generated.push_back({"odd", "hopping", synthetic_gait(0, 60, 1)});
   CHECK_THROWS_WITH(evaluate_motion(generated, reference), Catch::Contains("'hopping' is not one of the reference's: normal, brisk, tired"));

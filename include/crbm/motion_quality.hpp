@@ -127,6 +127,18 @@ struct QualityReport {
   double mean_abs_speed_error = 0, mean_skate_ratio = 0, longest_freeze = 0;
 };
 
+/// Per-style targets for generated motion: root speed within `speed` (a fraction) of the style's
+/// real takes, foot skate at most `skate` times theirs, and every clip recognised and finite.
+struct MotionTargets {
+  double speed = 0.10;
+  double skate = 1.3;
+};
+/// The styles of a report that meet the targets, and those that miss them (in report order).
+struct TargetsMet {
+  std::vector<std::string> met, missed;
+};
+CRBM_API TargetsMet styles_meeting(const QualityReport& report, const MotionTargets& targets = {});
+
 /// Measures `generated` against `reference` (real takes labelled with their styles, at least
 /// two styles). The style classifier is fitted on `classifier_takes` (e.g. the training takes,
 /// when the reference is one held-out take per style), or on the reference when that is empty.

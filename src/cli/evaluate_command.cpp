@@ -21,6 +21,7 @@ struct EvaluateOptions {
   std::vector<std::string> generated, reference, classifier, given, feet;
   std::string labels_csv, pattern, reference_labels, reference_pattern, html;
   bool json = false;
+  MotionTargets targets;
 };
 
 // The style a generated file's name says, for files no other source labels: "<style>" (with a
@@ -102,6 +103,12 @@ int run_evaluate(const EvaluateOptions& o) {
   }
   const std::vector<LabelledClip> gen_clips = labelled(generated), ref_clips = labelled(reference);
   const QualityReport r = evaluate_motion(gen_clips, ref_clips, mq, classifier_takes);
+  const TargetsMet targets = styles_meeting(r, o.targets);
+  const auto join = [](const std::vector<std::string>& names, const char* quote) {
+    std::string s;
+    for (const auto& n : names) s += (s.empty() ? "" : ", ") + std::string(quote) + json_escape(n) + quote;
+    return s;
+  };
   if (!o.html.empty()) write_file_atomically(o.html, quality_page_html(r, gen_clips, ref_clips, mq));
   if (o.json) {
     std::ostringstream j;
@@ -109,7 +116,9 @@ int run_evaluate(const EvaluateOptions& o) {
     j << "{\"clips\": " << r.clips << ", \"finite\": " << r.finite << ", \"recognised\": " << r.recognised
       << ", \"reference_recognised\": " << r.reference_recognised << ", \"reference_clips\": " << r.reference_clips
       << ", \"mean_abs_speed_error\": " << r.mean_abs_speed_error << ", \"mean_skate_ratio\": " << r.mean_skate_ratio
-      << ", \"longest_freeze\": " << r.longest_freeze << ", \"styles\": [";
+      << ", \"longest_freeze\": " << r.longest_freeze << ", \"targets\": {\"speed\": " << o.targets.speed
+      << ", \"skate\": " << o.targets.skate << ", \"met\": [" << join(targets.met, "\"") << "], \"missed\": ["
+      << join(targets.missed, "\"") << "]}, \"styles\": [";
     for (std::size_t i = 0; i < r.styles.size(); ++i) {
       const StyleQuality& q = r.styles[i];
       j << (i ? ", " : "") << "{\"style\": \"" << json_escape(q.style) << "\", \"clips\": " << q.clips << ", \"finite\": " << q.finite
@@ -153,6 +162,11 @@ int run_evaluate(const EvaluateOptions& o) {
               "mean skate ratio %.2fx, longest freeze %.1f s, %d/%d clips finite\n",
               r.recognised, r.clips, r.reference_recognised, r.reference_clips, 100 * r.mean_abs_speed_error, r.mean_skate_ratio,
               r.longest_freeze, r.finite, r.clips);
+  if (!r.styles.empty()) {
+    std::printf("targets (speed within %.0f%%, skate at most %.2gx, recognised): %zu of %zu styles meet them%s%s\n",
+                100 * o.targets.speed, o.targets.skate, targets.met.size(), r.styles.size(),
+                targets.missed.empty() ? "" : "; missed: ", join(targets.missed, "").c_str());
+  }
   for (const BlendQuality& b : r.blends) {
     std::printf("blend %s (%s + %s): speed at %.2f, pose at %.2f of the way from %s to %s: %s\n", b.name.c_str(), b.a.c_str(),
                 b.b.c_str(), b.speed_position, b.pose_position, b.a.c_str(), b.b.c_str(), b.between ? "between" : "not between");
@@ -180,6 +194,10 @@ Runner add_evaluate_command(CLI::App& app) {
   cmd->add_option("--label-pattern", o->pattern, "Regex whose first group in a generated file name is its style");
   cmd->add_option("--feet", o->feet, "Foot joints (default: names with Foot, Toe or Ankle)")->delimiter(',');
   cmd->add_option("--html", o->html, "Page of plots to write: feet height and speed over time, speed and skate per style");
+  cmd->add_option("--target-speed", o->targets.speed, "Per-style target: speed within this fraction of the takes' (0.10)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--target-skate", o->targets.skate, "Per-style target: skate at most this times the takes' (1.3)")
+      ->check(CLI::PositiveNumber);
   cmd->add_flag("--json", o->json, "Machine-readable result");
   return [=]() -> int { return *cmd ? run_evaluate(*o) : -1; };
 }

@@ -505,4 +505,14 @@ QualityReport evaluate_motion(const std::vector<LabelledClip>& generated, const 
   return report;
 }
 
+TargetsMet styles_meeting(const QualityReport& report, const MotionTargets& targets) {
+  TargetsMet out;
+  for (const StyleQuality& q : report.styles) {
+    const bool ok = q.clips > 0 && q.finite == q.clips && q.recognised == q.clips &&
+                    std::fabs(q.speed_error) <= targets.speed && q.skate_ratio <= targets.skate;
+    (ok ? out.met : out.missed).push_back(q.style);
+  }
+  return out;
+}
+
 }  // namespace crbm
