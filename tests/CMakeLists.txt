@@ -253,7 +253,7 @@ crbm_cli_test(cpu.cli.clean_feet_no_legs "cpu;cli"
   "-DARGS=data clean-feet ${FIXTURES}/small.bvh -o ${CMAKE_CURRENT_BINARY_DIR}/never_clean.bvh"
   -DEXPECT_RC=1 "-DEXPECT=no joint is named like an ankle" -DNO_FILE=${CMAKE_CURRENT_BINARY_DIR}/never_clean.bvh)
 crbm_workflow_test(generate_clean_feet "" wf_model
-  "-DARGS=generate ${WF}/m.crbm --frames 90 --style normal --clean-feet --contact-blend 3 -o ${WF}/normal_gen_clean.bvh"
+  "-DARGS=generate ${WF}/m.crbm --frames 90 --style normal --clean-feet --contact-blend 0.1 -o ${WF}/normal_gen_clean.bvh"
   -DEXPECT_RC=0 "-DEXPECT=stream 1: clean-up: [0-9]+ of 90 frames changed; LeftFoot: [0-9]+ contacts.*wrote .*normal_gen_clean.bvh")
 crbm_workflow_test(generate_cleanup_option_alone "" wf_model
   "-DARGS=generate ${WF}/m.crbm --frames 30 --contact-speed 0.3 -o ${WF}/never_gen.bvh"

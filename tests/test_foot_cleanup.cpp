@@ -168,7 +168,7 @@ TEST_CASE("clean-up: feet already planted are left as they are", "[core][cleanup
   FootCleanupReport report;
   const Motion clean = clean_feet(still, {}, &report);
   const std::vector<double> world = world_positions(still);
-  const int margin = FootCleanupOptions{}.blend_frames + 2, cc = still.skeleton.channel_count;
+  const int margin = static_cast<int>(std::lround(FootCleanupOptions{}.blend * 30)) + 2, cc = still.skeleton.channel_count;
   int compared = 0;
   for (std::int64_t f = margin; f + margin < still.frames; ++f) {
     bool planted = true;

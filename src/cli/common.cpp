@@ -98,7 +98,7 @@ void CleanFeetOptions::add_to(CLI::App* app) {
   app->add_option("--max-slide", o.max_slide,
                   "Clean-up: hold a foot only within this fraction of the standing height of where it was (0.06)")
       ->check(CLI::PositiveNumber);
-  app->add_option("--contact-blend", o.blend_frames, "Clean-up: frames to fade the correction in and out (4)")
+  app->add_option("--contact-blend", o.blend, "Clean-up: seconds to fade the correction in and out (0.13)")
       ->check(CLI::NonNegativeNumber);
 }
 

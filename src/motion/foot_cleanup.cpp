@@ -158,11 +158,12 @@ Motion clean_feet(const Motion& motion, const FootCleanupOptions& o, FootCleanup
   for (double v : motion.values) {
     if (!std::isfinite(v)) throw InvalidArgument("the clip has values that are not finite: nothing to clean up");
   }
-  if (!(o.height_fraction > 0) || !(o.speed_fraction > 0) || !(o.floor_window > 0) || !(o.max_slide > 0) || o.min_contact_frames < 1 ||
-      o.blend_frames < 0) {
+  if (!(o.height_fraction > 0) || !(o.speed_fraction > 0) || !(o.floor_window > 0) || !(o.max_slide > 0) ||
+      !(o.min_contact >= 0) || !(o.blend >= 0)) {
     throw InvalidArgument("foot clean-up: the height and speed fractions, the largest slide and the floor window must be > 0, "
-                          "the shortest contact >= 1 frame and the blend >= 0 frames");
+                          "the shortest contact and the blend >= 0 seconds");
   }
+  const int min_contact_frames = std::max(1, static_cast<int>(std::lround(o.min_contact / motion.frame_time)));
   const Skeleton& sk = motion.skeleton;
   const std::size_t nj = sk.joints.size();
   const std::int64_t n = motion.frames;
@@ -202,7 +203,7 @@ Motion clean_feet(const Motion& motion, const FootCleanupOptions& o, FootCleanup
       low[static_cast<std::size_t>(f)] = above < 2 * height_limit && speed < 4 * speed_limit;
       slow[static_cast<std::size_t>(f)] = above < height_limit && speed < speed_limit;
     }
-    std::vector<FootContact> runs = contact_runs(low, slow, o.min_contact_frames, joint);
+    std::vector<FootContact> runs = contact_runs(low, slow, min_contact_frames, joint);
     std::vector<double> c;
     for (auto& r : runs) {
       for (std::size_t k = 0; k < 3; ++k) {
@@ -226,7 +227,7 @@ Motion clean_feet(const Motion& motion, const FootCleanupOptions& o, FootCleanup
     }
     return runs;
   };
-  const int blend = o.blend_frames;
+  const int blend = static_cast<int>(std::lround(o.blend / motion.frame_time));
   // A field of displacements known on some frames: across short gaps interpolated, across long
   // ones faded out and in over `blend` frames.
   const auto fill = [&](std::vector<Vec3>& d, const std::vector<bool>& known) {

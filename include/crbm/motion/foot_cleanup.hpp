@@ -33,11 +33,12 @@ struct FootCleanupOptions {
   double max_slide = 0.06;
   /// The floor under a joint: its lowest height within this many seconds either side.
   double floor_window = 1.0;
-  /// Contacts shorter than this many frames are ignored, and gaps this short between two
-  /// contacts are bridged.
-  int min_contact_frames = 3;
-  /// Frames over which the correction fades in before a contact and out after it.
-  int blend_frames = 4;
+  /// Seconds: contacts with fewer slow frames than this are ignored, and gaps this short between
+  /// two contacts are bridged (at least one frame; 3 frames at 30 fps).
+  double min_contact = 0.1;
+  /// Seconds over which the correction fades in before a contact and out after it (4 frames at
+  /// 30 fps, 16 at 120).
+  double blend = 0.13;
 };
 
 /// A stretch of frames [begin, end) during which `joint` (an ankle, toe or toe tip) is planted.
