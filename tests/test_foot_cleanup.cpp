@@ -203,6 +203,9 @@ TEST_CASE("clean-up: refusals", "[core][cleanup]") {
   Motion broken = walk;
   broken.values[100] = std::numeric_limits<double>::quiet_NaN();
   CHECK_THROWS_WITH(clean_feet(broken), Catch::Contains("not finite"));
+  Motion timeless = walk;
+  timeless.frame_time = 0;
+  CHECK_THROWS_WITH(clean_feet(timeless), Catch::Contains("positive frame time"));
   FootCleanupOptions bad;
   bad.height_fraction = 0;
   CHECK_THROWS_WITH(clean_feet(walk, bad), Catch::Contains("must be > 0"));

@@ -163,7 +163,14 @@ Motion clean_feet(const Motion& motion, const FootCleanupOptions& o, FootCleanup
     throw InvalidArgument("foot clean-up: the height and speed fractions, the largest slide and the floor window must be > 0, "
                           "the shortest contact and the blend >= 0 seconds");
   }
-  const int min_contact_frames = std::max(1, static_cast<int>(std::lround(o.min_contact / motion.frame_time)));
+  if (!(motion.frame_time > 0) || !std::isfinite(motion.frame_time)) {
+    throw InvalidArgument("the foot clean-up needs a positive frame time, got " + std::to_string(motion.frame_time));
+  }
+  // Seconds to frames, at most the clip's length.
+  const auto frames_of = [&](double seconds) {
+    return static_cast<int>(std::min<double>(static_cast<double>(motion.frames), std::round(seconds / motion.frame_time)));
+  };
+  const int min_contact_frames = std::max(1, frames_of(o.min_contact));
   const Skeleton& sk = motion.skeleton;
   const std::size_t nj = sk.joints.size();
   const std::int64_t n = motion.frames;
@@ -179,12 +186,12 @@ Motion clean_feet(const Motion& motion, const FootCleanupOptions& o, FootCleanup
   const double height_limit = o.height_fraction * body.standing_height;
   const double speed_limit = o.speed_fraction * body.standing_height;  // per second
   const double slide_limit = o.max_slide * body.standing_height;
-  const auto window = static_cast<std::int64_t>(std::lround(o.floor_window / motion.frame_time));
+  const std::int64_t window = frames_of(o.floor_window);
 
   // Contacts of one joint: low above its floor and slow, its speed taken over +-1/15 s (2 frames
   // at 30 fps), so that a planted foot that jitters in place counts as planted and one that
   // rolls off does not.
-  const std::int64_t span = std::max<std::int64_t>(1, std::lround(1.0 / (15 * motion.frame_time)));
+  const std::int64_t span = std::max(1, frames_of(1.0 / 15));
   const auto contacts_of = [&](int joint) {
     std::vector<double> height(static_cast<std::size_t>(n));
     for (std::int64_t f = 0; f < n; ++f) height[static_cast<std::size_t>(f)] = body.up_sign * at(f, joint)[static_cast<std::size_t>(up)];
@@ -227,7 +234,7 @@ Motion clean_feet(const Motion& motion, const FootCleanupOptions& o, FootCleanup
     }
     return runs;
   };
-  const int blend = static_cast<int>(std::lround(o.blend / motion.frame_time));
+  const int blend = frames_of(o.blend);
   // A field of displacements known on some frames: across short gaps interpolated, across long
   // ones faded out and in over `blend` frames.
   const auto fill = [&](std::vector<Vec3>& d, const std::vector<bool>& known) {
