@@ -255,6 +255,9 @@ crbm_cli_test(cpu.cli.clean_feet_no_legs "cpu;cli"
 crbm_workflow_test(generate_clean_feet "" wf_model
   "-DARGS=generate ${WF}/m.crbm --frames 90 --style normal --clean-feet --contact-blend 0.1 -o ${WF}/normal_gen_clean.bvh"
   -DEXPECT_RC=0 "-DEXPECT=stream 1: clean-up: [0-9]+ of 90 frames changed; LeftFoot: [0-9]+ contacts.*wrote .*normal_gen_clean.bvh")
+crbm_workflow_test(generate_clean_feet_json "" wf_model
+  "-DARGS=generate ${WF}/m.crbm --frames 60 --style brisk --streams 2 --clean-feet -o ${WF}/brisk_gen_clean.bvh --json"
+  -DEXPECT_RC=0 "-DEXPECT=\"streams\": 2, .*\"clean_up\": \\[{\"frames_changed\": [0-9]+, \"legs\": .*}, {\"frames_changed\"")
 crbm_workflow_test(generate_cleanup_option_alone "" wf_model
   "-DARGS=generate ${WF}/m.crbm --frames 30 --contact-speed 0.3 -o ${WF}/never_gen.bvh"
   -DEXPECT_RC=1 "-DEXPECT=--contact-speed sets the clean-up: give --clean-feet too" -DNO_FILE=${WF}/never_gen.bvh)

@@ -75,6 +75,7 @@ int run_generate(const GenerateOptions& g, const StyleOptions& so, const std::st
   const auto features = generator.generate(g.frames);
   const std::vector<float> schedule = generator.schedule().rows(0, g.frames);
   std::vector<ViewerClip> clips;
+  std::vector<std::string> cleanups;  // per stream, with --clean-feet
   for (std::int64_t s = 0; s < g.streams; ++s) {
     const auto& f = features[static_cast<std::size_t>(s)];
     if (b.has_pipeline) {
@@ -85,6 +86,7 @@ int run_generate(const GenerateOptions& g, const StyleOptions& so, const std::st
       FootCleanupReport report;
       const Motion out = g.clean_feet ? clean_feet(stream.motion(), g.feet.settings, &report) : stream.motion();
       if (g.clean_feet && !g.json) std::printf("stream %ld: %s\n", long(s + 1), CleanFeetOptions::summary(out, report).c_str());
+      if (g.clean_feet) cleanups.push_back(CleanFeetOptions::json(out, report));
       std::vector<float> labels = schedule;
       if (g.prepend && !labels.empty()) {
         labels.insert(labels.begin(), static_cast<std::size_t>(continued.clip.frames * b.label_dim()), 0.0f);
@@ -96,9 +98,12 @@ int run_generate(const GenerateOptions& g, const StyleOptions& so, const std::st
   }
   if (!g.html.empty()) write_viewer(g.html, clips, fs::path(g.model).filename().string());
   if (g.json) {
-    std::printf("{\"frames\": %ld, \"streams\": %ld, \"output\": \"%s\", \"html\": \"%s\", \"features\": \"%s\"}\n",
+    std::string clean_up;
+    for (const auto& c : cleanups) clean_up += (clean_up.empty() ? "" : ", ") + c;
+    std::printf("{\"frames\": %ld, \"streams\": %ld, \"output\": \"%s\", \"html\": \"%s\", \"features\": \"%s\"%s%s%s}\n",
                 long(g.frames), long(g.streams), json_escape(g.output).c_str(), json_escape(g.html).c_str(),
-                json_escape(g.features).c_str());
+                json_escape(g.features).c_str(), g.clean_feet ? ", \"clean_up\": [" : "", clean_up.c_str(),
+                g.clean_feet ? "]" : "");
   } else {
     std::printf("generated %ld frames x %ld stream(s)", long(g.frames), long(g.streams));
     for (const auto* p : {&g.output, &g.html, &g.features}) {
