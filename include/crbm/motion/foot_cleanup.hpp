@@ -67,7 +67,8 @@ struct FootCleanupReport {
 CRBM_API std::vector<CleanedLeg> cleanup_legs(const Skeleton& skeleton, const std::vector<std::string>& ankles = {});
 
 /// The clip with its planted feet pinned (`report`, when given, says what changed).
-/// InvalidArgument as cleanup_legs(), for fewer than 4 frames, or for non-finite values.
+/// InvalidArgument as cleanup_legs(), for fewer than 4 frames, non-finite values, a frame time
+/// that is not positive, or settings out of range (naming them).
 CRBM_API Motion clean_feet(const Motion& motion, const FootCleanupOptions& options = {},
                            FootCleanupReport* report = nullptr);
 
