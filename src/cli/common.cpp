@@ -106,11 +106,10 @@ std::string CleanFeetOptions::summary(const Motion& motion, const FootCleanupRep
   std::string s = "clean-up: " + std::to_string(report.frames_changed) + " of " + std::to_string(motion.frames) +
                   " frames changed";
   for (const auto& leg : report.legs) {
-    char buf[200];
-    std::snprintf(buf, sizeof buf, "; %s: %zu contacts, ankle moved %.2f on average, at most %.2f",
-                  motion.skeleton.joints[static_cast<std::size_t>(leg.ankle)].name.c_str(), leg.contacts.size(),
+    char figures[120];
+    std::snprintf(figures, sizeof figures, ": %zu contacts, ankle moved %.2f on average, at most %.2f", leg.contacts.size(),
                   leg.mean_correction, leg.largest_correction);
-    s += buf;
+    s += "; " + motion.skeleton.joints[static_cast<std::size_t>(leg.ankle)].name + figures;
     if (leg.unreachable_frames > 0) s += " (" + std::to_string(leg.unreachable_frames) + " frames out of reach)";
   }
   return s;
@@ -120,11 +119,12 @@ std::string CleanFeetOptions::json(const Motion& motion, const FootCleanupReport
   std::string s = "{\"frames_changed\": " + std::to_string(report.frames_changed) + ", \"legs\": [";
   for (std::size_t i = 0; i < report.legs.size(); ++i) {
     const auto& leg = report.legs[i];
-    char buf[300];
-    std::snprintf(buf, sizeof buf, "%s{\"ankle\": \"%s\", \"contacts\": %zu, \"mean_correction\": %.6g, \"largest_correction\": %.6g, \"unreachable_frames\": %ld}",
-                  i ? ", " : "", json_escape(motion.skeleton.joints[static_cast<std::size_t>(leg.ankle)].name).c_str(),
+    char figures[160];
+    std::snprintf(figures, sizeof figures,
+                  "\", \"contacts\": %zu, \"mean_correction\": %.6g, \"largest_correction\": %.6g, \"unreachable_frames\": %ld}",
                   leg.contacts.size(), leg.mean_correction, leg.largest_correction, long(leg.unreachable_frames));
-    s += buf;
+    s += std::string(i ? ", " : "") + "{\"ankle\": \"" +
+         json_escape(motion.skeleton.joints[static_cast<std::size_t>(leg.ankle)].name) + figures;
   }
   return s + "]}";
 }

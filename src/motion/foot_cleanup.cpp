@@ -118,6 +118,17 @@ std::vector<CleanedLeg> cleanup_legs(const Skeleton& skeleton, const std::vector
       throw InvalidArgument("no joint is named like an ankle (Foot, Ankle): give --ankles NAME,... from: " + all);
     }
   }
+  const auto first_child = [&](int parent) {
+    for (std::size_t c = 0; c < js.size(); ++c) {
+      if (js[c].parent == parent) return static_cast<int>(c);
+    }
+    return -1;
+  };
+  const auto rotations = [&](int joint) {
+    int count = 0;
+    for (Channel c : js[static_cast<std::size_t>(joint)].channels) count += is_rotation(c) ? 1 : 0;
+    return count;
+  };
   std::vector<CleanedLeg> legs;
   for (int a : chosen) {
     const Joint& ankle = js[static_cast<std::size_t>(a)];
@@ -125,26 +136,15 @@ std::vector<CleanedLeg> cleanup_legs(const Skeleton& skeleton, const std::vector
     leg.ankle = a;
     leg.knee = ankle.parent;
     leg.hip = leg.knee >= 0 ? js[static_cast<std::size_t>(leg.knee)].parent : -1;
-    for (std::size_t c = 0; c < js.size() && leg.toe < 0; ++c) {
-      if (js[c].parent == a) leg.toe = static_cast<int>(c);
-    }
-    if (leg.toe >= 0) {
-      int rotations = 0;
-      for (Channel c : js[static_cast<std::size_t>(leg.toe)].channels) rotations += is_rotation(c) ? 1 : 0;
-      for (std::size_t c = 0; c < js.size() && leg.tip < 0 && rotations == 3; ++c) {
-        if (js[c].parent == leg.toe) leg.tip = static_cast<int>(c);
-      }
-    }
+    leg.toe = first_child(a);
     if (leg.hip < 0 || leg.toe < 0) {
       throw InvalidArgument("ankle '" + ankle.name + "' needs a knee (its parent), a hip (the knee's parent) and a toe (a child)");
     }
+    if (rotations(leg.toe) == 3) leg.tip = first_child(leg.toe);
     for (int j : {leg.hip, leg.knee, leg.ankle}) {
-      const Joint& joint = js[static_cast<std::size_t>(j)];
-      int rotations = 0;
-      for (Channel c : joint.channels) rotations += is_rotation(c) ? 1 : 0;
-      if (rotations != 3) {
-        throw InvalidArgument("the foot clean-up bends '" + joint.name + "', which has " + std::to_string(rotations) +
-                              " rotation channels: it needs 3");
+      if (rotations(j) != 3) {
+        throw InvalidArgument("the foot clean-up bends '" + js[static_cast<std::size_t>(j)].name + "', which has " +
+                              std::to_string(rotations(j)) + " rotation channels: it needs 3");
       }
     }
     legs.push_back(leg);
@@ -417,6 +417,7 @@ Motion clean_feet(const Motion& motion, const FootCleanupOptions& o, FootCleanup
       if (norm(foot) > 1e-12) bend = add(bend, scale(foot, 0.05 * l1 / norm(foot)));
       Vec3 pole = sub(bend, scale(u, dot(bend, u)));
       if (norm(pole) < 1e-9 * l1) pole = last_pole[l];
+      if (norm(pole) < 1e-12) continue;  // no bend to go by yet: leave this frame as it is
       pole = scale(pole, 1 / norm(pole));
       last_pole[l] = pole;
       const double a = (l1 * l1 - l2 * l2 + dist * dist) / (2 * dist);
