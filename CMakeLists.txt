@@ -111,20 +111,23 @@ crbm_layer(motion USES base
   HEADERS crbm/motion/bvh.hpp crbm/motion/dataset.hpp crbm/motion/feature_files.hpp
           crbm/motion/features.hpp crbm/motion/kinematics.hpp crbm/motion/synthetic_gait.hpp
           crbm/motion/viewer.hpp crbm/motion/motion_stream.hpp crbm/motion/foot_cleanup.hpp
+          crbm/motion/training_data.hpp
   SOURCES src/motion/bvh.cpp src/motion/kinematics.cpp src/motion/features.cpp
           src/motion/dataset.cpp src/motion/synthetic_gait.cpp src/motion/viewer.cpp
           src/motion/feature_files.cpp src/motion/motion_stream.cpp
-          src/motion/foot_cleanup.cpp)
+          src/motion/foot_cleanup.cpp src/motion/training_data.cpp)
 # evaluation and io, side by side, over everything below.
 crbm_layer(evaluation USES motion training generation HEADERS crbm/evaluation.hpp crbm/motion_quality.hpp
   SOURCES src/evaluation/evaluation.cpp src/evaluation/prediction.cpp src/evaluation/comparison.cpp
-          src/evaluation/motion_quality.cpp src/evaluation/quality_page.cpp)
+          src/evaluation/motion_quality.cpp src/evaluation/quality_page.cpp src/evaluation/reports.cpp)
 crbm_layer(io USES motion training generation HEADERS crbm/io.hpp crbm/model_file.hpp
   SOURCES src/io/safetensors.cpp src/io/checkpoint.cpp src/io/model_file.cpp)
-# The C API: a front end, like the command line, over the whole library.
-crbm_layer(c_api USES io evaluation HEADERS crbm/crbm.h SOURCES src/c_api/c_api.cpp)
+# workflow: what every front end does end to end (a training run to a model file's contents).
+crbm_layer(workflow USES evaluation io HEADERS crbm/workflow.hpp SOURCES src/workflow/training_run.cpp)
+# The C API: a front end, like the command line and the Python module, over the whole library.
+crbm_layer(c_api USES workflow HEADERS crbm/crbm.h SOURCES src/c_api/c_api.cpp)
 crbm_check_layer_headers(${PROJECT_SOURCE_DIR}/include)
-set(CRBM_LAYER_LIST base core models training generation motion evaluation io c_api)
+set(CRBM_LAYER_LIST base core models training generation motion evaluation io workflow c_api)
 
 add_library(crbm SHARED)
 foreach(layer IN LISTS CRBM_LAYER_LIST)

@@ -81,6 +81,10 @@ CRBM_API std::vector<HostSequence> with_model_labels(std::vector<HostSequence> s
 CRBM_API PredictionReport evaluate_prediction(ModelStack& model, const std::vector<HostSequence>& sequences,
                                               const PredictionOptions& options = {});
 
+/// The report as JSON, as `crbm predict --json` prints it: {"frames": n, "dims": n, "results":
+/// [{"predictor": name, "mean_sum_squared": x, "rms": x}, ...]}.
+CRBM_API std::string prediction_report_json(const PredictionReport& report);
+
 /// Held-out one-step prediction while a model trains: learning curves and early stopping.
 /// Each record() scores the mean-field step (Gibbs steps 0, the model type's initial noise with a
 /// fixed seed, so that epochs are comparable) on every validation frame with the model's history,

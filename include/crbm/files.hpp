@@ -1,5 +1,6 @@
-// Whole-file reading and atomic writing: what every layer that touches files needs (motion's
-// BVH, CSV, MAT and viewer files, io's model files), and nothing of backends or models.
+// Whole-file reading, atomic writing and JSON string escaping: what every layer that writes files
+// or reports needs (motion's BVH, CSV, MAT and viewer files, io's model files, the JSON reports of
+// evaluation and the front ends), and nothing of backends or models.
 #pragma once
 
 #include <string>
@@ -14,5 +15,8 @@ CRBM_API void write_file_atomically(const std::string& path, const std::string& 
 
 /// The whole file; Error naming the path when it cannot be read.
 CRBM_API std::string read_file_bytes(const std::string& path);
+
+/// `s` escaped for the inside of a JSON string (quotes, backslashes, control characters).
+CRBM_API std::string json_escape(const std::string& s);
 
 }  // namespace crbm

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -139,11 +140,6 @@ struct TargetsMet {
 };
 CRBM_API TargetsMet styles_meeting(const QualityReport& report, const MotionTargets& targets = {});
 
-/// Measures `generated` against `reference` (real takes labelled with their styles, at least
-/// two styles). The style classifier is fitted on `classifier_takes` (e.g. the training takes,
-/// when the reference is one held-out take per style), or on the reference when that is empty.
-/// InvalidArgument for a generated clip whose style, or a blend's or transition's styles, the
-/// reference does not have (naming them), or clips on different skeletons.
 /// A page of plots for a report: per style, the first generated clip's and the first reference
 /// take's first foot, its height and horizontal speed over the first frames (real against
 /// generated), and bars of root speed and foot skate per style. Self-contained HTML with SVG.
@@ -151,9 +147,39 @@ CRBM_API std::string quality_page_html(const QualityReport& report, const std::v
                                        const std::vector<LabelledClip>& reference,
                                        const MotionQualityOptions& options = {});
 
+/// Measures `generated` against `reference` (real takes labelled with their styles, at least
+/// two styles). The style classifier is fitted on `classifier_takes` (e.g. the training takes,
+/// when the reference is one held-out take per style), or on the reference when that is empty.
+/// InvalidArgument for a generated clip whose style, or a blend's or transition's styles, the
+/// reference does not have (naming them), or clips on different skeletons.
 CRBM_API QualityReport evaluate_motion(const std::vector<LabelledClip>& generated,
                                        const std::vector<LabelledClip>& reference,
                                        const MotionQualityOptions& options = {},
                                        const std::vector<LabelledClip>& classifier_takes = {});
+
+/// The report as JSON, as `crbm evaluate --json` prints it: the overall figures, "targets"
+/// (the targets and the styles that meet and miss them), and per style, blend and transition
+/// every measure under its field's name.
+CRBM_API std::string quality_report_json(const QualityReport& report, const MotionTargets& targets = {});
+
+/// Generated clips and real takes in BVH files and folders, labelled as `crbm evaluate` labels
+/// them. Reference (and classifier) takes: `reference_labels` (a labels.csv; default one beside
+/// them), else `reference_pattern`. Generated files: `given` (file name -> style, "A+B" for a
+/// 50/50 blend, "A>B" for a transition), `labels_csv`, `pattern`; with neither of the last two,
+/// a file no entry of `given` names is labelled by its name: "<style>", "<style>-2" or "_2",
+/// "blend_<a>_<b>", "transition_<a>_<b>".
+struct MotionFiles {
+  std::vector<std::string> generated, reference, classifier;
+  std::map<std::string, std::string> given;
+  std::string labels_csv, pattern, reference_labels, reference_pattern;
+};
+/// What evaluate_motion_files measured, with the clips (for quality_page_html).
+struct MotionEvaluation {
+  QualityReport report;
+  std::vector<LabelledClip> generated, reference;
+};
+/// Loads the files and runs evaluate_motion. InvalidArgument for reference takes without two
+/// styles, or a generated file whose style cannot be told (naming it and how to label it).
+CRBM_API MotionEvaluation evaluate_motion_files(const MotionFiles& files, const MotionQualityOptions& options = {});
 
 }  // namespace crbm

@@ -9,6 +9,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -140,9 +141,32 @@ class CRBM_API Trainer {
   int epoch_ = 0;
 };
 
-/// Trains a conditional DBN greedily, layer by layer, with the one Trainer: layer 1 on `data`,
-/// each layer above on the filtered hidden probabilities of the layer below
-/// (ConditionalDbn::filter). callback(layer, report) after every epoch; false stops.
+/// Trains a conditional DBN greedily, layer by layer, with the one Trainer, epoch by epoch:
+/// layer 1 on `data`, each layer above on the filtered hidden probabilities of the layer below
+/// (ConditionalDbn::filter), config.epochs epochs each. The DBN and the data must outlive it.
+class CRBM_API DbnTrainer {
+ public:
+  DbnTrainer(ConditionalDbn& dbn, const SequenceData& data, const TrainingConfig& config);
+  ~DbnTrainer();
+  /// Every layer has had its epochs.
+  bool finished() const { return !trainer_; }
+  /// The 0-based layer the next epoch trains (the last layer once finished).
+  std::size_t layer() const { return layer_; }
+  /// Trains the next epoch of the current layer, and after its last epoch filters the data for
+  /// the layer above. InvalidArgument once finished.
+  EpochReport train_epoch();
+
+ private:
+  ConditionalDbn& dbn_;
+  const SequenceData& data_;
+  TrainingConfig config_;
+  SequenceData filtered_;  // the input of layers above the first
+  std::unique_ptr<Trainer> trainer_;
+  std::size_t layer_ = 0;
+};
+
+/// Trains a conditional DBN to the end with a DbnTrainer: callback(layer, report) after every
+/// epoch (elapsed_seconds since the start); false stops.
 CRBM_API void train_dbn(ConditionalDbn& dbn, const SequenceData& data, const TrainingConfig& config,
                         const std::function<bool(std::size_t, const EpochReport&)>& callback = {});
 

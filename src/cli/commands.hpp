@@ -7,6 +7,8 @@
 #include <functional>
 #include <string>
 
+#include "crbm/files.hpp"
+
 namespace crbm::cli {
 
 using Runner = std::function<int()>;
@@ -37,6 +39,6 @@ Runner add_compare_command(CLI::App& app, std::string& backend);
 Runner add_bench_commands(CLI::App& app, std::string& backend);
 
 /// JSON string escaping for --json output.
-std::string json_escape(const std::string& s);
+using crbm::json_escape;
 
 }  // namespace crbm::cli

@@ -9,7 +9,6 @@
 
 #include "commands.hpp"
 #include "crbm/error.hpp"
-#include "crbm/motion/feature_files.hpp"
 #include "crbm/registry.hpp"
 
 namespace crbm::cli {
@@ -18,14 +17,7 @@ std::atomic<bool> g_interrupted{false};
 
 namespace {
 void on_interrupt(int) { g_interrupted = true; }
-
-bool ends_with(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
 }  // namespace
-
-bool is_mat_file(const std::string& path) { return ends_with(path, ".mat"); }
-bool is_feature_file(const std::string& path) { return is_mat_file(path) || ends_with(path, ".csv"); }
 
 void install_interrupt_handler() {
   struct sigaction sa {};
@@ -115,92 +107,31 @@ std::string CleanFeetOptions::summary(const Motion& motion, const FootCleanupRep
   return s;
 }
 
-std::string CleanFeetOptions::json(const Motion& motion, const FootCleanupReport& report) {
-  std::string s = "{\"frames_changed\": " + std::to_string(report.frames_changed) + ", \"legs\": [";
-  for (std::size_t i = 0; i < report.legs.size(); ++i) {
-    const auto& leg = report.legs[i];
-    char figures[160];
-    std::snprintf(figures, sizeof figures,
-                  "\", \"contacts\": %zu, \"mean_correction\": %.6g, \"largest_correction\": %.6g, \"unreachable_frames\": %ld}",
-                  leg.contacts.size(), leg.mean_correction, leg.largest_correction, long(leg.unreachable_frames));
-    s += std::string(i ? ", " : "") + "{\"ankle\": \"" +
-         json_escape(motion.skeleton.joints[static_cast<std::size_t>(leg.ankle)].name) + figures;
-  }
-  return s + "]}";
-}
-
-std::vector<std::string> LoadedData::sequence_styles() const {
-  std::vector<std::string> out;
-  if (styles.empty()) return out;
-  for (const auto& t : dataset.takes) out.push_back(styles[static_cast<std::size_t>(t.style)]);
-  return out;
-}
-
-LoadedData load_data(const DataOptions& o, const FeaturePipeline* pipeline, const std::string& default_variable) {
-  LoadedData out;
-  bool features = false, bvh = false;
-  for (const auto& p : o.paths) {
-    (is_feature_file(p) ? features : bvh) = true;
-  }
-  if (features && bvh) throw InvalidArgument("--data mixes feature files (.mat, .csv) with BVH motion");
-  if (features) {
-    for (const auto& p : o.paths) {
-      if (is_mat_file(p)) {
-        const auto seqs = read_mat_sequences(p, o.variable.empty() ? default_variable : o.variable);
-        out.sequences.insert(out.sequences.end(), seqs.begin(), seqs.end());
-      } else {
-        out.sequences.push_back(read_csv_sequence(p));
-      }
-    }
-    return out;
-  }
-  DatasetOptions d;
-  d.labels_csv = o.labels_csv;
-  d.pattern = o.pattern;
-  for (const auto& g : o.given) {
+std::map<std::string, std::string> given_styles(const std::vector<std::string>& items) {
+  std::map<std::string, std::string> out;
+  for (const auto& g : items) {
     const auto eq = g.find('=');
     if (eq == std::string::npos || eq == 0 || eq + 1 == g.size()) {
       throw InvalidArgument("--style wants FILE=STYLE, got '" + g + "'");
     }
-    d.given[std::filesystem::path(g.substr(0, eq)).filename().string()] = g.substr(eq + 1);
+    out[std::filesystem::path(g.substr(0, eq)).filename().string()] = g.substr(eq + 1);
   }
-  out.motion = true;
-  if (pipeline) {
-    // Map the takes through the model's pipeline: same skeleton required, no refit.
-    d.styles.clear();
-    MotionDataset loaded = load_motion_dataset(o.paths, d);
-    for (auto& t : loaded.takes) {
-      try {
-        pipeline->raw_features(t.motion, &t.origin);
-      } catch (const InvalidArgument&) {
-        throw InvalidArgument("'" + t.path + "' has another skeleton than the model's (joints, names or channels differ)");
-      }
-    }
-    loaded.pipeline = *pipeline;
-    out.dataset = std::move(loaded);
-  } else {
-    int k = 1;
-    if (o.fps > 0) {
-      const Motion first = read_bvh(std::filesystem::is_directory(o.paths[0])
-                                        ? [&] {
-                                            for (const auto& e : std::filesystem::directory_iterator(o.paths[0]))
-                                              if (e.path().extension() == ".bvh") return e.path().string();
-                                            return o.paths[0];
-                                          }()
-                                        : o.paths[0]);
-      const double ratio = first.fps() / o.fps;
-      k = static_cast<int>(std::lround(ratio));
-      if (k < 1 || std::fabs(ratio - k) > 0.02 * k) {
-        throw InvalidArgument("--fps " + std::to_string(o.fps) + " does not divide the data's " +
-                              std::to_string(first.fps()) + " fps by a whole number");
-      }
-    }
-    d.downsample = k;
-    out.dataset = load_motion_dataset(o.paths, d);
-  }
-  out.styles = out.dataset.styles;
-  out.sequences = out.dataset.sequences();
   return out;
+}
+
+DataSource data_source(const DataOptions& o) {
+  DataSource d;
+  d.paths = o.paths;
+  d.labels_csv = o.labels_csv;
+  d.pattern = o.pattern;
+  d.variable = o.variable;
+  d.fps = o.fps;
+  d.given = given_styles(o.given);
+  return d;
+}
+
+TrainingData load_data(const DataOptions& o, const FeaturePipeline* pipeline, const std::string& default_variable) {
+  return load_training_data(data_source(o), pipeline, default_variable);
 }
 
 void check_output_path(const std::string& path) {

@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 
 #include <atomic>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -13,6 +14,7 @@
 #include "crbm/model_file.hpp"
 #include "crbm/motion/dataset.hpp"
 #include "crbm/motion/foot_cleanup.hpp"
+#include "crbm/motion/training_data.hpp"
 #include "crbm/sequence_data.hpp"
 #include "crbm/training.hpp"
 
@@ -55,19 +57,15 @@ struct DataOptions {
   void add_to(CLI::App* app);
 };
 
-struct LoadedData {
-  bool motion = false;              ///< BVH (with a pipeline) rather than feature files
-  MotionDataset dataset;            ///< when motion
-  std::vector<HostSequence> sequences;
-  std::vector<std::string> styles;
-  /// The style name of each sequence (empty when the data is unlabelled).
-  std::vector<std::string> sequence_styles() const;
-};
+/// "FILE=STYLE" items (--style) as file name -> style; InvalidArgument for a malformed item.
+std::map<std::string, std::string> given_styles(const std::vector<std::string>& items);
 
-/// Loads training data; with `pipeline`, BVH takes are mapped through it (the model's) instead
-/// of fitting a new one, and must share its skeleton.
-LoadedData load_data(const DataOptions& options, const FeaturePipeline* pipeline,
-                     const std::string& default_variable);
+/// The data the options name, with the tool's error for a malformed --style FILE=STYLE.
+DataSource data_source(const DataOptions& options);
+
+/// Loads data as load_training_data does, with the options' names in its errors.
+TrainingData load_data(const DataOptions& options, const FeaturePipeline* pipeline,
+                       const std::string& default_variable);
 
 /// The foot clean-up's settings (crbm generate --clean-feet, crbm data clean-feet).
 struct CleanFeetOptions {
@@ -75,13 +73,9 @@ struct CleanFeetOptions {
   void add_to(CLI::App* app);
   /// One line: the contacts found and the largest correction per leg.
   static std::string summary(const Motion& motion, const FootCleanupReport& report);
-  static std::string json(const Motion& motion, const FootCleanupReport& report);
 };
 
 /// Throws when an output's folder does not exist (checked before long work starts).
 void check_output_path(const std::string& path);
-/// Whether a --data path is a feature file (.mat or .csv) rather than BVH motion.
-bool is_feature_file(const std::string& path);
-bool is_mat_file(const std::string& path);
 
 }  // namespace crbm::cli

@@ -23,7 +23,7 @@ int run_compare(const CompareOptions& o, const DataOptions& dop, const std::stri
   install_interrupt_handler();
   auto backend = make_backend(backend_name);
   Backend& be = *backend;
-  const LoadedData loaded = load_data(dop, nullptr, "");
+  const TrainingData loaded = load_data(dop, nullptr, "");
   if (!loaded.motion || loaded.styles.size() < 2) {
     throw InvalidArgument("crbm compare needs BVH takes labelled with at least two styles (--labels, --label-pattern, --style)");
   }

@@ -159,7 +159,7 @@ Runner add_data_commands(CLI::App& app) {
       write_bvh(o->output, out);
       if (o->json) {
         std::printf("{\"input\": \"%s\", \"output\": \"%s\", \"clean_up\": %s}\n", json_escape(o->input).c_str(),
-                    json_escape(o->output).c_str(), CleanFeetOptions::json(in, report).c_str());
+                    json_escape(o->output).c_str(), foot_cleanup_json(in, report).c_str());
       } else {
         std::printf("wrote %s; %s\n", o->output.c_str(), CleanFeetOptions::summary(in, report).c_str());
       }

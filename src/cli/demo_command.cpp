@@ -12,6 +12,7 @@
 #include "crbm/model_file.hpp"
 #include "crbm/motion/synthetic_gait.hpp"
 #include "crbm/motion/viewer.hpp"
+#include "crbm/workflow.hpp"
 #include "model_setup.hpp"
 
 namespace crbm::cli {
@@ -39,13 +40,10 @@ int run_demo(const DemoOptions& o, const std::string& backend_name) {
   }
   auto backend = make_backend(backend_name);
   Backend& be = *backend;
-  LoadedData data;
+  TrainingData data;
   std::string source;
   if (o.data.empty()) {
-    data.dataset = synthetic_gait_dataset(3, 400, 1);
-    data.motion = true;
-    data.styles = data.dataset.styles;
-    data.sequences = data.dataset.sequences();
+    data = TrainingData::from_dataset(synthetic_gait_dataset(3, 400, 1));
     source = "the built-in synthetic gaits";
   } else {
     DataOptions d;
@@ -60,41 +58,23 @@ int run_demo(const DemoOptions& o, const std::string& backend_name) {
                 data.dataset.takes.size(), data.styles.size(), source.c_str());
   }
   // The quick preset: a small FCRBM, CD-3, a few minutes at most on two cores.
-  ModelOptions mo;
-  mo.type = "fcrbm";
-  mo.hidden = 150;
-  mo.order = 6;
-  mo.factors = 60;
-  mo.style_features = 20;
-  mo.init_scale = 0.1f;
-  TrainOptions to;
-  to.epochs = o.epochs;
-  to.cd = 3;
-  to.batch = 50;
-  to.lr_scale = 1;  // and the release's unit noise on the past
-  ModelBundle b = make_bundle(be, mo, data.sequences.front().dim, data.styles.size(), 1);
-  b.styles = data.styles;
-  b.has_pipeline = true;
-  b.pipeline = data.dataset.pipeline;
-  b.info["frame_time"] = std::to_string(data.dataset.takes.front().motion.frame_time);
-  const SequenceData device = upload_sequences(be, data.sequences);
-  Trainer trainer(*b.model, device, training_config("fcrbm", to), data.dataset.balanced_frames(data.sequences, b.model->order()));
+  TrainingRun run(be, data, TrainingRunOptions::quick_fcrbm(o.epochs));
   Progress progress(o.quiet || o.json);
-  const EpochReport r = trainer.run([&](const EpochReport& e) {
-    progress.epoch("training fcrbm", e);
+  const RunEpoch r = run.run([&](const RunEpoch& e) {
+    progress.epoch("training fcrbm", e.report);
     return !g_interrupted;
   });
   progress.done();
   if (g_interrupted) return 130;
-  add_seeds(b, data);
+  ModelBundle b = run.finish();
   std::error_code ec;
   fs::create_directories(o.output, ec);
   if (ec) throw Error("cannot create '" + o.output + "': " + ec.message());
   const std::string model_path = (fs::path(o.output) / "demo.crbm").string();
-  save_bundle(model_path, b, nullptr);
+  save_model_file(model_path, b);
   if (text) {
-    std::printf("trained in %.1f s (reconstruction error %.4f); wrote %s\n", r.elapsed_seconds,
-                r.reconstruction_error, model_path.c_str());
+    std::printf("trained in %.1f s (reconstruction error %.4f); wrote %s\n", r.report.elapsed_seconds,
+                r.report.reconstruction_error, model_path.c_str());
   }
   std::vector<ViewerClip> clips;
   std::vector<std::string> written;
@@ -118,7 +98,7 @@ int run_demo(const DemoOptions& o, const std::string& backend_name) {
   write_viewer(html, clips, "crbm demo: " + source);
   if (o.json) {
     std::printf("{\"model\": \"%s\", \"viewer\": \"%s\", \"seconds\": %.2f, \"reconstruction_error\": %.5f, \"bvh\": [",
-                json_escape(model_path).c_str(), json_escape(html).c_str(), r.elapsed_seconds, r.reconstruction_error);
+                json_escape(model_path).c_str(), json_escape(html).c_str(), r.report.elapsed_seconds, r.report.reconstruction_error);
     for (std::size_t i = 0; i < written.size(); ++i) std::printf("%s\"%s\"", i ? ", " : "", json_escape(written[i]).c_str());
     std::printf("]}\n");
     return 0;

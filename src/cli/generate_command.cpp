@@ -86,7 +86,7 @@ int run_generate(const GenerateOptions& g, const StyleOptions& so, const std::st
       FootCleanupReport report;
       const Motion out = g.clean_feet ? clean_feet(stream.motion(), g.feet.settings, &report) : stream.motion();
       if (g.clean_feet && !g.json) std::printf("stream %ld: %s\n", long(s + 1), CleanFeetOptions::summary(out, report).c_str());
-      if (g.clean_feet) cleanups.push_back(CleanFeetOptions::json(out, report));
+      if (g.clean_feet) cleanups.push_back(foot_cleanup_json(out, report));
       std::vector<float> labels = schedule;
       if (g.prepend && !labels.empty()) {
         labels.insert(labels.begin(), static_cast<std::size_t>(continued.clip.frames * b.label_dim()), 0.0f);

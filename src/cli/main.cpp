@@ -10,29 +10,6 @@
 #include "crbm/error.hpp"
 #include "crbm/version.hpp"
 
-namespace crbm::cli {
-
-std::string json_escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", c);
-          out += buf;
-        } else {
-          out += c;
-        }
-    }
-  }
-  return out;
-}
-
-}  // namespace crbm::cli
 
 int main(int argc, char** argv) {
   CLI::App app{"crbm: conditional RBMs, factored conditional RBMs and conditional DBNs for motion"};

@@ -25,16 +25,9 @@ TrainingConfig training_config(const std::string& type, const TrainOptions& t) {
   return c;
 }
 
-ModelBundle make_bundle(Backend& be, const ModelOptions& m, std::int64_t dim, std::int64_t labels,
-                        std::uint64_t seed) {
-  if (model_type_takes_labels(m.type) && labels == 0) {
-    throw InvalidArgument("a " + m.type + " needs style labels: give --labels, --label-pattern or --style, "
-                          "or use --model crbm or factored-crbm");
-  }
+Hyperparameters model_hyperparameters(const ModelOptions& m) {
   // The options given, as the factory's hyperparameters; those left at 0 take its defaults.
   Hyperparameters h;
-  h["visible"] = std::to_string(dim);
-  h["seed"] = std::to_string(seed);
   const auto put = [&](const std::string& key, auto value) {
     if (value > 0) h[key] = std::to_string(value);
   };
@@ -46,7 +39,6 @@ ModelBundle make_bundle(Backend& be, const ModelOptions& m, std::int64_t dim, st
   } else {
     put("hidden", m.hidden);
     put("order", m.order);
-    if (model_type_takes_labels(m.type)) h["labels"] = std::to_string(labels);
   }
   if (m.type == "fcrbm" || m.type == "factored-crbm") {
     put("factors", m.factors);
@@ -63,16 +55,7 @@ ModelBundle make_bundle(Backend& be, const ModelOptions& m, std::int64_t dim, st
     throw InvalidArgument("--linear-ar is for fcrbm and factored-crbm (the " + m.type + " has its unfactored A already)");
   }
   if (m.type == "gated-crbm") put("max_gated_weight_bytes", m.max_gated_mib << 20);
-  ModelBundle b;
-  try {
-    static_cast<ModelStack&>(b) = make_model(be, m.type, h);
-  } catch (const InvalidArgument& e) {
-    if (std::string(e.what()).find("is not one of " + std::string(kModelTypeList)) != std::string::npos) {
-      throw InvalidArgument("--model must be one of " + std::string(kModelTypeList) + ", not '" + m.type + "'");
-    }
-    throw;
-  }
-  return b;
+  return h;
 }
 
 void StyleOptions::add_to(CLI::App* app) {
@@ -147,19 +130,6 @@ LabelSchedule label_schedule(const StyleOptions& o, const std::vector<std::strin
     return LabelSchedule::transition(labels, keys, o.crossfade);
   }
   return LabelSchedule::style(labels, o.style.empty() ? 0 : style_index(styles, o.style));
-}
-
-void add_seeds(ModelBundle& b, const LoadedData& d) {
-  b.seeds = seed_histories(d.sequences, d.sequence_styles(), b.history_frames());
-}
-
-void save_bundle(const std::string& path, ModelBundle& b, const Trainer* trainer) {
-  SafetensorsFile file = bundle_to_safetensors(b);
-  if (trainer) {
-    file.metadata["crbm.kind"] = "checkpoint";
-    put_training_state(file, trainer->state());
-  }
-  write_safetensors(path, file);
 }
 
 }  // namespace crbm::cli

@@ -12,7 +12,7 @@
 #include "common.hpp"
 #include "crbm/backend.hpp"
 #include "crbm/generation.hpp"
-#include "crbm/model_file.hpp"
+#include "crbm/model_factory.hpp"
 #include "crbm/training.hpp"
 
 namespace crbm::cli {
@@ -66,16 +66,10 @@ struct StyleOptions {
 /// without labels). InvalidArgument naming the option for a malformed value or unknown style.
 LabelSchedule label_schedule(const StyleOptions& o, const std::vector<std::string>& styles, std::int64_t labels);
 
-/// The seed histories of the training data (one per style) and writing the model file (with
-/// the training state when `trainer` is given: a checkpoint).
-void add_seeds(ModelBundle& b, const LoadedData& d);
-void save_bundle(const std::string& path, ModelBundle& b, const Trainer* trainer);
-
 /// The model type's reference training defaults, overridden by what the options give.
 TrainingConfig training_config(const std::string& type, const TrainOptions& t);
 
-/// A fresh model of type m.type for frames of `dim` values and `labels` style labels.
-ModelBundle make_bundle(Backend& be, const ModelOptions& m, std::int64_t dim, std::int64_t labels,
-                        std::uint64_t seed);
+/// The model options given, as make_model's hyperparameters (the rest take the type's defaults).
+Hyperparameters model_hyperparameters(const ModelOptions& m);
 
 }  // namespace crbm::cli

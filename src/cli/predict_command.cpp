@@ -21,7 +21,7 @@ struct PredictOptions {
 int run_predict(const PredictOptions& p, const DataOptions& dop, const std::string& backend_name) {
   auto backend = make_backend(backend_name);
   ModelBundle b = load_model_file(*backend, p.model);
-  const LoadedData data = load_data(dop, b.has_pipeline ? &b.pipeline : nullptr, "test_data");
+  const TrainingData data = load_data(dop, b.has_pipeline ? &b.pipeline : nullptr, "test_data");
   if (data.motion != b.has_pipeline) {
     throw InvalidArgument(b.has_pipeline ? "the model was trained on BVH motion: give BVH files"
                                          : "the model was trained on feature files: give .mat or .csv data");
@@ -39,19 +39,13 @@ int run_predict(const PredictOptions& p, const DataOptions& dop, const std::stri
   if (!p.ar_data.empty()) {
     DataOptions ad;
     ad.paths = p.ar_data;
-    const LoadedData train = load_data(ad, b.has_pipeline ? &b.pipeline : nullptr, "train_data");
+    const TrainingData train = load_data(ad, b.has_pipeline ? &b.pipeline : nullptr, "train_data");
     options.ar_training = train.sequences;
     options.training = with_model_labels(train.sequences, train.sequence_styles(), b.styles, b.label_dim());
   }
   const PredictionReport report = evaluate_prediction(b, seqs, options);
   if (p.json) {
-    std::printf("{\"frames\": %ld, \"dims\": %ld, \"results\": [", long(report.frames), long(report.dims));
-    for (std::size_t i = 0; i < report.rows.size(); ++i) {
-      const auto& r = report.rows[i];
-      std::printf("%s{\"predictor\": \"%s\", \"mean_sum_squared\": %.6f, \"rms\": %.6f}", i ? ", " : "",
-                  json_escape(r.predictor).c_str(), r.score.mean_sum_squared, r.score.rms);
-    }
-    std::printf("]}\n");
+    std::printf("%s\n", prediction_report_json(report).c_str());
   } else {
     std::printf("one-step prediction, %ld frames, %ld dims (normalised units)\n", long(report.frames), long(report.dims));
     std::printf("  %-56s %12s %10s\n", "predictor", "sum sq/frame", "rms/dim");

@@ -8,6 +8,7 @@
 #include "crbm/evaluation.hpp"
 #include "crbm/io.hpp"
 #include "crbm/model_file.hpp"
+#include "crbm/workflow.hpp"
 #include "model_setup.hpp"
 
 namespace crbm::cli {
@@ -18,169 +19,107 @@ int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions&
   install_interrupt_handler();
   auto backend = make_backend(backend_name);
   Backend& be = *backend;
-  const LoadedData data = load_data(dop, nullptr, "train_data");
-  ModelBundle bundle;
-  SafetensorsFile resume_file;
-  if (!to.resume.empty()) {
-    resume_file = read_safetensors(to.resume);
-    bundle = bundle_from_safetensors(be, resume_file, to.resume);
-    if (bundle.type != mo.type) {
-      throw InvalidArgument("--resume " + to.resume + " holds a " + bundle.type + ", not a " + mo.type);
-    }
-  } else {
-    bundle = make_bundle(be, mo, data.sequences.front().dim, data.styles.size(), to.seed);
-  }
-  bundle.styles = data.styles;
-  bundle.has_pipeline = data.motion;
-  if (data.motion) {
-    bundle.pipeline = data.dataset.pipeline;
-    bundle.info["frame_time"] = std::to_string(data.dataset.takes.front().motion.frame_time);
-  }
-  bundle.info["data"] = std::to_string(data.sequences.size()) + " sequences";
-  std::vector<HostSequence> sequences = data.sequences;
-  if (bundle.label_dim() == 0) {
-    for (auto& s : sequences) {  // crbm and cdbn take no labels (styles still pick seeds)
-      s.labels.clear();
-      s.label_dim = 0;
-    }
-  }
-  // The AR(n) fit on the training data: stored in the model file (`crbm predict` scores against
-  // it) and, with --ar-init least-squares, where the unfactored autoregressive weights start.
-  const AutoregressiveBaseline ar_fit(sequences, bundle.history_frames());
-  if (mo.ar_init == "least-squares") {
-    if (!to.resume.empty()) throw InvalidArgument("--ar-init applies to a new model, not to --resume");
-    if (bundle.dbn) throw InvalidArgument("--ar-init least-squares is for crbm, style-crbm, gated-crbm and fcrbm --linear-ar");
-    initialise_autoregression(*bundle.model, ar_fit);
-  }
-  const SequenceData device = upload_sequences(be, sequences);
-  const TrainingConfig config = training_config(mo.type, to);
-  Progress progress(to.quiet || to.json);
-  // Held-out one-step prediction every --validate-every epochs: the learning curve, and with
-  // --early-stop the parameters of the best epoch.
+  const TrainingData data = load_data(dop, nullptr, "train_data");
+  TrainingRunOptions ro;
+  ro.type = mo.type;
+  ro.hyperparameters = model_hyperparameters(mo);
+  ro.config = training_config(mo.type, to);
+  ro.balance = !to.no_balance;
+  ro.ar_init_least_squares = mo.ar_init == "least-squares";
+  ro.resume = to.resume;
+  const std::string checkpoint = to.output + ".ckpt";
+  if (to.checkpoint_every > 0) ro.checkpoint = checkpoint;
+  ro.checkpoint_every = to.checkpoint_every;
+  ro.validate_every = to.validate_every;
+  ro.early_stop = to.early_stop;
+  ro.patience = to.patience;
   if ((to.early_stop || to.patience > 0) && to.validate.empty()) {
     throw InvalidArgument("--early-stop and --patience need held-out data: give --validate FILES");
   }
-  std::unique_ptr<ValidationMonitor> monitor;
+  if (!to.resume.empty() && mo.ar_init == "least-squares") throw InvalidArgument("--ar-init applies to a new model, not to --resume");
+  if (mo.type == "cdbn" && (!to.resume.empty() || to.checkpoint_every > 0)) {
+    throw InvalidArgument("--resume and --checkpoint-every are not supported for cdbn (train crbm/fcrbm)");
+  }
+  if (mo.type == "cdbn" && !to.validate.empty()) throw InvalidArgument("--validate is not supported for cdbn (train crbm/fcrbm)");
+  if (mo.type == "cdbn" && mo.ar_init == "least-squares") {
+    throw InvalidArgument("--ar-init least-squares is for crbm, style-crbm, gated-crbm and fcrbm --linear-ar");
+  }
+  // Held-out one-step prediction every --validate-every epochs: the learning curve, and with
+  // --early-stop the parameters of the best epoch.
+  TrainingData validation;
   if (!to.validate.empty()) {
-    if (bundle.dbn) throw InvalidArgument("--validate is not supported for cdbn (train crbm/fcrbm)");
     DataOptions vd = dop;
     vd.paths = to.validate;
     vd.variable = to.validate_variable;  // empty: test_data, not the training variable
-    const LoadedData v = load_data(vd, data.motion ? &data.dataset.pipeline : nullptr, "test_data");
-    if (v.motion != data.motion) {
+    validation = load_data(vd, data.motion ? &data.dataset.pipeline : nullptr, "test_data");
+    if (validation.motion != data.motion) {
       throw InvalidArgument(data.motion ? "--validate: the training data is BVH motion: give BVH files"
                                         : "--validate: the training data is feature files: give .mat or .csv data");
     }
-    monitor = std::make_unique<ValidationMonitor>(
-        *bundle.model, with_model_labels(v.sequences, v.sequence_styles(), bundle.styles, bundle.label_dim()));
+    ro.validation = &validation;
+  }
+  TrainingRun run(be, data, ro);
+  Progress progress(to.quiet || to.json);
+  if (const ValidationMonitor* monitor = run.validation()) {
     progress.note("validation: " + std::to_string(monitor->frames()) + " held-out frames, scored every " +
                   std::to_string(to.validate_every) + " epochs (mean-field one-step prediction, summed squared error)");
   }
-  bool stopped_early = false;
-  EpochReport last;
-  const std::string checkpoint = to.output + ".ckpt";
-  if (bundle.dbn) {
-    if (!to.resume.empty() || to.checkpoint_every > 0) {
-      throw InvalidArgument("--resume and --checkpoint-every are not supported for cdbn (train crbm/fcrbm)");
-    }
-    train_dbn(*bundle.dbn, device, config, [&](std::size_t layer, const EpochReport& r) {
-      progress.epoch("layer " + std::to_string(layer + 1), r);
-      last = r;
+  RunEpoch last;
+  int checkpoint_epoch = 0;
+  try {
+    last = run.run([&](const RunEpoch& e) {
+      progress.epoch(e.stage, e.report);
+      if (e.checkpointed) checkpoint_epoch = e.report.epoch;
+      if (e.validated) {
+        char line[160];
+        std::snprintf(line, sizeof line, "validation epoch %d: %.4f (best %.4f at epoch %d)", e.report.epoch, e.validation,
+                      e.best_validation, e.best_epoch);
+        progress.note(line);
+      }
       return !g_interrupted;
     });
-  } else {
-    std::vector<std::int32_t> frames;
-    if (!data.styles.empty() && !to.no_balance) frames = data.dataset.balanced_frames(sequences, bundle.model->order());
-    Trainer trainer(*bundle.model, device, config, frames);
-    if (!to.resume.empty()) {
-      try {
-        trainer.restore(get_training_state(resume_file, to.resume));
-      } catch (const InvalidArgument& e) {
-        throw FormatError(e.what(), to.resume, 0);
-      }
-    }
-    int checkpoint_epoch = 0;
-    try {
-      last = trainer.run([&](const EpochReport& r) {
-        progress.epoch(mo.type, r);
-        if (to.checkpoint_every > 0 && r.epoch % to.checkpoint_every == 0) {
-          save_bundle(checkpoint, bundle, &trainer);
-          checkpoint_epoch = r.epoch;
-        }
-        if (monitor && (r.epoch % to.validate_every == 0 || r.epoch == r.epochs)) {
-          const double score = monitor->record(r.epoch);
-          char line[160];
-          std::snprintf(line, sizeof line, "validation epoch %d: %.4f (best %.4f at epoch %d)", r.epoch, score,
-                        monitor->best_score(), monitor->best_epoch());
-          progress.note(line);
-          if (to.patience > 0 && monitor->records_since_best() >= to.patience) {
-            stopped_early = true;
-            return false;
-          }
-        }
-        return !g_interrupted;
-      });
-    } catch (const TrainingDiverged& e) {
-      progress.done();
-      // Checkpoints are written only after an epoch that passed the check, so the last is good.
-      const std::string kept = checkpoint_epoch > 0
-          ? "; the last checkpoint, " + checkpoint + " (epoch " + std::to_string(checkpoint_epoch) +
-                "), is intact with finite parameters, though they may already be on the way up: "
-                "train again with a lower --lr-scale, or --resume it with one"
-          : (to.resume.empty() ? "; no checkpoint had been written" : "; " + to.resume + " is unchanged");
-      throw TrainingDiverged(std::string(e.what()) + "; " + to.output + " was not written" + kept);
-    }
+  } catch (const TrainingDiverged& e) {
     progress.done();
-    if (g_interrupted) {
-      std::fprintf(stderr, "crbm: interrupted after epoch %d; %s was not written%s\n", trainer.epoch(),
-                   to.output.c_str(),
-                   to.checkpoint_every > 0 ? ("; the last checkpoint is " + checkpoint).c_str() : "");
-      return 130;
-    }
+    // Checkpoints are written only after an epoch that passed the check, so the last is good.
+    const std::string kept = checkpoint_epoch > 0
+        ? "; the last checkpoint, " + checkpoint + " (epoch " + std::to_string(checkpoint_epoch) +
+              "), is intact with finite parameters, though they may already be on the way up: "
+              "train again with a lower --lr-scale, or --resume it with one"
+        : (to.resume.empty() ? "; no checkpoint had been written" : "; " + to.resume + " is unchanged");
+    throw TrainingDiverged(std::string(e.what()) + "; " + to.output + " was not written" + kept);
   }
   progress.done();
   if (g_interrupted) {
-    std::fprintf(stderr, "crbm: interrupted; %s was not written\n", to.output.c_str());
+    std::fprintf(stderr, "crbm: interrupted after epoch %d; %s was not written%s\n", run.epoch(), to.output.c_str(),
+                 to.checkpoint_every > 0 ? ("; the last checkpoint is " + checkpoint).c_str() : "");
     return 130;
   }
-  bundle.info["epochs"] = std::to_string(last.epoch);
+  const ValidationMonitor* monitor = run.validation();
   if (monitor) {
-    std::string curve;
-    for (const auto& [epoch, score] : monitor->curve()) {
-      char item[48];
-      std::snprintf(item, sizeof item, "%s%d:%.5f", curve.empty() ? "" : ",", epoch, score);
-      curve += item;
-    }
-    bundle.info["validation_curve"] = curve;
-    bundle.info["validation_best_epoch"] = std::to_string(monitor->best_epoch());
-    if (to.early_stop) {
-      monitor->restore_best();
-      bundle.info["epochs"] = std::to_string(monitor->best_epoch());
-    }
     char line[200];
-    std::snprintf(line, sizeof line, "validation: best %.4f at epoch %d%s%s", monitor->best_score(),
-                  monitor->best_epoch(), stopped_early ? "; stopped by --patience" : "",
+    std::snprintf(line, sizeof line, "validation: best %.4f at epoch %d%s%s", monitor->best_score(), monitor->best_epoch(),
+                  last.patience_ran_out ? "; stopped by --patience" : "",
                   to.early_stop ? "; the model keeps that epoch's parameters" : "");
     progress.note(line);
   }
-  add_seeds(bundle, data);
-  // The AR(n) baseline on the training data, which `crbm predict` scores against by default.
-  bundle.ar_coefficients = ar_fit.coefficients();
-  save_bundle(to.output, bundle, nullptr);
+  const double best = monitor ? monitor->best_score() : 0;
+  const int best_epoch = monitor ? monitor->best_epoch() : 0;
+  ModelBundle bundle = run.finish();
+  write_safetensors(to.output, bundle_to_safetensors(bundle));
   if (to.json) {
-    std::string validation;
-    if (monitor) {
+    std::string validation_json;
+    if (!to.validate.empty()) {
       char v[120];
-      std::snprintf(v, sizeof v, ", \"validation_best\": %.6f, \"validation_best_epoch\": %d", monitor->best_score(),
-                    monitor->best_epoch());
-      validation = v;
+      std::snprintf(v, sizeof v, ", \"validation_best\": %.6f, \"validation_best_epoch\": %d", best, best_epoch);
+      validation_json = v;
     }
     std::printf("{\"model\": \"%s\", \"type\": \"%s\", \"epochs\": %d, \"reconstruction_error\": %.6f, "
                 "\"seconds\": %.2f, \"backend\": \"%s\"%s}\n", json_escape(to.output).c_str(), mo.type.c_str(),
-                last.epoch, last.reconstruction_error, last.elapsed_seconds, be.name().c_str(), validation.c_str());
+                last.report.epoch, last.report.reconstruction_error, last.report.elapsed_seconds, be.name().c_str(),
+                validation_json.c_str());
   } else {
-    std::printf("wrote %s (%s, %d epochs, reconstruction error %.4f, %.1f s on %s)\n", to.output.c_str(),
-                mo.type.c_str(), last.epoch, last.reconstruction_error, last.elapsed_seconds, be.name().c_str());
+    std::printf("wrote %s (%s, %d epochs, reconstruction error %.4f, %.1f s on %s)\n", to.output.c_str(), mo.type.c_str(),
+                last.report.epoch, last.report.reconstruction_error, last.report.elapsed_seconds, be.name().c_str());
   }
   return 0;
 }

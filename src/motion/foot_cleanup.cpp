@@ -5,8 +5,10 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 
 #include "crbm/error.hpp"
+#include "crbm/files.hpp"
 #include "crbm/motion/features.hpp"
 #include "crbm/motion/kinematics.hpp"
 
@@ -455,6 +457,20 @@ Motion clean_feet(const Motion& motion, const FootCleanupOptions& o, FootCleanup
     report->frames_changed = std::count(changed.begin(), changed.end(), true);
   }
   return out;
+}
+
+std::string foot_cleanup_json(const Motion& motion, const FootCleanupReport& report) {
+  std::string s = "{\"frames_changed\": " + std::to_string(report.frames_changed) + ", \"legs\": [";
+  for (std::size_t i = 0; i < report.legs.size(); ++i) {
+    const auto& leg = report.legs[i];
+    char figures[160];
+    std::snprintf(figures, sizeof figures,
+                  "\", \"contacts\": %zu, \"mean_correction\": %.6g, \"largest_correction\": %.6g, \"unreachable_frames\": %ld}",
+                  leg.contacts.size(), leg.mean_correction, leg.largest_correction, long(leg.unreachable_frames));
+    s += std::string(i ? ", " : "") + "{\"ankle\": \"" +
+         json_escape(motion.skeleton.joints[static_cast<std::size_t>(leg.ankle)].name) + figures;
+  }
+  return s + "]}";
 }
 
 }  // namespace crbm

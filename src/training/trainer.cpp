@@ -305,14 +305,39 @@ void Trainer::restore(const TrainingState& state) {
   }
 }
 
+DbnTrainer::DbnTrainer(ConditionalDbn& dbn, const SequenceData& data, const TrainingConfig& config)
+    : dbn_(dbn), data_(data), config_(config) {
+  if (dbn.layer_count() > 0) trainer_ = std::make_unique<Trainer>(dbn.layer(0), data, config);
+}
+
+DbnTrainer::~DbnTrainer() = default;
+
+EpochReport DbnTrainer::train_epoch() {
+  if (!trainer_) throw InvalidArgument("the DBN's training is finished: every layer has had its epochs");
+  const EpochReport report = trainer_->train_epoch();
+  if (trainer_->epoch() >= config_.epochs) {
+    if (layer_ + 1 < dbn_.layer_count()) {
+      SequenceData next = dbn_.filter(layer_, layer_ == 0 ? data_ : filtered_);
+      trainer_.reset();
+      filtered_ = std::move(next);
+      ++layer_;
+      trainer_ = std::make_unique<Trainer>(dbn_.layer(layer_), filtered_, config_);
+    } else {
+      trainer_.reset();
+    }
+  }
+  return report;
+}
+
 void train_dbn(ConditionalDbn& dbn, const SequenceData& data, const TrainingConfig& config,
                const std::function<bool(std::size_t, const EpochReport&)>& callback) {
-  SequenceData current;  // the layer's input (the data itself for layer 0)
-  for (std::size_t i = 0; i < dbn.layer_count(); ++i) {
-    const SequenceData& input = i == 0 ? data : current;
-    Trainer trainer(dbn.layer(i), input, config);
-    trainer.run([&](const EpochReport& r) { return !callback || callback(i, r); });
-    if (i + 1 < dbn.layer_count()) current = dbn.filter(i, input);
+  const auto start = std::chrono::steady_clock::now();
+  DbnTrainer trainer(dbn, data, config);
+  while (!trainer.finished()) {
+    const std::size_t layer = trainer.layer();
+    EpochReport r = trainer.train_epoch();
+    r.elapsed_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (callback && !callback(layer, r)) break;
   }
 }
 

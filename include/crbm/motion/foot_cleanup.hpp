@@ -72,4 +72,9 @@ CRBM_API std::vector<CleanedLeg> cleanup_legs(const Skeleton& skeleton, const st
 CRBM_API Motion clean_feet(const Motion& motion, const FootCleanupOptions& options = {},
                            FootCleanupReport* report = nullptr);
 
+/// The report as JSON, as `crbm data clean-feet --json` prints it: {"frames_changed": n, "legs":
+/// [{"ankle": name, "contacts": n, "mean_correction": x, "largest_correction": x,
+/// "unreachable_frames": n}, ...]} (`motion` names the ankles).
+CRBM_API std::string foot_cleanup_json(const Motion& motion, const FootCleanupReport& report);
+
 }  // namespace crbm

@@ -1,0 +1,118 @@
+// Training a model from data, end to end, as every front end does it (`crbm train`, `crbm demo`,
+// the Python module): a fresh model (or one resumed from a checkpoint), the AR(n) fit of the data
+// (stored for `crbm predict`, and optionally where the autoregressive weights start), style
+// balancing, CD-k epoch by epoch, checkpoints, held-out validation with early stopping, and at
+// the end the model file's contents: the model with its pipeline, styles, seed histories and
+// training record. The front ends only parse options, show progress and decide when to stop.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "crbm/evaluation.hpp"
+#include "crbm/model_factory.hpp"
+#include "crbm/model_file.hpp"
+#include "crbm/motion/training_data.hpp"
+#include "crbm/training.hpp"
+
+namespace crbm {
+
+struct CRBM_API TrainingRunOptions {
+  /// The model type (model_types()); with `resume`, the type the file must hold.
+  std::string type;
+  /// Hyperparameters as make_model takes them (keys left out take the type's defaults);
+  /// "visible" and "labels" come from the data and "seed" from config.seed when left out.
+  /// Ignored with `resume` (the file's are kept).
+  Hyperparameters hyperparameters;
+  /// The training configuration: start from TrainingConfig::for_model(type).
+  TrainingConfig config;
+  /// Repeat takes of rarer styles so that every style trains on about as many frames.
+  bool balance = true;
+  /// The unfactored autoregressive weights (and the visible biases) start at the AR(n)
+  /// least-squares fit of the data: crbm, style-crbm, gated-crbm, and fcrbm with
+  /// "linear_autoregression"; a new model only.
+  bool ar_init_least_squares = false;
+  /// A checkpoint (or model file) to continue from: parameters, epoch and momentum.
+  std::string resume;
+  /// Written every `checkpoint_every` epochs (0: never) as a checkpoint. Not for cdbn.
+  std::string checkpoint;
+  int checkpoint_every = 0;
+  /// Held-out data, loaded as the training data (with its pipeline), scored every
+  /// `validate_every` epochs and after the last (one-step mean-field prediction); not for cdbn.
+  /// Read in the constructor only.
+  const TrainingData* validation = nullptr;
+  int validate_every = 5;
+  /// Keep the parameters of the best validated epoch rather than the last.
+  bool early_stop = false;
+  /// Stop after this many validations without improvement (0: never).
+  int patience = 0;
+
+  /// The reference defaults for a model type: TrainingConfig::for_model(type), the type's
+  /// default hyperparameters, style balancing.
+  static TrainingRunOptions for_model(const std::string& type);
+  /// The quick preset of `crbm demo` and examples/python/style_walk.py: a small FCRBM (150
+  /// hiddens, order 6, 60 factors, 20 style features, weights starting at 0.1 N(0,1)) trained
+  /// with CD-3 on minibatches of 50 and the release's unit noise on the past, seed 1.
+  static TrainingRunOptions quick_fcrbm(int epochs = 100);
+};
+
+/// What one epoch of a run did.
+struct RunEpoch {
+  EpochReport report;          ///< elapsed_seconds counts from the run's first epoch
+  std::size_t layer = 0;       ///< the 0-based layer trained (cdbn), else 0
+  std::string stage;           ///< the model type, or "layer <i>" for a cdbn
+  bool checkpointed = false;   ///< the checkpoint was written after this epoch
+  bool validated = false;      ///< the held-out data was scored after this epoch
+  double validation = 0;       ///< that score (when validated)
+  double best_validation = 0;  ///< the best so far and its epoch (when validated)
+  int best_epoch = -1;
+  bool patience_ran_out = false;  ///< the run stops here (`patience`)
+};
+
+class CRBM_API TrainingRun {
+ public:
+  /// A fresh model of options.type for `data` (or the one `resume` holds) on `backend`, ready to
+  /// train. InvalidArgument naming the setting for a bad type, hyperparameter or configuration,
+  /// a labelled type without labels in the data, a setting the type does not support, or
+  /// validation data that does not match; FormatError for a damaged `resume` file. The backend
+  /// must outlive the run.
+  TrainingRun(Backend& backend, const TrainingData& data, TrainingRunOptions options);
+  ~TrainingRun();
+  TrainingRun(const TrainingRun&) = delete;
+  TrainingRun& operator=(const TrainingRun&) = delete;
+
+  const TrainingRunOptions& options() const;
+  /// Epochs finished so far (of the current layer, for a cdbn) and planned.
+  int epoch() const;
+  int epochs() const;
+  /// Every epoch has run, or `patience` ran out.
+  bool finished() const;
+  /// Trains the next epoch (writing the checkpoint and validating when due). InvalidArgument
+  /// once finished; TrainingDiverged when the model diverged (the run is then unusable).
+  RunEpoch train_epoch();
+  /// Trains until finished, calling `callback` after every epoch; false stops early (the run can
+  /// continue later). Returns the last epoch's record.
+  RunEpoch run(const std::function<bool(const RunEpoch&)>& callback = {});
+  /// Writes the model and its training state now as a checkpoint (`crbm train --resume` and
+  /// TrainingRunOptions::resume continue from it). InvalidArgument for a cdbn.
+  void save_checkpoint(const std::string& path);
+  /// The model as trained so far (its styles and pipeline set; seeds and the training record
+  /// are added by finish()).
+  ModelBundle& bundle();
+  /// The held-out scores (nullptr without validation data).
+  const ValidationMonitor* validation() const;
+
+  /// Ends the run (also before finished(): the epochs so far count) and returns the model
+  /// file's contents: with early_stop the best validated parameters, the seed histories, the
+  /// AR(n) coefficients and info "epochs", "data", "frame_time", "validation_curve" and
+  /// "validation_best_epoch". The run is then spent (InvalidArgument on further use).
+  ModelBundle finish();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace crbm

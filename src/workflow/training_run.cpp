@@ -1,0 +1,271 @@
+#include "crbm/workflow.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <optional>
+
+#include "crbm/autoregression.hpp"
+#include "crbm/error.hpp"
+#include "crbm/generation.hpp"
+#include "crbm/io.hpp"
+
+namespace crbm {
+
+struct TrainingRun::Impl {
+  Backend& backend;
+  TrainingRunOptions options;
+  ModelBundle bundle;
+  std::vector<HostSequence> sequences;  // as trained on (labels dropped for unlabelled types)
+  std::optional<AutoregressiveBaseline> ar_fit;
+  SequenceData device;
+  std::unique_ptr<Trainer> trainer;
+  std::unique_ptr<DbnTrainer> dbn_trainer;
+  std::unique_ptr<ValidationMonitor> monitor;
+  std::chrono::steady_clock::time_point start;
+  bool started = false, stopped = false, spent = false;
+  int last_epoch = 0;  // epochs of the last trained layer
+
+  explicit Impl(Backend& be) : backend(be) {}
+  void check_usable() const {
+    if (spent) throw InvalidArgument("this training run is finished: finish() has returned its model");
+  }
+};
+
+namespace {
+
+ModelBundle fresh_model(Backend& be, const TrainingRunOptions& o, std::int64_t dim, std::int64_t labels) {
+  if (model_type_takes_labels(o.type) && labels == 0) {
+    throw InvalidArgument("a " + o.type + " needs style labels and the data has none: label the takes (a labels.csv, "
+                          "a label pattern or given styles), or train a crbm or factored-crbm");
+  }
+  Hyperparameters h = o.hyperparameters;
+  if (!h.count("visible")) h["visible"] = std::to_string(dim);
+  if (!h.count("seed")) h["seed"] = std::to_string(o.config.seed);
+  if (model_type_takes_labels(o.type) && !h.count("labels")) h["labels"] = std::to_string(labels);
+  ModelBundle b;
+  static_cast<ModelStack&>(b) = make_model(be, o.type, h);
+  if (b.frame_dim() != dim) {
+    throw InvalidArgument("the model has " + std::to_string(b.frame_dim()) + " visible units and the data " +
+                          std::to_string(dim) + " dimensions");
+  }
+  return b;
+}
+
+}  // namespace
+
+TrainingRunOptions TrainingRunOptions::for_model(const std::string& type) {
+  TrainingRunOptions o;
+  o.type = type;
+  o.config = TrainingConfig::for_model(type);
+  return o;
+}
+
+TrainingRunOptions TrainingRunOptions::quick_fcrbm(int epochs) {
+  TrainingRunOptions o = for_model("fcrbm");
+  o.hyperparameters = {{"hidden", "150"}, {"order", "6"}, {"factors", "60"}, {"style_features", "20"}, {"init_scale", "0.1"}};
+  o.config.epochs = epochs;
+  o.config.cd_steps = 3;
+  o.config.batch_size = 50;
+  o.config.seed = 1;
+  return o;
+}
+
+TrainingRun::TrainingRun(Backend& be, const TrainingData& data, TrainingRunOptions o)
+    : impl_(std::make_unique<Impl>(be)) {
+  Impl& m = *impl_;
+  if (data.sequences.empty()) throw InvalidArgument("no training data: the data holds no sequences");
+  o.config.validate();
+  if (o.checkpoint_every < 0) throw InvalidArgument("checkpoint_every must be >= 0");
+  if (o.checkpoint_every > 0 && o.checkpoint.empty()) throw InvalidArgument("checkpoint_every needs a checkpoint file");
+  if (o.validate_every < 1) throw InvalidArgument("validate_every must be >= 1");
+  if (o.patience < 0) throw InvalidArgument("patience must be >= 0");
+  if ((o.early_stop || o.patience > 0) && !o.validation) {
+    throw InvalidArgument("early stopping and patience need held-out data: give validation data");
+  }
+  SafetensorsFile resume_file;
+  if (!o.resume.empty()) {
+    if (o.ar_init_least_squares) throw InvalidArgument("the least-squares start applies to a new model, not to a resumed one");
+    resume_file = read_safetensors(o.resume);
+    m.bundle = bundle_from_safetensors(be, resume_file, o.resume);
+    if (m.bundle.type != o.type) {
+      throw InvalidArgument(o.resume + " holds a " + m.bundle.type + ", not a " + o.type);
+    }
+    if (m.bundle.frame_dim() != data.sequences.front().dim) {
+      throw InvalidArgument(o.resume + " has " + std::to_string(m.bundle.frame_dim()) + " visible units and the data " +
+                            std::to_string(data.sequences.front().dim) + " dimensions");
+    }
+  } else {
+    m.bundle = fresh_model(be, o, data.sequences.front().dim, static_cast<std::int64_t>(data.styles.size()));
+  }
+  ModelBundle& b = m.bundle;
+  if (b.dbn && (!o.resume.empty() || o.checkpoint_every > 0 || !o.checkpoint.empty())) {
+    throw InvalidArgument("checkpoints and resuming are not supported for cdbn (train a crbm or fcrbm)");
+  }
+  if (b.dbn && o.validation) throw InvalidArgument("validation is not supported for cdbn (train a crbm or fcrbm)");
+  b.styles = data.styles;
+  b.has_pipeline = data.motion;
+  if (data.motion) {
+    b.pipeline = data.dataset.pipeline;
+    char ft[32];
+    std::snprintf(ft, sizeof ft, "%.17g", data.dataset.takes.front().motion.frame_time);
+    b.info["frame_time"] = ft;
+  }
+  b.info["data"] = std::to_string(data.sequences.size()) + " sequences";
+  m.sequences = data.sequences;
+  if (b.label_dim() == 0) {
+    for (auto& s : m.sequences) {  // crbm and cdbn take no labels (styles still pick seeds)
+      s.labels.clear();
+      s.label_dim = 0;
+    }
+  } else if (b.label_dim() != static_cast<std::int64_t>(data.styles.size())) {
+    throw InvalidArgument("the model takes " + std::to_string(b.label_dim()) + " labels and the data has " +
+                          std::to_string(data.styles.size()) + " styles");
+  }
+  // The AR(n) fit of the data: stored in the model file (`crbm predict` scores against it) and,
+  // with the least-squares start, where the unfactored autoregressive weights begin.
+  m.ar_fit.emplace(m.sequences, b.history_frames());
+  if (o.ar_init_least_squares) {
+    if (b.dbn) throw InvalidArgument("the least-squares start is for crbm, style-crbm, gated-crbm and fcrbm with linear_autoregression");
+    initialise_autoregression(*b.model, *m.ar_fit);
+  }
+  // Seed histories now, so that checkpoints can generate too.
+  b.seeds = seed_histories(data.sequences, data.sequence_styles(), b.history_frames());
+  m.device = upload_sequences(be, m.sequences);
+  if (o.validation) {
+    const TrainingData& v = *o.validation;
+    if (v.motion != data.motion) {
+      throw InvalidArgument(data.motion ? "the validation data must be BVH motion, as the training data is"
+                                        : "the validation data must be feature files, as the training data is");
+    }
+    m.monitor = std::make_unique<ValidationMonitor>(
+        *b.model, with_model_labels(v.sequences, v.sequence_styles(), b.styles, b.label_dim()));
+  }
+  if (b.dbn) {
+    m.dbn_trainer = std::make_unique<DbnTrainer>(*b.dbn, m.device, o.config);
+  } else {
+    std::vector<std::int32_t> frames;
+    if (!data.styles.empty() && o.balance && data.motion) frames = data.dataset.balanced_frames(m.sequences, b.model->order());
+    m.trainer = std::make_unique<Trainer>(*b.model, m.device, o.config, frames);
+    if (!o.resume.empty()) {
+      try {
+        m.trainer->restore(get_training_state(resume_file, o.resume));
+      } catch (const InvalidArgument& e) {
+        throw FormatError(e.what(), o.resume, 0);
+      }
+    }
+  }
+  o.validation = nullptr;  // read above only
+  m.options = std::move(o);
+}
+
+TrainingRun::~TrainingRun() = default;
+
+const TrainingRunOptions& TrainingRun::options() const { return impl_->options; }
+
+int TrainingRun::epoch() const {
+  const Impl& m = *impl_;
+  if (m.trainer) return m.trainer->epoch();
+  return m.last_epoch;
+}
+
+int TrainingRun::epochs() const { return impl_->options.config.epochs; }
+
+bool TrainingRun::finished() const {
+  const Impl& m = *impl_;
+  if (m.stopped) return true;
+  if (m.trainer) return m.trainer->epoch() >= m.options.config.epochs;
+  return !m.dbn_trainer || m.dbn_trainer->finished();
+}
+
+RunEpoch TrainingRun::train_epoch() {
+  Impl& m = *impl_;
+  m.check_usable();
+  if (finished()) throw InvalidArgument("this training run has had its " + std::to_string(epochs()) + " epochs");
+  if (!m.started) {
+    m.start = std::chrono::steady_clock::now();
+    m.started = true;
+  }
+  RunEpoch out;
+  if (m.dbn_trainer) {
+    out.layer = m.dbn_trainer->layer();
+    out.stage = "layer " + std::to_string(out.layer + 1);
+    out.report = m.dbn_trainer->train_epoch();
+  } else {
+    out.stage = m.bundle.type;
+    out.report = m.trainer->train_epoch();
+  }
+  m.last_epoch = out.report.epoch;
+  out.report.elapsed_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - m.start).count();
+  const TrainingRunOptions& o = m.options;
+  const EpochReport& r = out.report;
+  if (o.checkpoint_every > 0 && r.epoch % o.checkpoint_every == 0) {
+    save_checkpoint(o.checkpoint);
+    out.checkpointed = true;
+  }
+  if (m.monitor && (r.epoch % o.validate_every == 0 || r.epoch == r.epochs)) {
+    out.validated = true;
+    out.validation = m.monitor->record(r.epoch);
+    out.best_validation = m.monitor->best_score();
+    out.best_epoch = m.monitor->best_epoch();
+    if (o.patience > 0 && m.monitor->records_since_best() >= o.patience) {
+      out.patience_ran_out = true;
+      m.stopped = true;
+    }
+  }
+  return out;
+}
+
+RunEpoch TrainingRun::run(const std::function<bool(const RunEpoch&)>& callback) {
+  RunEpoch last;
+  while (!finished()) {
+    last = train_epoch();
+    if (callback && !callback(last)) break;
+  }
+  return last;
+}
+
+void TrainingRun::save_checkpoint(const std::string& path) {
+  Impl& m = *impl_;
+  m.check_usable();
+  if (!m.trainer) throw InvalidArgument("checkpoints are not supported for cdbn (train a crbm or fcrbm)");
+  SafetensorsFile file = bundle_to_safetensors(m.bundle);
+  file.metadata["crbm.kind"] = "checkpoint";
+  put_training_state(file, m.trainer->state());
+  write_safetensors(path, file);
+}
+
+ModelBundle& TrainingRun::bundle() {
+  impl_->check_usable();
+  return impl_->bundle;
+}
+
+const ValidationMonitor* TrainingRun::validation() const { return impl_->monitor.get(); }
+
+ModelBundle TrainingRun::finish() {
+  Impl& m = *impl_;
+  m.check_usable();
+  ModelBundle& b = m.bundle;
+  b.info["epochs"] = std::to_string(m.trainer ? m.trainer->epoch() : m.last_epoch);
+  if (m.monitor && !m.monitor->curve().empty()) {
+    std::string curve;
+    for (const auto& [epoch, score] : m.monitor->curve()) {
+      char item[48];
+      std::snprintf(item, sizeof item, "%s%d:%.5f", curve.empty() ? "" : ",", epoch, score);
+      curve += item;
+    }
+    b.info["validation_curve"] = curve;
+    b.info["validation_best_epoch"] = std::to_string(m.monitor->best_epoch());
+    if (m.options.early_stop) {
+      m.monitor->restore_best();
+      b.info["epochs"] = std::to_string(m.monitor->best_epoch());
+    }
+  }
+  b.ar_coefficients = m.ar_fit->coefficients();
+  m.trainer.reset();
+  m.dbn_trainer.reset();
+  m.monitor.reset();
+  m.spent = true;
+  return std::move(b);
+}
+
+}  // namespace crbm
