@@ -22,6 +22,11 @@ cmake_dependent_option(CRBM_BUILD_TESTS "Build the Catch2 tests" ON "CRBM_BUILD_
 option(CRBM_BUILD_BENCH "Build the benchmark programs" ON)
 option(CRBM_BUILD_EXAMPLES "Build the examples" ON)
 option(CRBM_NATIVE "Compile the library for this machine's vector units (-march=native)" ON)
+set(CRBM_PYTHON AUTO CACHE STRING
+  "Build the Python module: AUTO (where pybind11, the Python headers and NumPy are found), ON (required) or OFF")
+set_property(CACHE CRBM_PYTHON PROPERTY STRINGS AUTO ON OFF)
+set(CRBM_PYTHON_INSTALL_DIR lib/python3/dist-packages CACHE STRING
+  "Where `cmake --install` puts the Python package crbm, under the prefix (Debian's layout)")
 set(CRBM_SANITIZE "" CACHE STRING "Build everything with these sanitizers (address,undefined | thread)")
 option(CRBM_FUZZ "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
 
@@ -163,6 +168,64 @@ set_target_properties(crbm PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PRO
 # ---- OpenCL backend plugin (dlopen'ed at run time; the core never links OpenCL) ----------------
 if(CRBM_BUILD_OPENCL)
   add_subdirectory(backends/opencl)
+endif()
+
+# ---- Python module (python/: the package crbm around the native crbm._crbm) ----------------------
+# The interpreter is Debian's /usr/bin/python3 unless -DPython3_EXECUTABLE=... names another: a
+# python3 earlier on PATH (pyenv, a virtualenv) may lack NumPy.
+set(CRBM_BUILD_PYTHON OFF)
+string(TOUPPER "${CRBM_PYTHON}" crbm_python_mode)
+if(NOT crbm_python_mode MATCHES "^(AUTO|ON|OFF|TRUE|FALSE|YES|NO|1|0)$")
+  message(FATAL_ERROR "CRBM_PYTHON must be AUTO, ON or OFF, not '${CRBM_PYTHON}'")
+endif()
+if(crbm_python_mode MATCHES "^(ON|TRUE|YES|1)$")
+  set(crbm_python_mode ON)
+elseif(crbm_python_mode MATCHES "^(OFF|FALSE|NO|0)$")
+  set(crbm_python_mode OFF)
+endif()
+if(NOT crbm_python_mode STREQUAL "OFF")
+  set(crbm_python_missing "")
+  if((CRBM_SANITIZE OR CRBM_FUZZ) AND crbm_python_mode STREQUAL "AUTO")
+    # An instrumented module would need the sanitizer runtime preloaded into the interpreter.
+    message(STATUS "crbm: the Python module is not built in sanitizer and fuzz builds (-DCRBM_PYTHON=ON builds it)")
+  else()
+    if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+      set(Python3_EXECUTABLE /usr/bin/python3)
+    endif()
+    find_package(Python3 3.7 COMPONENTS Interpreter Development.Module)
+    if(NOT Python3_Interpreter_FOUND)
+      list(APPEND crbm_python_missing "a Python 3 interpreter (python3)")
+    else()
+      if(NOT Python3_Development.Module_FOUND)
+        list(APPEND crbm_python_missing "the Python headers for ${Python3_EXECUTABLE} (python3-dev)")
+      endif()
+      execute_process(COMMAND ${Python3_EXECUTABLE} -c "import numpy" RESULT_VARIABLE crbm_numpy_rc
+        OUTPUT_QUIET ERROR_QUIET)
+      if(NOT crbm_numpy_rc EQUAL 0)
+        list(APPEND crbm_python_missing "NumPy for ${Python3_EXECUTABLE} (python3-numpy)")
+      endif()
+    endif()
+    find_package(pybind11 2.6 CONFIG QUIET)
+    if(NOT pybind11_FOUND)
+      list(APPEND crbm_python_missing "pybind11 (pybind11-dev)")
+    endif()
+    if(crbm_python_missing)
+      list(JOIN crbm_python_missing ", " crbm_python_missing)
+      if(crbm_python_mode STREQUAL "ON")
+        message(FATAL_ERROR "CRBM_PYTHON=ON, but the Python module needs ${crbm_python_missing}: "
+          "install them (.ci/install-deps does), name another interpreter with -DPython3_EXECUTABLE=..., "
+          "or set -DCRBM_PYTHON=OFF")
+      endif()
+      message(STATUS "crbm: the Python module is not built: missing ${crbm_python_missing} "
+        "(.ci/install-deps installs them; -DPython3_EXECUTABLE=... names another interpreter)")
+    else()
+      set(CRBM_BUILD_PYTHON ON)
+      message(STATUS "crbm: the Python module is built for ${Python3_EXECUTABLE} (${Python3_VERSION})")
+    endif()
+  endif()
+endif()
+if(CRBM_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()
 
 # ---- command-line tool ---------------------------------------------------------------------------

@@ -415,9 +415,34 @@ foreach(backend IN LISTS CRBM_TEST_BACKENDS)
   set_tests_properties(${backend}.c_api PROPERTIES FIXTURES_REQUIRED wf_model)
 endforeach()
 
-# Install into a temporary prefix and build a consumer project (C++ and C) against it.
+# ---- the Python module (pytest, tests/python) -----------------------------------------------------
+# <backend>.python: everything not marked `data`, on each backend; cpu.python.data: the shared
+# bandai2 takes. An OpenCL run without a device prints CRBM_SKIP (a failure with CRBM_REQUIRE_OPENCL=1).
+if(CRBM_BUILD_PYTHON)
+  set(crbm_pytest ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider -rs ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set(crbm_python_env PYTHONPATH=${PROJECT_BINARY_DIR}/python CRBM_CLI=$<TARGET_FILE:crbm_cli>
+    CRBM_TEST_DATA=${CRBM_TEST_DATA} PYTHONDONTWRITEBYTECODE=1)
+  foreach(backend IN LISTS CRBM_TEST_BACKENDS)
+    add_test(NAME ${backend}.python COMMAND ${crbm_pytest} -m "not data")
+    set_tests_properties(${backend}.python PROPERTIES LABELS "${backend};python"
+      ENVIRONMENT "${crbm_python_env};CRBM_TEST_BACKEND=${backend}" SKIP_REGULAR_EXPRESSION "CRBM_SKIP:")
+  endforeach()
+  add_test(NAME cpu.python.data COMMAND ${crbm_pytest} -m data)
+  set_tests_properties(cpu.python.data PROPERTIES LABELS "cpu;python;data"
+    ENVIRONMENT "${crbm_python_env};CRBM_TEST_BACKEND=cpu" SKIP_REGULAR_EXPRESSION "CRBM_SKIP:")
+  # The example, as the README runs it (a few epochs: the demo's own length is for people).
+  add_test(NAME cpu.python.style_walk COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/python/style_walk.py
+    --epochs 3 --frames 60 -o ${CMAKE_CURRENT_BINARY_DIR}/style_walk)
+  set_tests_properties(cpu.python.style_walk PROPERTIES LABELS "cpu;python;example"
+    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;CRBM_BACKEND=cpu;PYTHONDONTWRITEBYTECODE=1"
+    PASS_REGULAR_EXPRESSION "wrote 7 BVH files")
+endif()
+
+# Install into a temporary prefix and build a consumer project (C++ and C) against it, and import
+# the Python module from there with the build tree out of the way.
 add_test(NAME core.install_and_consume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh
-  ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} "${CRBM_SANITIZE}" "${CRBM_BUILD_OPENCL}")
+  ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} "${CRBM_SANITIZE}" "${CRBM_BUILD_OPENCL}"
+  "$<$<BOOL:${CRBM_BUILD_PYTHON}>:${Python3_EXECUTABLE}>" "${CRBM_PYTHON_INSTALL_DIR}")
 set_tests_properties(core.install_and_consume PROPERTIES LABELS "core;install" RUN_SERIAL TRUE)
 
 # The build-time guard against Eigen compiled two ways in one binary (cmake/EigenUnits.cmake): a

@@ -4,7 +4,10 @@
 # CRBM_BACKEND_PATH, LD_LIBRARY_PATH or build tree in sight.
 set -eu
 # A build without the OpenCL plugin (4th argument OFF) installs and runs the CPU backend only.
-build=$1; source_dir=$2; sanitize=${3:-}; opencl=${4:-ON}; work=$(mktemp -d)
+# With a Python interpreter (5th argument), the installed Python module is imported from the prefix
+# (6th argument: its folder under the prefix) and trains and generates there.
+build=$1; source_dir=$2; sanitize=${3:-}; opencl=${4:-ON}; python=${5:-}; python_dir=${6:-lib/python3/dist-packages}
+work=$(mktemp -d)
 # A sanitizer build's library needs its consumers built with the same runtime.
 if [[ -n $sanitize ]]; then export CFLAGS="-fsanitize=$sanitize" CXXFLAGS="-fsanitize=$sanitize" LDFLAGS="-fsanitize=$sanitize"; fi
 trap 'rm -rf "$work"' EXIT
@@ -14,10 +17,22 @@ PKG_CONFIG_PATH=$(ls -d "$work/prefix"/lib*/pkgconfig) cmake -S "$source_dir/tes
   -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release > "$work/configure.log" \
   || { cat "$work/configure.log"; exit 1; }
 cmake --build "$work/consumer" > "$work/build.log" || { cat "$work/build.log"; exit 1; }
-unset CRBM_BACKEND_PATH LD_LIBRARY_PATH
+unset CRBM_BACKEND_PATH LD_LIBRARY_PATH PYTHONPATH
 status=0
 CRBM_BACKEND=cpu "$work/consumer/consumer_cpp" || status=1
 CRBM_BACKEND=cpu "$work/consumer/consumer_c" || status=1
+# The Python module from the prefix alone: run from an empty folder, the build tree not on the path.
+python_check() {
+  [[ -n $python ]] || return 0
+  mkdir -p "$work/empty"
+  (cd "$work/empty" && PYTHONPATH="$work/prefix/$python_dir" CRBM_BACKEND=$1 "$python" -c "
+import crbm, sys
+assert crbm.__file__.startswith('$work/prefix/'), crbm.__file__
+m = crbm.train(crbm.synthetic_gaits(1, 120), preset='quick', epochs=1, progress=False)
+print('python module OK on', crbm.info()['backend'], 'from', crbm.__file__, '-', m.generate(10).frames, 'frames')
+") || { echo "the installed Python module failed on $1"; return 1; }
+}
+python_check cpu || status=1
 if [[ $opencl != ON ]]; then
   [[ $status == 0 ]] && echo "install OK (CPU backend only: built without the OpenCL plugin)"
   exit $status
@@ -29,6 +44,7 @@ trap 'restore; rm -rf "$work"' EXIT
 if "$work/prefix/bin/crbm" backends | grep -q "opencl *available"; then
   CRBM_BACKEND=opencl "$work/consumer/consumer_cpp" || status=1
   CRBM_BACKEND=opencl "$work/consumer/consumer_c" || status=1
+  python_check opencl || status=1
   "$work/prefix/bin/crbm" backends | grep plugin
 elif [[ ${CRBM_REQUIRE_OPENCL:-0} == 1 ]]; then
   echo "the installed crbm does not find its OpenCL backend"; "$work/prefix/bin/crbm" backends; status=1

@@ -115,4 +115,13 @@ class CRBM_API TrainingRun {
   std::unique_ptr<Impl> impl_;
 };
 
+/// `crbm predict`: one-step prediction of `data` (loaded with the model's pipeline, or feature
+/// files for a model trained on them) beside the previous-frame and AR(n) baselines, the data's
+/// styles mapped onto the model's labels. With `ar_data` the AR(n) baseline is fitted on it (and
+/// the row "hiddens at their training mean" added), else the fit the model file stores is used.
+/// InvalidArgument when the data is of the other kind, has another dimension, or a style the
+/// model does not know.
+CRBM_API PredictionReport predict_data(ModelBundle& model, const TrainingData& data, PredictionOptions options = {},
+                                       const TrainingData* ar_data = nullptr);
+
 }  // namespace crbm

@@ -7,6 +7,7 @@
 #include "crbm/error.hpp"
 #include "crbm/evaluation.hpp"
 #include "crbm/model_file.hpp"
+#include "crbm/workflow.hpp"
 
 namespace crbm::cli {
 namespace {
@@ -22,28 +23,16 @@ int run_predict(const PredictOptions& p, const DataOptions& dop, const std::stri
   auto backend = make_backend(backend_name);
   ModelBundle b = load_model_file(*backend, p.model);
   const TrainingData data = load_data(dop, b.has_pipeline ? &b.pipeline : nullptr, "test_data");
-  if (data.motion != b.has_pipeline) {
-    throw InvalidArgument(b.has_pipeline ? "the model was trained on BVH motion: give BVH files"
-                                         : "the model was trained on feature files: give .mat or .csv data");
-  }
-  if (data.sequences.front().dim != b.frame_dim()) {
-    throw InvalidArgument("the data has " + std::to_string(data.sequences.front().dim) + " dims, the model " +
-                          std::to_string(b.frame_dim()));
-  }
-  // The data's style names mapped onto the model's labels.
-  const auto seqs = with_model_labels(data.sequences, data.sequence_styles(), b.styles, b.label_dim());
   PredictionOptions options;
   options.gibbs_steps = p.gibbs;
   options.chains = p.chains;
-  options.ar_coefficients = b.ar_coefficients;
+  TrainingData train;
   if (!p.ar_data.empty()) {
     DataOptions ad;
     ad.paths = p.ar_data;
-    const TrainingData train = load_data(ad, b.has_pipeline ? &b.pipeline : nullptr, "train_data");
-    options.ar_training = train.sequences;
-    options.training = with_model_labels(train.sequences, train.sequence_styles(), b.styles, b.label_dim());
+    train = load_data(ad, b.has_pipeline ? &b.pipeline : nullptr, "train_data");
   }
-  const PredictionReport report = evaluate_prediction(b, seqs, options);
+  const PredictionReport report = predict_data(b, data, options, p.ar_data.empty() ? nullptr : &train);
   if (p.json) {
     std::printf("%s\n", prediction_report_json(report).c_str());
   } else {

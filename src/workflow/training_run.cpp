@@ -268,4 +268,25 @@ ModelBundle TrainingRun::finish() {
   return std::move(b);
 }
 
+PredictionReport predict_data(ModelBundle& b, const TrainingData& data, PredictionOptions options,
+                              const TrainingData* ar_data) {
+  if (data.sequences.empty()) throw InvalidArgument("no data to predict: it holds no sequences");
+  if (data.motion != b.has_pipeline) {
+    throw InvalidArgument(b.has_pipeline ? "the model was trained on BVH motion: give BVH files"
+                                         : "the model was trained on feature files: give .mat or .csv data");
+  }
+  if (data.sequences.front().dim != b.frame_dim()) {
+    throw InvalidArgument("the data has " + std::to_string(data.sequences.front().dim) + " dims, the model " +
+                          std::to_string(b.frame_dim()));
+  }
+  // The data's style names mapped onto the model's labels.
+  const auto sequences = with_model_labels(data.sequences, data.sequence_styles(), b.styles, b.label_dim());
+  if (options.ar_coefficients.empty()) options.ar_coefficients = b.ar_coefficients;
+  if (ar_data) {
+    options.ar_training = ar_data->sequences;
+    options.training = with_model_labels(ar_data->sequences, ar_data->sequence_styles(), b.styles, b.label_dim());
+  }
+  return evaluate_prediction(b, sequences, options);
+}
+
 }  // namespace crbm

@@ -1,0 +1,144 @@
+# Models from Python on the test's backend: constructors, files shared with the CLI, generation
+# with the CLI's numbers, streaming, prediction and evaluation equal to the CLI's JSON.
+import json
+
+import numpy as np
+import pytest
+
+import crbm
+
+
+@pytest.mark.parametrize("type_", crbm.model_types)
+def test_constructors_have_the_cli_defaults(type_, backend_name):
+    labels = 3 if type_ in ("style-crbm", "gated-crbm", "fcrbm") else 0
+    m = crbm.Model(type_, visible=12, labels=labels, backend=backend_name)
+    assert m.type == type_ and m.frame_dim == 12 and m.label_dim == labels
+    h = m.hyperparameters
+    if type_ == "fcrbm":
+        assert h["hidden"] == "600" and h["order"] == "12" and h["style_features"] == "100"
+    if type_ == "crbm":
+        assert h["hidden"] == "150" and h["order"] == "3"
+    if type_ == "cdbn":
+        assert h["layers"] == "2" and h["layer1.hidden"] == "150"
+    assert all(a.dtype == np.float32 and a.ndim == 2 for a in m.parameters().values())
+
+
+def test_constructor_errors(backend_name):
+    with pytest.raises(crbm.InvalidArgument, match="is not one of"):
+        crbm.Model("lstm", visible=4, backend=backend_name)
+    with pytest.raises(crbm.InvalidArgument, match="'factors' is not one of a crbm's"):
+        crbm.Model("crbm", visible=4, factors=3, backend=backend_name)
+    m = crbm.Model("crbm", visible=4, hidden=7, order=2, backend=backend_name)
+    assert m.parameters()["W"].shape in ((4, 7), (7, 4))
+
+
+def test_model_files_python_to_cli(quick_model, tmp_path, cli):
+    path = tmp_path / "py.crbm"
+    quick_model.save(path)
+    again = crbm.load(path, backend=quick_model.backend)
+    for name, value in quick_model.parameters().items():
+        np.testing.assert_array_equal(again.parameters()[name], value)
+    assert again.styles == quick_model.styles and again.type == "fcrbm"
+    out = tmp_path / "cli.bvh"
+    cli("generate", path, "--frames", 20, "--style", quick_model.styles[1], "-o", out)
+    assert crbm.read_bvh(out).frames == 20
+
+
+def test_model_files_cli_to_python(gait_folder, tmp_path, cli, backend_name):
+    path = tmp_path / "cli.crbm"
+    cli("train", "--model", "crbm", "--data", gait_folder, "--hidden", 16, "--order", 2, "--epochs", 3, "-o", path)
+    m = crbm.load(path, backend=backend_name)
+    assert m.type == "crbm" and m.history_frames == 2 and m.info["epochs"] == "3"
+    assert m.generate(10).frames == 10
+
+
+def test_generation_matches_the_cli(quick_model, tmp_path, cli):
+    path = tmp_path / "m.crbm"
+    quick_model.save(path)
+    style = quick_model.styles[2]
+    csv = tmp_path / "f.csv"
+    cli("generate", path, "--frames", 25, "--style", style, "--seed", 7, "--features", csv)
+    theirs = np.loadtxt(csv, delimiter=",", dtype=np.float32)
+    ours = quick_model.generate_features(25, style=style, seed=7)
+    assert ours.shape == (1, 25, quick_model.frame_dim)
+    np.testing.assert_allclose(ours[0], theirs, rtol=1e-6, atol=1e-6)
+    bvh = tmp_path / "g.bvh"
+    cli("generate", path, "--frames", 25, "--style", style, "--seed", 7, "-o", bvh)
+    np.testing.assert_allclose(quick_model.generate(25, style=style, seed=7).values, crbm.read_bvh(bvh).values, atol=1e-6)
+
+
+def test_styles_blends_transitions(quick_model):
+    s = quick_model.styles
+    labels = quick_model.labels(50, transition=[(s[0], 0), (s[1], 30)], crossfade=10)
+    assert labels.shape == (50, len(s))
+    np.testing.assert_allclose(labels[0], np.eye(len(s))[0])
+    np.testing.assert_allclose(labels[-1], np.eye(len(s))[1])
+    assert 0 < labels[25, 1] < 1
+    blend = quick_model.labels(3, blend={s[0]: 1, s[2]: 1})
+    np.testing.assert_allclose(blend[0, [0, 2]], [0.5, 0.5])
+    clips = quick_model.generate(30, blend={s[0]: 0.5, s[2]: 0.5}, streams=3, seed=2)
+    assert len(clips) == 3 and all(c.frames == 30 for c in clips)
+    assert not np.allclose(clips[0].values, clips[1].values)  # independent streams
+    raw = quick_model.generate(10, labels=np.full(len(s), 0.2))
+    assert raw.frames == 10
+    with pytest.raises(crbm.InvalidArgument, match="unknown style 'hopping'"):
+        quick_model.generate(10, style="hopping")
+    with pytest.raises(ValueError, match="give one of"):
+        quick_model.generate(10, style=s[0], blend={s[1]: 1})
+    with pytest.raises(ValueError, match="labels must be %d numbers" % len(s)):
+        quick_model.generate(10, labels=[1, 2])
+
+
+def test_init_continues_a_clip(quick_model, gaits):
+    clip = gaits.motions[0]
+    out = quick_model.generate(20, style=quick_model.styles[0], init=clip, prepend=True)
+    assert out.frames == clip.frames + 20
+    np.testing.assert_allclose(out.values[: clip.frames], clip.values, atol=1e-6)
+    history = quick_model.seeds[quick_model.styles[1]]
+    assert history.shape == (quick_model.history_frames, quick_model.frame_dim)
+    assert quick_model.generate(5, init=history).frames == 5
+    with pytest.raises(ValueError, match=r"init must have shape \(%d, %d\)" % history.shape):
+        quick_model.generate(5, init=history[:2])
+
+
+def test_stream_matches_batch_generation(quick_model):
+    style = quick_model.styles[1]
+    s = quick_model.stream(seed=3, style=style)
+    frames = [s.step() for _ in range(12)]
+    assert s.frames == 12 and frames[0].shape == (quick_model.pipeline.skeleton.channel_count,)
+    batch = quick_model.generate(12, style=style, seed=3)
+    np.testing.assert_allclose(np.stack(frames), batch.values, atol=1e-6)
+    np.testing.assert_allclose(s.motion.values, batch.values, atol=1e-6)
+    s.step(quick_model.styles[0])
+    s.step({quick_model.styles[0]: 0.3, quick_model.styles[2]: 0.7})
+    assert s.features.shape == (quick_model.frame_dim,)
+
+
+def test_prediction_matches_the_cli(quick_model, gait_folder, tmp_path, cli):
+    path = tmp_path / "m.crbm"
+    quick_model.save(path)
+    data = crbm.load_data([gait_folder], like=quick_model)
+    ours = quick_model.predict(data, chains=3)
+    theirs = cli.json("predict", path, "--data", gait_folder, "--chains", 3)
+    assert ours == theirs
+    assert [r["predictor"] for r in ours["results"]][:2] == ["previous frame", theirs["results"][1]["predictor"]]
+
+
+def test_evaluation_matches_the_cli(quick_model, gait_folder, tmp_path, cli):
+    gen = tmp_path / "gen"
+    gen.mkdir()
+    for style in quick_model.styles[:3]:
+        crbm.write_bvh(gen / (style + ".bvh"), quick_model.generate(90, style=style))
+    ours = crbm.evaluate([gen], [gait_folder], html=tmp_path / "q.html")
+    theirs = cli.json("evaluate", gen, "--reference", gait_folder)
+    assert ours == theirs and len(ours["styles"]) == 3
+    assert (tmp_path / "q.html").read_text().lower().startswith("<!doctype html>")
+
+
+def test_viewer(quick_model, tmp_path):
+    walk = quick_model.generate(30, style=quick_model.styles[0])
+    labels = quick_model.labels(30, style=quick_model.styles[0])
+    crbm.write_viewer(tmp_path / "v.html", [("walk", walk), ("labelled", walk, quick_model.styles, labels)], "test")
+    assert "walk" in (tmp_path / "v.html").read_text()
+    with pytest.raises(ValueError, match="each clip is"):
+        crbm.write_viewer(tmp_path / "w.html", [("walk",)])

@@ -1,0 +1,138 @@
+# Training from Python: the iterator and the callback, checkpoints and resume, validation, the GIL
+# released while the device works, and Ctrl-C stopping after the current epoch.
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import crbm
+
+SMALL = dict(hidden=24, order=3, factors=8, style_features=6, cd_steps=2, batch_size=50)
+
+
+def test_iterator_reports_every_epoch(gaits, backend_name):
+    run = crbm.Training(gaits, "fcrbm", epochs=3, backend=backend_name, **SMALL)
+    reports = list(run)
+    assert [r.epoch for r in reports] == [1, 2, 3] and run.finished and run.epoch == 3
+    assert all(r.epochs == 3 and r.stage == "fcrbm" and np.isfinite(r.reconstruction_error) for r in reports)
+    assert reports[-1]["elapsed_seconds"] >= reports[0].elapsed_seconds
+    model = run.finish()
+    assert model.info["epochs"] == "3" and set(model.seeds) == set(gaits.styles)
+    with pytest.raises(crbm.InvalidArgument, match="finish"):
+        run.finish()
+
+
+def test_callback_stops(gaits, backend_name):
+    seen = []
+    model = crbm.train(gaits, "crbm", epochs=50, hidden=16, backend=backend_name, progress=False,
+                       callback=lambda r: seen.append(r.epoch) or r.epoch < 4)
+    assert seen == [1, 2, 3, 4] and model.info["epochs"] == "4"
+
+
+def test_resume_continues_exactly(gaits, tmp_path, backend_name):
+    whole = crbm.train(gaits, "fcrbm", epochs=4, backend=backend_name, progress=False, **SMALL)
+    ckpt = tmp_path / "half.ckpt"
+    first = crbm.Training(gaits, "fcrbm", epochs=4, backend=backend_name, checkpoint=ckpt, checkpoint_every=2, **SMALL)
+    for r in first:
+        if r.epoch == 2:
+            assert r.checkpointed
+            break
+    resumed = crbm.train(gaits, "fcrbm", epochs=4, backend=backend_name, resume=ckpt, progress=False, **SMALL)
+    for name, value in whole.parameters().items():
+        np.testing.assert_allclose(resumed.parameters()[name], value, rtol=1e-5, atol=1e-6)
+
+
+def test_validation_and_early_stop(gaits, backend_name):
+    held_out = crbm.dataset(gaits.motions[:5], gaits.sequence_styles[:5])  # its own pipeline: refit below
+    validation = crbm.load_data  # noqa: F841 (files not needed: map the clips through the model's pipeline)
+    run = crbm.Training(gaits, "fcrbm", epochs=4, validate_every=2, backend=backend_name,
+                        validation=gaits, early_stop=True, **SMALL)
+    reports = list(run)
+    assert [r.epoch for r in reports if r.validation is not None] == [2, 4]
+    assert reports[-1].best_epoch in (2, 4)
+    model = run.finish()
+    assert model.info["validation_best_epoch"] in ("2", "4") and "2:" in model.info["validation_curve"]
+    assert len(held_out) == 5
+    with pytest.raises(crbm.InvalidArgument, match="held-out data"):
+        crbm.Training(gaits, "fcrbm", epochs=2, early_stop=True, backend=backend_name, **SMALL)
+
+
+def test_cdbn_trains_layer_by_layer(gaits, backend_name):
+    run = crbm.Training(gaits, "cdbn", epochs=2, backend=backend_name,
+                        hyperparameters={"layer1.hidden": 16, "layer2.hidden": 8})
+    stages = [r.stage for r in run]
+    assert stages == ["layer 1", "layer 1", "layer 2", "layer 2"]
+    assert run.finish().generate(5).frames == 5
+
+
+def test_bad_settings(gaits, backend_name):
+    with pytest.raises(crbm.InvalidArgument, match="needs style labels"):
+        crbm.train(crbm.dataset(gaits.motions[:2]), "fcrbm", epochs=1, backend=backend_name)
+    with pytest.raises(ValueError, match="unknown training setting|chain"):
+        crbm.train(gaits, "crbm", epochs=1, chain_start="middle", backend=backend_name)
+    with pytest.raises(crbm.InvalidArgument, match="is not one of a fcrbm's"):
+        crbm.train(gaits, "fcrbm", epochs=1, layers=3, backend=backend_name)
+    with pytest.raises(TypeError, match="crbm.Dataset"):
+        crbm.train([1, 2, 3], "crbm")
+
+
+def test_the_gil_is_released_while_training(gaits, backend_name):
+    ticks = []
+    stop = threading.Event()
+
+    def count():
+        while not stop.is_set():
+            ticks.append(time.perf_counter())
+            time.sleep(0.001)
+
+    run = crbm.Training(gaits, "fcrbm", epochs=1000, backend=backend_name, hidden=200, factors=60, cd_steps=10)
+    thread = threading.Thread(target=count)
+    thread.start()
+    inside, during = 0.0, []
+    while inside < 0.3:  # epochs until 0.3 s were spent inside the native call
+        start = time.perf_counter()
+        next(run)
+        end = time.perf_counter()
+        inside += end - start
+        during += [t for t in list(ticks) if start < t < end]
+    stop.set()
+    thread.join()
+    assert len(during) >= 30, "the other thread ran %d times during %.2f s of training" % (len(during), inside)
+
+
+def test_ctrl_c_stops_after_the_epoch(tmp_path, backend_name):
+    script = tmp_path / "train.py"
+    ckpt = tmp_path / "run.ckpt"
+    script.write_text(textwrap.dedent("""
+        import sys, crbm
+        data = crbm.synthetic_gaits(2, 240, 1)
+        try:
+            crbm.train(data, "fcrbm", epochs=100000, hidden=200, factors=60, cd_steps=10, backend=sys.argv[2],
+                       checkpoint=sys.argv[1], progress=False,
+                       callback=lambda r: print("epoch", r.epoch, flush=True))
+        except KeyboardInterrupt as e:
+            print("interrupted", e.model.info["epochs"], flush=True)
+            sys.exit(3)
+    """))
+    p = subprocess.Popen([sys.executable, str(script), str(ckpt), backend_name], stdout=subprocess.PIPE, text=True)
+    lines = []
+    for line in p.stdout:
+        lines.append(line.strip())
+        if line.startswith("epoch 2"):
+            p.send_signal(signal.SIGINT)
+    assert p.wait(timeout=120) == 3, lines
+    printed = int([x for x in lines if x.startswith("epoch")][-1].split()[1])
+    # The epoch running when the signal came finishes (its report is not printed: the interrupt
+    # comes first), and the model keeps it.
+    kept = int(lines[-1].split()[1])
+    assert lines[-1].startswith("interrupted") and kept in (printed, printed + 1), lines
+    assert os.path.getsize(ckpt) > 0
+    resumed = crbm.Training(crbm.synthetic_gaits(2, 240, 1), "fcrbm", epochs=kept + 1, resume=ckpt,
+                            backend=backend_name, hidden=200, factors=60, cd_steps=10)
+    assert resumed.epoch == kept and next(resumed).epoch == kept + 1
