@@ -13,6 +13,17 @@ The library's own API with NumPy arrays in and out, on the same backends as the 
 import os as _os
 import sys as _sys
 
+try:
+    import numpy as _numpy  # noqa: F401  (the native module's arrays)
+except ImportError as _e:  # pragma: no cover
+    raise ImportError("crbm needs NumPy for %s (Debian: python3-numpy; crbm's build names its interpreter with "
+                      "-DPython3_EXECUTABLE)" % _sys.executable) from _e
+try:
+    from . import _crbm  # noqa: F401
+except ImportError as _e:  # pragma: no cover
+    raise ImportError("crbm's native module does not load in %s (Python %d.%d): it is built for one interpreter, "
+                      "chosen with -DPython3_EXECUTABLE when configuring crbm (%s)"
+                      % (_sys.executable, _sys.version_info[0], _sys.version_info[1], _e)) from _e
 from ._crbm import (  # noqa: F401  (the native module; re-exported)
     Backend,
     BackendLoadError,
@@ -46,7 +57,6 @@ from ._crbm import (  # noqa: F401  (the native module; re-exported)
     write_bvh,
     write_viewer,
 )
-from . import _crbm
 
 __all__ = [
     "Backend", "BackendLoadError", "BuildError", "Dataset", "DeviceError", "EpochReport", "Error",
@@ -55,9 +65,6 @@ __all__ = [
     "evaluate", "format_bvh", "info", "load", "load_data", "model_types", "parse_bvh", "read_bvh", "save",
     "synthetic_gaits", "train", "write_bvh", "write_viewer",
 ]
-
-_CONFIG_KEYS = ("epochs", "batch_size", "cd_steps", "weight_decay", "momentum", "momentum_delay", "past_noise",
-                "learning_rate_scale", "rate_decay_epochs", "final_rate_fraction", "chain_start", "seed")
 
 
 def save(model, path):
