@@ -342,6 +342,19 @@ Start start_of(ModelBundle& b, const py::object& init) {
   return s;
 }
 
+// A generator of `streams` streams following `schedule` from `start` (the style's seed when none).
+Generator start_generator(ModelBundle& b, std::int64_t streams, const SamplerConfig& sc, LabelSchedule schedule,
+                          const Start& start) {
+  Generator g = b.generator(streams, sc);
+  g.set_schedule(std::move(schedule));
+  if (start.given) {
+    g.set_history(start.history);
+  } else {
+    g.reseed();
+  }
+  return g;
+}
+
 // ---- streaming generation -----------------------------------------------------------------------
 
 struct PyStream {
@@ -830,15 +843,9 @@ PYBIND11_MODULE(_crbm, m) {
         if (streams < 1) throw py::value_error("streams must be >= 1");
         ModelBundle& b = mo->b();
         const SamplerConfig sc = sampler_config(b, seed, gibbs, init_noise);
-        LabelSchedule schedule = schedule_of(b, style, blend, transition, crossfade, labels);
+        const LabelSchedule schedule = schedule_of(b, style, blend, transition, crossfade, labels);
         const Start start = start_of(b, init);
-        const auto out = on_device(*mo->backend, [&] {
-          Generator g = b.generator(streams, sc);
-          g.set_schedule(schedule);
-          if (start.given) g.set_history(start.history);
-          else g.reseed();
-          return g.generate(frames);
-        });
+        const auto out = on_device(*mo->backend, [&] { return start_generator(b, streams, sc, schedule, start).generate(frames); });
         py::array_t<float> a({static_cast<py::ssize_t>(streams), static_cast<py::ssize_t>(frames), static_cast<py::ssize_t>(b.frame_dim())});
         float* p = a.mutable_data();
         for (const auto& s : out) p = std::copy(s.begin(), s.end(), p);
@@ -858,16 +865,12 @@ PYBIND11_MODULE(_crbm, m) {
         pipeline_of(*mo);
         if (prepend && init.is_none()) throw py::value_error("prepend needs init= (the clip to put first)");
         const SamplerConfig sc = sampler_config(b, seed, gibbs, init_noise);
-        LabelSchedule schedule = schedule_of(b, style, blend, transition, crossfade, labels);
+        const LabelSchedule schedule = schedule_of(b, style, blend, transition, crossfade, labels);
         const Start start = start_of(b, init);
         if (prepend && !start.continues) throw py::value_error("prepend needs init= a clip (a Motion or a BVH path), not features");
         if (clean) cleanup_legs(b.pipeline.skeleton());  // the legs exist, before generating
         const auto motions = on_device(*mo->backend, [&] {
-          Generator g = b.generator(streams, sc);
-          g.set_schedule(schedule);
-          if (start.given) g.set_history(start.history);
-          else g.reseed();
-          const auto features = g.generate(frames);
+          const auto features = start_generator(b, streams, sc, schedule, start).generate(frames);
           std::vector<Motion> out;
           for (const auto& f : features) {
             MotionStream stream = b.motion_stream(start.continuation.origin, prepend ? &start.continuation.clip : nullptr);
@@ -894,12 +897,9 @@ PYBIND11_MODULE(_crbm, m) {
         s->model = mo;
         const SamplerConfig sc = sampler_config(b, seed, gibbs, init_noise);
         const Start start = start_of(b, init);
-        LabelSchedule schedule = schedule_of(b, style, py::none(), py::none(), 0, py::none());
+        const LabelSchedule schedule = schedule_of(b, style, py::none(), py::none(), 0, py::none());
         on_device(*mo->backend, [&] {
-          s->generator = std::make_unique<Generator>(b.generator(1, sc));
-          s->generator->set_schedule(schedule);
-          if (start.given) s->generator->set_history(start.history);
-          else s->generator->reseed();
+          s->generator = std::make_unique<Generator>(start_generator(b, 1, sc, schedule, start));
           return 0;
         });
         if (b.has_pipeline) s->motion = std::make_unique<MotionStream>(b.motion_stream(start.continuation.origin));
