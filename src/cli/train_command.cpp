@@ -36,14 +36,6 @@ int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions&
   if ((to.early_stop || to.patience > 0) && to.validate.empty()) {
     throw InvalidArgument("--early-stop and --patience need held-out data: give --validate FILES");
   }
-  if (!to.resume.empty() && mo.ar_init == "least-squares") throw InvalidArgument("--ar-init applies to a new model, not to --resume");
-  if (mo.type == "cdbn" && (!to.resume.empty() || to.checkpoint_every > 0)) {
-    throw InvalidArgument("--resume and --checkpoint-every are not supported for cdbn (train crbm/fcrbm)");
-  }
-  if (mo.type == "cdbn" && !to.validate.empty()) throw InvalidArgument("--validate is not supported for cdbn (train crbm/fcrbm)");
-  if (mo.type == "cdbn" && mo.ar_init == "least-squares") {
-    throw InvalidArgument("--ar-init least-squares is for crbm, style-crbm, gated-crbm and fcrbm --linear-ar");
-  }
   // Held-out one-step prediction every --validate-every epochs: the learning curve, and with
   // --early-stop the parameters of the best epoch.
   TrainingData validation;

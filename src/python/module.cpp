@@ -189,18 +189,18 @@ struct PyBackend {
 using BackendRef = std::shared_ptr<PyBackend>;
 
 // The process-wide backend of a name (created at first use, kept for the life of the process).
+// The GIL is released before the cache's lock is taken: a thread waiting for the lock must not
+// hold the GIL that the thread creating a backend needs back.
 BackendRef shared_backend(const std::string& name) {
+  py::gil_scoped_release nogil;
   static std::mutex lock;
   static auto* cache = new std::map<std::string, BackendRef>();  // never destroyed: used at exit
   const std::string key = name.empty() ? Registry::instance().selected_name() : Registry::instance().canonical_name(name);
   std::lock_guard<std::mutex> guard(lock);
-  auto& slot = (*cache)[key];
+  BackendRef& slot = (*cache)[key];
   if (!slot) {
     auto b = std::make_shared<PyBackend>();
-    {
-      py::gil_scoped_release nogil;
-      b->backend = create_backend(key, BackendOptions::from_env());
-    }
+    b->backend = create_backend(key, BackendOptions::from_env());
     slot = b;
   }
   return slot;

@@ -142,3 +142,21 @@ def test_viewer(quick_model, tmp_path):
     assert "walk" in (tmp_path / "v.html").read_text()
     with pytest.raises(ValueError, match="each clip is"):
         crbm.write_viewer(tmp_path / "w.html", [("walk",)])
+
+
+def test_two_threads_share_a_backend(quick_model):
+    import threading
+    style = quick_model.styles[3]
+    expected = quick_model.generate_features(40, style=style, seed=5)
+    results = [None] * 4
+
+    def work(i):
+        results[i] = quick_model.generate_features(40, style=style, seed=5)
+
+    threads = [threading.Thread(target=work, args=(i,)) for i in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for r in results:
+        np.testing.assert_array_equal(r, expected)
