@@ -1,8 +1,11 @@
 # crbm: conditional RBMs, factored conditional RBMs and conditional DBNs for human motion.
 cmake_minimum_required(VERSION 3.25)
-project(crbm VERSION 0.1.0 LANGUAGES C CXX)
+project(crbm VERSION 0.2.0 LANGUAGES C CXX)
 
-if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+# Settings a host project owns when it builds crbm with add_subdirectory: its build type, and
+# whether crbm's tests, benchmarks and examples are built (off there by default). The rest of
+# what is set here is scoped to crbm's folders.
+if(PROJECT_IS_TOP_LEVEL AND NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
@@ -18,9 +21,9 @@ include(CMakeDependentOption)
 option(CRBM_BUILD_OPENCL "Build the OpenCL backend plugin" ON)
 option(CRBM_BUILD_CLI "Build the crbm command-line tool (needs CLI11: libcli11-dev)" ON)
 # The tests drive the command-line tool: without it they are off.
-cmake_dependent_option(CRBM_BUILD_TESTS "Build the Catch2 tests" ON "CRBM_BUILD_CLI" OFF)
-option(CRBM_BUILD_BENCH "Build the benchmark programs" ON)
-option(CRBM_BUILD_EXAMPLES "Build the examples" ON)
+cmake_dependent_option(CRBM_BUILD_TESTS "Build the Catch2 tests" ${PROJECT_IS_TOP_LEVEL} "CRBM_BUILD_CLI" OFF)
+option(CRBM_BUILD_BENCH "Build the benchmark programs" ${PROJECT_IS_TOP_LEVEL})
+option(CRBM_BUILD_EXAMPLES "Build the examples" ${PROJECT_IS_TOP_LEVEL})
 option(CRBM_NATIVE "Compile the library for this machine's vector units (-march=native)" ON)
 set(CRBM_PYTHON AUTO CACHE STRING
   "Build the Python module: AUTO (where pybind11, the Python headers and NumPy are found), ON (required) or OFF")
@@ -88,23 +91,25 @@ configure_file(include/crbm/version.hpp.in ${PROJECT_BINARY_DIR}/include/crbm/ve
 # libcrbm is made of all of them. The README's Layout section draws the order.
 set(CRBM_LAYER_HEADER_DIRS ${PROJECT_SOURCE_DIR}/include ${PROJECT_BINARY_DIR}/include)
 include(cmake/Layers.cmake)
-# base: errors, logging, files, paths, host-side sequences; nothing of devices.
+# base: errors, logging (internal: not installed), files, host-side sequences; nothing of devices.
 crbm_layer(base
-  HEADERS crbm/export.hpp crbm/error.hpp crbm/log.hpp crbm/paths.hpp crbm/files.hpp
+  HEADERS crbm/export.hpp crbm/error.hpp crbm/log.hpp crbm/files.hpp
           crbm/host_sequence.hpp crbm/version.hpp
-  SOURCES src/base/error.cpp src/base/log.cpp src/base/paths.cpp src/base/files.cpp)
+  SOURCES src/base/error.cpp src/base/log.cpp src/base/files.cpp)
 # core: tensors, the backend interface and registry, random numbers, the CPU backend, device data.
 crbm_layer(core USES base
-  HEADERS crbm/tensor.hpp crbm/rng.hpp crbm/backend.hpp crbm/registry.hpp crbm/plugin.hpp
+  HEADERS crbm/tensor.hpp crbm/rng.hpp crbm/backend.hpp crbm/instrumentation.hpp crbm/registry.hpp
+          crbm/impl/backend_impl.hpp crbm/impl/plugin.hpp
           crbm/opencl.hpp crbm/sequence_data.hpp
   SOURCES src/core/backend.cpp src/core/environment.cpp src/core/registry.cpp src/core/tensor.cpp
-          src/core/sequence_data.cpp backends/cpu/cpu_backend.cpp backends/cpu/worker_pool.cpp
+          src/core/sequence_data.cpp backends/cpu/cpu_backend.cpp
   PRIVATE_INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/src/core ${PROJECT_SOURCE_DIR}/backends ${PROJECT_SOURCE_DIR}/cl
                        ${CRBM_CBLAS_INCLUDE_DIR})
 # models: the RBM family and the factory.
 crbm_layer(models USES core
-  HEADERS crbm/model.hpp crbm/crbm.hpp crbm/fcrbm.hpp crbm/dbn.hpp crbm/model_factory.hpp
-  SOURCES src/models/model.cpp src/models/crbm.cpp src/models/fcrbm.cpp src/models/dbn.cpp
+  HEADERS crbm/model.hpp crbm/conditional_rbm.hpp crbm/factored_conditional_rbm.hpp crbm/conditional_dbn.hpp
+          crbm/model_factory.hpp crbm/fcrbm.hpp crbm/dbn.hpp
+  SOURCES src/models/model.cpp src/models/conditional_rbm.cpp src/models/factored_conditional_rbm.cpp src/models/conditional_dbn.cpp
           src/models/model_factory.cpp)
 # training and generation, side by side: neither uses the other.
 crbm_layer(training USES models HEADERS crbm/training.hpp crbm/autoregression.hpp
@@ -128,13 +133,21 @@ crbm_layer(evaluation USES motion training generation HEADERS crbm/evaluation.hp
 crbm_layer(io USES motion training generation HEADERS crbm/io.hpp crbm/model_file.hpp
   SOURCES src/io/safetensors.cpp src/io/checkpoint.cpp src/io/model_file.cpp)
 # workflow: what every front end does end to end (a training run to a model file's contents).
-crbm_layer(workflow USES evaluation io HEADERS crbm/workflow.hpp SOURCES src/workflow/training_run.cpp)
+crbm_layer(workflow USES evaluation io HEADERS crbm/workflow.hpp crbm/crbm.hpp SOURCES src/workflow/training_run.cpp)
 # The C API: a front end, like the command line and the Python module, over the whole library.
 crbm_layer(c_api USES workflow HEADERS crbm/crbm.h SOURCES src/c_api/c_api.cpp)
 crbm_check_layer_headers(${PROJECT_SOURCE_DIR}/include)
 set(CRBM_LAYER_LIST base core models training generation motion evaluation io workflow c_api)
 
-add_library(crbm SHARED)
+# The CPU backend's threads, an internal target that libcrbm and their tests (test_core) share.
+add_library(crbm_worker_pool OBJECT backends/cpu/worker_pool.cpp)
+target_include_directories(crbm_worker_pool PUBLIC ${PROJECT_SOURCE_DIR}/backends
+  PRIVATE ${CRBM_LAYER_HEADER_DIRS})
+target_compile_options(crbm_worker_pool PRIVATE ${CRBM_WARNINGS})
+target_compile_definitions(crbm_worker_pool PRIVATE CRBM_BUILDING_LIBRARY)
+target_link_libraries(crbm_worker_pool PUBLIC Threads::Threads)
+
+add_library(crbm SHARED $<TARGET_OBJECTS:crbm_worker_pool>)
 foreach(layer IN LISTS CRBM_LAYER_LIST)
   target_sources(crbm PRIVATE $<TARGET_OBJECTS:crbm_${layer}>)
   target_compile_options(crbm_${layer} PRIVATE ${CRBM_WARNINGS})
@@ -157,7 +170,6 @@ set_source_files_properties(backends/cpu/cpu_backend.cpp PROPERTIES COMPILE_OPTI
 target_compile_definitions(crbm_core PRIVATE
   CRBM_INSTALL_LIBDIR="${CMAKE_INSTALL_FULL_LIBDIR}"
   $<$<NOT:$<BOOL:${CRBM_BUILD_OPENCL}>>:CRBM_NO_OPENCL_PLUGIN>)
-target_compile_definitions(crbm_base PRIVATE CRBM_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 target_link_libraries(crbm_io PRIVATE nlohmann_json::nlohmann_json)
 target_link_libraries(crbm_motion PRIVATE nlohmann_json::nlohmann_json PkgConfig::MATIO ZLIB::ZLIB)
 target_link_libraries(crbm PRIVATE BLAS::BLAS nlohmann_json::nlohmann_json
@@ -308,7 +320,11 @@ install(FILES ${PROJECT_BINARY_DIR}/crbmConfig.cmake ${PROJECT_BINARY_DIR}/crbmC
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/crbm)
 configure_file(cmake/crbm.pc.in ${PROJECT_BINARY_DIR}/crbm.pc @ONLY)
 install(FILES ${PROJECT_BINARY_DIR}/crbm.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+# The user API; the implementer's headers (crbm/impl: a backend's interface and the plugin ABI)
+# only with `cmake --install BUILD --component implementer`; logging is internal.
 install(DIRECTORY include/crbm DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.hpp"
-  PATTERN "*.h")
+  PATTERN "*.h" PATTERN "impl" EXCLUDE PATTERN "log.hpp" EXCLUDE)
+install(DIRECTORY include/crbm/impl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/crbm COMPONENT implementer
+  EXCLUDE_FROM_ALL FILES_MATCHING PATTERN "*.hpp")
 install(FILES ${PROJECT_BINARY_DIR}/include/crbm/version.hpp
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/crbm)

@@ -1,4 +1,6 @@
 # Small programs a user copies from. Each also runs as a test on every backend.
+# The shared motion data (examples/shared_data.hpp): ../shared/data beside the source tree.
+add_compile_definitions(CRBM_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 add_executable(example_backend_tour backend_tour.cpp)
 target_link_libraries(example_backend_tour PRIVATE crbm)
 target_compile_options(example_backend_tour PRIVATE ${CRBM_WARNINGS})

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <vector>
 
+#include "crbm/instrumentation.hpp"
 #include "crbm/error.hpp"
 #include "crbm/registry.hpp"
 
@@ -34,7 +35,7 @@ int main() {
       std::printf("row %d: p(h=1) = %.3f %.3f  sample = %.0f %.0f\n", i, p[2 * i], p[2 * i + 1],
                   s[2 * i], s[2 * i + 1]);
     }
-    const auto& c = be.counters();
+    const auto& c = crbm::counters(be);
     std::printf("uploads %llu, downloads %llu, waits %llu, kernel launches %llu\n",
                 static_cast<unsigned long long>(c.uploads),
                 static_cast<unsigned long long>(c.downloads),

@@ -10,12 +10,12 @@
 #include <string>
 #include <sys/stat.h>
 
-#include "crbm/crbm.hpp"
+#include "crbm/conditional_rbm.hpp"
 #include "crbm/error.hpp"
 #include "crbm/evaluation.hpp"
 #include "crbm/generation.hpp"
 #include "crbm/motion/feature_files.hpp"
-#include "crbm/paths.hpp"
+#include "shared_data.hpp"
 #include "crbm/registry.hpp"
 #include "crbm/training.hpp"
 

@@ -15,8 +15,9 @@
 #include <memory>
 #include <string>
 
+#include "crbm/instrumentation.hpp"
 #include "crbm/error.hpp"
-#include "crbm/fcrbm.hpp"
+#include "crbm/factored_conditional_rbm.hpp"
 #include "crbm/generation.hpp"
 #include "crbm/model_file.hpp"
 #include "crbm/motion/synthetic_gait.hpp"
@@ -126,7 +127,7 @@ int main(int argc, char** argv) {
     const cl_int count = static_cast<cl_int>(labels), d = static_cast<cl_int>(dim), period = 100;
     const size_t global = 64, one = 1;
     be.synchronize();
-    be.reset_counters();
+    crbm::reset_counters(be);
     for (cl_int f = 0; f < frames; ++f) {
       CHECK_CL(clSetKernelArg(slider, 0, sizeof(cl_mem), &label_buf));
       CHECK_CL(clSetKernelArg(slider, 1, sizeof(cl_int), &count));
@@ -139,7 +140,7 @@ int main(int argc, char** argv) {
       CHECK_CL(clSetKernelArg(consume, 2, sizeof(cl_mem), &energy_buf));
       CHECK_CL(clEnqueueNDRangeKernel(queue, consume, 1, nullptr, &one, nullptr, 0, nullptr, nullptr));
     }
-    const crbm::BackendCounters loop = be.counters();
+    const crbm::BackendCounters loop = crbm::counters(be);
     float energy = 0;
     CHECK_CL(clEnqueueReadBuffer(queue, energy_buf, CL_TRUE, 0, sizeof energy, &energy, 0, nullptr, nullptr));
     std::printf("generated %d frames on %s with the host's context and queue\n", frames, be.device().name.c_str());

@@ -13,11 +13,11 @@
 #include <string>
 
 #include "crbm/error.hpp"
-#include "crbm/fcrbm.hpp"
+#include "crbm/factored_conditional_rbm.hpp"
 #include "crbm/generation.hpp"
 #include "crbm/motion/dataset.hpp"
 #include "crbm/motion/kinematics.hpp"
-#include "crbm/paths.hpp"
+#include "shared_data.hpp"
 #include "crbm/registry.hpp"
 #include "crbm/training.hpp"
 

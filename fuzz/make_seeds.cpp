@@ -6,10 +6,10 @@
 #include <iostream>
 #include <memory>
 
-#include "crbm/crbm.hpp"
-#include "crbm/dbn.hpp"
+#include "crbm/conditional_rbm.hpp"
+#include "crbm/conditional_dbn.hpp"
 #include "crbm/error.hpp"
-#include "crbm/fcrbm.hpp"
+#include "crbm/factored_conditional_rbm.hpp"
 #include "crbm/io.hpp"
 #include "crbm/model_file.hpp"
 #include "crbm/motion/feature_files.hpp"

@@ -6,8 +6,10 @@ include(Catch)
 
 add_library(crbm_test_harness STATIC test_main.cpp harness.cpp)
 target_link_libraries(crbm_test_harness PUBLIC crbm Catch2::Catch2)
-target_include_directories(crbm_test_harness PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/cl)
+target_include_directories(crbm_test_harness PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/cl
+  ${PROJECT_SOURCE_DIR}/examples)  # examples/shared_data.hpp
 target_compile_options(crbm_test_harness PUBLIC ${CRBM_WARNINGS})
+target_compile_definitions(crbm_test_harness PUBLIC CRBM_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 
 set(CRBM_TEST_ENV "CRBM_CL_CACHE_DIR=${PROJECT_BINARY_DIR}/cl-cache")
 
@@ -68,11 +70,10 @@ target_link_libraries(test_training PRIVATE Threads::Threads)
 crbm_backend_test(test_io test_io.cpp)
 crbm_backend_test(test_library test_library.cpp)
 
-# test_cpu_threads also compiles the CPU backend's WorkerPool, to test it directly.
-add_executable(test_core test_core.cpp test_motion.cpp test_quality.cpp test_foot_cleanup.cpp test_cpu_threads.cpp
-  ${PROJECT_SOURCE_DIR}/backends/cpu/worker_pool.cpp)
-target_include_directories(test_core PRIVATE ${PROJECT_SOURCE_DIR}/backends)
-target_link_libraries(test_core PRIVATE crbm_test_harness Threads::Threads)
+# test_cpu_threads tests the CPU backend's WorkerPool directly (libcrbm keeps it hidden): it links
+# the internal target's objects.
+add_executable(test_core test_core.cpp test_motion.cpp test_quality.cpp test_foot_cleanup.cpp test_cpu_threads.cpp)
+target_link_libraries(test_core PRIVATE crbm_test_harness crbm_worker_pool)
 crbm_discover(test_core "core." "" core)
 
 # ---- the command line, the plugin boundary and the link rule ------------------------------------
@@ -91,11 +92,10 @@ if(CRBM_BUILD_OPENCL)
   crbm_discover(test_cross_backend "opencl.cross." "" opencl)
 
   find_package(OpenCL REQUIRED)
-  # The OpenCL tests also compile the plugin's program cache, to make it fail a build on purpose.
-  add_executable(test_opencl test_opencl.cpp ${PROJECT_SOURCE_DIR}/backends/opencl/program_cache.cpp
-    ${PROJECT_SOURCE_DIR}/backends/opencl/cl_common.cpp)
-  target_include_directories(test_opencl PRIVATE ${PROJECT_SOURCE_DIR}/backends/opencl)
-  target_link_libraries(test_opencl PRIVATE crbm_test_harness OpenCL::OpenCL)
+  # The OpenCL tests also use the plugin's program cache (crbm_opencl_common), to make it fail a
+  # build on purpose.
+  add_executable(test_opencl test_opencl.cpp)
+  target_link_libraries(test_opencl PRIVATE crbm_test_harness crbm_opencl_common)
   add_dependencies(test_opencl crbm-backend-opencl)
   crbm_discover(test_opencl "opencl." "" opencl EXTRA_ARGS --backend opencl)
 
@@ -444,6 +444,9 @@ add_test(NAME core.install_and_consume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/
   ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} "${CRBM_SANITIZE}" "${CRBM_BUILD_OPENCL}"
   "$<$<BOOL:${CRBM_BUILD_PYTHON}>:${Python3_EXECUTABLE}>" "${CRBM_PYTHON_INSTALL_DIR}")
 set_tests_properties(core.install_and_consume PROPERTIES LABELS "core;install" RUN_SERIAL TRUE)
+# The same consumer with crbm built inside it by add_subdirectory (the library alone: 2-3 minutes).
+add_test(NAME core.subproject_consumer COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/subproject_test.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(core.subproject_consumer PROPERTIES LABELS "core;install;slow" RUN_SERIAL TRUE)
 
 # The build-time guard against Eigen compiled two ways in one binary (cmake/EigenUnits.cmake): a
 # small project with two Eigen units builds when they agree and stops when one has its own

@@ -1,5 +1,5 @@
 // A plugin that claims an ABI version libcrbm does not have: loading it must be refused.
-#include "crbm/plugin.hpp"
+#include "crbm/impl/plugin.hpp"
 
 namespace {
 const crbm::PluginInterface kFake = {999, "opencl", "fake", nullptr, nullptr, nullptr};

@@ -16,7 +16,17 @@ if [[ $opencl == ON ]]; then ls "$work/prefix/lib"*/libcrbm-backend-opencl.so > 
 PKG_CONFIG_PATH=$(ls -d "$work/prefix"/lib*/pkgconfig) cmake -S "$source_dir/tests/consumer" -B "$work/consumer" \
   -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release > "$work/configure.log" \
   || { cat "$work/configure.log"; exit 1; }
-cmake --build "$work/consumer" > "$work/build.log" || { cat "$work/build.log"; exit 1; }
+cmake --build "$work/consumer" > "$work/build.log" 2>&1 || { cat "$work/build.log"; exit 1; }
+# The header names of crbm 0.1 still compile, with a note that says what replaces them.
+grep -q "crbm/fcrbm.hpp is deprecated and goes in crbm 0.3: include crbm/factored_conditional_rbm.hpp" "$work/build.log" ||
+  { echo "no deprecation note for crbm/fcrbm.hpp:"; cat "$work/build.log"; exit 1; }
+# The installed include tree is the user API: no implementer or internal header unless asked for.
+if [[ -e $work/prefix/include/crbm/impl || -e $work/prefix/include/crbm/log.hpp ]]; then
+  echo "the default install holds implementer or internal headers"; exit 1
+fi
+cmake --install "$build" --prefix "$work/prefix" --component implementer > /dev/null
+[[ -f $work/prefix/include/crbm/impl/backend_impl.hpp && -f $work/prefix/include/crbm/impl/plugin.hpp ]] ||
+  { echo "the implementer component did not install crbm/impl"; exit 1; }
 unset CRBM_BACKEND_PATH LD_LIBRARY_PATH PYTHONPATH
 status=0
 CRBM_BACKEND=cpu "$work/consumer/consumer_cpp" || status=1

@@ -11,7 +11,7 @@
 #include "crbm/motion/kinematics.hpp"
 #include "crbm/motion/synthetic_gait.hpp"
 #include "crbm/motion_quality.hpp"
-#include "crbm/paths.hpp"
+#include "shared_data.hpp"
 
 using namespace crbm;
 

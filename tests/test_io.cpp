@@ -9,16 +9,16 @@
 #include <filesystem>
 #include <fstream>
 
-#include "crbm/crbm.hpp"
+#include "crbm/conditional_rbm.hpp"
 #include "crbm/error.hpp"
-#include "crbm/fcrbm.hpp"
+#include "crbm/factored_conditional_rbm.hpp"
 #include "crbm/evaluation.hpp"
 #include "crbm/io.hpp"
-#include "crbm/dbn.hpp"
+#include "crbm/conditional_dbn.hpp"
 #include "crbm/model_file.hpp"
 #include "crbm/motion/feature_files.hpp"
 #include "crbm/motion/synthetic_gait.hpp"
-#include "crbm/paths.hpp"
+#include "shared_data.hpp"
 #include "harness.hpp"
 
 using namespace crbm;

@@ -4,10 +4,10 @@
 #include <algorithm>
 #include <cmath>
 
-#include "crbm/crbm.hpp"
+#include "crbm/conditional_rbm.hpp"
 #include "crbm/error.hpp"
 #include "crbm/evaluation.hpp"
-#include "crbm/fcrbm.hpp"
+#include "crbm/factored_conditional_rbm.hpp"
 #include "crbm/generation.hpp"
 #include "crbm/io.hpp"
 #include "crbm/model_factory.hpp"

@@ -4,9 +4,9 @@
 #include <cmath>
 #include <memory>
 
-#include "crbm/crbm.hpp"
+#include "crbm/conditional_rbm.hpp"
 #include "crbm/error.hpp"
-#include "crbm/fcrbm.hpp"
+#include "crbm/factored_conditional_rbm.hpp"
 #include "crbm/generation.hpp"
 #include "crbm/training.hpp"
 #include "harness.hpp"

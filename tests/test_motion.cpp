@@ -15,7 +15,7 @@
 #include "crbm/motion/features.hpp"
 #include "crbm/motion/kinematics.hpp"
 #include "crbm/motion/synthetic_gait.hpp"
-#include "crbm/paths.hpp"
+#include "shared_data.hpp"
 #include "crbm/registry.hpp"
 #include "harness.hpp"
 

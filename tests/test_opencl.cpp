@@ -1,7 +1,5 @@
 // OpenCL-only behaviour: the on-disk kernel cache (written, verified, rebuilt when damaged) and a
 // backend made from a host application's own context, device and queue.
-#define CL_TARGET_OPENCL_VERSION 120
-#define CL_USE_DEPRECATED_OPENCL_1_2_APIS
 #include <CL/cl.h>
 #include <stdlib.h>
 #include <unistd.h>
@@ -9,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "crbm/instrumentation.hpp"
 #include "crbm/error.hpp"
 #include "crbm/opencl.hpp"
 #include "crbm/registry.hpp"
@@ -148,11 +147,11 @@ TEST_CASE("host buffers wrap without a copy; ordering on one queue and across qu
     CHECK(out.offset() == 100);
     CHECK_THROWS_AS(cl.wrap_buffer(*be, host_in, 0, 11, 100, crbm::DType::kF32), crbm::InvalidArgument);
     // 1. Same in-order queue: the host's kernel, then crbm's ops, no synchronisation needed.
-    be->reset_counters();
+    reset_counters(*be);
     run_fill(q1, host_in, 3.0f, nullptr);
     be->copy(in.rows(0, 9), out);
     be->scale(out, 2.0f);
-    CHECK(be->counters().waits == 0);
+    CHECK(counters(*be).waits == 0);
     std::vector<float> got(900);
     REQUIRE(clEnqueueReadBuffer(q1, host_out, CL_TRUE, 400, 900 * 4, got.data(), 0, nullptr, nullptr) == CL_SUCCESS);
     CHECK(got.front() == 6.0f);

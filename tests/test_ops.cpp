@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "crbm/instrumentation.hpp"
 #include "crbm/error.hpp"
 #include "crbm/registry.hpp"
 #include "crbm/rng.hpp"
@@ -380,15 +381,15 @@ TEST_CASE("gibbs_hidden, the fused Gibbs half-sweep, matches a double reference"
       };
       const crbm::RandomDraw draw{7, 11, 13};
       std::vector<GemmCall> gemms;
-      be.reset_counters();
-      be.record_gemms(&gemms);
+      reset_counters(be);
+      record_gemms(be, &gemms);
       be.gibbs_hidden(x, gate, hidden_major ? Transpose::kYes : Transpose::kNo, w, bias, prob, sample,
                       draw, out, out_bias);
-      be.record_gemms(nullptr);
-      CHECK(be.counters().ops == 1);
-      CHECK(be.counters().gemm_flops == std::uint64_t(4 * c.rows * c.h * c.f));
+      record_gemms(be, nullptr);
+      CHECK(counters(be).ops == 1);
+      CHECK(counters(be).gemm_flops == std::uint64_t(4 * c.rows * c.h * c.f));
       CHECK(gemms.size() == 2);
-      CHECK(be.counters().downloads == 0);
+      CHECK(counters(be).downloads == 0);
       const auto pg = be.download(prob), sg = be.download(sample), og = be.download(out);
       std::size_t bad_p = 0, bad_s = 0, bad_o = 0;
       for (std::int64_t r = 0; r < c.rows; ++r) {
@@ -459,10 +460,10 @@ TEST_CASE("gibbs_hidden with steps repeats the sweep in place, on the draws of s
       // Three steps in one op, and three ops of one step on the draws crbm::Rng hands out.
       Tensor chain = make_tensor(be, rows, f, xv), prob = be.alloc(rows, h), sample = be.alloc(rows, h);
       crbm::Rng rng(4, 8);
-      be.reset_counters();
+      reset_counters(be);
       be.gibbs_hidden(chain, gate, t, w, bias, prob, sample, rng.next_run(rows * h, 3), chain, out_bias, 3);
-      CHECK(be.counters().ops == 1);
-      CHECK(be.counters().gemm_flops == std::uint64_t(3 * 4 * rows * h * f));
+      CHECK(counters(be).ops == 1);
+      CHECK(counters(be).gemm_flops == std::uint64_t(3 * 4 * rows * h * f));
       Tensor steps = make_tensor(be, rows, f, xv), prob1 = be.alloc(rows, h), sample1 = be.alloc(rows, h);
       crbm::Rng rng1(4, 8);
       for (int s = 0; s < 3; ++s) {
@@ -494,19 +495,19 @@ TEST_CASE("queued ops never wait for or copy from the device", "[ops][counters]"
   Tensor c = be.alloc(50, 30);
   Tensor bias = make_tensor(be, 1, 30, random_values(30, 53));
   Tensor out = be.alloc(1, 1);
-  be.reset_counters();
+  reset_counters(be);
   be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, a, b, 0.0f, c);
   be.bias_sigmoid_bernoulli(c, bias, c, c, {1, 2, 3});
   be.column_sums(c, bias);
   be.sum_squares(c, out);
   be.add_gaussian(c, 0.1f, {1, 2, 4});
-  CHECK(be.counters().downloads == 0);
-  CHECK(be.counters().waits == 0);
-  CHECK(be.counters().uploads == 0);
-  CHECK(be.counters().ops == 5);
-  CHECK(be.counters().launches >= 5);
+  CHECK(counters(be).downloads == 0);
+  CHECK(counters(be).waits == 0);
+  CHECK(counters(be).uploads == 0);
+  CHECK(counters(be).ops == 5);
+  CHECK(counters(be).launches >= 5);
   be.synchronize();
-  CHECK(be.counters().waits == 1);
+  CHECK(counters(be).waits == 1);
 }
 
 TEST_CASE("ops refuse bad shapes, types and foreign tensors with the shapes in the message",

@@ -8,7 +8,7 @@
 #include "crbm/error.hpp"
 #include "crbm/motion/synthetic_gait.hpp"
 #include "crbm/motion/viewer.hpp"
-#include "crbm/paths.hpp"
+#include "shared_data.hpp"
 #include "crbm/motion_quality.hpp"
 
 using namespace crbm;

@@ -7,11 +7,12 @@
 
 #include <thread>
 
-#include "crbm/crbm.hpp"
-#include "crbm/dbn.hpp"
+#include "crbm/instrumentation.hpp"
+#include "crbm/conditional_rbm.hpp"
+#include "crbm/conditional_dbn.hpp"
 #include "crbm/error.hpp"
 #include "crbm/io.hpp"
-#include "crbm/fcrbm.hpp"
+#include "crbm/factored_conditional_rbm.hpp"
 #include "crbm/generation.hpp"
 #include "crbm/registry.hpp"
 #include "crbm/training.hpp"
@@ -390,28 +391,28 @@ TEST_CASE("a CD step and a generated frame make no host round trip and no alloca
   TrainingConfig t = quick(2, 10);
   Trainer trainer(m, data, t);
   trainer.train_epoch();  // warm up
-  be.reset_counters();
+  reset_counters(be);
   const EpochReport r = trainer.train_epoch();
-  INFO("an epoch of " << r.batches << " CD-10 steps: " << be.counters().launches << " launches");
+  INFO("an epoch of " << r.batches << " CD-10 steps: " << counters(be).launches << " launches");
   CHECK(r.batches >= 5);
   // Per epoch: one upload (the minibatch order) and one download + wait (the error scalar),
   // however many steps.
-  CHECK(be.counters().uploads == 1);
-  CHECK(be.counters().downloads == 1);
-  CHECK(be.counters().waits == 1);
-  CHECK(be.counters().allocations == 0);
+  CHECK(counters(be).uploads == 1);
+  CHECK(counters(be).downloads == 1);
+  CHECK(counters(be).waits == 1);
+  CHECK(counters(be).allocations == 0);
 
   Sampler sampler(m, 4, SamplerConfig::for_model("fcrbm"));
   sampler.set_history(std::vector<float>(static_cast<std::size_t>(4 * m.order() * 4), 0.1f));
   Tensor labels = be.alloc(4, 3), frame = be.alloc(4, 4);
   be.fill(labels, 1.0f / 3);
   sampler.step(labels, frame);
-  be.reset_counters();
+  reset_counters(be);
   for (int i = 0; i < 5; ++i) sampler.step(labels, frame);
-  CHECK(be.counters().uploads == 0);
-  CHECK(be.counters().downloads == 0);
-  CHECK(be.counters().waits == 0);
-  CHECK(be.counters().allocations == 0);
+  CHECK(counters(be).uploads == 0);
+  CHECK(counters(be).downloads == 0);
+  CHECK(counters(be).waits == 0);
+  CHECK(counters(be).allocations == 0);
 }
 
 TEST_CASE("training diverging to NaN stops with a clear message", "[training][errors]") {

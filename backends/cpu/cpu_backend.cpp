@@ -18,6 +18,7 @@
 
 #include "cpu/worker_pool.hpp"
 #include "crbm/error.hpp"
+#include "crbm/impl/backend_impl.hpp"
 #include "philox.h"
 
 namespace crbm {
@@ -187,16 +188,16 @@ bool eigen_gemm(WorkerPool& pool, Transpose ta, Transpose tb, float alpha, const
   return true;
 }
 
-class CpuBackend final : public Backend {
+class CpuBackend final : public BackendImplementation {
  public:
   explicit CpuBackend(const BackendOptions& options)
-      : Backend("cpu"), options_(options), gemm_(gemm_choice(options.cpu_gemm)),
+      : options_(options), gemm_(gemm_choice(options.cpu_gemm)),
         pool_(gemm_ == GemmChoice::kOpenblas ? 1 : cpu_thread_count(options.cpu_threads)) {}
   DeviceInfo device() const override { return cpu_device_info(options_); }
 
  protected:
   std::shared_ptr<Buffer> do_alloc(std::size_t bytes) override {
-    return std::make_shared<HostBuffer>(this, bytes);
+    return std::make_shared<HostBuffer>(owner(), bytes);
   }
   void do_upload(const Tensor& dst, const void* src, std::size_t bytes) override {
     std::memcpy(ptr(dst), src, bytes);
@@ -502,7 +503,7 @@ std::string cpu_model_name() {
 }  // namespace
 
 std::unique_ptr<Backend> create_cpu_backend(const BackendOptions& options) {
-  return std::make_unique<CpuBackend>(options);
+  return std::make_unique<Backend>("cpu", std::make_unique<CpuBackend>(options));
 }
 
 DeviceInfo cpu_device_info(const BackendOptions& options) {

@@ -148,7 +148,7 @@ struct OpenclBackend::Kernels {
 
 OpenclBackend::OpenclBackend(cl_context context, cl_device_id device, cl_command_queue queue,
                              const BackendOptions& options)
-    : Backend("opencl"), context_(context), device_(device), queue_(queue) {
+    : context_(context), device_(device), queue_(queue) {
   if (!context || !device || !queue) {
     throw InvalidArgument("OpenclBackend: context, device and queue must all be given");
   }
@@ -163,7 +163,7 @@ OpenclBackend::OpenclBackend(cl_context context, cl_device_id device, cl_command
 }
 
 OpenclBackend::OpenclBackend(cl_device_id device, const BackendOptions& options)
-    : Backend("opencl"), device_(device) {
+    : device_(device) {
   const auto start = std::chrono::steady_clock::now();
   cl_int status = CL_SUCCESS;
   context_ = clCreateContext(nullptr, 1, &device_, nullptr, nullptr, &status);
@@ -267,7 +267,7 @@ Tensor OpenclBackend::wrap(cl_mem buffer, std::size_t offset, std::int64_t rows,
                           std::to_string(size));
   }
   CRBM_CL_CHECK(clRetainMemObject(buffer));
-  return Tensor(std::make_shared<ClBuffer>(this, size, buffer), offset, rows, cols, dtype);
+  return Tensor(std::make_shared<ClBuffer>(owner(), size, buffer), offset, rows, cols, dtype);
 }
 
 void OpenclBackend::wait_for(cl_uint count, const cl_event* events) {
@@ -295,7 +295,7 @@ std::shared_ptr<Buffer> OpenclBackend::do_alloc(std::size_t bytes) {
                       status, "clCreateBuffer", std::string(__FILE__) + ":" + std::to_string(__LINE__));
   }
   if (status != CL_SUCCESS) throw_device_error(status, "clCreateBuffer", __FILE__, __LINE__);
-  return std::make_shared<ClBuffer>(this, bytes, mem);
+  return std::make_shared<ClBuffer>(owner(), bytes, mem);
 }
 
 void OpenclBackend::do_upload(const Tensor& dst, const void* src, std::size_t bytes) {
@@ -437,7 +437,7 @@ void OpenclBackend::do_gibbs_hidden(const Tensor& x, const Tensor* gate, Transpo
   // most) through all the steps; more rows, or wider layers, run as GEMMs.
   const std::size_t local_floats = static_cast<std::size_t>(2 * f + h);
   if (rows > kSmallGemmRows || local_floats * sizeof(float) > local_mem_bytes_ / 2) {
-    Backend::do_gibbs_hidden(x, gate, trans_w, w, bias, prob, sample, draw, out, out_bias, steps);
+    BackendImplementation::do_gibbs_hidden(x, gate, trans_w, w, bias, prob, sample, draw, out, out_bias, steps);
     return;
   }
   launch_in_groups(kernels_->gibbs_hidden, static_cast<std::size_t>(rows) * kLocalSize, kLocalSize, x,

@@ -9,13 +9,13 @@
 #include <string>
 
 #include "cl_common.hpp"
-#include "crbm/backend.hpp"
+#include "crbm/impl/backend_impl.hpp"
 #include "crbm/registry.hpp"
 #include "program_cache.hpp"
 
 namespace crbm::opencl {
 
-class OpenclBackend final : public Backend {
+class OpenclBackend final : public BackendImplementation {
  public:
   /// Runs on the given context, device and in-order queue. The backend retains all three and
   /// releases them when destroyed; it never creates a context of its own here.

@@ -6,7 +6,7 @@
 
 #include "crbm/error.hpp"
 #include "crbm/opencl.hpp"
-#include "crbm/plugin.hpp"
+#include "crbm/impl/plugin.hpp"
 #include "device_select.hpp"
 #include "opencl_backend.hpp"
 
@@ -21,17 +21,17 @@ std::vector<DeviceInfo> list_devices() {
 }
 
 std::unique_ptr<Backend> create(const BackendOptions& options) {
-  return std::make_unique<OpenclBackend>(select_device(options.device).device, options);
+  return std::make_unique<Backend>("opencl", std::make_unique<OpenclBackend>(select_device(options.device).device, options));
 }
 
 /// Creates a backend on a host application's own OpenCL context, device and in-order queue.
 Backend* create_from_handles(cl_context context, cl_device_id device, cl_command_queue queue) {
-  return new OpenclBackend(context, device, queue);
+  return new Backend("opencl", std::make_unique<OpenclBackend>(context, device, queue));
 }
 
 Backend* create_from_handles_with(cl_context context, cl_device_id device, cl_command_queue queue,
                                   const BackendOptions& options) {
-  return new OpenclBackend(context, device, queue, options);
+  return new Backend("opencl", std::make_unique<OpenclBackend>(context, device, queue, options));
 }
 
 /// CLBlast caches its compiled GEMM programs per context, process-wide, and those programs hold a
@@ -40,7 +40,7 @@ Backend* create_from_handles_with(cl_context context, cl_device_id device, cl_co
 void release_gemm_cache() { clblast::ClearCache(); }
 
 OpenclBackend& as_opencl(Backend& be) {
-  auto* o = dynamic_cast<OpenclBackend*>(&be);
+  auto* o = dynamic_cast<OpenclBackend*>(&be.implementation());
   if (!o) throw InvalidArgument("the " + be.name() + " backend is not an OpenCL backend");
   return *o;
 }

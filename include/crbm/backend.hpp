@@ -1,14 +1,17 @@
 // Backend: one compute device with one in-order queue, and the operations the models need.
 //
-// Public methods are non-virtual: they check shapes, element types and that every tensor belongs
-// to this backend (throwing crbm::InvalidArgument with the shapes), count the call, and then call
-// the protected virtual implementation. Operations are enqueued in order; only download() and
-// synchronize() wait for the device.
+// Every method checks shapes, element types and that every tensor belongs to this backend
+// (throwing crbm::InvalidArgument with the shapes), counts the call (crbm/instrumentation.hpp),
+// and then calls the backend's implementation (crbm/impl/backend_impl.hpp: what a backend
+// implementer writes; users never see it). Operations are enqueued in order; only download()
+// and synchronize() wait for the device. Users get backends from the registry
+// (crbm/registry.hpp).
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
 #include <initializer_list>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -34,37 +37,21 @@ struct DeviceInfo {
   std::uint64_t memory_bytes = 0;
 };
 
-/// Counters of host-device traffic and work, per backend (see Backend::counters()).
-struct BackendCounters {
-  std::uint64_t uploads = 0;         ///< host -> device copies
-  std::uint64_t downloads = 0;       ///< device -> host copies
-  std::uint64_t waits = 0;           ///< host waits for the device (downloads, synchronize)
-  std::uint64_t upload_bytes = 0;
-  std::uint64_t download_bytes = 0;
-  std::uint64_t allocations = 0;     ///< device buffers allocated
-  std::uint64_t allocated_bytes = 0; ///< their sizes summed (buffers are freed by their tensors)
-  std::uint64_t ops = 0;             ///< operations enqueued through the public API
-  std::uint64_t launches = 0;        ///< device kernel launches (GEMM calls count once)
-  std::uint64_t gemm_flops = 0;      ///< 2 m n k summed over GEMM calls
-};
+class BackendImplementation;  // crbm/impl/backend_impl.hpp
 
-/// One GEMM call's shape, as recorded by Backend::record_gemms (benchmarks replay them).
-struct GemmCall {
-  Transpose trans_a, trans_b;
-  std::int64_t m, n, k;
-  float beta;
-};
-
-class CRBM_API Backend {
+class CRBM_API Backend final {
  public:
-  virtual ~Backend();
+  /// A backend named `name` ("cpu", "opencl") around an implementation: what the registry and
+  /// backend plugins make.
+  Backend(std::string name, std::unique_ptr<BackendImplementation> implementation);
+  ~Backend();
   Backend(const Backend&) = delete;
   Backend& operator=(const Backend&) = delete;
 
   /// Backend name: "cpu" or "opencl".
   const std::string& name() const { return name_; }
   /// The device this backend runs on.
-  virtual DeviceInfo device() const = 0;
+  DeviceInfo device() const;
 
   // ---- memory ----------------------------------------------------------------------------------
   /// A new rows x cols tensor; contents undefined until written.
@@ -172,67 +159,10 @@ class CRBM_API Backend {
   /// satisfy order <= index(i) < data.rows() (the caller chooses frames with a full history).
   void gather_history(const Tensor& data, const Tensor& index, int order, const Tensor& out);
 
-  // ---- introspection ---------------------------------------------------------------------------
-  /// Counters since construction or the last reset_counters().
-  const BackendCounters& counters() const { return counters_; }
-  void reset_counters() { counters_ = BackendCounters{}; }
-  /// Appends the shape of every following gemm() call to *sink (nullptr stops recording).
-  void record_gemms(std::vector<GemmCall>* sink) { gemm_sink_ = sink; }
   /// A backend-specific extra by name (e.g. "crbm_opencl_queue"), or nullptr.
-  virtual void* get_proc_address(const char* name);
-
- protected:
-  explicit Backend(std::string name);
-
-  /// Kernel launches are counted by the implementations (a reduction may take two).
-  void count_launches(std::uint64_t n = 1) { counters_.launches += n; }
-  /// For device memory a backend allocates on its own (scratch buffers), beside alloc()'s.
-  void count_allocation(std::size_t bytes) {
-    ++counters_.allocations;
-    counters_.allocated_bytes += bytes;
-  }
-
-  virtual std::shared_ptr<Buffer> do_alloc(std::size_t bytes) = 0;
-  virtual void do_upload(const Tensor& dst, const void* src, std::size_t bytes) = 0;
-  virtual void do_download(const Tensor& src, void* dst, std::size_t bytes) = 0;
-  virtual void do_copy(const Tensor& src, const Tensor& dst) = 0;
-  virtual void do_fill(const Tensor& dst, float value) = 0;
-  virtual void do_synchronize() = 0;
-  virtual void do_gemm(Transpose trans_a, Transpose trans_b, std::int64_t m, std::int64_t n,
-                       std::int64_t k, float alpha, const Tensor& a, const Tensor& b, float beta,
-                       const Tensor& c) = 0;
-  virtual void do_axpby(float alpha, const Tensor& x, float beta, const Tensor& y) = 0;
-  virtual void do_hadamard(const Tensor& a, const Tensor& b, const Tensor& out) = 0;
-  virtual void do_add_row_vector(const Tensor& x, const Tensor& row, float alpha) = 0;
-  virtual void do_sigmoid(const Tensor& x, const Tensor* bias, const Tensor& out) = 0;
-  /// bias may be null (no bias).
-  virtual void do_bias_sigmoid_bernoulli(const Tensor& x, const Tensor* bias, const Tensor& prob,
-                                         const Tensor& sample, RandomDraw draw) = 0;
-  /// The fused Gibbs half-sweep, `steps` times (gate, out_bias null: none). This default runs
-  /// each step as GEMMs and elementwise passes, with out as the scratch of x .* gate; backends
-  /// override it for few rows.
-  virtual void do_gibbs_hidden(const Tensor& x, const Tensor* gate, Transpose trans_w,
-                               const Tensor& w, const Tensor& bias, const Tensor& prob,
-                               const Tensor& sample, RandomDraw draw, const Tensor& out,
-                               const Tensor* out_bias, int steps);
-  virtual void do_softplus(const Tensor& x, const Tensor& out) = 0;
-  virtual void do_momentum_update(const Tensor& value, const Tensor& gradient,
-                                  const Tensor& increment, float rate, float momentum,
-                                  float decay) = 0;
-  virtual void do_shift_history(const Tensor& past, const Tensor& frame, const Tensor& out) = 0;
-  virtual void do_row_outer(const Tensor& a, const Tensor& b, const Tensor& out) = 0;
-  virtual void do_row_contract(const Tensor& t, const Tensor& b, const Tensor& out) = 0;
-  virtual void do_column_sums(const Tensor& x, const Tensor& out, float alpha, float beta) = 0;
-  /// out = sum (a - b)^2, or sum a^2 where b is null.
-  virtual void do_sum_squares(const Tensor& a, const Tensor* b, const Tensor& out) = 0;
-  virtual void do_uniform(const Tensor& out, RandomDraw draw) = 0;
-  virtual void do_bernoulli(const Tensor& prob, const Tensor& out, RandomDraw draw) = 0;
-  /// out = mean + stddev * N(0,1), or out += stddev * N(0,1) where accumulate is true.
-  virtual void do_gaussian(const Tensor& out, float mean, float stddev, bool accumulate,
-                           RandomDraw draw) = 0;
-  virtual void do_gather_rows(const Tensor& data, const Tensor& index, const Tensor& out) = 0;
-  virtual void do_gather_history(const Tensor& data, const Tensor& index, int order,
-                                 const Tensor& out) = 0;
+  void* get_proc_address(const char* name);
+  /// The implementation (for backend implementers and instrumentation).
+  BackendImplementation& implementation() const { return *impl_; }
 
  private:
   void check_mine(const char* op, const Tensor& t) const;
@@ -241,8 +171,7 @@ class CRBM_API Backend {
   /// The checks and counters of upload (to_device) and download; host is only read on upload.
   void transfer(bool to_device, const Tensor& t, DType type, void* host, std::size_t count);
   std::string name_;
-  BackendCounters counters_;
-  std::vector<GemmCall>* gemm_sink_ = nullptr;
+  std::unique_ptr<BackendImplementation> impl_;
 };
 
 }  // namespace crbm

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "crbm/backend.hpp"
-#include "crbm/dbn.hpp"
+#include "crbm/conditional_dbn.hpp"
 #include "crbm/export.hpp"
 #include "crbm/model.hpp"
 

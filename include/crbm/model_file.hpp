@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "crbm/dbn.hpp"
+#include "crbm/conditional_dbn.hpp"
 #include "crbm/export.hpp"
 #include "crbm/io.hpp"
 #include "crbm/model.hpp"

@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "crbm/dbn.hpp"
+#include "crbm/conditional_dbn.hpp"
 #include "crbm/model.hpp"
 #include "crbm/sequence_data.hpp"
 

@@ -15,7 +15,8 @@
 
 #include "commands.hpp"
 #include "common.hpp"
-#include "crbm/fcrbm.hpp"
+#include "crbm/instrumentation.hpp"
+#include "crbm/factored_conditional_rbm.hpp"
 #include "crbm/registry.hpp"
 #include "crbm/generation.hpp"
 #include "crbm/training.hpp"
@@ -104,7 +105,7 @@ struct TrainFigures {
 };
 
 TrainFigures measure_train(Backend& be, const BenchOptions& o) {
-  be.reset_counters();
+  reset_counters(be);
   FactoredConditionalRbm model = make_model(be, o);
   const FcrbmConfig& c = model.config();
   HostSequence seq;  // synthetic frames: the cost does not depend on the values
@@ -120,7 +121,7 @@ TrainFigures measure_train(Backend& be, const BenchOptions& o) {
   t.batch_size = o.batch;
   t.cd_steps = o.cd;
   TrainFigures f;
-  std::uint64_t once_bytes = be.counters().allocated_bytes;
+  std::uint64_t once_bytes = counters(be).allocated_bytes;
   {  // one CD step on the first batch: what a user waits for before training runs (freed after)
     HostSequence first = seq;
     first.rows = o.batch + c.order;
@@ -131,25 +132,25 @@ TrainFigures measure_train(Backend& be, const BenchOptions& o) {
     once.train_epoch();
     f.startup_s = seconds_since(o.started);
   }
-  once_bytes = be.counters().allocated_bytes - once_bytes;
+  once_bytes = counters(be).allocated_bytes - once_bytes;
   const SequenceData data = upload_sequences(be, {seq});
   Trainer trainer(model, data, t);
   const auto cold = Clock::now();
   trainer.train_epoch();  // warm-up: kernels compiled, workspaces made
   f.first_epoch_s = seconds_since(cold);
-  f.device_bytes = be.counters().allocated_bytes - once_bytes;
+  f.device_bytes = counters(be).allocated_bytes - once_bytes;
   std::vector<GemmCall> gemms;
-  be.record_gemms(&gemms);
-  be.reset_counters();
+  record_gemms(be, &gemms);
+  reset_counters(be);
   const EpochReport r = trainer.train_epoch();
-  be.record_gemms(nullptr);
-  const BackendCounters counters = be.counters();
+  record_gemms(be, nullptr);
+  const BackendCounters n = counters(be);
   const double steps = double(r.batches);
   f.steps_per_epoch = r.batches;
-  f.flops = double(counters.gemm_flops) / steps;
-  f.launches = double(counters.launches) / steps;
-  f.downloads = double(counters.downloads) / steps;
-  f.allocations = double(counters.allocations) / steps;
+  f.flops = double(n.gemm_flops) / steps;
+  f.launches = double(n.launches) / steps;
+  f.downloads = double(n.downloads) / steps;
+  f.allocations = double(n.allocations) / steps;
   std::vector<double> step_times;
   for (int i = 0; i < o.reps; ++i) step_times.push_back(trainer.train_epoch().seconds / steps);
   // The same GEMMs alone, on tensors of the same shapes (one epoch's worth, per step).
@@ -299,11 +300,11 @@ int bench_generate(Backend& be, const BenchOptions& o) {
     be.fill(labels, 1.0f / float(c.labels));
     sampler.generate(1, labels.rows(0, 1), out.rows(0, 1));  // warm-up
     be.synchronize();
-    be.reset_counters();
+    reset_counters(be);
     const auto start = Clock::now();
     sampler.generate(o.frames, labels, out);
     be.synchronize();
-    return std::make_pair(double(o.frames) * double(m) / seconds_since(start), be.counters());
+    return std::make_pair(double(o.frames) * double(m) / seconds_since(start), counters(be));
   };
   const auto [one, one_c] = rate(1);
   const auto [many, many_c] = rate(o.streams);
@@ -317,9 +318,9 @@ int bench_generate(Backend& be, const BenchOptions& o) {
     sampler.set_history(std::vector<float>(static_cast<std::size_t>(o.streams * c.order * c.visible), 0.1f));
     Tensor labels = be.alloc(o.streams, c.labels), frame = be.alloc(o.streams, c.visible);
     be.fill(labels, 1.0f / float(c.labels));
-    be.record_gemms(&gemms);
+    record_gemms(be, &gemms);
     sampler.step(labels, frame);
-    be.record_gemms(nullptr);
+    record_gemms(be, nullptr);
   }
   double flops = 0;
   for (const auto& g : gemms) flops += 2.0 * double(g.m) * double(g.n) * double(g.k);

@@ -1,5 +1,9 @@
-// The public, non-virtual half of Backend: argument checks, counters, then the implementation.
+// Backend: argument checks, counters, then the implementation (crbm/impl/backend_impl.hpp);
+// and the default fused Gibbs half-sweep of an implementation, as GEMMs and elementwise passes.
 #include "crbm/backend.hpp"
+
+#include "crbm/impl/backend_impl.hpp"
+#include "crbm/instrumentation.hpp"
 
 #include <cmath>
 #include <sstream>
@@ -44,10 +48,22 @@ bool overlaps(const Tensor& x, const Tensor& y) {
 
 }  // namespace
 
-Backend::Backend(std::string name) : name_(std::move(name)) {}
+Backend::Backend(std::string name, std::unique_ptr<BackendImplementation> implementation)
+    : name_(std::move(name)), impl_(std::move(implementation)) {
+  if (!impl_) throw InvalidArgument("Backend: no implementation");
+  impl_->owner_ = this;
+}
 Backend::~Backend() = default;
 
-void* Backend::get_proc_address(const char*) { return nullptr; }
+DeviceInfo Backend::device() const { return impl_->device(); }
+void* Backend::get_proc_address(const char* name) { return impl_->get_proc_address(name); }
+
+BackendImplementation::~BackendImplementation() = default;
+void* BackendImplementation::get_proc_address(const char*) { return nullptr; }
+
+const BackendCounters& counters(const Backend& backend) { return backend.implementation().counters(); }
+void reset_counters(Backend& backend) { backend.implementation().counters_ = BackendCounters{}; }
+void record_gemms(Backend& backend, std::vector<GemmCall>* sink) { backend.implementation().gemm_sink_ = sink; }
 
 void Backend::check_f32(const char* op,
                         std::initializer_list<std::pair<const char*, const Tensor*>> tensors) const {
@@ -71,8 +87,8 @@ Tensor Backend::alloc(std::int64_t rows, std::int64_t cols, DType dtype) {
   }
   // Zero-sized tensors still get a (tiny) buffer so views and checks work uniformly.
   const std::size_t bytes = static_cast<std::size_t>(rows * cols) * 4;
-  count_allocation(bytes == 0 ? 4 : bytes);
-  return Tensor(do_alloc(bytes == 0 ? 4 : bytes), 0, rows, cols, dtype);
+  impl_->count_allocation(bytes == 0 ? 4 : bytes);
+  return Tensor(impl_->do_alloc(bytes == 0 ? 4 : bytes), 0, rows, cols, dtype);
 }
 
 void Backend::transfer(bool to_device, const Tensor& t, DType type, void* host, std::size_t count) {
@@ -84,14 +100,14 @@ void Backend::transfer(bool to_device, const Tensor& t, DType type, void* host, 
                  t.describe() + " tensor");
   }
   if (to_device) {
-    ++counters_.uploads;
-    counters_.upload_bytes += count * 4;
-    if (count) do_upload(t, host, count * 4);
+    ++impl_->counters_.uploads;
+    impl_->counters_.upload_bytes += count * 4;
+    if (count) impl_->do_upload(t, host, count * 4);
   } else {
-    ++counters_.downloads;
-    ++counters_.waits;
-    counters_.download_bytes += count * 4;
-    if (count) do_download(t, host, count * 4);
+    ++impl_->counters_.downloads;
+    ++impl_->counters_.waits;
+    impl_->counters_.download_bytes += count * 4;
+    if (count) impl_->do_download(t, host, count * 4);
   }
 }
 
@@ -124,19 +140,19 @@ void Backend::copy(const Tensor& src, const Tensor& dst) {
   if (src.dtype() != dst.dtype()) {
     fail("copy", "element types differ: " + src.describe() + " -> " + dst.describe());
   }
-  ++counters_.ops;
-  if (src.size()) do_copy(src, dst);
+  ++impl_->counters_.ops;
+  if (src.size()) impl_->do_copy(src, dst);
 }
 
 void Backend::fill(const Tensor& dst, float value) {
   check_f32("fill", {{"dst", &dst}});
-  ++counters_.ops;
-  if (dst.size()) do_fill(dst, value);
+  ++impl_->counters_.ops;
+  if (dst.size()) impl_->do_fill(dst, value);
 }
 
 void Backend::synchronize() {
-  ++counters_.waits;
-  do_synchronize();
+  ++impl_->counters_.waits;
+  impl_->do_synchronize();
 }
 
 void Backend::gemm(Transpose trans_a, Transpose trans_b, float alpha, const Tensor& a,
@@ -157,54 +173,54 @@ void Backend::gemm(Transpose trans_a, Transpose trans_b, float alpha, const Tens
   }
   // Views of one buffer may overlap; refuse rather than compute garbage.
   if (overlaps(a, c) || overlaps(b, c)) fail("gemm", "C overlaps A or B");
-  ++counters_.ops;
-  counters_.gemm_flops += static_cast<std::uint64_t>(2 * m * n * k);
-  if (gemm_sink_) gemm_sink_->push_back({trans_a, trans_b, m, n, k, beta});
+  ++impl_->counters_.ops;
+  impl_->counters_.gemm_flops += static_cast<std::uint64_t>(2 * m * n * k);
+  if (impl_->gemm_sink_) impl_->gemm_sink_->push_back({trans_a, trans_b, m, n, k, beta});
   if (m == 0 || n == 0) return;
-  do_gemm(trans_a, trans_b, m, n, k, alpha, a, b, beta, c);
+  impl_->do_gemm(trans_a, trans_b, m, n, k, alpha, a, b, beta, c);
 }
 
 void Backend::axpby(float alpha, const Tensor& x, float beta, const Tensor& y) {
   check_f32("axpby", {{"x", &x}, {"y", &y}});
   check_same_shape("axpby", "x", x, "y", y);
-  ++counters_.ops;
-  if (y.size()) do_axpby(alpha, x, beta, y);
+  ++impl_->counters_.ops;
+  if (y.size()) impl_->do_axpby(alpha, x, beta, y);
 }
 
 void Backend::hadamard(const Tensor& a, const Tensor& b, const Tensor& out) {
   check_f32("hadamard", {{"a", &a}, {"b", &b}, {"out", &out}});
   check_same_shape("hadamard", "a", a, "b", b);
   check_same_shape("hadamard", "a", a, "out", out);
-  ++counters_.ops;
-  if (out.size()) do_hadamard(a, b, out);
+  ++impl_->counters_.ops;
+  if (out.size()) impl_->do_hadamard(a, b, out);
 }
 
 void Backend::scale(const Tensor& x, float alpha) {
   check_f32("scale", {{"x", &x}});
-  ++counters_.ops;
-  if (x.size()) do_axpby(0.0f, x, alpha, x);
+  ++impl_->counters_.ops;
+  if (x.size()) impl_->do_axpby(0.0f, x, alpha, x);
 }
 
 void Backend::add_row_vector(const Tensor& x, const Tensor& row, float alpha) {
   check_f32("add_row_vector", {{"x", &x}, {"row", &row}});
   check_row_vector("add_row_vector", "row", row, x.cols());
-  ++counters_.ops;
-  if (x.size()) do_add_row_vector(x, row, alpha);
+  ++impl_->counters_.ops;
+  if (x.size()) impl_->do_add_row_vector(x, row, alpha);
 }
 
 void Backend::sigmoid(const Tensor& x, const Tensor& out) {
   check_f32("sigmoid", {{"x", &x}, {"out", &out}});
   check_same_shape("sigmoid", "x", x, "out", out);
-  ++counters_.ops;
-  if (out.size()) do_sigmoid(x, nullptr, out);
+  ++impl_->counters_.ops;
+  if (out.size()) impl_->do_sigmoid(x, nullptr, out);
 }
 
 void Backend::bias_sigmoid(const Tensor& x, const Tensor& bias, const Tensor& out) {
   check_f32("bias_sigmoid", {{"x", &x}, {"bias", &bias}, {"out", &out}});
   check_same_shape("bias_sigmoid", "x", x, "out", out);
   check_row_vector("bias_sigmoid", "bias", bias, x.cols());
-  ++counters_.ops;
-  if (out.size()) do_sigmoid(x, &bias, out);
+  ++impl_->counters_.ops;
+  if (out.size()) impl_->do_sigmoid(x, &bias, out);
 }
 
 void Backend::bias_sigmoid_bernoulli(const Tensor& x, const Tensor& bias, const Tensor& prob,
@@ -214,8 +230,8 @@ void Backend::bias_sigmoid_bernoulli(const Tensor& x, const Tensor& bias, const 
   check_same_shape(op, "x", x, "prob", prob);
   check_same_shape(op, "x", x, "sample", sample);
   check_row_vector(op, "bias", bias, x.cols());
-  ++counters_.ops;
-  if (x.size()) do_bias_sigmoid_bernoulli(x, &bias, prob, sample, draw);
+  ++impl_->counters_.ops;
+  if (x.size()) impl_->do_bias_sigmoid_bernoulli(x, &bias, prob, sample, draw);
 }
 
 void Backend::sigmoid_bernoulli(const Tensor& x, const Tensor& prob, const Tensor& sample,
@@ -224,8 +240,8 @@ void Backend::sigmoid_bernoulli(const Tensor& x, const Tensor& prob, const Tenso
   check_f32(op, {{"x", &x}, {"prob", &prob}, {"sample", &sample}});
   check_same_shape(op, "x", x, "prob", prob);
   check_same_shape(op, "x", x, "sample", sample);
-  ++counters_.ops;
-  if (x.size()) do_bias_sigmoid_bernoulli(x, nullptr, prob, sample, draw);
+  ++impl_->counters_.ops;
+  if (x.size()) impl_->do_bias_sigmoid_bernoulli(x, nullptr, prob, sample, draw);
 }
 
 void Backend::gibbs_hidden(const Tensor& x, const Tensor& gate, Transpose trans_w, const Tensor& w,
@@ -264,29 +280,168 @@ void Backend::gibbs_hidden(const Tensor& x, const Tensor& gate, Transpose trans_
   if (steps > 1 && !(out.buffer() == x.buffer() && out.offset() == x.offset())) {
     fail(op, "with steps > 1 the sweep repeats in place: out must be x");
   }
-  ++counters_.ops;
-  counters_.gemm_flops += static_cast<std::uint64_t>(steps) * static_cast<std::uint64_t>(4 * rows * h * f);
-  for (int s = 0; gemm_sink_ && s < steps; ++s) {
-    gemm_sink_->push_back({Transpose::kNo, trans_w, rows, h, f, 1.0f});
-    gemm_sink_->push_back({Transpose::kNo, hidden_major ? Transpose::kNo : Transpose::kYes, rows, f, h, 0.0f});
+  ++impl_->counters_.ops;
+  impl_->counters_.gemm_flops += static_cast<std::uint64_t>(steps) * static_cast<std::uint64_t>(4 * rows * h * f);
+  for (int s = 0; impl_->gemm_sink_ && s < steps; ++s) {
+    impl_->gemm_sink_->push_back({Transpose::kNo, trans_w, rows, h, f, 1.0f});
+    impl_->gemm_sink_->push_back({Transpose::kNo, hidden_major ? Transpose::kNo : Transpose::kYes, rows, f, h, 0.0f});
   }
   if (rows == 0 || h == 0 || f == 0) {
     // No rows, no hiddens or no inputs: the GEMM path's rules (empty sums are 0); every step
     // gives the same out, and prob and sample from the last step's draw.
     if (out.size()) {
-      if (out_bias.empty()) do_fill(out, 0.0f); else do_copy(out_bias, out);
+      if (out_bias.empty()) impl_->do_fill(out, 0.0f); else impl_->do_copy(out_bias, out);
     }
     if (prob.size()) {
-      do_copy(bias, prob);
-      do_bias_sigmoid_bernoulli(prob, nullptr, prob, sample, draw_after(draw, rows * h, steps - 1));
+      impl_->do_copy(bias, prob);
+      impl_->do_bias_sigmoid_bernoulli(prob, nullptr, prob, sample, draw_after(draw, rows * h, steps - 1));
     }
     return;
   }
-  do_gibbs_hidden(x, gate.empty() ? nullptr : &gate, trans_w, w, bias, prob, sample, draw, out,
+  impl_->do_gibbs_hidden(x, gate.empty() ? nullptr : &gate, trans_w, w, bias, prob, sample, draw, out,
                   out_bias.empty() ? nullptr : &out_bias, steps);
 }
 
-void Backend::do_gibbs_hidden(const Tensor& x, const Tensor* gate, Transpose trans_w,
+
+void Backend::softplus(const Tensor& x, const Tensor& out) {
+  check_f32("softplus", {{"x", &x}, {"out", &out}});
+  check_same_shape("softplus", "x", x, "out", out);
+  ++impl_->counters_.ops;
+  if (x.size()) impl_->do_softplus(x, out);
+}
+
+void Backend::momentum_update(const Tensor& value, const Tensor& gradient, const Tensor& increment,
+                              float rate, float momentum, float decay) {
+  const char* op = "momentum_update";
+  check_f32(op, {{"value", &value}, {"gradient", &gradient}, {"increment", &increment}});
+  check_same_shape(op, "value", value, "gradient", gradient);
+  check_same_shape(op, "value", value, "increment", increment);
+  if (!std::isfinite(rate) || !std::isfinite(momentum) || !std::isfinite(decay)) {
+    fail(op, "rate, momentum and decay must be finite");
+  }
+  ++impl_->counters_.ops;
+  if (value.size()) impl_->do_momentum_update(value, gradient, increment, rate, momentum, decay);
+}
+
+void Backend::shift_history(const Tensor& past, const Tensor& frame, const Tensor& out) {
+  const char* op = "shift_history";
+  check_f32(op, {{"past", &past}, {"frame", &frame}, {"out", &out}});
+  check_same_shape(op, "past", past, "out", out);
+  if (frame.rows() != past.rows() || frame.cols() == 0 || past.cols() % frame.cols() != 0) {
+    fail(op, "need frame rows == past rows and past.cols() a multiple of frame.cols(); got past " +
+                 past.describe() + ", frame " + frame.describe());
+  }
+  if (out.buffer() == past.buffer() && out.offset() < past.offset() + past.size() &&
+      past.offset() < out.offset() + out.size()) {
+    fail(op, "out overlaps past");
+  }
+  ++impl_->counters_.ops;
+  if (out.size()) impl_->do_shift_history(past, frame, out);
+}
+
+void Backend::row_outer(const Tensor& a, const Tensor& b, const Tensor& out) {
+  const char* op = "row_outer";
+  check_f32(op, {{"a", &a}, {"b", &b}, {"out", &out}});
+  if (b.rows() != a.rows() || out.rows() != a.rows() || out.cols() != a.cols() * b.cols()) {
+    fail(op, "need a R x n, b R x m, out R x (n * m); got a " + a.describe() + ", b " + b.describe() +
+                 ", out " + out.describe());
+  }
+  ++impl_->counters_.ops;
+  if (out.size()) impl_->do_row_outer(a, b, out);
+}
+
+void Backend::row_contract(const Tensor& t, const Tensor& b, const Tensor& out) {
+  const char* op = "row_contract";
+  check_f32(op, {{"t", &t}, {"b", &b}, {"out", &out}});
+  if (b.rows() != t.rows() || out.rows() != t.rows() || t.cols() != out.cols() * b.cols()) {
+    fail(op, "need t R x (n * m), b R x m, out R x n; got t " + t.describe() + ", b " + b.describe() +
+                 ", out " + out.describe());
+  }
+  ++impl_->counters_.ops;
+  if (out.size()) impl_->do_row_contract(t, b, out);
+}
+
+void Backend::column_sums(const Tensor& x, const Tensor& out, float alpha, float beta) {
+  check_f32("column_sums", {{"x", &x}, {"out", &out}});
+  check_row_vector("column_sums", "out", out, x.cols());
+  ++impl_->counters_.ops;
+  if (out.size()) impl_->do_column_sums(x, out, alpha, beta);
+}
+
+void Backend::sum_squares(const Tensor& x, const Tensor& out) {
+  check_f32("sum_squares", {{"x", &x}, {"out", &out}});
+  check_row_vector("sum_squares", "out", out, 1);
+  ++impl_->counters_.ops;
+  impl_->do_sum_squares(x, nullptr, out);
+}
+
+void Backend::squared_distance(const Tensor& a, const Tensor& b, const Tensor& out) {
+  check_f32("squared_distance", {{"a", &a}, {"b", &b}, {"out", &out}});
+  check_same_shape("squared_distance", "a", a, "b", b);
+  check_row_vector("squared_distance", "out", out, 1);
+  ++impl_->counters_.ops;
+  impl_->do_sum_squares(a, &b, out);
+}
+
+void Backend::uniform(const Tensor& out, RandomDraw draw) {
+  check_f32("uniform", {{"out", &out}});
+  ++impl_->counters_.ops;
+  if (out.size()) impl_->do_uniform(out, draw);
+}
+
+void Backend::bernoulli(const Tensor& prob, const Tensor& out, RandomDraw draw) {
+  check_f32("bernoulli", {{"prob", &prob}, {"out", &out}});
+  check_same_shape("bernoulli", "prob", prob, "out", out);
+  ++impl_->counters_.ops;
+  if (out.size()) impl_->do_bernoulli(prob, out, draw);
+}
+
+void Backend::gaussian(const Tensor& out, float mean, float stddev, RandomDraw draw) {
+  check_f32("gaussian", {{"out", &out}});
+  if (!std::isfinite(mean) || !std::isfinite(stddev) || stddev < 0) {
+    fail("gaussian", "mean and stddev must be finite and stddev >= 0");
+  }
+  ++impl_->counters_.ops;
+  if (out.size()) impl_->do_gaussian(out, mean, stddev, false, draw);
+}
+
+void Backend::add_gaussian(const Tensor& x, float stddev, RandomDraw draw) {
+  check_f32("add_gaussian", {{"x", &x}});
+  if (!std::isfinite(stddev) || stddev < 0) fail("add_gaussian", "stddev must be finite, >= 0");
+  ++impl_->counters_.ops;
+  if (x.size()) impl_->do_gaussian(x, 0.0f, stddev, true, draw);
+}
+
+void Backend::gather_rows(const Tensor& data, const Tensor& index, const Tensor& out) {
+  check_mine("gather_rows", index);
+  check_f32("gather_rows", {{"data", &data}, {"out", &out}});
+  check_dtype("gather_rows", "index", index, DType::kI32);
+  if (index.size() != out.rows() || out.cols() != data.cols()) {
+    fail("gather_rows", "need index with out.rows() elements and out.cols() == data.cols(); got data " +
+                            data.describe() + ", index " + index.describe() + ", out " +
+                            out.describe());
+  }
+  ++impl_->counters_.ops;
+  if (out.size()) impl_->do_gather_rows(data, index, out);
+}
+
+void Backend::gather_history(const Tensor& data, const Tensor& index, int order,
+                             const Tensor& out) {
+  check_mine("gather_history", index);
+  check_f32("gather_history", {{"data", &data}, {"out", &out}});
+  check_dtype("gather_history", "index", index, DType::kI32);
+  if (order < 1) fail("gather_history", "order must be >= 1, got " + std::to_string(order));
+  if (index.size() != out.rows() || out.cols() != order * data.cols()) {
+    fail("gather_history", "need index with out.rows() elements and out.cols() == order * " +
+                               std::string("data.cols(); got data ") + data.describe() +
+                               ", order " + std::to_string(order) + ", index " +
+                               index.describe() + ", out " + out.describe());
+  }
+  ++impl_->counters_.ops;
+  if (out.size()) impl_->do_gather_history(data, index, order, out);
+}
+
+void BackendImplementation::do_gibbs_hidden(const Tensor& x, const Tensor* gate, Transpose trans_w,
                               const Tensor& w, const Tensor& bias, const Tensor& prob,
                               const Tensor& sample, RandomDraw draw, const Tensor& out,
                               const Tensor* out_bias, int steps) {
@@ -306,144 +461,6 @@ void Backend::do_gibbs_hidden(const Tensor& x, const Tensor* gate, Transpose tra
     if (out_bias) do_axpby(1.0f, *out_bias, 1.0f, out);
     draw = draw_after(draw, rows * h, 1);
   }
-}
-
-void Backend::softplus(const Tensor& x, const Tensor& out) {
-  check_f32("softplus", {{"x", &x}, {"out", &out}});
-  check_same_shape("softplus", "x", x, "out", out);
-  ++counters_.ops;
-  if (x.size()) do_softplus(x, out);
-}
-
-void Backend::momentum_update(const Tensor& value, const Tensor& gradient, const Tensor& increment,
-                              float rate, float momentum, float decay) {
-  const char* op = "momentum_update";
-  check_f32(op, {{"value", &value}, {"gradient", &gradient}, {"increment", &increment}});
-  check_same_shape(op, "value", value, "gradient", gradient);
-  check_same_shape(op, "value", value, "increment", increment);
-  if (!std::isfinite(rate) || !std::isfinite(momentum) || !std::isfinite(decay)) {
-    fail(op, "rate, momentum and decay must be finite");
-  }
-  ++counters_.ops;
-  if (value.size()) do_momentum_update(value, gradient, increment, rate, momentum, decay);
-}
-
-void Backend::shift_history(const Tensor& past, const Tensor& frame, const Tensor& out) {
-  const char* op = "shift_history";
-  check_f32(op, {{"past", &past}, {"frame", &frame}, {"out", &out}});
-  check_same_shape(op, "past", past, "out", out);
-  if (frame.rows() != past.rows() || frame.cols() == 0 || past.cols() % frame.cols() != 0) {
-    fail(op, "need frame rows == past rows and past.cols() a multiple of frame.cols(); got past " +
-                 past.describe() + ", frame " + frame.describe());
-  }
-  if (out.buffer() == past.buffer() && out.offset() < past.offset() + past.size() &&
-      past.offset() < out.offset() + out.size()) {
-    fail(op, "out overlaps past");
-  }
-  ++counters_.ops;
-  if (out.size()) do_shift_history(past, frame, out);
-}
-
-void Backend::row_outer(const Tensor& a, const Tensor& b, const Tensor& out) {
-  const char* op = "row_outer";
-  check_f32(op, {{"a", &a}, {"b", &b}, {"out", &out}});
-  if (b.rows() != a.rows() || out.rows() != a.rows() || out.cols() != a.cols() * b.cols()) {
-    fail(op, "need a R x n, b R x m, out R x (n * m); got a " + a.describe() + ", b " + b.describe() +
-                 ", out " + out.describe());
-  }
-  ++counters_.ops;
-  if (out.size()) do_row_outer(a, b, out);
-}
-
-void Backend::row_contract(const Tensor& t, const Tensor& b, const Tensor& out) {
-  const char* op = "row_contract";
-  check_f32(op, {{"t", &t}, {"b", &b}, {"out", &out}});
-  if (b.rows() != t.rows() || out.rows() != t.rows() || t.cols() != out.cols() * b.cols()) {
-    fail(op, "need t R x (n * m), b R x m, out R x n; got t " + t.describe() + ", b " + b.describe() +
-                 ", out " + out.describe());
-  }
-  ++counters_.ops;
-  if (out.size()) do_row_contract(t, b, out);
-}
-
-void Backend::column_sums(const Tensor& x, const Tensor& out, float alpha, float beta) {
-  check_f32("column_sums", {{"x", &x}, {"out", &out}});
-  check_row_vector("column_sums", "out", out, x.cols());
-  ++counters_.ops;
-  if (out.size()) do_column_sums(x, out, alpha, beta);
-}
-
-void Backend::sum_squares(const Tensor& x, const Tensor& out) {
-  check_f32("sum_squares", {{"x", &x}, {"out", &out}});
-  check_row_vector("sum_squares", "out", out, 1);
-  ++counters_.ops;
-  do_sum_squares(x, nullptr, out);
-}
-
-void Backend::squared_distance(const Tensor& a, const Tensor& b, const Tensor& out) {
-  check_f32("squared_distance", {{"a", &a}, {"b", &b}, {"out", &out}});
-  check_same_shape("squared_distance", "a", a, "b", b);
-  check_row_vector("squared_distance", "out", out, 1);
-  ++counters_.ops;
-  do_sum_squares(a, &b, out);
-}
-
-void Backend::uniform(const Tensor& out, RandomDraw draw) {
-  check_f32("uniform", {{"out", &out}});
-  ++counters_.ops;
-  if (out.size()) do_uniform(out, draw);
-}
-
-void Backend::bernoulli(const Tensor& prob, const Tensor& out, RandomDraw draw) {
-  check_f32("bernoulli", {{"prob", &prob}, {"out", &out}});
-  check_same_shape("bernoulli", "prob", prob, "out", out);
-  ++counters_.ops;
-  if (out.size()) do_bernoulli(prob, out, draw);
-}
-
-void Backend::gaussian(const Tensor& out, float mean, float stddev, RandomDraw draw) {
-  check_f32("gaussian", {{"out", &out}});
-  if (!std::isfinite(mean) || !std::isfinite(stddev) || stddev < 0) {
-    fail("gaussian", "mean and stddev must be finite and stddev >= 0");
-  }
-  ++counters_.ops;
-  if (out.size()) do_gaussian(out, mean, stddev, false, draw);
-}
-
-void Backend::add_gaussian(const Tensor& x, float stddev, RandomDraw draw) {
-  check_f32("add_gaussian", {{"x", &x}});
-  if (!std::isfinite(stddev) || stddev < 0) fail("add_gaussian", "stddev must be finite, >= 0");
-  ++counters_.ops;
-  if (x.size()) do_gaussian(x, 0.0f, stddev, true, draw);
-}
-
-void Backend::gather_rows(const Tensor& data, const Tensor& index, const Tensor& out) {
-  check_mine("gather_rows", index);
-  check_f32("gather_rows", {{"data", &data}, {"out", &out}});
-  check_dtype("gather_rows", "index", index, DType::kI32);
-  if (index.size() != out.rows() || out.cols() != data.cols()) {
-    fail("gather_rows", "need index with out.rows() elements and out.cols() == data.cols(); got data " +
-                            data.describe() + ", index " + index.describe() + ", out " +
-                            out.describe());
-  }
-  ++counters_.ops;
-  if (out.size()) do_gather_rows(data, index, out);
-}
-
-void Backend::gather_history(const Tensor& data, const Tensor& index, int order,
-                             const Tensor& out) {
-  check_mine("gather_history", index);
-  check_f32("gather_history", {{"data", &data}, {"out", &out}});
-  check_dtype("gather_history", "index", index, DType::kI32);
-  if (order < 1) fail("gather_history", "order must be >= 1, got " + std::to_string(order));
-  if (index.size() != out.rows() || out.cols() != order * data.cols()) {
-    fail("gather_history", "need index with out.rows() elements and out.cols() == order * " +
-                               std::string("data.cols(); got data ") + data.describe() +
-                               ", order " + std::to_string(order) + ", index " +
-                               index.describe() + ", out " + out.describe());
-  }
-  ++counters_.ops;
-  if (out.size()) do_gather_history(data, index, order, out);
 }
 
 }  // namespace crbm

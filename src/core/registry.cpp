@@ -14,7 +14,7 @@
 
 #include "crbm/error.hpp"
 #include "crbm/log.hpp"
-#include "crbm/plugin.hpp"
+#include "crbm/impl/plugin.hpp"
 #include "cpu/cpu_backend.hpp"
 #include "environment.hpp"
 

@@ -5,9 +5,9 @@
 #include <limits>
 #include <sstream>
 
-#include "crbm/crbm.hpp"
+#include "crbm/conditional_rbm.hpp"
 #include "crbm/error.hpp"
-#include "crbm/fcrbm.hpp"
+#include "crbm/factored_conditional_rbm.hpp"
 #include "crbm/io.hpp"
 #include "crbm/version.hpp"
 

@@ -7,9 +7,9 @@
 #include <set>
 #include <sstream>
 
-#include "crbm/crbm.hpp"
+#include "crbm/conditional_rbm.hpp"
 #include "crbm/error.hpp"
-#include "crbm/fcrbm.hpp"
+#include "crbm/factored_conditional_rbm.hpp"
 
 namespace crbm {
 namespace {

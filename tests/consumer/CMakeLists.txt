@@ -1,11 +1,26 @@
-# A tiny project that uses an installed crbm, from C++ (CMake package) and C (pkg-config).
+# A tiny project that uses crbm from C++ (the umbrella header) and C: with CRBM_SOURCE_DIR set it
+# builds crbm itself with add_subdirectory; otherwise it finds an installed crbm (the CMake package
+# for C++, pkg-config for C).
 cmake_minimum_required(VERSION 3.25)
 project(crbm_consumer LANGUAGES C CXX)
-find_package(crbm 0.1 CONFIG REQUIRED)
-add_executable(consumer_cpp main.cpp)
+set(CRBM_SOURCE_DIR "" CACHE PATH "crbm's source tree, to build it as a subproject")
+if(CRBM_SOURCE_DIR)
+  # A host project's own settings that crbm must leave alone.
+  set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/host-bin)
+  set(CRBM_BUILD_TESTS OFF CACHE BOOL "" FORCE)
+  set(CRBM_BUILD_BENCH OFF CACHE BOOL "" FORCE)
+  set(CRBM_BUILD_EXAMPLES OFF CACHE BOOL "" FORCE)
+  set(CRBM_PYTHON OFF CACHE STRING "" FORCE)
+  add_subdirectory(${CRBM_SOURCE_DIR} crbm)
+  set(crbm_c_target crbm::crbm)
+else()
+  find_package(crbm 0.2 CONFIG REQUIRED)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(CRBM REQUIRED IMPORTED_TARGET crbm)
+  set(crbm_c_target PkgConfig::CRBM)
+endif()
+add_executable(consumer_cpp main.cpp old_headers.cpp)
 target_link_libraries(consumer_cpp PRIVATE crbm::crbm)
 target_compile_features(consumer_cpp PRIVATE cxx_std_17)
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(CRBM REQUIRED IMPORTED_TARGET crbm)
 add_executable(consumer_c main.c)
-target_link_libraries(consumer_c PRIVATE PkgConfig::CRBM)
+target_link_libraries(consumer_c PRIVATE ${crbm_c_target})

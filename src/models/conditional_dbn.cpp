@@ -1,4 +1,4 @@
-#include "crbm/dbn.hpp"
+#include "crbm/conditional_dbn.hpp"
 
 #include "crbm/error.hpp"
 

@@ -3,7 +3,7 @@
 // A plugin exports one extern "C" function, crbm_backend_plugin(), returning a static
 // PluginInterface. libcrbm refuses a plugin whose abi_version differs from its own. The interface
 // passes C++ types, so a plugin must be built with the same crbm headers and C++ runtime; bump
-// kPluginAbiVersion whenever Backend, Tensor, Buffer or this struct changes.
+// kPluginAbiVersion whenever Backend, BackendImplementation, Tensor, Buffer or this struct changes.
 #pragma once
 
 #include <cstdint>
@@ -11,12 +11,12 @@
 #include <string>
 #include <vector>
 
-#include "crbm/backend.hpp"
+#include "crbm/impl/backend_impl.hpp"
 #include "crbm/registry.hpp"
 
 namespace crbm {
 
-constexpr std::uint32_t kPluginAbiVersion = 4;
+constexpr std::uint32_t kPluginAbiVersion = 5;
 
 struct PluginInterface {
   std::uint32_t abi_version;

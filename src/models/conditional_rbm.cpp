@@ -1,4 +1,4 @@
-#include "crbm/crbm.hpp"
+#include "crbm/conditional_rbm.hpp"
 
 #include <cmath>
 

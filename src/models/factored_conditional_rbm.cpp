@@ -1,4 +1,4 @@
-#include "crbm/fcrbm.hpp"
+#include "crbm/factored_conditional_rbm.hpp"
 
 #include <cmath>
 
