@@ -1,0 +1,255 @@
+# The command-line tests: `crbm data`, and train / generate / predict / demo as one workflow whose
+# steps CTest fixtures order. Included by tests/CMakeLists.txt (its variables and folders).
+# ---- crbm data -----------------------------------------------------------------------------------
+set(CRBM_TEST_DATA ${PROJECT_SOURCE_DIR}/../shared/data)
+# Small BVH fixtures of our own (named .in so that no .bvh is tracked beside the shared data).
+foreach(fixture small truncated)
+  configure_file(data/${fixture}.bvh.in ${CMAKE_CURRENT_BINARY_DIR}/fixtures/${fixture}.bvh COPYONLY)
+endforeach()
+set(FIXTURES ${CMAKE_CURRENT_BINARY_DIR}/fixtures)
+crbm_cli_test(cpu.cli.data_synthetic "cpu;cli"
+  "-DARGS=data synthetic -o ${CMAKE_CURRENT_BINARY_DIR}/synthetic --takes 1 --frames 60" -DEXPECT_RC=0
+  "-DEXPECT=wrote 5 BVH files")
+crbm_cli_test(cpu.cli.data_inspect "cpu;cli"
+  "-DARGS=data inspect ${FIXTURES}/small.bvh --json" -DEXPECT_RC=0
+  "-DEXPECT=\"joints\": 3, \"end_sites\": 1, \"channels\": 10")
+configure_file(data/cells.mat.in ${FIXTURES}/cells.mat COPYONLY)
+configure_file(data/fuzz/mat_empty_variable_8tb.mat.in ${FIXTURES}/damaged.mat COPYONLY)
+crbm_cli_test(cpu.cli.data_inspect_mat "cpu;cli"
+  "-DARGS=data inspect ${FIXTURES}/cells.mat --json" -DEXPECT_RC=0
+  "-DEXPECT=\"name\": \"train_data\", \"sequences\": [1-9][0-9]*, \"dim\": [1-9][0-9]*, \"frames\": [1-9]")
+# A validation split of a MAT file: every 2nd of its 2 sequences held out; with one kept and one
+# held out, --every 3 holds none out and says so.
+crbm_cli_test(cpu.cli.data_split "cpu;cli"
+  "-DARGS=data split ${FIXTURES}/cells.mat --every 2 -o ${CMAKE_CURRENT_BINARY_DIR}/kept.mat --held-out ${CMAKE_CURRENT_BINARY_DIR}/held.mat"
+  -DEXPECT_RC=0 "-DEXPECT=wrote .*kept.mat \\(1 sequence, train_data\\) and .*held.mat \\(1 held out, test_data\\)")
+crbm_cli_test(cpu.cli.data_split_none_held "cpu;cli"
+  "-DARGS=data split ${FIXTURES}/cells.mat --every 3 -o ${CMAKE_CURRENT_BINARY_DIR}/never.mat --held-out ${CMAKE_CURRENT_BINARY_DIR}/never2.mat"
+  -DEXPECT_RC=1 "-DEXPECT=2 sequences, none to hold out with --every 3" -DNO_FILE=${CMAKE_CURRENT_BINARY_DIR}/never.mat)
+crbm_cli_test(cpu.cli.data_inspect_damaged_mat "cpu;cli"
+  "-DARGS=data inspect ${FIXTURES}/damaged.mat" -DEXPECT_RC=1 "-DEXPECT=damaged.mat: damaged MAT file")
+crbm_cli_test(cpu.cli.data_convert "cpu;cli"
+  "-DARGS=data convert ${FIXTURES}/small.bvh -o ${CMAKE_CURRENT_BINARY_DIR}/small_rt.bvh"
+  -DEXPECT_RC=0 "-DEXPECT=largest joint position error")
+crbm_cli_test(cpu.cli.data_bad_bvh "cpu;cli"
+  "-DARGS=data convert ${FIXTURES}/truncated.bvh -o ${CMAKE_CURRENT_BINARY_DIR}/never.bvh"
+  -DEXPECT_RC=1 "-DEXPECT=truncated.bvh:[0-9]+: .*ends after" -DNO_FILE=${CMAKE_CURRENT_BINARY_DIR}/never.bvh)
+crbm_cli_test(cpu.cli.data_bad_fps "cpu;cli"
+  "-DARGS=data convert ${FIXTURES}/small.bvh -o ${CMAKE_CURRENT_BINARY_DIR}/never2.bvh --fps 7"
+  -DEXPECT_RC=1 "-DEXPECT=whole number" -DNO_FILE=${CMAKE_CURRENT_BINARY_DIR}/never2.bvh)
+crbm_cli_test(cpu.cli.data_missing_folder "cpu;cli"
+  "-DARGS=data convert ${FIXTURES}/small.bvh -o ${CMAKE_CURRENT_BINARY_DIR}/no/such/dir/x.bvh"
+  -DEXPECT_RC=1 "-DEXPECT=does not exist")
+foreach(set bandai2-walk/dataset-2_walk_elderly_003.bvh xia-style-bvh/proud_01_000.bvh cmu131-bvh/131_02.bvh
+            pymo-bvh/AV_8Walk_Meredith_HVHA_Rep1.bvh bandai1-walk/dataset-1_walk_giant_001.bvh)
+  get_filename_component(stem ${set} NAME_WE)
+  crbm_cli_test(cpu.cli.data_convert_real.${stem} "cpu;cli;data"
+    "-DARGS=data convert ${CRBM_TEST_DATA}/${set} -o ${CMAKE_CURRENT_BINARY_DIR}/${stem}_rt.bvh"
+    -DEXPECT_RC=0 "-DEXPECT=error [0-9.]+e-(0[4-9]|[1-9][0-9]) of" -DNEEDS_FILE=${CRBM_TEST_DATA}/${set})
+endforeach()
+
+# ---- train / generate / predict / demo: one workflow, steps ordered by CTest fixtures ------------
+set(WF ${CMAKE_CURRENT_BINARY_DIR}/workflow)
+configure_file(data/damaged.crbm.in ${FIXTURES}/damaged.crbm COPYONLY)
+file(MAKE_DIRECTORY ${WF})
+function(crbm_workflow_test name setup required)
+  crbm_cli_test(cpu.workflow.${name} "cpu;cli;workflow" ${ARGN})
+  if(setup)
+    set_tests_properties(cpu.workflow.${name} PROPERTIES FIXTURES_SETUP ${setup})
+  endif()
+  if(required)
+    set_tests_properties(cpu.workflow.${name} PROPERTIES FIXTURES_REQUIRED "${required}")
+  endif()
+endfunction()
+set(SMALL_FCRBM "--hidden 40 --order 4 --factors 20 --style-features 8 --init-scale 0.1 --cd 2 --batch 50")
+crbm_workflow_test(data wf_data "" "-DARGS=data synthetic -o ${WF}/data --takes 2 --frames 150" -DEXPECT_RC=0)
+crbm_workflow_test(train_fcrbm wf_model wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 5 --checkpoint-every 2 -o ${WF}/m.crbm"
+  -DEXPECT_RC=0 "-DEXPECT=wrote .*m.crbm \\(fcrbm, 5 epochs")
+crbm_workflow_test(resume "" wf_model
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 6 --resume ${WF}/m.crbm.ckpt -o ${WF}/m2.crbm"
+  -DEXPECT_RC=0 "-DEXPECT=epoch 5/6.*epoch 6/6")
+crbm_workflow_test(generate_style "" wf_model
+  "-DARGS=generate ${WF}/m.crbm --frames 60 --style brisk -o ${WF}/brisk.bvh --html ${WF}/brisk.html --features ${WF}/brisk.csv"
+  -DEXPECT_RC=0 "-DEXPECT=wrote .*brisk.bvh.*wrote .*brisk.html.*wrote .*brisk.csv")
+crbm_workflow_test(generate_blend "" wf_model
+  "-DARGS=generate ${WF}/m.crbm --frames 40 --blend normal=0.5,tired=0.5 -o ${WF}/blend.bvh" -DEXPECT_RC=0)
+crbm_workflow_test(generate_transition "" wf_model
+  "-DARGS=generate ${WF}/m.crbm --frames 60 --transition normal@0,brisk@30 --crossfade 10 --streams 2 -o ${WF}/t.bvh --json"
+  -DEXPECT_RC=0 "-DEXPECT=\"streams\": 2")
+crbm_workflow_test(generate_values "" wf_model
+  "-DARGS=generate ${WF}/m.crbm --frames 20 --style-values 0.2,0.2,0.2,0.2,0.2 --features ${WF}/v.csv" -DEXPECT_RC=0)
+crbm_workflow_test(unknown_style "" wf_model
+  "-DARGS=generate ${WF}/m.crbm --frames 20 --style sprightly -o ${WF}/never.bvh" -DEXPECT_RC=1
+  "-DEXPECT=unknown style 'sprightly'; the model's styles are: bouncy, brisk, normal, stiff, tired"
+  -DNO_FILE=${WF}/never.bvh)
+crbm_workflow_test(zero_frames "" wf_model
+  "-DARGS=generate ${WF}/m.crbm --frames 0 -o ${WF}/never.bvh" -DEXPECT_RC=1 "-DEXPECT=frames must be >= 1"
+  -DNO_FILE=${WF}/never.bvh)
+crbm_workflow_test(missing_output_folder "" wf_model
+  "-DARGS=generate ${WF}/m.crbm --frames 20 -o ${WF}/no/such/folder/x.bvh" -DEXPECT_RC=1 "-DEXPECT=does not exist")
+crbm_workflow_test(damaged_model "" ""
+  "-DARGS=generate ${FIXTURES}/damaged.crbm --frames 20 -o ${WF}/never.bvh" -DEXPECT_RC=1
+  "-DEXPECT=damaged.crbm: not a valid safetensors file" -DNO_FILE=${WF}/never.bvh)
+# The foot clean-up: of a take, of generated motion, and its refusals (no file written).
+crbm_workflow_test(clean_feet "" wf_data
+  "-DARGS=data clean-feet ${WF}/data/synthetic_normal_1.bvh -o ${WF}/normal_clean.bvh --json" -DEXPECT_RC=0
+  "-DEXPECT=\"clean_up\": {\"frames_changed\": [0-9]+, \"legs\": \\[{\"ankle\": \"LeftFoot\", \"contacts\": [0-9]+")
+crbm_workflow_test(clean_feet_bad_ankle "" wf_data
+  "-DARGS=data clean-feet ${WF}/data/synthetic_normal_1.bvh -o ${WF}/never_clean.bvh --ankles LeftFoot,Tail"
+  -DEXPECT_RC=1 "-DEXPECT='Tail' is not a joint" -DNO_FILE=${WF}/never_clean.bvh)
+crbm_cli_test(cpu.cli.clean_feet_no_legs "cpu;cli"
+  "-DARGS=data clean-feet ${FIXTURES}/small.bvh -o ${CMAKE_CURRENT_BINARY_DIR}/never_clean.bvh"
+  -DEXPECT_RC=1 "-DEXPECT=no joint is named like an ankle" -DNO_FILE=${CMAKE_CURRENT_BINARY_DIR}/never_clean.bvh)
+crbm_workflow_test(generate_clean_feet "" wf_model
+  "-DARGS=generate ${WF}/m.crbm --frames 90 --style normal --clean-feet --contact-blend 0.1 -o ${WF}/normal_gen_clean.bvh"
+  -DEXPECT_RC=0 "-DEXPECT=stream 1: clean-up: [0-9]+ of 90 frames changed; LeftFoot: [0-9]+ contacts.*wrote .*normal_gen_clean.bvh")
+crbm_workflow_test(generate_clean_feet_json "" wf_model
+  "-DARGS=generate ${WF}/m.crbm --frames 60 --style brisk --streams 2 --clean-feet -o ${WF}/brisk_gen_clean.bvh --json"
+  -DEXPECT_RC=0 "-DEXPECT=\"streams\": 2, .*\"clean_up\": \\[{\"frames_changed\": [0-9]+, \"legs\": .*}, {\"frames_changed\"")
+crbm_workflow_test(generate_cleanup_option_alone "" wf_model
+  "-DARGS=generate ${WF}/m.crbm --frames 30 --contact-speed 0.3 -o ${WF}/never_gen.bvh"
+  -DEXPECT_RC=1 "-DEXPECT=--contact-speed sets the clean-up: give --clean-feet too" -DNO_FILE=${WF}/never_gen.bvh)
+crbm_workflow_test(predict "" wf_model
+  "-DARGS=predict ${WF}/m.crbm --data ${WF}/data --chains 2" -DEXPECT_RC=0
+  "-DEXPECT=previous frame.*AR\\(4\\).*fcrbm, hiddens off \\(h = 0\\): the dynamic biases alone +[0-9.]+ +[0-9.]+")
+crbm_workflow_test(predict_other_skeleton "" wf_model
+  "-DARGS=predict ${WF}/m.crbm --data ${FIXTURES}/small.bvh --style small.bvh=brisk" -DEXPECT_RC=1
+  "-DEXPECT=another skeleton")
+# Held-out validation during training, early stopping, and the unfactored autoregressive term
+# started at the least-squares fit (the file it writes loads and predicts).
+crbm_workflow_test(train_validate wf_validated wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --linear-ar --ar-init least-squares --past-noise 0 --epochs 6 --decay-epochs 2 --chain-start previous-frame --validate ${WF}/data --validate-every 2 --early-stop -o ${WF}/es.crbm"
+  -DEXPECT_RC=0 "-DEXPECT=validation: [0-9]+ held-out frames.*validation epoch 2: [0-9.]+ .*validation epoch 6: .*validation: best [0-9.]+ at epoch [246]; the model keeps that epoch's parameters")
+crbm_workflow_test(predict_validated "" wf_validated
+  "-DARGS=predict ${WF}/es.crbm --data ${WF}/data --chains 1" -DEXPECT_RC=0 "-DEXPECT=fcrbm, one mean-field step +[0-9.]+")
+crbm_workflow_test(early_stop_without_validation "" wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --early-stop -o ${WF}/never.crbm" -DEXPECT_RC=1
+  "-DEXPECT=need held-out data: give --validate" -DNO_FILE=${WF}/never.crbm)
+crbm_workflow_test(linear_ar_for_crbm "" wf_data
+  "-DARGS=train --model crbm --data ${WF}/data --epochs 2 --linear-ar -o ${WF}/never.crbm" -DEXPECT_RC=1
+  "-DEXPECT=--linear-ar is for fcrbm" -DNO_FILE=${WF}/never.crbm)
+crbm_workflow_test(ar_init_without_term "" wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --ar-init least-squares -o ${WF}/never.crbm" -DEXPECT_RC=1
+  "-DEXPECT=without an unfactored autoregressive term.*--linear-ar" -DNO_FILE=${WF}/never.crbm)
+crbm_workflow_test(decay_longer_than_training "" wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 3 --decay-epochs 5 -o ${WF}/never.crbm" -DEXPECT_RC=1
+  "-DEXPECT=rate decay epochs must be in \\[0, epochs = 3\\], got 5" -DNO_FILE=${WF}/never.crbm)
+crbm_workflow_test(fcrbm_without_labels "" wf_data
+  "-DARGS=train --model fcrbm --data ${FIXTURES}/small.bvh --epochs 1 -o ${WF}/never.crbm" -DEXPECT_RC=1
+  "-DEXPECT=needs style labels" -DNO_FILE=${WF}/never.crbm)
+crbm_workflow_test(bad_model_option "" ""
+  "-DARGS=train --model rbm3 --data ${FIXTURES}/small.bvh -o ${WF}/never.crbm" -DEXPECT_RC=nonzero
+  "-DEXPECT=crbm, fcrbm, cdbn|crbm,fcrbm,cdbn|not in")
+crbm_workflow_test(train_cdbn "" wf_data
+  "-DARGS=train --model cdbn --data ${WF}/data --hidden 20 --hidden2 10 --order 2 --order2 2 --epochs 3 -o ${WF}/dbn.crbm"
+  -DEXPECT_RC=0 "-DEXPECT=layer 2 epoch")
+set_tests_properties(cpu.workflow.train_cdbn PROPERTIES FIXTURES_SETUP wf_dbn)
+crbm_workflow_test(generate_cdbn "" wf_dbn
+  "-DARGS=generate ${WF}/dbn.crbm --frames 30 -o ${WF}/dbn.bvh" -DEXPECT_RC=0)
+crbm_workflow_test(mit_train "" ""
+  "-DARGS=train --model crbm --data ${CRBM_TEST_DATA}/mit-normal-walk/mit_mocap.mat --epochs 300 -o ${WF}/mit.crbm --quiet"
+  -DEXPECT_RC=0 -DNEEDS_FILE=${CRBM_TEST_DATA}/mit-normal-walk/mit_mocap.mat)
+set_tests_properties(cpu.workflow.mit_train PROPERTIES FIXTURES_SETUP wf_mit LABELS "cpu;cli;workflow;data")
+crbm_workflow_test(mit_predict "" wf_mit
+  "-DARGS=predict ${WF}/mit.crbm --data ${CRBM_TEST_DATA}/mit-normal-walk/mit_mocap.mat --variable test_data --chains 2 --ar-data ${CRBM_TEST_DATA}/mit-normal-walk/mit_mocap.mat"
+  -DEXPECT_RC=0 "-DEXPECT=previous frame +4.90.*fitted on --ar-data +2.58" -DNEEDS_FILE=${CRBM_TEST_DATA}/mit-normal-walk/mit_mocap.mat)
+# A data test too: without the label, excluding `data` (the ASan run) would still pull in the
+# training it needs as its fixture.
+set_tests_properties(cpu.workflow.mit_predict PROPERTIES LABELS "cpu;cli;workflow;data")
+crbm_workflow_test(demo wf_demo ""
+  "-DARGS=demo -o ${WF}/demo --epochs 10 --quiet" -DEXPECT_RC=0 "-DEXPECT=viewer.html")
+
+# crbm compare at small sizes: every model type gets a row (the style-aware ones with their
+# generation figures), on both backends; unlabelled data is refused.
+set(SMALL_COMPARE "--hidden 20 --order 3 --factors 10 --style-features 5 --cd 2 --epochs 2 --frames 40 --quiet")
+crbm_cli_test_each_backend(workflow.compare "cli;workflow"
+  "-DARGS=compare --backend @BACKEND@ --data ${WF}/data ${SMALL_COMPARE} --json"
+  -DEXPECT_RC=0 "-DEXPECT=\"test_takes\": 5.*\"model\": \"previous frame\".*\"model\": \"AR\\(3\\) least squares\".*\"model\": \"crbm\", \"parameters\": [1-9][0-9]*.*\"model\": \"style-crbm\".*\"styles_recognised\": [0-5], \"speed_error\": [0-9.e+-]+, \"transition_jump\": [0-9.e+-]+.*\"model\": \"gated-crbm\".*\"model\": \"factored-crbm\".*\"model\": \"fcrbm\".*\"transition_jump\"")
+foreach(backend IN LISTS CRBM_TEST_BACKENDS)
+  set_tests_properties(${backend}.workflow.compare PROPERTIES FIXTURES_REQUIRED wf_data)
+endforeach()
+crbm_workflow_test(compare_table "" wf_data
+  "-DARGS=compare --data ${WF}/data ${SMALL_COMPARE} --models crbm,fcrbm"
+  -DEXPECT_RC=0 "-DEXPECT=\\| previous frame \\| - \\| - \\| [0-9.]+ \\|.*\\| fcrbm \\| [0-9]+ \\| [0-9.]+ s \\| [0-9.]+ \\| [0-9.]+ \\| [0-5]/5 \\|.*per held-out style")
+crbm_workflow_test(compare_unlabelled "" ""
+  "-DARGS=compare --data ${FIXTURES}/small.bvh --epochs 1" -DEXPECT_RC=1 "-DEXPECT=needs BVH takes labelled")
+crbm_workflow_test(compare_bad_model "" ""
+  "-DARGS=compare --data ${FIXTURES}/small.bvh --models crbm,rbm3" -DEXPECT_RC=nonzero "-DEXPECT=rbm3")
+
+# crbm evaluate and crbm view on clips generated on each backend from the workflow's model.
+foreach(backend IN LISTS CRBM_TEST_BACKENDS)
+  add_test(NAME ${backend}.workflow.evaluate COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/evaluate_test.sh
+    $<TARGET_FILE:crbm_cli> ${WF}/m.crbm ${WF}/data ${WF}/evaluate-${backend} ${backend})
+  set_tests_properties(${backend}.workflow.evaluate PROPERTIES FIXTURES_REQUIRED "wf_model;wf_data"
+    LABELS "${backend};cli;workflow" SKIP_REGULAR_EXPRESSION "CRBM_SKIP:" ENVIRONMENT "${CRBM_TEST_ENV}")
+endforeach()
+
+# bench/pick_by_motion.sh (the checkpoint choice of docs/quality.md) on the workflow's model.
+add_test(NAME cpu.workflow.pick_by_motion COMMAND bash ${PROJECT_SOURCE_DIR}/bench/pick_by_motion.sh --frames 60
+  --reference ${WF}/data ${WF}/m.crbm ${WF}/m.crbm)
+set_tests_properties(cpu.workflow.pick_by_motion PROPERTIES FIXTURES_REQUIRED "wf_model;wf_data" LABELS "cpu;cli;workflow"
+  ENVIRONMENT "CRBM=$<TARGET_FILE:crbm_cli>;CRBM_BACKEND=cpu"
+  PASS_REGULAR_EXPRESSION "m.crbm: \\(speed within 10%, skate at most 1.3x, recognised\\): [0-5] of 5 styles meet them.*best: .*m.crbm")
+
+# Motion quality on the shared takes at a short budget (20 epochs, ~35 s): speed and foot skate
+# against the validation takes, and a 10,000-frame run that must not diverge or freeze. The
+# limits (mean |speed error| 0.15, mean skate ratio 1.6) are about twice the worst of training
+# seeds 1-3 at this budget (docs/quality.md); CI runs seed 1.
+add_test(NAME cpu.quality.bandai2 COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/quality_test.sh
+  $<TARGET_FILE:crbm_cli> ${CMAKE_CURRENT_BINARY_DIR}/quality 1 0.15 1.6)
+set_tests_properties(cpu.quality.bandai2 PROPERTIES LABELS "cpu;cli;data" SKIP_REGULAR_EXPRESSION "CRBM_SKIP:"
+  ENVIRONMENT "${CRBM_TEST_ENV}")
+
+# The viewer renders in headless Chromium: a picture that is not blank, and frames that advance.
+add_test(NAME cpu.viewer.chromium COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viewer_test.sh
+  ${WF}/demo/viewer.html ${CMAKE_CURRENT_BINARY_DIR}/viewer.png)
+set_tests_properties(cpu.viewer.chromium PROPERTIES FIXTURES_REQUIRED wf_demo LABELS "cpu;viewer"
+  SKIP_REGULAR_EXPRESSION "CRBM_SKIP:")
+
+# Ctrl-C during training: exit 130, no model written, the last checkpoint intact and loadable.
+add_test(NAME cpu.workflow.interrupt COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/interrupt_test.sh
+  $<TARGET_FILE:crbm_cli> ${WF}/data ${WF}/interrupt)
+set_tests_properties(cpu.workflow.interrupt PROPERTIES FIXTURES_REQUIRED wf_data LABELS "cpu;cli;workflow")
+
+# The malformed-input corpus (BVH, model, label and MAT files, options, environment variables).
+add_test(NAME cpu.malformed_inputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/malformed_inputs.sh
+  $<TARGET_FILE:crbm_cli> ${CMAKE_CURRENT_SOURCE_DIR}/data ${CRBM_BUILD_OPENCL})
+set_tests_properties(cpu.malformed_inputs PROPERTIES LABELS "cpu;cli;reliability")
+# SIGKILL at random moments while training writes checkpoints and models: both always load.
+add_test(NAME cpu.kill_while_writing COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kill_test.sh
+  $<TARGET_FILE:crbm_cli> ${CMAKE_CURRENT_BINARY_DIR}/kill_test 40)
+set_tests_properties(cpu.kill_while_writing PROPERTIES LABELS "cpu;cli;reliability")
+
+if(CRBM_BUILD_OPENCL)
+  # Out of device memory (PoCL's POCL_MEMORY_LIMIT, in GB; a buffer may take a quarter): a
+  # DeviceError naming it, exit 1, no model, no crash. Once for a tensor too large, once for
+  # CLBlast's scratch buffer (its own allocation would end the process: crbm makes it).
+  crbm_cli_test(opencl.cli.out_of_device_memory "opencl;cli;reliability"
+    "-DARGS=train --model crbm --data ${WF}/data --hidden 1000000 --epochs 1 --quiet -o ${WF}/oom.crbm"
+    "-DENV=CRBM_BACKEND=opencl\;POCL_MEMORY_LIMIT=1" -DNEEDS_OPENCL=1 -DEXPECT_RC=1
+    "-DEXPECT=out of device memory: a 320 MiB tensor" -DNO_FILE=${WF}/oom.crbm)
+  crbm_cli_test(opencl.cli.out_of_device_memory_clblast "opencl;cli;reliability"
+    "-DARGS=train --model crbm --data ${WF}/data --hidden 300000 --epochs 1 --quiet -o ${WF}/oom2.crbm"
+    "-DENV=CRBM_BACKEND=opencl\;CRBM_OPENCL_GEMM=clblast\;POCL_MEMORY_LIMIT=1" -DNEEDS_OPENCL=1 -DEXPECT_RC=1
+    "-DEXPECT=out of device memory: CLBlast needs" -DNO_FILE=${WF}/oom2.crbm)
+  set_tests_properties(opencl.cli.out_of_device_memory opencl.cli.out_of_device_memory_clblast
+    PROPERTIES FIXTURES_REQUIRED wf_data)
+endif()
+
+# A diverging training run: clear message, no model, the last checkpoint intact.
+add_test(NAME cpu.diverge_keeps_checkpoint COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/diverge_test.sh
+  $<TARGET_FILE:crbm_cli> ${CMAKE_CURRENT_BINARY_DIR}/diverge_test)
+set_tests_properties(cpu.diverge_keeps_checkpoint PROPERTIES LABELS "cpu;cli;reliability")
+
+# crbm bench at small shapes (the figures are printed, never asserted: this only keeps it working).
+crbm_cli_test_each_backend(cli.bench_train cli
+  "-DARGS=bench train --backend @BACKEND@ --hidden 50 --factors 20 --style-features 10 --order 3 --steps 2 --reps 1 --json"
+  -DEXPECT_RC=0 "-DEXPECT=\"ratio\": [0-9.]+, \"openblas_gemm_only_ms\": [0-9.]+, \"ratio_to_fastest_gemms\": [0-9.]+.*\"downloads_per_step\": 0.5000.*\"allocations_per_step\": 0.0000")
+crbm_cli_test_each_backend(cli.bench_generate cli
+  "-DARGS=bench generate --backend @BACKEND@ --hidden 50 --factors 20 --style-features 10 --order 3 --streams 4 --frames 5 --gibbs 5 --reps 1 --json"
+  -DEXPECT_RC=0 "-DEXPECT=\"downloads_per_frame\": 0.0000, \"allocations_per_frame\": 0.0000")
+
+crbm_cli_test_each_backend(cli.bench_scaling cli
+  "-DARGS=bench scaling --backend @BACKEND@ --hidden 50 --factors 20 --style-features 10 --order 3 --cd 1 --reps 1 --batches 1,20 --hiddens 30 --orders 2 --json"
+  -DEXPECT_RC=0 "-DEXPECT=\"device_mib\": [0-9.]+, \"peak_rss_mib\": [0-9.]+}, \"points\": .{\"vary\": \"batch\", \"value\": 1,.*\"vary\": \"batch\", \"value\": 20,.*\"vary\": \"hidden\", \"value\": 30,.*\"vary\": \"order\", \"value\": 2,")
