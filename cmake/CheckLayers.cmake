@@ -59,7 +59,7 @@ foreach(layer IN LISTS layers)
 endforeach()
 if(problems)
   message(FATAL_ERROR "${TARGET}: a layer calls a layer it may not use:\n${problems}"
-    "Each layer may use only the layers below it (the README's Layout section): move the code to "
+    "Each layer may use only the layers below it (docs/architecture.md): move the code to "
     "the layer it belongs to, or pass what it needs in from above.")
 endif()
 list(LENGTH layers count)

@@ -1,7 +1,7 @@
 # libcrbm, layer by layer: every source of the library is listed here. Each layer is an OBJECT
 # library that may use only the layers below it (cmake/Layers.cmake: its sources see only those
 # layers' headers, and a link-time guard refuses a call up the order); libcrbm is made of all of
-# them. The README's Layout section draws the order.
+# them. docs/architecture.md draws the order.
 set(CRBM_LAYER_HEADER_DIRS ${PROJECT_SOURCE_DIR}/include ${PROJECT_BINARY_DIR}/include)
 include(${PROJECT_SOURCE_DIR}/cmake/Layers.cmake)
 # base: errors, logging (internal: not installed), files, host-side sequences; nothing of devices.

@@ -28,7 +28,7 @@ struct KnownBackend {
 };
 
 // Every backend crbm knows. Adding a backend: a plugin exporting crbm_backend_plugin() and a
-// line here (README, "Adding a backend").
+// line here (docs/backend.md, "Adding a backend").
 constexpr KnownBackend kKnown[] = {
     {"cpu", "Eigen on the host's cores (OpenBLAS on request)", nullptr},
     {"opencl", "OpenCL devices: CLBlast GEMM and crbm kernels", "libcrbm-backend-opencl.so"},
