@@ -26,7 +26,8 @@ cl_context context;
 cl_command_queue queue;
 
 // GFLOP/s of C = op(A) op(B) (row-major, all ones times 0.5), or -1 if the result is wrong.
-double time_gemm(std::size_t m, std::size_t n, std::size_t k, clblast::Transpose ta, clblast::Transpose tb) {
+double time_gemm(std::size_t m, std::size_t n, std::size_t k, clblast::Transpose ta,
+                 clblast::Transpose tb) {
   using clblast::Transpose;
   const std::vector<float> half(std::max({m * k, k * n, m * n}), 0.5f);
   cl_int err = CL_SUCCESS;
@@ -38,8 +39,9 @@ double time_gemm(std::size_t m, std::size_t n, std::size_t k, clblast::Transpose
   const std::size_t lda = ta == Transpose::kYes ? m : k, ldb = tb == Transpose::kYes ? k : n;
   bool ok = true;
   const auto run = [&] {
-    ok = ok && clblast::Gemm<float>(clblast::Layout::kRowMajor, ta, tb, m, n, k, 1.0f, a, 0, lda, b, 0, ldb, 0.0f, c,
-                                    0, n, &queue, nullptr) == clblast::StatusCode::kSuccess;
+    ok = ok &&
+         clblast::Gemm<float>(clblast::Layout::kRowMajor, ta, tb, m, n, k, 1.0f, a, 0, lda, b, 0,
+                              ldb, 0.0f, c, 0, n, &queue, nullptr) == clblast::StatusCode::kSuccess;
   };
   run();  // compiles
   std::vector<float> out(m * n);
@@ -49,7 +51,8 @@ double time_gemm(std::size_t m, std::size_t n, std::size_t k, clblast::Transpose
   const auto start = std::chrono::steady_clock::now();
   for (int i = 0; i < kReps && ok; ++i) run();
   clFinish(queue);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / kReps;
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / kReps;
   for (cl_mem x : {a, b, c}) clReleaseMemObject(x);
   return ok ? 2.0 * double(m) * double(n) * double(k) / seconds * 1e-9 : -1.0;
 }
@@ -67,7 +70,8 @@ int main(int argc, char** argv) {
   cl_int err = CL_SUCCESS;
   context = clCreateContext(nullptr, 1, &device, nullptr, nullptr, &err);
   queue = clCreateCommandQueue(context, device, 0, &err);
-  const char* names[] = {"WGD", "MDIMCD", "NDIMCD", "MDIMAD", "NDIMBD", "KWID", "VWMD", "VWND", "PADA", "PADB"};
+  const char* names[] = {"WGD",  "MDIMCD", "NDIMCD", "MDIMAD", "NDIMBD",
+                         "KWID", "VWMD",   "VWND",   "PADA",   "PADB"};
   std::string label = "CLBlast's own";
   if (argc == 11) {
     std::unordered_map<std::string, std::size_t> p;
@@ -82,18 +86,21 @@ int main(int argc, char** argv) {
       return 1;
     }
   } else if (argc != 1) {
-    std::fprintf(stderr, "usage: tune_clblast [WGD MDIMCD NDIMCD MDIMAD NDIMBD KWID VWMD VWND PADA PADB]\n");
+    std::fprintf(
+        stderr, "usage: tune_clblast [WGD MDIMCD NDIMCD MDIMAD NDIMBD KWID VWMD VWND PADA PADB]\n");
     return 2;
   }
   using clblast::Transpose;
-  const double nn = time_gemm(100, 600, 744, Transpose::kNo, Transpose::kNo);  // hidden input
+  const double nn = time_gemm(100, 600, 744, Transpose::kNo, Transpose::kNo);   // hidden input
   const double nt = time_gemm(100, 200, 600, Transpose::kNo, Transpose::kYes);  // factor messages
   const double tn = time_gemm(744, 600, 100, Transpose::kYes, Transpose::kNo);  // statistics
   if (nn < 0 || nt < 0 || tn < 0) {
     std::printf("%s: wrong result\n", label.c_str());
     return 1;
   }
-  std::printf("%s: NN 100x600x744 %.1f, NT 100x200x600 %.1f, TN 744x600x100 %.1f GFLOP/s, harmonic mean %.1f\n",
-              label.c_str(), nn, nt, tn, 3.0 / (1.0 / nn + 1.0 / nt + 1.0 / tn));
+  std::printf(
+      "%s: NN 100x600x744 %.1f, NT 100x200x600 %.1f, TN 744x600x100 %.1f GFLOP/s, harmonic mean "
+      "%.1f\n",
+      label.c_str(), nn, nt, tn, 3.0 / (1.0 / nn + 1.0 / nt + 1.0 / tn));
   return 0;
 }

@@ -31,8 +31,16 @@ typedef std::uint32_t crbm_u32;
 typedef std::uint64_t crbm_u64;
 #define CRBM_FN static inline
 #define CRBM_MULHI(a, b) ((crbm_u32)(((crbm_u64)(a) * (crbm_u64)(b)) >> 32))
-CRBM_FN crbm_u32 crbm_as_u32(float f) { crbm_u32 u; std::memcpy(&u, &f, 4); return u; }
-CRBM_FN float crbm_as_f32(crbm_u32 u) { float f; std::memcpy(&f, &u, 4); return f; }
+CRBM_FN crbm_u32 crbm_as_u32(float f) {
+  crbm_u32 u;
+  std::memcpy(&u, &f, 4);
+  return u;
+}
+CRBM_FN float crbm_as_f32(crbm_u32 u) {
+  float f;
+  std::memcpy(&f, &u, 4);
+  return f;
+}
 #define CRBM_AS_U32(f) crbm_as_u32(f)
 #define CRBM_AS_F32(u) crbm_as_f32(u)
 #define CRBM_SQRT(x) std::sqrt(x)
@@ -96,7 +104,8 @@ CRBM_FN float crbm_log_basic(float u) {
   const float s = (m - 1.0f) / (m + 1.0f);
   const float s2 = s * s;
   const float p =
-      s2 * (0.333333333f + s2 * (0.2f + s2 * (0.142857143f + s2 * (0.111111111f + s2 * 0.0909090909f))));
+      s2 *
+      (0.333333333f + s2 * (0.2f + s2 * (0.142857143f + s2 * (0.111111111f + s2 * 0.0909090909f))));
   const float log_m = (s + s) + (s + s) * p;
   const float fe = (float)e;
   return fe * 0.693145752f + (fe * 1.42860677e-06f + log_m);
@@ -110,9 +119,12 @@ CRBM_FN void crbm_cos_sin_turn(float t, float* c, float* s) {
   const float r = (x - (float)q) * 1.57079632679f;
   const float r2 = r * r;
   const float sn =
-      r * (1.0f + r2 * (-0.166666667f + r2 * (0.00833333333f + r2 * (-0.000198412698f + r2 * 2.75573192e-06f))));
+      r * (1.0f + r2 * (-0.166666667f +
+                        r2 * (0.00833333333f + r2 * (-0.000198412698f + r2 * 2.75573192e-06f))));
   const float cs =
-      1.0f + r2 * (-0.5f + r2 * (0.0416666667f + r2 * (-0.00138888889f + r2 * (2.48015873e-05f + r2 * -2.75573192e-07f))));
+      1.0f +
+      r2 * (-0.5f + r2 * (0.0416666667f +
+                          r2 * (-0.00138888889f + r2 * (2.48015873e-05f + r2 * -2.75573192e-07f))));
   /* Quadrant 0: (cs, sn), 1: (-sn, cs), 2: (-cs, -sn), 3: (sn, -cs); as selects, so that a
    * loop over many draws vectorizes. */
   const int quadrant = q & 3;

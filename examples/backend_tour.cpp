@@ -5,8 +5,8 @@
 #include <cstdio>
 #include <vector>
 
-#include "crbm/instrumentation.hpp"
 #include "crbm/error.hpp"
+#include "crbm/instrumentation.hpp"
 #include "crbm/registry.hpp"
 
 int main() {
@@ -36,11 +36,10 @@ int main() {
                   s[2 * i], s[2 * i + 1]);
     }
     const auto& c = crbm::counters(be);
-    std::printf("uploads %llu, downloads %llu, waits %llu, kernel launches %llu\n",
-                static_cast<unsigned long long>(c.uploads),
-                static_cast<unsigned long long>(c.downloads),
-                static_cast<unsigned long long>(c.waits),
-                static_cast<unsigned long long>(c.launches));
+    std::printf(
+        "uploads %llu, downloads %llu, waits %llu, kernel launches %llu\n",
+        static_cast<unsigned long long>(c.uploads), static_cast<unsigned long long>(c.downloads),
+        static_cast<unsigned long long>(c.waits), static_cast<unsigned long long>(c.launches));
     return 0;
   } catch (const crbm::Error& e) {
     std::fprintf(stderr, "error: %s\n", e.what());

@@ -4,20 +4,21 @@
 //
 //   example_mit_prediction [--data mit_mocap.mat] [--epochs N] [--chains K] [--seed S]
 //                          [--require-beats-baselines]
+#include <sys/stat.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <string>
-#include <sys/stat.h>
 
 #include "crbm/conditional_rbm.hpp"
 #include "crbm/error.hpp"
 #include "crbm/evaluation.hpp"
 #include "crbm/generation.hpp"
 #include "crbm/motion/feature_files.hpp"
-#include "shared_data.hpp"
 #include "crbm/registry.hpp"
 #include "crbm/training.hpp"
+#include "shared_data.hpp"
 
 int main(int argc, char** argv) {
   std::string path = crbm::shared_data_dir() + "/mit-normal-walk/mit_mocap.mat";
@@ -26,14 +27,21 @@ int main(int argc, char** argv) {
   bool require = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--data" && i + 1 < argc) path = argv[++i];
-    else if (a == "--epochs" && i + 1 < argc) epochs = std::atoi(argv[++i]);
-    else if (a == "--chains" && i + 1 < argc) chains = std::max(1, std::atoi(argv[++i]));
-    else if (a == "--seed" && i + 1 < argc) seed = std::strtoull(argv[++i], nullptr, 10);
-    else if (a == "--require-beats-baselines") require = true;
+    if (a == "--data" && i + 1 < argc)
+      path = argv[++i];
+    else if (a == "--epochs" && i + 1 < argc)
+      epochs = std::atoi(argv[++i]);
+    else if (a == "--chains" && i + 1 < argc)
+      chains = std::max(1, std::atoi(argv[++i]));
+    else if (a == "--seed" && i + 1 < argc)
+      seed = std::strtoull(argv[++i], nullptr, 10);
+    else if (a == "--require-beats-baselines")
+      require = true;
     else {
-      std::fprintf(stderr, "usage: %s [--data mit_mocap.mat] [--epochs N] [--chains K] [--seed S] "
-                           "[--require-beats-baselines]\n", argv[0]);
+      std::fprintf(stderr,
+                   "usage: %s [--data mit_mocap.mat] [--epochs N] [--chains K] [--seed S] "
+                   "[--require-beats-baselines]\n",
+                   argv[0]);
       return 1;
     }
   }
@@ -58,9 +66,11 @@ int main(int argc, char** argv) {
     training.epochs = epochs;
     training.seed = seed;
     crbm::Trainer trainer(model, train_data, training);
-    std::printf("MIT normal walk: %zu training chunks (%ld frames), %zu test chunks, %ld dims; "
-                "backend %s\n", train.size(), long(train_data.total_frames()), test.size(),
-                long(train_data.dim()), be.name().c_str());
+    std::printf(
+        "MIT normal walk: %zu training chunks (%ld frames), %zu test chunks, %ld dims; "
+        "backend %s\n",
+        train.size(), long(train_data.total_frames()), test.size(), long(train_data.dim()),
+        be.name().c_str());
     const crbm::EpochReport last = trainer.run([&](const crbm::EpochReport& r) {
       if (r.epoch == 1 || r.epoch % 50 == 0 || r.epoch == r.epochs) {
         std::printf("  epoch %4d/%d  reconstruction error %.4f  (%.2f s)\n", r.epoch, r.epochs,

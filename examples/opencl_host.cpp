@@ -15,10 +15,10 @@
 #include <memory>
 #include <string>
 
-#include "crbm/instrumentation.hpp"
 #include "crbm/error.hpp"
 #include "crbm/factored_conditional_rbm.hpp"
 #include "crbm/generation.hpp"
+#include "crbm/instrumentation.hpp"
 #include "crbm/model_file.hpp"
 #include "crbm/motion/synthetic_gait.hpp"
 #include "crbm/opencl.hpp"
@@ -41,13 +41,13 @@ __kernel void consume(__global const float* frame, int dim, __global float* ener
 }
 )CL";
 
-#define CHECK_CL(call)                                                              \
-  do {                                                                              \
-    const cl_int status_ = (call);                                                  \
-    if (status_ != CL_SUCCESS) {                                                    \
-      std::fprintf(stderr, "%s failed: %d\n", #call, status_);                      \
-      std::exit(1);                                                                 \
-    }                                                                               \
+#define CHECK_CL(call)                                         \
+  do {                                                         \
+    const cl_int status_ = (call);                             \
+    if (status_ != CL_SUCCESS) {                               \
+      std::fprintf(stderr, "%s failed: %d\n", #call, status_); \
+      std::exit(1);                                            \
+    }                                                          \
   } while (0)
 
 }  // namespace
@@ -56,10 +56,13 @@ int main(int argc, char** argv) {
   std::string model_path;
   int frames = 200;
   for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--frames") && i + 1 < argc) frames = std::atoi(argv[++i]);
-    else model_path = argv[i];
+    if (!std::strcmp(argv[i], "--frames") && i + 1 < argc)
+      frames = std::atoi(argv[++i]);
+    else
+      model_path = argv[i];
   }
-  // ---- the host application's own OpenCL objects --------------------------------------------------
+  // ---- the host application's own OpenCL objects
+  // --------------------------------------------------
   cl_platform_id platform;
   cl_uint platforms = 0;
   if (clGetPlatformIDs(1, &platform, &platforms) != CL_SUCCESS || platforms == 0) {
@@ -83,7 +86,8 @@ int main(int argc, char** argv) {
   CHECK_CL(err);
   int status = 0;
   try {
-    // ---- crbm on the host's context and queue ------------------------------------------------------
+    // ---- crbm on the host's context and queue
+    // ------------------------------------------------------
     const crbm::OpenclInterop& cl = crbm::opencl_interop();
     std::unique_ptr<crbm::Backend> backend(cl.create_from_handles(context, device, queue));
     crbm::Backend& be = *backend;
@@ -109,21 +113,26 @@ int main(int argc, char** argv) {
       crbm::Trainer(*bundle.model, data, t).run();
     }
     const std::int64_t dim = bundle.frame_dim(), labels = bundle.label_dim();
-    if (labels < 2) throw crbm::InvalidArgument("the example needs a model with at least two styles");
+    if (labels < 2)
+      throw crbm::InvalidArgument("the example needs a model with at least two styles");
     // Device buffers the host owns: style weights in, the generated frame out, a result.
-    cl_mem label_buf = clCreateBuffer(context, CL_MEM_READ_WRITE, sizeof(float) * labels, nullptr, &err);
+    cl_mem label_buf =
+        clCreateBuffer(context, CL_MEM_READ_WRITE, sizeof(float) * labels, nullptr, &err);
     CHECK_CL(err);
-    cl_mem frame_buf = clCreateBuffer(context, CL_MEM_READ_WRITE, sizeof(float) * dim, nullptr, &err);
+    cl_mem frame_buf =
+        clCreateBuffer(context, CL_MEM_READ_WRITE, sizeof(float) * dim, nullptr, &err);
     CHECK_CL(err);
     const float zero = 0.0f;
-    cl_mem energy_buf = clCreateBuffer(context, CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof(float),
-                                       const_cast<float*>(&zero), &err);
+    cl_mem energy_buf = clCreateBuffer(context, CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR,
+                                       sizeof(float), const_cast<float*>(&zero), &err);
     CHECK_CL(err);
     const crbm::Tensor label_t = cl.wrap_buffer(be, label_buf, 0, 1, labels, crbm::DType::kF32);
     const crbm::Tensor frame_t = cl.wrap_buffer(be, frame_buf, 0, 1, dim, crbm::DType::kF32);
     crbm::Sampler sampler(bundle.layers(), 1, crbm::SamplerConfig::for_model(bundle.type));
-    sampler.set_history(bundle.seeds.empty() ? std::vector<float>(static_cast<std::size_t>(bundle.history_frames() * dim), 0.0f)
-                                             : bundle.seeds.begin()->second);
+    sampler.set_history(
+        bundle.seeds.empty()
+            ? std::vector<float>(static_cast<std::size_t>(bundle.history_frames() * dim), 0.0f)
+            : bundle.seeds.begin()->second);
     const cl_int count = static_cast<cl_int>(labels), d = static_cast<cl_int>(dim), period = 100;
     const size_t global = 64, one = 1;
     be.synchronize();
@@ -133,22 +142,32 @@ int main(int argc, char** argv) {
       CHECK_CL(clSetKernelArg(slider, 1, sizeof(cl_int), &count));
       CHECK_CL(clSetKernelArg(slider, 2, sizeof(cl_int), &f));
       CHECK_CL(clSetKernelArg(slider, 3, sizeof(cl_int), &period));
-      CHECK_CL(clEnqueueNDRangeKernel(queue, slider, 1, nullptr, &global, nullptr, 0, nullptr, nullptr));
-      sampler.step(label_t, frame_t);  // same in-order queue: ordered after the slider, before consume
+      CHECK_CL(
+          clEnqueueNDRangeKernel(queue, slider, 1, nullptr, &global, nullptr, 0, nullptr, nullptr));
+      sampler.step(label_t,
+                   frame_t);  // same in-order queue: ordered after the slider, before consume
       CHECK_CL(clSetKernelArg(consume, 0, sizeof(cl_mem), &frame_buf));
       CHECK_CL(clSetKernelArg(consume, 1, sizeof(cl_int), &d));
       CHECK_CL(clSetKernelArg(consume, 2, sizeof(cl_mem), &energy_buf));
-      CHECK_CL(clEnqueueNDRangeKernel(queue, consume, 1, nullptr, &one, nullptr, 0, nullptr, nullptr));
+      CHECK_CL(
+          clEnqueueNDRangeKernel(queue, consume, 1, nullptr, &one, nullptr, 0, nullptr, nullptr));
     }
     const crbm::BackendCounters loop = crbm::counters(be);
     float energy = 0;
-    CHECK_CL(clEnqueueReadBuffer(queue, energy_buf, CL_TRUE, 0, sizeof energy, &energy, 0, nullptr, nullptr));
-    std::printf("generated %d frames on %s with the host's context and queue\n", frames, be.device().name.c_str());
-    std::printf("transfers in the generation loop: %llu uploads, %llu downloads, %llu waits (%llu kernel launches)\n",
-                static_cast<unsigned long long>(loop.uploads), static_cast<unsigned long long>(loop.downloads),
-                static_cast<unsigned long long>(loop.waits), static_cast<unsigned long long>(loop.launches));
+    CHECK_CL(clEnqueueReadBuffer(queue, energy_buf, CL_TRUE, 0, sizeof energy, &energy, 0, nullptr,
+                                 nullptr));
+    std::printf("generated %d frames on %s with the host's context and queue\n", frames,
+                be.device().name.c_str());
+    std::printf(
+        "transfers in the generation loop: %llu uploads, %llu downloads, %llu waits (%llu kernel "
+        "launches)\n",
+        static_cast<unsigned long long>(loop.uploads),
+        static_cast<unsigned long long>(loop.downloads),
+        static_cast<unsigned long long>(loop.waits),
+        static_cast<unsigned long long>(loop.launches));
     std::printf("host kernel's accumulated frame energy: %.3f\n", energy);
-    if (loop.uploads || loop.downloads || loop.waits || !std::isfinite(energy) || energy <= 0) status = 1;
+    if (loop.uploads || loop.downloads || loop.waits || !std::isfinite(energy) || energy <= 0)
+      status = 1;
     clReleaseMemObject(label_buf);
     clReleaseMemObject(frame_buf);
     clReleaseMemObject(energy_buf);

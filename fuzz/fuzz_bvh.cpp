@@ -1,6 +1,7 @@
 // libFuzzer target: the BVH parser on arbitrary bytes must throw FormatError or succeed, what
 // it parses must write and read back, and the foot clean-up must refuse it (InvalidArgument) or
 // return finite values.
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -8,8 +9,6 @@
 #include "crbm/error.hpp"
 #include "crbm/motion/bvh.hpp"
 #include "crbm/motion/foot_cleanup.hpp"
-
-#include <cmath>
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);

@@ -16,7 +16,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string bytes(reinterpret_cast<const char*>(data), size);
   try {
     const crbm::SafetensorsFile f = crbm::parse_safetensors(bytes, "fuzz.crbm");
-    const crbm::SafetensorsFile again = crbm::parse_safetensors(crbm::serialize_safetensors(f), "again");
+    const crbm::SafetensorsFile again =
+        crbm::parse_safetensors(crbm::serialize_safetensors(f), "again");
     if (again.tensors.size() != f.tensors.size()) __builtin_trap();
     crbm::ModelBundle bundle = crbm::bundle_from_safetensors(*backend, f, "fuzz.crbm");
     if (!bundle.model && !bundle.dbn) __builtin_trap();

@@ -5,6 +5,7 @@ namespace {
 const crbm::PluginInterface kFake = {999, "opencl", "fake", nullptr, nullptr, nullptr};
 }
 
-extern "C" __attribute__((visibility("default"))) const crbm::PluginInterface* crbm_backend_plugin() {
+extern "C" __attribute__((visibility("default"))) const crbm::PluginInterface*
+crbm_backend_plugin() {
   return &kFake;
 }

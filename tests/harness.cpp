@@ -2,9 +2,9 @@
 
 #include <cstdlib>
 #include <filesystem>
-#include <stdexcept>
 #include <map>
 #include <memory>
+#include <stdexcept>
 
 #include "crbm/error.hpp"
 #include "crbm/registry.hpp"
@@ -21,7 +21,8 @@ Backend* named_backend_or_skip(const std::string& name) {
   if (auto it = backends.find(name); it != backends.end()) return it->second.get();
   if (failures.count(name) == 0) {
     try {
-      backends[name] = create_backend(name, BackendOptions::from_env());  // CRBM_CL_CACHE_DIR, CRBM_OPENCL_GEMM, ...
+      backends[name] = create_backend(
+          name, BackendOptions::from_env());  // CRBM_CL_CACHE_DIR, CRBM_OPENCL_GEMM, ...
       return backends[name].get();
     } catch (const BackendLoadError& e) {
       failures[name] = e.what();

@@ -5,7 +5,6 @@
 #pragma once
 
 #include <catch2/catch.hpp>
-
 #include <cstdint>
 #include <random>
 #include <string>
@@ -23,10 +22,12 @@ Backend* backend_or_skip();
 Backend* named_backend_or_skip(const std::string& name);
 
 /// Deterministic test data: n values uniform in [lo, hi).
-std::vector<float> random_values(std::size_t n, std::uint32_t seed, float lo = -1.0f, float hi = 1.0f);
+std::vector<float> random_values(std::size_t n, std::uint32_t seed, float lo = -1.0f,
+                                 float hi = 1.0f);
 
 /// A tensor on `be` holding `values` (rows x cols).
-Tensor make_tensor(Backend& be, std::int64_t rows, std::int64_t cols, const std::vector<float>& values);
+Tensor make_tensor(Backend& be, std::int64_t rows, std::int64_t cols,
+                   const std::vector<float>& values);
 
 /// A fresh folder under /tmp, removed with its contents when the object goes.
 class TempDir {
@@ -46,7 +47,7 @@ class TempDir {
 }  // namespace crbm::test
 
 /// Declares `be` (Backend&) for the backend under test, or returns from the test after a skip.
-#define CRBM_BACKEND_UNDER_TEST(be)                          \
+#define CRBM_BACKEND_UNDER_TEST(be)                            \
   ::crbm::Backend* be##_ptr = ::crbm::test::backend_or_skip(); \
-  if (!be##_ptr) return;                                     \
+  if (!be##_ptr) return;                                       \
   ::crbm::Backend& be = *be##_ptr

@@ -19,7 +19,9 @@ struct Mat {
   std::int64_t rows = 0, cols = 0;
   Vec v;
   double& at(std::int64_t r, std::int64_t c) { return v[static_cast<std::size_t>(r * cols + c)]; }
-  double at(std::int64_t r, std::int64_t c) const { return v[static_cast<std::size_t>(r * cols + c)]; }
+  double at(std::int64_t r, std::int64_t c) const {
+    return v[static_cast<std::size_t>(r * cols + c)];
+  }
   Vec row(std::int64_t r) const { return Vec(v.begin() + r * cols, v.begin() + (r + 1) * cols); }
 };
 
@@ -50,7 +52,9 @@ inline double dot(const Vec& a, const Vec& b) {
   for (std::size_t i = 0; i < a.size(); ++i) s += a[i] * b[i];
   return s;
 }
-inline double softplus(double x) { return x > 0 ? x + std::log1p(std::exp(-x)) : std::log1p(std::exp(x)); }
+inline double softplus(double x) {
+  return x > 0 ? x + std::log1p(std::exp(-x)) : std::log1p(std::exp(x));
+}
 inline double sigmoid(double x) { return 1.0 / (1.0 + std::exp(-x)); }
 
 /// The reference model: parameters by their stored names, logical names resolved through sharing.
@@ -75,7 +79,8 @@ struct RefModel {
   Vec labels(const Vec& y) const { return type == "factored-crbm" ? Vec{1.0} : y; }
   static Vec outer(const Vec& v, const Vec& y) {  // v (x) y, index i * L + l
     Vec o;
-    for (double vi : v) for (double yl : y) o.push_back(vi * yl);
+    for (double vi : v)
+      for (double yl : y) o.push_back(vi * yl);
     return o;
   }
   void dynamic(const Vec& past, const Vec& y_in, Vec& a_dyn, Vec& b_dyn, Vec& yz) const {
@@ -125,7 +130,8 @@ struct RefModel {
       hw = times_t(h, p("W"));
     }
     Vec m = add(add(bias("a"), a_dyn), hw);
-    if (binary) for (auto& e : m) e = sigmoid(e);
+    if (binary)
+      for (auto& e : m) e = sigmoid(e);
     return m;
   }
   double visible_term(const Vec& v, const Vec& a_dyn) const {

@@ -11,9 +11,9 @@
 namespace crbm::test {
 
 struct OscillatorStyle {
-  double omega;   // radians per frame
-  double phase;   // coupling between the two main channels
-  double amp;     // amplitude of the second harmonic channel
+  double omega;  // radians per frame
+  double phase;  // coupling between the two main channels
+  double amp;    // amplitude of the second harmonic channel
 };
 
 inline const std::vector<OscillatorStyle>& oscillator_styles() {
@@ -41,7 +41,8 @@ inline std::vector<HostSequence> oscillator_sequences(int per_style, std::int64_
       for (std::int64_t t = 0; t < frames; ++t) {
         const double a = styles[s].omega * static_cast<double>(t) + t0;
         const double x[4] = {std::sin(a), std::cos(a + styles[s].phase),
-                             styles[s].amp * std::sin(2 * a), 0.5 * std::cos(a) * std::sin(a + styles[s].phase)};
+                             styles[s].amp * std::sin(2 * a),
+                             0.5 * std::cos(a) * std::sin(a + styles[s].phase)};
         for (double v : x) seq.frames.push_back(static_cast<float>(v + noise * n01(gen)));
         for (std::size_t l = 0; l < styles.size(); ++l) seq.labels.push_back(l == s ? 1.0f : 0.0f);
       }

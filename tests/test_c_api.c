@@ -8,14 +8,14 @@
 #include "crbm/crbm.h"
 
 static int passed = 0, failed = 0;
-#define CHECK(cond)                                                         \
-  do {                                                                      \
-    if (cond) {                                                             \
-      ++passed;                                                             \
-    } else {                                                                \
-      ++failed;                                                             \
+#define CHECK(cond)                                                                     \
+  do {                                                                                  \
+    if (cond) {                                                                         \
+      ++passed;                                                                         \
+    } else {                                                                            \
+      ++failed;                                                                         \
       printf("%s:%d: FAILED: %s (%s)\n", __FILE__, __LINE__, #cond, crbm_last_error()); \
-    }                                                                       \
+    }                                                                                   \
   } while (0)
 
 int main(int argc, char** argv) {
@@ -59,7 +59,8 @@ int main(int argc, char** argv) {
   float features[512];
   double frame[1024];
   CHECK(dim <= 512 && channels <= 1024);
-  CHECK(crbm_generator_read_features(gen, features, dim) == CRBM_ERROR_INVALID_ARGUMENT); /* no frame yet */
+  CHECK(crbm_generator_read_features(gen, features, dim) ==
+        CRBM_ERROR_INVALID_ARGUMENT); /* no frame yet */
   CHECK(crbm_generator_set_style(gen, crbm_model_style(model, 1)) == CRBM_OK);
   CHECK(crbm_generator_set_style(gen, "no-such-style") == CRBM_ERROR_INVALID_ARGUMENT);
   CHECK(strstr(crbm_last_error(), crbm_model_style(model, 0)) != NULL); /* lists the valid ones */
@@ -85,7 +86,8 @@ int main(int argc, char** argv) {
   printf("root moved from %.2f to %.2f\n", first_root, last_root);
   CHECK(fabs(last_root - first_root) > 1e-3); /* the trajectory is integrated */
   CHECK(crbm_generator_step(NULL) == CRBM_ERROR_INVALID_ARGUMENT);
-  CHECK(crbm_generator_continue_bvh(gen, argv[2]) == CRBM_ERROR_INVALID_ARGUMENT); /* after a step */
+  CHECK(crbm_generator_continue_bvh(gen, argv[2]) ==
+        CRBM_ERROR_INVALID_ARGUMENT); /* after a step */
   crbm_generator_free(gen);
   /* Continuing a clip: its end is where the root goes on from. */
   {

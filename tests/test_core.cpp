@@ -37,7 +37,8 @@ TEST_CASE("the basic-operation log and cos/sin are accurate to float precision",
     float c, s;
     crbm_cos_sin_turn(t, &c, &s);
     const double angle = 2 * M_PI * double(t);
-    worst_trig = std::max({worst_trig, std::fabs(c - std::cos(angle)), std::fabs(s - std::sin(angle))});
+    worst_trig =
+        std::max({worst_trig, std::fabs(c - std::cos(angle)), std::fabs(s - std::sin(angle))});
   }
   CHECK(worst_log < 1e-6);
   CHECK(worst_trig < 1e-6);
@@ -82,8 +83,8 @@ TEST_CASE("the registry names the valid choices for an unknown backend", "[core]
   CHECK_THROWS_AS(reg.create("bogus"), crbm::BackendLoadError);
   CHECK(reg.create("CPU")->name() == "cpu");  // case-insensitive
   setenv("CRBM_BACKEND", "Bogus", 1);
-  CHECK_THROWS_WITH(reg.create_from_env(), Catch::Contains("CRBM_BACKEND='Bogus'") &&
-                                               Catch::Contains("cpu, opencl"));
+  CHECK_THROWS_WITH(reg.create_from_env(),
+                    Catch::Contains("CRBM_BACKEND='Bogus'") && Catch::Contains("cpu, opencl"));
   setenv("CRBM_BACKEND", "", 1);
   CHECK(reg.create_from_env()->name() == "cpu");  // unset or empty: cpu
   unsetenv("CRBM_BACKEND");
@@ -91,7 +92,8 @@ TEST_CASE("the registry names the valid choices for an unknown backend", "[core]
   REQUIRE(!path.empty());
 }
 
-TEST_CASE("plugin_path (CRBM_BACKEND_PATH) entries come first in the plugin search path", "[core][registry]") {
+TEST_CASE("plugin_path (CRBM_BACKEND_PATH) entries come first in the plugin search path",
+          "[core][registry]") {
   setenv("CRBM_BACKEND_PATH", "/first:/second", 1);
   const crbm::BackendOptions options = crbm::BackendOptions::from_env();
   unsetenv("CRBM_BACKEND_PATH");

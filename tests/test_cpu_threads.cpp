@@ -34,10 +34,12 @@ struct ScopedEnv {
 // worker never comes; the checks after it then fail).
 void wait_for(const std::atomic<int>& count, int target) {
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(1);
-  while (count.load() < target && std::chrono::steady_clock::now() < until) std::this_thread::yield();
+  while (count.load() < target && std::chrono::steady_clock::now() < until)
+    std::this_thread::yield();
 }
 
-TEST_CASE("a WorkerPool runs every part once, part 0 on the caller, the rest on other threads", "[core][pool]") {
+TEST_CASE("a WorkerPool runs every part once, part 0 on the caller, the rest on other threads",
+          "[core][pool]") {
   for (int threads : {1, 2, 4}) {
     crbm::WorkerPool pool(threads);
     CHECK(pool.threads() == threads);
@@ -64,16 +66,20 @@ TEST_CASE("a WorkerPool runs every part once, part 0 on the caller, the rest on 
   }
 }
 
-TEST_CASE("a WorkerPool rethrows a part's exception after every part has finished", "[core][pool]") {
+TEST_CASE("a WorkerPool rethrows a part's exception after every part has finished",
+          "[core][pool]") {
   crbm::WorkerPool pool(3);
   for (int failing = 0; failing < 3; ++failing) {
     std::atomic<int> finished{0};
-    CHECK_THROWS_WITH(pool.run(3, [&](int p) {  // by workers or, when they are late, the caller
-                        if (p == failing) throw std::runtime_error("part " + std::to_string(p) + " failed");
-                        std::this_thread::sleep_for(std::chrono::milliseconds(2));
-                        finished.fetch_add(1);
-                      }),
-                      "part " + std::to_string(failing) + " failed");
+    CHECK_THROWS_WITH(
+        pool.run(3,
+                 [&](int p) {  // by workers or, when they are late, the caller
+                   if (p == failing)
+                     throw std::runtime_error("part " + std::to_string(p) + " failed");
+                   std::this_thread::sleep_for(std::chrono::milliseconds(2));
+                   finished.fetch_add(1);
+                 }),
+        "part " + std::to_string(failing) + " failed");
     CHECK(finished.load() == 2);
   }
   std::atomic<int> ran{0};
@@ -81,7 +87,8 @@ TEST_CASE("a WorkerPool rethrows a part's exception after every part has finishe
   CHECK(ran.load() == 3);
 }
 
-TEST_CASE("a WorkerPool wakes its sleeping workers and serves callers on several threads", "[core][pool]") {
+TEST_CASE("a WorkerPool wakes its sleeping workers and serves callers on several threads",
+          "[core][pool]") {
   crbm::WorkerPool pool(2);
   SECTION("after idling past the spin time, workers sleep and still take the next pass") {
     for (int pass = 0; pass < 4; ++pass) {
@@ -110,8 +117,10 @@ TEST_CASE("a WorkerPool wakes its sleeping workers and serves callers on several
   }
 }
 
-TEST_CASE("cpu_threads sets the CPU backend's threads, CRBM_CPU_THREADS gives it, and bad values are refused",
-          "[core][pool]") {
+TEST_CASE(
+    "cpu_threads sets the CPU backend's threads, CRBM_CPU_THREADS gives it, and bad values are "
+    "refused",
+    "[core][pool]") {
   crbm::BackendOptions three;
   three.cpu_threads = 3;
   CHECK(crbm::cpu_thread_count(3) == 3);
@@ -120,7 +129,8 @@ TEST_CASE("cpu_threads sets the CPU backend's threads, CRBM_CPU_THREADS gives it
   for (int bad : {-2, 257}) {
     crbm::BackendOptions o;
     o.cpu_threads = bad;
-    CHECK_THROWS_WITH(crbm::create_backend("cpu", o), Catch::Contains("cpu_threads") && Catch::Contains("use 1 to 256"));
+    CHECK_THROWS_WITH(crbm::create_backend("cpu", o),
+                      Catch::Contains("cpu_threads") && Catch::Contains("use 1 to 256"));
   }
   {
     ScopedEnv env("CRBM_CPU_THREADS", "3");
@@ -131,14 +141,15 @@ TEST_CASE("cpu_threads sets the CPU backend's threads, CRBM_CPU_THREADS gives it
   }
   for (const char* bad : {"0", "-2", "two", "3x", "257"}) {
     ScopedEnv env("CRBM_CPU_THREADS", bad);
-    CHECK_THROWS_WITH(crbm::BackendOptions::from_env(), Catch::Contains("CRBM_CPU_THREADS") &&
-                                                            Catch::Contains("use 1 to 256"));
+    CHECK_THROWS_WITH(crbm::BackendOptions::from_env(),
+                      Catch::Contains("CRBM_CPU_THREADS") && Catch::Contains("use 1 to 256"));
     CHECK_THROWS_AS(crbm::create_backend_from_env(), crbm::InvalidArgument);
   }
 }
 
-TEST_CASE("cpu_gemm chooses the CPU backend's GEMM, CRBM_CPU_GEMM gives it, and bad values are refused",
-          "[core][pool]") {
+TEST_CASE(
+    "cpu_gemm chooses the CPU backend's GEMM, CRBM_CPU_GEMM gives it, and bad values are refused",
+    "[core][pool]") {
   crbm::BackendOptions o;
   o.cpu_gemm = "cublas";
   CHECK_THROWS_WITH(crbm::create_backend("cpu", o), Catch::Contains("auto, openblas, eigen"));
@@ -168,13 +179,19 @@ PassResults run_passes(int threads) {
   be->gemm(crbm::Transpose::kNo, crbm::Transpose::kYes, 1.0f, a, b, 1.0f, c);
   auto g = be->alloc(k, cols);
   be->gemm(crbm::Transpose::kYes, crbm::Transpose::kNo, 0.5f, a, c, 0.0f, g);
-  auto h = be->alloc(rows, cols), p = be->alloc(rows, cols), s = be->alloc(rows, cols), z = be->alloc(rows, cols);
+  auto h = be->alloc(rows, cols), p = be->alloc(rows, cols), s = be->alloc(rows, cols),
+       z = be->alloc(rows, cols);
   be->hadamard(c, c, h);
   be->axpby(-1.0f, c, 0.01f, h);
   be->sigmoid_bernoulli(h, p, s, {7, 1, 12});
   be->gaussian(z, 0.0f, 1.0f, {7, 2, 5});
-  PassResults r{be->download(c), be->download(g), be->download(h), be->download(p),
-                be->download(s), be->download(z), {}};
+  PassResults r{be->download(c),
+                be->download(g),
+                be->download(h),
+                be->download(p),
+                be->download(s),
+                be->download(z),
+                {}};
   auto grad = be->alloc(k, cols), inc = be->alloc(k, cols);
   be->fill(grad, 0.25f);
   be->fill(inc, 0.125f);
@@ -218,7 +235,8 @@ TEST_CASE("the CPU backend gives the same numbers on 1, 2 or 3 threads", "[core]
   }
 }
 
-TEST_CASE("a child made by fork() runs the CPU backend's passes on its own thread", "[core][pool]") {
+TEST_CASE("a child made by fork() runs the CPU backend's passes on its own thread",
+          "[core][pool]") {
   crbm::BackendOptions two;
   two.cpu_threads = 2;
   auto be = crbm::create_backend("cpu", two);

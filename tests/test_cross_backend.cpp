@@ -14,7 +14,9 @@ struct Pair {
   crbm::Backend* cpu;
   crbm::Backend* ocl;
 };
-Pair both() { return {crbm::test::named_backend_or_skip("cpu"), crbm::test::named_backend_or_skip("opencl")}; }
+Pair both() {
+  return {crbm::test::named_backend_or_skip("cpu"), crbm::test::named_backend_or_skip("opencl")};
+}
 }  // namespace
 
 #define CRBM_BOTH_BACKENDS(p) \
@@ -48,7 +50,9 @@ TEST_CASE("uniform, gaussian and bernoulli draws are bit-identical on CPU and Op
 TEST_CASE("GEMM agrees between CPU and OpenCL at the model's shapes", "[cross]") {
   CRBM_BOTH_BACKENDS(p);
   // Tolerance: |cpu - opencl| <= 1e-5 * sum_k |a_ik b_kj| (two float orders of summation).
-  struct S { std::int64_t m, n, k; };
+  struct S {
+    std::int64_t m, n, k;
+  };
   for (const S s : {S{100, 600, 744}, S{100, 200, 600}, S{17, 33, 9}}) {
     for (int t = 0; t < 4; ++t) {
       const bool ta = t & 1, tb = t & 2;
@@ -67,7 +71,8 @@ TEST_CASE("GEMM agrees between CPU and OpenCL at the model's shapes", "[cross]")
       for (std::size_t i = 0; i < out[0].size(); ++i) {
         worst = std::max(worst, double(std::fabs(out[0][i] - out[1][i])));
       }
-      INFO(s.m << "x" << s.n << "x" << s.k << " transposes " << t << ": worst difference " << worst);
+      INFO(s.m << "x" << s.n << "x" << s.k << " transposes " << t << ": worst difference "
+               << worst);
       CHECK(worst <= 1e-5 * double(s.k));  // |a|,|b| <= 1
     }
   }

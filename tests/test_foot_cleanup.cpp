@@ -1,7 +1,6 @@
 // The foot clean-up: on the built-in gait with skate put in (the root wobbling under planted
 // feet), on the clean gait, on a real take, and its refusals.
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -55,7 +54,8 @@ std::vector<bool> leg_rotations(const Skeleton& sk, const std::vector<CleanedLeg
     for (int j : {leg.hip, leg.knee, leg.ankle, leg.toe}) {
       const Joint& joint = sk.joints[static_cast<std::size_t>(j)];
       for (std::size_t c = 0; c < joint.channels.size(); ++c) {
-        if (is_rotation(joint.channels[c])) mine[static_cast<std::size_t>(joint.first_channel) + c] = true;
+        if (is_rotation(joint.channels[c]))
+          mine[static_cast<std::size_t>(joint.first_channel) + c] = true;
       }
     }
   }
@@ -63,7 +63,9 @@ std::vector<bool> leg_rotations(const Skeleton& sk, const std::vector<CleanedLeg
 }
 
 Vec3 position(const std::vector<double>& world, const Motion& m, std::int64_t f, int joint) {
-  const std::size_t b = (static_cast<std::size_t>(f) * m.skeleton.joints.size() + static_cast<std::size_t>(joint)) * 3;
+  const std::size_t b =
+      (static_cast<std::size_t>(f) * m.skeleton.joints.size() + static_cast<std::size_t>(joint)) *
+      3;
   return {world[b], world[b + 1], world[b + 2]};
 }
 
@@ -81,24 +83,31 @@ TEST_CASE("clean-up legs: the built-in skeleton's two legs, and the refusals", "
   CHECK(sk.joints[static_cast<std::size_t>(legs[1].ankle)].name == "RightFoot");
   CHECK(cleanup_legs(sk, {"RightFoot"}).size() == 1);
   CHECK_THROWS_WITH(cleanup_legs(sk, {"Tail"}), Catch::Contains("'Tail' is not a joint"));
-  CHECK_THROWS_WITH(cleanup_legs(sk, {"Spine"}), Catch::Contains("needs a knee"));  // Hips has no parent
+  CHECK_THROWS_WITH(cleanup_legs(sk, {"Spine"}),
+                    Catch::Contains("needs a knee"));  // Hips has no parent
   const Motion small = parse_bvh(
-      "HIERARCHY\nROOT Hips\n{\n OFFSET 0 90 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+      "HIERARCHY\nROOT Hips\n{\n OFFSET 0 90 0\n CHANNELS 6 Xposition Yposition Zposition "
+      "Zrotation Xrotation Yrotation\n"
       " JOINT Thigh\n {\n  OFFSET 0 -40 0\n  CHANNELS 3 Zrotation Xrotation Yrotation\n"
       "  JOINT Shin\n  {\n   OFFSET 0 -40 0\n   CHANNELS 1 Xrotation\n"
       "   JOINT Foot\n   {\n    OFFSET 0 -40 0\n    CHANNELS 3 Zrotation Xrotation Yrotation\n"
-      "    End Site\n    {\n     OFFSET 0 0 10\n    }\n   }\n  }\n }\n}\nMOTION\nFrames: 0\nFrame Time: 0.0333\n",
+      "    End Site\n    {\n     OFFSET 0 0 10\n    }\n   }\n  }\n }\n}\nMOTION\nFrames: 0\nFrame "
+      "Time: 0.0333\n",
       "one leg");
-  CHECK_THROWS_WITH(cleanup_legs(small.skeleton), Catch::Contains("'Shin', which has 1 rotation channels: it needs 3"));
+  CHECK_THROWS_WITH(cleanup_legs(small.skeleton),
+                    Catch::Contains("'Shin', which has 1 rotation channels: it needs 3"));
   const Motion no_legs = parse_bvh(
       "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 3 Zrotation Xrotation Yrotation\n"
       " End Site\n {\n  OFFSET 0 10 0\n }\n}\nMOTION\nFrames: 0\nFrame Time: 0.0333\n",
       "no legs");
-  CHECK_THROWS_WITH(cleanup_legs(no_legs.skeleton), Catch::Contains("no joint is named like an ankle"));
+  CHECK_THROWS_WITH(cleanup_legs(no_legs.skeleton),
+                    Catch::Contains("no joint is named like an ankle"));
 }
 
-TEST_CASE("clean-up: planted feet under a wobbling root stay where they were put, and nothing else changes",
-          "[core][cleanup]") {
+TEST_CASE(
+    "clean-up: planted feet under a wobbling root stay where they were put, and nothing else "
+    "changes",
+    "[core][cleanup]") {
   const Motion still = marching(300, 0.0), wobbly = marching(300, 2.0);
   FootCleanupReport report;
   const Motion clean = clean_feet(wobbly, {}, &report);
@@ -130,7 +139,9 @@ TEST_CASE("clean-up: planted feet under a wobbling root stay where they were put
       // While the ankle is planted, it is held at its pin (the IK reaches it here).
       for (std::int64_t f = c.begin; f < c.end; ++f) {
         const Vec3 p = position(world, clean, f, leg.ankle);
-        for (int k = 0; k < 3; ++k) REQUIRE(p[static_cast<std::size_t>(k)] == Approx(c.pin[static_cast<std::size_t>(k)]).margin(1e-6));
+        for (int k = 0; k < 3; ++k)
+          REQUIRE(p[static_cast<std::size_t>(k)] ==
+                  Approx(c.pin[static_cast<std::size_t>(k)]).margin(1e-6));
       }
     }
     CHECK(ankle_contacts >= 4);
@@ -138,8 +149,10 @@ TEST_CASE("clean-up: planted feet under a wobbling root stay where they were put
     CHECK(leg.unreachable_frames == 0);
   }
   // The feet skate much less, and the measures of the figure as a whole do not change.
-  const MotionMeasures before = measure_motion(wobbly), after = measure_motion(clean), planted = measure_motion(still);
-  INFO("skate: planted " << planted.foot_skate << ", swaying " << before.foot_skate << ", cleaned " << after.foot_skate);
+  const MotionMeasures before = measure_motion(wobbly), after = measure_motion(clean),
+                       planted = measure_motion(still);
+  INFO("skate: planted " << planted.foot_skate << ", swaying " << before.foot_skate << ", cleaned "
+                         << after.foot_skate);
   // Marching, a foot near the floor moves as it lifts and lands (the measure counts that too);
   // the sway triples the skate; cleaned, the feet skate less than even the clip without sway.
   CHECK(before.foot_skate > 2 * planted.foot_skate);
@@ -151,8 +164,11 @@ TEST_CASE("clean-up: planted feet under a wobbling root stay where they were put
   for (const auto& leg : report.legs) {
     for (std::int64_t f = 0; f < clean.frames; f += 7) {
       const Vec3 h = position(world, clean, f, leg.hip), k = position(world, clean, f, leg.knee);
-      const Vec3 h0 = position(world_positions(wobbly), wobbly, f, leg.hip), k0 = position(world_positions(wobbly), wobbly, f, leg.knee);
-      const auto dist = [](const Vec3& a, const Vec3& b) { return std::hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]); };
+      const Vec3 h0 = position(world_positions(wobbly), wobbly, f, leg.hip),
+                 k0 = position(world_positions(wobbly), wobbly, f, leg.knee);
+      const auto dist = [](const Vec3& a, const Vec3& b) {
+        return std::hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+      };
       REQUIRE(dist(h, k) == Approx(dist(h0, k0)).epsilon(1e-9));
       REQUIRE(dist(h, h0) == Approx(0).margin(1e-9));  // the hips do not move
     }
@@ -168,13 +184,15 @@ TEST_CASE("clean-up: feet already planted are left as they are", "[core][cleanup
   FootCleanupReport report;
   const Motion clean = clean_feet(still, {}, &report);
   const std::vector<double> world = world_positions(still);
-  const int margin = static_cast<int>(std::lround(FootCleanupOptions{}.blend * 30)) + 2, cc = still.skeleton.channel_count;
+  const int margin = static_cast<int>(std::lround(FootCleanupOptions{}.blend * 30)) + 2,
+            cc = still.skeleton.channel_count;
   int compared = 0;
   for (std::int64_t f = margin; f + margin < still.frames; ++f) {
     bool planted = true;
     for (const auto& leg : report.legs) {
       for (std::int64_t g = f - margin; g <= f + margin; ++g) {
-        const Vec3 a = position(world, still, g, leg.ankle), b = position(world, still, f, leg.ankle);
+        const Vec3 a = position(world, still, g, leg.ankle),
+                   b = position(world, still, f, leg.ankle);
         planted = planted && a == b;
       }
     }
@@ -214,7 +232,8 @@ TEST_CASE("clean-up: refusals", "[core][cleanup]") {
   CHECK_THROWS_WITH(clean_feet(walk, bad), Catch::Contains("'Nose' is not a joint"));
 }
 
-TEST_CASE("clean-up on a real take: the feet move by about a centimetre and skate no more", "[core][cleanup][data]") {
+TEST_CASE("clean-up on a real take: the feet move by about a centimetre and skate no more",
+          "[core][cleanup][data]") {
   const std::string path = shared_data_dir() + "/bandai2-walk/dataset-2_walk_normal_001.bvh";
   if (!std::filesystem::exists(path)) {
     WARN("CRBM_SKIP: " << path << " not found");

@@ -1,6 +1,6 @@
 // Model files (safetensors) and feature files (MAT, CSV): round trips and damaged inputs.
-#include <sys/wait.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -9,17 +9,17 @@
 #include <filesystem>
 #include <fstream>
 
+#include "crbm/conditional_dbn.hpp"
 #include "crbm/conditional_rbm.hpp"
 #include "crbm/error.hpp"
-#include "crbm/factored_conditional_rbm.hpp"
 #include "crbm/evaluation.hpp"
+#include "crbm/factored_conditional_rbm.hpp"
 #include "crbm/io.hpp"
-#include "crbm/conditional_dbn.hpp"
 #include "crbm/model_file.hpp"
 #include "crbm/motion/feature_files.hpp"
 #include "crbm/motion/synthetic_gait.hpp"
-#include "shared_data.hpp"
 #include "harness.hpp"
+#include "shared_data.hpp"
 
 using namespace crbm;
 
@@ -65,11 +65,19 @@ TEST_CASE("damaged or foreign safetensors files give FormatError", "[core][io]")
       {"", "shorter than"},
       {good.substr(0, 20), "header length"},
       {good.substr(0, good.size() - 4), "outside"},
-      {with_header("{\"W\": {\"dtype\": \"F64\", \"shape\": [1, 1], \"data_offsets\": [0, 8]}}", data), "dtype"},
-      {with_header("{\"W\": {\"dtype\": \"F32\", \"shape\": [2, 2], \"data_offsets\": [0, 40]}}", data), "outside"},
-      {with_header("{\"W\": {\"dtype\": \"F32\", \"shape\": [2, 2], \"data_offsets\": [0, 12]}}", data), "bytes for shape"},
+      {with_header("{\"W\": {\"dtype\": \"F64\", \"shape\": [1, 1], \"data_offsets\": [0, 8]}}",
+                   data),
+       "dtype"},
+      {with_header("{\"W\": {\"dtype\": \"F32\", \"shape\": [2, 2], \"data_offsets\": [0, 40]}}",
+                   data),
+       "outside"},
+      {with_header("{\"W\": {\"dtype\": \"F32\", \"shape\": [2, 2], \"data_offsets\": [0, 12]}}",
+                   data),
+       "bytes for shape"},
       {with_header("{\"W\": {\"dtype\": \"F32\", \"shape\": [1, 2], \"data_offsets\": [0, 8]},"
-                   " \"V\": {\"dtype\": \"F32\", \"shape\": [1, 2], \"data_offsets\": [4, 12]}}", data), "overlap"},
+                   " \"V\": {\"dtype\": \"F32\", \"shape\": [1, 2], \"data_offsets\": [4, 12]}}",
+                   data),
+       "overlap"},
       {with_header("[1, 2, 3]", data), "not a JSON object"},
       {with_header("{\"W\": ", data), "not JSON"},
       {with_header("{\"__metadata__\": {\"a\": 3}}", data), "not a string"},
@@ -118,7 +126,8 @@ TEST_CASE("model parameters save and load; other model types are refused", "[io]
   CHECK_THROWS_WITH(load_parameters(other, file, "mem"), Catch::Contains("not a fcrbm"));
 }
 
-TEST_CASE("CSV feature files: numbers, a header line, clear errors with line numbers", "[core][io]") {
+TEST_CASE("CSV feature files: numbers, a header line, clear errors with line numbers",
+          "[core][io]") {
   const HostSequence s = parse_csv_sequence("x,y,z\r\n1,2,3\r\n4.5, -6 ,7e-1\n\n", "f.csv");
   CHECK(s.rows == 2);
   CHECK(s.dim == 3);
@@ -129,7 +138,8 @@ TEST_CASE("CSV feature files: numbers, a header line, clear errors with line num
   CHECK_THROWS_AS(parse_csv_sequence("", "f.csv"), FormatError);
 }
 
-TEST_CASE("MAT v5 files written by crbm read back exactly, and damaged ones are refused", "[core][io]") {
+TEST_CASE("MAT v5 files written by crbm read back exactly, and damaged ones are refused",
+          "[core][io]") {
   const test::TempDir tmp("mat");
   const std::string& dir = tmp.path();
   std::vector<HostSequence> seqs(2);
@@ -148,14 +158,16 @@ TEST_CASE("MAT v5 files written by crbm read back exactly, and damaged ones are 
   CHECK(back[0].dim == 2);
   CHECK(back[0].frames == seqs[0].frames);
   CHECK(back[1].frames == seqs[1].frames);
-  CHECK_THROWS_WITH(write_mat_sequences(dir + "/missing/f.mat", "x", seqs), Catch::Contains("does not exist"));
+  CHECK_THROWS_WITH(write_mat_sequences(dir + "/missing/f.mat", "x", seqs),
+                    Catch::Contains("does not exist"));
   // Truncated at every eighth byte: a FormatError (or, where the cut leaves whole variables, a
   // result), never a crash.
   const std::string bytes = read_file_bytes(path);
   for (std::size_t cut = 0; cut < bytes.size(); cut += 8) {
     write_file_atomically(dir + "/cut.mat", bytes.substr(0, cut));
     try {
-      for (const auto& name : mat_variables(dir + "/cut.mat")) (void)read_mat_sequences(dir + "/cut.mat", name);
+      for (const auto& name : mat_variables(dir + "/cut.mat"))
+        (void)read_mat_sequences(dir + "/cut.mat", name);
     } catch (const FormatError&) {
     }
   }
@@ -182,7 +194,8 @@ TEST_CASE("MAT v5 cell arrays of frames: the MIT benchmark split", "[core][io][d
 TEST_CASE("model files hold everything generation needs and refuse damage", "[io][models]") {
   CRBM_BACKEND_UNDER_TEST(be);
   const MotionDataset d = synthetic_gait_dataset(1, 80, 2);
-  for (const std::string type : {"crbm", "style-crbm", "gated-crbm", "factored-crbm", "fcrbm", "cdbn"}) {
+  for (const std::string type :
+       {"crbm", "style-crbm", "gated-crbm", "factored-crbm", "fcrbm", "cdbn"}) {
     INFO(type);
     ModelBundle b;
     b.type = type;
@@ -209,7 +222,8 @@ TEST_CASE("model files hold everything generation needs and refuse damage", "[io
     b.has_pipeline = true;
     b.pipeline = d.pipeline;
     b.styles = d.styles;
-    b.seeds["normal"] = std::vector<float>(static_cast<std::size_t>(b.history_frames() * dim), 0.5f);
+    b.seeds["normal"] =
+        std::vector<float>(static_cast<std::size_t>(b.history_frames() * dim), 0.5f);
     // The AR baseline fitted on the training takes travels with the model.
     const std::vector<HostSequence> seqs = d.sequences();
     b.ar_coefficients = AutoregressiveBaseline(seqs, b.history_frames()).coefficients();
@@ -217,7 +231,8 @@ TEST_CASE("model files hold everything generation needs and refuse damage", "[io
     ModelBundle back = bundle_from_safetensors(be, parse_safetensors(bytes, "m"), "m");
     REQUIRE(back.ar_coefficients.size() == b.ar_coefficients.size());
     for (std::size_t i = 0; i < b.ar_coefficients.size(); i += 11) {
-      CHECK(back.ar_coefficients[i] == Approx(b.ar_coefficients[i]).epsilon(1e-6));  // stored as float32
+      CHECK(back.ar_coefficients[i] ==
+            Approx(b.ar_coefficients[i]).epsilon(1e-6));  // stored as float32
     }
     CHECK(back.type == type);
     CHECK(back.styles == d.styles);
@@ -232,7 +247,8 @@ TEST_CASE("model files hold everything generation needs and refuse damage", "[io
     SafetensorsFile f = parse_safetensors(bytes, "m");
     f.metadata["crbm.format"] = "99";
     CHECK_THROWS_WITH(bundle_from_safetensors(be, f, "m"), Catch::Contains("format 99"));
-    f = parse_safetensors(bytes, "m");  // a parameter missing ("ar." and "seed." tensors are optional)
+    f = parse_safetensors(bytes,
+                          "m");  // a parameter missing ("ar." and "seed." tensors are optional)
     f.tensors.erase(std::find_if(f.tensors.begin(), f.tensors.end(), [](const TensorRecord& t) {
       return t.name.rfind("ar.", 0) != 0 && t.name.rfind("seed.", 0) != 0;
     }));
@@ -242,12 +258,14 @@ TEST_CASE("model files hold everything generation needs and refuse damage", "[io
     CHECK_THROWS_WITH(bundle_from_safetensors(be, f, "m"), Catch::Contains("not a whole number"));
     f = parse_safetensors(bytes, "m");
     for (auto& t : f.tensors) {
-      if (t.name == "ar.coefficients") t.rows -= 1, t.data.resize(t.data.size() - static_cast<std::size_t>(t.cols));
+      if (t.name == "ar.coefficients")
+        t.rows -= 1, t.data.resize(t.data.size() - static_cast<std::size_t>(t.cols));
     }
     CHECK_THROWS_WITH(bundle_from_safetensors(be, f, "m"), Catch::Contains("ar.coefficients is"));
     f = parse_safetensors(bytes, "m");
     f.metadata.erase("crbm.format");
-    CHECK_THROWS_WITH(bundle_from_safetensors(be, f, "m"), Catch::Contains("not a crbm model file"));
+    CHECK_THROWS_WITH(bundle_from_safetensors(be, f, "m"),
+                      Catch::Contains("not a crbm model file"));
     if (type == "style-crbm") {  // a type that its hyperparameters contradict
       f = parse_safetensors(bytes, "m");
       f.metadata["crbm.hyper.gated"] = "1";
@@ -259,13 +277,16 @@ TEST_CASE("model files hold everything generation needs and refuse damage", "[io
 TEST_CASE("fuzzer findings stay fixed", "[core][io][fuzz]") {
   // fuzz_csv: a NUL-led first row counted as a row of zero values, and the next row then set the
   // width, so rows * dim no longer matched the values.
-  CHECK_THROWS_WITH(parse_csv_sequence(std::string("\0,,1j\0 23\n3\n", 11), "f.csv"), Catch::Contains("binary data"));
-  const HostSequence s = parse_csv_sequence(",\n1,2\n", "f.csv");  // an empty first "row" is a header
+  CHECK_THROWS_WITH(parse_csv_sequence(std::string("\0,,1j\0 23\n3\n", 11), "f.csv"),
+                    Catch::Contains("binary data"));
+  const HostSequence s =
+      parse_csv_sequence(",\n1,2\n", "f.csv");  // an empty first "row" is a header
   CHECK(s.rows == 1);
   CHECK(s.dim == 2);
 }
 
-TEST_CASE("an atomic write removes the temp files of killed writers and keeps those of live ones", "[core][io]") {
+TEST_CASE("an atomic write removes the temp files of killed writers and keeps those of live ones",
+          "[core][io]") {
   const test::TempDir tmp("atomic");
   const std::string path = tmp.path() + "/model.crbm";
   // A pid that no longer exists: a child that has exited and been reaped.
@@ -282,10 +303,10 @@ TEST_CASE("an atomic write removes the temp files of killed writers and keeps th
   for (const auto& p : {stale, live, other, unrelated}) touch(p);
   write_file_atomically(path, "new bytes");
   CHECK(read_file_bytes(path) == "new bytes");
-  CHECK(!std::filesystem::exists(stale));      // a killed writer's temp file of this path
-  CHECK(std::filesystem::exists(live));        // a live writer's: left alone
-  CHECK(std::filesystem::exists(other));       // another path's: left alone
-  CHECK(std::filesystem::exists(unrelated));   // not one of ours
+  CHECK(!std::filesystem::exists(stale));     // a killed writer's temp file of this path
+  CHECK(std::filesystem::exists(live));       // a live writer's: left alone
+  CHECK(std::filesystem::exists(other));      // another path's: left alone
+  CHECK(std::filesystem::exists(unrelated));  // not one of ours
   std::size_t temps = 0;
   for (const auto& e : std::filesystem::directory_iterator(tmp.path())) {
     temps += e.path().filename().string().find(".tmp.") != std::string::npos;

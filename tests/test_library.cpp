@@ -24,13 +24,16 @@ using namespace crbm;
 namespace {
 
 Hyperparameters small_fcrbm(std::int64_t labels) {
-  return {{"visible", "4"}, {"hidden", "30"}, {"order", "3"}, {"labels", std::to_string(labels)},
-          {"style_features", "5"}, {"factors", "12"}, {"init_scale", "0.1"}, {"seed", "7"}};
+  return {{"visible", "4"},        {"hidden", "30"},
+          {"order", "3"},          {"labels", std::to_string(labels)},
+          {"style_features", "5"}, {"factors", "12"},
+          {"init_scale", "0.1"},   {"seed", "7"}};
 }
 
 }  // namespace
 
-TEST_CASE("make_model makes every type from its name and hyperparameters, with the type's defaults", "[library][factory]") {
+TEST_CASE("make_model makes every type from its name and hyperparameters, with the type's defaults",
+          "[library][factory]") {
   CRBM_BACKEND_UNDER_TEST(be);
   for (const std::string& type : model_types()) {
     INFO(type);
@@ -54,37 +57,49 @@ TEST_CASE("make_model makes every type from its name and hyperparameters, with t
   ModelStack a = make_model(be, "fcrbm", small_fcrbm(2));
   ModelStack b = make_model(be, "fcrbm", a.model->hyperparameters(), HyperparameterSet::kComplete);
   CHECK(b.model->hyperparameters() == a.model->hyperparameters());
-  CHECK(be.download(b.model->parameters().front().value) == be.download(a.model->parameters().front().value));
-  ModelStack d = make_model(be, "cdbn", {{"visible", "5"}, {"layer1.hidden", "8"}, {"layer2.order", "2"}, {"seed", "3"}});
+  CHECK(be.download(b.model->parameters().front().value) ==
+        be.download(a.model->parameters().front().value));
+  ModelStack d = make_model(
+      be, "cdbn", {{"visible", "5"}, {"layer1.hidden", "8"}, {"layer2.order", "2"}, {"seed", "3"}});
   CHECK(d.dbn->layer(0).hidden_dim() == 8);
   CHECK(d.dbn->layer(1).order() == 2);
   CHECK(d.dbn->layer(0).config().seed == 3);
 }
 
-TEST_CASE("make_model refuses unknown types and bad hyperparameters, naming them", "[library][factory][errors]") {
+TEST_CASE("make_model refuses unknown types and bad hyperparameters, naming them",
+          "[library][factory][errors]") {
   CRBM_BACKEND_UNDER_TEST(be);
-  CHECK_THROWS_WITH(make_model(be, "lstm", {{"visible", "4"}}),
-                    Catch::Contains("'lstm' is not one of crbm, style-crbm, gated-crbm, factored-crbm, fcrbm, cdbn"));
+  CHECK_THROWS_WITH(
+      make_model(be, "lstm", {{"visible", "4"}}),
+      Catch::Contains(
+          "'lstm' is not one of crbm, style-crbm, gated-crbm, factored-crbm, fcrbm, cdbn"));
   CHECK_THROWS_WITH(make_model(be, "crbm", {}), Catch::Contains("needs hyperparameter 'visible'"));
   CHECK_THROWS_WITH(make_model(be, "crbm", {{"visible", "4"}, {"hidden", "many"}}),
                     Catch::Contains("'hidden' = 'many' is not a whole number"));
-  CHECK_THROWS_WITH(make_model(be, "crbm", {{"visible", "4"}, {"order", "0"}}), Catch::Contains("'order' = 0 is outside [1, 10000]"));
+  CHECK_THROWS_WITH(make_model(be, "crbm", {{"visible", "4"}, {"order", "0"}}),
+                    Catch::Contains("'order' = 0 is outside [1, 10000]"));
   CHECK_THROWS_WITH(make_model(be, "crbm", {{"visible", "4"}, {"factors", "10"}}),
                     Catch::Contains("'factors' is not one of a crbm's"));
-  CHECK_THROWS_WITH(make_model(be, "crbm", {{"visible", "4"}, {"labels", "3"}}), Catch::Contains("make a style-crbm"));
-  CHECK_THROWS_WITH(make_model(be, "fcrbm", {{"visible", "4"}}), Catch::Contains("needs hyperparameter 'labels'"));
-  CHECK_THROWS_WITH(make_model(be, "fcrbm", {{"visible", "4"}, {"labels", "2"}, {"factors", "3,4"}}),
-                    Catch::Contains("not one factor count or three"));
-  CHECK_THROWS_WITH(make_model(be, "fcrbm", {{"visible", "4"}, {"labels", "2"}, {"sharing", "some"}}),
-                    Catch::Contains("some"));
+  CHECK_THROWS_WITH(make_model(be, "crbm", {{"visible", "4"}, {"labels", "3"}}),
+                    Catch::Contains("make a style-crbm"));
+  CHECK_THROWS_WITH(make_model(be, "fcrbm", {{"visible", "4"}}),
+                    Catch::Contains("needs hyperparameter 'labels'"));
+  CHECK_THROWS_WITH(
+      make_model(be, "fcrbm", {{"visible", "4"}, {"labels", "2"}, {"factors", "3,4"}}),
+      Catch::Contains("not one factor count or three"));
+  CHECK_THROWS_WITH(
+      make_model(be, "fcrbm", {{"visible", "4"}, {"labels", "2"}, {"sharing", "some"}}),
+      Catch::Contains("some"));
   CHECK_THROWS_WITH(make_model(be, "cdbn", {{"visible", "4"}, {"layer1.visible_type", "binary"}}),
                     Catch::Contains("gaussian visibles"));
   // A model file's set must be complete.
   Hyperparameters partial = small_fcrbm(2);
-  CHECK_THROWS_WITH(make_model(be, "fcrbm", partial, HyperparameterSet::kComplete), Catch::Contains("needs hyperparameter 'sharing'"));
+  CHECK_THROWS_WITH(make_model(be, "fcrbm", partial, HyperparameterSet::kComplete),
+                    Catch::Contains("needs hyperparameter 'sharing'"));
 }
 
-TEST_CASE("label schedules: a style, a normalised blend, transitions that cross-fade, raw values", "[library][generation]") {
+TEST_CASE("label schedules: a style, a normalised blend, transitions that cross-fade, raw values",
+          "[library][generation]") {
   const LabelSchedule one = LabelSchedule::style(3, 1);
   CHECK(one.at(0) == std::vector<float>{0, 1, 0});
   CHECK(one.at(1000) == std::vector<float>{0, 1, 0});
@@ -106,15 +121,20 @@ TEST_CASE("label schedules: a style, a normalised blend, transitions that cross-
   CHECK_THROWS_WITH(LabelSchedule::blend(2, {{0, 0.0}}), Catch::Contains("must not all be 0"));
   CHECK_THROWS_WITH(LabelSchedule::blend(2, {{0, -1.0}}), Catch::Contains(">= 0"));
   CHECK_THROWS_WITH(LabelSchedule::transition(2, {}, 3), Catch::Contains("at least one key"));
-  CHECK_THROWS_WITH(style_index({"walk", "run"}, "hop"), Catch::Contains("the model's styles are: walk, run"));
+  CHECK_THROWS_WITH(style_index({"walk", "run"}, "hop"),
+                    Catch::Contains("the model's styles are: walk, run"));
 }
 
-TEST_CASE("the Generator starts from the style's seed, continues, and its step() gives generate()'s frames", "[library][generation]") {
+TEST_CASE(
+    "the Generator starts from the style's seed, continues, and its step() gives generate()'s "
+    "frames",
+    "[library][generation]") {
   CRBM_BACKEND_UNDER_TEST(be);
   ModelStack m = make_model(be, "fcrbm", small_fcrbm(2));
   const std::int64_t n = m.history_frames() * m.frame_dim();
-  std::map<std::string, std::vector<float>> seeds = {{"a", std::vector<float>(static_cast<std::size_t>(n), 0.5f)},
-                                                     {"b", std::vector<float>(static_cast<std::size_t>(n), -0.5f)}};
+  std::map<std::string, std::vector<float>> seeds = {
+      {"a", std::vector<float>(static_cast<std::size_t>(n), 0.5f)},
+      {"b", std::vector<float>(static_cast<std::size_t>(n), -0.5f)}};
   SamplerConfig sc;
   sc.gibbs_steps = 3;
   sc.seed = 11;
@@ -150,19 +170,24 @@ TEST_CASE("the Generator starts from the style's seed, continues, and its step()
       }
     }
   }
-  CHECK_THROWS_WITH(g.set_schedule(LabelSchedule::style(3, 0)), Catch::Contains("the model takes 2"));
+  CHECK_THROWS_WITH(g.set_schedule(LabelSchedule::style(3, 0)),
+                    Catch::Contains("the model takes 2"));
   CHECK_THROWS_WITH(g.set_history({1.0f}), Catch::Contains("need " + std::to_string(n)));
-  CHECK_THROWS_WITH(Generator(m.layers(), {"a"}, {}, 1, sc), Catch::Contains("1 style names for 2 labels"));
+  CHECK_THROWS_WITH(Generator(m.layers(), {"a"}, {}, 1, sc),
+                    Catch::Contains("1 style names for 2 labels"));
   // A model without labels trained on labelled takes: the names are its seeds' only.
   ModelStack plain = make_model(be, "crbm", {{"visible", "4"}, {"hidden", "10"}, {"order", "3"}});
   const std::int64_t pn = plain.history_frames() * plain.frame_dim();
-  Generator unlabelled(plain.layers(), {"a", "b"}, {{"b", std::vector<float>(static_cast<std::size_t>(pn), 1.0f)}}, 1, sc);
+  Generator unlabelled(plain.layers(), {"a", "b"},
+                       {{"b", std::vector<float>(static_cast<std::size_t>(pn), 1.0f)}}, 1, sc);
   CHECK(unlabelled.seed_history() == std::vector<float>(static_cast<std::size_t>(pn), 1.0f));
   CHECK(unlabelled.generate(3).front().size() == 3 * 4);
-  CHECK_THROWS_WITH(unlabelled.set_schedule(LabelSchedule::style(2, 0)), Catch::Contains("takes no style labels"));
+  CHECK_THROWS_WITH(unlabelled.set_schedule(LabelSchedule::style(2, 0)),
+                    Catch::Contains("takes no style labels"));
 }
 
-TEST_CASE("seed_histories takes the middle of each style's first long-enough sequence", "[library][generation]") {
+TEST_CASE("seed_histories takes the middle of each style's first long-enough sequence",
+          "[library][generation]") {
   HostSequence short_one{std::vector<float>(4, 9.0f), 2, 2, {}, 0, "short"};
   HostSequence walk{{0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5}, 6, 2, {}, 0, "walk"};
   const auto seeds = seed_histories({short_one, walk, walk}, {"walk", "walk", "run"}, 3);
@@ -172,24 +197,30 @@ TEST_CASE("seed_histories takes the middle of each style's first long-enough seq
   CHECK(seed_histories({walk}, {}, 2).at("") == std::vector<float>{1, 1, 2, 2});
 }
 
-TEST_CASE("MotionStream frame by frame gives the pipeline's whole clip, root path and all", "[library][motion]") {
+TEST_CASE("MotionStream frame by frame gives the pipeline's whole clip, root path and all",
+          "[library][motion]") {
   const MotionDataset d = synthetic_gait_dataset(1, 120, 3);
   const std::vector<HostSequence> seqs = d.sequences();
   const HostSequence& s = seqs.front();
-  const Motion whole = d.pipeline.to_motion(d.pipeline.denormalize(s.frames), s.rows, RootOrigin{0.3, 1.0, -2.0}, 1.0 / 60);
+  const Motion whole = d.pipeline.to_motion(d.pipeline.denormalize(s.frames), s.rows,
+                                            RootOrigin{0.3, 1.0, -2.0}, 1.0 / 60);
   MotionStream stream(d.pipeline, 1.0 / 60, RootOrigin{0.3, 1.0, -2.0});
   stream.push_frames(s.frames);
   const Motion& m = stream.motion();
   REQUIRE(m.frames == whole.frames);
   CHECK(m.frame_time == whole.frame_time);
   REQUIRE(m.values.size() == whole.values.size());
-  for (std::size_t i = 0; i < m.values.size(); ++i) REQUIRE(m.values[i] == Approx(whole.values[i]).margin(1e-9));
-  CHECK_THROWS_WITH(stream.push_frames(std::vector<float>(3, 0.0f)), Catch::Contains("not whole frames"));
+  for (std::size_t i = 0; i < m.values.size(); ++i)
+    REQUIRE(m.values[i] == Approx(whole.values[i]).margin(1e-9));
+  CHECK_THROWS_WITH(stream.push_frames(std::vector<float>(3, 0.0f)),
+                    Catch::Contains("not whole frames"));
 }
 
-TEST_CASE("the training state goes into a file and back, and a mismatched one is refused", "[library][training][io]") {
+TEST_CASE("the training state goes into a file and back, and a mismatched one is refused",
+          "[library][training][io]") {
   CRBM_BACKEND_UNDER_TEST(be);
-  const SequenceData data = upload_sequences(be, test::oscillator_sequences(1, 120, 2));  // 3 styles
+  const SequenceData data =
+      upload_sequences(be, test::oscillator_sequences(1, 120, 2));  // 3 styles
   ModelStack m = make_model(be, "fcrbm", small_fcrbm(3));
   TrainingConfig t;
   t.epochs = 2;
@@ -202,7 +233,8 @@ TEST_CASE("the training state goes into a file and back, and a mismatched one is
   CHECK(state.increments.size() == m.model->parameters().size());
   SafetensorsFile file;
   put_training_state(file, state);
-  const TrainingState back = get_training_state(parse_safetensors(serialize_safetensors(file), "mem"), "mem");
+  const TrainingState back =
+      get_training_state(parse_safetensors(serialize_safetensors(file), "mem"), "mem");
   CHECK(back.epoch == 2);
   CHECK(back.seed == state.seed);
   CHECK(back.learning_rate_scale == state.learning_rate_scale);
@@ -211,7 +243,8 @@ TEST_CASE("the training state goes into a file and back, and a mismatched one is
   again.restore(back);
   CHECK(again.epoch() == 2);
   for (const auto& p : m.model->parameters()) {
-    const auto it = std::find_if(state.increments.begin(), state.increments.end(), [&](const auto& i) { return i.name == p.name; });
+    const auto it = std::find_if(state.increments.begin(), state.increments.end(),
+                                 [&](const auto& i) { return i.name == p.name; });
     REQUIRE(it != state.increments.end());
     CHECK(be.download(p.increment) == it->values);
   }
@@ -246,34 +279,45 @@ TEST_CASE("the prediction report scores the model beside the baselines", "[libra
   }
   // On smooth oscillators the least-squares AR beats the previous frame.
   CHECK(r.rows[1].score.mean_sum_squared < r.rows[0].score.mean_sum_squared);
-  // A stored fit (a model file's) is used by default, and gives --ar-data's figure for the same data.
+  // A stored fit (a model file's) is used by default, and gives --ar-data's figure for the same
+  // data.
   PredictionOptions stored = o, given = o;
   const auto train = test::oscillator_sequences(2, 200, 9);
   stored.ar_coefficients = AutoregressiveBaseline(train, 3).coefficients();
   given.ar_training = train;
-  const PredictionReport with_stored = evaluate_prediction(m, seqs, stored), with_given = evaluate_prediction(m, seqs, given);
+  const PredictionReport with_stored = evaluate_prediction(m, seqs, stored),
+                         with_given = evaluate_prediction(m, seqs, given);
   CHECK(with_stored.rows[1].predictor == "AR(3) least squares, fitted on the training data");
-  CHECK(with_stored.rows[1].score.mean_sum_squared == Approx(with_given.rows[1].score.mean_sum_squared).epsilon(1e-12));
+  CHECK(with_stored.rows[1].score.mean_sum_squared ==
+        Approx(with_given.rows[1].score.mean_sum_squared).epsilon(1e-12));
   // Leave-one-out on too little data says so.
   const auto tiny = test::oscillator_sequences(1, 20, 2);
   CHECK_THAT(evaluate_prediction(m, tiny, o).rows[1].predictor, Catch::Contains("unreliable: "));
   // Labels for the model by style name, and data that does not fit.
-  const auto relabelled = with_model_labels(test::without_labels(seqs), {"b", "a", "c", "a", "b", "c"}, {"a", "b", "c"}, 3);
+  const auto relabelled = with_model_labels(test::without_labels(seqs),
+                                            {"b", "a", "c", "a", "b", "c"}, {"a", "b", "c"}, 3);
   CHECK(relabelled[0].labels[1] == 1.0f);
   CHECK(relabelled[1].labels[0] == 1.0f);
   CHECK(relabelled[2].labels[2] == 1.0f);
   CHECK(with_model_labels(seqs, {}, {}, 0)[0].labels.empty());
-  CHECK_THROWS_WITH(with_model_labels(seqs, {"a", "d", "a", "a", "a", "a"}, {"a", "b", "c"}, 3), Catch::Contains("unknown style 'd'"));
-  CHECK_THROWS_WITH(evaluate_prediction(m, test::without_labels(seqs), o), Catch::Contains("label values per frame"));
+  CHECK_THROWS_WITH(with_model_labels(seqs, {"a", "d", "a", "a", "a", "a"}, {"a", "b", "c"}, 3),
+                    Catch::Contains("unknown style 'd'"));
+  CHECK_THROWS_WITH(evaluate_prediction(m, test::without_labels(seqs), o),
+                    Catch::Contains("label values per frame"));
 }
 
-TEST_CASE("continuing a clip: its last frames are the history and the root goes on from its end", "[library][generation][motion]") {
+TEST_CASE("continuing a clip: its last frames are the history and the root goes on from its end",
+          "[library][generation][motion]") {
   CRBM_BACKEND_UNDER_TEST(be);
   const MotionDataset d = synthetic_gait_dataset(1, 200, 4);
   ModelBundle b;
-  static_cast<ModelStack&>(b) = make_model(be, "fcrbm", {{"visible", std::to_string(d.pipeline.dim())},
-                                                         {"labels", std::to_string(d.styles.size())}, {"order", "3"},
-                                                         {"hidden", "20"}, {"factors", "10"}, {"style_features", "4"}});
+  static_cast<ModelStack&>(b) = make_model(be, "fcrbm",
+                                           {{"visible", std::to_string(d.pipeline.dim())},
+                                            {"labels", std::to_string(d.styles.size())},
+                                            {"order", "3"},
+                                            {"hidden", "20"},
+                                            {"factors", "10"},
+                                            {"style_features", "4"}});
   b.has_pipeline = true;
   b.pipeline = d.pipeline;
   b.styles = d.styles;
@@ -285,7 +329,8 @@ TEST_CASE("continuing a clip: its last frames are the history and the root goes 
   const ModelBundle::Continuation c = b.continuation(clip);
   const auto features = d.pipeline.normalize(d.pipeline.raw_features(clip));
   REQUIRE(c.history.size() == static_cast<std::size_t>(3 * d.pipeline.dim()));
-  CHECK(std::equal(c.history.begin(), c.history.end(), features.end() - static_cast<std::ptrdiff_t>(c.history.size())));
+  CHECK(std::equal(c.history.begin(), c.history.end(),
+                   features.end() - static_cast<std::ptrdiff_t>(c.history.size())));
   CHECK(c.clip.frames == 120);
   // The take's own next frames, pushed after the clip from the continuation's origin, give the
   // take back: position and heading carry on (to within the take's change of velocity in a frame).
@@ -296,21 +341,27 @@ TEST_CASE("continuing a clip: its last frames are the history and the root goes 
   const auto want = world_positions(take), got = world_positions(stream.motion());
   REQUIRE(want.size() == got.size());
   double worst = 0;
-  for (std::size_t i = 0; i < want.size(); ++i) worst = std::max(worst, std::fabs(want[i] - got[i]));
+  for (std::size_t i = 0; i < want.size(); ++i)
+    worst = std::max(worst, std::fabs(want[i] - got[i]));
   INFO("largest difference of a joint position: " << worst << " cm");
   CHECK(worst < 3.0);  // 80 frames of a walk at ~190 cm/s, ~6 cm a frame
   // Without --prepend's clip the stream starts at the clip's end, not at the origin.
   const MotionStream alone = b.motion_stream(c.origin);
   CHECK(std::hypot(c.origin.x, c.origin.z) > 100);
   CHECK(alone.motion().frames == 0);
-  CHECK_THROWS_WITH(b.continuation(Motion{take.skeleton, take.frame_time, 2, std::vector<double>(static_cast<std::size_t>(2 * take.skeleton.channel_count), 0.0)}),
-                    Catch::Contains("fewer than the 3 frames"));
+  CHECK_THROWS_WITH(
+      b.continuation(Motion{
+          take.skeleton, take.frame_time, 2,
+          std::vector<double>(static_cast<std::size_t>(2 * take.skeleton.channel_count), 0.0)}),
+      Catch::Contains("fewer than the 3 frames"));
 }
 
-TEST_CASE("hiddens held at their training mean add E[h] W^T to the dynamic biases alone", "[library][evaluation]") {
+TEST_CASE("hiddens held at their training mean add E[h] W^T to the dynamic biases alone",
+          "[library][evaluation]") {
   CRBM_BACKEND_UNDER_TEST(be);
   const auto seqs = test::without_labels(test::oscillator_sequences(1, 120, 5));
-  ModelStack m = make_model(be, "crbm", {{"visible", "4"}, {"hidden", "12"}, {"order", "3"}, {"seed", "2"}});
+  ModelStack m =
+      make_model(be, "crbm", {{"visible", "4"}, {"hidden", "12"}, {"order", "3"}, {"seed", "2"}});
   const SequenceData data = upload_sequences(be, seqs);
   const auto frames = data.valid_frames(3);
   const std::vector<float> mean = mean_hidden_activation(*m.model, data, frames);
@@ -330,11 +381,15 @@ TEST_CASE("hiddens held at their training mean add E[h] W^T to the dynamic biase
   for (std::int64_t f = 0; f < n; f += 17) {
     for (int i = 0; i < 4; ++i) {
       double expect = 0;
-      for (int j = 0; j < 12; ++j) expect += double(w[static_cast<std::size_t>(i * 12 + j)]) * mean[static_cast<std::size_t>(j)];
-      CHECK(b[static_cast<std::size_t>(f * 4 + i)] - a[static_cast<std::size_t>(f * 4 + i)] == Approx(expect).margin(1e-5));
+      for (int j = 0; j < 12; ++j)
+        expect +=
+            double(w[static_cast<std::size_t>(i * 12 + j)]) * mean[static_cast<std::size_t>(j)];
+      CHECK(b[static_cast<std::size_t>(f * 4 + i)] - a[static_cast<std::size_t>(f * 4 + i)] ==
+            Approx(expect).margin(1e-5));
     }
   }
-  CHECK_THROWS_WITH(predict_with_fixed_hiddens(*m.model, data, frames, {0.5f}, held), Catch::Contains("1 hidden values for 12"));
+  CHECK_THROWS_WITH(predict_with_fixed_hiddens(*m.model, data, frames, {0.5f}, held),
+                    Catch::Contains("1 hidden values for 12"));
   // The report's row, given the training data.
   PredictionOptions o;
   o.gibbs_steps = 1;
@@ -344,7 +399,10 @@ TEST_CASE("hiddens held at their training mean add E[h] W^T to the dynamic biase
   CHECK(r.rows.back().predictor == "crbm, hiddens at their training mean");
 }
 
-TEST_CASE("initialise_autoregression starts A and a at the least-squares fit: with the hiddens off the model predicts as AR(n)", "[library][training]") {
+TEST_CASE(
+    "initialise_autoregression starts A and a at the least-squares fit: with the hiddens off the "
+    "model predicts as AR(n)",
+    "[library][training]") {
   CRBM_BACKEND_UNDER_TEST(be);
   const auto seqs = test::oscillator_sequences(2, 90, 4);  // 6 sequences of 3 styles
   const AutoregressiveBaseline fit(seqs, 3);
@@ -358,7 +416,8 @@ TEST_CASE("initialise_autoregression starts A and a at the least-squares fit: wi
   linear["linear_autoregression"] = "1";
   const std::vector<std::pair<std::string, Hyperparameters>> models = {
       {"crbm", {{"visible", "4"}, {"hidden", "12"}, {"order", "3"}, {"seed", "2"}}},
-      {"style-crbm", {{"visible", "4"}, {"hidden", "12"}, {"order", "3"}, {"labels", "3"}, {"seed", "2"}}},
+      {"style-crbm",
+       {{"visible", "4"}, {"hidden", "12"}, {"order", "3"}, {"labels", "3"}, {"seed", "2"}}},
       {"fcrbm", linear}};
   for (const auto& [type, hyper] : models) {
     INFO(type);
@@ -368,11 +427,13 @@ TEST_CASE("initialise_autoregression starts A and a at the least-squares fit: wi
     // The factored autoregressive path too (its Av is its own with the default sharing).
     if (type == "fcrbm") be.fill(m.model->parameter("Av").value, 0.0f);
     initialise_autoregression(*m.model, fit);
-    SequenceData d = type == "crbm" ? upload_sequences(be, test::without_labels(seqs)) : upload_sequences(be, seqs);
+    SequenceData d = type == "crbm" ? upload_sequences(be, test::without_labels(seqs))
+                                    : upload_sequences(be, seqs);
     predict_autoregressive_part(*m.model, d, frames, out);
     const auto got = be.download(out);
     double worst = 0;
-    for (std::size_t i = 0; i < got.size(); ++i) worst = std::max(worst, std::fabs(double(got[i]) - double(want[i])));
+    for (std::size_t i = 0; i < got.size(); ++i)
+      worst = std::max(worst, std::fabs(double(got[i]) - double(want[i])));
     INFO("worst difference from the fit " << worst);
     CHECK(worst < 1e-4);
   }
@@ -380,16 +441,21 @@ TEST_CASE("initialise_autoregression starts A and a at the least-squares fit: wi
   ModelStack plain = make_model(be, "fcrbm", small_fcrbm(3));
   CHECK_THROWS_WITH(initialise_autoregression(*plain.model, fit), Catch::Contains("--linear-ar"));
   ModelStack crbm = make_model(be, "crbm", {{"visible", "4"}, {"order", "2"}});
-  CHECK_THROWS_WITH(initialise_autoregression(*crbm.model, fit), Catch::Contains("a fit of order 3"));
+  CHECK_THROWS_WITH(initialise_autoregression(*crbm.model, fit),
+                    Catch::Contains("a fit of order 3"));
   // The term's hyperparameter is 0 or 1.
   Hyperparameters bad = linear;
   bad["linear_autoregression"] = "2";
   CHECK_THROWS_WITH(make_model(be, "fcrbm", bad), Catch::Contains("linear_autoregression"));
 }
 
-TEST_CASE("the validation monitor scores held-out frames, keeps the best epoch's parameters and puts them back", "[library][training][evaluation]") {
+TEST_CASE(
+    "the validation monitor scores held-out frames, keeps the best epoch's parameters and puts "
+    "them back",
+    "[library][training][evaluation]") {
   CRBM_BACKEND_UNDER_TEST(be);
-  const auto train = test::oscillator_sequences(2, 120, 3), held = test::oscillator_sequences(1, 80, 11);
+  const auto train = test::oscillator_sequences(2, 120, 3),
+             held = test::oscillator_sequences(1, 80, 11);
   ModelStack m = make_model(be, "fcrbm", small_fcrbm(3));
   const SequenceData data = upload_sequences(be, train);
   TrainingConfig tc = TrainingConfig::for_model("fcrbm");
@@ -418,6 +484,8 @@ TEST_CASE("the validation monitor scores held-out frames, keeps the best epoch's
   monitor.restore_best();
   CHECK(monitor.score() == best);
   // Data that does not fit the model is refused.
-  CHECK_THROWS_WITH(ValidationMonitor(*m.model, test::without_labels(held)), Catch::Contains("label values per frame"));
-  CHECK_THROWS_WITH(ValidationMonitor(*m.model, test::oscillator_sequences(1, 3, 2)), Catch::Contains("history"));
+  CHECK_THROWS_WITH(ValidationMonitor(*m.model, test::without_labels(held)),
+                    Catch::Contains("label values per frame"));
+  CHECK_THROWS_WITH(ValidationMonitor(*m.model, test::oscillator_sequences(1, 3, 2)),
+                    Catch::Contains("history"));
 }

@@ -14,11 +14,11 @@
 #include "philox.h"
 
 using namespace crbm;
+using crbm::test::make_tensor;
 using crbm::test::Mat;
+using crbm::test::random_values;
 using crbm::test::RefModel;
 using crbm::test::Vec;
-using crbm::test::make_tensor;
-using crbm::test::random_values;
 
 namespace {
 
@@ -51,7 +51,8 @@ std::unique_ptr<Model> tiny_model(Backend& be, const std::string& kind, FactorSh
 // Parameters of magnitude ~0.5, so every term matters (the 0.01 init would hide errors).
 void randomize(Model& m, std::uint32_t seed) {
   for (auto& p : m.parameters()) {
-    m.backend().upload(p.value, random_values(p.value.size(), seed++, -0.6f, 0.6f).data(), p.value.size());
+    m.backend().upload(p.value, random_values(p.value.size(), seed++, -0.6f, 0.6f).data(),
+                       p.value.size());
   }
 }
 
@@ -141,7 +142,8 @@ TEST_CASE("data statistics equal minus the free energy's derivative (finite diff
     const auto want = ref.minus_gradient([&](const RefModel& r) {
       double f = 0;
       for (std::int64_t i = 0; i < kB; ++i) {
-        f += r.free_energy(hb.row(hb.v, i, kD), hb.row(hb.past, i, kOrder * kD), hb.row(hb.y, i, kL));
+        f += r.free_energy(hb.row(hb.v, i, kD), hb.row(hb.past, i, kOrder * kD),
+                           hb.row(hb.y, i, kL));
       }
       return f / kB;
     });
@@ -158,15 +160,15 @@ TEST_CASE("data statistics equal minus the free energy's derivative (finite diff
   }
 }
 
-TEST_CASE("CD-k statistics match the reference given the same random draws",
-          "[models][cd]") {
+TEST_CASE("CD-k statistics match the reference given the same random draws", "[models][cd]") {
   CRBM_BACKEND_UNDER_TEST(be);
   for (const auto& variant : kVariants) {
     for (int k : {1, 3}) {
       // The negative chain from the positive hiddens (the releases'), or from its own start
       // (TrainingConfig::chain_start: each row's previous frame in training).
       for (bool own_start : {false, true}) {
-        INFO("model " << variant_name(variant) << ", CD-" << k << (own_start ? ", chain from its own start" : ""));
+        INFO("model " << variant_name(variant) << ", CD-" << k
+                      << (own_start ? ", chain from its own start" : ""));
         auto model = tiny_model(be, variant.first, variant.second);
         randomize(*model, 300);
         const HostBatch hb = host_batch(model->visible_type() == VisibleType::kBinary, 11);
@@ -174,7 +176,8 @@ TEST_CASE("CD-k statistics match the reference given the same random draws",
         const HostBatch starts = host_batch(model->visible_type() == VisibleType::kBinary, 41);
         CdWorkspace ws(be, *model, kB);
         Rng rng(5, 3);
-        contrastive_divergence(*model, batch, k, rng, ws, own_start ? make_tensor(be, kB, kD, starts.v) : Tensor());
+        contrastive_divergence(*model, batch, k, rng, ws,
+                               own_start ? make_tensor(be, kB, kD, starts.v) : Tensor());
         // The reference CD-k, row by row, sampling with the same Philox draws.
         const RefModel ref = test::reference_of(*model);
         Rng rr(5, 3);
@@ -191,7 +194,8 @@ TEST_CASE("CD-k statistics match the reference given the same random draws",
         std::vector<Vec> h = hs, vn(kB), phn(kB);
         if (own_start) {
           std::vector<Vec> ps(kB);
-          for (std::int64_t i = 0; i < kB; ++i) ps[i] = ref.up(starts.row(starts.v, i, kD), past[i], y[i]);
+          for (std::int64_t i = 0; i < kB; ++i)
+            ps[i] = ref.up(starts.row(starts.v, i, kD), past[i], y[i]);
           h = sample(ps, rr.next(kB * kH));
         }
         double err = 0;
@@ -200,7 +204,8 @@ TEST_CASE("CD-k statistics match the reference given the same random draws",
             vn[i] = ref.down(h[i], past[i], y[i]);
             phn[i] = ref.up(vn[i], past[i], y[i]);
             if (step == 1)
-              for (std::int64_t d = 0; d < kD; ++d) err += (v[i][d] - vn[i][d]) * (v[i][d] - vn[i][d]);
+              for (std::int64_t d = 0; d < kD; ++d)
+                err += (v[i][d] - vn[i][d]) * (v[i][d] - vn[i][d]);
           }
           if (step < k) h = sample(phn, rr.next(kB * kH));
         }
@@ -258,7 +263,8 @@ TEST_CASE("Gibbs chains of generation match the reference given the same random 
             CHECK(got_p[i * kH + j] == Approx(ph[i][j]).margin(1e-5));
             CHECK(got_s[i * kH + j] == hs[i][j]);
           }
-          for (std::int64_t d = 0; d < kD; ++d) CHECK(got_v[i * kD + d] == Approx(vr[i][d]).margin(1e-5));
+          for (std::int64_t d = 0; d < kD; ++d)
+            CHECK(got_v[i * kD + d] == Approx(vr[i][d]).margin(1e-5));
         }
       }
     }
@@ -320,9 +326,14 @@ TEST_CASE("parameter counts of every sharing variant", "[models][params]") {
   c.labels = 7;
   const std::int64_t d = 60, h = 600, nd = 720, f = 200, z = 100, l = 7;
   const std::int64_t biases = d + h, r = l * z;
-  struct Want { FactorSharing s; std::int64_t count; std::size_t tensors; };
+  struct Want {
+    FactorSharing s;
+    std::int64_t count;
+    std::size_t tensors;
+  };
   const Want wants[] = {
-      {FactorSharing::kNone, (d + h + z) * f + (d + nd + z) * f + (nd + z + h) * f + r + biases, 12},
+      {FactorSharing::kNone, (d + h + z) * f + (d + nd + z) * f + (nd + z + h) * f + r + biases,
+       12},
       {FactorSharing::kStyle, (d + h + z) * f + (d + nd) * f + (nd + h) * f + r + biases, 10},
       {FactorSharing::kStylePast, (d + h + z) * f + (d + nd) * f + h * f + r + biases, 9},
       {FactorSharing::kStylePastVisible, (d + h + z) * f + nd * f + h * f + r + biases, 8},
@@ -359,7 +370,8 @@ TEST_CASE("parameter counts of every sharing variant", "[models][params]") {
   c.labels = 7;
   c.linear_autoregression = true;
   FactoredConditionalRbm linear(be, c);
-  CHECK(linear.parameter_count() == (d + h + z) * f + (d + nd) * f + (nd + h) * f + r + biases + nd * d);
+  CHECK(linear.parameter_count() ==
+        (d + h + z) * f + (d + nd) * f + (nd + h) * f + r + biases + nd * d);
   CHECK(linear.parameter("A").value.rows() == nd);
   CHECK(linear.hyperparameters().at("linear_autoregression") == "1");
 }
@@ -374,8 +386,9 @@ TEST_CASE("the gated CRBM refuses three-way tensors above its memory limit", "[m
   CHECK_NOTHROW(ConditionalRbm(be, c));  // 60 x 600 x 7 floats: 0.96 MiB
   c.hidden = 2000;
   c.labels = 1000;  // 60 x 2000 x 1000 floats: 457 MiB
-  CHECK_THROWS_WITH(ConditionalRbm(be, c), Catch::Contains("60 x 2000 x 1000") && Catch::Contains("457 MiB") &&
-                                               Catch::Contains("limit of 256 MiB") && Catch::Contains("FCRBM"));
+  CHECK_THROWS_WITH(ConditionalRbm(be, c),
+                    Catch::Contains("60 x 2000 x 1000") && Catch::Contains("457 MiB") &&
+                        Catch::Contains("limit of 256 MiB") && Catch::Contains("FCRBM"));
   c.max_gated_weight_bytes = std::int64_t(400) << 20;  // the limit is the caller's to set
   CHECK_THROWS_WITH(ConditionalRbm(be, c), Catch::Contains("limit of 400 MiB"));
   c.labels = 0;

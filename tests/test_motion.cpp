@@ -15,9 +15,9 @@
 #include "crbm/motion/features.hpp"
 #include "crbm/motion/kinematics.hpp"
 #include "crbm/motion/synthetic_gait.hpp"
-#include "shared_data.hpp"
 #include "crbm/registry.hpp"
 #include "harness.hpp"
+#include "shared_data.hpp"
 
 using namespace crbm;
 namespace fs = std::filesystem;
@@ -25,7 +25,8 @@ namespace fs = std::filesystem;
 namespace {
 
 const char* const kSmall =
-    "HIERARCHY\r\nROOT Hips\r\n{\r\n\tOFFSET 0 90 0\r\n\tCHANNELS 6 Xposition Yposition Zposition Yrotation Xrotation Zrotation\r\n"
+    "HIERARCHY\r\nROOT Hips\r\n{\r\n\tOFFSET 0 90 0\r\n\tCHANNELS 6 Xposition Yposition Zposition "
+    "Yrotation Xrotation Zrotation\r\n"
     "\tJOINT Leg\r\n\t{\r\n\t\tOFFSET 10 -40 0\r\n\t\tCHANNELS 3 Xrotation Yrotation Zrotation\r\n"
     "\t\tEnd Site\r\n\t\t{\r\n\t\t\tOFFSET 0 -40 0\r\n\t\t}\r\n\t}\r\n"
     "\tJOINT Arm\r\n\t{\r\n\t\tOFFSET -10 40 0\r\n\t\tCHANNELS 1 Zrotation\r\n\t}\r\n}\r\n"
@@ -83,29 +84,38 @@ TEST_CASE("BVH: bad input gives FormatError with file and line", "[core][motion]
       {replace("CHANNELS 3 Xrotation", "CHANNELS 2 Xrotation"), "expected JOINT"},
       {replace("Frames: 2", "Frames: 3"), "ends after 2 of 3 frames"},
       {replace("Frames: 2", "Frames: 1"), "more frame rows"},
-      {replace("Yrotation Xrotation Zrotation", "Yrotation Xrotation Wrotation"), "unknown channel 'Wrotation'"},
+      {replace("Yrotation Xrotation Zrotation", "Yrotation Xrotation Wrotation"),
+       "unknown channel 'Wrotation'"},
       {replace("5 -5 45 15", "5 -5 nan 15"), "small.bvh:24"},
       {replace("5 -5 45 15", "5 -5 1e12 15"), "absurd"},
       {replace("5 -5 45 15", "5 -5 45"), "has 9 values"},
       {replace("5 -5 45 15", "5 -5 45 15 16"), "has 11 values"},
       {"", "expected 'HIERARCHY'"},
-      {"HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n}\nMOTION\nFrames: 0\nFrame Time: 0.1\n", "no channels"},
-      {std::string("\x7f" "ELF\x02\x01\x01\0\0\0", 10), "binary data"},
+      {"HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n}\nMOTION\nFrames: 0\nFrame Time: 0.1\n",
+       "no channels"},
+      {std::string("\x7f"
+                   "ELF\x02\x01\x01\0\0\0",
+                   10),
+       "binary data"},
       {replace("Frame Time: 0.0333333", "Frame Time: -1"), "Frame Time"},
       {replace("OFFSET 10 -40 0", "OFFSET 10 -40"), "expected a number"},
   };
   for (const auto& [text, message] : cases) {
     INFO("expecting: " << message);
     CHECK_THROWS_AS(parse_bvh(text, "small.bvh"), FormatError);
-    CHECK_THROWS_WITH(parse_bvh(text, "small.bvh"), Catch::Contains(message) && Catch::Contains("small.bvh"));
+    CHECK_THROWS_WITH(parse_bvh(text, "small.bvh"),
+                      Catch::Contains(message) && Catch::Contains("small.bvh"));
   }
-  CHECK_THROWS_WITH(parse_bvh(replace("5 -5 45 15", "5 -5 45"), "small.bvh"), Catch::Contains("small.bvh:24"));
+  CHECK_THROWS_WITH(parse_bvh(replace("5 -5 45 15", "5 -5 45"), "small.bvh"),
+                    Catch::Contains("small.bvh:24"));
 }
 
-TEST_CASE("rotations: Euler in every order, exponential maps, continuity through pi", "[core][motion]") {
+TEST_CASE("rotations: Euler in every order, exponential maps, continuity through pi",
+          "[core][motion]") {
   std::mt19937 gen(3);
   std::uniform_real_distribution<double> angle(-170, 170), small(-80, 80);
-  const std::vector<std::vector<int>> orders = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+  const std::vector<std::vector<int>> orders = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2},
+                                                {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
   for (const auto& axes : orders) {
     for (int i = 0; i < 200; ++i) {
       const std::vector<double> a = {angle(gen), small(gen), angle(gen)};
@@ -135,12 +145,13 @@ TEST_CASE("forward kinematics places joints from offsets and channels", "[core][
   CHECK(w[0 * 3 + 1] == 0.0);  // Hips at its position channels (0, 0, 0), not its offset
   CHECK(w[1 * 3 + 0] == 10.0);
   CHECK(w[2 * 3 + 1] == -80.0);  // the End Site below the leg
-  zero.values[3 + 1] = 90;  // Hips Xrotation = 90: the leg's End Site swings to +-Z
+  zero.values[3 + 1] = 90;       // Hips Xrotation = 90: the leg's End Site swings to +-Z
   const auto w2 = world_positions(zero);
   CHECK(std::fabs(w2[2 * 3 + 2]) == Approx(80.0));
 }
 
-TEST_CASE("features round-trip on the synthetic gaits and the small file", "[core][motion][features]") {
+TEST_CASE("features round-trip on the synthetic gaits and the small file",
+          "[core][motion][features]") {
   CHECK(round_trip_error(parse_bvh(kSmall, "small"), 1) < 1e-6);
   for (int s = 0; s < 5; ++s) {
     INFO("style " << synthetic_gait_styles()[static_cast<std::size_t>(s)]);
@@ -157,7 +168,10 @@ TEST_CASE("features round-trip within 1e-3 of the skeleton's height on every BVH
     WARN("CRBM_SKIP: " << root << " not found");
     return;
   }
-  struct Set { const char* folder; int downsample; };
+  struct Set {
+    const char* folder;
+    int downsample;
+  };
   for (const Set set : {Set{"bandai2-walk", 1}, Set{"bandai1-walk", 1}, Set{"xia-style-bvh", 4},
                         Set{"cmu131-bvh", 4}, Set{"pymo-bvh", 4}}) {
     const fs::path dir = fs::path(root) / set.folder;
@@ -176,12 +190,14 @@ TEST_CASE("features round-trip within 1e-3 of the skeleton's height on every BVH
 }
 
 TEST_CASE("the synthetic gait set is deterministic and its styles differ", "[core][motion]") {
-  const Motion a = synthetic_gait(1, 100, 9), b = synthetic_gait(1, 100, 9), c = synthetic_gait(1, 100, 10);
+  const Motion a = synthetic_gait(1, 100, 9), b = synthetic_gait(1, 100, 9),
+               c = synthetic_gait(1, 100, 10);
   CHECK(a.values == b.values);
   CHECK(a.values != c.values);
   // Walking speed (root displacement per second) differs between brisk and tired.
   const auto speed = [](const Motion& m) {
-    const double dx = m.value(m.frames - 1, 0) - m.value(0, 0), dz = m.value(m.frames - 1, 2) - m.value(0, 2);
+    const double dx = m.value(m.frames - 1, 0) - m.value(0, 0),
+                 dz = m.value(m.frames - 1, 2) - m.value(0, 2);
     return std::sqrt(dx * dx + dz * dz) / ((m.frames - 1) * m.frame_time);
   };
   CHECK(speed(synthetic_gait(1, 200, 1)) > 2.0 * speed(synthetic_gait(2, 200, 1)));
@@ -192,14 +208,16 @@ TEST_CASE("the synthetic gait set is deterministic and its styles differ", "[cor
   CHECK(seqs[0].label_dim == 5);
   CHECK(seqs[0].dim == d.pipeline.dim());
   // Split by take: the second take of every style held out.
-  const auto [train, test] = d.split([](const Take& t) { return t.name.find("_2.bvh") != std::string::npos; });
+  const auto [train, test] =
+      d.split([](const Take& t) { return t.name.find("_2.bvh") != std::string::npos; });
   CHECK(train.takes.size() == 5);
   CHECK(test.takes.size() == 5);
   CHECK(test.styles == d.styles);
   CHECK(test.sequences()[0].frames == seqs[1].frames);
 }
 
-TEST_CASE("datasets: labels from labels.csv, JSON, a pattern or given; balancing", "[core][motion][dataset]") {
+TEST_CASE("datasets: labels from labels.csv, JSON, a pattern or given; balancing",
+          "[core][motion][dataset]") {
   const test::TempDir tmp("dataset");
   const fs::path dir = tmp.path();
   const auto write = [&](const std::string& name, int style, std::int64_t frames) {
@@ -221,7 +239,8 @@ TEST_CASE("datasets: labels from labels.csv, JSON, a pattern or given; balancing
   CHECK(fast == 4 * 56);
   CHECK(slow == 2 * 116);
   // labels.csv beats the pattern; JSON beside a file.
-  std::ofstream(dir / "labels.csv") << "file,style\nwalk_fast_001.bvh,quick\nwalk_slow_001.bvh,lazy\nwalk_slow_002.bvh,lazy\n";
+  std::ofstream(dir / "labels.csv")
+      << "file,style\nwalk_fast_001.bvh,quick\nwalk_slow_001.bvh,lazy\nwalk_slow_002.bvh,lazy\n";
   d = load_motion_dataset({dir.string()}, by_pattern);
   CHECK(d.styles == std::vector<std::string>{"lazy", "quick"});
   fs::remove(dir / "labels.csv");
@@ -233,11 +252,12 @@ TEST_CASE("datasets: labels from labels.csv, JSON, a pattern or given; balancing
   CHECK(d.takes[0].style == 1);  // walk_fast_001 -> JSON index 1 -> "b"
   // Partly labelled: an error naming the file.
   fs::remove(dir / "walk_fast_001.json");
-  CHECK_THROWS_WITH(load_motion_dataset({dir.string()}, given), Catch::Contains("walk_fast_001.bvh") &&
-                                                                     Catch::Contains("no style label"));
+  CHECK_THROWS_WITH(load_motion_dataset({dir.string()}, given),
+                    Catch::Contains("walk_fast_001.bvh") && Catch::Contains("no style label"));
   // Another skeleton in the same dataset.
   std::ofstream(dir / "other.bvh") << kSmall;
-  CHECK_THROWS_WITH(load_motion_dataset({dir.string()}, DatasetOptions{}), Catch::Contains("skeleton"));
+  CHECK_THROWS_WITH(load_motion_dataset({dir.string()}, DatasetOptions{}),
+                    Catch::Contains("skeleton"));
   CHECK_THROWS_WITH(load_motion_dataset({(dir / "nope").string()}, DatasetOptions{}),
                     Catch::Contains("neither a BVH file nor a folder"));
 }
@@ -251,7 +271,8 @@ TEST_CASE("largest joint steps: world positions, or relative to a joint", "[core
   // Moving the root 10 units further along x every frame adds to every world step (the root
   // moves more than the limbs swing here) but leaves the root-relative ones alone.
   const std::size_t channels = m.values.size() / static_cast<std::size_t>(m.frames);
-  for (std::int64_t f = 0; f < m.frames; ++f) m.values[static_cast<std::size_t>(f) * channels] += 10.0 * double(f);
+  for (std::int64_t f = 0; f < m.frames; ++f)
+    m.values[static_cast<std::size_t>(f) * channels] += 10.0 * double(f);
   const auto moved = largest_joint_steps(m);
   const auto moved_relative = largest_joint_steps(m, 0);
   for (std::size_t i = 0; i < world.size(); ++i) {

@@ -7,8 +7,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "crbm/instrumentation.hpp"
 #include "crbm/error.hpp"
+#include "crbm/instrumentation.hpp"
 #include "crbm/opencl.hpp"
 #include "crbm/registry.hpp"
 #include "harness.hpp"
@@ -58,7 +58,8 @@ TEST_CASE("the on-disk kernel cache is written, reused and rebuilt when damaged"
   // Damage the binary (flip bytes in the middle); the next backend must notice and rebuild.
   {
     std::string bad = good;
-    for (std::size_t i = bad.size() / 2; i < bad.size() / 2 + 64 && i < bad.size(); ++i) bad[i] ^= 0x5a;
+    for (std::size_t i = bad.size() / 2; i < bad.size() / 2 + 64 && i < bad.size(); ++i)
+      bad[i] ^= 0x5a;
     std::ofstream(entries[0], std::ios::binary | std::ios::trunc) << bad;
   }
   {
@@ -76,8 +77,7 @@ TEST_CASE("the on-disk kernel cache is written, reused and rebuilt when damaged"
   CHECK(cache_entries(dir).size() == 1);  // no stray temp files
 }
 
-TEST_CASE("a backend made from the host's own context, device and queue retains them",
-          "[opencl]") {
+TEST_CASE("a backend made from the host's own context, device and queue retains them", "[opencl]") {
   if (!crbm::test::backend_or_skip()) return;
   using Create = crbm::Backend* (*)(cl_context, cl_device_id, cl_command_queue);
   auto create = reinterpret_cast<Create>(
@@ -125,7 +125,9 @@ TEST_CASE("host buffers wrap without a copy; ordering on one queue and across qu
   cl_context ctx = clCreateContext(nullptr, 1, &device, nullptr, nullptr, &st);
   cl_command_queue q1 = clCreateCommandQueue(ctx, device, 0, &st);
   cl_command_queue q2 = clCreateCommandQueue(ctx, device, 0, &st);
-  const char* src = "__kernel void fill(__global float* x, float v, int n) { int i = get_global_id(0); if (i < n) x[i] = v; }";
+  const char* src =
+      "__kernel void fill(__global float* x, float v, int n) { int i = get_global_id(0); if (i < "
+      "n) x[i] = v; }";
   cl_program prog = clCreateProgramWithSource(ctx, 1, &src, nullptr, &st);
   REQUIRE(clBuildProgram(prog, 1, &device, "", nullptr, nullptr) == CL_SUCCESS);
   cl_kernel fill = clCreateKernel(prog, "fill", &st);
@@ -137,7 +139,8 @@ TEST_CASE("host buffers wrap without a copy; ordering on one queue and across qu
     clSetKernelArg(fill, 1, sizeof(float), &v);
     clSetKernelArg(fill, 2, sizeof(int), &n);
     const size_t global = 1024;
-    REQUIRE(clEnqueueNDRangeKernel(q, fill, 1, nullptr, &global, nullptr, 0, nullptr, done) == CL_SUCCESS);
+    REQUIRE(clEnqueueNDRangeKernel(q, fill, 1, nullptr, &global, nullptr, 0, nullptr, done) ==
+            CL_SUCCESS);
   };
   {
     std::unique_ptr<crbm::Backend> be(cl.create_from_handles(ctx, device, q1));
@@ -145,7 +148,8 @@ TEST_CASE("host buffers wrap without a copy; ordering on one queue and across qu
     const crbm::Tensor out = cl.wrap_buffer(*be, host_out, 100, 9, 100, crbm::DType::kF32);
     CHECK(cl.buffer_of(in) == host_in);
     CHECK(out.offset() == 100);
-    CHECK_THROWS_AS(cl.wrap_buffer(*be, host_in, 0, 11, 100, crbm::DType::kF32), crbm::InvalidArgument);
+    CHECK_THROWS_AS(cl.wrap_buffer(*be, host_in, 0, 11, 100, crbm::DType::kF32),
+                    crbm::InvalidArgument);
     // 1. Same in-order queue: the host's kernel, then crbm's ops, no synchronisation needed.
     reset_counters(*be);
     run_fill(q1, host_in, 3.0f, nullptr);
@@ -153,7 +157,8 @@ TEST_CASE("host buffers wrap without a copy; ordering on one queue and across qu
     be->scale(out, 2.0f);
     CHECK(counters(*be).waits == 0);
     std::vector<float> got(900);
-    REQUIRE(clEnqueueReadBuffer(q1, host_out, CL_TRUE, 400, 900 * 4, got.data(), 0, nullptr, nullptr) == CL_SUCCESS);
+    REQUIRE(clEnqueueReadBuffer(q1, host_out, CL_TRUE, 400, 900 * 4, got.data(), 0, nullptr,
+                                nullptr) == CL_SUCCESS);
     CHECK(got.front() == 6.0f);
     CHECK(got.back() == 6.0f);
     // 2. Another queue: the host's event gates crbm; crbm's marker gates the host's read.
@@ -162,7 +167,8 @@ TEST_CASE("host buffers wrap without a copy; ordering on one queue and across qu
     cl.wait_for(*be, 1, &host_done);
     be->copy(in.rows(0, 9), out);
     cl_event crbm_done = cl.marker(*be);
-    REQUIRE(clEnqueueReadBuffer(q2, host_out, CL_TRUE, 400, 900 * 4, got.data(), 1, &crbm_done, nullptr) == CL_SUCCESS);
+    REQUIRE(clEnqueueReadBuffer(q2, host_out, CL_TRUE, 400, 900 * 4, got.data(), 1, &crbm_done,
+                                nullptr) == CL_SUCCESS);
     CHECK(got.front() == 5.0f);
     CHECK(got.back() == 5.0f);
     clReleaseEvent(host_done);
@@ -170,7 +176,8 @@ TEST_CASE("host buffers wrap without a copy; ordering on one queue and across qu
     // A buffer of another context is refused.
     cl_context other = clCreateContext(nullptr, 1, &device, nullptr, nullptr, &st);
     cl_mem foreign = clCreateBuffer(other, CL_MEM_READ_WRITE, 16, nullptr, &st);
-    CHECK_THROWS_WITH(cl.wrap_buffer(*be, foreign, 0, 1, 4, crbm::DType::kF32), Catch::Contains("another OpenCL context"));
+    CHECK_THROWS_WITH(cl.wrap_buffer(*be, foreign, 0, 1, 4, crbm::DType::kF32),
+                      Catch::Contains("another OpenCL context"));
     clReleaseMemObject(foreign);
     clReleaseContext(other);
   }
@@ -186,7 +193,8 @@ TEST_CASE("host buffers wrap without a copy; ordering on one queue and across qu
   clReleaseContext(ctx);
 }
 
-TEST_CASE("a kernel that fails to build is a BuildError with the compiler's log", "[opencl][errors]") {
+TEST_CASE("a kernel that fails to build is a BuildError with the compiler's log",
+          "[opencl][errors]") {
   if (!crbm::test::backend_or_skip()) return;
   cl_platform_id platform = nullptr;
   cl_device_id device = nullptr;

@@ -4,8 +4,8 @@
 #include <cmath>
 #include <limits>
 
-#include "crbm/instrumentation.hpp"
 #include "crbm/error.hpp"
+#include "crbm/instrumentation.hpp"
 #include "crbm/registry.hpp"
 #include "crbm/rng.hpp"
 #include "harness.hpp"
@@ -48,8 +48,8 @@ void reference_gemm(bool ta, bool tb, std::int64_t m, std::int64_t n, std::int64
 TEST_CASE("gemm matches a double reference on odd shapes and every transpose", "[ops][gemm]") {
   CRBM_BACKEND_UNDER_TEST(be);
   // Few rows (one generated stream: the OpenCL backend's own kernel) and many (CLBlast, OpenBLAS).
-  const Shape shapes[] = {{1, 1, 1}, {3, 7, 5}, {1, 600, 200}, {4, 200, 600}, {5, 60, 200}, {17, 33, 9},
-                          {100, 600, 744}, {100, 200, 600}};
+  const Shape shapes[] = {{1, 1, 1},    {3, 7, 5},   {1, 600, 200},   {4, 200, 600},
+                          {5, 60, 200}, {17, 33, 9}, {100, 600, 744}, {100, 200, 600}};
   for (const auto& s : shapes) {
     for (int t = 0; t < 4; ++t) {
       const bool ta = t & 1, tb = t & 2;
@@ -138,7 +138,8 @@ TEST_CASE("elementwise ops and broadcasts match a double reference", "[ops][elem
     Tensor y = make_tensor(be, r, c, yv);
     be.axpby(0.5f, x, -2.0f, y);
     auto got = be.download(y);
-    for (std::int64_t i = 0; i < n; ++i) CHECK(got[i] == Approx(0.5 * xv[i] - 2.0 * yv[i]).margin(1e-5));
+    for (std::int64_t i = 0; i < n; ++i)
+      CHECK(got[i] == Approx(0.5 * xv[i] - 2.0 * yv[i]).margin(1e-5));
 
     Tensor h = be.alloc(r, c);
     be.hadamard(x, make_tensor(be, r, c, yv), h);
@@ -153,12 +154,14 @@ TEST_CASE("elementwise ops and broadcasts match a double reference", "[ops][elem
     Tensor ar = make_tensor(be, r, c, xv);
     be.add_row_vector(ar, row, 2.0f);
     got = be.download(ar);
-    for (std::int64_t i = 0; i < n; ++i) CHECK(got[i] == Approx(xv[i] + 2.0 * rowv[i % c]).margin(1e-5));
+    for (std::int64_t i = 0; i < n; ++i)
+      CHECK(got[i] == Approx(xv[i] + 2.0 * rowv[i % c]).margin(1e-5));
 
     Tensor sg = be.alloc(r, c);
     be.sigmoid(x, sg);
     got = be.download(sg);
-    for (std::int64_t i = 0; i < n; ++i) CHECK(got[i] == Approx(1 / (1 + std::exp(-double(xv[i])))).margin(1e-6));
+    for (std::int64_t i = 0; i < n; ++i)
+      CHECK(got[i] == Approx(1 / (1 + std::exp(-double(xv[i])))).margin(1e-6));
 
     be.bias_sigmoid(x, row, sg);
     got = be.download(sg);
@@ -175,13 +178,16 @@ TEST_CASE("elementwise ops and broadcasts match a double reference", "[ops][elem
   }
 }
 
-TEST_CASE("sigmoid, the samplers and softplus stay finite for extreme inputs", "[ops][elementwise]") {
+TEST_CASE("sigmoid, the samplers and softplus stay finite for extreme inputs",
+          "[ops][elementwise]") {
   CRBM_BACKEND_UNDER_TEST(be);
   const float big = std::numeric_limits<float>::max();
-  const std::vector<float> xs = {-big, -1e30f, -1000.0f, -88.0f, -20.0f, 0.0f, 20.0f, 88.0f, 1000.0f, 1e30f, big};
+  const std::vector<float> xs = {-big,  -1e30f, -1000.0f, -88.0f, -20.0f, 0.0f,
+                                 20.0f, 88.0f,  1000.0f,  1e30f,  big};
   const std::int64_t n = static_cast<std::int64_t>(xs.size());
   Tensor x = make_tensor(be, 1, n, xs);
-  Tensor zero = be.alloc(1, n), out = be.alloc(1, n), prob = be.alloc(1, n), sample = be.alloc(1, n);
+  Tensor zero = be.alloc(1, n), out = be.alloc(1, n), prob = be.alloc(1, n),
+         sample = be.alloc(1, n);
   be.fill(zero, 0.0f);
   const auto in_unit_interval = [&](const Tensor& t) {
     for (float v : be.download(t)) {
@@ -252,7 +258,8 @@ TEST_CASE("random draws give the Philox reference bits", "[ops][rng]") {
     const auto gauss = be.download(g);
     std::size_t bad_u = 0, bad_g = 0;
     for (std::int64_t j = 0; j < n; ++j) {
-      const crbm_philox_block blk = crbm_philox_block_at(draw.seed, draw.stream, draw.offset + j / 4);
+      const crbm_philox_block blk =
+          crbm_philox_block_at(draw.seed, draw.stream, draw.offset + j / 4);
       if (got[j] != crbm_uniform_from_bits(blk.x[j % 4])) ++bad_u;
       const float z = 2.0f * crbm_gaussian_from_block(blk, static_cast<int>(j % 4));
       if (gauss[j] != 0.5f + z) ++bad_g;
@@ -357,13 +364,16 @@ TEST_CASE("gibbs_hidden, the fused Gibbs half-sweep, matches a double reference"
     std::int64_t rows, f, h;
   };
   // Few rows (the backends' fused paths) and many (the GEMMs); widths off and on the vector size.
-  const Case cases[] = {{1, 37, 53}, {3, 37, 53}, {9, 37, 53}, {1, 8, 16}, {1, 200, 600}, {2, 60, 600}};
+  const Case cases[] = {{1, 37, 53}, {3, 37, 53},   {9, 37, 53},
+                        {1, 8, 16},  {1, 200, 600}, {2, 60, 600}};
   int seed = 900;
   for (const auto& c : cases) {
     for (int variant = 0; variant < 16; ++variant) {
-      const bool hidden_major = variant & 1, gated = variant & 2, in_place = variant & 4, biased = variant & 8;
-      INFO("rows " << c.rows << " F " << c.f << " H " << c.h << (hidden_major ? " W H x F" : " W F x H")
-                   << (gated ? " gated" : "") << (in_place ? " out = x" : "") << (biased ? " out_bias" : ""));
+      const bool hidden_major = variant & 1, gated = variant & 2, in_place = variant & 4,
+                 biased = variant & 8;
+      INFO("rows " << c.rows << " F " << c.f << " H " << c.h
+                   << (hidden_major ? " W H x F" : " W F x H") << (gated ? " gated" : "")
+                   << (in_place ? " out = x" : "") << (biased ? " out_bias" : ""));
       const auto xv = random_values(c.rows * c.f, ++seed);
       const auto gv = random_values(c.rows * c.f, ++seed, 0.0f, 2.0f);
       const auto wv = random_values(c.h * c.f, ++seed, -0.3f, 0.3f);
@@ -383,8 +393,8 @@ TEST_CASE("gibbs_hidden, the fused Gibbs half-sweep, matches a double reference"
       std::vector<GemmCall> gemms;
       reset_counters(be);
       record_gemms(be, &gemms);
-      be.gibbs_hidden(x, gate, hidden_major ? Transpose::kYes : Transpose::kNo, w, bias, prob, sample,
-                      draw, out, out_bias);
+      be.gibbs_hidden(x, gate, hidden_major ? Transpose::kYes : Transpose::kNo, w, bias, prob,
+                      sample, draw, out, out_bias);
       record_gemms(be, nullptr);
       CHECK(counters(be).ops == 1);
       CHECK(counters(be).gemm_flops == std::uint64_t(4 * c.rows * c.h * c.f));
@@ -410,7 +420,8 @@ TEST_CASE("gibbs_hidden, the fused Gibbs half-sweep, matches a double reference"
             mag += std::fabs(sg[r * c.h + j] * weight(j, f));
           }
           const double g = gated ? gv[r * c.f + f] : 1.0, ob = biased ? obv[r * c.f + f] : 0.0;
-          if (!(std::fabs(og[r * c.f + f] - (acc * g + ob)) <= (4e-6 * mag + 1e-7) * g + 1e-7)) ++bad_o;
+          if (!(std::fabs(og[r * c.f + f] - (acc * g + ob)) <= (4e-6 * mag + 1e-7) * g + 1e-7))
+            ++bad_o;
         }
       }
       CHECK(bad_p == 0);
@@ -425,15 +436,18 @@ TEST_CASE("gibbs_hidden, the fused Gibbs half-sweep, matches a double reference"
                     Catch::Contains("7x5") && Catch::Contains("F x H"));
   CHECK_THROWS_WITH(be.gibbs_hidden(x, Tensor(), Transpose::kYes, w, bias, prob, prob, {}, out),
                     Catch::Contains("overlap"));
-  CHECK_THROWS_AS(be.gibbs_hidden(x, be.alloc(2, 4), Transpose::kYes, w, bias, prob, sample, {}, out),
-                  crbm::InvalidArgument);
-  CHECK_THROWS_AS(be.gibbs_hidden(x, Tensor(), Transpose::kYes, w, bias, prob, sample, {}, w.view(2, 5)),
-                  crbm::InvalidArgument);
-  CHECK_THROWS_WITH(be.gibbs_hidden(x, Tensor(), Transpose::kYes, w, bias, prob, sample, {}, out, out),
-                    Catch::Contains("out_bias"));
+  CHECK_THROWS_AS(
+      be.gibbs_hidden(x, be.alloc(2, 4), Transpose::kYes, w, bias, prob, sample, {}, out),
+      crbm::InvalidArgument);
+  CHECK_THROWS_AS(
+      be.gibbs_hidden(x, Tensor(), Transpose::kYes, w, bias, prob, sample, {}, w.view(2, 5)),
+      crbm::InvalidArgument);
+  CHECK_THROWS_WITH(
+      be.gibbs_hidden(x, Tensor(), Transpose::kYes, w, bias, prob, sample, {}, out, out),
+      Catch::Contains("out_bias"));
   Tensor two = be.alloc(3, 5);
-  CHECK_THROWS_WITH(be.gibbs_hidden(two.rows(0, 2), Tensor(), Transpose::kYes, w, bias, prob, sample, {},
-                                    two.rows(1, 2)),
+  CHECK_THROWS_WITH(be.gibbs_hidden(two.rows(0, 2), Tensor(), Transpose::kYes, w, bias, prob,
+                                    sample, {}, two.rows(1, 2)),
                     Catch::Contains("x itself"));
 }
 
@@ -458,16 +472,20 @@ TEST_CASE("gibbs_hidden with steps repeats the sweep in place, on the draws of s
       Tensor out_bias = biased ? make_tensor(be, rows, f, obv) : Tensor();
       const Transpose t = hidden_major ? Transpose::kYes : Transpose::kNo;
       // Three steps in one op, and three ops of one step on the draws crbm::Rng hands out.
-      Tensor chain = make_tensor(be, rows, f, xv), prob = be.alloc(rows, h), sample = be.alloc(rows, h);
+      Tensor chain = make_tensor(be, rows, f, xv), prob = be.alloc(rows, h),
+             sample = be.alloc(rows, h);
       crbm::Rng rng(4, 8);
       reset_counters(be);
-      be.gibbs_hidden(chain, gate, t, w, bias, prob, sample, rng.next_run(rows * h, 3), chain, out_bias, 3);
+      be.gibbs_hidden(chain, gate, t, w, bias, prob, sample, rng.next_run(rows * h, 3), chain,
+                      out_bias, 3);
       CHECK(counters(be).ops == 1);
       CHECK(counters(be).gemm_flops == std::uint64_t(3 * 4 * rows * h * f));
-      Tensor steps = make_tensor(be, rows, f, xv), prob1 = be.alloc(rows, h), sample1 = be.alloc(rows, h);
+      Tensor steps = make_tensor(be, rows, f, xv), prob1 = be.alloc(rows, h),
+             sample1 = be.alloc(rows, h);
       crbm::Rng rng1(4, 8);
       for (int s = 0; s < 3; ++s) {
-        be.gibbs_hidden(steps, gate, t, w, bias, prob1, sample1, rng1.next(rows * h), steps, out_bias);
+        be.gibbs_hidden(steps, gate, t, w, bias, prob1, sample1, rng1.next(rows * h), steps,
+                        out_bias);
       }
       CHECK(rng.offset() == rng1.offset());
       const auto cv = be.download(chain), sv = be.download(steps);
@@ -482,10 +500,12 @@ TEST_CASE("gibbs_hidden with steps repeats the sweep in place, on the draws of s
   }
   Tensor x = be.alloc(2, 5), w = be.alloc(7, 5), bias = be.alloc(2, 7), prob = be.alloc(2, 7),
          sample = be.alloc(2, 7), out = be.alloc(2, 5);
-  CHECK_THROWS_WITH(be.gibbs_hidden(x, Tensor(), Transpose::kYes, w, bias, prob, sample, {}, out, Tensor(), 2),
-                    Catch::Contains("out must be x"));
-  CHECK_THROWS_WITH(be.gibbs_hidden(x, Tensor(), Transpose::kYes, w, bias, prob, sample, {}, x, Tensor(), 0),
-                    Catch::Contains("steps must be >= 1"));
+  CHECK_THROWS_WITH(
+      be.gibbs_hidden(x, Tensor(), Transpose::kYes, w, bias, prob, sample, {}, out, Tensor(), 2),
+      Catch::Contains("out must be x"));
+  CHECK_THROWS_WITH(
+      be.gibbs_hidden(x, Tensor(), Transpose::kYes, w, bias, prob, sample, {}, x, Tensor(), 0),
+      Catch::Contains("steps must be >= 1"));
 }
 
 TEST_CASE("queued ops never wait for or copy from the device", "[ops][counters]") {
@@ -534,11 +554,14 @@ TEST_CASE("ops refuse bad shapes, types and foreign tensors with the shapes in t
 
 TEST_CASE("row_outer and row_contract match a double reference", "[ops][elementwise]") {
   CRBM_BACKEND_UNDER_TEST(be);
-  for (const auto& [r, n, m] : {std::array<std::int64_t, 3>{1, 1, 1}, {3, 7, 2}, {17, 33, 7}, {100, 66, 7}}) {
+  for (const auto& [r, n, m] :
+       {std::array<std::int64_t, 3>{1, 1, 1}, {3, 7, 2}, {17, 33, 7}, {100, 66, 7}}) {
     INFO(r << "x" << n << " (x) " << r << "x" << m);
-    const auto av = random_values(static_cast<std::size_t>(r * n), 91), bv = random_values(static_cast<std::size_t>(r * m), 92);
+    const auto av = random_values(static_cast<std::size_t>(r * n), 91),
+               bv = random_values(static_cast<std::size_t>(r * m), 92);
     const auto tv = random_values(static_cast<std::size_t>(r * n * m), 93);
-    Tensor a = make_tensor(be, r, n, av), b = make_tensor(be, r, m, bv), t = make_tensor(be, r, n * m, tv);
+    Tensor a = make_tensor(be, r, n, av), b = make_tensor(be, r, m, bv),
+           t = make_tensor(be, r, n * m, tv);
     Tensor outer = be.alloc(r, n * m), contracted = be.alloc(r, n);
     be.row_outer(a, b, outer);
     be.row_contract(t, b, contracted);
@@ -548,7 +571,9 @@ TEST_CASE("row_outer and row_contract match a double reference", "[ops][elementw
         double want = 0;
         for (std::int64_t k = 0; k < m; ++k) {
           const std::size_t e = static_cast<std::size_t>(row * n * m + i * m + k);
-          CHECK(o[e] == Approx(double(av[static_cast<std::size_t>(row * n + i)]) * bv[static_cast<std::size_t>(row * m + k)]).margin(1e-7));
+          CHECK(o[e] == Approx(double(av[static_cast<std::size_t>(row * n + i)]) *
+                               bv[static_cast<std::size_t>(row * m + k)])
+                            .margin(1e-7));
           want += double(tv[e]) * bv[static_cast<std::size_t>(row * m + k)];
         }
         CHECK(c[static_cast<std::size_t>(row * n + i)] == Approx(want).margin(1e-6 * double(m)));
@@ -556,7 +581,8 @@ TEST_CASE("row_outer and row_contract match a double reference", "[ops][elementw
     }
   }
   Tensor a = be.alloc(3, 4), b = be.alloc(3, 2);
-  CHECK_THROWS_WITH(be.row_outer(a, b, be.alloc(3, 9)), Catch::Contains("R x (n * m)") && Catch::Contains("3x9"));
+  CHECK_THROWS_WITH(be.row_outer(a, b, be.alloc(3, 9)),
+                    Catch::Contains("R x (n * m)") && Catch::Contains("3x9"));
   CHECK_THROWS_AS(be.row_contract(be.alloc(3, 8), b, be.alloc(2, 4)), crbm::InvalidArgument);
 }
 
@@ -581,7 +607,8 @@ TEST_CASE("softplus, momentum_update, sigmoid_bernoulli and shift_history match 
   CHECK(got[2] == 100.0f);
 
   const auto wv = random_values(n, 82), gv = random_values(n, 83), iv = random_values(n, 84);
-  Tensor w = make_tensor(be, r, c, wv), g = make_tensor(be, r, c, gv), inc = make_tensor(be, r, c, iv);
+  Tensor w = make_tensor(be, r, c, wv), g = make_tensor(be, r, c, gv),
+         inc = make_tensor(be, r, c, iv);
   be.momentum_update(w, g, inc, 0.01f, 0.9f, 2e-4f);
   const auto w2 = be.download(w), inc2 = be.download(inc);
   for (std::int64_t i = 0; i < n; ++i) {

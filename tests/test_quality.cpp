@@ -1,15 +1,14 @@
 // The motion-quality measures on clips whose answers are known: the built-in gaits (speed =
 // stride x cadence), a figure sliding without stepping, a frozen clip.
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <filesystem>
 
 #include "crbm/error.hpp"
 #include "crbm/motion/synthetic_gait.hpp"
 #include "crbm/motion/viewer.hpp"
-#include "shared_data.hpp"
 #include "crbm/motion_quality.hpp"
+#include "shared_data.hpp"
 
 using namespace crbm;
 
@@ -31,14 +30,16 @@ Motion sliding(const Motion& m, std::int64_t frames, double step) {
   out.values.assign(static_cast<std::size_t>(frames * cc), 0.0);
   for (std::int64_t f = 0; f < frames; ++f) {
     std::copy(m.values.begin(), m.values.begin() + cc, out.values.begin() + f * cc);
-    out.values[static_cast<std::size_t>(f * cc)] += step * static_cast<double>(f);  // Xposition of Hips
+    out.values[static_cast<std::size_t>(f * cc)] +=
+        step * static_cast<double>(f);  // Xposition of Hips
   }
   return out;
 }
 
 }  // namespace
 
-TEST_CASE("measures of the built-in gaits: body root, up axis, speed, cadence, feet", "[core][quality]") {
+TEST_CASE("measures of the built-in gaits: body root, up axis, speed, cadence, feet",
+          "[core][quality]") {
   for (const Known& k : kKnown) {
     const Motion m = synthetic_gait(k.style, 300, 1);
     INFO(synthetic_gait_styles()[static_cast<std::size_t>(k.style)]);
@@ -61,10 +62,12 @@ TEST_CASE("measures of the built-in gaits: body root, up axis, speed, cadence, f
     CHECK(q.jerk > 0);
   }
   // Faster styles measure faster, and the slow style's feet slide less than a sliding figure's.
-  CHECK(measure_motion(synthetic_gait(1, 300, 1)).root_speed > measure_motion(synthetic_gait(2, 300, 1)).root_speed);
+  CHECK(measure_motion(synthetic_gait(1, 300, 1)).root_speed >
+        measure_motion(synthetic_gait(2, 300, 1)).root_speed);
 }
 
-TEST_CASE("foot skate: a figure sliding without stepping skates at its speed; a real step hardly", "[core][quality]") {
+TEST_CASE("foot skate: a figure sliding without stepping skates at its speed; a real step hardly",
+          "[core][quality]") {
   const Motion walk = synthetic_gait(0, 300, 1);
   const Motion slide = sliding(walk, 120, 2.0);  // 2 cm a frame at 30 fps: 60 cm/s
   const MotionMeasures s = measure_motion(slide);
@@ -79,7 +82,8 @@ TEST_CASE("foot skate: a figure sliding without stepping skates at its speed; a 
   CHECK(w.foot_skate < s.foot_skate);
 }
 
-TEST_CASE("freezing: a clip that stops is frozen for as long as it stands still", "[core][quality]") {
+TEST_CASE("freezing: a clip that stops is frozen for as long as it stands still",
+          "[core][quality]") {
   const Motion walk = synthetic_gait(0, 300, 1);
   const MotionMeasures reference = measure_motion(walk);
   CHECK(longest_freeze(reference, reference) == 0);
@@ -88,13 +92,14 @@ TEST_CASE("freezing: a clip that stops is frozen for as long as it stands still"
   CHECK(longest_freeze(q, reference) == Approx(89.0 / 30).epsilon(0.02));
 }
 
-TEST_CASE("evaluate_motion: real takes against themselves, a blend, a transition, and bad labels", "[core][quality]") {
+TEST_CASE("evaluate_motion: real takes against themselves, a blend, a transition, and bad labels",
+          "[core][quality]") {
   const auto& names = synthetic_gait_styles();
   std::vector<LabelledClip> reference, generated;
   for (int s = 0; s < 3; ++s) {
     for (std::uint64_t seed = 1; seed <= 2; ++seed) {
-      reference.push_back({names[static_cast<std::size_t>(s)] + std::to_string(seed), names[static_cast<std::size_t>(s)],
-                           synthetic_gait(s, 240, seed)});
+      reference.push_back({names[static_cast<std::size_t>(s)] + std::to_string(seed),
+                           names[static_cast<std::size_t>(s)], synthetic_gait(s, 240, seed)});
     }
   }
   // The reference itself as the generated clips: every per-style mean is the reference's.
@@ -131,12 +136,17 @@ TEST_CASE("evaluate_motion: real takes against themselves, a blend, a transition
   CHECK(styles_meeting(off, {0.25, 1.6}).missed == std::vector<std::string>{"tired"});
   // A style the reference does not have, and a reference of one style.
   generated.push_back({"odd", "hopping", synthetic_gait(0, 60, 1)});
-  CHECK_THROWS_WITH(evaluate_motion(generated, reference), Catch::Contains("'hopping' is not one of the reference's: normal, brisk, tired"));
+  CHECK_THROWS_WITH(
+      evaluate_motion(generated, reference),
+      Catch::Contains("'hopping' is not one of the reference's: normal, brisk, tired"));
   CHECK_THROWS_WITH(evaluate_motion({}, {reference[0]}), Catch::Contains("at least two styles"));
-  CHECK_THROWS_WITH(foot_joints(reference[0].motion.skeleton, {"Tail"}), Catch::Contains("'Tail' is not a joint"));
+  CHECK_THROWS_WITH(foot_joints(reference[0].motion.skeleton, {"Tail"}),
+                    Catch::Contains("'Tail' is not a joint"));
 }
 
-TEST_CASE("on real takes (bandai2): the body below a motionless root, Y up, plausible strides and speeds", "[core][quality][data]") {
+TEST_CASE(
+    "on real takes (bandai2): the body below a motionless root, Y up, plausible strides and speeds",
+    "[core][quality][data]") {
   const std::string dir = shared_data_dir() + "/bandai2-walk";
   if (!std::filesystem::is_directory(dir)) {
     WARN("CRBM_SKIP: " << dir << " not found");
@@ -163,7 +173,8 @@ TEST_CASE("on real takes (bandai2): the body below a motionless root, Y up, plau
       // The viewer follows the same body root.
       const std::string page = viewer_html({{"take", m, {}, {}}}, "t");
       CHECK(page.find("\"body\": " + std::to_string(q.body_root)) != std::string::npos);
-      CHECK(page.find("\"inbody\": [0,1,") != std::string::npos);  // joint_Root is no part of the figure
+      CHECK(page.find("\"inbody\": [0,1,") !=
+            std::string::npos);  // joint_Root is no part of the figure
     }
   }
   CHECK(speed[0] < speed[1]);

@@ -1,19 +1,19 @@
 // The trainer and the sampler on every backend: learning on synthetic multi-style data, style
 // control, determinism, checkpoint/resume, CPU against OpenCL, and no host round trips.
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
 #include <memory>
-#include <unistd.h>
-
 #include <thread>
 
-#include "crbm/instrumentation.hpp"
-#include "crbm/conditional_rbm.hpp"
 #include "crbm/conditional_dbn.hpp"
+#include "crbm/conditional_rbm.hpp"
 #include "crbm/error.hpp"
-#include "crbm/io.hpp"
 #include "crbm/factored_conditional_rbm.hpp"
 #include "crbm/generation.hpp"
+#include "crbm/instrumentation.hpp"
+#include "crbm/io.hpp"
 #include "crbm/registry.hpp"
 #include "crbm/training.hpp"
 #include "harness.hpp"
@@ -52,7 +52,8 @@ TrainingConfig quick(int epochs, int k, std::int64_t batch = 50) {
 }
 
 // Mean squared one-step prediction error of a model and of the previous-frame baseline.
-std::pair<double, double> prediction_errors(Model& m, const SequenceData& data, const SamplerConfig& sc) {
+std::pair<double, double> prediction_errors(Model& m, const SequenceData& data,
+                                            const SamplerConfig& sc) {
   Backend& be = m.backend();
   const auto frames = data.valid_frames(m.order());
   Tensor out = be.alloc(static_cast<std::int64_t>(frames.size()), m.visible_dim());
@@ -111,9 +112,9 @@ void check_generates_styles(Model& m, const SequenceData& data) {
   for (float v : gen) REQUIRE(std::isfinite(v));
   for (std::int64_t s = 0; s < streams; ++s) {
     const double f = crossing_frequency(gen, d, 100, frames - 100, streams, s * d);
-    INFO("stream conditioned on style " << s << ": frequency " << f << " (styles: "
-                                        << styles[0].omega << ", " << styles[1].omega << ", "
-                                        << styles[2].omega << ")");
+    INFO("stream conditioned on style "
+         << s << ": frequency " << f << " (styles: " << styles[0].omega << ", " << styles[1].omega
+         << ", " << styles[2].omega << ")");
     std::size_t closest = 0;
     for (std::size_t k = 1; k < styles.size(); ++k) {
       if (std::fabs(f - styles[k].omega) < std::fabs(f - styles[closest].omega)) closest = k;
@@ -225,7 +226,8 @@ TEST_CASE("the comparison models train and generate: style biases, gated, factor
     Tensor labels = be.alloc(frames, 2 * m->label_dim()), out = be.alloc(frames, 2 * 4);
     if (styled) {
       std::vector<float> y(static_cast<std::size_t>(frames * 2 * 3), 0.0f);
-      for (std::size_t f = 0; f < static_cast<std::size_t>(frames); ++f) y[f * 6] = y[f * 6 + 5] = 1.0f;
+      for (std::size_t f = 0; f < static_cast<std::size_t>(frames); ++f)
+        y[f * 6] = y[f * 6 + 5] = 1.0f;
       be.upload(labels, y.data(), y.size());
     }
     sampler.generate(frames, labels, out);
@@ -331,7 +333,8 @@ TEST_CASE("training is bit-identical for a seed, and resume equals the uninterru
   CHECK(other_seed != a);
 }
 
-TEST_CASE("the learning-rate decay and the chain start: schedules, effects, and resume across them", "[training][determinism]") {
+TEST_CASE("the learning-rate decay and the chain start: schedules, effects, and resume across them",
+          "[training][determinism]") {
   CRBM_BACKEND_UNDER_TEST(be);
   TrainingConfig t = quick(10, 2);
   t.rate_decay_epochs = 4;
@@ -343,7 +346,8 @@ TEST_CASE("the learning-rate decay and the chain start: schedules, effects, and 
   CHECK(t.rate_factor(9) == Approx(0.2));  // the last epoch
   TrainingConfig bad = t;
   bad.rate_decay_epochs = 11;
-  CHECK_THROWS_WITH(bad.validate(), Catch::Contains("rate decay epochs must be in [0, epochs = 10]"));
+  CHECK_THROWS_WITH(bad.validate(),
+                    Catch::Contains("rate decay epochs must be in [0, epochs = 10]"));
   bad = t;
   bad.final_rate_fraction = 1.5f;
   CHECK_THROWS_WITH(bad.validate(), Catch::Contains("final rate fraction"));
@@ -379,7 +383,8 @@ TEST_CASE("the learning-rate decay and the chain start: schedules, effects, and 
   CHECK(train(previous, 0, path) == from_previous);
   CHECK(parse_chain_start("previous-frame") == ChainStart::kPreviousFrame);
   CHECK(std::string(chain_start_name(ChainStart::kData)) == "data");
-  CHECK_THROWS_WITH(parse_chain_start("noise"), Catch::Contains("valid choices: data, previous-frame"));
+  CHECK_THROWS_WITH(parse_chain_start("noise"),
+                    Catch::Contains("valid choices: data, previous-frame"));
   std::remove(path);
 }
 
@@ -427,7 +432,8 @@ TEST_CASE("training diverging to NaN stops with a clear message", "[training][er
   Trainer trainer(m, data, t);
   CHECK_THROWS_AS(trainer.run(), TrainingDiverged);
   Trainer again(m, data, t);
-  CHECK_THROWS_WITH(again.run(), Catch::Contains("diverged in epoch 1") && Catch::Contains("parameter norm"));
+  CHECK_THROWS_WITH(again.run(),
+                    Catch::Contains("diverged in epoch 1") && Catch::Contains("parameter norm"));
 }
 
 TEST_CASE("CPU and OpenCL agree after a few CD steps from the same seed", "[cross]") {

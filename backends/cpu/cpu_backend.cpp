@@ -45,7 +45,8 @@ constexpr std::int64_t kMinRowsPerPart = 8;
 // Runs body(begin, end) over [0, n): one contiguous chunk (a multiple of grain) per thread of the
 // pool when n * cost >= kSplitWork, else all of it on the calling thread.
 template <typename Body>
-void parallel_range(WorkerPool& pool, std::int64_t n, std::int64_t grain, std::int64_t cost, Body body) {
+void parallel_range(WorkerPool& pool, std::int64_t n, std::int64_t grain, std::int64_t cost,
+                    Body body) {
   const int parts = pool.threads();
   if (parts == 1 || n * cost < kSplitWork || n < 2 * grain) {
     body(std::int64_t{0}, n);
@@ -80,14 +81,16 @@ class HostBuffer final : public Buffer {
 HostBuffer& host(const Tensor& t) { return *static_cast<HostBuffer*>(t.buffer()); }
 
 float* ptr(const Tensor& t) { return host(t).data() + t.offset(); }
-std::int32_t* iptr(const Tensor& t) { return reinterpret_cast<std::int32_t*>(host(t).data()) + t.offset(); }
+std::int32_t* iptr(const Tensor& t) {
+  return reinterpret_cast<std::int32_t*>(host(t).data()) + t.offset();
+}
 ArrayMap arr(const Tensor& t) { return ArrayMap(ptr(t), t.size()); }
 MatrixMap mat(const Tensor& t) { return MatrixMap(ptr(t), t.rows(), t.cols()); }
 
 // Philox bits for blocks [first, first + count) of a draw, written lane by lane into
 // bits[4 * i + lane]: the same numbers as crbm_philox_block_at, computed a tile at a time in
 // struct-of-arrays form so the compiler vectorizes the rounds.
-constexpr int kTileBlocks = 64;  // 256 elements per tile
+constexpr int kTileBlocks = 64;        // 256 elements per tile
 constexpr std::int64_t kDrawCost = 4;  // a random draw costs ~4 plain elementwise passes
 
 void philox_tile(const RandomDraw& draw, std::uint64_t first, int count, crbm_u32* bits) {
@@ -138,13 +141,13 @@ void for_each_draw_tile(WorkerPool& pool, std::int64_t n, const RandomDraw& draw
   });
 }
 
-// Which GEMM runs the products (BackendOptions::cpu_gemm, CRBM_CPU_GEMM): auto (the default) or eigen: Eigen, split by rows
-// over the backend's threads with every other pass; openblas: OpenBLAS on its own threads, and
-// then every other pass on the calling thread alone (two teams of spinning threads on the same
-// cores slow each other down: a CD step took 9.9 ms with both, 6.4 with the pool alone).
-// OpenBLAS's products alone are about as fast (10-15% faster or slower over a CD step's products
-// here, with the machine's load), but it splits them its own way, which costs the passes around
-// them (see above).
+// Which GEMM runs the products (BackendOptions::cpu_gemm, CRBM_CPU_GEMM): auto (the default) or
+// eigen: Eigen, split by rows over the backend's threads with every other pass; openblas: OpenBLAS
+// on its own threads, and then every other pass on the calling thread alone (two teams of spinning
+// threads on the same cores slow each other down: a CD step took 9.9 ms with both, 6.4 with the
+// pool alone). OpenBLAS's products alone are about as fast (10-15% faster or slower over a CD
+// step's products here, with the machine's load), but it splits them its own way, which costs the
+// passes around them (see above).
 enum class GemmChoice { kEigen, kOpenblas };
 
 GemmChoice gemm_choice(const std::string& choice) {
@@ -158,12 +161,19 @@ void eigen_gemm_rows(Transpose ta, Transpose tb, float alpha, const Tensor& a, c
                      float beta, const Tensor& c, std::int64_t r0, std::int64_t r1) {
   auto cm = mat(c).middleRows(r0, r1 - r0);
   const auto am = mat(a), bm = mat(b);
-  if (beta == 0.0f) cm.setZero(); else if (beta != 1.0f) cm *= beta;
+  if (beta == 0.0f)
+    cm.setZero();
+  else if (beta != 1.0f)
+    cm *= beta;
   const bool tA = ta == Transpose::kYes, tB = tb == Transpose::kYes;
-  if (!tA && !tB) cm.noalias() += alpha * am.middleRows(r0, r1 - r0) * bm;
-  else if (tA && !tB) cm.noalias() += alpha * am.middleCols(r0, r1 - r0).transpose() * bm;
-  else if (!tA && tB) cm.noalias() += alpha * am.middleRows(r0, r1 - r0) * bm.transpose();
-  else cm.noalias() += alpha * am.middleCols(r0, r1 - r0).transpose() * bm.transpose();
+  if (!tA && !tB)
+    cm.noalias() += alpha * am.middleRows(r0, r1 - r0) * bm;
+  else if (tA && !tB)
+    cm.noalias() += alpha * am.middleCols(r0, r1 - r0).transpose() * bm;
+  else if (!tA && tB)
+    cm.noalias() += alpha * am.middleRows(r0, r1 - r0) * bm.transpose();
+  else
+    cm.noalias() += alpha * am.middleCols(r0, r1 - r0).transpose() * bm.transpose();
 }
 
 // C = alpha op(A) op(B) + beta C with Eigen, C's rows split over the pool like every other pass.
@@ -176,7 +186,8 @@ bool eigen_gemm(WorkerPool& pool, Transpose ta, Transpose tb, float alpha, const
   // it splits only when the batch's own products (as many rows as A has) would, so that a
   // parameter's passes (its gradient, its update, the products that read it) split together.
   const std::int64_t sum_rows = ta == Transpose::kYes ? a.rows() : 2 * kMinRowsPerPart;
-  if (parts == 1 || flops < kSplitFlops || m < 2 * kMinRowsPerPart || sum_rows < 2 * kMinRowsPerPart) {
+  if (parts == 1 || flops < kSplitFlops || m < 2 * kMinRowsPerPart ||
+      sum_rows < 2 * kMinRowsPerPart) {
     eigen_gemm_rows(ta, tb, alpha, a, b, beta, c, 0, m);
     return false;
   }
@@ -191,7 +202,8 @@ bool eigen_gemm(WorkerPool& pool, Transpose ta, Transpose tb, float alpha, const
 class CpuBackend final : public BackendImplementation {
  public:
   explicit CpuBackend(const BackendOptions& options)
-      : options_(options), gemm_(gemm_choice(options.cpu_gemm)),
+      : options_(options),
+        gemm_(gemm_choice(options.cpu_gemm)),
         pool_(gemm_ == GemmChoice::kOpenblas ? 1 : cpu_thread_count(options.cpu_threads)) {}
   DeviceInfo device() const override { return cpu_device_info(options_); }
 
@@ -216,19 +228,21 @@ class CpuBackend final : public BackendImplementation {
   void do_fill(const Tensor& dst, float value) override {
     count_launches();
     float* to = ptr(dst);
-    parallel_range(pool_, dst.size(), dst.cols(), 1, [&](std::int64_t i0, std::int64_t i1) {
-      std::fill(to + i0, to + i1, value);
-    });
+    parallel_range(pool_, dst.size(), dst.cols(), 1,
+                   [&](std::int64_t i0, std::int64_t i1) { std::fill(to + i0, to + i1, value); });
   }
   void do_synchronize() override {}
 
-  void do_gemm(Transpose trans_a, Transpose trans_b, std::int64_t m, std::int64_t n,
-               std::int64_t k, float alpha, const Tensor& a, const Tensor& b, float beta,
+  void do_gemm(Transpose trans_a, Transpose trans_b, std::int64_t m, std::int64_t n, std::int64_t k,
+               float alpha, const Tensor& a, const Tensor& b, float beta,
                const Tensor& c) override {
     count_launches();
     if (k == 0) {  // BLAS leaves C alone for k = 0; we define C = beta * C.
       host(c).rows_split = false;
-      if (beta == 0.0f) arr(c).setZero(); else arr(c) *= beta;
+      if (beta == 0.0f)
+        arr(c).setZero();
+      else
+        arr(c) *= beta;
       return;
     }
     const double flops = 2.0 * double(m) * double(n) * double(k);
@@ -251,7 +265,10 @@ class CpuBackend final : public BackendImplementation {
       Eigen::Map<Eigen::ArrayXf> yy(ys + i0, i1 - i0);
       Eigen::Map<const Eigen::ArrayXf> xx(xs + i0, i1 - i0);
       if (alpha == 0.0f) {
-        if (beta == 0.0f) yy.setZero(); else yy *= beta;
+        if (beta == 0.0f)
+          yy.setZero();
+        else
+          yy *= beta;
       } else if (beta == 0.0f) {
         yy = alpha * xx;
       } else {
@@ -275,7 +292,10 @@ class CpuBackend final : public BackendImplementation {
     const auto r = mat(row);
     parallel_range(pool_, x.rows(), 1, x.cols(), [&](std::int64_t r0, std::int64_t r1) {
       auto xm = mat(x).middleRows(r0, r1 - r0);
-      if (alpha == 1.0f) xm.rowwise() += r.row(0); else xm.rowwise() += alpha * r.row(0);
+      if (alpha == 1.0f)
+        xm.rowwise() += r.row(0);
+      else
+        xm.rowwise() += alpha * r.row(0);
     });
   }
 
@@ -308,22 +328,23 @@ class CpuBackend final : public BackendImplementation {
     const float* bs = bias ? ptr(*bias) : nullptr;
     float* ps = ptr(prob);
     float* ss = ptr(sample);
-    for_each_draw_tile(pool_, x.size(), draw, [&](std::int64_t j0, std::int64_t len, const crbm_u32* bits) {
-      alignas(64) float t[4 * kTileBlocks];
-      if (bs) {
-        for (std::int64_t k = 0, c = j0 % cols; k < len; ++k, c = c + 1 == cols ? 0 : c + 1) {
-          t[k] = -(xs[j0 + k] + bs[c]);
-        }
-      } else {
-        for (std::int64_t k = 0; k < len; ++k) t[k] = -xs[j0 + k];
-      }
-      Eigen::Map<Eigen::ArrayXf> tt(t, len);
-      tt = 1.0f / (1.0f + tt.exp());  // vectorized exp
-      for (std::int64_t k = 0; k < len; ++k) {
-        ps[j0 + k] = t[k];
-        ss[j0 + k] = crbm_uniform_from_bits(bits[k]) < t[k] ? 1.0f : 0.0f;
-      }
-    });
+    for_each_draw_tile(
+        pool_, x.size(), draw, [&](std::int64_t j0, std::int64_t len, const crbm_u32* bits) {
+          alignas(64) float t[4 * kTileBlocks];
+          if (bs) {
+            for (std::int64_t k = 0, c = j0 % cols; k < len; ++k, c = c + 1 == cols ? 0 : c + 1) {
+              t[k] = -(xs[j0 + k] + bs[c]);
+            }
+          } else {
+            for (std::int64_t k = 0; k < len; ++k) t[k] = -xs[j0 + k];
+          }
+          Eigen::Map<Eigen::ArrayXf> tt(t, len);
+          tt = 1.0f / (1.0f + tt.exp());  // vectorized exp
+          for (std::int64_t k = 0; k < len; ++k) {
+            ps[j0 + k] = t[k];
+            ss[j0 + k] = crbm_uniform_from_bits(bits[k]) < t[k] ? 1.0f : 0.0f;
+          }
+        });
   }
 
   void do_softplus(const Tensor& x, const Tensor& out) override {
@@ -415,39 +436,44 @@ class CpuBackend final : public BackendImplementation {
   void do_uniform(const Tensor& out, RandomDraw draw) override {
     count_launches();
     float* os = ptr(out);
-    for_each_draw_tile(pool_, out.size(), draw, [&](std::int64_t j0, std::int64_t len, const crbm_u32* bits) {
-      for (std::int64_t k = 0; k < len; ++k) os[j0 + k] = crbm_uniform_from_bits(bits[k]);
-    });
+    for_each_draw_tile(pool_, out.size(), draw,
+                       [&](std::int64_t j0, std::int64_t len, const crbm_u32* bits) {
+                         for (std::int64_t k = 0; k < len; ++k)
+                           os[j0 + k] = crbm_uniform_from_bits(bits[k]);
+                       });
   }
 
   void do_bernoulli(const Tensor& prob, const Tensor& out, RandomDraw draw) override {
     count_launches();
     const float* ps = ptr(prob);
     float* os = ptr(out);
-    for_each_draw_tile(pool_, out.size(), draw, [&](std::int64_t j0, std::int64_t len, const crbm_u32* bits) {
-      for (std::int64_t k = 0; k < len; ++k) {
-        os[j0 + k] = crbm_uniform_from_bits(bits[k]) < ps[j0 + k] ? 1.0f : 0.0f;
-      }
-    });
+    for_each_draw_tile(pool_, out.size(), draw,
+                       [&](std::int64_t j0, std::int64_t len, const crbm_u32* bits) {
+                         for (std::int64_t k = 0; k < len; ++k) {
+                           os[j0 + k] = crbm_uniform_from_bits(bits[k]) < ps[j0 + k] ? 1.0f : 0.0f;
+                         }
+                       });
   }
 
   void do_gaussian(const Tensor& out, float mean, float stddev, bool accumulate,
                    RandomDraw draw) override {
     count_launches();
     float* os = ptr(out);
-    for_each_draw_tile(pool_, out.size(), draw, [&](std::int64_t j0, std::int64_t len, const crbm_u32* bits) {
-      // Element 2p and 2p+1 are the cos and sin of Box-Muller pair p (bits 2p, 2p+1), each pair
-      // once, in a loop the compiler vectorizes (same bits: no contraction, exact negations).
-      alignas(64) float z[4 * kTileBlocks];
-      const std::int64_t pairs = (len + 1) / 2;
-      for (std::int64_t p = 0; p < pairs; ++p) crbm_gaussian_pair(bits[2 * p], bits[2 * p + 1], &z[2 * p], &z[2 * p + 1]);
-      float* o = os + j0;
-      if (accumulate) {
-        for (std::int64_t k = 0; k < len; ++k) o[k] = o[k] + stddev * z[k];
-      } else {
-        for (std::int64_t k = 0; k < len; ++k) o[k] = mean + stddev * z[k];
-      }
-    });
+    for_each_draw_tile(
+        pool_, out.size(), draw, [&](std::int64_t j0, std::int64_t len, const crbm_u32* bits) {
+          // Element 2p and 2p+1 are the cos and sin of Box-Muller pair p (bits 2p, 2p+1), each pair
+          // once, in a loop the compiler vectorizes (same bits: no contraction, exact negations).
+          alignas(64) float z[4 * kTileBlocks];
+          const std::int64_t pairs = (len + 1) / 2;
+          for (std::int64_t p = 0; p < pairs; ++p)
+            crbm_gaussian_pair(bits[2 * p], bits[2 * p + 1], &z[2 * p], &z[2 * p + 1]);
+          float* o = os + j0;
+          if (accumulate) {
+            for (std::int64_t k = 0; k < len; ++k) o[k] = o[k] + stddev * z[k];
+          } else {
+            for (std::int64_t k = 0; k < len; ++k) o[k] = mean + stddev * z[k];
+          }
+        });
   }
 
   void do_gather_rows(const Tensor& data, const Tensor& index, const Tensor& out) override {

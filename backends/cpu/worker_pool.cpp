@@ -44,7 +44,8 @@ inline void cpu_relax() {
 }  // namespace
 
 WorkerPool::WorkerPool(int threads) : slots_(static_cast<std::size_t>(std::max(threads, 1) - 1)) {
-  if (threads < 1) throw InvalidArgument("WorkerPool: threads must be >= 1, got " + std::to_string(threads));
+  if (threads < 1)
+    throw InvalidArgument("WorkerPool: threads must be >= 1, got " + std::to_string(threads));
   forks_ = fork_count();
   workers_.reserve(static_cast<std::size_t>(threads - 1));
   try {
@@ -124,7 +125,10 @@ void WorkerPool::run_parts(int parts, Task task, void* ctx) {
     }
   }
   for (int spins = 0; finished_.load(std::memory_order_acquire) + stolen < parts - 1; ++spins) {
-    if (spins < 4096) cpu_relax(); else std::this_thread::yield();
+    if (spins < 4096)
+      cpu_relax();
+    else
+      std::this_thread::yield();
   }
   if (error_) {
     std::exception_ptr e = error_;
@@ -153,7 +157,10 @@ void WorkerPool::work(int index) {
         }
         yielding = idle > kSpinFor;
       }
-      if (yielding) std::this_thread::yield(); else cpu_relax();
+      if (yielding)
+        std::this_thread::yield();
+      else
+        cpu_relax();
       g = generation_.load(std::memory_order_acquire);
     }
     if (quit_.load()) return;
@@ -169,7 +176,8 @@ void WorkerPool::work(int index) {
 int cpu_thread_count(int requested) {
   if (requested != 0) {
     if (requested < 1 || requested > 256) {
-      throw InvalidArgument("cpu_threads " + std::to_string(requested) + " is not a thread count: use 1 to 256");
+      throw InvalidArgument("cpu_threads " + std::to_string(requested) +
+                            " is not a thread count: use 1 to 256");
     }
     return requested;
   }

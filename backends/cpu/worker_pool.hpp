@@ -38,8 +38,9 @@ class WorkerPool {
   template <typename Body>
   void run(int parts, Body&& body) {
     using Callable = std::remove_reference_t<Body>;
-    run_parts(parts, [](void* ctx, int part) { (*static_cast<Callable*>(ctx))(part); },
-              const_cast<void*>(static_cast<const void*>(&body)));
+    run_parts(
+        parts, [](void* ctx, int part) { (*static_cast<Callable*>(ctx))(part); },
+        const_cast<void*>(static_cast<const void*>(&body)));
   }
 
  private:
@@ -61,15 +62,15 @@ class WorkerPool {
   };
   std::vector<std::thread> workers_;
   std::vector<Slot> slots_;
-  unsigned forks_ = 0;                // fork() count when made: another count means a child
-  std::atomic<bool> busy_{false};     // a run() is in progress
+  unsigned forks_ = 0;             // fork() count when made: another count means a child
+  std::atomic<bool> busy_{false};  // a run() is in progress
   // The current pass: written before its parts are offered, read by whoever takes one.
   Task task_ = nullptr;
   void* ctx_ = nullptr;
   std::uint64_t pass_ = 0;
   std::atomic<std::uint64_t> generation_{0};  // the last pass offered: what idle workers watch
-  std::atomic<int> finished_{0};      // parts > 0 of the current pass that have finished
-  std::atomic<int> sleepers_{0};      // workers blocked on sync_->wake
+  std::atomic<int> finished_{0};              // parts > 0 of the current pass that have finished
+  std::atomic<int> sleepers_{0};              // workers blocked on sync_->wake
   std::atomic<bool> quit_{false};
   // What idle workers sleep on. On the heap, so that a child made by fork() can leave it alone:
   // its copy still counts the parent's sleeping workers as waiters, and destroying a condition
@@ -79,7 +80,7 @@ class WorkerPool {
     std::condition_variable wake;
   };
   std::unique_ptr<Sync> sync_ = std::make_unique<Sync>();
-  std::exception_ptr error_;          // the first exception of the current pass (under sync_->mutex)
+  std::exception_ptr error_;  // the first exception of the current pass (under sync_->mutex)
 };
 
 /// The CPU backend's thread count: `requested` (BackendOptions::cpu_threads, 1-256) when not 0,

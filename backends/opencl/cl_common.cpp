@@ -6,7 +6,9 @@ namespace crbm::opencl {
 
 const char* error_name(cl_int code) {
   switch (code) {
-#define CRBM_CL_ERR(name) case name: return #name;
+#define CRBM_CL_ERR(name) \
+  case name:              \
+    return #name;
     CRBM_CL_ERR(CL_SUCCESS)
     CRBM_CL_ERR(CL_DEVICE_NOT_FOUND)
     CRBM_CL_ERR(CL_DEVICE_NOT_AVAILABLE)
@@ -58,8 +60,10 @@ const char* error_name(cl_int code) {
     CRBM_CL_ERR(CL_INVALID_GLOBAL_WORK_SIZE)
     CRBM_CL_ERR(CL_INVALID_PROPERTY)
 #undef CRBM_CL_ERR
-    case -1001: return "CL_PLATFORM_NOT_FOUND_KHR";
-    default: return "unknown OpenCL error";
+    case -1001:
+      return "CL_PLATFORM_NOT_FOUND_KHR";
+    default:
+      return "unknown OpenCL error";
   }
 }
 

@@ -28,9 +28,9 @@ std::vector<cl_device_id> devices(cl_platform_id platform);
 
 }  // namespace crbm::opencl
 
-#define CRBM_CL_CHECK(call)                                                       \
-  do {                                                                            \
-    const cl_int crbm_cl_status_ = (call);                                        \
-    if (crbm_cl_status_ != CL_SUCCESS)                                            \
+#define CRBM_CL_CHECK(call)                                                           \
+  do {                                                                                \
+    const cl_int crbm_cl_status_ = (call);                                            \
+    if (crbm_cl_status_ != CL_SUCCESS)                                                \
       ::crbm::opencl::throw_device_error(crbm_cl_status_, #call, __FILE__, __LINE__); \
   } while (0)

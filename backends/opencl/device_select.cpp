@@ -92,17 +92,18 @@ DeviceEntry select_device(const std::string& spec) {
     if (!spec.empty() && spec.back() == ':') parts.emplace_back();
   }
   if (parts.size() > 3) {
-    throw BackendLoadError("the device choice '" + spec +
-                           "' (BackendOptions::device, CRBM_OPENCL_DEVICE) has more than 3 parts; the form is "
-                           "<platform substring>:<CPU|GPU|ACCELERATOR|ALL>:<index or name>");
+    throw BackendLoadError(
+        "the device choice '" + spec +
+        "' (BackendOptions::device, CRBM_OPENCL_DEVICE) has more than 3 parts; the form is "
+        "<platform substring>:<CPU|GPU|ACCELERATOR|ALL>:<index or name>");
   }
   parts.resize(3);
   const std::string& platform = parts[0];
   const std::string kind = lower(parts[1]);
   const std::string& which = parts[2];
   if (!kind.empty() && kind != "cpu" && kind != "gpu" && kind != "accelerator" && kind != "all") {
-    throw BackendLoadError("the device choice '" + spec + "' (CRBM_OPENCL_DEVICE): device type '" + parts[1] +
-                           "' is not one of CPU, GPU, ACCELERATOR, ALL");
+    throw BackendLoadError("the device choice '" + spec + "' (CRBM_OPENCL_DEVICE): device type '" +
+                           parts[1] + "' is not one of CPU, GPU, ACCELERATOR, ALL");
   }
   std::vector<DeviceEntry> matching;
   for (const auto& e : all) {
@@ -111,8 +112,8 @@ DeviceEntry select_device(const std::string& spec) {
     matching.push_back(e);
   }
   if (!which.empty()) {
-    const bool numeric = std::all_of(which.begin(), which.end(),
-                                     [](unsigned char c) { return std::isdigit(c); });
+    const bool numeric =
+        std::all_of(which.begin(), which.end(), [](unsigned char c) { return std::isdigit(c); });
     std::vector<DeviceEntry> chosen;
     if (numeric) {
       const std::size_t i = std::stoul(which);
@@ -126,14 +127,17 @@ DeviceEntry select_device(const std::string& spec) {
   }
   if (matching.empty()) {
     throw BackendLoadError("no OpenCL device matches the device choice '" + spec +
-                           "' (BackendOptions::device, CRBM_OPENCL_DEVICE; form <platform substring>:<CPU|GPU|ACCELERATOR|ALL>:<index or "
-                           "name>); devices found:" + listing(all));
+                           "' (BackendOptions::device, CRBM_OPENCL_DEVICE; form <platform "
+                           "substring>:<CPU|GPU|ACCELERATOR|ALL>:<index or "
+                           "name>); devices found:" +
+                           listing(all));
   }
-  std::stable_sort(matching.begin(), matching.end(), [](const DeviceEntry& a, const DeviceEntry& b) {
-    const int ra = kind_rank(a.info.kind), rb = kind_rank(b.info.kind);
-    if (ra != rb) return ra < rb;
-    return a.info.compute_units > b.info.compute_units;
-  });
+  std::stable_sort(matching.begin(), matching.end(),
+                   [](const DeviceEntry& a, const DeviceEntry& b) {
+                     const int ra = kind_rank(a.info.kind), rb = kind_rank(b.info.kind);
+                     if (ra != rb) return ra < rb;
+                     return a.info.compute_units > b.info.compute_units;
+                   });
   log(LogLevel::kDebug, "OpenCL device chosen: ", matching.front().info.platform, " / ",
       matching.front().info.name);
   return matching.front();

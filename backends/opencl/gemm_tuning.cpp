@@ -14,7 +14,7 @@ namespace {
 struct Tuning {
   const char* platform;  // substring of the platform name
   cl_device_type type;
-  const char* kernel;    // CLBlast kernel family
+  const char* kernel;  // CLBlast kernel family
   std::unordered_map<std::string, std::size_t> parameters;
   const char* measured;  // where, on what, with what gain
 };
@@ -25,9 +25,19 @@ struct Tuning {
 // (NN 100x600x744: 11.4 -> 34.7, NT 100x200x600: 10.0 -> 20.8, TN 744x600x100: 10.5 -> 54.7
 // GFLOP/s in one run of bench/tune_clblast.sh; with padding 21-26).
 const Tuning kTunings[] = {
-    {"Portable Computing Language", CL_DEVICE_TYPE_CPU, "XgemmDirect",
-     {{"WGD", 32}, {"MDIMCD", 4}, {"NDIMCD", 4}, {"MDIMAD", 4}, {"NDIMBD", 4}, {"KWID", 2}, {"VWMD", 8},
-      {"VWND", 8}, {"PADA", 0}, {"PADB", 0}},
+    {"Portable Computing Language",
+     CL_DEVICE_TYPE_CPU,
+     "XgemmDirect",
+     {{"WGD", 32},
+      {"MDIMCD", 4},
+      {"NDIMCD", 4},
+      {"MDIMAD", 4},
+      {"NDIMBD", 4},
+      {"KWID", 2},
+      {"VWMD", 8},
+      {"VWND", 8},
+      {"PADA", 0},
+      {"PADB", 0}},
      "measured with PoCL 3.1 on a 2-core AMD EPYC, skylake-avx512 target, 2026-12-15"},
 };
 
@@ -39,11 +49,15 @@ std::string apply_gemm_tuning(cl_device_id device) {
   clGetDeviceInfo(device, CL_DEVICE_TYPE, sizeof type, &type, nullptr);
   for (const Tuning& t : kTunings) {
     if (info.platform.find(t.platform) == std::string::npos || !(type & t.type)) continue;
-    const auto status = clblast::OverrideParameters(device, t.kernel, clblast::Precision::kSingle, t.parameters);
+    const auto status =
+        clblast::OverrideParameters(device, t.kernel, clblast::Precision::kSingle, t.parameters);
     if (status != clblast::StatusCode::kSuccess) {
-      throw DeviceError("CLBlast refused the stored " + std::string(t.kernel) + " parameters (status " +
-                            std::to_string(static_cast<int>(status)) + "); BackendOptions::clblast_tuning = false (CRBM_CLBLAST_TUNING=0) skips them",
-                        static_cast<int>(status), "clblast::OverrideParameters", std::string(__FILE__) + ":" + std::to_string(__LINE__));
+      throw DeviceError(
+          "CLBlast refused the stored " + std::string(t.kernel) + " parameters (status " +
+              std::to_string(static_cast<int>(status)) +
+              "); BackendOptions::clblast_tuning = false (CRBM_CLBLAST_TUNING=0) skips them",
+          static_cast<int>(status), "clblast::OverrideParameters",
+          std::string(__FILE__) + ":" + std::to_string(__LINE__));
     }
     return std::string(t.kernel) + " parameters for " + t.platform + " (" + t.measured + ")";
   }

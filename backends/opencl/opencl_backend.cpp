@@ -72,10 +72,10 @@ struct ArgSetter {
 };
 
 std::string kernel_source() {
-  std::string source =
-      "/* crbm prelude */\n#define CRBM_REDUCE_LOCAL_SIZE " + std::to_string(kReduceLocalSize) + "\n";
-  for (const char* file : {"philox.h", "elementwise.cl", "random.cl", "reduce.cl", "gather.cl", "gemm.cl",
-                           "gibbs.cl"}) {
+  std::string source = "/* crbm prelude */\n#define CRBM_REDUCE_LOCAL_SIZE " +
+                       std::to_string(kReduceLocalSize) + "\n";
+  for (const char* file : {"philox.h", "elementwise.cl", "random.cl", "reduce.cl", "gather.cl",
+                           "gemm.cl", "gibbs.cl"}) {
     const std::string_view text = kernels::find(file);
     source += "/* ---- " + std::string(file) + " ---- */\n";
     source.append(text.data(), text.size());
@@ -86,9 +86,10 @@ std::string kernel_source() {
 
 cl_ulong u64(std::int64_t v) { return static_cast<cl_ulong>(v); }
 
-// BackendOptions::opencl_gemm (CRBM_OPENCL_GEMM): whose GEMM runs the products. auto (default): our tiled kernels on CPU
-// devices, where they run 4x faster than CLBlast's tuned ones (see the README's Performance), and
-// CLBlast on GPUs and accelerators, whose kernels it tunes for them; crbm or clblast forces one.
+// BackendOptions::opencl_gemm (CRBM_OPENCL_GEMM): whose GEMM runs the products. auto (default): our
+// tiled kernels on CPU devices, where they run 4x faster than CLBlast's tuned ones (see the
+// README's Performance), and CLBlast on GPUs and accelerators, whose kernels it tunes for them;
+// crbm or clblast forces one.
 bool use_own_gemm(cl_device_id device, const std::string& choice) {
   if (choice == "crbm") return true;
   if (choice == "clblast") return false;
@@ -137,10 +138,13 @@ struct OpenclBackend::Kernels {
     gibbs_hidden = make("crbm_gibbs_hidden");
   }
   ~Kernels() {
-    for (cl_kernel k : {fill, axpby, hadamard, add_row_vector, sigmoid, uniform, bernoulli,
-                        gaussian, bias_sigmoid_bernoulli, column_sums, sum_squares, gather,
-                        softplus, momentum_update, shift_history, row_outer, row_contract, gemm_small,
-                        gemm_rows, gemm_dots, gibbs_hidden}) {
+    for (cl_kernel k : {fill,           axpby,           hadamard,
+                        add_row_vector, sigmoid,         uniform,
+                        bernoulli,      gaussian,        bias_sigmoid_bernoulli,
+                        column_sums,    sum_squares,     gather,
+                        softplus,       momentum_update, shift_history,
+                        row_outer,      row_contract,    gemm_small,
+                        gemm_rows,      gemm_dots,       gibbs_hidden}) {
       if (k) clReleaseKernel(k);
     }
   }
@@ -162,8 +166,7 @@ OpenclBackend::OpenclBackend(cl_context context, cl_device_id device, cl_command
   init(options);  // releases the queue and context itself when it fails
 }
 
-OpenclBackend::OpenclBackend(cl_device_id device, const BackendOptions& options)
-    : device_(device) {
+OpenclBackend::OpenclBackend(cl_device_id device, const BackendOptions& options) : device_(device) {
   const auto start = std::chrono::steady_clock::now();
   cl_int status = CL_SUCCESS;
   context_ = clCreateContext(nullptr, 1, &device_, nullptr, nullptr, &status);
@@ -204,15 +207,18 @@ void OpenclBackend::build_programs(const BackendOptions& backend_options) {
   if (fp & CL_FP_CORRECTLY_ROUNDED_DIVIDE_SQRT) {
     options += " -cl-fp32-correctly-rounded-divide-sqrt";
   } else {
-    log(LogLevel::kWarn, "device has no correctly rounded divide/sqrt: gaussian draws may differ "
-                         "from the CPU backend in the last bits");
+    log(LogLevel::kWarn,
+        "device has no correctly rounded divide/sqrt: gaussian draws may differ "
+        "from the CPU backend in the last bits");
   }
   kernels_ = std::make_unique<Kernels>(programs_->get(kernel_source(), options));
   cl_ulong local_bytes = 0;
-  CRBM_CL_CHECK(clGetDeviceInfo(device_, CL_DEVICE_LOCAL_MEM_SIZE, sizeof local_bytes, &local_bytes, nullptr));
+  CRBM_CL_CHECK(clGetDeviceInfo(device_, CL_DEVICE_LOCAL_MEM_SIZE, sizeof local_bytes, &local_bytes,
+                                nullptr));
   local_mem_bytes_ = static_cast<std::size_t>(local_bytes);
   own_gemm_ = use_own_gemm(device_, backend_options.opencl_gemm);
-  log(LogLevel::kDebug, "GEMM: ", own_gemm_ ? "crbm's tiled kernels (cl/gemm.cl), CLBlast for the rest" : "CLBlast");
+  log(LogLevel::kDebug,
+      "GEMM: ", own_gemm_ ? "crbm's tiled kernels (cl/gemm.cl), CLBlast for the rest" : "CLBlast");
 }
 
 OpenclBackend::~OpenclBackend() {
@@ -244,8 +250,8 @@ void OpenclBackend::launch_in_groups(cl_kernel kernel, std::size_t work_items, s
   ArgSetter set{kernel};
   (set(args), ...);
   const std::size_t global = (work_items + local - 1) / local * local;
-  CRBM_CL_CHECK(clEnqueueNDRangeKernel(queue_, kernel, 1, nullptr, &global, &local, 0, nullptr,
-                                       nullptr));
+  CRBM_CL_CHECK(
+      clEnqueueNDRangeKernel(queue_, kernel, 1, nullptr, &global, &local, 0, nullptr, nullptr));
   count_launches();
 }
 
@@ -258,13 +264,14 @@ Tensor OpenclBackend::wrap(cl_mem buffer, std::size_t offset, std::int64_t rows,
   CRBM_CL_CHECK(clGetMemObjectInfo(buffer, CL_MEM_CONTEXT, sizeof ctx, &ctx, nullptr));
   CRBM_CL_CHECK(clGetMemObjectInfo(buffer, CL_MEM_SIZE, sizeof size, &size, nullptr));
   if (ctx != context_) {
-    throw InvalidArgument("wrap_buffer: the cl_mem belongs to another OpenCL context than the backend's");
+    throw InvalidArgument(
+        "wrap_buffer: the cl_mem belongs to another OpenCL context than the backend's");
   }
   const std::size_t need = (offset + static_cast<std::size_t>(rows * cols)) * 4;
   if (need > size) {
-    throw InvalidArgument("wrap_buffer: a " + std::to_string(rows) + "x" + std::to_string(cols) + " tensor at offset " +
-                          std::to_string(offset) + " needs " + std::to_string(need) + " bytes; the buffer has " +
-                          std::to_string(size));
+    throw InvalidArgument("wrap_buffer: a " + std::to_string(rows) + "x" + std::to_string(cols) +
+                          " tensor at offset " + std::to_string(offset) + " needs " +
+                          std::to_string(need) + " bytes; the buffer has " + std::to_string(size));
   }
   CRBM_CL_CHECK(clRetainMemObject(buffer));
   return Tensor(std::make_shared<ClBuffer>(owner(), size, buffer), offset, rows, cols, dtype);
@@ -289,10 +296,12 @@ std::shared_ptr<Buffer> OpenclBackend::do_alloc(std::size_t bytes) {
     cl_ulong max_alloc = 0, global = 0;
     clGetDeviceInfo(device_, CL_DEVICE_MAX_MEM_ALLOC_SIZE, sizeof max_alloc, &max_alloc, nullptr);
     clGetDeviceInfo(device_, CL_DEVICE_GLOBAL_MEM_SIZE, sizeof global, &global, nullptr);
-    throw DeviceError("out of device memory: a " + std::to_string(bytes >> 20) + " MiB tensor (the device allows " +
-                          std::to_string(max_alloc >> 20) + " MiB per buffer, " + std::to_string(global >> 20) +
-                          " MiB in all; " + error_name(status) + ")",
-                      status, "clCreateBuffer", std::string(__FILE__) + ":" + std::to_string(__LINE__));
+    throw DeviceError("out of device memory: a " + std::to_string(bytes >> 20) +
+                          " MiB tensor (the device allows " + std::to_string(max_alloc >> 20) +
+                          " MiB per buffer, " + std::to_string(global >> 20) + " MiB in all; " +
+                          error_name(status) + ")",
+                      status, "clCreateBuffer",
+                      std::string(__FILE__) + ":" + std::to_string(__LINE__));
   }
   if (status != CL_SUCCESS) throw_device_error(status, "clCreateBuffer", __FILE__, __LINE__);
   return std::make_shared<ClBuffer>(owner(), bytes, mem);
@@ -329,29 +338,34 @@ void OpenclBackend::do_gemm(Transpose trans_a, Transpose trans_b, std::int64_t m
     return;
   }
   if (m <= kSmallGemmRows) {  // one stream's products: our kernel, not CLBlast's tiles
-    launch(kernels_->gemm_small, static_cast<std::size_t>(m * ((n + 7) / 8)), a, b, c, u64(m), u64(n), u64(k),
-           cl_int(trans_a == Transpose::kYes), cl_int(trans_b == Transpose::kYes), alpha, beta);
+    launch(kernels_->gemm_small, static_cast<std::size_t>(m * ((n + 7) / 8)), a, b, c, u64(m),
+           u64(n), u64(k), cl_int(trans_a == Transpose::kYes), cl_int(trans_b == Transpose::kYes),
+           alpha, beta);
     return;
   }
   // Our kernels index tiles and sizes in 32 bits; larger products go to CLBlast.
-  const std::int64_t row_tiles = (m + 3) / 4, wide_col_tiles = (n + 31) / 32, dot_col_tiles = (n + 3) / 4;
-  const bool fits = std::max({m, n, k}) < (std::int64_t{1} << 31) && row_tiles * dot_col_tiles < (std::int64_t{1} << 31);
+  const std::int64_t row_tiles = (m + 3) / 4, wide_col_tiles = (n + 31) / 32,
+                     dot_col_tiles = (n + 3) / 4;
+  const bool fits = std::max({m, n, k}) < (std::int64_t{1} << 31) &&
+                    row_tiles * dot_col_tiles < (std::int64_t{1} << 31);
   if (own_gemm_ && fits && trans_b == Transpose::kNo && n >= 32) {
-    launch_in_groups(kernels_->gemm_rows, static_cast<std::size_t>(row_tiles * wide_col_tiles), kGemmLocalSize,
-                     a, b, c, cl_uint(m), cl_uint(n), cl_uint(k), cl_int(trans_a == Transpose::kYes), alpha, beta);
+    launch_in_groups(kernels_->gemm_rows, static_cast<std::size_t>(row_tiles * wide_col_tiles),
+                     kGemmLocalSize, a, b, c, cl_uint(m), cl_uint(n), cl_uint(k),
+                     cl_int(trans_a == Transpose::kYes), alpha, beta);
     return;
   }
   if (own_gemm_ && fits && trans_b == Transpose::kYes && trans_a == Transpose::kNo) {
-    launch_in_groups(kernels_->gemm_dots, static_cast<std::size_t>(row_tiles * dot_col_tiles), kGemmLocalSize,
-                     a, b, c, cl_uint(m), cl_uint(n), cl_uint(k), alpha, beta);
+    launch_in_groups(kernels_->gemm_dots, static_cast<std::size_t>(row_tiles * dot_col_tiles),
+                     kGemmLocalSize, a, b, c, cl_uint(m), cl_uint(n), cl_uint(k), alpha, beta);
     return;
   }
   const auto ta = trans_a == Transpose::kYes ? clblast::Transpose::kYes : clblast::Transpose::kNo;
   const auto tb = trans_b == Transpose::kYes ? clblast::Transpose::kYes : clblast::Transpose::kNo;
-  const cl_mem scratch = gemm_scratch({std::size_t(trans_a == Transpose::kYes), std::size_t(trans_b == Transpose::kYes),
-                                       static_cast<size_t>(m), static_cast<size_t>(n), static_cast<size_t>(k),
-                                       a.offset(), static_cast<size_t>(a.cols()), b.offset(),
-                                       static_cast<size_t>(b.cols()), c.offset(), static_cast<size_t>(c.cols()), 0});
+  const cl_mem scratch = gemm_scratch(
+      {std::size_t(trans_a == Transpose::kYes), std::size_t(trans_b == Transpose::kYes),
+       static_cast<size_t>(m), static_cast<size_t>(n), static_cast<size_t>(k), a.offset(),
+       static_cast<size_t>(a.cols()), b.offset(), static_cast<size_t>(b.cols()), c.offset(),
+       static_cast<size_t>(c.cols()), 0});
   const auto status = clblast::Gemm<float>(
       clblast::Layout::kRowMajor, ta, tb, static_cast<size_t>(m), static_cast<size_t>(n),
       static_cast<size_t>(k), alpha, buffer_of(a), a.offset(), static_cast<size_t>(a.cols()),
@@ -359,11 +373,11 @@ void OpenclBackend::do_gemm(Transpose trans_a, Transpose trans_b, std::int64_t m
       static_cast<size_t>(c.cols()), &queue_, nullptr, scratch);
   if (status != clblast::StatusCode::kSuccess) {
     const int code = static_cast<int>(status);
-    throw DeviceError("CLBlast Gemm failed with status " + std::to_string(code) +
-                          (code > -1000 ? std::string(" (") + error_name(code) + ")" : std::string()) +
-                          " for " + std::to_string(m) + "x" + std::to_string(n) + "x" +
-                          std::to_string(k),
-                      code, "clblast::Gemm", std::string(__FILE__) + ":" + std::to_string(__LINE__));
+    throw DeviceError(
+        "CLBlast Gemm failed with status " + std::to_string(code) +
+            (code > -1000 ? std::string(" (") + error_name(code) + ")" : std::string()) + " for " +
+            std::to_string(m) + "x" + std::to_string(n) + "x" + std::to_string(k),
+        code, "clblast::Gemm", std::string(__FILE__) + ":" + std::to_string(__LINE__));
   }
   count_launches();
 }
@@ -372,14 +386,17 @@ cl_mem OpenclBackend::gemm_scratch(const std::array<std::size_t, 12>& shape) {
   auto it = gemm_scratch_bytes_.find(shape);
   if (it == gemm_scratch_bytes_.end()) {
     std::size_t bytes = 0;
-    const auto t = [](std::size_t yes) { return yes ? clblast::Transpose::kYes : clblast::Transpose::kNo; };
-    const auto status = clblast::GemmTempBufferSize<float>(clblast::Layout::kRowMajor, t(shape[0]), t(shape[1]), shape[2],
-                                                           shape[3], shape[4], shape[5], shape[6], shape[7], shape[8],
-                                                           shape[9], shape[10], &queue_, bytes);
+    const auto t = [](std::size_t yes) {
+      return yes ? clblast::Transpose::kYes : clblast::Transpose::kNo;
+    };
+    const auto status = clblast::GemmTempBufferSize<float>(
+        clblast::Layout::kRowMajor, t(shape[0]), t(shape[1]), shape[2], shape[3], shape[4],
+        shape[5], shape[6], shape[7], shape[8], shape[9], shape[10], &queue_, bytes);
     if (status != clblast::StatusCode::kSuccess) {
       const int code = static_cast<int>(status);
-      throw DeviceError("CLBlast GemmTempBufferSize failed with status " + std::to_string(code), code,
-                        "clblast::GemmTempBufferSize", std::string(__FILE__) + ":" + std::to_string(__LINE__));
+      throw DeviceError("CLBlast GemmTempBufferSize failed with status " + std::to_string(code),
+                        code, "clblast::GemmTempBufferSize",
+                        std::string(__FILE__) + ":" + std::to_string(__LINE__));
     }
     it = gemm_scratch_bytes_.emplace(shape, bytes).first;
   }
@@ -388,10 +405,12 @@ cl_mem OpenclBackend::gemm_scratch(const std::array<std::size_t, 12>& shape) {
     cl_int err = CL_SUCCESS;
     cl_mem grown = clCreateBuffer(context_, CL_MEM_READ_WRITE, it->second, nullptr, &err);
     if (err != CL_SUCCESS) {
-      throw DeviceError("out of device memory: CLBlast needs a " + std::to_string(it->second >> 20) +
-                            " MiB scratch buffer for a " + std::to_string(shape[2]) + "x" + std::to_string(shape[3]) +
-                            "x" + std::to_string(shape[4]) + " product (" + error_name(err) + ")",
-                        err, "clCreateBuffer", std::string(__FILE__) + ":" + std::to_string(__LINE__));
+      throw DeviceError("out of device memory: CLBlast needs a " +
+                            std::to_string(it->second >> 20) + " MiB scratch buffer for a " +
+                            std::to_string(shape[2]) + "x" + std::to_string(shape[3]) + "x" +
+                            std::to_string(shape[4]) + " product (" + error_name(err) + ")",
+                        err, "clCreateBuffer",
+                        std::string(__FILE__) + ":" + std::to_string(__LINE__));
     }
     if (gemm_scratch_) clReleaseMemObject(gemm_scratch_);
     gemm_scratch_ = grown;
@@ -437,15 +456,17 @@ void OpenclBackend::do_gibbs_hidden(const Tensor& x, const Tensor* gate, Transpo
   // most) through all the steps; more rows, or wider layers, run as GEMMs.
   const std::size_t local_floats = static_cast<std::size_t>(2 * f + h);
   if (rows > kSmallGemmRows || local_floats * sizeof(float) > local_mem_bytes_ / 2) {
-    BackendImplementation::do_gibbs_hidden(x, gate, trans_w, w, bias, prob, sample, draw, out, out_bias, steps);
+    BackendImplementation::do_gibbs_hidden(x, gate, trans_w, w, bias, prob, sample, draw, out,
+                                           out_bias, steps);
     return;
   }
-  launch_in_groups(kernels_->gibbs_hidden, static_cast<std::size_t>(rows) * kLocalSize, kLocalSize, x,
-                   gate ? *gate : x, cl_int(gate != nullptr), w, cl_int(trans_w == Transpose::kYes), bias, prob,
-                   sample, out, out_bias ? *out_bias : x, cl_int(out_bias != nullptr), u64(f), u64(h),
-                   cl_ulong{draw.seed}, cl_ulong{draw.stream}, cl_ulong{draw.offset},
-                   cl_ulong{draw_blocks(rows * h)}, cl_int(steps), LocalFloats{static_cast<std::size_t>(f)},
-                   LocalFloats{static_cast<std::size_t>(f)}, LocalFloats{static_cast<std::size_t>(h)});
+  launch_in_groups(
+      kernels_->gibbs_hidden, static_cast<std::size_t>(rows) * kLocalSize, kLocalSize, x,
+      gate ? *gate : x, cl_int(gate != nullptr), w, cl_int(trans_w == Transpose::kYes), bias, prob,
+      sample, out, out_bias ? *out_bias : x, cl_int(out_bias != nullptr), u64(f), u64(h),
+      cl_ulong{draw.seed}, cl_ulong{draw.stream}, cl_ulong{draw.offset},
+      cl_ulong{draw_blocks(rows * h)}, cl_int(steps), LocalFloats{static_cast<std::size_t>(f)},
+      LocalFloats{static_cast<std::size_t>(f)}, LocalFloats{static_cast<std::size_t>(h)});
 }
 
 void OpenclBackend::do_softplus(const Tensor& x, const Tensor& out) {
@@ -469,7 +490,8 @@ void OpenclBackend::do_row_outer(const Tensor& a, const Tensor& b, const Tensor&
 }
 
 void OpenclBackend::do_row_contract(const Tensor& t, const Tensor& b, const Tensor& out) {
-  launch(kernels_->row_contract, out.size(), t, b, out, u64(out.size()), u64(out.cols()), u64(b.cols()));
+  launch(kernels_->row_contract, out.size(), t, b, out, u64(out.size()), u64(out.cols()),
+         u64(b.cols()));
 }
 
 void OpenclBackend::do_column_sums(const Tensor& x, const Tensor& out, float alpha, float beta) {
@@ -496,8 +518,8 @@ void OpenclBackend::do_uniform(const Tensor& out, RandomDraw draw) {
 }
 
 void OpenclBackend::do_bernoulli(const Tensor& prob, const Tensor& out, RandomDraw draw) {
-  launch(kernels_->bernoulli, (out.size() + 3) / 4, prob, out, u64(out.size()),
-         cl_ulong{draw.seed}, cl_ulong{draw.stream}, cl_ulong{draw.offset});
+  launch(kernels_->bernoulli, (out.size() + 3) / 4, prob, out, u64(out.size()), cl_ulong{draw.seed},
+         cl_ulong{draw.stream}, cl_ulong{draw.offset});
 }
 
 void OpenclBackend::do_gaussian(const Tensor& out, float mean, float stddev, bool accumulate,

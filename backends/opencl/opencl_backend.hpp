@@ -58,7 +58,8 @@ class OpenclBackend final : public BackendImplementation {
                                  const Tensor& sample, RandomDraw draw) override;
   void do_gibbs_hidden(const Tensor& x, const Tensor* gate, Transpose trans_w, const Tensor& w,
                        const Tensor& bias, const Tensor& prob, const Tensor& sample,
-                       RandomDraw draw, const Tensor& out, const Tensor* out_bias, int steps) override;
+                       RandomDraw draw, const Tensor& out, const Tensor* out_bias,
+                       int steps) override;
   void do_softplus(const Tensor& x, const Tensor& out) override;
   void do_momentum_update(const Tensor& value, const Tensor& gradient, const Tensor& increment,
                           float rate, float momentum, float decay) override;
@@ -83,7 +84,8 @@ class OpenclBackend final : public BackendImplementation {
   void launch(cl_kernel kernel, std::size_t work_items, const Args&... args);
   /// launch() with work-groups of `local` items.
   template <typename... Args>
-  void launch_in_groups(cl_kernel kernel, std::size_t work_items, std::size_t local, const Args&... args);
+  void launch_in_groups(cl_kernel kernel, std::size_t work_items, std::size_t local,
+                        const Args&... args);
   void gather(const Tensor& data, const Tensor& index, int count, int back, const Tensor& out);
 
   /// CLBlast's scratch buffer for a GEMM of this shape: made (and grown) here, never inside

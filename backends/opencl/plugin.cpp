@@ -1,4 +1,6 @@
 // Entry point of the OpenCL backend plugin (libcrbm-backend-opencl.so).
+#include "crbm/impl/plugin.hpp"
+
 #include <clblast.h>
 
 #include <cstdlib>
@@ -6,7 +8,6 @@
 
 #include "crbm/error.hpp"
 #include "crbm/opencl.hpp"
-#include "crbm/impl/plugin.hpp"
 #include "device_select.hpp"
 #include "opencl_backend.hpp"
 
@@ -21,7 +22,8 @@ std::vector<DeviceInfo> list_devices() {
 }
 
 std::unique_ptr<Backend> create(const BackendOptions& options) {
-  return std::make_unique<Backend>("opencl", std::make_unique<OpenclBackend>(select_device(options.device).device, options));
+  return std::make_unique<Backend>(
+      "opencl", std::make_unique<OpenclBackend>(select_device(options.device).device, options));
 }
 
 /// Creates a backend on a host application's own OpenCL context, device and in-order queue.
@@ -47,11 +49,11 @@ OpenclBackend& as_opencl(Backend& be) {
 
 const OpenclInterop kInterop = {
     &create_from_handles,
-    [](Backend& be, cl_mem buffer, std::size_t offset, std::int64_t rows, std::int64_t cols, DType dtype) {
-      return as_opencl(be).wrap(buffer, offset, rows, cols, dtype);
-    },
+    [](Backend& be, cl_mem buffer, std::size_t offset, std::int64_t rows, std::int64_t cols,
+       DType dtype) { return as_opencl(be).wrap(buffer, offset, rows, cols, dtype); },
     [](const Tensor& t) -> cl_mem {
-      if (!t.backend() || t.backend()->name() != "opencl") throw InvalidArgument("buffer_of: not an OpenCL tensor");
+      if (!t.backend() || t.backend()->name() != "opencl")
+        throw InvalidArgument("buffer_of: not an OpenCL tensor");
       return OpenclBackend::buffer_of(t);
     },
     [](Backend& be) { return as_opencl(be).context(); },
@@ -87,6 +89,7 @@ const PluginInterface kInterface = {
 }  // namespace
 }  // namespace crbm::opencl
 
-extern "C" __attribute__((visibility("default"))) const crbm::PluginInterface* crbm_backend_plugin() {
+extern "C" __attribute__((visibility("default"))) const crbm::PluginInterface*
+crbm_backend_plugin() {
   return &crbm::opencl::kInterface;
 }

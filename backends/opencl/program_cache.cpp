@@ -3,8 +3,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <chrono>
 #include <cerrno>
+#include <chrono>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
@@ -58,14 +58,18 @@ std::string disk_cache_dir(const std::string& dir) {
   struct stat st {};
   if (::stat(dir.c_str(), &st) == 0) {
     if (!S_ISDIR(st.st_mode)) {
-      throw InvalidArgument("the kernel cache folder '" + dir + "' (kernel_cache_dir, CRBM_CL_CACHE_DIR) exists but is not a directory");
+      throw InvalidArgument(
+          "the kernel cache folder '" + dir +
+          "' (kernel_cache_dir, CRBM_CL_CACHE_DIR) exists but is not a directory");
     }
   } else if (!make_dirs(dir)) {
-    throw InvalidArgument("the kernel cache folder '" + dir + "' (kernel_cache_dir, CRBM_CL_CACHE_DIR) cannot be created: " +
-                          std::strerror(errno));
+    throw InvalidArgument(
+        "the kernel cache folder '" + dir +
+        "' (kernel_cache_dir, CRBM_CL_CACHE_DIR) cannot be created: " + std::strerror(errno));
   }
   if (::access(dir.c_str(), W_OK | X_OK) != 0) {
-    throw InvalidArgument("the kernel cache folder '" + dir + "' (kernel_cache_dir, CRBM_CL_CACHE_DIR) is not writable");
+    throw InvalidArgument("the kernel cache folder '" + dir +
+                          "' (kernel_cache_dir, CRBM_CL_CACHE_DIR) is not writable");
   }
   return dir;
 }
@@ -93,7 +97,8 @@ std::string ProgramCache::build_log(cl_program program) const {
   size_t size = 0;
   clGetProgramBuildInfo(program, device_, CL_PROGRAM_BUILD_LOG, 0, nullptr, &size);
   std::string text(size, '\0');
-  if (size) clGetProgramBuildInfo(program, device_, CL_PROGRAM_BUILD_LOG, size, text.data(), nullptr);
+  if (size)
+    clGetProgramBuildInfo(program, device_, CL_PROGRAM_BUILD_LOG, size, text.data(), nullptr);
   while (!text.empty() && (text.back() == '\0' || text.back() == '\n')) text.pop_back();
   return text;
 }
@@ -131,7 +136,8 @@ cl_program ProgramCache::build_from_source(const std::string& source, const std:
   const size_t length = source.size();
   cl_int status = CL_SUCCESS;
   cl_program program = clCreateProgramWithSource(context_, 1, &text, &length, &status);
-  if (status != CL_SUCCESS) throw_device_error(status, "clCreateProgramWithSource", __FILE__, __LINE__);
+  if (status != CL_SUCCESS)
+    throw_device_error(status, "clCreateProgramWithSource", __FILE__, __LINE__);
   status = clBuildProgram(program, 1, &device_, options.c_str(), nullptr, nullptr);
   if (status != CL_SUCCESS) {
     const std::string log_text = build_log(program);
@@ -178,14 +184,16 @@ cl_program ProgramCache::load_from_disk(const std::string& path, const std::stri
 
 void ProgramCache::store_on_disk(const std::string& path, cl_program program) {
   size_t size = 0;
-  if (clGetProgramInfo(program, CL_PROGRAM_BINARY_SIZES, sizeof size, &size, nullptr) != CL_SUCCESS ||
+  if (clGetProgramInfo(program, CL_PROGRAM_BINARY_SIZES, sizeof size, &size, nullptr) !=
+          CL_SUCCESS ||
       size == 0) {
     log(LogLevel::kDebug, "the driver gives no program binary; not caching ", path);
     return;
   }
   std::string binary(size, '\0');
   unsigned char* out = reinterpret_cast<unsigned char*>(binary.data());
-  if (clGetProgramInfo(program, CL_PROGRAM_BINARIES, sizeof out, &out, nullptr) != CL_SUCCESS) return;
+  if (clGetProgramInfo(program, CL_PROGRAM_BINARIES, sizeof out, &out, nullptr) != CL_SUCCESS)
+    return;
   std::string tmp = path + ".tmp.XXXXXX";
   std::vector<char> name(tmp.begin(), tmp.end());
   name.push_back('\0');
@@ -202,7 +210,10 @@ void ProgramCache::store_on_disk(const std::string& path, cl_program program) {
   bool ok = true;
   for (std::size_t done = 0; ok && done < file.size();) {
     const ssize_t n = ::write(fd, file.data() + done, file.size() - done);
-    if (n <= 0) ok = false; else done += static_cast<std::size_t>(n);
+    if (n <= 0)
+      ok = false;
+    else
+      done += static_cast<std::size_t>(n);
   }
   ok = ok && ::fsync(fd) == 0;
   ok = (::close(fd) == 0) && ok;

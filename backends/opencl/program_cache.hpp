@@ -1,6 +1,7 @@
 // Built OpenCL programs, cached per context (keyed by source hash and options) and optionally on
-// disk in BackendOptions::kernel_cache_dir (CRBM_CL_CACHE_DIR) (keyed by source, options, device, driver and crbm version;
-// written as temp file + rename; verified by a checksum on load; rebuilt on any failure).
+// disk in BackendOptions::kernel_cache_dir (CRBM_CL_CACHE_DIR) (keyed by source, options, device,
+// driver and crbm version; written as temp file + rename; verified by a checksum on load; rebuilt
+// on any failure).
 #pragma once
 
 #include <map>

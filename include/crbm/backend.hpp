@@ -73,7 +73,8 @@ class CRBM_API Backend final {
   /// Waits until every queued operation has finished.
   void synchronize();
 
-  // ---- matrix products ---------------------------------------------------------------------------
+  // ---- matrix products
+  // ---------------------------------------------------------------------------
   /// C = alpha * op(A) * op(B) + beta * C, op(X) = X or X^T. op(A) is m x k, op(B) k x n,
   /// C m x n. With beta = 0, C's previous contents are ignored (NaN included).
   void gemm(Transpose trans_a, Transpose trans_b, float alpha, const Tensor& a, const Tensor& b,
@@ -99,7 +100,8 @@ class CRBM_API Backend final {
 
   /// prob = sigma(x) and sample = (u < prob): sampling from precomputed inputs (dynamic biases
   /// already added). prob may alias x.
-  void sigmoid_bernoulli(const Tensor& x, const Tensor& prob, const Tensor& sample, RandomDraw draw);
+  void sigmoid_bernoulli(const Tensor& x, const Tensor& prob, const Tensor& sample,
+                         RandomDraw draw);
   /// One Gibbs half-sweep through a layer of binary hiddens, fused (the inner loop of generation):
   ///   prob = sigma(bias + (x .* gate) op(W)),  sample = (u < prob),
   ///   out = (sample op(W)^T) .* gate + out_bias
@@ -141,7 +143,8 @@ class CRBM_API Backend final {
   /// out(0, 0) = sum_ij (a(i, j) - b(i, j))^2 (reconstruction error); out is 1 x 1.
   void squared_distance(const Tensor& a, const Tensor& b, const Tensor& out);
 
-  // ---- random sampling (identical bits on every backend; see crbm/rng.hpp) -----------------------
+  // ---- random sampling (identical bits on every backend; see crbm/rng.hpp)
+  // -----------------------
   /// out = uniform [0, 1) draws.
   void uniform(const Tensor& out, RandomDraw draw);
   /// out = (u < prob) ? 1 : 0 with u the uniform draw.
@@ -151,7 +154,8 @@ class CRBM_API Backend final {
   /// x += stddev * N(0, 1) draws (noise on the past, generation jitter).
   void add_gaussian(const Tensor& x, float stddev, RandomDraw draw);
 
-  // ---- gathering from a device-resident dataset --------------------------------------------------
+  // ---- gathering from a device-resident dataset
+  // --------------------------------------------------
   /// out(i, :) = data(index(i), :); index is an i32 tensor of size out.rows().
   void gather_rows(const Tensor& data, const Tensor& index, const Tensor& out);
   /// The history window of frame index(i): out(i, k*D:(k+1)*D) = data(index(i) - order + k, :),
@@ -167,7 +171,8 @@ class CRBM_API Backend final {
  private:
   void check_mine(const char* op, const Tensor& t) const;
   /// check_mine and a float32 check for each (role, tensor).
-  void check_f32(const char* op, std::initializer_list<std::pair<const char*, const Tensor*>> tensors) const;
+  void check_f32(const char* op,
+                 std::initializer_list<std::pair<const char*, const Tensor*>> tensors) const;
   /// The checks and counters of upload (to_device) and download; host is only read on upload.
   void transfer(bool to_device, const Tensor& t, DType type, void* host, std::size_t count);
   std::string name_;

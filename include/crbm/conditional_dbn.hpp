@@ -1,8 +1,8 @@
 // Conditional deep belief net (Taylor, Hinton & Roweis 2006): CRBMs stacked and trained greedily.
 // Layer 1 is a Gaussian-visible CRBM on the motion; each layer above is a binary-visible CRBM
 // trained on the hidden probabilities of the layer below over time (the "filtering
-// distribution"), with its own order. Greedy training is train_dbn (training.hpp). Generation (Sampler) runs Gibbs in the top layer, then maps
-// down deterministically through the lower layers.
+// distribution"), with its own order. Greedy training is train_dbn (training.hpp). Generation
+// (Sampler) runs Gibbs in the top layer, then maps down deterministically through the lower layers.
 #pragma once
 
 #include <memory>

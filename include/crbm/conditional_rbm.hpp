@@ -46,7 +46,10 @@ class CRBM_API ConditionalRbm : public Model {
 
   /// "rbm" (order 0), "crbm", "style-crbm" (with labels) or "gated-crbm".
   std::string type() const override {
-    return order() == 0 ? "rbm" : config_.gated ? "gated-crbm" : label_dim() > 0 ? "style-crbm" : "crbm";
+    return order() == 0      ? "rbm"
+           : config_.gated   ? "gated-crbm"
+           : label_dim() > 0 ? "style-crbm"
+                             : "crbm";
   }
   const CrbmConfig& config() const { return config_; }
   std::map<std::string, std::string> hyperparameters() const override;
@@ -55,7 +58,8 @@ class CRBM_API ConditionalRbm : public Model {
   void condition(const Batch& batch) override;
   void up(const Tensor& v, const Tensor& prob, const Tensor& sample, RandomDraw draw) override;
   void down(const Tensor& h, const Tensor& mean) override;
-  void gibbs_step(const Tensor& v, const Tensor& prob, const Tensor& sample, RandomDraw draw) override;
+  void gibbs_step(const Tensor& v, const Tensor& prob, const Tensor& sample,
+                  RandomDraw draw) override;
   void gibbs_chain(const Tensor& v, const Tensor& prob, const Tensor& sample, int steps,
                    Rng& rng) override;
   void statistics(const Tensor& v, const Tensor& h, float scale, bool accumulate) override;
@@ -71,12 +75,12 @@ class CRBM_API ConditionalRbm : public Model {
   void hidden_input(const Tensor& v, const Tensor& in);
   CrbmConfig config_;
   std::size_t w_, a_, b_, A_ = 0, B_ = 0, Lv_ = 0, Lh_ = 0;  // parameter indices
-  Tensor past_;                            // the conditioned batch's past (a view, B x nD)
-  Tensor labels_;                          // the conditioned batch's labels (B x L)
-  std::int64_t rows_ = 0;                  // rows of the conditioned batch
-  Tensor vis_bias_, hid_bias_;             // a^ (R x D), b^ (R x H)
+  Tensor past_;                 // the conditioned batch's past (a view, B x nD)
+  Tensor labels_;               // the conditioned batch's labels (B x L)
+  std::int64_t rows_ = 0;       // rows of the conditioned batch
+  Tensor vis_bias_, hid_bias_;  // a^ (R x D), b^ (R x H)
   Tensor hid_in_, vis_tmp_, ones_h_, ones_d_;
-  Tensor outer_, gated_tmp_;               // gated: v (x) y and h W^T (R x DL)
+  Tensor outer_, gated_tmp_;  // gated: v (x) y and h W^T (R x DL)
 };
 
 /// An RBM: a ConditionalRbm of order 0 (no past). type() is "rbm".

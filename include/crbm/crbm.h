@@ -43,8 +43,8 @@ CRBM_C_API const char* crbm_last_error(void);
  * retained by crbm, released by crbm_backend_free). */
 CRBM_C_API crbm_status crbm_backend_from_env(crbm_backend** out);
 CRBM_C_API crbm_status crbm_backend_create(const char* name, crbm_backend** out);
-CRBM_C_API crbm_status crbm_backend_from_opencl(void* cl_context, void* cl_device_id, void* cl_command_queue,
-                                                crbm_backend** out);
+CRBM_C_API crbm_status crbm_backend_from_opencl(void* cl_context, void* cl_device_id,
+                                                void* cl_command_queue, crbm_backend** out);
 /* "cpu" or "opencl"; valid while the backend lives. */
 CRBM_C_API const char* crbm_backend_name(const crbm_backend* backend);
 CRBM_C_API void crbm_backend_free(crbm_backend* backend);
@@ -61,12 +61,14 @@ CRBM_C_API const char* crbm_model_style(const crbm_model* model, size_t i);
 
 /* Streaming generation: one stream seeded with the model's stored history, labels set to the
  * first style. The model must outlive the generator. */
-CRBM_C_API crbm_status crbm_generator_create(crbm_model* model, uint64_t seed, crbm_generator** out);
+CRBM_C_API crbm_status crbm_generator_create(crbm_model* model, uint64_t seed,
+                                             crbm_generator** out);
 CRBM_C_API void crbm_generator_free(crbm_generator* generator);
 /* Labels for the next frames: one style by name, or label_count values (blend weights or
  * real-valued controls). */
 CRBM_C_API crbm_status crbm_generator_set_style(crbm_generator* generator, const char* style);
-CRBM_C_API crbm_status crbm_generator_set_labels(crbm_generator* generator, const float* labels, size_t count);
+CRBM_C_API crbm_status crbm_generator_set_labels(crbm_generator* generator, const float* labels,
+                                                 size_t count);
 /* Continues the BVH clip at `path` (on the model's skeleton, at least its history long): its last
  * frames become the history, and the root goes on from where the clip ends, facing its way.
  * Call before the first step. */
@@ -76,15 +78,18 @@ CRBM_C_API crbm_status crbm_generator_step(crbm_generator* generator);
 /* The last frame (one download): normalised features (feature_dim floats), or BVH channel values
  * in the model's skeleton order (channel_count doubles). The root's trajectory is integrated from
  * the origin over the frames whose channels were read: read every frame to keep it whole. */
-CRBM_C_API crbm_status crbm_generator_read_features(crbm_generator* generator, float* out, size_t count);
-CRBM_C_API crbm_status crbm_generator_read_channels(crbm_generator* generator, double* out, size_t count);
+CRBM_C_API crbm_status crbm_generator_read_features(crbm_generator* generator, float* out,
+                                                    size_t count);
+CRBM_C_API crbm_status crbm_generator_read_channels(crbm_generator* generator, double* out,
+                                                    size_t count);
 
 /* The foot clean-up, an optional step after generation (docs/motion.md, "Foot clean-up"): reads
  * the BVH clip at `input`, pins its planted feet with a two-joint leg IK and writes the result to
  * `output` (atomically: on an error nothing is written). `ankles`: the ankle joint of each leg,
  * comma-separated, or NULL for the joints named like Foot or Ankle. It needs the whole clip (a
  * contact's pin depends on its later frames): write the generated frames out first. */
-CRBM_C_API crbm_status crbm_clean_feet_bvh(const char* input, const char* output, const char* ankles);
+CRBM_C_API crbm_status crbm_clean_feet_bvh(const char* input, const char* output,
+                                           const char* ankles);
 
 #ifdef __cplusplus
 }

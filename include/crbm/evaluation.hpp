@@ -67,10 +67,9 @@ struct PredictionReport {
 /// `sequences` labelled for a model: with label_dim 0 every label is dropped; else sequence i
 /// gets the one-hot label of style `sequence_styles[i]` in `model_styles` (InvalidArgument,
 /// naming the model's styles, for a style it does not know).
-CRBM_API std::vector<HostSequence> with_model_labels(std::vector<HostSequence> sequences,
-                                                     const std::vector<std::string>& sequence_styles,
-                                                     const std::vector<std::string>& model_styles,
-                                                     std::int64_t label_dim);
+CRBM_API std::vector<HostSequence> with_model_labels(
+    std::vector<HostSequence> sequences, const std::vector<std::string>& sequence_styles,
+    const std::vector<std::string>& model_styles, std::int64_t label_dim);
 
 /// One-step prediction of every frame of `sequences` (normalised features, with the model's
 /// labels when it takes them) that has the model's full history: the previous frame, AR(n) by
@@ -78,7 +77,8 @@ CRBM_API std::vector<HostSequence> with_model_labels(std::vector<HostSequence> s
 /// `options.chains` chains and, for one Gaussian-visible model, the autoregressive part alone
 /// (predict_autoregressive_part). InvalidArgument when the data does not fit the model or no
 /// frame has a full history.
-CRBM_API PredictionReport evaluate_prediction(ModelStack& model, const std::vector<HostSequence>& sequences,
+CRBM_API PredictionReport evaluate_prediction(ModelStack& model,
+                                              const std::vector<HostSequence>& sequences,
                                               const PredictionOptions& options = {});
 
 /// The report as JSON, as `crbm predict --json` prints it: {"frames": n, "dims": n, "results":
@@ -148,14 +148,15 @@ struct StyleScores {
 };
 
 struct ComparisonRow {
-  std::string name;                 ///< model type or baseline
+  std::string name;  ///< model type or baseline
   std::int64_t parameters = 0;
   double train_seconds = 0;
-  StyleScores mean_field, chain;    ///< chain: empty per_style for the baselines
-  bool styled = false;              ///< the model takes style labels (the last three are set)
-  int recognised = 0;               ///< generated styles the classifier (fitted on the training takes) calls theirs
-  double speed_error = 0;           ///< mean relative gap of generated and real horizontal root speed
-  double transition_jump = 0;       ///< largest step of a transition / the data's largest step
+  StyleScores mean_field, chain;  ///< chain: empty per_style for the baselines
+  bool styled = false;            ///< the model takes style labels (the last three are set)
+  int recognised =
+      0;  ///< generated styles the classifier (fitted on the training takes) calls theirs
+  double speed_error = 0;      ///< mean relative gap of generated and real horizontal root speed
+  double transition_jump = 0;  ///< largest step of a transition / the data's largest step
 };
 
 struct ComparisonReport {

@@ -21,11 +21,11 @@ namespace crbm {
 
 /// Which factor weights the three interactions share (docs/models.md: the sharing variants).
 enum class FactorSharing {
-  kNone,               ///< separate Wz, Az, Bz
-  kStyle,              ///< Wz = Az = Bz (the release's default)
-  kStylePast,          ///< and Ap = Bp
-  kStylePastVisible,   ///< and Wv = Av
-  kFull,               ///< and Wh = Bh: style, past, visible and hidden factor weights shared
+  kNone,              ///< separate Wz, Az, Bz
+  kStyle,             ///< Wz = Az = Bz (the release's default)
+  kStylePast,         ///< and Ap = Bp
+  kStylePastVisible,  ///< and Wv = Av
+  kFull,              ///< and Wh = Bh: style, past, visible and hidden factor weights shared
 };
 
 CRBM_API const char* sharing_name(FactorSharing sharing);
@@ -35,18 +35,18 @@ CRBM_API FactorSharing parse_sharing(const std::string& name);
 
 /// Hyperparameters of an FCRBM; defaults are Taylor & Hinton's release (60 fps motion).
 struct FcrbmConfig {
-  std::int64_t visible = 0;          ///< D, required
-  std::int64_t hidden = 600;         ///< H
-  int order = 12;                    ///< n
-  std::int64_t labels = 0;           ///< L: style labels or real-valued controls; 0 gives the
-                                     ///< releases' factored CRBM (no style; type "factored-crbm")
-  std::int64_t style_features = 100; ///< Z
+  std::int64_t visible = 0;           ///< D, required
+  std::int64_t hidden = 600;          ///< H
+  int order = 12;                     ///< n
+  std::int64_t labels = 0;            ///< L: style labels or real-valued controls; 0 gives the
+                                      ///< releases' factored CRBM (no style; type "factored-crbm")
+  std::int64_t style_features = 100;  ///< Z
   /// Factors of the undirected, autoregressive and past->hidden interactions.
   std::array<std::int64_t, 3> factors = {200, 200, 200};
   FactorSharing sharing = FactorSharing::kStyle;
-  float fast_rate = 1e-2f;  ///< Wv, Wz, Wh, Bp, Bz, Bh and the biases
-  float slow_rate = 1e-3f;  ///< Av, Ap, Az and R
-  float init_scale = 0.01f; ///< weights start as init_scale * N(0, 1)
+  float fast_rate = 1e-2f;   ///< Wv, Wz, Wh, Bp, Bz, Bh and the biases
+  float slow_rate = 1e-3f;   ///< Av, Ap, Az and R
+  float init_scale = 0.01f;  ///< weights start as init_scale * N(0, 1)
   /// Adds the unfactored autoregressive term A (n*D x D, learnt at slow_rate), which
   /// initialise_autoregression can start at a least-squares fit (docs/models.md).
   bool linear_autoregression = false;
@@ -69,7 +69,8 @@ class CRBM_API FactoredConditionalRbm : public Model {
   void condition(const Batch& batch) override;
   void up(const Tensor& v, const Tensor& prob, const Tensor& sample, RandomDraw draw) override;
   void down(const Tensor& h, const Tensor& mean) override;
-  void gibbs_step(const Tensor& v, const Tensor& prob, const Tensor& sample, RandomDraw draw) override;
+  void gibbs_step(const Tensor& v, const Tensor& prob, const Tensor& sample,
+                  RandomDraw draw) override;
   /// For one row and enough steps, the chain runs on the collapsed weights
   /// G = Wv diag(z Wz) Wh^T (D x H) of the conditioned style, as a CRBM would: 2 D H multiply-adds
   /// per step instead of 2 F (D + H), after D F H once.
@@ -101,7 +102,7 @@ class CRBM_API FactoredConditionalRbm : public Model {
   std::vector<Tensor> act_;  // per parameter: its variable times it (R x F), factor weights only
   std::vector<Tensor> msg_;  // per parameter: summed products of the other two sides
   Tensor tmp_f_, z_, dz_, vis_bias_, hid_bias_, hid_in_, vis_tmp_, ones_h_, ones_d_;
-  Tensor constant_label_;  // rows x 1 of ones: the input in place of labels without labels
+  Tensor constant_label_;        // rows x 1 of ones: the input in place of labels without labels
   Tensor collapsed_, gated_wv_;  // gibbs_chain's G (D x H) and Wv diag(z Wz) (D x F)
 };
 

@@ -22,8 +22,8 @@
 namespace crbm {
 
 struct CRBM_API SamplerConfig {
-  int gibbs_steps = 30;     ///< per frame (CRBM demo 30, FCRBM release 100); 0: mean-field only
-  float init_noise = 0.01f; ///< stddev around the previous frame (CRBM demo 0.01, FCRBM 0.05)
+  int gibbs_steps = 30;      ///< per frame (CRBM demo 30, FCRBM release 100); 0: mean-field only
+  float init_noise = 0.01f;  ///< stddev around the previous frame (CRBM demo 0.01, FCRBM 0.05)
   std::uint64_t seed = 1;
   /// The reference defaults for a model type: the FCRBM release's for fcrbm and factored-crbm,
   /// the CRBM demo's for the others.
@@ -102,7 +102,8 @@ class CRBM_API LabelSchedule {
   static LabelSchedule style(std::int64_t labels, int index);
   /// A mixture: weights by style index, normalised to sum 1 (a style may appear twice: the
   /// weights add). InvalidArgument for a negative weight or weights that are all 0.
-  static LabelSchedule blend(std::int64_t labels, const std::vector<std::pair<int, double>>& weights);
+  static LabelSchedule blend(std::int64_t labels,
+                             const std::vector<std::pair<int, double>>& weights);
   /// Style keys[k].style from frame keys[k].frame (sorted here; the first applies before its
   /// frame too); over the `crossfade` frames before each key the weight moves linearly from the
   /// old style to the new one. InvalidArgument for no keys, a negative frame or crossfade.

@@ -15,7 +15,7 @@ struct HostSequence {
   std::int64_t dim = 0;
   std::vector<float> labels;  ///< rows * label_dim, or empty
   std::int64_t label_dim = 0;
-  std::string name;           ///< where it came from (for messages)
+  std::string name;  ///< where it came from (for messages)
 };
 
 }  // namespace crbm

@@ -27,13 +27,14 @@ namespace crbm {
 /// One learnable tensor: its value, the gradient the last statistics() calls accumulated, the
 /// momentum increment, and how the trainer updates it.
 struct Parameter {
-  std::string name;         ///< "W", "A", "Wz", ...; shared weights appear once
-  std::string shared_as;    ///< for shared weights, the names it stands for ("Wz = Az = Bz")
+  std::string name;       ///< "W", "A", "Wz", ...; shared weights appear once
+  std::string shared_as;  ///< for shared weights, the names it stands for ("Wz = Az = Bz")
   Tensor value;
   Tensor gradient;
   Tensor increment;
-  float learning_rate = 0;  ///< per-group rate (the reference defaults, docs/models.md), overridable
-  bool decay = true;        ///< weight decay applies (weights), or not (biases)
+  float learning_rate =
+      0;              ///< per-group rate (the reference defaults, docs/models.md), overridable
+  bool decay = true;  ///< weight decay applies (weights), or not (biases)
 };
 
 /// A minibatch: device tensors with B rows (past and labels empty where the model has none).
@@ -83,14 +84,16 @@ class CRBM_API Model {
   /// Per-batch conditioning: dynamic biases a^ = a + (past terms), b^ = b + (past terms), style
   /// features. Must precede up / down / statistics for the same batch.
   virtual void condition(const Batch& batch) = 0;
-  /// prob = p(h = 1 | v, condition); if `sample` is not empty, sample ~ Bernoulli(prob) with `draw`.
+  /// prob = p(h = 1 | v, condition); if `sample` is not empty, sample ~ Bernoulli(prob) with
+  /// `draw`.
   virtual void up(const Tensor& v, const Tensor& prob, const Tensor& sample, RandomDraw draw) = 0;
   /// mean = E[v | h, condition]: a^ + (h terms) for Gaussian, sigma(...) for binary visibles.
   virtual void down(const Tensor& h, const Tensor& mean) = 0;
   /// One Gibbs step in place, the inner loop of generation: sample ~ p(h | v, condition) with
   /// probabilities prob, then v = E[v | sample, condition]. The same as up(v, prob, sample, draw)
   /// then down(sample, v); models override it with Backend::gibbs_hidden (fewer launches).
-  virtual void gibbs_step(const Tensor& v, const Tensor& prob, const Tensor& sample, RandomDraw draw);
+  virtual void gibbs_step(const Tensor& v, const Tensor& prob, const Tensor& sample,
+                          RandomDraw draw);
   /// `steps` Gibbs steps in place from v, each drawing rng.next(sample.size()): what generation
   /// runs per frame. The default calls gibbs_step `steps` times; a model may first rearrange its
   /// weights for the conditioned batch when that costs less over the whole chain (the same

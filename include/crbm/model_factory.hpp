@@ -59,7 +59,8 @@ enum class HyperparameterSet {
 /// A fresh model of `type` on `backend`. InvalidArgument naming the type's valid choices for an
 /// unknown type, and the key for a missing, unknown, malformed or out-of-range hyperparameter
 /// or one that contradicts the type (e.g. labels for a crbm, "gated" for a style-crbm).
-CRBM_API ModelStack make_model(Backend& backend, const std::string& type, const Hyperparameters& hyper,
+CRBM_API ModelStack make_model(Backend& backend, const std::string& type,
+                               const Hyperparameters& hyper,
                                HyperparameterSet set = HyperparameterSet::kDefaults);
 
 }  // namespace crbm

@@ -12,10 +12,10 @@
 
 #include "crbm/conditional_dbn.hpp"
 #include "crbm/export.hpp"
+#include "crbm/generation.hpp"
 #include "crbm/io.hpp"
 #include "crbm/model.hpp"
 #include "crbm/model_factory.hpp"
-#include "crbm/generation.hpp"
 #include "crbm/motion/features.hpp"
 #include "crbm/motion/motion_stream.hpp"
 
@@ -27,9 +27,9 @@ constexpr int kModelFormatVersion = 1;
 /// A model file's contents: the model (ModelStack: type, model or DBN) and what generation and
 /// evaluation need beside it.
 struct CRBM_API ModelBundle : ModelStack {
-  bool has_pipeline = false;              ///< false for models trained on feature files
+  bool has_pipeline = false;  ///< false for models trained on feature files
   FeaturePipeline pipeline;
-  std::vector<std::string> styles;        ///< label names (may be empty)
+  std::vector<std::string> styles;                  ///< label names (may be empty)
   std::map<std::string, std::vector<float>> seeds;  ///< style (or "") -> history frames x D
   std::map<std::string, std::string> info;          ///< free-form (training data, epochs, ...)
   /// The AR(history_frames()) least-squares fit on the training data, the baseline `crbm

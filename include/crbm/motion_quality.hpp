@@ -24,44 +24,51 @@ struct MotionQualityOptions {
 
 /// The feet the measures use (joint indices); InvalidArgument naming a given name that is not a
 /// joint, or when the name rule finds none (with the joints to choose from).
-CRBM_API std::vector<int> foot_joints(const Skeleton& skeleton, const std::vector<std::string>& names = {});
+CRBM_API std::vector<int> foot_joints(const Skeleton& skeleton,
+                                      const std::vector<std::string>& names = {});
 
 /// One clip's measures. Lengths in the skeleton's unit, times in seconds.
 struct MotionMeasures {
   std::int64_t frames = 0;
   double seconds = 0;
-  bool finite = true;          ///< every channel value finite (else the rest is not measured)
-  int body_root = -1;          ///< the first joint whose translation moves (else the first with position channels)
+  bool finite = true;  ///< every channel value finite (else the rest is not measured)
+  int body_root =
+      -1;  ///< the first joint whose translation moves (else the first with position channels)
   int up_axis = 1;             ///< 0, 1, 2: the axis of the largest per-frame extent of the body
   double up_sign = 1;          ///< +1 when the feet lie at lower coordinates along it
   double standing_height = 0;  ///< mean per-frame extent of the body along the up axis
   double root_speed = 0;       ///< mean horizontal speed of the body root
-  double stride_frequency = 0; ///< ground contacts per second of the feet that lift (mean): strides/s
-  double foot_skate = 0;       ///< mean over feet and frames of the horizontal speed weighted by w
-  double max_joint_step = 0;   ///< largest frame-to-frame step of any body joint relative to the root
+  double stride_frequency =
+      0;                  ///< ground contacts per second of the feet that lift (mean): strides/s
+  double foot_skate = 0;  ///< mean over feet and frames of the horizontal speed weighted by w
+  double max_joint_step =
+      0;  ///< largest frame-to-frame step of any body joint relative to the root
   double mean_joint_step = 0;  ///< mean over frames of that frame's largest step
-  double jerk = 0;             ///< mean |third time derivative| of joint positions relative to the root
-  double joint_speed = 0;      ///< mean speed of the joints relative to the root
+  double jerk = 0;         ///< mean |third time derivative| of joint positions relative to the root
+  double joint_speed = 0;  ///< mean speed of the joints relative to the root
   /// Per frame: horizontal root speed, and mean joint speed relative to the root (frames - 1
   /// values each); per foot, per frame: height above its own lowest level and horizontal speed.
   std::vector<double> root_speed_series, joint_speed_series;
   std::vector<std::vector<double>> foot_height, foot_speed;
   std::vector<int> feet;
-  std::vector<bool> body;      ///< per joint: the body root or below it (what the figure is)
+  std::vector<bool> body;  ///< per joint: the body root or below it (what the figure is)
 };
 
 /// Measures a clip (at least 4 frames).
-CRBM_API MotionMeasures measure_motion(const Motion& motion, const MotionQualityOptions& options = {});
+CRBM_API MotionMeasures measure_motion(const Motion& motion,
+                                       const MotionQualityOptions& options = {});
 
 /// The longest stretch, in seconds, during which the clip is frozen: its root speed and its mean
 /// joint speed (relative to the root) both below `fraction` of the reference's means.
-CRBM_API double longest_freeze(const MotionMeasures& clip, const MotionMeasures& reference, double fraction = 0.1);
+CRBM_API double longest_freeze(const MotionMeasures& clip, const MotionMeasures& reference,
+                               double fraction = 0.1);
 
 /// Style statistics of a clip in windows of `window` frames (half overlapping): per window the
 /// mean and spread of each joint's height and of its horizontal distance from the root, and the
 /// root's and the joints' mean speeds, all divided by the standing height (so heading and
 /// position do not count). One row per window.
-CRBM_API std::vector<std::vector<double>> style_windows(const Motion& motion, const MotionMeasures& measures,
+CRBM_API std::vector<std::vector<double>> style_windows(const Motion& motion,
+                                                        const MotionMeasures& measures,
                                                         std::int64_t window);
 
 /// A linear classifier of styles from window statistics: standardised features, ridge least
@@ -70,8 +77,8 @@ CRBM_API std::vector<std::vector<double>> style_windows(const Motion& motion, co
 class CRBM_API StyleClassifier {
  public:
   /// Fits on windows[i] (rows of style_windows) labelled style[i] (0 .. styles - 1).
-  StyleClassifier(const std::vector<std::vector<std::vector<double>>>& clips, const std::vector<int>& style,
-                  int styles, double ridge = 1.0);
+  StyleClassifier(const std::vector<std::vector<std::vector<double>>>& clips,
+                  const std::vector<int>& style, int styles, double ridge = 1.0);
   /// The style of a clip's windows.
   int classify(const std::vector<std::vector<double>>& windows) const;
 
@@ -92,13 +99,14 @@ struct LabelledClip {
 struct StyleQuality {
   std::string style;
   int clips = 0, finite = 0;
-  double root_speed = 0, stride_frequency = 0, foot_skate = 0, max_joint_step = 0, mean_joint_step = 0, jerk = 0;
+  double root_speed = 0, stride_frequency = 0, foot_skate = 0, max_joint_step = 0,
+         mean_joint_step = 0, jerk = 0;
   double reference_root_speed = 0, reference_stride_frequency = 0, reference_foot_skate = 0,
          reference_max_joint_step = 0, reference_jerk = 0;
-  double speed_error = 0;      ///< root_speed / reference_root_speed - 1
-  double skate_ratio = 0;      ///< foot_skate / reference_foot_skate
-  int recognised = 0;          ///< clips the classifier fitted on the reference calls this style
-  double longest_freeze = 0;   ///< seconds, the longest over its clips
+  double speed_error = 0;     ///< root_speed / reference_root_speed - 1
+  double skate_ratio = 0;     ///< foot_skate / reference_foot_skate
+  int recognised = 0;         ///< clips the classifier fitted on the reference calls this style
+  double longest_freeze = 0;  ///< seconds, the longest over its clips
 };
 
 /// A 50/50 blend "a+b": where its speed and its style statistics lie on the way from a to b (0 at
@@ -143,7 +151,8 @@ CRBM_API TargetsMet styles_meeting(const QualityReport& report, const MotionTarg
 /// A page of plots for a report: per style, the first generated clip's and the first reference
 /// take's first foot, its height and horizontal speed over the first frames (real against
 /// generated), and bars of root speed and foot skate per style. Self-contained HTML with SVG.
-CRBM_API std::string quality_page_html(const QualityReport& report, const std::vector<LabelledClip>& generated,
+CRBM_API std::string quality_page_html(const QualityReport& report,
+                                       const std::vector<LabelledClip>& generated,
                                        const std::vector<LabelledClip>& reference,
                                        const MotionQualityOptions& options = {});
 
@@ -160,7 +169,8 @@ CRBM_API QualityReport evaluate_motion(const std::vector<LabelledClip>& generate
 /// The report as JSON, as `crbm evaluate --json` prints it: the overall figures, "targets"
 /// (the targets and the styles that meet and miss them), and per style, blend and transition
 /// every measure under its field's name.
-CRBM_API std::string quality_report_json(const QualityReport& report, const MotionTargets& targets = {});
+CRBM_API std::string quality_report_json(const QualityReport& report,
+                                         const MotionTargets& targets = {});
 
 /// Generated clips and real takes in BVH files and folders, labelled as `crbm evaluate` labels
 /// them. Reference (and classifier) takes: `reference_labels` (a labels.csv; default one beside
@@ -180,6 +190,7 @@ struct MotionEvaluation {
 };
 /// Loads the files and runs evaluate_motion. InvalidArgument for reference takes without two
 /// styles, or a generated file whose style cannot be told (naming it and how to label it).
-CRBM_API MotionEvaluation evaluate_motion_files(const MotionFiles& files, const MotionQualityOptions& options = {});
+CRBM_API MotionEvaluation evaluate_motion_files(const MotionFiles& files,
+                                                const MotionQualityOptions& options = {});
 
 }  // namespace crbm

@@ -17,7 +17,9 @@ struct RandomDraw {
 };
 
 /// Philox blocks a draw of `count` elements consumes: ceil(count / 4).
-inline std::uint64_t draw_blocks(std::int64_t count) { return static_cast<std::uint64_t>((count + 3) / 4); }
+inline std::uint64_t draw_blocks(std::int64_t count) {
+  return static_cast<std::uint64_t>((count + 3) / 4);
+}
 
 /// `draw` moved on by `draws` whole draws of `count` elements: the draw that many Rng::next(count)
 /// calls later.
@@ -32,9 +34,7 @@ class Rng {
   explicit Rng(std::uint64_t seed = 0, std::uint64_t stream = 0) : seed_(seed), stream_(stream) {}
 
   /// The next draw of `count` elements; advances the counter by ceil(count / 4) blocks.
-  RandomDraw next(std::int64_t count) {
-    return next_run(count, 1);
-  }
+  RandomDraw next(std::int64_t count) { return next_run(count, 1); }
 
   /// The first of `steps` consecutive draws of `count` elements each, advancing past all of them:
   /// the same as `steps` calls of next(count), as Backend::gibbs_hidden's steps read them.

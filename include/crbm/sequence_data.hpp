@@ -14,10 +14,10 @@ namespace crbm {
 
 /// Sequences on a backend, uploaded once.
 struct CRBM_API SequenceData {
-  Tensor frames;                         ///< T x D, all sequences one after another
-  Tensor labels;                         ///< T x L, or empty
-  std::vector<std::int64_t> starts;      ///< first frame of each sequence
-  std::vector<std::int64_t> lengths;     ///< frames of each sequence
+  Tensor frames;                      ///< T x D, all sequences one after another
+  Tensor labels;                      ///< T x L, or empty
+  std::vector<std::int64_t> starts;   ///< first frame of each sequence
+  std::vector<std::int64_t> lengths;  ///< frames of each sequence
   std::int64_t dim() const { return frames.cols(); }
   std::int64_t label_dim() const { return labels.empty() ? 0 : labels.cols(); }
   std::int64_t total_frames() const { return frames.rows(); }
@@ -27,6 +27,7 @@ struct CRBM_API SequenceData {
 
 /// Uploads sequences (all with the same dim and label_dim). Throws InvalidArgument on
 /// mismatched shapes or an empty list.
-CRBM_API SequenceData upload_sequences(Backend& backend, const std::vector<HostSequence>& sequences);
+CRBM_API SequenceData upload_sequences(Backend& backend,
+                                       const std::vector<HostSequence>& sequences);
 
 }  // namespace crbm

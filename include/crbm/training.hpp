@@ -32,18 +32,18 @@ CRBM_API ChainStart parse_chain_start(const std::string& name);
 struct CRBM_API TrainingConfig {
   int epochs = 2000;
   std::int64_t batch_size = 100;
-  int cd_steps = 1;                 ///< k of CD-k
-  float weight_decay = 2e-4f;       ///< on parameters with decay (weights), never biases
-  float momentum = 0.9f;            ///< after the first momentum_delay epochs
-  int momentum_delay = 5;           ///< epochs with momentum 0
-  float past_noise = 0.0f;          ///< stddev of Gaussian noise added to the past in training
-  float learning_rate_scale = 1.0f; ///< multiplies every parameter's learning rate
+  int cd_steps = 1;                  ///< k of CD-k
+  float weight_decay = 2e-4f;        ///< on parameters with decay (weights), never biases
+  float momentum = 0.9f;             ///< after the first momentum_delay epochs
+  int momentum_delay = 5;            ///< epochs with momentum 0
+  float past_noise = 0.0f;           ///< stddev of Gaussian noise added to the past in training
+  float learning_rate_scale = 1.0f;  ///< multiplies every parameter's learning rate
   /// Over the last rate_decay_epochs epochs the rates fall linearly, epoch by epoch, to
   /// final_rate_fraction of their value in the last epoch (0: constant rates, the releases').
   int rate_decay_epochs = 0;
   float final_rate_fraction = 0.1f;
   ChainStart chain_start = ChainStart::kData;  ///< where the negative chain starts
-  std::uint64_t seed = 1;           ///< minibatch order and every random draw
+  std::uint64_t seed = 1;                      ///< minibatch order and every random draw
 
   /// Taylor's CRBM demo: 2000 epochs, batch 100, CD-1, decay 2e-4, momentum 0 then 0.9.
   static TrainingConfig crbm_demo();
@@ -67,20 +67,20 @@ struct TrainingState {
     std::int64_t rows = 0, cols = 0;
     std::vector<float> values;  ///< the momentum increment, rows x cols
   };
-  int epoch = 0;                    ///< epochs finished
-  std::uint64_t seed = 1;           ///< the TrainingConfig::seed it ran with
-  float learning_rate_scale = 1;    ///< the rate scale its increments were made with
+  int epoch = 0;                      ///< epochs finished
+  std::uint64_t seed = 1;             ///< the TrainingConfig::seed it ran with
+  float learning_rate_scale = 1;      ///< the rate scale its increments were made with
   std::vector<Increment> increments;  ///< one per parameter
 };
 
 /// What the trainer reports after each epoch.
 struct EpochReport {
-  int epoch = 0;                      ///< 1-based epoch just finished
-  int epochs = 0;                     ///< epochs planned
-  double reconstruction_error = 0;    ///< mean over frames of |v - v_neg|^2 after the first step
-  double parameter_norm = 0;          ///< sqrt of the sum of squares of every parameter
-  double seconds = 0;                 ///< this epoch
-  double elapsed_seconds = 0;         ///< since run() started
+  int epoch = 0;                    ///< 1-based epoch just finished
+  int epochs = 0;                   ///< epochs planned
+  double reconstruction_error = 0;  ///< mean over frames of |v - v_neg|^2 after the first step
+  double parameter_norm = 0;        ///< sqrt of the sum of squares of every parameter
+  double seconds = 0;               ///< this epoch
+  double elapsed_seconds = 0;       ///< since run() started
   std::int64_t batches = 0;
   std::int64_t frames = 0;
 };
@@ -135,7 +135,7 @@ class CRBM_API Trainer {
   const SequenceData& data_;
   TrainingConfig config_;
   std::vector<std::int32_t> frames_;
-  Tensor order_;  // this epoch's minibatch order (device, i32)
+  Tensor order_;   // this epoch's minibatch order (device, i32)
   Tensor health_;  // 3 x 1: the epoch's error sum, the parameters' sum of squares, scratch
   CdWorkspace ws_;
   int epoch_ = 0;

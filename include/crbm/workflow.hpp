@@ -121,7 +121,8 @@ class CRBM_API TrainingRun {
 /// the row "hiddens at their training mean" added), else the fit the model file stores is used.
 /// InvalidArgument when the data is of the other kind, has another dimension, or a style the
 /// model does not know.
-CRBM_API PredictionReport predict_data(ModelBundle& model, const TrainingData& data, PredictionOptions options = {},
+CRBM_API PredictionReport predict_data(ModelBundle& model, const TrainingData& data,
+                                       PredictionOptions options = {},
                                        const TrainingData* ar_data = nullptr);
 
 }  // namespace crbm

@@ -62,7 +62,8 @@ void remove_stale_temps(const std::string& dir, const std::string& path) {
     if (name.rfind(prefix, 0) != 0) continue;
     const std::string rest = name.substr(prefix.size());
     const auto dot = rest.find('.');
-    if (dot == std::string::npos || dot == 0 || rest.find_first_not_of("0123456789") != dot) continue;
+    if (dot == std::string::npos || dot == 0 || rest.find_first_not_of("0123456789") != dot)
+      continue;
     const long pid = std::strtol(rest.substr(0, dot).c_str(), nullptr, 10);
     if (pid > 0 && ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH) {
       ::unlink((dir + "/" + name).c_str());
@@ -75,7 +76,8 @@ void remove_stale_temps(const std::string& dir, const std::string& path) {
 
 void write_file_atomically(const std::string& path, const std::string& bytes) {
   const auto slash = path.rfind('/');
-  const std::string dir = slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
+  const std::string dir =
+      slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
   struct stat st {};
   if (::stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) {
     throw Error("cannot write '" + path + "': folder '" + dir + "' does not exist");
@@ -136,9 +138,15 @@ std::string json_escape(const std::string& s) {
   std::string out;
   for (char c : s) {
     switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
       default:
         if (static_cast<unsigned char>(c) < 0x20) {
           char buf[8];

@@ -1,9 +1,10 @@
 #include "crbm/log.hpp"
 
+#include <strings.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <mutex>
-#include <strings.h>
 
 namespace crbm {
 

@@ -1,16 +1,15 @@
 // The C API (include/crbm/crbm.h): exceptions become status codes and a per-thread message.
-#include "crbm/crbm.h"
-
 #include <algorithm>
 #include <memory>
 #include <new>
 #include <string>
 
+#include "crbm/crbm.h"
 #include "crbm/error.hpp"
 #include "crbm/generation.hpp"
+#include "crbm/model_file.hpp"
 #include "crbm/motion/foot_cleanup.hpp"
 #include "crbm/motion/motion_stream.hpp"
-#include "crbm/model_file.hpp"
 #include "crbm/registry.hpp"
 
 struct crbm_backend {
@@ -95,11 +94,14 @@ crbm_status crbm_backend_from_opencl(void* context, void* device, void* queue, c
     need(out, "out");
     using Create = crbm::Backend* (*)(void*, void*, void*, const crbm::BackendOptions&);
     const crbm::BackendOptions options = crbm::BackendOptions::from_env();
-    auto* proc = crbm::Registry::instance().get_proc_address("opencl", "crbm_opencl_create_from_handles_with", options);
-    if (!proc) throw crbm::BackendLoadError("the OpenCL plugin cannot create a backend from host handles");
+    auto* proc = crbm::Registry::instance().get_proc_address(
+        "opencl", "crbm_opencl_create_from_handles_with", options);
+    if (!proc)
+      throw crbm::BackendLoadError("the OpenCL plugin cannot create a backend from host handles");
     // Set up by the environment, like every backend the C API makes (the kernel cache, ...).
     const Create create = reinterpret_cast<Create>(proc);
-    *out = new crbm_backend{std::unique_ptr<crbm::Backend>(create(context, device, queue, options))};
+    *out =
+        new crbm_backend{std::unique_ptr<crbm::Backend>(create(context, device, queue, options))};
   });
 }
 
@@ -129,7 +131,9 @@ size_t crbm_model_label_count(const crbm_model* model) {
 }
 
 size_t crbm_model_channel_count(const crbm_model* model) {
-  return model && model->bundle.has_pipeline ? static_cast<size_t>(model->bundle.pipeline.skeleton().channel_count) : 0;
+  return model && model->bundle.has_pipeline
+             ? static_cast<size_t>(model->bundle.pipeline.skeleton().channel_count)
+             : 0;
 }
 
 const char* crbm_model_style(const crbm_model* model, size_t i) {
@@ -161,9 +165,11 @@ crbm_status crbm_generator_set_labels(crbm_generator* g, const float* labels, si
     const auto need_count = static_cast<size_t>(g->generator->label_dim());
     if (need_count == 0) throw crbm::InvalidArgument("this model takes no labels");
     if (count != need_count) {
-      throw crbm::InvalidArgument("need " + std::to_string(need_count) + " label values, got " + std::to_string(count));
+      throw crbm::InvalidArgument("need " + std::to_string(need_count) + " label values, got " +
+                                  std::to_string(count));
     }
-    g->generator->set_schedule(crbm::LabelSchedule::values(std::vector<float>(labels, labels + count)));
+    g->generator->set_schedule(
+        crbm::LabelSchedule::values(std::vector<float>(labels, labels + count)));
   });
 }
 
@@ -180,7 +186,8 @@ crbm_status crbm_generator_continue_bvh(crbm_generator* g, const char* path) {
   return guard([&] {
     need(g, "generator");
     need(path, "path");
-    if (g->generator->frames() > 0) throw crbm::InvalidArgument("continue a clip before the first step");
+    if (g->generator->frames() > 0)
+      throw crbm::InvalidArgument("continue a clip before the first step");
     const crbm::ModelBundle::Continuation c = g->model->bundle.continuation(crbm::read_bvh(path));
     g->generator->set_history(c.history);
     g->motion = std::make_unique<crbm::MotionStream>(g->model->bundle.motion_stream(c.origin));
@@ -199,10 +206,12 @@ crbm_status crbm_generator_read_features(crbm_generator* g, float* out, size_t c
   return guard([&] {
     need(g, "generator");
     need(out, "out");
-    if (g->generator->frames() == 0) throw crbm::InvalidArgument("no frame yet: call crbm_generator_step first");
+    if (g->generator->frames() == 0)
+      throw crbm::InvalidArgument("no frame yet: call crbm_generator_step first");
     const auto dim = static_cast<size_t>(g->generator->frame_dim());
     if (count != dim) {
-      throw crbm::InvalidArgument("need room for " + std::to_string(dim) + " features, got " + std::to_string(count));
+      throw crbm::InvalidArgument("need room for " + std::to_string(dim) + " features, got " +
+                                  std::to_string(count));
     }
     if (!g->have_features) {
       g->features = g->model->bundle.layers().front()->backend().download(g->generator->frame());
@@ -217,9 +226,11 @@ crbm_status crbm_generator_read_channels(crbm_generator* g, double* out, size_t 
     need(g, "generator");
     need(out, "out");
     crbm::ModelBundle& b = g->model->bundle;
-    if (!g->motion) throw crbm::InvalidArgument("this model has no skeleton (it was trained on feature files)");
+    if (!g->motion)
+      throw crbm::InvalidArgument("this model has no skeleton (it was trained on feature files)");
     if (count != static_cast<size_t>(b.pipeline.skeleton().channel_count)) {
-      throw crbm::InvalidArgument("need room for " + std::to_string(b.pipeline.skeleton().channel_count) + " channels");
+      throw crbm::InvalidArgument(
+          "need room for " + std::to_string(b.pipeline.skeleton().channel_count) + " channels");
     }
     // Each frame goes into the motion once, when its channels are first read: the root path
     // integrates the frames read (read every frame to keep the whole trajectory).

@@ -16,8 +16,8 @@ int run_backends(bool json) {
     std::cout << "[";
     for (std::size_t i = 0; i < status.size(); ++i) {
       const auto& s = status[i];
-      std::cout << (i ? ", " : "") << "{\"name\": \"" << s.name << "\", \"available\": "
-                << (s.available ? "true" : "false") << ", \"location\": \""
+      std::cout << (i ? ", " : "") << "{\"name\": \"" << s.name
+                << "\", \"available\": " << (s.available ? "true" : "false") << ", \"location\": \""
                 << json_escape(s.location) << "\", \"reason\": \"" << json_escape(s.reason)
                 << "\", \"devices\": [";
       for (std::size_t j = 0; j < s.devices.size(); ++j) {

@@ -1,6 +1,8 @@
 // crbm bench train | generate | scaling: an FCRBM CD-k step against its own GEMMs replayed alone
 // in the same run (the ratio the performance target is about), generated frames per second, and
 // how the step's cost grows with batch, hidden units and order.
+#include <sys/resource.h>
+
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -11,14 +13,12 @@
 #include <string>
 #include <tuple>
 
-#include <sys/resource.h>
-
 #include "commands.hpp"
 #include "common.hpp"
-#include "crbm/instrumentation.hpp"
 #include "crbm/factored_conditional_rbm.hpp"
-#include "crbm/registry.hpp"
 #include "crbm/generation.hpp"
+#include "crbm/instrumentation.hpp"
+#include "crbm/registry.hpp"
 #include "crbm/training.hpp"
 
 namespace crbm::cli {
@@ -26,7 +26,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -41,7 +43,8 @@ struct BenchOptions {
   int cd = 10, steps = 20, reps = 5;
   std::int64_t streams = 64, frames = 200;
   int gibbs = 100;
-  std::vector<std::int64_t> batches = {1, 10, 30, 100, 300, 1000}, hiddens = {100, 300, 600, 1000, 2000},
+  std::vector<std::int64_t> batches = {1, 10, 30, 100, 300, 1000},
+                            hiddens = {100, 300, 600, 1000, 2000},
                             orders = {1, 3, 6, 12, 24};  // bench scaling's sweeps
   bool json = false;
   bool compare_openblas = false;  // bench train on the CPU: also replay the GEMMs through OpenBLAS
@@ -51,8 +54,11 @@ struct BenchOptions {
 // Replays recorded GEMM calls on tensors of the same shapes: the median time of one replay of
 // all of them (after a warm-up), i.e. what those products cost alone.
 double replay_gemms(Backend& be, const std::vector<GemmCall>& gemms, int reps) {
-  std::map<std::tuple<int, int, std::int64_t, std::int64_t, std::int64_t>, std::array<Tensor, 3>> operands;
-  const auto key = [](const GemmCall& g) { return std::make_tuple(int(g.trans_a), int(g.trans_b), g.m, g.n, g.k); };
+  std::map<std::tuple<int, int, std::int64_t, std::int64_t, std::int64_t>, std::array<Tensor, 3>>
+      operands;
+  const auto key = [](const GemmCall& g) {
+    return std::make_tuple(int(g.trans_a), int(g.trans_b), g.m, g.n, g.k);
+  };
   for (const auto& g : gemms) {
     if (operands.count(key(g))) continue;
     const bool ta = g.trans_a == Transpose::kYes, tb = g.trans_b == Transpose::kYes;
@@ -78,7 +84,8 @@ double replay_gemms(Backend& be, const std::vector<GemmCall>& gemms, int reps) {
 // On the CPU backend, the same GEMMs through OpenBLAS on its own threads (a second CPU backend
 // made with cpu_gemm = openblas), so that the step is also measured against the fastest GEMM
 // here, whichever library runs it. 0 on other backends, or when the backend is that one already.
-double openblas_replay_ms(const Backend& be, const std::vector<GemmCall>& gemms, int reps, double steps) {
+double openblas_replay_ms(const Backend& be, const std::vector<GemmCall>& gemms, int reps,
+                          double steps) {
   BackendOptions options = BackendOptions::from_env();
   if (be.name() != "cpu" || options.cpu_gemm == "openblas") return 0.0;
   options.cpu_gemm = "openblas";
@@ -97,7 +104,9 @@ struct TrainFigures {
   std::int64_t steps_per_epoch = 0;
   double step_ms = 0, gemm_ms = 0, flops = 0;  // flops: GEMM FLOPs per step
   double openblas_gemm_ms = 0;  // the same GEMMs through OpenBLAS (CPU, bench train only)
-  double fastest_gemm_ms() const { return openblas_gemm_ms > 0 ? std::min(gemm_ms, openblas_gemm_ms) : gemm_ms; }
+  double fastest_gemm_ms() const {
+    return openblas_gemm_ms > 0 ? std::min(gemm_ms, openblas_gemm_ms) : gemm_ms;
+  }
   double launches = 0, downloads = 0, allocations = 0;  // per step
   double first_epoch_s = 0;
   double startup_s = 0;  // from before the backend was made to the end of the first CD step
@@ -113,9 +122,11 @@ TrainFigures measure_train(Backend& be, const BenchOptions& o) {
   seq.label_dim = c.labels;
   seq.rows = o.batch * o.steps + c.order;
   seq.frames.resize(static_cast<std::size_t>(seq.rows * seq.dim));
-  for (std::size_t i = 0; i < seq.frames.size(); ++i) seq.frames[i] = float((i * 2654435761u) % 1000) / 500.0f - 1.0f;
+  for (std::size_t i = 0; i < seq.frames.size(); ++i)
+    seq.frames[i] = float((i * 2654435761u) % 1000) / 500.0f - 1.0f;
   seq.labels.assign(static_cast<std::size_t>(seq.rows * seq.label_dim), 0.0f);
-  for (std::int64_t t = 0; t < seq.rows; ++t) seq.labels[static_cast<std::size_t>(t * c.labels + t % c.labels)] = 1.0f;
+  for (std::int64_t t = 0; t < seq.rows; ++t)
+    seq.labels[static_cast<std::size_t>(t * c.labels + t % c.labels)] = 1.0f;
   TrainingConfig t = TrainingConfig::fcrbm_release();
   t.epochs = 1 << 20;
   t.batch_size = o.batch;
@@ -167,9 +178,11 @@ double mib(std::uint64_t bytes) { return double(bytes) / 1048576.0; }
 // figures are not worth comparing. Says so on stderr, so that JSON on stdout stays clean.
 void warn_if_disturbed(double work_over_gemms) {
   if (work_over_gemms < 0.9) {
-    std::fprintf(stderr, "crbm bench: warning: the work took %.2fx the time of its GEMMs alone, which cannot "
-                         "be: the machine was busy during the measurement; run it again on a quiet one\n",
-                 work_over_gemms);
+    std::fprintf(
+        stderr,
+        "crbm bench: warning: the work took %.2fx the time of its GEMMs alone, which cannot "
+        "be: the machine was busy during the measurement; run it again on a quiet one\n",
+        work_over_gemms);
   }
 }
 
@@ -193,37 +206,44 @@ int bench_train(Backend& be, BenchOptions o) {
   warn_if_disturbed(f.step_ms / f.fastest_gemm_ms());
   const FcrbmConfig& c = o.model;
   if (o.json) {
-    std::printf("{\"backend\": \"%s\", \"device\": \"%s\", \"visible\": %ld, \"hidden\": %ld, \"order\": %d, "
-                "\"factors\": %ld, \"style_features\": %ld, \"batch\": %ld, \"cd\": %d, \"step_ms\": %.4f, "
-                "\"gemm_only_ms\": %.4f, \"ratio\": %.4f, \"openblas_gemm_only_ms\": %.4f, "
-                "\"ratio_to_fastest_gemms\": %.4f, \"gflop_per_step\": %.5f, \"step_gflops\": %.2f, "
-                "\"gemm_gflops\": %.2f, \"launches_per_step\": %.1f, \"downloads_per_step\": %.4f, "
-                "\"allocations_per_step\": %.4f, \"first_epoch_s\": %.3f, \"startup_s\": %.3f, \"device_mib\": %.2f, "
-                "\"peak_rss_mib\": %.1f}\n",
-                be.name().c_str(), json_escape(be.device().name).c_str(), long(c.visible), long(c.hidden), c.order,
-                long(o.factors), long(c.style_features), long(o.batch), o.cd, f.step_ms, f.gemm_ms,
-                f.step_ms / f.gemm_ms, f.openblas_gemm_ms, f.step_ms / f.fastest_gemm_ms(), f.flops * 1e-9, f.flops / f.step_ms * 1e-6, f.flops / f.gemm_ms * 1e-6,
-                f.launches, f.downloads, f.allocations, f.first_epoch_s, f.startup_s, mib(f.device_bytes), rss);
+    std::printf(
+        "{\"backend\": \"%s\", \"device\": \"%s\", \"visible\": %ld, \"hidden\": %ld, \"order\": "
+        "%d, "
+        "\"factors\": %ld, \"style_features\": %ld, \"batch\": %ld, \"cd\": %d, \"step_ms\": %.4f, "
+        "\"gemm_only_ms\": %.4f, \"ratio\": %.4f, \"openblas_gemm_only_ms\": %.4f, "
+        "\"ratio_to_fastest_gemms\": %.4f, \"gflop_per_step\": %.5f, \"step_gflops\": %.2f, "
+        "\"gemm_gflops\": %.2f, \"launches_per_step\": %.1f, \"downloads_per_step\": %.4f, "
+        "\"allocations_per_step\": %.4f, \"first_epoch_s\": %.3f, \"startup_s\": %.3f, "
+        "\"device_mib\": %.2f, "
+        "\"peak_rss_mib\": %.1f}\n",
+        be.name().c_str(), json_escape(be.device().name).c_str(), long(c.visible), long(c.hidden),
+        c.order, long(o.factors), long(c.style_features), long(o.batch), o.cd, f.step_ms, f.gemm_ms,
+        f.step_ms / f.gemm_ms, f.openblas_gemm_ms, f.step_ms / f.fastest_gemm_ms(), f.flops * 1e-9,
+        f.flops / f.step_ms * 1e-6, f.flops / f.gemm_ms * 1e-6, f.launches, f.downloads,
+        f.allocations, f.first_epoch_s, f.startup_s, mib(f.device_bytes), rss);
   } else {
     std::printf("backend %s (%s)\n", be.name().c_str(), be.device().name.c_str());
-    std::printf("FCRBM D=%ld n=%d H=%ld F=%ld Z=%ld L=%ld sharing=%s, batch %ld, CD-%d\n", long(c.visible), c.order,
-                long(c.hidden), long(o.factors), long(c.style_features), long(c.labels), o.sharing.c_str(),
-                long(o.batch), o.cd);
-    std::printf("  CD step (gather, CD, updates)  %9.3f ms   median of %d epochs of %ld steps\n", f.step_ms, o.reps,
-                long(f.steps_per_epoch));
-    std::printf("  its GEMMs alone                %9.3f ms   %.3f GFLOP per step, %.1f GFLOP/s\n", f.gemm_ms,
-                f.flops * 1e-9, f.flops / f.gemm_ms * 1e-6);
+    std::printf("FCRBM D=%ld n=%d H=%ld F=%ld Z=%ld L=%ld sharing=%s, batch %ld, CD-%d\n",
+                long(c.visible), c.order, long(c.hidden), long(o.factors), long(c.style_features),
+                long(c.labels), o.sharing.c_str(), long(o.batch), o.cd);
+    std::printf("  CD step (gather, CD, updates)  %9.3f ms   median of %d epochs of %ld steps\n",
+                f.step_ms, o.reps, long(f.steps_per_epoch));
+    std::printf("  its GEMMs alone                %9.3f ms   %.3f GFLOP per step, %.1f GFLOP/s\n",
+                f.gemm_ms, f.flops * 1e-9, f.flops / f.gemm_ms * 1e-6);
     if (f.openblas_gemm_ms > 0) {
-      std::printf("  the same GEMMs through OpenBLAS%9.3f ms   %.1f GFLOP/s (its own threads: CRBM_CPU_GEMM=openblas)\n",
-                  f.openblas_gemm_ms, f.flops / f.openblas_gemm_ms * 1e-6);
+      std::printf(
+          "  the same GEMMs through OpenBLAS%9.3f ms   %.1f GFLOP/s (its own threads: "
+          "CRBM_CPU_GEMM=openblas)\n",
+          f.openblas_gemm_ms, f.flops / f.openblas_gemm_ms * 1e-6);
     }
     std::printf("  ratio step / GEMMs             %9.3f\n", f.step_ms / f.gemm_ms);
     if (f.openblas_gemm_ms > 0) {
       std::printf("  ratio step / fastest GEMMs     %9.3f\n", f.step_ms / f.fastest_gemm_ms());
     }
-    std::printf("  per step: %.1f kernel launches, %.3f downloads, %.3f allocations\n", f.launches, f.downloads,
-                f.allocations);
-    std::printf("  start-up to the first CD step  %9.3f s   (backend, kernels, model, one step)\n", f.startup_s);
+    std::printf("  per step: %.1f kernel launches, %.3f downloads, %.3f allocations\n", f.launches,
+                f.downloads, f.allocations);
+    std::printf("  start-up to the first CD step  %9.3f s   (backend, kernels, model, one step)\n",
+                f.startup_s);
     std::printf("  first full epoch               %9.3f s\n", f.first_epoch_s);
     std::printf("  memory: %.1f MiB on the device (model, trainer, data), process peak %.0f MiB\n",
                 mib(f.device_bytes), rss);
@@ -253,35 +273,42 @@ int bench_scaling(Backend& be, const BenchOptions& o) {
       points.push_back({what, v, measure_train(be, p)});
       if (!o.json) {
         const Point& q = points.back();
-        std::printf("  %-7s %5ld  %9.3f ms  %8.4f GFLOP  %7.1f GFLOP/s  cost per GFLOP x%.2f  step/GEMMs %.2f\n",
-                    what, long(v), q.f.step_ms, q.f.flops * 1e-9, q.f.flops / q.f.step_ms * 1e-6,
-                    relative_cost(q.f, ref), q.f.step_ms / q.f.gemm_ms);
+        std::printf(
+            "  %-7s %5ld  %9.3f ms  %8.4f GFLOP  %7.1f GFLOP/s  cost per GFLOP x%.2f  step/GEMMs "
+            "%.2f\n",
+            what, long(v), q.f.step_ms, q.f.flops * 1e-9, q.f.flops / q.f.step_ms * 1e-6,
+            relative_cost(q.f, ref), q.f.step_ms / q.f.gemm_ms);
         std::fflush(stdout);
       }
     }
   };
   if (!o.json) {
-    std::printf("backend %s (%s): FCRBM CD-%d, reference D=%ld n=%d H=%ld F=%ld Z=%ld batch %ld\n", be.name().c_str(),
-                be.device().name.c_str(), o.cd, long(o.model.visible), o.model.order, long(o.model.hidden),
-                long(o.factors), long(o.model.style_features), long(o.batch));
-    std::printf("  reference  %9.3f ms per step, %.4f GFLOP, %.1f GFLOP/s; memory %.1f MiB on the device, "
-                "process peak %.0f MiB\n",
-                ref.step_ms, ref.flops * 1e-9, ref.flops / ref.step_ms * 1e-6, mib(ref.device_bytes),
-                rss);
+    std::printf("backend %s (%s): FCRBM CD-%d, reference D=%ld n=%d H=%ld F=%ld Z=%ld batch %ld\n",
+                be.name().c_str(), be.device().name.c_str(), o.cd, long(o.model.visible),
+                o.model.order, long(o.model.hidden), long(o.factors), long(o.model.style_features),
+                long(o.batch));
+    std::printf(
+        "  reference  %9.3f ms per step, %.4f GFLOP, %.1f GFLOP/s; memory %.1f MiB on the device, "
+        "process peak %.0f MiB\n",
+        ref.step_ms, ref.flops * 1e-9, ref.flops / ref.step_ms * 1e-6, mib(ref.device_bytes), rss);
   }
   sweep("batch", o.batches, [](BenchOptions& p, std::int64_t v) { p.batch = v; });
   sweep("hidden", o.hiddens, [](BenchOptions& p, std::int64_t v) { p.model.hidden = v; });
-  sweep("order", o.orders, [](BenchOptions& p, std::int64_t v) { p.model.order = static_cast<int>(v); });
+  sweep("order", o.orders,
+        [](BenchOptions& p, std::int64_t v) { p.model.order = static_cast<int>(v); });
   if (o.json) {
-    std::printf("{\"backend\": \"%s\", \"cd\": %d, \"reference\": {\"step_ms\": %.4f, \"gflop_per_step\": %.5f, "
-                "\"device_mib\": %.2f, \"peak_rss_mib\": %.1f}, \"points\": [",
-                be.name().c_str(), o.cd, ref.step_ms, ref.flops * 1e-9, mib(ref.device_bytes), rss);
+    std::printf(
+        "{\"backend\": \"%s\", \"cd\": %d, \"reference\": {\"step_ms\": %.4f, \"gflop_per_step\": "
+        "%.5f, "
+        "\"device_mib\": %.2f, \"peak_rss_mib\": %.1f}, \"points\": [",
+        be.name().c_str(), o.cd, ref.step_ms, ref.flops * 1e-9, mib(ref.device_bytes), rss);
     for (std::size_t i = 0; i < points.size(); ++i) {
       const Point& q = points[i];
-      std::printf("%s{\"vary\": \"%s\", \"value\": %ld, \"step_ms\": %.4f, \"gemm_only_ms\": %.4f, "
-                  "\"gflop_per_step\": %.5f, \"relative_cost_per_gflop\": %.4f, \"device_mib\": %.2f}",
-                  i ? ", " : "", q.what.c_str(), long(q.value), q.f.step_ms, q.f.gemm_ms, q.f.flops * 1e-9,
-                  relative_cost(q.f, ref), mib(q.f.device_bytes));
+      std::printf(
+          "%s{\"vary\": \"%s\", \"value\": %ld, \"step_ms\": %.4f, \"gemm_only_ms\": %.4f, "
+          "\"gflop_per_step\": %.5f, \"relative_cost_per_gflop\": %.4f, \"device_mib\": %.2f}",
+          i ? ", " : "", q.what.c_str(), long(q.value), q.f.step_ms, q.f.gemm_ms, q.f.flops * 1e-9,
+          relative_cost(q.f, ref), mib(q.f.device_bytes));
     }
     std::printf("]}\n");
   }
@@ -295,7 +322,8 @@ int bench_generate(Backend& be, const BenchOptions& o) {
     SamplerConfig sc = SamplerConfig::for_model("fcrbm");
     sc.gibbs_steps = o.gibbs;
     Sampler sampler(model, m, sc);
-    sampler.set_history(std::vector<float>(static_cast<std::size_t>(m * c.order * c.visible), 0.1f));
+    sampler.set_history(
+        std::vector<float>(static_cast<std::size_t>(m * c.order * c.visible), 0.1f));
     Tensor labels = be.alloc(o.frames, m * c.labels), out = be.alloc(o.frames, m * c.visible);
     be.fill(labels, 1.0f / float(c.labels));
     sampler.generate(1, labels.rows(0, 1), out.rows(0, 1));  // warm-up
@@ -315,7 +343,8 @@ int bench_generate(Backend& be, const BenchOptions& o) {
     SamplerConfig sc = SamplerConfig::for_model("fcrbm");
     sc.gibbs_steps = o.gibbs;
     Sampler sampler(model, o.streams, sc);
-    sampler.set_history(std::vector<float>(static_cast<std::size_t>(o.streams * c.order * c.visible), 0.1f));
+    sampler.set_history(
+        std::vector<float>(static_cast<std::size_t>(o.streams * c.order * c.visible), 0.1f));
     Tensor labels = be.alloc(o.streams, c.labels), frame = be.alloc(o.streams, c.visible);
     be.fill(labels, 1.0f / float(c.labels));
     record_gemms(be, &gemms);
@@ -327,20 +356,25 @@ int bench_generate(Backend& be, const BenchOptions& o) {
   const double bound = double(o.streams) / replay_gemms(be, gemms, o.reps);
   warn_if_disturbed(bound / many);
   if (o.json) {
-    std::printf("{\"backend\": \"%s\", \"gibbs\": %d, \"frames_per_s_1\": %.2f, \"streams\": %ld, "
-                "\"frames_per_s_streams\": %.2f, \"gemm_bound_frames_per_s\": %.2f, \"fraction_of_bound\": %.4f, "
-                "\"launches_per_frame\": %.1f, \"downloads_per_frame\": %.4f, \"allocations_per_frame\": %.4f, "
-                "\"gflop_per_frame_all_streams\": %.5f}\n",
-                be.name().c_str(), o.gibbs, one, long(o.streams), many, bound, many / bound,
-                double(one_c.launches) / double(o.frames), double(one_c.downloads) / double(o.frames),
-                double(one_c.allocations) / double(o.frames), flops * 1e-9);
+    std::printf(
+        "{\"backend\": \"%s\", \"gibbs\": %d, \"frames_per_s_1\": %.2f, \"streams\": %ld, "
+        "\"frames_per_s_streams\": %.2f, \"gemm_bound_frames_per_s\": %.2f, \"fraction_of_bound\": "
+        "%.4f, "
+        "\"launches_per_frame\": %.1f, \"downloads_per_frame\": %.4f, \"allocations_per_frame\": "
+        "%.4f, "
+        "\"gflop_per_frame_all_streams\": %.5f}\n",
+        be.name().c_str(), o.gibbs, one, long(o.streams), many, bound, many / bound,
+        double(one_c.launches) / double(o.frames), double(one_c.downloads) / double(o.frames),
+        double(one_c.allocations) / double(o.frames), flops * 1e-9);
   } else {
-    std::printf("backend %s (%s): FCRBM D=%ld n=%d H=%ld F=%ld, %d Gibbs steps per frame\n", be.name().c_str(),
-                be.device().name.c_str(), long(c.visible), c.order, long(c.hidden), long(o.factors), o.gibbs);
+    std::printf("backend %s (%s): FCRBM D=%ld n=%d H=%ld F=%ld, %d Gibbs steps per frame\n",
+                be.name().c_str(), be.device().name.c_str(), long(c.visible), c.order,
+                long(c.hidden), long(o.factors), o.gibbs);
     std::printf("  1 stream     %10.1f frames/s   %.0f launches, %.0f downloads per frame\n", one,
-                double(one_c.launches) / double(o.frames), double(one_c.downloads) / double(o.frames));
-    std::printf("  %ld streams  %10.1f frames/s   GEMM-bound %.1f frames/s (%.0f%%)\n", long(o.streams), many,
-                bound, 100.0 * many / bound);
+                double(one_c.launches) / double(o.frames),
+                double(one_c.downloads) / double(o.frames));
+    std::printf("  %ld streams  %10.1f frames/s   GEMM-bound %.1f frames/s (%.0f%%)\n",
+                long(o.streams), many, bound, 100.0 * many / bound);
   }
   return 0;
 }
@@ -351,17 +385,21 @@ Runner add_bench_commands(CLI::App& app, std::string& backend_name) {
   auto o = std::make_shared<BenchOptions>();
   o->model.visible = 60;
   o->model.labels = 7;
-  auto* bench = app.add_subcommand("bench", "Time training steps and generation on the selected backend");
+  auto* bench =
+      app.add_subcommand("bench", "Time training steps and generation on the selected backend");
   bench->require_subcommand(1);
-  auto* train = bench->add_subcommand("train", "ms per CD step against the time of its GEMMs alone");
+  auto* train =
+      bench->add_subcommand("train", "ms per CD step against the time of its GEMMs alone");
   auto* gen = bench->add_subcommand("generate", "Generated frames per second, 1 stream and many");
-  auto* scaling = bench->add_subcommand("scaling", "ms per CD step against batch (1-1000), hidden units (100-2000) and order (1-24)");
+  auto* scaling = bench->add_subcommand(
+      "scaling", "ms per CD step against batch (1-1000), hidden units (100-2000) and order (1-24)");
   for (auto* sub : {train, gen, scaling}) {
     sub->add_option("--visible", o->model.visible, "D (60)")->check(CLI::PositiveNumber);
     sub->add_option("--hidden", o->model.hidden, "H (600)")->check(CLI::PositiveNumber);
     sub->add_option("--order", o->model.order, "n (12)")->check(CLI::PositiveNumber);
     sub->add_option("--factors", o->factors, "F per interaction (200)")->check(CLI::PositiveNumber);
-    sub->add_option("--style-features", o->model.style_features, "Z (100)")->check(CLI::PositiveNumber);
+    sub->add_option("--style-features", o->model.style_features, "Z (100)")
+        ->check(CLI::PositiveNumber);
     sub->add_option("--labels", o->model.labels, "L (7)")->check(CLI::PositiveNumber);
     sub->add_option("--sharing", o->sharing, "Factor sharing (style)")
         ->check(CLI::IsMember({"none", "style", "style-past", "style-past-visible", "full"}));
@@ -374,14 +412,20 @@ Runner add_bench_commands(CLI::App& app, std::string& backend_name) {
     sub->add_option("--cd", o->cd, "CD-k (10)")->check(CLI::PositiveNumber);
   }
   scaling->add_option("--batches", o->batches, "Batch sizes swept (1,10,30,100,300,1000)")
-      ->delimiter(',')->check(CLI::PositiveNumber);
+      ->delimiter(',')
+      ->check(CLI::PositiveNumber);
   scaling->add_option("--hiddens", o->hiddens, "Hidden unit counts swept (100,300,600,1000,2000)")
-      ->delimiter(',')->check(CLI::PositiveNumber);
-  scaling->add_option("--orders", o->orders, "Orders swept (1,3,6,12,24)")->delimiter(',')->check(CLI::PositiveNumber);
+      ->delimiter(',')
+      ->check(CLI::PositiveNumber);
+  scaling->add_option("--orders", o->orders, "Orders swept (1,3,6,12,24)")
+      ->delimiter(',')
+      ->check(CLI::PositiveNumber);
   train->add_option("--steps", o->steps, "Steps per timed epoch (20)")->check(CLI::PositiveNumber);
-  gen->add_option("--streams", o->streams, "Streams for the batched figure (64)")->check(CLI::PositiveNumber);
+  gen->add_option("--streams", o->streams, "Streams for the batched figure (64)")
+      ->check(CLI::PositiveNumber);
   gen->add_option("--frames", o->frames, "Frames timed (200)")->check(CLI::PositiveNumber);
-  gen->add_option("--gibbs", o->gibbs, "Gibbs steps per frame (100)")->check(CLI::NonNegativeNumber);
+  gen->add_option("--gibbs", o->gibbs, "Gibbs steps per frame (100)")
+      ->check(CLI::NonNegativeNumber);
   return [=, &backend_name]() -> int {
     if (!*bench) return -1;
     o->started = Clock::now();

@@ -42,15 +42,16 @@ void Progress::epoch(const std::string& what, const EpochReport& r) {
     const int width = 30, filled = r.epochs ? width * r.epoch / r.epochs : width;
     std::printf("\r%s [%s%s] epoch %d/%d  reconstruction %.4f  ETA %d:%02d ", what.c_str(),
                 std::string(static_cast<std::size_t>(filled), '#').c_str(),
-                std::string(static_cast<std::size_t>(width - filled), '.').c_str(), r.epoch, r.epochs,
-                r.reconstruction_error, m, s);
+                std::string(static_cast<std::size_t>(width - filled), '.').c_str(), r.epoch,
+                r.epochs, r.reconstruction_error, m, s);
     std::fflush(stdout);
     open_line_ = true;
   } else {
     const int every = std::max(1, r.epochs / 50);
     if (r.epoch == 1 || r.epoch % every == 0 || r.epoch == r.epochs) {
-      std::printf("%s epoch %d/%d reconstruction %.5f |params| %.4g elapsed %.1fs eta %d:%02d\n", what.c_str(),
-                  r.epoch, r.epochs, r.reconstruction_error, r.parameter_norm, r.elapsed_seconds, m, s);
+      std::printf("%s epoch %d/%d reconstruction %.5f |params| %.4g elapsed %.1fs eta %d:%02d\n",
+                  what.c_str(), r.epoch, r.epochs, r.reconstruction_error, r.parameter_norm,
+                  r.elapsed_seconds, m, s);
       std::fflush(stdout);
     }
   }
@@ -69,9 +70,12 @@ void Progress::done() {
 }
 
 void DataOptions::add_to(CLI::App* app) {
-  app->add_option("--data", paths, "BVH files or folders, or .mat / .csv feature files")->required();
-  app->add_option("--labels", labels_csv, "labels.csv with columns file,style (default: labels.csv beside the files)");
-  app->add_option("--label-pattern", pattern, "Regular expression whose first group in a file name is its style");
+  app->add_option("--data", paths, "BVH files or folders, or .mat / .csv feature files")
+      ->required();
+  app->add_option("--labels", labels_csv,
+                  "labels.csv with columns file,style (default: labels.csv beside the files)");
+  app->add_option("--label-pattern", pattern,
+                  "Regular expression whose first group in a file name is its style");
   app->add_option("--style", given, "FILE=STYLE, a label given here (repeatable)");
   app->add_option("--variable", variable, "MAT variable holding the sequences");
   app->add_option("--fps", fps, "Resample BVH input to this frame rate (it must divide theirs)");
@@ -79,30 +83,36 @@ void DataOptions::add_to(CLI::App* app) {
 
 void CleanFeetOptions::add_to(CLI::App* app) {
   auto& o = settings;
-  app->add_option("--ankles", o.ankles, "Clean-up: the ankle joint of each leg (default: joints named Foot or Ankle)")
+  app->add_option("--ankles", o.ankles,
+                  "Clean-up: the ankle joint of each leg (default: joints named Foot or Ankle)")
       ->delimiter(',');
   app->add_option("--contact-height", o.height_fraction,
-                  "Clean-up: a foot is planted below this fraction of the standing height above its floor (0.0075)")
+                  "Clean-up: a foot is planted below this fraction of the standing height above "
+                  "its floor (0.0075)")
       ->check(CLI::PositiveNumber);
   app->add_option("--contact-speed", o.speed_fraction,
                   "Clean-up: ... and slower than this many standing heights per second (0.25)")
       ->check(CLI::PositiveNumber);
   app->add_option("--max-slide", o.max_slide,
-                  "Clean-up: hold a foot only within this fraction of the standing height of where it was (0.06)")
+                  "Clean-up: hold a foot only within this fraction of the standing height of where "
+                  "it was (0.06)")
       ->check(CLI::PositiveNumber);
-  app->add_option("--contact-blend", o.blend, "Clean-up: seconds to fade the correction in and out (0.13)")
+  app->add_option("--contact-blend", o.blend,
+                  "Clean-up: seconds to fade the correction in and out (0.13)")
       ->check(CLI::NonNegativeNumber);
 }
 
 std::string CleanFeetOptions::summary(const Motion& motion, const FootCleanupReport& report) {
-  std::string s = "clean-up: " + std::to_string(report.frames_changed) + " of " + std::to_string(motion.frames) +
-                  " frames changed";
+  std::string s = "clean-up: " + std::to_string(report.frames_changed) + " of " +
+                  std::to_string(motion.frames) + " frames changed";
   for (const auto& leg : report.legs) {
     char figures[120];
-    std::snprintf(figures, sizeof figures, ": %zu contacts, ankle moved %.2f on average, at most %.2f", leg.contacts.size(),
+    std::snprintf(figures, sizeof figures,
+                  ": %zu contacts, ankle moved %.2f on average, at most %.2f", leg.contacts.size(),
                   leg.mean_correction, leg.largest_correction);
     s += "; " + motion.skeleton.joints[static_cast<std::size_t>(leg.ankle)].name + figures;
-    if (leg.unreachable_frames > 0) s += " (" + std::to_string(leg.unreachable_frames) + " frames out of reach)";
+    if (leg.unreachable_frames > 0)
+      s += " (" + std::to_string(leg.unreachable_frames) + " frames out of reach)";
   }
   return s;
 }
@@ -130,7 +140,8 @@ DataSource data_source(const DataOptions& o) {
   return d;
 }
 
-TrainingData load_data(const DataOptions& o, const FeaturePipeline* pipeline, const std::string& default_variable) {
+TrainingData load_data(const DataOptions& o, const FeaturePipeline* pipeline,
+                       const std::string& default_variable) {
   return load_training_data(data_source(o), pipeline, default_variable);
 }
 
@@ -138,7 +149,8 @@ void check_output_path(const std::string& path) {
   namespace fs = std::filesystem;
   const fs::path parent = fs::path(path).parent_path();
   if (!parent.empty() && !fs::is_directory(parent)) {
-    throw InvalidArgument("cannot write '" + path + "': folder '" + parent.string() + "' does not exist");
+    throw InvalidArgument("cannot write '" + path + "': folder '" + parent.string() +
+                          "' does not exist");
   }
   if (fs::is_directory(path)) throw InvalidArgument("cannot write '" + path + "': it is a folder");
 }
@@ -153,9 +165,9 @@ std::string device_line(const DeviceInfo& d) {
 std::string device_json(const DeviceInfo& d) {
   return "{\"index\": " + std::to_string(d.index) + ", \"name\": \"" + json_escape(d.name) +
          "\", \"platform\": \"" + json_escape(d.platform) + "\", \"kind\": \"" + d.kind +
-         "\", \"version\": \"" + json_escape(d.version) + "\", \"compute_units\": " +
-         std::to_string(d.compute_units) + ", \"memory_bytes\": " + std::to_string(d.memory_bytes) +
-         "}";
+         "\", \"version\": \"" + json_escape(d.version) +
+         "\", \"compute_units\": " + std::to_string(d.compute_units) +
+         ", \"memory_bytes\": " + std::to_string(d.memory_bytes) + "}";
 }
 
 }  // namespace crbm::cli

@@ -69,12 +69,14 @@ void inspect_feature_file(const std::string& path, bool json, bool first) {
     entries.push_back(e);
   }
   if (json) {
-    std::printf("%s{\"file\": \"%s\", \"variables\": [", first ? "" : ", ", json_escape(path).c_str());
+    std::printf("%s{\"file\": \"%s\", \"variables\": [", first ? "" : ", ",
+                json_escape(path).c_str());
     for (std::size_t i = 0; i < entries.size(); ++i) {
       const Entry& e = entries[i];
       std::printf("%s{\"name\": \"%s\", ", i ? ", " : "", json_escape(e.name).c_str());
       if (e.error.empty()) {
-        std::printf("\"sequences\": %zu, \"dim\": %ld, \"frames\": %ld}", e.sequences, long(e.dim), long(e.frames));
+        std::printf("\"sequences\": %zu, \"dim\": %ld, \"frames\": %ld}", e.sequences, long(e.dim),
+                    long(e.frames));
       } else {
         std::printf("\"error\": \"%s\"}", json_escape(e.error).c_str());
       }
@@ -114,32 +116,46 @@ Runner add_data_commands(CLI::App& app) {
   auto o = std::make_shared<Options>();
   auto feet = std::make_shared<CleanFeetOptions>();
 
-  auto* inspect = data->add_subcommand("inspect", "Joints, channels, frames, fps, rotation orders and feature dimensions of BVH files");
-  inspect->add_option("files", o->files, "BVH files, or .mat / .csv feature files (their variables and shapes)")
-      ->required()->check(CLI::ExistingFile);
+  auto* inspect = data->add_subcommand(
+      "inspect",
+      "Joints, channels, frames, fps, rotation orders and feature dimensions of BVH files");
+  inspect
+      ->add_option("files", o->files,
+                   "BVH files, or .mat / .csv feature files (their variables and shapes)")
+      ->required()
+      ->check(CLI::ExistingFile);
   inspect->add_option("--fps", o->fps, "Feature dimensions after resampling to this frame rate");
   inspect->add_flag("--json", o->json, "Machine-readable output");
 
-  auto* convert = data->add_subcommand("convert", "Pass a BVH file through the feature pipeline and back (clean, resample)");
+  auto* convert = data->add_subcommand(
+      "convert", "Pass a BVH file through the feature pipeline and back (clean, resample)");
   convert->add_option("input", o->input, "Input BVH")->required()->check(CLI::ExistingFile);
   convert->add_option("-o,--output", o->output, "Output BVH")->required();
   convert->add_option("--fps", o->fps, "Output frame rate (the input's divided by a whole number)");
   convert->add_flag("--json", o->json, "Machine-readable output");
 
-  auto* synthetic = data->add_subcommand("synthetic", "Write the built-in synthetic gait set as BVH files and a labels.csv");
+  auto* synthetic = data->add_subcommand(
+      "synthetic", "Write the built-in synthetic gait set as BVH files and a labels.csv");
   synthetic->add_option("-o,--output", o->output, "Output folder (created)")->required();
   synthetic->add_option("--takes", o->takes, "Takes per style")->check(CLI::Range(1, 1000));
-  synthetic->add_option("--frames", o->frames, "Frames per take (30 fps)")->check(CLI::Range(2, 1000000));
+  synthetic->add_option("--frames", o->frames, "Frames per take (30 fps)")
+      ->check(CLI::Range(2, 1000000));
   synthetic->add_option("--seed", o->seed, "Seed");
 
-  auto* split = data->add_subcommand("split", "Hold every K-th sequence of a MAT feature file out (a validation split)");
+  auto* split = data->add_subcommand(
+      "split", "Hold every K-th sequence of a MAT feature file out (a validation split)");
   split->add_option("input", o->input, "MAT file")->required()->check(CLI::ExistingFile);
   split->add_option("--variable", o->variable, "Its variable to split (train_data)");
-  split->add_option("--every", o->every, "Hold out sequences K-1, 2K-1, ... (5)")->check(CLI::Range(2, 1000000));
-  split->add_option("-o,--output", o->output, "MAT file of the kept sequences (variable train_data)")->required();
-  split->add_option("--held-out", o->held_out, "MAT file of the held-out ones (variable test_data)")->required();
+  split->add_option("--every", o->every, "Hold out sequences K-1, 2K-1, ... (5)")
+      ->check(CLI::Range(2, 1000000));
+  split
+      ->add_option("-o,--output", o->output, "MAT file of the kept sequences (variable train_data)")
+      ->required();
+  split->add_option("--held-out", o->held_out, "MAT file of the held-out ones (variable test_data)")
+      ->required();
 
-  auto* clean = data->add_subcommand("clean-feet", "Pin the planted feet of a BVH clip (contacts, then a two-joint leg IK)");
+  auto* clean = data->add_subcommand(
+      "clean-feet", "Pin the planted feet of a BVH clip (contacts, then a two-joint leg IK)");
   clean->add_option("input", o->input, "Input BVH")->required()->check(CLI::ExistingFile);
   clean->add_option("-o,--output", o->output, "Output BVH")->required();
   feet->add_to(clean);
@@ -158,30 +174,36 @@ Runner add_data_commands(CLI::App& app) {
       }
       write_bvh(o->output, out);
       if (o->json) {
-        std::printf("{\"input\": \"%s\", \"output\": \"%s\", \"clean_up\": %s}\n", json_escape(o->input).c_str(),
-                    json_escape(o->output).c_str(), foot_cleanup_json(in, report).c_str());
+        std::printf("{\"input\": \"%s\", \"output\": \"%s\", \"clean_up\": %s}\n",
+                    json_escape(o->input).c_str(), json_escape(o->output).c_str(),
+                    foot_cleanup_json(in, report).c_str());
       } else {
-        std::printf("wrote %s; %s\n", o->output.c_str(), CleanFeetOptions::summary(in, report).c_str());
+        std::printf("wrote %s; %s\n", o->output.c_str(),
+                    CleanFeetOptions::summary(in, report).c_str());
       }
       return 0;
     }
     if (*split) {
-      if (!is_mat_file(o->input)) throw InvalidArgument("data split takes a .mat feature file, not '" + o->input + "'");
+      if (!is_mat_file(o->input))
+        throw InvalidArgument("data split takes a .mat feature file, not '" + o->input + "'");
       check_output_path(o->output);
       check_output_path(o->held_out);
       const auto seqs = read_mat_sequences(o->input, o->variable);
       std::vector<HostSequence> kept, held;
       for (std::size_t i = 0; i < seqs.size(); ++i) {
-        (static_cast<int>(i % static_cast<std::size_t>(o->every)) == o->every - 1 ? held : kept).push_back(seqs[i]);
+        (static_cast<int>(i % static_cast<std::size_t>(o->every)) == o->every - 1 ? held : kept)
+            .push_back(seqs[i]);
       }
       if (held.empty()) {
-        throw InvalidArgument(o->input + ": " + std::to_string(seqs.size()) + " sequences, none to hold out with --every " +
+        throw InvalidArgument(o->input + ": " + std::to_string(seqs.size()) +
+                              " sequences, none to hold out with --every " +
                               std::to_string(o->every));
       }
       write_mat_sequences(o->output, "train_data", kept);
       write_mat_sequences(o->held_out, "test_data", held);
-      std::printf("wrote %s (%zu sequence%s, train_data) and %s (%zu held out, test_data)\n", o->output.c_str(),
-                  kept.size(), kept.size() == 1 ? "" : "s", o->held_out.c_str(), held.size());
+      std::printf("wrote %s (%zu sequence%s, train_data) and %s (%zu held out, test_data)\n",
+                  o->output.c_str(), kept.size(), kept.size() == 1 ? "" : "s", o->held_out.c_str(),
+                  held.size());
       return 0;
     }
     if (*inspect) {
@@ -205,23 +227,27 @@ Runner add_data_commands(CLI::App& app) {
         }
         std::string order_list;
         for (const auto& s : orders) order_list += (order_list.empty() ? "" : ",") + s;
-        const std::string root = m.skeleton.joints[static_cast<std::size_t>(pipeline.body_root())].name;
+        const std::string root =
+            m.skeleton.joints[static_cast<std::size_t>(pipeline.body_root())].name;
         if (o->json) {
-          std::printf("%s{\"file\": \"%s\", \"joints\": %d, \"end_sites\": %d, \"channels\": %d, "
-                      "\"frames\": %ld, \"fps\": %.6g, \"rotation_orders\": \"%s\", \"body_root\": \"%s\", "
-                      "\"downsample\": %d, \"raw_features\": %ld, \"features\": %ld}",
-                      first ? "" : ", ", json_escape(path).c_str(), m.skeleton.joint_count(),
-                      static_cast<int>(m.skeleton.joints.size()) - m.skeleton.joint_count(),
-                      m.skeleton.channel_count, long(m.frames), m.fps(), order_list.c_str(),
-                      json_escape(root).c_str(), k, long(pipeline.raw_dim()), long(pipeline.dim()));
+          std::printf(
+              "%s{\"file\": \"%s\", \"joints\": %d, \"end_sites\": %d, \"channels\": %d, "
+              "\"frames\": %ld, \"fps\": %.6g, \"rotation_orders\": \"%s\", \"body_root\": \"%s\", "
+              "\"downsample\": %d, \"raw_features\": %ld, \"features\": %ld}",
+              first ? "" : ", ", json_escape(path).c_str(), m.skeleton.joint_count(),
+              static_cast<int>(m.skeleton.joints.size()) - m.skeleton.joint_count(),
+              m.skeleton.channel_count, long(m.frames), m.fps(), order_list.c_str(),
+              json_escape(root).c_str(), k, long(pipeline.raw_dim()), long(pipeline.dim()));
         } else {
-          std::printf("%s\n  joints %d (+%d end sites), channels %d, frames %ld, %.6g fps, rotation orders %s\n"
-                      "  body root %s; features: %ld raw, %ld after dropping constants%s\n",
-                      path.c_str(), m.skeleton.joint_count(),
-                      static_cast<int>(m.skeleton.joints.size()) - m.skeleton.joint_count(),
-                      m.skeleton.channel_count, long(m.frames), m.fps(), order_list.c_str(), root.c_str(),
-                      long(pipeline.raw_dim()), long(pipeline.dim()),
-                      k > 1 ? (" (every " + std::to_string(k) + "th frame)").c_str() : "");
+          std::printf(
+              "%s\n  joints %d (+%d end sites), channels %d, frames %ld, %.6g fps, rotation orders "
+              "%s\n"
+              "  body root %s; features: %ld raw, %ld after dropping constants%s\n",
+              path.c_str(), m.skeleton.joint_count(),
+              static_cast<int>(m.skeleton.joints.size()) - m.skeleton.joint_count(),
+              m.skeleton.channel_count, long(m.frames), m.fps(), order_list.c_str(), root.c_str(),
+              long(pipeline.raw_dim()), long(pipeline.dim()),
+              k > 1 ? (" (every " + std::to_string(k) + "th frame)").c_str() : "");
         }
         first = false;
       }
@@ -235,13 +261,16 @@ Runner add_data_commands(CLI::App& app) {
       const Motion back = round_trip(m, k, &error);
       write_bvh(o->output, back);
       if (o->json) {
-        std::printf("{\"input\": \"%s\", \"output\": \"%s\", \"frames\": %ld, \"fps\": %.6g, "
-                    "\"max_joint_error_over_height\": %.3e}\n",
-                    json_escape(o->input).c_str(), json_escape(o->output).c_str(), long(back.frames),
-                    back.fps(), error);
+        std::printf(
+            "{\"input\": \"%s\", \"output\": \"%s\", \"frames\": %ld, \"fps\": %.6g, "
+            "\"max_joint_error_over_height\": %.3e}\n",
+            json_escape(o->input).c_str(), json_escape(o->output).c_str(), long(back.frames),
+            back.fps(), error);
       } else {
-        std::printf("wrote %s: %ld frames at %.6g fps; largest joint position error %.2e of the "
-                    "skeleton's height\n", o->output.c_str(), long(back.frames), back.fps(), error);
+        std::printf(
+            "wrote %s: %ld frames at %.6g fps; largest joint position error %.2e of the "
+            "skeleton's height\n",
+            o->output.c_str(), long(back.frames), back.fps(), error);
       }
       return 0;
     }
@@ -254,16 +283,18 @@ Runner add_data_commands(CLI::App& app) {
       const auto& styles = synthetic_gait_styles();
       for (int s = 0; s < static_cast<int>(styles.size()); ++s) {
         for (int t = 0; t < o->takes; ++t) {
-          const Motion m = synthetic_gait(s, o->frames, o->seed + static_cast<std::uint64_t>(t) * 7919);
-          const std::string name = "synthetic_" + styles[static_cast<std::size_t>(s)] + "_" + std::to_string(t + 1) + ".bvh";
+          const Motion m =
+              synthetic_gait(s, o->frames, o->seed + static_cast<std::uint64_t>(t) * 7919);
+          const std::string name = "synthetic_" + styles[static_cast<std::size_t>(s)] + "_" +
+                                   std::to_string(t + 1) + ".bvh";
           write_bvh((fs::path(o->output) / name).string(), m);
-          csv += name + "," + styles[static_cast<std::size_t>(s)] + "," + std::to_string(t + 1) + "," +
-                 std::to_string(o->frames) + ",30\n";
+          csv += name + "," + styles[static_cast<std::size_t>(s)] + "," + std::to_string(t + 1) +
+                 "," + std::to_string(o->frames) + ",30\n";
         }
       }
       write_file_atomically((fs::path(o->output) / "labels.csv").string(), csv);
-      std::printf("wrote %d BVH files and labels.csv to %s\n", o->takes * static_cast<int>(styles.size()),
-                  o->output.c_str());
+      std::printf("wrote %d BVH files and labels.csv to %s\n",
+                  o->takes * static_cast<int>(styles.size()), o->output.c_str());
       return 0;
     }
     return -1;

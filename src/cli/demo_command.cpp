@@ -33,9 +33,12 @@ int run_demo(const DemoOptions& o, const std::string& backend_name) {
   // cannot be made is reported before any training.
   {
     fs::path existing = fs::absolute(o.output);
-    while (!fs::exists(existing) && existing.has_parent_path() && existing != existing.parent_path()) existing = existing.parent_path();
+    while (!fs::exists(existing) && existing.has_parent_path() &&
+           existing != existing.parent_path())
+      existing = existing.parent_path();
     if (!fs::is_directory(existing) || ::access(existing.c_str(), W_OK) != 0) {
-      throw Error("cannot create '" + o.output + "': '" + existing.string() + "' is not a writable folder");
+      throw Error("cannot create '" + o.output + "': '" + existing.string() +
+                  "' is not a writable folder");
     }
   }
   auto backend = make_backend(backend_name);
@@ -49,7 +52,8 @@ int run_demo(const DemoOptions& o, const std::string& backend_name) {
     DataOptions d;
     d.paths = {o.data};
     data = load_data(d, nullptr, "");
-    if (data.styles.empty()) throw InvalidArgument("the demo needs style labels for " + o.data + " (a labels.csv)");
+    if (data.styles.empty())
+      throw InvalidArgument("the demo needs style labels for " + o.data + " (a labels.csv)");
     source = o.data;
   }
   const bool text = !o.json;
@@ -73,8 +77,8 @@ int run_demo(const DemoOptions& o, const std::string& backend_name) {
   const std::string model_path = (fs::path(o.output) / "demo.crbm").string();
   save_model_file(model_path, b);
   if (text) {
-    std::printf("trained in %.1f s (reconstruction error %.4f); wrote %s\n", r.report.elapsed_seconds,
-                r.report.reconstruction_error, model_path.c_str());
+    std::printf("trained in %.1f s (reconstruction error %.4f); wrote %s\n",
+                r.report.elapsed_seconds, r.report.reconstruction_error, model_path.c_str());
   }
   std::vector<ViewerClip> clips;
   std::vector<std::string> written;
@@ -97,13 +101,18 @@ int run_demo(const DemoOptions& o, const std::string& backend_name) {
   const std::string html = (fs::path(o.output) / "viewer.html").string();
   write_viewer(html, clips, "crbm demo: " + source);
   if (o.json) {
-    std::printf("{\"model\": \"%s\", \"viewer\": \"%s\", \"seconds\": %.2f, \"reconstruction_error\": %.5f, \"bvh\": [",
-                json_escape(model_path).c_str(), json_escape(html).c_str(), r.report.elapsed_seconds, r.report.reconstruction_error);
-    for (std::size_t i = 0; i < written.size(); ++i) std::printf("%s\"%s\"", i ? ", " : "", json_escape(written[i]).c_str());
+    std::printf(
+        "{\"model\": \"%s\", \"viewer\": \"%s\", \"seconds\": %.2f, \"reconstruction_error\": "
+        "%.5f, \"bvh\": [",
+        json_escape(model_path).c_str(), json_escape(html).c_str(), r.report.elapsed_seconds,
+        r.report.reconstruction_error);
+    for (std::size_t i = 0; i < written.size(); ++i)
+      std::printf("%s\"%s\"", i ? ", " : "", json_escape(written[i]).c_str());
     std::printf("]}\n");
     return 0;
   }
-  std::printf("wrote %zu BVH files (every style, a 50/50 blend, a transition) and the viewer:\n", written.size());
+  std::printf("wrote %zu BVH files (every style, a 50/50 blend, a transition) and the viewer:\n",
+              written.size());
   for (const auto& w : written) std::printf("  %s\n", w.c_str());
   std::printf("open %s in a browser\n", html.c_str());
   return 0;
@@ -113,11 +122,15 @@ int run_demo(const DemoOptions& o, const std::string& backend_name) {
 
 Runner add_demo_command(CLI::App& app, std::string& backend_name) {
   auto dm = std::make_shared<DemoOptions>();
-  auto* demo = app.add_subcommand("demo", "Train an FCRBM on the built-in gaits (or --data), generate every style, a blend and a transition, and write a viewer");
-  demo->add_option("--data", dm->data, "A folder of labelled BVH takes instead of the built-in gaits");
+  auto* demo = app.add_subcommand("demo",
+                                  "Train an FCRBM on the built-in gaits (or --data), generate "
+                                  "every style, a blend and a transition, and write a viewer");
+  demo->add_option("--data", dm->data,
+                   "A folder of labelled BVH takes instead of the built-in gaits");
   demo->add_option("-o,--output", dm->output, "Output folder (crbm-demo)");
   demo->add_option("--epochs", dm->epochs, "Training epochs (100)")->check(CLI::PositiveNumber);
-  demo->add_option("--frames", dm->frames, "Frames per generated clip (300)")->check(CLI::PositiveNumber);
+  demo->add_option("--frames", dm->frames, "Frames per generated clip (300)")
+      ->check(CLI::PositiveNumber);
   demo->add_flag("--quiet", dm->quiet, "No progress bar");
   demo->add_flag("--json", dm->json, "Machine-readable result");
   demo->add_option("--backend", backend_name, "Override CRBM_BACKEND (cpu, opencl)");

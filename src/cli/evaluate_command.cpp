@@ -31,7 +31,9 @@ std::string percent(double v) {
 }
 
 int run_evaluate(const EvaluateOptions& o) {
-  if (o.reference.empty()) throw InvalidArgument("crbm evaluate needs --reference (real takes, labelled with their styles)");
+  if (o.reference.empty())
+    throw InvalidArgument(
+        "crbm evaluate needs --reference (real takes, labelled with their styles)");
   if (!o.html.empty()) check_output_path(o.html);
   MotionFiles files;
   files.generated = o.generated;
@@ -47,7 +49,8 @@ int run_evaluate(const EvaluateOptions& o) {
   const MotionEvaluation e = evaluate_motion_files(files, mq);
   const QualityReport& r = e.report;
   const TargetsMet targets = styles_meeting(r, o.targets);
-  if (!o.html.empty()) write_file_atomically(o.html, quality_page_html(r, e.generated, e.reference, mq));
+  if (!o.html.empty())
+    write_file_atomically(o.html, quality_page_html(r, e.generated, e.reference, mq));
   if (o.json) {
     std::printf("%s\n", quality_report_json(r, o.targets).c_str());
     return 0;
@@ -57,33 +60,49 @@ int run_evaluate(const EvaluateOptions& o) {
     for (const auto& n : names) s += (s.empty() ? "" : ", ") + n;
     return s;
   };
-  std::printf("%d generated clips against %d reference takes of %zu styles (units: the skeleton's, per second)\n\n",
-              r.clips + static_cast<int>(r.blends.size() + r.transitions.size()), r.reference_clips, r.reference_styles.size());
-  std::printf("| style | clips | root speed (real) | speed error | strides/s (real) | foot skate (real) | skate ratio | largest step (real) | jerk (real) | recognised | longest freeze |\n");
+  std::printf(
+      "%d generated clips against %d reference takes of %zu styles (units: the skeleton's, per "
+      "second)\n\n",
+      r.clips + static_cast<int>(r.blends.size() + r.transitions.size()), r.reference_clips,
+      r.reference_styles.size());
+  std::printf(
+      "| style | clips | root speed (real) | speed error | strides/s (real) | foot skate (real) | "
+      "skate ratio | largest step (real) | jerk (real) | recognised | longest freeze |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const StyleQuality& q : r.styles) {
-    std::printf("| %s | %d%s | %.1f (%.1f) | %s | %.2f (%.2f) | %.2f (%.2f) | %.2fx | %.2f (%.2f) | %.0f (%.0f) | %d/%d | %.1f s |\n",
-                q.style.c_str(), q.clips, q.finite < q.clips ? " (NaN in some)" : "", q.root_speed, q.reference_root_speed,
-                percent(q.speed_error).c_str(), q.stride_frequency, q.reference_stride_frequency, q.foot_skate,
-                q.reference_foot_skate, q.skate_ratio, q.max_joint_step, q.reference_max_joint_step, q.jerk, q.reference_jerk,
-                q.recognised, q.clips, q.longest_freeze);
+    std::printf(
+        "| %s | %d%s | %.1f (%.1f) | %s | %.2f (%.2f) | %.2f (%.2f) | %.2fx | %.2f (%.2f) | %.0f "
+        "(%.0f) | %d/%d | %.1f s |\n",
+        q.style.c_str(), q.clips, q.finite < q.clips ? " (NaN in some)" : "", q.root_speed,
+        q.reference_root_speed, percent(q.speed_error).c_str(), q.stride_frequency,
+        q.reference_stride_frequency, q.foot_skate, q.reference_foot_skate, q.skate_ratio,
+        q.max_joint_step, q.reference_max_joint_step, q.jerk, q.reference_jerk, q.recognised,
+        q.clips, q.longest_freeze);
   }
-  std::printf("\noverall: %d/%d clips recognised (the classifier on the reference takes: %d/%d), mean |speed error| %.0f%%, "
-              "mean skate ratio %.2fx, longest freeze %.1f s, %d/%d clips finite\n",
-              r.recognised, r.clips, r.reference_recognised, r.reference_clips, 100 * r.mean_abs_speed_error, r.mean_skate_ratio,
-              r.longest_freeze, r.finite, r.clips);
+  std::printf(
+      "\noverall: %d/%d clips recognised (the classifier on the reference takes: %d/%d), mean "
+      "|speed error| %.0f%%, "
+      "mean skate ratio %.2fx, longest freeze %.1f s, %d/%d clips finite\n",
+      r.recognised, r.clips, r.reference_recognised, r.reference_clips,
+      100 * r.mean_abs_speed_error, r.mean_skate_ratio, r.longest_freeze, r.finite, r.clips);
   if (!r.styles.empty()) {
-    std::printf("targets (speed within %.0f%%, skate at most %.2gx, recognised): %zu of %zu styles meet them%s%s\n",
-                100 * o.targets.speed, o.targets.skate, targets.met.size(), r.styles.size(),
-                targets.missed.empty() ? "" : "; missed: ", join(targets.missed).c_str());
+    std::printf(
+        "targets (speed within %.0f%%, skate at most %.2gx, recognised): %zu of %zu styles meet "
+        "them%s%s\n",
+        100 * o.targets.speed, o.targets.skate, targets.met.size(), r.styles.size(),
+        targets.missed.empty() ? "" : "; missed: ", join(targets.missed).c_str());
   }
   for (const BlendQuality& b : r.blends) {
-    std::printf("blend %s (%s + %s): speed at %.2f, pose at %.2f of the way from %s to %s: %s\n", b.name.c_str(), b.a.c_str(),
-                b.b.c_str(), b.speed_position, b.pose_position, b.a.c_str(), b.b.c_str(), b.between ? "between" : "not between");
+    std::printf("blend %s (%s + %s): speed at %.2f, pose at %.2f of the way from %s to %s: %s\n",
+                b.name.c_str(), b.a.c_str(), b.b.c_str(), b.speed_position, b.pose_position,
+                b.a.c_str(), b.b.c_str(), b.between ? "between" : "not between");
   }
   for (const TransitionQuality& t : r.transitions) {
-    std::printf("transition %s (%s -> %s): largest step %.2fx the data's largest (%s), longest freeze %.1f s\n", t.name.c_str(),
-                t.a.c_str(), t.b.c_str(), t.jump, t.jump <= 1 ? "smooth" : "a jump", t.longest_freeze);
+    std::printf(
+        "transition %s (%s -> %s): largest step %.2fx the data's largest (%s), longest freeze %.1f "
+        "s\n",
+        t.name.c_str(), t.a.c_str(), t.b.c_str(), t.jump, t.jump <= 1 ? "smooth" : "a jump",
+        t.longest_freeze);
   }
   return 0;
 }
@@ -92,21 +111,36 @@ int run_evaluate(const EvaluateOptions& o) {
 
 Runner add_evaluate_command(CLI::App& app) {
   auto o = std::make_shared<EvaluateOptions>();
-  auto* cmd = app.add_subcommand("evaluate", "Measure generated BVH clips against real takes, per style: speed, foot skate, steps, style");
+  auto* cmd = app.add_subcommand(
+      "evaluate",
+      "Measure generated BVH clips against real takes, per style: speed, foot skate, steps, style");
   cmd->add_option("generated", o->generated, "Generated BVH files or folders")->required();
-  cmd->add_option("--reference", o->reference, "Real BVH takes or folders, labelled with their styles")->required();
+  cmd->add_option("--reference", o->reference,
+                  "Real BVH takes or folders, labelled with their styles")
+      ->required();
   cmd->add_option("--classifier-data", o->classifier,
-                  "Real takes to fit the style classifier on (default: --reference), labelled as --reference is");
-  cmd->add_option("--reference-labels", o->reference_labels, "labels.csv for the reference (default: one beside the takes)");
-  cmd->add_option("--reference-pattern", o->reference_pattern, "Regex whose first group in a reference file name is its style");
-  cmd->add_option("--style", o->given, "FILE=STYLE for a generated file (STYLE may be A+B, a blend, or A>B, a transition)");
+                  "Real takes to fit the style classifier on (default: --reference), labelled as "
+                  "--reference is");
+  cmd->add_option("--reference-labels", o->reference_labels,
+                  "labels.csv for the reference (default: one beside the takes)");
+  cmd->add_option("--reference-pattern", o->reference_pattern,
+                  "Regex whose first group in a reference file name is its style");
+  cmd->add_option(
+      "--style", o->given,
+      "FILE=STYLE for a generated file (STYLE may be A+B, a blend, or A>B, a transition)");
   cmd->add_option("--labels", o->labels_csv, "labels.csv for the generated files");
-  cmd->add_option("--label-pattern", o->pattern, "Regex whose first group in a generated file name is its style");
-  cmd->add_option("--feet", o->feet, "Foot joints (default: names with Foot, Toe or Ankle)")->delimiter(',');
-  cmd->add_option("--html", o->html, "Page of plots to write: feet height and speed over time, speed and skate per style");
-  cmd->add_option("--target-speed", o->targets.speed, "Per-style target: speed within this fraction of the takes' (0.10)")
+  cmd->add_option("--label-pattern", o->pattern,
+                  "Regex whose first group in a generated file name is its style");
+  cmd->add_option("--feet", o->feet, "Foot joints (default: names with Foot, Toe or Ankle)")
+      ->delimiter(',');
+  cmd->add_option(
+      "--html", o->html,
+      "Page of plots to write: feet height and speed over time, speed and skate per style");
+  cmd->add_option("--target-speed", o->targets.speed,
+                  "Per-style target: speed within this fraction of the takes' (0.10)")
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--target-skate", o->targets.skate, "Per-style target: skate at most this times the takes' (1.3)")
+  cmd->add_option("--target-skate", o->targets.skate,
+                  "Per-style target: skate at most this times the takes' (1.3)")
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--json", o->json, "Machine-readable result");
   return [=]() -> int { return *cmd ? run_evaluate(*o) : -1; };

@@ -13,8 +13,9 @@ namespace {
 // crbm info: the backend and device the environment (or --backend) selects.
 int run_info(const std::string& backend_override, bool json) {
   auto& registry = Registry::instance();
-  auto backend = backend_override.empty() ? registry.create_from_env()
-                                          : registry.create(backend_override, BackendOptions::from_env());
+  auto backend = backend_override.empty()
+                     ? registry.create_from_env()
+                     : registry.create(backend_override, BackendOptions::from_env());
   const DeviceInfo d = backend->device();
   if (json) {
     std::cout << "{\"version\": \"" CRBM_VERSION_STRING "\", \"backend\": \"" << backend->name()

@@ -1,6 +1,5 @@
 // The crbm command-line tool. Every failure prints "crbm: error: ..." and exits non-zero.
 #include <CLI/CLI.hpp>
-
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -10,7 +9,6 @@
 #include "crbm/error.hpp"
 #include "crbm/version.hpp"
 
-
 int main(int argc, char** argv) {
   CLI::App app{"crbm: conditional RBMs, factored conditional RBMs and conditional DBNs for motion"};
   app.set_version_flag("--version", std::string(CRBM_VERSION_STRING));
@@ -19,11 +17,16 @@ int main(int argc, char** argv) {
   std::string backend;
   namespace cli = crbm::cli;
   const std::vector<cli::Runner> runners = {
-      cli::add_info_command(app, backend),     cli::add_backends_command(app),
-      cli::add_data_commands(app),             cli::add_train_command(app, backend),
-      cli::add_generate_command(app, backend), cli::add_predict_command(app, backend),
-      cli::add_demo_command(app, backend),     cli::add_evaluate_command(app),
-      cli::add_view_command(app),              cli::add_compare_command(app, backend),
+      cli::add_info_command(app, backend),
+      cli::add_backends_command(app),
+      cli::add_data_commands(app),
+      cli::add_train_command(app, backend),
+      cli::add_generate_command(app, backend),
+      cli::add_predict_command(app, backend),
+      cli::add_demo_command(app, backend),
+      cli::add_evaluate_command(app),
+      cli::add_view_command(app),
+      cli::add_compare_command(app, backend),
       cli::add_bench_commands(app, backend),
   };
 

@@ -52,7 +52,8 @@ Hyperparameters model_hyperparameters(const ModelOptions& m) {
     h["sharing"] = m.sharing;
     if (m.linear_ar) h["linear_autoregression"] = "1";
   } else if (m.linear_ar) {
-    throw InvalidArgument("--linear-ar is for fcrbm and factored-crbm (the " + m.type + " has its unfactored A already)");
+    throw InvalidArgument("--linear-ar is for fcrbm and factored-crbm (the " + m.type +
+                          " has its unfactored A already)");
   }
   if (m.type == "gated-crbm") put("max_gated_weight_bytes", m.max_gated_mib << 20);
   return h;
@@ -61,8 +62,10 @@ Hyperparameters model_hyperparameters(const ModelOptions& m) {
 void StyleOptions::add_to(CLI::App* app) {
   app->add_option("--style", style, "One style");
   app->add_option("--blend", blend, "NAME=W,NAME=W: a mixture of styles");
-  app->add_option("--transition", transition, "NAME@FRAME,NAME@FRAME,...: move from style to style");
-  app->add_option("--crossfade", crossfade, "Frames of cross-fade before each transition key (30)")->check(CLI::NonNegativeNumber);
+  app->add_option("--transition", transition,
+                  "NAME@FRAME,NAME@FRAME,...: move from style to style");
+  app->add_option("--crossfade", crossfade, "Frames of cross-fade before each transition key (30)")
+      ->check(CLI::NonNegativeNumber);
   app->add_option("--style-values", values, "v1,v2,...: raw label values (real-valued controls)");
 }
 
@@ -88,9 +91,11 @@ double number(const std::string& text, const std::string& what) {
 
 }  // namespace
 
-LabelSchedule label_schedule(const StyleOptions& o, const std::vector<std::string>& styles, std::int64_t labels) {
+LabelSchedule label_schedule(const StyleOptions& o, const std::vector<std::string>& styles,
+                             std::int64_t labels) {
   const int given = !o.style.empty() + !o.blend.empty() + !o.transition.empty() + !o.values.empty();
-  if (given > 1) throw InvalidArgument("give one of --style, --blend, --transition, --style-values");
+  if (given > 1)
+    throw InvalidArgument("give one of --style, --blend, --transition, --style-values");
   if (labels == 0) {
     if (given) throw InvalidArgument("this model takes no style labels");
     return {};
@@ -98,17 +103,20 @@ LabelSchedule label_schedule(const StyleOptions& o, const std::vector<std::strin
   if (!o.values.empty()) {
     const auto items = split(o.values, ',');
     if (static_cast<std::int64_t>(items.size()) != labels) {
-      throw InvalidArgument("--style-values needs " + std::to_string(labels) + " comma-separated numbers");
+      throw InvalidArgument("--style-values needs " + std::to_string(labels) +
+                            " comma-separated numbers");
     }
     std::vector<float> row;
-    for (const auto& item : items) row.push_back(static_cast<float>(number(item, "--style-values")));
+    for (const auto& item : items)
+      row.push_back(static_cast<float>(number(item, "--style-values")));
     return LabelSchedule::values(row);
   }
   if (!o.blend.empty()) {
     std::vector<std::pair<int, double>> weights;
     for (const auto& item : split(o.blend, ',')) {
       const auto eq = item.find('=');
-      if (eq == std::string::npos) throw InvalidArgument("--blend wants NAME=WEIGHT,NAME=WEIGHT, got '" + item + "'");
+      if (eq == std::string::npos)
+        throw InvalidArgument("--blend wants NAME=WEIGHT,NAME=WEIGHT, got '" + item + "'");
       const double w = number(item.substr(eq + 1), "--blend weight");
       if (w < 0) throw InvalidArgument("--blend weights must be >= 0");
       weights.push_back({style_index(styles, item.substr(0, eq)), w});
@@ -122,9 +130,11 @@ LabelSchedule label_schedule(const StyleOptions& o, const std::vector<std::strin
     std::vector<LabelSchedule::Key> keys;
     for (const auto& item : split(o.transition, ',')) {
       const auto at = item.find('@');
-      if (at == std::string::npos) throw InvalidArgument("--transition wants NAME@FRAME,NAME@FRAME, got '" + item + "'");
+      if (at == std::string::npos)
+        throw InvalidArgument("--transition wants NAME@FRAME,NAME@FRAME, got '" + item + "'");
       const double f = number(item.substr(at + 1), "--transition frame");
-      if (f < 0 || f != std::floor(f)) throw InvalidArgument("--transition frames must be whole numbers >= 0");
+      if (f < 0 || f != std::floor(f))
+        throw InvalidArgument("--transition frames must be whole numbers >= 0");
       keys.push_back({static_cast<std::int64_t>(f), style_index(styles, item.substr(0, at))});
     }
     return LabelSchedule::transition(labels, keys, o.crossfade);

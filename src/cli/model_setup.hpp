@@ -3,10 +3,9 @@
 // label schedule.
 #pragma once
 
+#include <CLI/CLI.hpp>
 #include <cstdint>
 #include <string>
-
-#include <CLI/CLI.hpp>
 #include <vector>
 
 #include "common.hpp"
@@ -19,7 +18,7 @@ namespace crbm::cli {
 
 struct ModelOptions {
   std::string type;
-  std::int64_t hidden = 0;   // 0: the model's default
+  std::int64_t hidden = 0;  // 0: the model's default
   int order = 0;
   std::int64_t factors = 0;
   std::int64_t style_features = 0;
@@ -37,8 +36,8 @@ struct TrainOptions {
   std::int64_t batch = 100;
   int cd = 0;
   float lr_scale = 1;
-  int decay_epochs = 0;     // the rates fall linearly over the last N epochs
-  float decay_to = 0.1f;    // to this fraction
+  int decay_epochs = 0;   // the rates fall linearly over the last N epochs
+  float decay_to = 0.1f;  // to this fraction
   std::string chain_start = "data";
   float past_noise = -1;  // -1: the model's default
   std::uint64_t seed = 1;
@@ -64,7 +63,8 @@ struct StyleOptions {
 
 /// The schedule the options ask for (the first style when none is given; none for a model
 /// without labels). InvalidArgument naming the option for a malformed value or unknown style.
-LabelSchedule label_schedule(const StyleOptions& o, const std::vector<std::string>& styles, std::int64_t labels);
+LabelSchedule label_schedule(const StyleOptions& o, const std::vector<std::string>& styles,
+                             std::int64_t labels);
 
 /// The model type's reference training defaults, overridden by what the options give.
 TrainingConfig training_config(const std::string& type, const TrainOptions& t);

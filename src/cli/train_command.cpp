@@ -14,7 +14,8 @@
 namespace crbm::cli {
 namespace {
 
-int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions& dop, const std::string& backend_name) {
+int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions& dop,
+              const std::string& backend_name) {
   check_output_path(to.output);
   install_interrupt_handler();
   auto backend = make_backend(backend_name);
@@ -45,16 +46,18 @@ int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions&
     vd.variable = to.validate_variable;  // empty: test_data, not the training variable
     validation = load_data(vd, data.motion ? &data.dataset.pipeline : nullptr, "test_data");
     if (validation.motion != data.motion) {
-      throw InvalidArgument(data.motion ? "--validate: the training data is BVH motion: give BVH files"
-                                        : "--validate: the training data is feature files: give .mat or .csv data");
+      throw InvalidArgument(
+          data.motion ? "--validate: the training data is BVH motion: give BVH files"
+                      : "--validate: the training data is feature files: give .mat or .csv data");
     }
     ro.validation = &validation;
   }
   TrainingRun run(be, data, ro);
   Progress progress(to.quiet || to.json);
   if (const ValidationMonitor* monitor = run.validation()) {
-    progress.note("validation: " + std::to_string(monitor->frames()) + " held-out frames, scored every " +
-                  std::to_string(to.validate_every) + " epochs (mean-field one-step prediction, summed squared error)");
+    progress.note("validation: " + std::to_string(monitor->frames()) +
+                  " held-out frames, scored every " + std::to_string(to.validate_every) +
+                  " epochs (mean-field one-step prediction, summed squared error)");
   }
   RunEpoch last;
   int checkpoint_epoch = 0;
@@ -64,8 +67,8 @@ int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions&
       if (e.checkpointed) checkpoint_epoch = e.report.epoch;
       if (e.validated) {
         char line[160];
-        std::snprintf(line, sizeof line, "validation epoch %d: %.4f (best %.4f at epoch %d)", e.report.epoch, e.validation,
-                      e.best_validation, e.best_epoch);
+        std::snprintf(line, sizeof line, "validation epoch %d: %.4f (best %.4f at epoch %d)",
+                      e.report.epoch, e.validation, e.best_validation, e.best_epoch);
         progress.note(line);
       }
       return !g_interrupted;
@@ -73,24 +76,28 @@ int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions&
   } catch (const TrainingDiverged& e) {
     progress.done();
     // Checkpoints are written only after an epoch that passed the check, so the last is good.
-    const std::string kept = checkpoint_epoch > 0
-        ? "; the last checkpoint, " + checkpoint + " (epoch " + std::to_string(checkpoint_epoch) +
-              "), is intact with finite parameters, though they may already be on the way up: "
-              "train again with a lower --lr-scale, or --resume it with one"
-        : (to.resume.empty() ? "; no checkpoint had been written" : "; " + to.resume + " is unchanged");
+    const std::string kept =
+        checkpoint_epoch > 0
+            ? "; the last checkpoint, " + checkpoint + " (epoch " +
+                  std::to_string(checkpoint_epoch) +
+                  "), is intact with finite parameters, though they may already be on the way up: "
+                  "train again with a lower --lr-scale, or --resume it with one"
+            : (to.resume.empty() ? "; no checkpoint had been written"
+                                 : "; " + to.resume + " is unchanged");
     throw TrainingDiverged(std::string(e.what()) + "; " + to.output + " was not written" + kept);
   }
   progress.done();
   if (g_interrupted) {
-    std::fprintf(stderr, "crbm: interrupted after epoch %d; %s was not written%s\n", run.epoch(), to.output.c_str(),
+    std::fprintf(stderr, "crbm: interrupted after epoch %d; %s was not written%s\n", run.epoch(),
+                 to.output.c_str(),
                  to.checkpoint_every > 0 ? ("; the last checkpoint is " + checkpoint).c_str() : "");
     return 130;
   }
   const ValidationMonitor* monitor = run.validation();
   if (monitor) {
     char line[200];
-    std::snprintf(line, sizeof line, "validation: best %.4f at epoch %d%s%s", monitor->best_score(), monitor->best_epoch(),
-                  last.patience_ran_out ? "; stopped by --patience" : "",
+    std::snprintf(line, sizeof line, "validation: best %.4f at epoch %d%s%s", monitor->best_score(),
+                  monitor->best_epoch(), last.patience_ran_out ? "; stopped by --patience" : "",
                   to.early_stop ? "; the model keeps that epoch's parameters" : "");
     progress.note(line);
   }
@@ -102,16 +109,20 @@ int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions&
     std::string validation_json;
     if (!to.validate.empty()) {
       char v[120];
-      std::snprintf(v, sizeof v, ", \"validation_best\": %.6f, \"validation_best_epoch\": %d", best, best_epoch);
+      std::snprintf(v, sizeof v, ", \"validation_best\": %.6f, \"validation_best_epoch\": %d", best,
+                    best_epoch);
       validation_json = v;
     }
-    std::printf("{\"model\": \"%s\", \"type\": \"%s\", \"epochs\": %d, \"reconstruction_error\": %.6f, "
-                "\"seconds\": %.2f, \"backend\": \"%s\"%s}\n", json_escape(to.output).c_str(), mo.type.c_str(),
-                last.report.epoch, last.report.reconstruction_error, last.report.elapsed_seconds, be.name().c_str(),
-                validation_json.c_str());
+    std::printf(
+        "{\"model\": \"%s\", \"type\": \"%s\", \"epochs\": %d, \"reconstruction_error\": %.6f, "
+        "\"seconds\": %.2f, \"backend\": \"%s\"%s}\n",
+        json_escape(to.output).c_str(), mo.type.c_str(), last.report.epoch,
+        last.report.reconstruction_error, last.report.elapsed_seconds, be.name().c_str(),
+        validation_json.c_str());
   } else {
-    std::printf("wrote %s (%s, %d epochs, reconstruction error %.4f, %.1f s on %s)\n", to.output.c_str(), mo.type.c_str(),
-                last.report.epoch, last.report.reconstruction_error, last.report.elapsed_seconds, be.name().c_str());
+    std::printf("wrote %s (%s, %d epochs, reconstruction error %.4f, %.1f s on %s)\n",
+                to.output.c_str(), mo.type.c_str(), last.report.epoch,
+                last.report.reconstruction_error, last.report.elapsed_seconds, be.name().c_str());
   }
   return 0;
 }
@@ -122,49 +133,82 @@ Runner add_train_command(CLI::App& app, std::string& backend_name) {
   auto mo = std::make_shared<ModelOptions>();
   auto to = std::make_shared<TrainOptions>();
   auto dop = std::make_shared<DataOptions>();
-  auto* train = app.add_subcommand("train", "Train a crbm, fcrbm or cdbn on motion (BVH) or feature files (.mat, .csv)");
+  auto* train = app.add_subcommand(
+      "train", "Train a crbm, fcrbm or cdbn on motion (BVH) or feature files (.mat, .csv)");
   train->add_option("--model", mo->type, kModelTypeList)
       ->required()
-      ->check(CLI::IsMember({"crbm", "style-crbm", "gated-crbm", "factored-crbm", "fcrbm", "cdbn"}));
+      ->check(
+          CLI::IsMember({"crbm", "style-crbm", "gated-crbm", "factored-crbm", "fcrbm", "cdbn"}));
   dop->add_to(train);
-  train->add_option("--hidden", mo->hidden, "Hidden units (crbm/cdbn 150, fcrbm 600)")->check(CLI::PositiveNumber);
-  train->add_option("--order", mo->order, "Frames of history (crbm/cdbn 3, fcrbm 12)")->check(CLI::PositiveNumber);
-  train->add_option("--factors", mo->factors, "fcrbm: factors per interaction (200)")->check(CLI::PositiveNumber);
-  train->add_option("--style-features", mo->style_features, "fcrbm: style features Z (100)")->check(CLI::PositiveNumber);
-  train->add_option("--sharing", mo->sharing, "fcrbm: none, style, style-past, style-past-visible, full")
+  train->add_option("--hidden", mo->hidden, "Hidden units (crbm/cdbn 150, fcrbm 600)")
+      ->check(CLI::PositiveNumber);
+  train->add_option("--order", mo->order, "Frames of history (crbm/cdbn 3, fcrbm 12)")
+      ->check(CLI::PositiveNumber);
+  train->add_option("--factors", mo->factors, "fcrbm: factors per interaction (200)")
+      ->check(CLI::PositiveNumber);
+  train->add_option("--style-features", mo->style_features, "fcrbm: style features Z (100)")
+      ->check(CLI::PositiveNumber);
+  train
+      ->add_option("--sharing", mo->sharing,
+                   "fcrbm: none, style, style-past, style-past-visible, full")
       ->check(CLI::IsMember({"none", "style", "style-past", "style-past-visible", "full"}));
-  train->add_option("--init-scale", mo->init_scale, "fcrbm: weights start as this times N(0,1) (0.01)");
-  train->add_flag("--linear-ar", mo->linear_ar, "fcrbm: add an unfactored autoregressive term A beside the factored one");
-  train->add_option("--ar-init", mo->ar_init, "random, or least-squares: A and a start at the AR(n) fit of the data")
+  train->add_option("--init-scale", mo->init_scale,
+                    "fcrbm: weights start as this times N(0,1) (0.01)");
+  train->add_flag("--linear-ar", mo->linear_ar,
+                  "fcrbm: add an unfactored autoregressive term A beside the factored one");
+  train
+      ->add_option("--ar-init", mo->ar_init,
+                   "random, or least-squares: A and a start at the AR(n) fit of the data")
       ->check(CLI::IsMember({"random", "least-squares"}));
-  train->add_option("--hidden2", mo->hidden2, "cdbn: hidden units of layer 2 (150)")->check(CLI::PositiveNumber);
-  train->add_option("--order2", mo->order2, "cdbn: order of layer 2 (3)")->check(CLI::PositiveNumber);
-  train->add_option("--max-gated-mib", mo->max_gated_mib, "gated-crbm: refuse three-way weights above this many MiB (256)")->check(CLI::PositiveNumber);
-  train->add_option("--epochs", to->epochs, "Epochs (crbm/cdbn 2000, fcrbm 200)")->check(CLI::PositiveNumber);
+  train->add_option("--hidden2", mo->hidden2, "cdbn: hidden units of layer 2 (150)")
+      ->check(CLI::PositiveNumber);
+  train->add_option("--order2", mo->order2, "cdbn: order of layer 2 (3)")
+      ->check(CLI::PositiveNumber);
+  train
+      ->add_option("--max-gated-mib", mo->max_gated_mib,
+                   "gated-crbm: refuse three-way weights above this many MiB (256)")
+      ->check(CLI::PositiveNumber);
+  train->add_option("--epochs", to->epochs, "Epochs (crbm/cdbn 2000, fcrbm 200)")
+      ->check(CLI::PositiveNumber);
   train->add_option("--batch", to->batch, "Minibatch size (100)")->check(CLI::PositiveNumber);
   train->add_option("--cd", to->cd, "CD-k steps (crbm 1, fcrbm 10)")->check(CLI::PositiveNumber);
   train->add_option("--lr-scale", to->lr_scale, "Multiply every learning rate by this (1)");
-  train->add_option("--decay-epochs", to->decay_epochs, "The learning rates fall linearly over the last N epochs (0)")
+  train
+      ->add_option("--decay-epochs", to->decay_epochs,
+                   "The learning rates fall linearly over the last N epochs (0)")
       ->check(CLI::NonNegativeNumber);
-  train->add_option("--decay-to", to->decay_to, "... to this fraction of their value (0.1)")->check(CLI::Range(0.0, 1.0));
-  train->add_option("--chain-start", to->chain_start, "CD's negative chain starts at the data (as the releases) or the previous-frame")
+  train->add_option("--decay-to", to->decay_to, "... to this fraction of their value (0.1)")
+      ->check(CLI::Range(0.0, 1.0));
+  train
+      ->add_option("--chain-start", to->chain_start,
+                   "CD's negative chain starts at the data (as the releases) or the previous-frame")
       ->check(CLI::IsMember({"data", "previous-frame"}));
-  train->add_option("--past-noise", to->past_noise, "Noise stddev on the past in training (fcrbm 1, crbm 0)");
+  train->add_option("--past-noise", to->past_noise,
+                    "Noise stddev on the past in training (fcrbm 1, crbm 0)");
   train->add_option("--seed", to->seed, "Seed (1)");
-  train->add_option("--checkpoint-every", to->checkpoint_every, "Write OUTPUT.ckpt every N epochs")->check(CLI::NonNegativeNumber);
+  train->add_option("--checkpoint-every", to->checkpoint_every, "Write OUTPUT.ckpt every N epochs")
+      ->check(CLI::NonNegativeNumber);
   train->add_option("--resume", to->resume, "Continue from a checkpoint")->check(CLI::ExistingFile);
   train->add_flag("--no-balance", to->no_balance, "Do not repeat takes of rarer styles");
-  train->add_option("--validate", to->validate, "Held-out data (as --data) scored every --validate-every epochs: one-step prediction");
-  train->add_option("--validate-variable", to->validate_variable, "MAT variable of --validate (test_data)");
-  train->add_option("--validate-every", to->validate_every, "Epochs between validations (5)")->check(CLI::PositiveNumber);
-  train->add_flag("--early-stop", to->early_stop, "Write the parameters of the best validated epoch, not the last");
-  train->add_option("--patience", to->patience, "Stop after this many validations without improvement (0: never)")
+  train->add_option(
+      "--validate", to->validate,
+      "Held-out data (as --data) scored every --validate-every epochs: one-step prediction");
+  train->add_option("--validate-variable", to->validate_variable,
+                    "MAT variable of --validate (test_data)");
+  train->add_option("--validate-every", to->validate_every, "Epochs between validations (5)")
+      ->check(CLI::PositiveNumber);
+  train->add_flag("--early-stop", to->early_stop,
+                  "Write the parameters of the best validated epoch, not the last");
+  train
+      ->add_option("--patience", to->patience,
+                   "Stop after this many validations without improvement (0: never)")
       ->check(CLI::NonNegativeNumber);
   train->add_flag("--quiet", to->quiet, "No progress output");
   train->add_flag("--json", to->json, "Machine-readable result");
   train->add_option("-o,--output", to->output, "Model file to write")->required();
   train->add_option("--backend", backend_name, "Override CRBM_BACKEND (cpu, opencl)");
-  return [=, &backend_name]() -> int { return *train ? run_train(*mo, *to, *dop, backend_name) : -1; };
+  return
+      [=, &backend_name]() -> int { return *train ? run_train(*mo, *to, *dop, backend_name) : -1; };
 }
 
 }  // namespace crbm::cli

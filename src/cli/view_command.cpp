@@ -23,7 +23,8 @@ int run_view(const ViewOptions& o) {
   for (const auto& file : list_bvh_files(o.files)) {
     clips.push_back({std::filesystem::path(file).stem().string(), read_bvh(file), {}, {}});
   }
-  write_viewer(o.output, clips, o.title.empty() ? std::to_string(clips.size()) + " clips" : o.title);
+  write_viewer(o.output, clips,
+               o.title.empty() ? std::to_string(clips.size()) + " clips" : o.title);
   std::printf("wrote %s (%zu clips)\n", o.output.c_str(), clips.size());
   return 0;
 }

@@ -2,14 +2,13 @@
 // and the default fused Gibbs half-sweep of an implementation, as GEMMs and elementwise passes.
 #include "crbm/backend.hpp"
 
-#include "crbm/impl/backend_impl.hpp"
-#include "crbm/instrumentation.hpp"
-
 #include <cmath>
 #include <sstream>
 #include <utility>
 
 #include "crbm/error.hpp"
+#include "crbm/impl/backend_impl.hpp"
+#include "crbm/instrumentation.hpp"
 
 namespace crbm {
 namespace {
@@ -61,12 +60,16 @@ void* Backend::get_proc_address(const char* name) { return impl_->get_proc_addre
 BackendImplementation::~BackendImplementation() = default;
 void* BackendImplementation::get_proc_address(const char*) { return nullptr; }
 
-const BackendCounters& counters(const Backend& backend) { return backend.implementation().counters(); }
+const BackendCounters& counters(const Backend& backend) {
+  return backend.implementation().counters();
+}
 void reset_counters(Backend& backend) { backend.implementation().counters_ = BackendCounters{}; }
-void record_gemms(Backend& backend, std::vector<GemmCall>* sink) { backend.implementation().gemm_sink_ = sink; }
+void record_gemms(Backend& backend, std::vector<GemmCall>* sink) {
+  backend.implementation().gemm_sink_ = sink;
+}
 
-void Backend::check_f32(const char* op,
-                        std::initializer_list<std::pair<const char*, const Tensor*>> tensors) const {
+void Backend::check_f32(
+    const char* op, std::initializer_list<std::pair<const char*, const Tensor*>> tensors) const {
   for (const auto& [role, t] : tensors) {
     check_mine(op, *t);
     check_dtype(op, role, *t, DType::kF32);
@@ -248,8 +251,9 @@ void Backend::gibbs_hidden(const Tensor& x, const Tensor& gate, Transpose trans_
                            const Tensor& bias, const Tensor& prob, const Tensor& sample,
                            RandomDraw draw, const Tensor& out, const Tensor& out_bias, int steps) {
   const char* op = "gibbs_hidden";
-  check_f32(op, {{"x", &x}, {"W", &w}, {"bias", &bias}, {"prob", &prob}, {"sample", &sample},
-                 {"out", &out}});
+  check_f32(
+      op,
+      {{"x", &x}, {"W", &w}, {"bias", &bias}, {"prob", &prob}, {"sample", &sample}, {"out", &out}});
   if (!gate.empty()) check_f32(op, {{"gate", &gate}});
   if (!out_bias.empty()) check_f32(op, {{"out_bias", &out_bias}});
   const bool hidden_major = trans_w == Transpose::kYes;
@@ -265,7 +269,8 @@ void Backend::gibbs_hidden(const Tensor& x, const Tensor& gate, Transpose trans_
   if (!gate.empty()) check_same_shape(op, "x", x, "gate", gate);
   if (!out_bias.empty()) check_same_shape(op, "x", x, "out_bias", out_bias);
   for (const Tensor* result : {&prob, &sample}) {
-    for (const Tensor* input : {&x, &w, &bias, &out, &gate, &out_bias, result == &prob ? &sample : &prob}) {
+    for (const Tensor* input :
+         {&x, &w, &bias, &out, &gate, &out_bias, result == &prob ? &sample : &prob}) {
       if (!input->empty() && overlaps(*result, *input)) {
         fail(op, "prob and sample may not overlap each other, x, W, bias, gate, out or out_bias");
       }
@@ -275,33 +280,39 @@ void Backend::gibbs_hidden(const Tensor& x, const Tensor& gate, Transpose trans_
       (!out_bias.empty() && overlaps(out, out_bias))) {
     fail(op, "out may alias x but not W, bias, gate or out_bias");
   }
-  if (overlaps(out, x) && out.offset() != x.offset()) fail(op, "out must be x itself or not overlap it");
+  if (overlaps(out, x) && out.offset() != x.offset())
+    fail(op, "out must be x itself or not overlap it");
   if (steps < 1) fail(op, "steps must be >= 1, got " + std::to_string(steps));
   if (steps > 1 && !(out.buffer() == x.buffer() && out.offset() == x.offset())) {
     fail(op, "with steps > 1 the sweep repeats in place: out must be x");
   }
   ++impl_->counters_.ops;
-  impl_->counters_.gemm_flops += static_cast<std::uint64_t>(steps) * static_cast<std::uint64_t>(4 * rows * h * f);
+  impl_->counters_.gemm_flops +=
+      static_cast<std::uint64_t>(steps) * static_cast<std::uint64_t>(4 * rows * h * f);
   for (int s = 0; impl_->gemm_sink_ && s < steps; ++s) {
     impl_->gemm_sink_->push_back({Transpose::kNo, trans_w, rows, h, f, 1.0f});
-    impl_->gemm_sink_->push_back({Transpose::kNo, hidden_major ? Transpose::kNo : Transpose::kYes, rows, f, h, 0.0f});
+    impl_->gemm_sink_->push_back(
+        {Transpose::kNo, hidden_major ? Transpose::kNo : Transpose::kYes, rows, f, h, 0.0f});
   }
   if (rows == 0 || h == 0 || f == 0) {
     // No rows, no hiddens or no inputs: the GEMM path's rules (empty sums are 0); every step
     // gives the same out, and prob and sample from the last step's draw.
     if (out.size()) {
-      if (out_bias.empty()) impl_->do_fill(out, 0.0f); else impl_->do_copy(out_bias, out);
+      if (out_bias.empty())
+        impl_->do_fill(out, 0.0f);
+      else
+        impl_->do_copy(out_bias, out);
     }
     if (prob.size()) {
       impl_->do_copy(bias, prob);
-      impl_->do_bias_sigmoid_bernoulli(prob, nullptr, prob, sample, draw_after(draw, rows * h, steps - 1));
+      impl_->do_bias_sigmoid_bernoulli(prob, nullptr, prob, sample,
+                                       draw_after(draw, rows * h, steps - 1));
     }
     return;
   }
-  impl_->do_gibbs_hidden(x, gate.empty() ? nullptr : &gate, trans_w, w, bias, prob, sample, draw, out,
-                  out_bias.empty() ? nullptr : &out_bias, steps);
+  impl_->do_gibbs_hidden(x, gate.empty() ? nullptr : &gate, trans_w, w, bias, prob, sample, draw,
+                         out, out_bias.empty() ? nullptr : &out_bias, steps);
 }
-
 
 void Backend::softplus(const Tensor& x, const Tensor& out) {
   check_f32("softplus", {{"x", &x}, {"out", &out}});
@@ -343,8 +354,8 @@ void Backend::row_outer(const Tensor& a, const Tensor& b, const Tensor& out) {
   const char* op = "row_outer";
   check_f32(op, {{"a", &a}, {"b", &b}, {"out", &out}});
   if (b.rows() != a.rows() || out.rows() != a.rows() || out.cols() != a.cols() * b.cols()) {
-    fail(op, "need a R x n, b R x m, out R x (n * m); got a " + a.describe() + ", b " + b.describe() +
-                 ", out " + out.describe());
+    fail(op, "need a R x n, b R x m, out R x (n * m); got a " + a.describe() + ", b " +
+                 b.describe() + ", out " + out.describe());
   }
   ++impl_->counters_.ops;
   if (out.size()) impl_->do_row_outer(a, b, out);
@@ -354,8 +365,8 @@ void Backend::row_contract(const Tensor& t, const Tensor& b, const Tensor& out) 
   const char* op = "row_contract";
   check_f32(op, {{"t", &t}, {"b", &b}, {"out", &out}});
   if (b.rows() != t.rows() || out.rows() != t.rows() || t.cols() != out.cols() * b.cols()) {
-    fail(op, "need t R x (n * m), b R x m, out R x n; got t " + t.describe() + ", b " + b.describe() +
-                 ", out " + out.describe());
+    fail(op, "need t R x (n * m), b R x m, out R x n; got t " + t.describe() + ", b " +
+                 b.describe() + ", out " + out.describe());
   }
   ++impl_->counters_.ops;
   if (out.size()) impl_->do_row_contract(t, b, out);
@@ -417,9 +428,9 @@ void Backend::gather_rows(const Tensor& data, const Tensor& index, const Tensor&
   check_f32("gather_rows", {{"data", &data}, {"out", &out}});
   check_dtype("gather_rows", "index", index, DType::kI32);
   if (index.size() != out.rows() || out.cols() != data.cols()) {
-    fail("gather_rows", "need index with out.rows() elements and out.cols() == data.cols(); got data " +
-                            data.describe() + ", index " + index.describe() + ", out " +
-                            out.describe());
+    fail("gather_rows",
+         "need index with out.rows() elements and out.cols() == data.cols(); got data " +
+             data.describe() + ", index " + index.describe() + ", out " + out.describe());
   }
   ++impl_->counters_.ops;
   if (out.size()) impl_->do_gather_rows(data, index, out);
@@ -434,17 +445,17 @@ void Backend::gather_history(const Tensor& data, const Tensor& index, int order,
   if (index.size() != out.rows() || out.cols() != order * data.cols()) {
     fail("gather_history", "need index with out.rows() elements and out.cols() == order * " +
                                std::string("data.cols(); got data ") + data.describe() +
-                               ", order " + std::to_string(order) + ", index " +
-                               index.describe() + ", out " + out.describe());
+                               ", order " + std::to_string(order) + ", index " + index.describe() +
+                               ", out " + out.describe());
   }
   ++impl_->counters_.ops;
   if (out.size()) impl_->do_gather_history(data, index, order, out);
 }
 
 void BackendImplementation::do_gibbs_hidden(const Tensor& x, const Tensor* gate, Transpose trans_w,
-                              const Tensor& w, const Tensor& bias, const Tensor& prob,
-                              const Tensor& sample, RandomDraw draw, const Tensor& out,
-                              const Tensor* out_bias, int steps) {
+                                            const Tensor& w, const Tensor& bias, const Tensor& prob,
+                                            const Tensor& sample, RandomDraw draw,
+                                            const Tensor& out, const Tensor* out_bias, int steps) {
   const std::int64_t rows = x.rows(), f = x.cols(), h = bias.cols();
   const Transpose back = trans_w == Transpose::kYes ? Transpose::kNo : Transpose::kYes;
   for (int s = 0; s < steps; ++s) {  // with steps > 1, out is x

@@ -1,10 +1,11 @@
 // BackendOptions::from_env: the one place where crbm reads the variables that set up a backend.
+#include "environment.hpp"
+
 #include <cstdlib>
 #include <sstream>
 
 #include "crbm/error.hpp"
 #include "crbm/registry.hpp"
-#include "environment.hpp"
 
 namespace crbm {
 namespace {
@@ -14,7 +15,8 @@ std::string get(const char* name) {
   return value ? value : "";
 }
 
-void check_choice(const char* variable, const std::string& value, std::initializer_list<const char*> choices) {
+void check_choice(const char* variable, const std::string& value,
+                  std::initializer_list<const char*> choices) {
   if (value.empty()) return;
   std::string list;
   for (const char* c : choices) {
@@ -37,7 +39,8 @@ BackendOptions BackendOptions::from_env() {
     char* end = nullptr;
     const long n = std::strtol(threads.c_str(), &end, 10);
     if (*end != '\0' || n < 1 || n > 256) {
-      throw InvalidArgument("CRBM_CPU_THREADS='" + threads + "' is not a thread count: use 1 to 256");
+      throw InvalidArgument("CRBM_CPU_THREADS='" + threads +
+                            "' is not a thread count: use 1 to 256");
     }
     o.cpu_threads = static_cast<int>(n);
   }

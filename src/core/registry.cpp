@@ -12,10 +12,10 @@
 #include <mutex>
 #include <sstream>
 
-#include "crbm/error.hpp"
-#include "crbm/log.hpp"
-#include "crbm/impl/plugin.hpp"
 #include "cpu/cpu_backend.hpp"
+#include "crbm/error.hpp"
+#include "crbm/impl/plugin.hpp"
+#include "crbm/log.hpp"
 #include "environment.hpp"
 
 namespace crbm {
@@ -125,8 +125,9 @@ struct Registry::Impl {
     std::string hint = "\n  (set CRBM_BACKEND_PATH to the folder that holds the plugin)";
 #ifdef CRBM_NO_OPENCL_PLUGIN
     if (std::string(known.name) == "opencl")
-      hint = "\n  (this crbm was built without its OpenCL backend, CRBM_BUILD_OPENCL=OFF: rebuild "
-             "with it, or set CRBM_BACKEND_PATH to a folder that holds the plugin)";
+      hint =
+          "\n  (this crbm was built without its OpenCL backend, CRBM_BUILD_OPENCL=OFF: rebuild "
+          "with it, or set CRBM_BACKEND_PATH to a folder that holds the plugin)";
 #endif
     throw BackendLoadError("backend '" + std::string(known.name) + "' could not be loaded (" +
                            known.plugin_file + "); searched:" + tried.str() + hint);
@@ -186,8 +187,7 @@ std::vector<BackendStatus> Registry::status(const BackendOptions& options) {
         Dl_info info{};
         std::lock_guard<std::mutex> lock(impl_->mutex);
         void* entry = reinterpret_cast<void*>(impl_->plugins.at(k.name)->list_devices);
-        s.location = dladdr(entry, &info) && info.dli_fname ? info.dli_fname
-                                                                               : k.plugin_file;
+        s.location = dladdr(entry, &info) && info.dli_fname ? info.dli_fname : k.plugin_file;
       }
     } catch (const Error& e) {
       s.reason = e.what();
@@ -211,7 +211,9 @@ std::unique_ptr<Backend> Registry::create(const std::string& name, const Backend
   return iface->create(options);
 }
 
-std::string Registry::canonical_name(const std::string& name) const { return find_known(name).name; }
+std::string Registry::canonical_name(const std::string& name) const {
+  return find_known(name).name;
+}
 
 std::string Registry::selected_name() const {
   const std::string name = backend_name_from_env();
@@ -219,7 +221,8 @@ std::string Registry::selected_name() const {
   try {
     return find_known(name).name;
   } catch (const BackendLoadError&) {
-    throw BackendLoadError("CRBM_BACKEND='" + name + "' is not a backend; valid choices: " + valid_names());
+    throw BackendLoadError("CRBM_BACKEND='" + name +
+                           "' is not a backend; valid choices: " + valid_names());
   }
 }
 
@@ -228,7 +231,8 @@ std::unique_ptr<Backend> Registry::create_from_env() {
   return create(name, BackendOptions::from_env());
 }
 
-void* Registry::get_proc_address(const std::string& backend, const char* proc, const BackendOptions& options) {
+void* Registry::get_proc_address(const std::string& backend, const char* proc,
+                                 const BackendOptions& options) {
   const KnownBackend& known = find_known(backend);
   if (!known.plugin_file) return nullptr;
   std::lock_guard<std::mutex> lock(impl_->mutex);
@@ -236,7 +240,9 @@ void* Registry::get_proc_address(const std::string& backend, const char* proc, c
   return iface->get_proc_address ? iface->get_proc_address(proc) : nullptr;
 }
 
-std::unique_ptr<Backend> create_backend_from_env() { return Registry::instance().create_from_env(); }
+std::unique_ptr<Backend> create_backend_from_env() {
+  return Registry::instance().create_from_env();
+}
 
 std::unique_ptr<Backend> create_backend(const std::string& name, const BackendOptions& options) {
   return Registry::instance().create(name, options);

@@ -21,7 +21,8 @@ SequenceData upload_sequences(Backend& backend, const std::vector<HostSequence>&
   const std::int64_t dim = sequences[0].dim, label_dim = sequences[0].label_dim;
   std::int64_t total = 0;
   for (const auto& s : sequences) {
-    const std::string who = s.name.empty() ? std::string("a sequence") : "sequence '" + s.name + "'";
+    const std::string who =
+        s.name.empty() ? std::string("a sequence") : "sequence '" + s.name + "'";
     if (s.dim != dim || s.label_dim != label_dim) {
       throw InvalidArgument("upload_sequences: " + who + " has " + std::to_string(s.dim) +
                             " dims and " + std::to_string(s.label_dim) + " labels, the first has " +
@@ -41,7 +42,8 @@ SequenceData upload_sequences(Backend& backend, const std::vector<HostSequence>&
   frames.reserve(static_cast<std::size_t>(total * dim));
   labels.reserve(static_cast<std::size_t>(total * label_dim));
   for (const auto& s : sequences) {
-    data.starts.push_back(static_cast<std::int64_t>(frames.size()) / std::max<std::int64_t>(dim, 1));
+    data.starts.push_back(static_cast<std::int64_t>(frames.size()) /
+                          std::max<std::int64_t>(dim, 1));
     data.lengths.push_back(s.rows);
     frames.insert(frames.end(), s.frames.begin(), s.frames.end());
     labels.insert(labels.end(), s.labels.begin(), s.labels.end());

@@ -34,9 +34,8 @@ Tensor Tensor::rows(std::int64_t first, std::int64_t count) const {
 
 Tensor Tensor::reshaped(std::int64_t rows, std::int64_t cols) const {
   if (rows < 0 || cols < 0 || rows * cols != size()) {
-    throw InvalidArgument("Tensor::reshaped(" + std::to_string(rows) + ", " +
-                          std::to_string(cols) + ") changes the size of a " + describe() +
-                          " tensor");
+    throw InvalidArgument("Tensor::reshaped(" + std::to_string(rows) + ", " + std::to_string(cols) +
+                          ") changes the size of a " + describe() + " tensor");
   }
   return Tensor(buffer_, offset_, rows, cols, dtype_);
 }

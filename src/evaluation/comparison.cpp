@@ -18,8 +18,9 @@ namespace crbm {
 namespace {
 
 // Scores predictions of `frames` of `data`, overall and per style of the take a frame is in.
-StyleScores score_by_style(const std::vector<float>& pred, const std::vector<float>& truth, const SequenceData& data,
-                      const std::vector<std::int32_t>& frames, const std::vector<int>& take_style, std::size_t styles) {
+StyleScores score_by_style(const std::vector<float>& pred, const std::vector<float>& truth,
+                           const SequenceData& data, const std::vector<std::int32_t>& frames,
+                           const std::vector<int>& take_style, std::size_t styles) {
   const std::int64_t d = data.dim();
   StyleScores s;
   s.all = score_predictions(pred, truth, d, frames).mean_sum_squared;
@@ -30,15 +31,18 @@ StyleScores score_by_style(const std::vector<float>& pred, const std::vector<flo
     while (take + 1 < data.starts.size() && frames[k] >= data.starts[take + 1]) ++take;
     double e = 0;
     for (std::int64_t j = 0; j < d; ++j) {
-      const double diff = double(pred[k * static_cast<std::size_t>(d) + static_cast<std::size_t>(j)]) -
-                          truth[static_cast<std::size_t>(frames[k]) * static_cast<std::size_t>(d) + static_cast<std::size_t>(j)];
+      const double diff =
+          double(pred[k * static_cast<std::size_t>(d) + static_cast<std::size_t>(j)]) -
+          truth[static_cast<std::size_t>(frames[k]) * static_cast<std::size_t>(d) +
+                static_cast<std::size_t>(j)];
       e += diff * diff;
     }
     const auto st = static_cast<std::size_t>(take_style[take]);
     sum[st] += e;
     ++count[st];
   }
-  for (std::size_t st = 0; st < styles; ++st) s.per_style.push_back(count[st] ? sum[st] / double(count[st]) : NAN);
+  for (std::size_t st = 0; st < styles; ++st)
+    s.per_style.push_back(count[st] ? sum[st] / double(count[st]) : NAN);
   return s;
 }
 
@@ -49,10 +53,12 @@ double mean_of(const std::vector<double>& v) {
 }
 
 // The hyperparameters of a `type` under the comparison's budget.
-Hyperparameters hyperparameters_for(const std::string& type, const ComparisonConfig& o, std::int64_t dim,
-                                    std::int64_t styles) {
-  Hyperparameters h = {{"visible", std::to_string(dim)}, {"seed", std::to_string(o.seed)},
-                       {"hidden", std::to_string(o.hidden)}, {"order", std::to_string(o.order)}};
+Hyperparameters hyperparameters_for(const std::string& type, const ComparisonConfig& o,
+                                    std::int64_t dim, std::int64_t styles) {
+  Hyperparameters h = {{"visible", std::to_string(dim)},
+                       {"seed", std::to_string(o.seed)},
+                       {"hidden", std::to_string(o.hidden)},
+                       {"order", std::to_string(o.order)}};
   if (model_type_takes_labels(type)) h["labels"] = std::to_string(styles);
   if (type == "fcrbm" || type == "factored-crbm") {
     std::ostringstream scale;
@@ -70,11 +76,16 @@ Hyperparameters hyperparameters_for(const std::string& type, const ComparisonCon
 ComparisonReport compare_models(Backend& be, const MotionDataset& all, const ComparisonConfig& o,
                                 const ComparisonProgress& progress) {
   if (all.styles.size() < 2) {
-    throw InvalidArgument("a comparison needs BVH takes labelled with at least two styles (--labels, --label-pattern, --style)");
+    throw InvalidArgument(
+        "a comparison needs BVH takes labelled with at least two styles (--labels, "
+        "--label-pattern, --style)");
   }
   for (const auto& type : o.models) {
-    if (type == "cdbn" || (!model_type_takes_labels(type) && type != "crbm" && type != "factored-crbm")) {
-      throw InvalidArgument("a comparison takes crbm, style-crbm, gated-crbm, factored-crbm and fcrbm, not '" + type + "'");
+    if (type == "cdbn" ||
+        (!model_type_takes_labels(type) && type != "crbm" && type != "factored-crbm")) {
+      throw InvalidArgument(
+          "a comparison takes crbm, style-crbm, gated-crbm, factored-crbm and fcrbm, not '" + type +
+          "'");
     }
   }
   ComparisonReport report;
@@ -100,7 +111,8 @@ ComparisonReport compare_models(Backend& be, const MotionDataset& all, const Com
   std::vector<double> style_speed(styles, 0.0);
   std::vector<int> style_takes(styles, 0);
   for (const auto& take : all.takes) {
-    const MotionMeasures m = measure_motion(downsample(take.motion, all.pipeline.downsample_factor()));
+    const MotionMeasures m =
+        measure_motion(downsample(take.motion, all.pipeline.downsample_factor()));
     data_largest = std::max(data_largest, m.max_joint_step);
     style_speed[static_cast<std::size_t>(take.style)] += m.root_speed;
     ++style_takes[static_cast<std::size_t>(take.style)];
@@ -110,7 +122,8 @@ ComparisonReport compare_models(Backend& be, const MotionDataset& all, const Com
   std::vector<int> train_style;
   for (const auto& take : train.takes) {
     const Motion m = downsample(take.motion, all.pipeline.downsample_factor());
-    train_windows.push_back(style_windows(m, measure_motion(m), std::max<std::int64_t>(4, std::lround(1.0 / frame_time))));
+    train_windows.push_back(style_windows(
+        m, measure_motion(m), std::max<std::int64_t>(4, std::lround(1.0 / frame_time))));
     train_style.push_back(take.style);
   }
   const StyleClassifier classifier(train_windows, train_style, static_cast<int>(styles));
@@ -125,8 +138,10 @@ ComparisonReport compare_models(Backend& be, const MotionDataset& all, const Com
     }
     return seqs;
   };
-  const SequenceData train_l = upload_sequences(be, train_seqs), test_l = upload_sequences(be, test_seqs);
-  const SequenceData train_u = upload_sequences(be, unlabelled(train_seqs)), test_u = upload_sequences(be, unlabelled(test_seqs));
+  const SequenceData train_l = upload_sequences(be, train_seqs),
+                     test_l = upload_sequences(be, test_seqs);
+  const SequenceData train_u = upload_sequences(be, unlabelled(train_seqs)),
+                     test_u = upload_sequences(be, unlabelled(test_seqs));
   const auto frames = test_l.valid_frames(o.order);
   if (frames.empty()) throw InvalidArgument("the held-out takes are shorter than the order");
   const auto truth = be.download(test_l.frames);
@@ -135,19 +150,22 @@ ComparisonReport compare_models(Backend& be, const MotionDataset& all, const Com
   auto& rows = report.rows;
   ComparisonRow prev;
   prev.name = "previous frame";
-  prev.mean_field = score_by_style(previous_frame_predictions(truth, d, frames), truth, test_l, frames, test_style, styles);
+  prev.mean_field = score_by_style(previous_frame_predictions(truth, d, frames), truth, test_l,
+                                   frames, test_style, styles);
   ComparisonRow ar;
   ar.name = "AR(" + std::to_string(o.order) + ") least squares";
   ar.parameters = (o.order * d + 1) * d;
-  ar.mean_field = score_by_style(AutoregressiveBaseline(train_seqs, o.order).predict(truth, frames), truth, test_l,
-                                 frames, test_style, styles);
+  ar.mean_field = score_by_style(AutoregressiveBaseline(train_seqs, o.order).predict(truth, frames),
+                                 truth, test_l, frames, test_style, styles);
   rows.push_back(prev);
   rows.push_back(ar);
 
   Tensor out = be.alloc(static_cast<std::int64_t>(frames.size()), d);
   for (const std::string& type : o.models) {
-    ModelStack b = make_model(be, type, hyperparameters_for(type, o, d, static_cast<std::int64_t>(styles)));
-    if (!b.model) throw InvalidArgument("compare_models: a " + type + " is not one of the single-model types");
+    ModelStack b =
+        make_model(be, type, hyperparameters_for(type, o, d, static_cast<std::int64_t>(styles)));
+    if (!b.model)
+      throw InvalidArgument("compare_models: a " + type + " is not one of the single-model types");
     Model& m = *b.model;
     const bool styled = m.label_dim() > 0;
     TrainingConfig tc = TrainingConfig::for_model(type);
@@ -174,7 +192,8 @@ ComparisonReport compare_models(Backend& be, const MotionDataset& all, const Com
     row.name = type;
     row.styled = styled;
     row.parameters = m.parameter_count();
-    row.train_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    row.train_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     SamplerConfig sc = SamplerConfig::for_model(type);
     sc.seed = o.seed;
     SamplerConfig mf = sc;
@@ -190,8 +209,10 @@ ComparisonReport compare_models(Backend& be, const MotionDataset& all, const Com
       const auto history_of = [&](std::size_t style) {
         std::size_t take = 0;
         while (train.takes[take].style != static_cast<int>(style)) ++take;
-        const std::int64_t at = tr.starts[take] + std::max<std::int64_t>(0, tr.lengths[take] / 2 - m.order());
-        return std::vector<float>(train_frames.begin() + at * d, train_frames.begin() + (at + m.order()) * d);
+        const std::int64_t at =
+            tr.starts[take] + std::max<std::int64_t>(0, tr.lengths[take] / 2 - m.order());
+        return std::vector<float>(train_frames.begin() + at * d,
+                                  train_frames.begin() + (at + m.order()) * d);
       };
       const auto S = static_cast<std::int64_t>(styles);
       Sampler sampler(m, S, sc);
@@ -201,7 +222,8 @@ ComparisonReport compare_models(Backend& be, const MotionDataset& all, const Com
         history.insert(history.end(), h.begin(), h.end());
       }
       for (std::int64_t f = 0; f < o.frames; ++f)
-        for (std::int64_t s = 0; s < S; ++s) schedule[static_cast<std::size_t>((f * S + s) * S + s)] = 1.0f;
+        for (std::int64_t s = 0; s < S; ++s)
+          schedule[static_cast<std::size_t>((f * S + s) * S + s)] = 1.0f;
       sampler.set_history(history);
       Tensor labels = be.alloc(o.frames, S * S), gen = be.alloc(o.frames, S * d);
       be.upload(labels, schedule.data(), schedule.size());
@@ -217,10 +239,12 @@ ComparisonReport compare_models(Backend& be, const MotionDataset& all, const Com
         for (float v : clip) {
           if (!std::isfinite(v)) throw Error(type + " generated NaN or Inf");
         }
-        const Motion motion = all.pipeline.to_motion(all.pipeline.denormalize(clip), o.frames, RootOrigin{}, frame_time);
+        const Motion motion = all.pipeline.to_motion(all.pipeline.denormalize(clip), o.frames,
+                                                     RootOrigin{}, frame_time);
         const MotionMeasures measured = measure_motion(motion);
         const std::int64_t window = std::max<std::int64_t>(4, std::lround(1.0 / frame_time));
-        row.recognised += classifier.classify(style_windows(motion, measured, window)) == static_cast<int>(s);
+        row.recognised +=
+            classifier.classify(style_windows(motion, measured, window)) == static_cast<int>(s);
         speed_errors.push_back(std::fabs(measured.root_speed - style_speed[s]) / style_speed[s]);
       }
       row.speed_error = mean_of(speed_errors);
@@ -238,7 +262,8 @@ ComparisonReport compare_models(Backend& be, const MotionDataset& all, const Com
       be.upload(fl, fade.data(), fade.size());
       one.generate(o.frames, fl, fo);
       const auto tf = be.download(fo);
-      const Motion motion = all.pipeline.to_motion(all.pipeline.denormalize(tf), o.frames, RootOrigin{}, frame_time);
+      const Motion motion =
+          all.pipeline.to_motion(all.pipeline.denormalize(tf), o.frames, RootOrigin{}, frame_time);
       row.transition_jump = measure_motion(motion).max_joint_step / data_largest;
     }
     rows.push_back(row);

@@ -9,7 +9,8 @@ namespace crbm {
 PredictionScore score_predictions(const std::vector<float>& predicted,
                                   const std::vector<float>& truth, std::int64_t dim,
                                   const std::vector<std::int32_t>& frames) {
-  if (static_cast<std::int64_t>(predicted.size()) != static_cast<std::int64_t>(frames.size()) * dim) {
+  if (static_cast<std::int64_t>(predicted.size()) !=
+      static_cast<std::int64_t>(frames.size()) * dim) {
     throw InvalidArgument("score_predictions: predictions do not match the frames");
   }
   PredictionScore s;

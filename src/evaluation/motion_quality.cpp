@@ -41,13 +41,16 @@ std::vector<int> foot_joints(const Skeleton& skeleton, const std::vector<std::st
   if (out.empty()) {
     std::string all;
     for (const auto& j : skeleton.joints) all += (all.empty() ? "" : ", ") + j.name;
-    throw InvalidArgument("no joint is named like a foot (Foot, Toe, Ankle): give --feet NAME,... from: " + all);
+    throw InvalidArgument(
+        "no joint is named like a foot (Foot, Toe, Ankle): give --feet NAME,... from: " + all);
   }
   return out;
 }
 
 MotionMeasures measure_motion(const Motion& motion, const MotionQualityOptions& options) {
-  if (motion.frames < 4) throw InvalidArgument("a clip to measure needs at least 4 frames, got " + std::to_string(motion.frames));
+  if (motion.frames < 4)
+    throw InvalidArgument("a clip to measure needs at least 4 frames, got " +
+                          std::to_string(motion.frames));
   MotionMeasures m;
   m.frames = motion.frames;
   m.seconds = static_cast<double>(motion.frames) * motion.frame_time;
@@ -59,7 +62,9 @@ MotionMeasures measure_motion(const Motion& motion, const MotionQualityOptions& 
   }
   const std::size_t nj = motion.skeleton.joints.size();
   const std::vector<double> pos = world_positions(motion);
-  const auto at = [&](std::int64_t f, std::size_t j, int k) { return pos[(static_cast<std::size_t>(f) * nj + j) * 3 + static_cast<std::size_t>(k)]; };
+  const auto at = [&](std::int64_t f, std::size_t j, int k) {
+    return pos[(static_cast<std::size_t>(f) * nj + j) * 3 + static_cast<std::size_t>(k)];
+  };
   m.body_root = FeaturePipeline::choose_body_root(motion);
   m.feet = foot_joints(motion.skeleton, options.feet);
   const auto root = static_cast<std::size_t>(m.body_root);
@@ -112,7 +117,9 @@ MotionMeasures measure_motion(const Motion& motion, const MotionQualityOptions& 
       lowest = std::min(lowest, height[static_cast<std::size_t>(f)]);
     }
     for (auto& h : height) h -= lowest;
-    const auto weight = [&](double h) { return h0 > 0 ? std::clamp(2.0 - std::pow(2.0, h / h0), 0.0, 1.0) : 0.0; };
+    const auto weight = [&](double h) {
+      return h0 > 0 ? std::clamp(2.0 - std::pow(2.0, h / h0), 0.0, 1.0) : 0.0;
+    };
     bool on_ground = weight(height[0]) >= 0.5;  // a contact under way at the start is not a new one
     int onsets = 0;
     for (std::int64_t f = 1; f < motion.frames; ++f) {
@@ -135,7 +142,8 @@ MotionMeasures measure_motion(const Motion& motion, const MotionQualityOptions& 
     m.foot_height.push_back(std::move(height));
     m.foot_speed.push_back(std::move(speed));
   }
-  m.foot_skate = skate / (static_cast<double>(m.feet.size()) * static_cast<double>(motion.frames - 1));
+  m.foot_skate =
+      skate / (static_cast<double>(m.feet.size()) * static_cast<double>(motion.frames - 1));
   // Strides: the contacts of the feet that lift (height range at least half the largest foot's;
   // a toe that dips twice in a step does not count double).
   const double lift = *std::max_element(ranges.begin(), ranges.end());
@@ -182,24 +190,31 @@ MotionMeasures measure_motion(const Motion& motion, const MotionQualityOptions& 
   return m;
 }
 
-double longest_freeze(const MotionMeasures& clip, const MotionMeasures& reference, double fraction) {
+double longest_freeze(const MotionMeasures& clip, const MotionMeasures& reference,
+                      double fraction) {
   if (!clip.finite) return clip.seconds;
-  const double root_limit = fraction * reference.root_speed, joint_limit = fraction * reference.joint_speed;
+  const double root_limit = fraction * reference.root_speed,
+               joint_limit = fraction * reference.joint_speed;
   std::int64_t run = 0, longest = 0;
   for (std::size_t f = 0; f < clip.root_speed_series.size(); ++f) {
-    const bool frozen = clip.root_speed_series[f] < root_limit && clip.joint_speed_series[f] < joint_limit;
+    const bool frozen =
+        clip.root_speed_series[f] < root_limit && clip.joint_speed_series[f] < joint_limit;
     run = frozen ? run + 1 : 0;
     longest = std::max(longest, run);
   }
-  return static_cast<double>(longest) * clip.seconds / static_cast<double>(std::max<std::int64_t>(1, clip.frames));
+  return static_cast<double>(longest) * clip.seconds /
+         static_cast<double>(std::max<std::int64_t>(1, clip.frames));
 }
 
-std::vector<std::vector<double>> style_windows(const Motion& motion, const MotionMeasures& m, std::int64_t window) {
+std::vector<std::vector<double>> style_windows(const Motion& motion, const MotionMeasures& m,
+                                               std::int64_t window) {
   if (!m.finite) return {};
   if (window < 4) throw InvalidArgument("style windows need at least 4 frames");
   const std::size_t nj = motion.skeleton.joints.size();
   const std::vector<double> pos = world_positions(motion);
-  const auto at = [&](std::int64_t f, std::size_t j, int k) { return pos[(static_cast<std::size_t>(f) * nj + j) * 3 + static_cast<std::size_t>(k)]; };
+  const auto at = [&](std::int64_t f, std::size_t j, int k) {
+    return pos[(static_cast<std::size_t>(f) * nj + j) * 3 + static_cast<std::size_t>(k)];
+  };
   const auto root = static_cast<std::size_t>(m.body_root);
   const int h1 = (m.up_axis + 1) % 3, h2 = (m.up_axis + 2) % 3;
   const double scale = m.standing_height > 0 ? m.standing_height : 1.0;
@@ -210,14 +225,16 @@ std::vector<std::vector<double>> style_windows(const Motion& motion, const Motio
     }
   std::vector<std::vector<double>> out;
   const std::int64_t w = std::min(window, motion.frames);
-  for (std::int64_t start = 0; start + w <= motion.frames; start += std::max<std::int64_t>(1, w / 2)) {
+  for (std::int64_t start = 0; start + w <= motion.frames;
+       start += std::max<std::int64_t>(1, w / 2)) {
     std::vector<double> row;
     for (std::size_t j = 0; j < nj; ++j) {
       if (j == root || !m.body[j]) continue;
       double hs = 0, hss = 0, ds = 0, dss = 0;
       for (std::int64_t f = start; f < start + w; ++f) {
         const double h = (m.up_sign * at(f, j, m.up_axis) - lowest) / scale;
-        const double d = std::hypot(at(f, j, h1) - at(f, root, h1), at(f, j, h2) - at(f, root, h2)) / scale;
+        const double d =
+            std::hypot(at(f, j, h1) - at(f, root, h1), at(f, j, h2) - at(f, root, h2)) / scale;
         hs += h;
         hss += h * h;
         ds += d;
@@ -245,7 +262,8 @@ StyleClassifier::StyleClassifier(const std::vector<std::vector<std::vector<doubl
                                  const std::vector<int>& style, int styles, double ridge)
     : styles_(styles) {
   if (clips.size() != style.size() || clips.empty() || styles < 2) {
-    throw InvalidArgument("StyleClassifier: needs clips of at least two styles, one style per clip");
+    throw InvalidArgument(
+        "StyleClassifier: needs clips of at least two styles, one style per clip");
   }
   std::int64_t rows = 0;
   std::size_t dim = 0;
@@ -253,7 +271,8 @@ StyleClassifier::StyleClassifier(const std::vector<std::vector<std::vector<doubl
     rows += static_cast<std::int64_t>(c.size());
     for (const auto& r : c) {
       if (dim == 0) dim = r.size();
-      if (r.size() != dim) throw InvalidArgument("StyleClassifier: windows of different sizes (another skeleton?)");
+      if (r.size() != dim)
+        throw InvalidArgument("StyleClassifier: windows of different sizes (another skeleton?)");
     }
   }
   if (rows == 0 || dim == 0) throw InvalidArgument("StyleClassifier: no windows to fit on");
@@ -264,15 +283,18 @@ StyleClassifier::StyleClassifier(const std::vector<std::vector<std::vector<doubl
       for (std::size_t i = 0; i < dim; ++i) mean_[i] += r[i] / static_cast<double>(rows);
   for (const auto& c : clips)
     for (const auto& r : c)
-      for (std::size_t i = 0; i < dim; ++i) scale_[i] += (r[i] - mean_[i]) * (r[i] - mean_[i]) / static_cast<double>(rows);
+      for (std::size_t i = 0; i < dim; ++i)
+        scale_[i] += (r[i] - mean_[i]) * (r[i] - mean_[i]) / static_cast<double>(rows);
   for (auto& s : scale_) s = s > 1e-12 ? 1.0 / std::sqrt(s) : 0.0;
   const auto n = static_cast<Eigen::Index>(dim + 1);
   Eigen::MatrixXd x(rows, n), y = Eigen::MatrixXd::Zero(rows, styles);
   Eigen::Index r = 0;
   for (std::size_t c = 0; c < clips.size(); ++c) {
-    if (style[c] < 0 || style[c] >= styles) throw InvalidArgument("StyleClassifier: style index out of range");
+    if (style[c] < 0 || style[c] >= styles)
+      throw InvalidArgument("StyleClassifier: style index out of range");
     for (const auto& row : clips[c]) {
-      for (std::size_t i = 0; i < dim; ++i) x(r, static_cast<Eigen::Index>(i)) = (row[i] - mean_[i]) * scale_[i];
+      for (std::size_t i = 0; i < dim; ++i)
+        x(r, static_cast<Eigen::Index>(i)) = (row[i] - mean_[i]) * scale_[i];
       x(r, n - 1) = 1.0;
       y(r, style[c]) = 1.0;
       ++r;
@@ -289,7 +311,8 @@ int StyleClassifier::classify(const std::vector<std::vector<double>>& windows) c
   const std::size_t dim = mean_.size();
   std::vector<double> score(static_cast<std::size_t>(styles_), 0.0);
   for (const auto& row : windows) {
-    if (row.size() != dim) throw InvalidArgument("StyleClassifier: a window of another size (another skeleton?)");
+    if (row.size() != dim)
+      throw InvalidArgument("StyleClassifier: a window of another size (another skeleton?)");
     for (int s = 0; s < styles_; ++s) {
       const double* w = weights_.data() + static_cast<std::size_t>(s) * (dim + 1);
       double v = w[dim];
@@ -306,7 +329,9 @@ namespace crbm {
 namespace {
 
 // Windows of about a second.
-std::int64_t window_frames(const Motion& m) { return std::max<std::int64_t>(4, std::lround(1.0 / m.frame_time)); }
+std::int64_t window_frames(const Motion& m) {
+  return std::max<std::int64_t>(4, std::lround(1.0 / m.frame_time));
+}
 
 std::vector<double> mean_row(const std::vector<std::vector<double>>& rows) {
   std::vector<double> out;
@@ -335,13 +360,16 @@ struct MeasureSums {
   MotionMeasures mean() const {
     MotionMeasures m = sum;
     const double n = std::max(1, count);
-    for (double* v : {&m.root_speed, &m.stride_frequency, &m.foot_skate, &m.joint_speed, &m.mean_joint_step, &m.jerk}) *v /= n;
+    for (double* v : {&m.root_speed, &m.stride_frequency, &m.foot_skate, &m.joint_speed,
+                      &m.mean_joint_step, &m.jerk})
+      *v /= n;
     return m;
   }
 };
 
 // Where x lies on the way from a to b (the projection onto the segment's line: 0 at a, 1 at b).
-double position_between(const std::vector<double>& a, const std::vector<double>& b, const std::vector<double>& x) {
+double position_between(const std::vector<double>& a, const std::vector<double>& b,
+                        const std::vector<double>& x) {
   double num = 0, den = 0;
   for (std::size_t i = 0; i < a.size() && i < b.size() && i < x.size(); ++i) {
     num += (x[i] - a[i]) * (b[i] - a[i]);
@@ -352,28 +380,34 @@ double position_between(const std::vector<double>& a, const std::vector<double>&
 
 }  // namespace
 
-QualityReport evaluate_motion(const std::vector<LabelledClip>& generated, const std::vector<LabelledClip>& reference,
-                              const MotionQualityOptions& options, const std::vector<LabelledClip>& classifier_takes) {
+QualityReport evaluate_motion(const std::vector<LabelledClip>& generated,
+                              const std::vector<LabelledClip>& reference,
+                              const MotionQualityOptions& options,
+                              const std::vector<LabelledClip>& classifier_takes) {
   QualityReport report;
   for (const auto& c : reference) {
-    if (std::find(report.reference_styles.begin(), report.reference_styles.end(), c.style) == report.reference_styles.end()) {
+    if (std::find(report.reference_styles.begin(), report.reference_styles.end(), c.style) ==
+        report.reference_styles.end()) {
       report.reference_styles.push_back(c.style);
     }
   }
   const auto& names = report.reference_styles;
-  if (names.size() < 2) throw InvalidArgument("the reference needs takes of at least two styles (labelled)");
+  if (names.size() < 2)
+    throw InvalidArgument("the reference needs takes of at least two styles (labelled)");
   const auto index_of = [&](const std::string& style, const std::string& clip) {
     const auto it = std::find(names.begin(), names.end(), style);
     if (it == names.end()) {
       std::string valid;
       for (const auto& n : names) valid += (valid.empty() ? "" : ", ") + n;
-      throw InvalidArgument(clip + ": style '" + style + "' is not one of the reference's: " + valid);
+      throw InvalidArgument(clip + ": style '" + style +
+                            "' is not one of the reference's: " + valid);
     }
     return static_cast<int>(it - names.begin());
   };
   const int joints = reference.front().motion.skeleton.joint_count();
   const auto same_skeleton = [&](const LabelledClip& c) {
-    if (c.motion.skeleton.joint_count() != joints || c.motion.skeleton.joints.size() != reference.front().motion.skeleton.joints.size()) {
+    if (c.motion.skeleton.joint_count() != joints ||
+        c.motion.skeleton.joints.size() != reference.front().motion.skeleton.joints.size()) {
       throw InvalidArgument(c.name + " has another skeleton than the reference's");
     }
   };
@@ -392,7 +426,8 @@ QualityReport evaluate_motion(const std::vector<LabelledClip>& generated, const 
     ref_windows.push_back(style_windows(c.motion, m, window_frames(c.motion)));
     ref_style.push_back(s);
     reference_sums[static_cast<std::size_t>(s)].add(m);
-    for (const auto& w : ref_windows.back()) style_window_rows[static_cast<std::size_t>(s)].push_back(w);
+    for (const auto& w : ref_windows.back())
+      style_window_rows[static_cast<std::size_t>(s)].push_back(w);
     report.reference_max_joint_step = std::max(report.reference_max_joint_step, m.max_joint_step);
     ref_measures.push_back(m);
   }
@@ -444,21 +479,26 @@ QualityReport evaluate_motion(const std::vector<LabelledClip>& generated, const 
     if (plus != std::string::npos || arrow != std::string::npos) {
       const auto cut = plus != std::string::npos ? plus : arrow;
       const std::string a = c.style.substr(0, cut), b = c.style.substr(cut + 1);
-      const auto ia = static_cast<std::size_t>(index_of(a, c.name)), ib = static_cast<std::size_t>(index_of(b, c.name));
+      const auto ia = static_cast<std::size_t>(index_of(a, c.name)),
+                 ib = static_cast<std::size_t>(index_of(b, c.name));
       const MotionMeasures& reference_a = style_mean[ia];
       if (plus != std::string::npos) {
         BlendQuality q{c.name, a, b};
         if (m.finite) {
           const double sa = style_mean[ia].root_speed, sb = style_mean[ib].root_speed;
           q.speed_position = std::fabs(sb - sa) > 1e-12 ? (m.root_speed - sa) / (sb - sa) : 0.5;
-          q.pose_position = position_between(style_pose[ia], style_pose[ib], mean_row(style_windows(c.motion, m, window_frames(c.motion))));
-          q.between = q.speed_position >= 0 && q.speed_position <= 1 && q.pose_position >= 0 && q.pose_position <= 1;
+          q.pose_position =
+              position_between(style_pose[ia], style_pose[ib],
+                               mean_row(style_windows(c.motion, m, window_frames(c.motion))));
+          q.between = q.speed_position >= 0 && q.speed_position <= 1 && q.pose_position >= 0 &&
+                      q.pose_position <= 1;
         }
         report.blends.push_back(q);
       } else {
         TransitionQuality q{c.name, a, b};
-        q.jump = m.finite && report.reference_max_joint_step > 0 ? m.max_joint_step / report.reference_max_joint_step
-                                                                 : std::numeric_limits<double>::infinity();
+        q.jump = m.finite && report.reference_max_joint_step > 0
+                     ? m.max_joint_step / report.reference_max_joint_step
+                     : std::numeric_limits<double>::infinity();
         q.longest_freeze = longest_freeze(m, reference_a);
         report.transitions.push_back(q);
       }
@@ -473,7 +513,8 @@ QualityReport evaluate_motion(const std::vector<LabelledClip>& generated, const 
     ++q.finite;
     ++report.finite;
     generated_sums[s].add(m);
-    const bool hit = classifier.classify(style_windows(c.motion, m, window_frames(c.motion))) == static_cast<int>(s);
+    const bool hit = classifier.classify(style_windows(c.motion, m, window_frames(c.motion))) ==
+                     static_cast<int>(s);
     q.recognised += hit;
     report.recognised += hit;
   }

@@ -25,11 +25,13 @@ std::vector<HostSequence> with_model_labels(std::vector<HostSequence> sequences,
   }
   for (std::size_t i = 0; i < sequences.size(); ++i) {
     const int style = style_index(model_styles, sequence_styles[i]);
-    if (style >= label_dim) throw InvalidArgument("style '" + sequence_styles[i] + "' has no label of the model");
+    if (style >= label_dim)
+      throw InvalidArgument("style '" + sequence_styles[i] + "' has no label of the model");
     HostSequence& s = sequences[i];
     s.label_dim = label_dim;
     s.labels.assign(static_cast<std::size_t>(s.rows * label_dim), 0.0f);
-    for (std::int64_t f = 0; f < s.rows; ++f) s.labels[static_cast<std::size_t>(f * label_dim + style)] = 1.0f;
+    for (std::int64_t f = 0; f < s.rows; ++f)
+      s.labels[static_cast<std::size_t>(f * label_dim + style)] = 1.0f;
   }
   return sequences;
 }
@@ -42,15 +44,19 @@ PredictionReport evaluate_prediction(ModelStack& model, const std::vector<HostSe
                           std::to_string(model.frame_dim()));
   }
   if (seqs.front().label_dim != model.label_dim()) {
-    throw InvalidArgument("the data has " + std::to_string(seqs.front().label_dim) + " label values per frame, the model takes " +
+    throw InvalidArgument("the data has " + std::to_string(seqs.front().label_dim) +
+                          " label values per frame, the model takes " +
                           std::to_string(model.label_dim()));
   }
-  if (options.chains < 1) throw InvalidArgument("chains must be >= 1, got " + std::to_string(options.chains));
+  if (options.chains < 1)
+    throw InvalidArgument("chains must be >= 1, got " + std::to_string(options.chains));
   Backend& be = model.layers().front()->backend();
   const SequenceData device = upload_sequences(be, seqs);
   const int n = model.history_frames();
   const auto frames = device.valid_frames(n);
-  if (frames.empty()) throw InvalidArgument("no frame of the data has the " + std::to_string(n) + "-frame history the model needs");
+  if (frames.empty())
+    throw InvalidArgument("no frame of the data has the " + std::to_string(n) +
+                          "-frame history the model needs");
   const auto truth = be.download(device.frames);
   const std::int64_t d = device.dim();
   Tensor out = be.alloc(static_cast<std::int64_t>(frames.size()), d);
@@ -67,7 +73,8 @@ PredictionReport evaluate_prediction(ModelStack& model, const std::vector<HostSe
   report.frames = static_cast<std::int64_t>(frames.size());
   report.dims = d;
   auto& rows = report.rows;
-  rows.push_back({"previous frame", score_predictions(previous_frame_predictions(truth, d, frames), truth, d, frames)});
+  rows.push_back({"previous frame", score_predictions(previous_frame_predictions(truth, d, frames),
+                                                      truth, d, frames)});
   // AR(n): fitted on the given training data; else the fit the model file stores; else each
   // sequence is predicted by an AR fitted on the other sequences (in-sample with one sequence).
   std::vector<float> ar_pred(frames.size() * static_cast<std::size_t>(d));
@@ -83,7 +90,8 @@ PredictionReport evaluate_prediction(ModelStack& model, const std::vector<HostSe
     std::int64_t fewest = -1;
     for (std::size_t i = 0; i < seqs.size(); ++i) {
       std::vector<HostSequence> others;
-      for (std::size_t j = 0; j < seqs.size(); ++j) if (j != i) others.push_back(seqs[j]);
+      for (std::size_t j = 0; j < seqs.size(); ++j)
+        if (j != i) others.push_back(seqs[j]);
       std::vector<std::int32_t> mine;
       std::vector<std::size_t> where;
       for (std::size_t k = 0; k < frames.size(); ++k) {
@@ -97,29 +105,34 @@ PredictionReport evaluate_prediction(ModelStack& model, const std::vector<HostSe
       fewest = fewest < 0 ? fit.samples() : std::min(fewest, fit.samples());
       const auto pr = fit.predict(truth, mine);
       for (std::size_t k = 0; k < mine.size(); ++k)
-        std::copy(pr.begin() + static_cast<std::ptrdiff_t>(k * d), pr.begin() + static_cast<std::ptrdiff_t>((k + 1) * d),
+        std::copy(pr.begin() + static_cast<std::ptrdiff_t>(k * d),
+                  pr.begin() + static_cast<std::ptrdiff_t>((k + 1) * d),
                   ar_pred.begin() + static_cast<std::ptrdiff_t>(where[k] * d));
     }
     ar_name += "leave one sequence out";
     if (fewest >= 0 && fewest < 10 * per_output) {
-      ar_name += " (unreliable: " + std::to_string(fewest) + " frames for " + std::to_string(per_output) +
-                 " coefficients; give --ar-data)";
+      ar_name += " (unreliable: " + std::to_string(fewest) + " frames for " +
+                 std::to_string(per_output) + " coefficients; give --ar-data)";
     }
   } else {
     ar_pred = AutoregressiveBaseline(seqs, n).predict(truth, frames);
     ar_name += "in-sample (one sequence)";
   }
   rows.push_back({ar_name, score_predictions(ar_pred, truth, d, frames)});
-  rows.push_back({model.type + ", one mean-field step", score_predictions(predict(0, 1), truth, d, frames)});
+  rows.push_back(
+      {model.type + ", one mean-field step", score_predictions(predict(0, 1), truth, d, frames)});
   rows.push_back({model.type + ", one chain of " + std::to_string(sc.gibbs_steps) + " Gibbs steps",
                   score_predictions(predict(sc.gibbs_steps, 1), truth, d, frames)});
   std::vector<float> mean(frames.size() * static_cast<std::size_t>(d), 0.0f);
   for (int c = 0; c < options.chains; ++c) {
     const auto one = predict(sc.gibbs_steps, 100 + static_cast<std::uint64_t>(c));
-    for (std::size_t i = 0; i < one.size(); ++i) mean[i] += one[i] / static_cast<float>(options.chains);
+    for (std::size_t i = 0; i < one.size(); ++i)
+      mean[i] += one[i] / static_cast<float>(options.chains);
   }
-  rows.push_back({model.type + ", mean of " + std::to_string(options.chains) + " chains", score_predictions(mean, truth, d, frames)});
-  if (model.layers().size() == 1 && model.layers().front()->visible_type() == VisibleType::kGaussian) {
+  rows.push_back({model.type + ", mean of " + std::to_string(options.chains) + " chains",
+                  score_predictions(mean, truth, d, frames)});
+  if (model.layers().size() == 1 &&
+      model.layers().front()->visible_type() == VisibleType::kGaussian) {
     predict_autoregressive_part(*model.layers().front(), device, frames, out);
     rows.push_back({model.type + ", hiddens off (h = 0): the dynamic biases alone",
                     score_predictions(be.download(out), truth, d, frames)});
@@ -130,8 +143,10 @@ PredictionReport evaluate_prediction(ModelStack& model, const std::vector<HostSe
       const SequenceData train = upload_sequences(be, options.training);
       const auto train_frames = train.valid_frames(top.order());
       if (train_frames.empty()) throw InvalidArgument("no training frame has the model's history");
-      predict_with_fixed_hiddens(top, device, frames, mean_hidden_activation(top, train, train_frames), out);
-      rows.push_back({model.type + ", hiddens at their training mean", score_predictions(be.download(out), truth, d, frames)});
+      predict_with_fixed_hiddens(top, device, frames,
+                                 mean_hidden_activation(top, train, train_frames), out);
+      rows.push_back({model.type + ", hiddens at their training mean",
+                      score_predictions(be.download(out), truth, d, frames)});
     }
   }
   return report;
@@ -140,16 +155,19 @@ PredictionReport evaluate_prediction(ModelStack& model, const std::vector<HostSe
 ValidationMonitor::ValidationMonitor(Model& model, const std::vector<HostSequence>& validation)
     : model_(model), best_score_(std::numeric_limits<double>::infinity()) {
   if (validation.empty()) throw InvalidArgument("no validation data");
-  if (validation.front().dim != model.visible_dim() || validation.front().label_dim != model.label_dim()) {
-    throw InvalidArgument("the validation data has " + std::to_string(validation.front().dim) + " dims and " +
-                          std::to_string(validation.front().label_dim) + " label values per frame; the model takes " +
-                          std::to_string(model.visible_dim()) + " and " + std::to_string(model.label_dim()));
+  if (validation.front().dim != model.visible_dim() ||
+      validation.front().label_dim != model.label_dim()) {
+    throw InvalidArgument(
+        "the validation data has " + std::to_string(validation.front().dim) + " dims and " +
+        std::to_string(validation.front().label_dim) + " label values per frame; the model takes " +
+        std::to_string(model.visible_dim()) + " and " + std::to_string(model.label_dim()));
   }
   Backend& be = model.backend();
   data_ = upload_sequences(be, validation);
   frames_ = data_.valid_frames(model.order());
   if (frames_.empty()) {
-    throw InvalidArgument("no validation frame has the " + std::to_string(model.order()) + "-frame history the model needs");
+    throw InvalidArgument("no validation frame has the " + std::to_string(model.order()) +
+                          "-frame history the model needs");
   }
   truth_ = be.download(data_.frames);
   out_ = be.alloc(static_cast<std::int64_t>(frames_.size()), model.visible_dim());
@@ -160,7 +178,8 @@ double ValidationMonitor::score() {
   sc.gibbs_steps = 0;
   sc.seed = 1;
   predict_frames({&model_}, data_, frames_, sc, out_);
-  return score_predictions(model_.backend().download(out_), truth_, model_.visible_dim(), frames_).mean_sum_squared;
+  return score_predictions(model_.backend().download(out_), truth_, model_.visible_dim(), frames_)
+      .mean_sum_squared;
 }
 
 double ValidationMonitor::record(int epoch) {
@@ -182,9 +201,11 @@ int ValidationMonitor::records_since_best() const {
 }
 
 void ValidationMonitor::restore_best() {
-  if (best_epoch_ < 0) throw InvalidArgument("ValidationMonitor::restore_best: nothing recorded yet");
+  if (best_epoch_ < 0)
+    throw InvalidArgument("ValidationMonitor::restore_best: nothing recorded yet");
   auto& ps = model_.parameters();
-  for (std::size_t i = 0; i < ps.size(); ++i) model_.backend().upload(ps[i].value, best_[i].data(), best_[i].size());
+  for (std::size_t i = 0; i < ps.size(); ++i)
+    model_.backend().upload(ps[i].value, best_[i].data(), best_[i].size());
 }
 
 }  // namespace crbm

@@ -13,15 +13,16 @@ int style_index(const std::vector<std::string>& styles, const std::string& name)
   }
   std::string valid;
   for (const auto& s : styles) valid += (valid.empty() ? "" : ", ") + s;
-  throw InvalidArgument("unknown style '" + name + "'; the model's styles are: " + (valid.empty() ? "(none)" : valid));
+  throw InvalidArgument("unknown style '" + name +
+                        "'; the model's styles are: " + (valid.empty() ? "(none)" : valid));
 }
 
-std::map<std::string, std::vector<float>> seed_histories(const std::vector<HostSequence>& sequences,
-                                                        const std::vector<std::string>& sequence_styles,
-                                                        int history_frames) {
+std::map<std::string, std::vector<float>> seed_histories(
+    const std::vector<HostSequence>& sequences, const std::vector<std::string>& sequence_styles,
+    int history_frames) {
   if (!sequence_styles.empty() && sequence_styles.size() != sequences.size()) {
-    throw InvalidArgument("seed_histories: " + std::to_string(sequence_styles.size()) + " style names for " +
-                          std::to_string(sequences.size()) + " sequences");
+    throw InvalidArgument("seed_histories: " + std::to_string(sequence_styles.size()) +
+                          " style names for " + std::to_string(sequences.size()) + " sequences");
   }
   const std::int64_t n = history_frames;
   std::map<std::string, std::vector<float>> seeds;
@@ -30,7 +31,8 @@ std::map<std::string, std::vector<float>> seed_histories(const std::vector<HostS
     const std::string style = sequence_styles.empty() ? "" : sequence_styles[i];
     if (seeds.count(style) || s.rows < n) continue;
     const std::int64_t start = std::max<std::int64_t>(0, s.rows / 2 - n);
-    seeds[style] = std::vector<float>(s.frames.begin() + start * s.dim, s.frames.begin() + (start + n) * s.dim);
+    seeds[style] = std::vector<float>(s.frames.begin() + start * s.dim,
+                                      s.frames.begin() + (start + n) * s.dim);
     if (sequence_styles.empty()) break;
   }
   return seeds;
@@ -40,7 +42,8 @@ namespace {
 
 void check_style(std::int64_t labels, int index) {
   if (index < 0 || index >= labels) {
-    throw InvalidArgument("style index " + std::to_string(index) + " is outside [0, " + std::to_string(labels) + ")");
+    throw InvalidArgument("style index " + std::to_string(index) + " is outside [0, " +
+                          std::to_string(labels) + ")");
   }
 }
 
@@ -56,7 +59,8 @@ LabelSchedule LabelSchedule::style(std::int64_t labels, int index) {
   return s;
 }
 
-LabelSchedule LabelSchedule::blend(std::int64_t labels, const std::vector<std::pair<int, double>>& weights) {
+LabelSchedule LabelSchedule::blend(std::int64_t labels,
+                                   const std::vector<std::pair<int, double>>& weights) {
   LabelSchedule s;
   s.kind_ = Kind::kFixed;
   s.labels_ = labels;
@@ -64,7 +68,8 @@ LabelSchedule LabelSchedule::blend(std::int64_t labels, const std::vector<std::p
   double total = 0;
   for (const auto& [index, w] : weights) {
     check_style(labels, index);
-    if (!(w >= 0) || !std::isfinite(w)) throw InvalidArgument("blend weights must be finite and >= 0");
+    if (!(w >= 0) || !std::isfinite(w))
+      throw InvalidArgument("blend weights must be finite and >= 0");
     row[static_cast<std::size_t>(index)] += w;
     total += w;
   }
@@ -75,12 +80,15 @@ LabelSchedule LabelSchedule::blend(std::int64_t labels, const std::vector<std::p
 
 LabelSchedule LabelSchedule::transition(std::int64_t labels, std::vector<Key> keys, int crossfade) {
   if (keys.empty()) throw InvalidArgument("a transition needs at least one key");
-  if (crossfade < 0) throw InvalidArgument("the cross-fade must be >= 0 frames, got " + std::to_string(crossfade));
+  if (crossfade < 0)
+    throw InvalidArgument("the cross-fade must be >= 0 frames, got " + std::to_string(crossfade));
   for (const Key& k : keys) {
     check_style(labels, k.style);
-    if (k.frame < 0) throw InvalidArgument("transition frames must be >= 0, got " + std::to_string(k.frame));
+    if (k.frame < 0)
+      throw InvalidArgument("transition frames must be >= 0, got " + std::to_string(k.frame));
   }
-  std::stable_sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) { return a.frame < b.frame; });
+  std::stable_sort(keys.begin(), keys.end(),
+                   [](const Key& a, const Key& b) { return a.frame < b.frame; });
   LabelSchedule s;
   s.kind_ = Kind::kTransition;
   s.labels_ = labels;
@@ -137,17 +145,21 @@ int LabelSchedule::dominant(std::int64_t frame) const {
 Generator::Generator(std::vector<Model*> layers, std::vector<std::string> styles,
                      std::map<std::string, std::vector<float>> seeds, std::int64_t streams,
                      const SamplerConfig& config)
-    : sampler_(std::move(layers), streams, config), styles_(std::move(styles)), seeds_(std::move(seeds)) {
+    : sampler_(std::move(layers), streams, config),
+      styles_(std::move(styles)),
+      seeds_(std::move(seeds)) {
   // A model without labels may still name styles: its seeds' (trained on labelled data).
-  if (label_dim() > 0 && !styles_.empty() && static_cast<std::int64_t>(styles_.size()) != label_dim()) {
+  if (label_dim() > 0 && !styles_.empty() &&
+      static_cast<std::int64_t>(styles_.size()) != label_dim()) {
     throw InvalidArgument("Generator: " + std::to_string(styles_.size()) + " style names for " +
                           std::to_string(label_dim()) + " labels");
   }
   const std::int64_t need = history_frames() * frame_dim();
   for (const auto& [style, history] : seeds_) {
     if (static_cast<std::int64_t>(history.size()) != need) {
-      throw InvalidArgument("Generator: the seed history of '" + style + "' has " + std::to_string(history.size()) +
-                            " values, need " + std::to_string(need) + " (history frames x dim)");
+      throw InvalidArgument("Generator: the seed history of '" + style + "' has " +
+                            std::to_string(history.size()) + " values, need " +
+                            std::to_string(need) + " (history frames x dim)");
     }
   }
   if (label_dim() > 0) schedule_ = LabelSchedule::style(label_dim(), 0);
@@ -156,19 +168,22 @@ Generator::Generator(std::vector<Model*> layers, std::vector<std::string> styles
 
 void Generator::set_schedule(LabelSchedule schedule) {
   if (schedule.label_dim() != label_dim()) {
-    throw InvalidArgument(label_dim() == 0 ? "this model takes no style labels"
-                                           : "the schedule has " + std::to_string(schedule.label_dim()) +
-                                                 " label values, the model takes " + std::to_string(label_dim()));
+    throw InvalidArgument(
+        label_dim() == 0 ? "this model takes no style labels"
+                         : "the schedule has " + std::to_string(schedule.label_dim()) +
+                               " label values, the model takes " + std::to_string(label_dim()));
   }
   schedule_ = std::move(schedule);
 }
 
 std::vector<float> Generator::seed_history() const {
   const int style = schedule_.dominant(frames_);
-  const std::string name = style >= 0 && !styles_.empty() ? styles_[static_cast<std::size_t>(style)] : "";
+  const std::string name =
+      style >= 0 && !styles_.empty() ? styles_[static_cast<std::size_t>(style)] : "";
   if (auto it = seeds_.find(name); it != seeds_.end()) return it->second;
   if (!seeds_.empty()) return seeds_.begin()->second;
-  return std::vector<float>(static_cast<std::size_t>(history_frames() * frame_dim()), 0.0f);  // the mean pose
+  return std::vector<float>(static_cast<std::size_t>(history_frames() * frame_dim()),
+                            0.0f);  // the mean pose
 }
 
 void Generator::set_history(const std::vector<float>& history) {
@@ -179,7 +194,8 @@ void Generator::set_history(const std::vector<float>& history) {
   }
   std::vector<float> all;
   all.reserve(static_cast<std::size_t>(need * streams()));
-  for (std::int64_t s = 0; s < streams(); ++s) all.insert(all.end(), history.begin(), history.end());
+  for (std::int64_t s = 0; s < streams(); ++s)
+    all.insert(all.end(), history.begin(), history.end());
   sampler_.set_history(all);
 }
 
@@ -196,13 +212,15 @@ void Generator::upload_labels(std::int64_t first, std::int64_t count, Tensor& ou
   std::vector<float> all;                          // count x (streams * L)
   all.reserve(static_cast<std::size_t>(count * streams() * l));
   for (std::int64_t f = 0; f < count; ++f)
-    for (std::int64_t s = 0; s < streams(); ++s) all.insert(all.end(), rows.begin() + f * l, rows.begin() + (f + 1) * l);
+    for (std::int64_t s = 0; s < streams(); ++s)
+      all.insert(all.end(), rows.begin() + f * l, rows.begin() + (f + 1) * l);
   if (out.rows() != count || out.cols() != streams() * l) out = be.alloc(count, streams() * l);
   be.upload(out, all.data(), all.size());
 }
 
 std::vector<std::vector<float>> Generator::generate(std::int64_t count) {
-  if (count < 1) throw InvalidArgument("Generator::generate: frames must be >= 1, got " + std::to_string(count));
+  if (count < 1)
+    throw InvalidArgument("Generator::generate: frames must be >= 1, got " + std::to_string(count));
   Backend& be = sampler_.backend();
   const std::int64_t d = frame_dim(), n = streams();
   Tensor labels;
@@ -212,13 +230,15 @@ std::vector<std::vector<float>> Generator::generate(std::int64_t count) {
   frames_ += count;
   const auto host = be.download(out);
   for (float v : host) {
-    if (!std::isfinite(v)) throw Error("generation produced NaN or Inf (the model may be diverged)");
+    if (!std::isfinite(v))
+      throw Error("generation produced NaN or Inf (the model may be diverged)");
   }
   std::vector<std::vector<float>> streams_out(static_cast<std::size_t>(n));
   for (std::int64_t f = 0; f < count; ++f)
     for (std::int64_t s = 0; s < n; ++s)
-      streams_out[static_cast<std::size_t>(s)].insert(streams_out[static_cast<std::size_t>(s)].end(),
-                                                      host.begin() + (f * n + s) * d, host.begin() + (f * n + s + 1) * d);
+      streams_out[static_cast<std::size_t>(s)].insert(
+          streams_out[static_cast<std::size_t>(s)].end(), host.begin() + (f * n + s) * d,
+          host.begin() + (f * n + s + 1) * d);
   frame_ = Tensor();  // step() sets it again
   return streams_out;
 }
@@ -233,7 +253,8 @@ void Generator::step() {
       step_row_ = std::move(row);
     }
   }
-  if (frame_.empty() || frame_.rows() != streams() || frame_.cols() != frame_dim()) frame_ = be.alloc(streams(), frame_dim());
+  if (frame_.empty() || frame_.rows() != streams() || frame_.cols() != frame_dim())
+    frame_ = be.alloc(streams(), frame_dim());
   // step_labels_ is 1 x (streams * L): one row per stream as the sampler takes them.
   sampler_.step(label_dim() > 0 ? step_labels_.reshaped(streams(), label_dim()) : Tensor(), frame_);
   ++frames_;

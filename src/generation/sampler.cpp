@@ -1,6 +1,5 @@
-#include "crbm/generation.hpp"
-
 #include "crbm/error.hpp"
+#include "crbm/generation.hpp"
 
 namespace crbm {
 
@@ -16,7 +15,8 @@ SamplerConfig SamplerConfig::for_model(const std::string& type) {
 Sampler::Sampler(std::vector<Model*> layers, std::int64_t streams, const SamplerConfig& config)
     : layers_(std::move(layers)), streams_(streams), config_(config), rng_(config.seed, 0) {
   if (layers_.empty()) throw InvalidArgument("Sampler: no model");
-  if (streams < 1) throw InvalidArgument("Sampler: streams must be >= 1, got " + std::to_string(streams));
+  if (streams < 1)
+    throw InvalidArgument("Sampler: streams must be >= 1, got " + std::to_string(streams));
   if (config.gibbs_steps < 0 || !(config.init_noise >= 0)) {
     throw InvalidArgument("Sampler: gibbs_steps must be >= 0 and init_noise >= 0");
   }
@@ -25,7 +25,8 @@ Sampler::Sampler(std::vector<Model*> layers, std::int64_t streams, const Sampler
     Model& m = *layers_[l];
     if (&m.backend() != &be) throw InvalidArgument("Sampler: layers live on different backends");
     if (m.order() < 1) {
-      throw InvalidArgument("Sampler: a " + m.type() + " of order 0 has no history to generate from");
+      throw InvalidArgument("Sampler: a " + m.type() +
+                            " of order 0 has no history to generate from");
     }
     if (l + 1 < layers_.size()) {
       if (layers_[l + 1]->visible_dim() != m.hidden_dim()) {
@@ -99,7 +100,8 @@ void Sampler::set_history(const Tensor& frames) {
     const std::int64_t count = len - n;
     std::vector<std::int32_t> times;
     for (std::int64_t s = 0; s < streams_; ++s) {
-      for (std::int64_t t = n; t < len; ++t) times.push_back(static_cast<std::int32_t>(s * len + t));
+      for (std::int64_t t = n; t < len; ++t)
+        times.push_back(static_cast<std::int32_t>(s * len + t));
     }
     const Tensor index = gather_index(times);
     const std::int64_t r = streams_ * count;
@@ -162,9 +164,10 @@ void Sampler::generate(std::int64_t count, const Tensor& label_schedule, const T
                           " frames (count must be >= 1), got " + out.describe());
   }
   if (l > 0 && (label_schedule.rows() != count || label_schedule.cols() != streams_ * l)) {
-    throw InvalidArgument("Sampler::generate: the label schedule must be " +
-                          std::to_string(count) + "x" + std::to_string(streams_ * l) + ", got " +
-                          (label_schedule.empty() ? std::string("none") : label_schedule.describe()));
+    throw InvalidArgument(
+        "Sampler::generate: the label schedule must be " + std::to_string(count) + "x" +
+        std::to_string(streams_ * l) + ", got " +
+        (label_schedule.empty() ? std::string("none") : label_schedule.describe()));
   }
   for (std::int64_t t = 0; t < count; ++t) {
     const Tensor labels = l > 0 ? label_schedule.row(t).reshaped(streams_, l) : Tensor();
@@ -206,18 +209,21 @@ void predict_frames(std::vector<Model*> layers, const SequenceData& data,
                     const Tensor& out) {
   if (layers.empty() || frames.empty()) throw InvalidArgument("predict_frames: nothing to predict");
   Sampler sampler(layers, static_cast<std::int64_t>(frames.size()), config);
-  const Batch in = gather_prediction_inputs(layers.front()->backend(), data, frames,
-                                            sampler.history_frames(), sampler.label_dim(),
-                                            "predict_frames");
+  const Batch in =
+      gather_prediction_inputs(layers.front()->backend(), data, frames, sampler.history_frames(),
+                               sampler.label_dim(), "predict_frames");
   sampler.set_history(in.past);
   sampler.step(in.labels, out);
 }
 
-void predict_with_fixed_hiddens(Model& model, const SequenceData& data, const std::vector<std::int32_t>& frames,
+void predict_with_fixed_hiddens(Model& model, const SequenceData& data,
+                                const std::vector<std::int32_t>& frames,
                                 const std::vector<float>& hidden, const Tensor& out) {
   if (model.order() < 1 || model.visible_type() != VisibleType::kGaussian) {
-    throw InvalidArgument("predict_with_fixed_hiddens: needs a model with a past (order >= 1) "
-                          "and Gaussian visibles, got a " + model.type());
+    throw InvalidArgument(
+        "predict_with_fixed_hiddens: needs a model with a past (order >= 1) "
+        "and Gaussian visibles, got a " +
+        model.type());
   }
   const auto m = static_cast<std::int64_t>(frames.size());
   if (out.rows() != m || out.cols() != model.visible_dim()) {
@@ -225,14 +231,17 @@ void predict_with_fixed_hiddens(Model& model, const SequenceData& data, const st
                           std::to_string(model.visible_dim()) + ", got " + out.describe());
   }
   if (static_cast<std::int64_t>(hidden.size()) != model.hidden_dim()) {
-    throw InvalidArgument("predict_with_fixed_hiddens: " + std::to_string(hidden.size()) + " hidden values for " +
-                          std::to_string(model.hidden_dim()) + " hidden units");
+    throw InvalidArgument("predict_with_fixed_hiddens: " + std::to_string(hidden.size()) +
+                          " hidden values for " + std::to_string(model.hidden_dim()) +
+                          " hidden units");
   }
   Backend& be = model.backend();
-  Batch batch = gather_prediction_inputs(be, data, frames, model.order(), model.label_dim(), "predict_with_fixed_hiddens");
+  Batch batch = gather_prediction_inputs(be, data, frames, model.order(), model.label_dim(),
+                                         "predict_with_fixed_hiddens");
   batch.visible = out;  // not read by condition(); its shape gives the batch size
   std::vector<float> rows(static_cast<std::size_t>(m) * hidden.size());
-  for (std::int64_t r = 0; r < m; ++r) std::copy(hidden.begin(), hidden.end(), rows.begin() + r * model.hidden_dim());
+  for (std::int64_t r = 0; r < m; ++r)
+    std::copy(hidden.begin(), hidden.end(), rows.begin() + r * model.hidden_dim());
   Tensor fixed = be.alloc(m, model.hidden_dim());
   be.upload(fixed, rows.data(), rows.size());
   model.reserve(m);
@@ -242,13 +251,17 @@ void predict_with_fixed_hiddens(Model& model, const SequenceData& data, const st
 
 void predict_autoregressive_part(Model& model, const SequenceData& data,
                                  const std::vector<std::int32_t>& frames, const Tensor& out) {
-  predict_with_fixed_hiddens(model, data, frames, std::vector<float>(static_cast<std::size_t>(model.hidden_dim()), 0.0f), out);
+  predict_with_fixed_hiddens(model, data, frames,
+                             std::vector<float>(static_cast<std::size_t>(model.hidden_dim()), 0.0f),
+                             out);
 }
 
-std::vector<float> mean_hidden_activation(Model& model, const SequenceData& data, const std::vector<std::int32_t>& frames) {
+std::vector<float> mean_hidden_activation(Model& model, const SequenceData& data,
+                                          const std::vector<std::int32_t>& frames) {
   Backend& be = model.backend();
   const auto m = static_cast<std::int64_t>(frames.size());
-  Batch batch = gather_prediction_inputs(be, data, frames, model.order(), model.label_dim(), "mean_hidden_activation");
+  Batch batch = gather_prediction_inputs(be, data, frames, model.order(), model.label_dim(),
+                                         "mean_hidden_activation");
   Tensor index = be.alloc(m, 1, DType::kI32);
   be.upload(index, frames.data(), frames.size());
   batch.visible = be.alloc(m, model.visible_dim());

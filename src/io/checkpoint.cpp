@@ -16,8 +16,8 @@ const std::string* find_meta(const SafetensorsFile& file, const std::string& key
 
 // `text` read whole by `convert` (std::stoi and the like) into `out`; FormatError otherwise.
 template <typename T, typename Convert>
-void parse(const std::string& text, const char* key, const char* what, const std::string& source, T& out,
-           Convert convert) {
+void parse(const std::string& text, const char* key, const char* what, const std::string& source,
+           T& out, Convert convert) {
   try {
     std::size_t used = 0;
     out = static_cast<T>(convert(text, &used));
@@ -30,7 +30,8 @@ void parse(const std::string& text, const char* key, const char* what, const std
 }  // namespace
 
 void put_training_state(SafetensorsFile& file, const TrainingState& state) {
-  for (const auto& i : state.increments) file.tensors.push_back({"increment." + i.name, i.rows, i.cols, i.values});
+  for (const auto& i : state.increments)
+    file.tensors.push_back({"increment." + i.name, i.rows, i.cols, i.values});
   file.metadata["crbm.epoch"] = std::to_string(state.epoch);
   file.metadata["crbm.training.seed"] = std::to_string(state.seed);
   std::ostringstream rate;
@@ -55,12 +56,14 @@ TrainingState get_training_state(const SafetensorsFile& file, const std::string&
     parse(*rate, "crbm.training.learning_rate_scale", "a number", source, state.learning_rate_scale,
           [](const std::string& t, std::size_t* used) { return std::stof(t, used); });
     if (!(state.learning_rate_scale > 0) || !std::isfinite(state.learning_rate_scale)) {
-      throw FormatError("crbm.training.learning_rate_scale must be positive, got " + *rate, source, 0);
+      throw FormatError("crbm.training.learning_rate_scale must be positive, got " + *rate, source,
+                        0);
     }
   }
   const std::string prefix = "increment.";
   for (const auto& t : file.tensors) {
-    if (t.name.rfind(prefix, 0) == 0) state.increments.push_back({t.name.substr(prefix.size()), t.rows, t.cols, t.data});
+    if (t.name.rfind(prefix, 0) == 0)
+      state.increments.push_back({t.name.substr(prefix.size()), t.rows, t.cols, t.data});
   }
   return state;
 }

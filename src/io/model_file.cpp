@@ -14,7 +14,8 @@
 namespace crbm {
 namespace {
 
-const std::string& meta(const SafetensorsFile& f, const std::string& key, const std::string& source) {
+const std::string& meta(const SafetensorsFile& f, const std::string& key,
+                        const std::string& source) {
   const auto it = f.metadata.find(key);
   if (it == f.metadata.end()) throw FormatError("missing metadata '" + key + "'", source, 0);
   return it->second;
@@ -28,8 +29,10 @@ void put_model(SafetensorsFile& out, const Model& m, const std::string& prefix) 
   }
 }
 
-void get_parameters(Model& m, const SafetensorsFile& f, const std::string& prefix, const std::string& source) {
-  for (auto& p : m.parameters()) upload_record(m.backend(), f.find(prefix + p.name, source), p.value, source);
+void get_parameters(Model& m, const SafetensorsFile& f, const std::string& prefix,
+                    const std::string& source) {
+  for (auto& p : m.parameters())
+    upload_record(m.backend(), f.find(prefix + p.name, source), p.value, source);
 }
 
 // The hyperparameters stored under crbm.<prefix>hyper.*.
@@ -56,7 +59,8 @@ double ModelBundle::frame_time() const {
       t = -1;
     }
     if (!(t > 0 && t < 10)) {
-      throw FormatError("crbm.info.frame_time '" + it->second + "' is not a frame time in seconds", "model file", 0);
+      throw FormatError("crbm.info.frame_time '" + it->second + "' is not a frame time in seconds",
+                        "model file", 0);
     }
   }
   return t * (has_pipeline ? pipeline.downsample_factor() : 1);
@@ -67,7 +71,8 @@ Generator ModelBundle::generator(std::int64_t streams, const SamplerConfig& conf
 }
 
 MotionStream ModelBundle::motion_stream(RootOrigin origin, const Motion* prefix) const {
-  if (!has_pipeline) throw InvalidArgument("this model has no skeleton (it was trained on feature files)");
+  if (!has_pipeline)
+    throw InvalidArgument("this model has no skeleton (it was trained on feature files)");
   return MotionStream(pipeline, frame_time(), origin, prefix);
 }
 
@@ -80,16 +85,19 @@ ModelBundle::Continuation ModelBundle::continuation(const Motion& clip) const {
   } catch (const InvalidArgument&) {
     throw InvalidArgument("the clip has another skeleton than the model's");
   }
-  const std::int64_t rd = pipeline.raw_dim(), frames = static_cast<std::int64_t>(raw.size()) / std::max<std::int64_t>(1, rd);
+  const std::int64_t rd = pipeline.raw_dim(),
+                     frames = static_cast<std::int64_t>(raw.size()) / std::max<std::int64_t>(1, rd);
   int n = 0;
   for (const Model* m : const_cast<ModelBundle*>(this)->layers()) n += m->order();
   if (frames < n) {
-    throw InvalidArgument("the clip has " + std::to_string(frames) + " frames at the model's rate, fewer than the " +
-                          std::to_string(n) + " frames of history the model needs");
+    throw InvalidArgument("the clip has " + std::to_string(frames) +
+                          " frames at the model's rate, fewer than the " + std::to_string(n) +
+                          " frames of history the model needs");
   }
   // The root of the frame after the last: the start advanced through every frame's velocity,
   // as to_motion integrates it.
-  for (std::int64_t f = 0; f < frames; ++f) c.origin = pipeline.advance(c.origin, raw.data() + f * rd);
+  for (std::int64_t f = 0; f < frames; ++f)
+    c.origin = pipeline.advance(c.origin, raw.data() + f * rd);
   const auto features = pipeline.normalize(raw);
   const std::int64_t need = n * pipeline.dim();
   c.history.assign(features.end() - need, features.end());
@@ -124,13 +132,15 @@ SafetensorsFile bundle_to_safetensors(ModelBundle& b) {
   const std::int64_t d = b.frame_dim(), n = b.history_frames();
   if (!b.ar_coefficients.empty()) {
     if (static_cast<std::int64_t>(b.ar_coefficients.size()) != (n * d + 1) * d) {
-      throw InvalidArgument("the AR fit has " + std::to_string(b.ar_coefficients.size()) + " coefficients, need " +
-                            std::to_string((n * d + 1) * d));
+      throw InvalidArgument("the AR fit has " + std::to_string(b.ar_coefficients.size()) +
+                            " coefficients, need " + std::to_string((n * d + 1) * d));
     }
-    out.tensors.push_back({"ar.coefficients", n * d + 1, d, std::vector<float>(b.ar_coefficients.begin(), b.ar_coefficients.end())});
+    out.tensors.push_back({"ar.coefficients", n * d + 1, d,
+                           std::vector<float>(b.ar_coefficients.begin(), b.ar_coefficients.end())});
   }
   for (const auto& [style, frames] : b.seeds) {
-    if (static_cast<std::int64_t>(frames.size()) != n * d) throw InvalidArgument("a seed history has the wrong size");
+    if (static_cast<std::int64_t>(frames.size()) != n * d)
+      throw InvalidArgument("a seed history has the wrong size");
     out.tensors.push_back({"seed." + style, n, d, frames});
   }
   return out;
@@ -140,20 +150,23 @@ void save_model_file(const std::string& path, ModelBundle& bundle) {
   write_safetensors(path, bundle_to_safetensors(bundle));
 }
 
-ModelBundle bundle_from_safetensors(Backend& backend, const SafetensorsFile& f, const std::string& source) {
+ModelBundle bundle_from_safetensors(Backend& backend, const SafetensorsFile& f,
+                                    const std::string& source) {
   const auto format = f.metadata.find("crbm.format");
   if (format == f.metadata.end()) {
     throw FormatError("not a crbm model file (no crbm.format metadata)", source, 0);
   }
   if (format->second != std::to_string(kModelFormatVersion)) {
     throw FormatError("model-file format " + format->second + ", this crbm reads format " +
-                          std::to_string(kModelFormatVersion), source, 0);
+                          std::to_string(kModelFormatVersion),
+                      source, 0);
   }
   ModelBundle b;
   const std::string& type = meta(f, "crbm.model", source);
   const auto& types = model_types();
   if (std::find(types.begin(), types.end(), type) == types.end()) {
-    throw FormatError("model type '" + type + "' is not one of " + std::string(kModelTypeList), source, 0);
+    throw FormatError("model type '" + type + "' is not one of " + std::string(kModelTypeList),
+                      source, 0);
   }
   Hyperparameters hyper;
   if (type == "cdbn") {
@@ -188,21 +201,26 @@ ModelBundle bundle_from_safetensors(Backend& backend, const SafetensorsFile& f, 
     b.has_pipeline = true;
     if (b.pipeline.dim() != b.frame_dim()) {
       throw FormatError("the feature pipeline gives " + std::to_string(b.pipeline.dim()) +
-                            " dims, the model has " + std::to_string(b.frame_dim()), source, 0);
+                            " dims, the model has " + std::to_string(b.frame_dim()),
+                        source, 0);
     }
   }
   const std::string& styles = meta(f, "crbm.styles", source);
   std::stringstream in(styles);
   for (std::string s; std::getline(in, s);) b.styles.push_back(s);
-  if (b.label_dim() > 0 && !b.styles.empty() && static_cast<std::int64_t>(b.styles.size()) != b.label_dim()) {
-    throw FormatError(std::to_string(b.styles.size()) + " style names for " + std::to_string(b.label_dim()) +
-                          " labels", source, 0);
+  if (b.label_dim() > 0 && !b.styles.empty() &&
+      static_cast<std::int64_t>(b.styles.size()) != b.label_dim()) {
+    throw FormatError(std::to_string(b.styles.size()) + " style names for " +
+                          std::to_string(b.label_dim()) + " labels",
+                      source, 0);
   }
   for (const auto& t : f.tensors) {
     if (t.name == "ar.coefficients") {
       if (t.rows != b.history_frames() * b.frame_dim() + 1 || t.cols != b.frame_dim()) {
-        throw FormatError("ar.coefficients is " + std::to_string(t.rows) + "x" + std::to_string(t.cols) + ", need " +
-                              std::to_string(b.history_frames() * b.frame_dim() + 1) + "x" + std::to_string(b.frame_dim()),
+        throw FormatError("ar.coefficients is " + std::to_string(t.rows) + "x" +
+                              std::to_string(t.cols) + ", need " +
+                              std::to_string(b.history_frames() * b.frame_dim() + 1) + "x" +
+                              std::to_string(b.frame_dim()),
                           source, 0);
       }
       b.ar_coefficients.assign(t.data.begin(), t.data.end());
@@ -211,8 +229,10 @@ ModelBundle bundle_from_safetensors(Backend& backend, const SafetensorsFile& f, 
     if (t.name.rfind("seed.", 0) != 0) continue;
     if (t.rows != b.history_frames() || t.cols != b.frame_dim()) {
       throw FormatError("seed history '" + t.name + "' is " + std::to_string(t.rows) + "x" +
-                            std::to_string(t.cols) + ", need " + std::to_string(b.history_frames()) + "x" +
-                            std::to_string(b.frame_dim()), source, 0);
+                            std::to_string(t.cols) + ", need " +
+                            std::to_string(b.history_frames()) + "x" +
+                            std::to_string(b.frame_dim()),
+                        source, 0);
     }
     b.seeds[t.name.substr(5)] = t.data;
   }

@@ -2,8 +2,8 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
-#include <cstring>
 #include <cstdlib>
+#include <cstring>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -19,13 +19,15 @@ constexpr std::uint64_t kMaxHeader = 100u << 20;  // 100 MiB of JSON is certainl
 
 std::uint64_t read_u64_le(const std::string& s) {
   std::uint64_t v = 0;
-  for (int i = 7; i >= 0; --i) v = (v << 8) | static_cast<unsigned char>(s[static_cast<std::size_t>(i)]);
+  for (int i = 7; i >= 0; --i)
+    v = (v << 8) | static_cast<unsigned char>(s[static_cast<std::size_t>(i)]);
   return v;
 }
 
 }  // namespace
 
-const TensorRecord& SafetensorsFile::find(const std::string& name, const std::string& source) const {
+const TensorRecord& SafetensorsFile::find(const std::string& name,
+                                          const std::string& source) const {
   for (const auto& t : tensors) {
     if (t.name == name) return t;
   }
@@ -42,20 +44,21 @@ std::string serialize_safetensors(const SafetensorsFile& file) {
   std::uint64_t offset = 0;
   for (const auto& t : file.tensors) {
     const std::uint64_t bytes = t.data.size() * 4;
-    header[t.name] = {{"dtype", "F32"},
-                      {"shape", {t.rows, t.cols}},
-                      {"data_offsets", {offset, offset + bytes}}};
+    header[t.name] = {
+        {"dtype", "F32"}, {"shape", {t.rows, t.cols}}, {"data_offsets", {offset, offset + bytes}}};
     offset += bytes;
   }
   std::string json = header.dump();
   while ((json.size() + 8) % 8 != 0) json.push_back(' ');  // align the data to 8 bytes
   std::string out(8, '\0');
   const std::uint64_t n = json.size();
-  for (int i = 0; i < 8; ++i) out[static_cast<std::size_t>(i)] = static_cast<char>((n >> (8 * i)) & 0xff);
+  for (int i = 0; i < 8; ++i)
+    out[static_cast<std::size_t>(i)] = static_cast<char>((n >> (8 * i)) & 0xff);
   out += json;
   out.reserve(out.size() + offset);
   for (const auto& t : file.tensors) {
-    out.append(reinterpret_cast<const char*>(t.data.data()), t.data.size() * 4);  // little-endian host
+    out.append(reinterpret_cast<const char*>(t.data.data()),
+               t.data.size() * 4);  // little-endian host
   }
   return out;
 }
@@ -72,7 +75,8 @@ SafetensorsFile parse_safetensors(const std::string& bytes, const std::string& s
   }
   nlohmann::json header;
   try {
-    header = nlohmann::json::parse(bytes.begin() + 8, bytes.begin() + 8 + static_cast<std::ptrdiff_t>(n));
+    header = nlohmann::json::parse(bytes.begin() + 8,
+                                   bytes.begin() + 8 + static_cast<std::ptrdiff_t>(n));
   } catch (const nlohmann::json::exception& e) {
     throw fail(std::string("the header is not JSON (") + e.what() + ")");
   }
@@ -80,7 +84,10 @@ SafetensorsFile parse_safetensors(const std::string& bytes, const std::string& s
   const std::uint64_t data_size = bytes.size() - 8 - n;
   const char* data = bytes.data() + 8 + n;
   SafetensorsFile file;
-  struct Span { std::uint64_t begin, end; std::string name; };
+  struct Span {
+    std::uint64_t begin, end;
+    std::string name;
+  };
   std::vector<Span> spans;
   for (auto it = header.begin(); it != header.end(); ++it) {
     if (it.key() == "__metadata__") {
@@ -102,7 +109,8 @@ SafetensorsFile parse_safetensors(const std::string& bytes, const std::string& s
                  "; crbm reads F32 only");
     }
     const auto& shape = info["shape"];
-    if (!shape.is_array() || shape.size() > 2) throw fail("tensor '" + name + "' shape is not 0-2 dims");
+    if (!shape.is_array() || shape.size() > 2)
+      throw fail("tensor '" + name + "' shape is not 0-2 dims");
     std::int64_t dims[2] = {1, 1};
     for (std::size_t i = 0; i < shape.size(); ++i) {
       if (!shape[i].is_number_unsigned() || shape[i].get<std::uint64_t>() > (1ull << 31)) {
@@ -116,7 +124,8 @@ SafetensorsFile parse_safetensors(const std::string& bytes, const std::string& s
       throw fail("tensor '" + name + "' has bad data_offsets");
     }
     const std::uint64_t begin = off[0].get<std::uint64_t>(), end = off[1].get<std::uint64_t>();
-    const std::uint64_t need = static_cast<std::uint64_t>(dims[0]) * static_cast<std::uint64_t>(dims[1]) * 4;
+    const std::uint64_t need =
+        static_cast<std::uint64_t>(dims[0]) * static_cast<std::uint64_t>(dims[1]) * 4;
     if (begin > end || end > data_size) {
       throw fail("tensor '" + name + "' data [" + std::to_string(begin) + ", " +
                  std::to_string(end) + ") lies outside the " + std::to_string(data_size) +
@@ -138,7 +147,8 @@ SafetensorsFile parse_safetensors(const std::string& bytes, const std::string& s
     spans.push_back({begin, end, name});
     file.tensors.push_back(std::move(t));
   }
-  std::sort(spans.begin(), spans.end(), [](const Span& a, const Span& b) { return a.begin < b.begin; });
+  std::sort(spans.begin(), spans.end(),
+            [](const Span& a, const Span& b) { return a.begin < b.begin; });
   for (std::size_t i = 1; i < spans.size(); ++i) {
     if (spans[i].begin < spans[i - 1].end) {
       throw fail("tensors '" + spans[i - 1].name + "' and '" + spans[i].name + "' overlap");

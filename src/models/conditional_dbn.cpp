@@ -52,12 +52,14 @@ SequenceData ConditionalDbn::filter(std::size_t i, const SequenceData& input) {
   const std::int64_t total = input.total_frames() - n;
   if (total <= 0) return out;
   std::vector<std::int32_t> all(static_cast<std::size_t>(total));
-  for (std::int64_t t = 0; t < total; ++t) all[static_cast<std::size_t>(t)] = static_cast<std::int32_t>(t + n);
+  for (std::int64_t t = 0; t < total; ++t)
+    all[static_cast<std::size_t>(t)] = static_cast<std::int32_t>(t + n);
   Tensor index = backend_.alloc(total, 1, DType::kI32);
   backend_.upload(index, all.data(), all.size());
   const std::int64_t chunk = 1000;
   m.reserve(chunk);
-  Tensor v = backend_.alloc(chunk, m.visible_dim()), past = backend_.alloc(chunk, n * m.visible_dim());
+  Tensor v = backend_.alloc(chunk, m.visible_dim()),
+         past = backend_.alloc(chunk, n * m.visible_dim());
   for (std::int64_t first = 0; first < total; first += chunk) {
     const std::int64_t c = std::min(chunk, total - first);
     const Tensor idx = index.rows(first, c);

@@ -19,11 +19,14 @@ CrbmConfig checked(const CrbmConfig& c, bool allow_order_zero) {
     if (c.labels < 1) bad("the gated CRBM needs labels >= 1 (its weights are gated by them)");
     const double bytes = 4.0 * double(c.visible) * double(c.labels) * double(c.hidden);
     if (bytes > double(c.max_gated_weight_bytes)) {
-      const auto mib = [](double b) { return std::to_string(static_cast<long long>(b / (1 << 20))) + " MiB"; };
+      const auto mib = [](double b) {
+        return std::to_string(static_cast<long long>(b / (1 << 20))) + " MiB";
+      };
       bad("the gated CRBM's three-way weights D x H x L = " + std::to_string(c.visible) + " x " +
           std::to_string(c.hidden) + " x " + std::to_string(c.labels) + " need " + mib(bytes) +
           " (and as much again for gradient and momentum each), above the limit of " +
-          mib(double(c.max_gated_weight_bytes)) + "; use fewer hidden units, or the FCRBM, whose "
+          mib(double(c.max_gated_weight_bytes)) +
+          "; use fewer hidden units, or the FCRBM, whose "
           "factored weights grow as (D + H + L) x F");
     }
   }
@@ -39,7 +42,8 @@ ConditionalRbm::ConditionalRbm(Backend& backend, const CrbmConfig& config)
     : ConditionalRbm(backend, checked(config, false), Unchecked{}) {}
 
 ConditionalRbm::ConditionalRbm(Backend& backend, const CrbmConfig& config, Unchecked)
-    : Model(backend, config.visible, config.hidden, config.order, config.labels, config.visible_type),
+    : Model(backend, config.visible, config.hidden, config.order, config.labels,
+            config.visible_type),
       config_(checked(config, true)) {
   const std::int64_t d = config.visible, h = config.hidden, nd = config.order * d;
   const float lr = config.learning_rate;
@@ -152,7 +156,8 @@ void ConditionalRbm::hidden_input(const Tensor& v, const Tensor& in) {
   }
 }
 
-void ConditionalRbm::up(const Tensor& v, const Tensor& prob, const Tensor& sample, RandomDraw draw) {
+void ConditionalRbm::up(const Tensor& v, const Tensor& prob, const Tensor& sample,
+                        RandomDraw draw) {
   check_rows("up", v);
   Backend& be = backend();
   const Tensor in = hid_in_.rows(0, rows_);
@@ -195,8 +200,8 @@ void ConditionalRbm::gibbs_step(const Tensor& v, const Tensor& prob, const Tenso
   if (visible_type() == VisibleType::kBinary) be.sigmoid(v, v);
 }
 
-void ConditionalRbm::gibbs_chain(const Tensor& v, const Tensor& prob, const Tensor& sample, int steps,
-                                 Rng& rng) {
+void ConditionalRbm::gibbs_chain(const Tensor& v, const Tensor& prob, const Tensor& sample,
+                                 int steps, Rng& rng) {
   // Gaussian visibles without gating: the whole chain is one op (binary visibles take a sigmoid
   // between the steps, gated ones a row-wise product).
   if (config_.gated || visible_type() == VisibleType::kBinary || steps < 1) {
@@ -204,8 +209,9 @@ void ConditionalRbm::gibbs_chain(const Tensor& v, const Tensor& prob, const Tens
     return;
   }
   check_rows("gibbs_chain", v);
-  backend().gibbs_hidden(v, Tensor(), Transpose::kNo, parameters()[w_].value, hid_bias_.rows(0, rows_), prob,
-                         sample, rng.next_run(sample.size(), steps), v, vis_bias_.rows(0, rows_), steps);
+  backend().gibbs_hidden(v, Tensor(), Transpose::kNo, parameters()[w_].value,
+                         hid_bias_.rows(0, rows_), prob, sample, rng.next_run(sample.size(), steps),
+                         v, vis_bias_.rows(0, rows_), steps);
 }
 
 void ConditionalRbm::statistics(const Tensor& v, const Tensor& h, float scale, bool accumulate) {
@@ -280,6 +286,7 @@ CrbmConfig rbm_config(std::int64_t visible, std::int64_t hidden, VisibleType vis
 
 Rbm::Rbm(Backend& backend, std::int64_t visible, std::int64_t hidden, VisibleType visible_type,
          float learning_rate, std::uint64_t seed)
-    : ConditionalRbm(backend, rbm_config(visible, hidden, visible_type, learning_rate, seed), Unchecked{}) {}
+    : ConditionalRbm(backend, rbm_config(visible, hidden, visible_type, learning_rate, seed),
+                     Unchecked{}) {}
 
 }  // namespace crbm

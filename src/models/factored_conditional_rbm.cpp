@@ -8,11 +8,16 @@ namespace crbm {
 
 const char* sharing_name(FactorSharing sharing) {
   switch (sharing) {
-    case FactorSharing::kNone: return "none";
-    case FactorSharing::kStyle: return "style";
-    case FactorSharing::kStylePast: return "style-past";
-    case FactorSharing::kStylePastVisible: return "style-past-visible";
-    case FactorSharing::kFull: return "full";
+    case FactorSharing::kNone:
+      return "none";
+    case FactorSharing::kStyle:
+      return "style";
+    case FactorSharing::kStylePast:
+      return "style-past";
+    case FactorSharing::kStylePastVisible:
+      return "style-past-visible";
+    case FactorSharing::kFull:
+      return "full";
   }
   return "?";
 }
@@ -36,7 +41,9 @@ void validate(const FcrbmConfig& c) {
   positive("visible dimension", c.visible);
   positive("hidden units", c.hidden);
   positive("order (frames of history)", c.order);
-  if (c.labels < 0) bad("label count must be >= 0 (0: the factored CRBM, no style), got " + std::to_string(c.labels));
+  if (c.labels < 0)
+    bad("label count must be >= 0 (0: the factored CRBM, no style), got " +
+        std::to_string(c.labels));
   positive("style features", c.style_features);
   for (auto f : c.factors) positive("factor count", f);
   const bool s = c.sharing != FactorSharing::kNone;
@@ -64,13 +71,16 @@ FactoredConditionalRbm::FactoredConditionalRbm(Backend& backend, const FcrbmConf
   const auto& f = config.factors;
   const float fast = config.fast_rate, slow = config.slow_rate;
   const FactorSharing sh = config.sharing;
-  const bool share_style = sh >= FactorSharing::kStyle, share_past = sh >= FactorSharing::kStylePast;
-  const bool share_vis = sh >= FactorSharing::kStylePastVisible, share_hid = sh == FactorSharing::kFull;
+  const bool share_style = sh >= FactorSharing::kStyle,
+             share_past = sh >= FactorSharing::kStylePast;
+  const bool share_vis = sh >= FactorSharing::kStylePastVisible,
+             share_hid = sh == FactorSharing::kFull;
 
   // Undirected (v, h, z).
   const std::size_t wv = add_parameter("Wv", d, f[0], fast, true, share_vis ? "Wv = Av" : "");
   const std::size_t wh = add_parameter("Wh", h, f[0], fast, true, share_hid ? "Wh = Bh" : "");
-  const std::size_t wz = add_parameter("Wz", z, f[0], fast, true, share_style ? "Wz = Az = Bz" : "");
+  const std::size_t wz =
+      add_parameter("Wz", z, f[0], fast, true, share_style ? "Wz = Az = Bz" : "");
   // Autoregressive (v, p, z).
   const std::size_t av = share_vis ? wv : add_parameter("Av", d, f[1], slow, true);
   const std::size_t ap = add_parameter("Ap", nd, f[1], slow, true, share_past ? "Ap = Bp" : "");
@@ -97,19 +107,20 @@ FactoredConditionalRbm::FactoredConditionalRbm(Backend& backend, const FcrbmConf
 }
 
 std::map<std::string, std::string> FactoredConditionalRbm::hyperparameters() const {
-  return {{"visible", std::to_string(config_.visible)},
-          {"hidden", std::to_string(config_.hidden)},
-          {"order", std::to_string(config_.order)},
-          {"labels", std::to_string(config_.labels)},
-          {"style_features", std::to_string(config_.style_features)},
-          {"factors", std::to_string(config_.factors[0]) + "," + std::to_string(config_.factors[1]) +
-                          "," + std::to_string(config_.factors[2])},
-          {"sharing", sharing_name(config_.sharing)},
-          {"fast_rate", std::to_string(config_.fast_rate)},
-          {"slow_rate", std::to_string(config_.slow_rate)},
-          {"init_scale", std::to_string(config_.init_scale)},
-          {"linear_autoregression", config_.linear_autoregression ? "1" : "0"},
-          {"seed", std::to_string(config_.seed)}};
+  return {
+      {"visible", std::to_string(config_.visible)},
+      {"hidden", std::to_string(config_.hidden)},
+      {"order", std::to_string(config_.order)},
+      {"labels", std::to_string(config_.labels)},
+      {"style_features", std::to_string(config_.style_features)},
+      {"factors", std::to_string(config_.factors[0]) + "," + std::to_string(config_.factors[1]) +
+                      "," + std::to_string(config_.factors[2])},
+      {"sharing", sharing_name(config_.sharing)},
+      {"fast_rate", std::to_string(config_.fast_rate)},
+      {"slow_rate", std::to_string(config_.slow_rate)},
+      {"init_scale", std::to_string(config_.init_scale)},
+      {"linear_autoregression", config_.linear_autoregression ? "1" : "0"},
+      {"seed", std::to_string(config_.seed)}};
 }
 
 void FactoredConditionalRbm::reserve(std::int64_t rows) {
@@ -157,10 +168,14 @@ void FactoredConditionalRbm::check_rows(const char* op, const Tensor& t) const {
 const Tensor& FactoredConditionalRbm::input(Var var, const Tensor& v, const Tensor& h) const {
   static const Tensor none;
   switch (var) {
-    case kV: return v;
-    case kH: return h;
-    case kP: return past_;
-    case kZ: return z_;  // full workspace; callers take rows(0, rows_)
+    case kV:
+      return v;
+    case kH:
+      return h;
+    case kP:
+      return past_;
+    case kZ:
+      return z_;  // full workspace; callers take rows(0, rows_)
   }
   return none;
 }
@@ -210,7 +225,9 @@ void FactoredConditionalRbm::condition(const Batch& batch) {
   be.gemm(Transpose::kNo, Transpose::kYes, 1.0f, t1, ps[ar[0].param].value, 0.0f,
           vis_bias_.rows(0, r));
   be.add_row_vector(vis_bias_.rows(0, r), ps[a_].value);
-  if (linear_ != SIZE_MAX) be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, past_, ps[linear_].value, 1.0f, vis_bias_.rows(0, r));
+  if (linear_ != SIZE_MAX)
+    be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, past_, ps[linear_].value, 1.0f,
+            vis_bias_.rows(0, r));
   const Tensor t2 = tmp_f_.view(r, ps[ph[2].param].value.cols());
   be.hadamard(act(ph[0].param), act(ph[1].param), t2);
   be.gemm(Transpose::kNo, Transpose::kYes, 1.0f, t2, ps[ph[2].param].value, 0.0f,
@@ -281,9 +298,11 @@ void FactoredConditionalRbm::gibbs_chain(const Tensor& v, const Tensor& prob, co
   // Wv diag(yz): every row of Wv times this row's style factors, then G = (Wv diag(yz)) Wh^T.
   be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, ones_d_, act(un[2].param), 0.0f, gated_wv_);
   be.hadamard(ps[un[0].param].value, gated_wv_, gated_wv_);
-  be.gemm(Transpose::kNo, Transpose::kYes, 1.0f, gated_wv_, ps[un[1].param].value, 0.0f, collapsed_);
+  be.gemm(Transpose::kNo, Transpose::kYes, 1.0f, gated_wv_, ps[un[1].param].value, 0.0f,
+          collapsed_);
   be.gibbs_hidden(v, Tensor(), Transpose::kNo, collapsed_, hid_bias_.rows(0, 1), prob, sample,
-                  rng.next_run(sample.size(), steps), v, vis_bias_.rows(0, 1), steps);  // steps >= 1 here
+                  rng.next_run(sample.size(), steps), v, vis_bias_.rows(0, 1),
+                  steps);  // steps >= 1 here
 }
 
 void FactoredConditionalRbm::statistics(const Tensor& v, const Tensor& h, float scale,
@@ -327,9 +346,11 @@ void FactoredConditionalRbm::statistics(const Tensor& v, const Tensor& h, float 
       }
     }
   }
-  be.gemm(Transpose::kYes, Transpose::kNo, scale, labels_, dz_.rows(0, rows_), beta, ps[r_].gradient);
+  be.gemm(Transpose::kYes, Transpose::kNo, scale, labels_, dz_.rows(0, rows_), beta,
+          ps[r_].gradient);
   // The unfactored term: -dE/dA = p^T v.
-  if (linear_ != SIZE_MAX) be.gemm(Transpose::kYes, Transpose::kNo, scale, past_, v, beta, ps[linear_].gradient);
+  if (linear_ != SIZE_MAX)
+    be.gemm(Transpose::kYes, Transpose::kNo, scale, past_, v, beta, ps[linear_].gradient);
   // Biases: -dE/da = v - a, -dE/db = h.
   be.column_sums(v, ps[a_].gradient, scale, beta);
   be.axpby(-scale * static_cast<float>(rows_), ps[a_].value, 1.0f, ps[a_].gradient);

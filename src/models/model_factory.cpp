@@ -26,7 +26,8 @@ class Reader {
     used_.insert(key);
     const auto it = h_.find(key);
     if (it != h_.end()) return &it->second;
-    if (required || complete_) throw InvalidArgument("a " + type_ + " needs hyperparameter '" + key + "'");
+    if (required || complete_)
+      throw InvalidArgument("a " + type_ + " needs hyperparameter '" + key + "'");
     return nullptr;
   }
   bool has(const std::string& key) const { return h_.count(key) != 0; }
@@ -42,11 +43,12 @@ class Reader {
       v = std::stoll(*t, &used);
       if (used != t->size()) throw std::invalid_argument(*t);
     } catch (const std::exception&) {
-      throw InvalidArgument("hyperparameter '" + key + "' = '" + t->substr(0, 30) + "' is not a whole number");
+      throw InvalidArgument("hyperparameter '" + key + "' = '" + t->substr(0, 30) +
+                            "' is not a whole number");
     }
     if (v < lo || v > hi) {
-      throw InvalidArgument("hyperparameter '" + key + "' = " + *t + " is outside [" + std::to_string(lo) + ", " +
-                            std::to_string(hi) + "]");
+      throw InvalidArgument("hyperparameter '" + key + "' = " + *t + " is outside [" +
+                            std::to_string(lo) + ", " + std::to_string(hi) + "]");
     }
     out = static_cast<T>(v);
   }
@@ -60,7 +62,8 @@ class Reader {
       if (used != t->size() || !std::isfinite(v)) throw std::invalid_argument(*t);
       out = v;
     } catch (const std::exception&) {
-      throw InvalidArgument("hyperparameter '" + key + "' = '" + t->substr(0, 30) + "' is not a number");
+      throw InvalidArgument("hyperparameter '" + key + "' = '" + t->substr(0, 30) +
+                            "' is not a number");
     }
   }
 
@@ -74,7 +77,8 @@ class Reader {
       if (!used_.count(k)) {
         std::string known;
         for (const auto& u : used_) known += (known.empty() ? "" : ", ") + u;
-        throw InvalidArgument("hyperparameter '" + k + "' is not one of a " + type_ + "'s: " + known);
+        throw InvalidArgument("hyperparameter '" + k + "' is not one of a " + type_ +
+                              "'s: " + known);
       }
     }
   }
@@ -93,7 +97,8 @@ CrbmConfig read_crbm(Reader& r, const std::string& prefix, bool optional_labels_
   r.integer(prefix + "hidden", c.hidden, 1, kMaxSize);
   r.integer(prefix + "order", c.order, 1, 10000);
   // Files written before style labels and gating hold neither key: a plain CRBM.
-  if (!optional_labels_and_gating || r.has(prefix + "labels")) r.integer(prefix + "labels", c.labels, 0, 1 << 20);
+  if (!optional_labels_and_gating || r.has(prefix + "labels"))
+    r.integer(prefix + "labels", c.labels, 0, 1 << 20);
   r.mark(prefix + "labels");
   if (!optional_labels_and_gating || r.has(prefix + "gated")) {
     int gated = 0;
@@ -117,7 +122,8 @@ CrbmConfig read_crbm(Reader& r, const std::string& prefix, bool optional_labels_
 }  // namespace
 
 const std::vector<std::string>& model_types() {
-  static const std::vector<std::string> types = {"crbm", "style-crbm", "gated-crbm", "factored-crbm", "fcrbm", "cdbn"};
+  static const std::vector<std::string> types = {"crbm",          "style-crbm", "gated-crbm",
+                                                 "factored-crbm", "fcrbm",      "cdbn"};
   return types;
 }
 
@@ -163,8 +169,10 @@ ModelStack make_model(Backend& backend, const std::string& type, const Hyperpara
     c.visible_type = given.visible_type;
     c.learning_rate = given.learning_rate;
     c.seed = given.seed;
-    if (r.has("max_gated_weight_bytes")) {  // a limit, not a property of the model: files do not hold it
-      r.integer("max_gated_weight_bytes", c.max_gated_weight_bytes, 1, std::numeric_limits<long long>::max());
+    if (r.has("max_gated_weight_bytes")) {  // a limit, not a property of the model: files do not
+                                            // hold it
+      r.integer("max_gated_weight_bytes", c.max_gated_weight_bytes, 1,
+                std::numeric_limits<long long>::max());
     }
     r.check_all_used();
     out.model = std::make_unique<ConditionalRbm>(backend, c);
@@ -173,7 +181,8 @@ ModelStack make_model(Backend& backend, const std::string& type, const Hyperpara
     r.integer("visible", c.visible, 1, kMaxSize, true);
     r.integer("hidden", c.hidden, 1, kMaxSize);
     r.integer("order", c.order, 1, 10000);
-    r.integer("labels", c.labels, type == "fcrbm" ? 1 : 0, type == "fcrbm" ? 1 << 20 : 0, type == "fcrbm");
+    r.integer("labels", c.labels, type == "fcrbm" ? 1 : 0, type == "fcrbm" ? 1 << 20 : 0,
+              type == "fcrbm");
     r.integer("style_features", c.style_features, 1, 1 << 20);
     if (const std::string* f = r.text("factors", false)) {
       std::vector<std::int64_t> counts;
@@ -191,8 +200,9 @@ ModelStack make_model(Backend& backend, const std::string& type, const Hyperpara
       }
       if (counts.size() == 1) counts.assign(3, counts[0]);
       if (counts.size() != 3) {
-        throw InvalidArgument("hyperparameter 'factors' = '" + f->substr(0, 30) +
-                              "' is not one factor count or three (undirected, autoregressive, past)");
+        throw InvalidArgument(
+            "hyperparameter 'factors' = '" + f->substr(0, 30) +
+            "' is not one factor count or three (undirected, autoregressive, past)");
       }
       c.factors = {counts[0], counts[1], counts[2]};
     }
@@ -230,15 +240,19 @@ ModelStack make_model(Backend& backend, const std::string& type, const Hyperpara
       const std::string prefix = "layer" + std::to_string(i + 1) + ".";
       const CrbmConfig& c = configs[static_cast<std::size_t>(i)];
       if (r.has(prefix + "visible") && c.visible != below) {
-        throw InvalidArgument("hyperparameter '" + prefix + "visible' = " + std::to_string(c.visible) +
+        throw InvalidArgument("hyperparameter '" + prefix +
+                              "visible' = " + std::to_string(c.visible) +
                               ", but the layer below gives " + std::to_string(below));
       }
-      if (r.has(prefix + "labels") && c.labels != 0) throw InvalidArgument("a cdbn's layers take no labels ('" + prefix + "labels')");
-      if (r.has(prefix + "gated") && c.gated) throw InvalidArgument("a cdbn's layers are not gated ('" + prefix + "gated')");
+      if (r.has(prefix + "labels") && c.labels != 0)
+        throw InvalidArgument("a cdbn's layers take no labels ('" + prefix + "labels')");
+      if (r.has(prefix + "gated") && c.gated)
+        throw InvalidArgument("a cdbn's layers are not gated ('" + prefix + "gated')");
       const VisibleType want = i == 0 ? VisibleType::kGaussian : VisibleType::kBinary;
       if (r.has(prefix + "visible_type") && c.visible_type != want) {
-        throw InvalidArgument("hyperparameter '" + prefix + "visible_type': layer " + std::to_string(i + 1) +
-                              " of a cdbn has " + (i == 0 ? "gaussian" : "binary") + " visibles");
+        throw InvalidArgument("hyperparameter '" + prefix + "visible_type': layer " +
+                              std::to_string(i + 1) + " of a cdbn has " +
+                              (i == 0 ? "gaussian" : "binary") + " visibles");
       }
       below = c.hidden;
     }
@@ -253,7 +267,8 @@ ModelStack make_model(Backend& backend, const std::string& type, const Hyperpara
     out.dbn = std::make_unique<ConditionalDbn>(backend, visible, specs, rate, seed);
   }
   if (out.model && out.model->type() != type) {
-    throw InvalidArgument("the type is '" + type + "' but its hyperparameters make a " + out.model->type());
+    throw InvalidArgument("the type is '" + type + "' but its hyperparameters make a " +
+                          out.model->type());
   }
   return out;
 }

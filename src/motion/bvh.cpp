@@ -4,9 +4,9 @@
 
 #include <algorithm>
 #include <charconv>
-#include <functional>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <sstream>
 
 #include "crbm/error.hpp"
@@ -47,7 +47,8 @@ class Lexer {
     const auto got = next();
     if (got != want) {
       fail("expected '" + std::string(want) + "', found " +
-           (got.empty() ? std::string("the end of the file") : "'" + std::string(got) + "'"), token_line_);
+               (got.empty() ? std::string("the end of the file") : "'" + std::string(got) + "'"),
+           token_line_);
     }
   }
   double number(const char* what) {
@@ -56,10 +57,12 @@ class Lexer {
     const auto res = std::from_chars(tok.data(), tok.data() + tok.size(), v);
     if (tok.empty() || res.ec != std::errc() || res.ptr != tok.data() + tok.size()) {
       fail(std::string("expected a number for ") + what + ", found " +
-           (tok.empty() ? std::string("the end of the file") : "'" + std::string(tok.substr(0, 40)) + "'"),
+               (tok.empty() ? std::string("the end of the file")
+                            : "'" + std::string(tok.substr(0, 40)) + "'"),
            token_line_);
     }
-    if (!std::isfinite(v) || std::fabs(v) > kAbsurd) fail(std::string(what) + " is not a sane number", token_line_);
+    if (!std::isfinite(v) || std::fabs(v) > kAbsurd)
+      fail(std::string(what) + " is not a sane number", token_line_);
     return v;
   }
   // The rest of the current line (for "Frame Time:" and frame rows).
@@ -81,11 +84,15 @@ class Lexer {
   }
   // Skips spaces and tabs but not line ends.
   void skip_blank() {
-    while (pos_ < text_.size() && (text_[pos_] == ' ' || text_[pos_] == '\t' || text_[pos_] == '\r')) ++pos_;
+    while (pos_ < text_.size() &&
+           (text_[pos_] == ' ' || text_[pos_] == '\t' || text_[pos_] == '\r'))
+      ++pos_;
   }
 
  private:
-  static bool is_space(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v'; }
+  static bool is_space(char c) {
+    return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v';
+  }
   const std::string& text_;
   const std::string& source_;
   std::size_t pos_ = 0;
@@ -108,7 +115,8 @@ void read_joint(Lexer& lx, Skeleton& sk, int parent, const std::string& name, in
   auto tok = lx.next();
   if (tok == "CHANNELS") {
     const double n = lx.number("the channel count");
-    if (n < 0 || n > 6 || n != std::floor(n)) lx.fail("a joint has 0 to 6 channels, not " + std::to_string(n), lx.token_line());
+    if (n < 0 || n > 6 || n != std::floor(n))
+      lx.fail("a joint has 0 to 6 channels, not " + std::to_string(n), lx.token_line());
     std::vector<Channel> channels;
     for (int c = 0; c < static_cast<int>(n); ++c) {
       const auto cname = lx.next();
@@ -122,7 +130,8 @@ void read_joint(Lexer& lx, Skeleton& sk, int parent, const std::string& name, in
                 lx.token_line());
       }
       for (Channel prev : channels) {
-        if (static_cast<int>(prev) == found) lx.fail("channel " + std::string(cname) + " repeats", lx.token_line());
+        if (static_cast<int>(prev) == found)
+          lx.fail("channel " + std::string(cname) + " repeats", lx.token_line());
       }
       channels.push_back(static_cast<Channel>(found));
     }
@@ -149,7 +158,8 @@ void read_joint(Lexer& lx, Skeleton& sk, int parent, const std::string& name, in
       sk.joints.push_back(e);
     } else {
       lx.fail(tok.empty() ? "the hierarchy ends early (missing '}')"
-                          : "expected JOINT, End Site or '}', found '" + std::string(tok.substr(0, 40)) + "'",
+                          : "expected JOINT, End Site or '}', found '" +
+                                std::string(tok.substr(0, 40)) + "'",
               lx.token_line());
     }
     tok = lx.next();
@@ -194,12 +204,14 @@ Motion parse_bvh(const std::string& text, const std::string& source) {
   lx.expect("MOTION");
   lx.expect("Frames:");
   const double frames = lx.number("Frames");
-  if (frames < 0 || frames != std::floor(frames) || frames > 1e8) lx.fail("bad frame count", lx.token_line());
+  if (frames < 0 || frames != std::floor(frames) || frames > 1e8)
+    lx.fail("bad frame count", lx.token_line());
   m.frames = static_cast<std::int64_t>(frames);
   lx.expect("Frame");
   lx.expect("Time:");
   m.frame_time = lx.number("Frame Time");
-  if (!(m.frame_time > 0) || m.frame_time > 10) lx.fail("Frame Time must be a positive number of seconds", lx.token_line());
+  if (!(m.frame_time > 0) || m.frame_time > 10)
+    lx.fail("Frame Time must be a positive number of seconds", lx.token_line());
   lx.rest_of_line();
   const int channels = m.skeleton.channel_count;
   m.values.reserve(static_cast<std::size_t>(m.frames * channels));
@@ -209,7 +221,8 @@ Motion parse_bvh(const std::string& text, const std::string& source) {
     long row_line = 0;
     do {
       if (lx.at_end()) {
-        lx.fail("the file ends after " + std::to_string(f) + " of " + std::to_string(m.frames) + " frames");
+        lx.fail("the file ends after " + std::to_string(f) + " of " + std::to_string(m.frames) +
+                " frames");
       }
       lx.skip_blank();
       row_line = lx.line();
@@ -226,12 +239,16 @@ Motion parse_bvh(const std::string& text, const std::string& source) {
       if (res.ec != std::errc()) {
         const char* q = p;
         while (q < end && *q != ' ' && *q != '\t') ++q;
-        lx.fail("frame " + std::to_string(f + 1) + ": '" + std::string(p, static_cast<std::size_t>(std::min<std::ptrdiff_t>(q - p, 40))) +
-                    "' is not a number", row_line);
+        lx.fail("frame " + std::to_string(f + 1) + ": '" +
+                    std::string(p, static_cast<std::size_t>(std::min<std::ptrdiff_t>(q - p, 40))) +
+                    "' is not a number",
+                row_line);
       }
       if (!std::isfinite(v) || std::fabs(v) > kAbsurd) {
-        lx.fail("frame " + std::to_string(f + 1) + ": value " + std::string(p, static_cast<std::size_t>(res.ptr - p)) +
-                    " is NaN, infinite or absurd", row_line);
+        lx.fail("frame " + std::to_string(f + 1) + ": value " +
+                    std::string(p, static_cast<std::size_t>(res.ptr - p)) +
+                    " is NaN, infinite or absurd",
+                row_line);
       }
       if (count < channels) m.values.push_back(v);
       ++count;
@@ -239,7 +256,8 @@ Motion parse_bvh(const std::string& text, const std::string& source) {
     }
     if (count != channels) {
       lx.fail("frame " + std::to_string(f + 1) + " has " + std::to_string(count) +
-                  " values; the hierarchy has " + std::to_string(channels) + " channels", row_line);
+                  " values; the hierarchy has " + std::to_string(channels) + " channels",
+              row_line);
     }
   }
   if (!lx.at_end()) {
@@ -262,7 +280,8 @@ std::string format_bvh(const Motion& m, int precision) {
   // Children of each joint, in file order.
   std::vector<std::vector<int>> children(js.size());
   for (std::size_t i = 0; i < js.size(); ++i) {
-    if (js[i].parent >= 0) children[static_cast<std::size_t>(js[i].parent)].push_back(static_cast<int>(i));
+    if (js[i].parent >= 0)
+      children[static_cast<std::size_t>(js[i].parent)].push_back(static_cast<int>(i));
   }
   std::function<void(int, int)> write = [&](int j, int depth) {
     const std::string tabs(static_cast<std::size_t>(depth), '\t');

@@ -20,7 +20,8 @@ std::vector<std::string> split_csv_line(const std::string& line) {
   std::string cell;
   bool quoted = false;
   for (char c : line) {
-    if (c == '"') quoted = !quoted;
+    if (c == '"')
+      quoted = !quoted;
     else if (c == ',' && !quoted) {
       out.push_back(cell);
       cell.clear();
@@ -52,7 +53,8 @@ std::string json_style(const fs::path& bvh) {
   }
   if (!j.is_object() || !j.contains("style")) return {};
   if (j["style"].is_string()) return j["style"].get<std::string>();
-  if (!j["style"].is_number_integer()) throw FormatError("\"style\" is neither a name nor an index", json.string(), 0);
+  if (!j["style"].is_number_integer())
+    throw FormatError("\"style\" is neither a name nor an index", json.string(), 0);
   const auto index = j["style"].get<long>();
   const fs::path names = bvh.parent_path() / "style_label.txt";
   if (fs::exists(names)) {
@@ -62,7 +64,8 @@ std::string json_style(const fs::path& bvh) {
       if (!name.empty() && name.back() == '\r') name.pop_back();
       if (i == index) return name;
     }
-    throw FormatError("style index " + std::to_string(index) + " is not in " + names.string(), json.string(), 0);
+    throw FormatError("style index " + std::to_string(index) + " is not in " + names.string(),
+                      json.string(), 0);
   }
   return std::to_string(index);
 }
@@ -72,7 +75,9 @@ std::string json_style(const fs::path& bvh) {
 std::vector<std::int64_t> MotionDataset::frames_per_style() const {
   std::vector<std::int64_t> out(styles.size(), 0);
   for (const auto& t : takes) {
-    if (t.style >= 0) out[static_cast<std::size_t>(t.style)] += downsample(t.motion, pipeline.downsample_factor()).frames;
+    if (t.style >= 0)
+      out[static_cast<std::size_t>(t.style)] +=
+          downsample(t.motion, pipeline.downsample_factor()).frames;
   }
   return out;
 }
@@ -89,7 +94,8 @@ std::vector<HostSequence> MotionDataset::sequences() const {
     if (!styles.empty()) {
       s.label_dim = static_cast<std::int64_t>(styles.size());
       s.labels.assign(static_cast<std::size_t>(s.rows * s.label_dim), 0.0f);
-      for (std::int64_t f = 0; f < s.rows; ++f) s.labels[static_cast<std::size_t>(f * s.label_dim + t.style)] = 1.0f;
+      for (std::int64_t f = 0; f < s.rows; ++f)
+        s.labels[static_cast<std::size_t>(f * s.label_dim + t.style)] = 1.0f;
     }
     out.push_back(std::move(s));
   }
@@ -99,23 +105,30 @@ std::vector<HostSequence> MotionDataset::sequences() const {
 std::vector<std::int32_t> MotionDataset::balanced_frames(const std::vector<HostSequence>& sequences,
                                                          int order) const {
   if (sequences.size() != takes.size()) {
-    throw InvalidArgument("balanced_frames: " + std::to_string(sequences.size()) + " sequences for " +
-                          std::to_string(takes.size()) + " takes");
+    throw InvalidArgument("balanced_frames: " + std::to_string(sequences.size()) +
+                          " sequences for " + std::to_string(takes.size()) + " takes");
   }
   std::vector<std::int64_t> starts(sequences.size(), 0);
-  for (std::size_t i = 1; i < sequences.size(); ++i) starts[i] = starts[i - 1] + sequences[i - 1].rows;
+  for (std::size_t i = 1; i < sequences.size(); ++i)
+    starts[i] = starts[i - 1] + sequences[i - 1].rows;
   std::vector<std::int64_t> count(styles.size(), 0);
   for (std::size_t i = 0; i < takes.size(); ++i) {
-    if (takes[i].style >= 0) count[static_cast<std::size_t>(takes[i].style)] += std::max<std::int64_t>(0, sequences[i].rows - order);
+    if (takes[i].style >= 0)
+      count[static_cast<std::size_t>(takes[i].style)] +=
+          std::max<std::int64_t>(0, sequences[i].rows - order);
   }
   const std::int64_t most = count.empty() ? 0 : *std::max_element(count.begin(), count.end());
   std::vector<std::int32_t> out;
   for (std::size_t i = 0; i < takes.size(); ++i) {
     const int s = takes[i].style;
     const std::int64_t repeat =
-        s < 0 || count[static_cast<std::size_t>(s)] == 0 ? 1 : std::max<std::int64_t>(1, (most + count[static_cast<std::size_t>(s)] / 2) / count[static_cast<std::size_t>(s)]);
+        s < 0 || count[static_cast<std::size_t>(s)] == 0
+            ? 1
+            : std::max<std::int64_t>(1, (most + count[static_cast<std::size_t>(s)] / 2) /
+                                            count[static_cast<std::size_t>(s)]);
     for (std::int64_t r = 0; r < repeat; ++r) {
-      for (std::int64_t t = order; t < sequences[i].rows; ++t) out.push_back(static_cast<std::int32_t>(starts[i] + t));
+      for (std::int64_t t = order; t < sequences[i].rows; ++t)
+        out.push_back(static_cast<std::int32_t>(starts[i] + t));
     }
   }
   return out;
@@ -134,14 +147,16 @@ MotionDataset make_motion_dataset(std::vector<Take> takes, std::vector<std::stri
   if (takes.empty()) throw InvalidArgument("a dataset needs at least one take");
   MotionDataset d;
   d.styles = std::move(styles);
-  d.pipeline = FeaturePipeline(takes[0].motion.skeleton, k, FeaturePipeline::choose_body_root(takes[0].motion));
+  d.pipeline = FeaturePipeline(takes[0].motion.skeleton, k,
+                               FeaturePipeline::choose_body_root(takes[0].motion));
   d.pipeline.set_reference(takes[0].motion);
   std::vector<std::vector<double>> raws;
   for (auto& t : takes) {
     try {
       raws.push_back(d.pipeline.raw_features(t.motion, &t.origin));
     } catch (const InvalidArgument& e) {
-      throw InvalidArgument(t.path + ": " + e.what() + " (every take must share the first take's skeleton)");
+      throw InvalidArgument(t.path + ": " + e.what() +
+                            " (every take must share the first take's skeleton)");
     }
   }
   d.pipeline.fit(raws);
@@ -150,8 +165,10 @@ MotionDataset make_motion_dataset(std::vector<Take> takes, std::vector<std::stri
 }
 
 // file name -> style from a labels.csv with `file` and `style` columns.
-std::map<std::string, std::string> parse_labels_csv(const std::string& text, const std::string& source) {
-  if (text.find('\0') != std::string::npos) throw FormatError("binary data (NUL bytes) in a labels file", source, 0);
+std::map<std::string, std::string> parse_labels_csv(const std::string& text,
+                                                    const std::string& source) {
+  if (text.find('\0') != std::string::npos)
+    throw FormatError("binary data (NUL bytes) in a labels file", source, 0);
   std::istringstream in(text);
   std::string line;
   long line_no = 0;
@@ -174,7 +191,8 @@ std::map<std::string, std::string> parse_labels_csv(const std::string& text, con
     if (static_cast<int>(cells.size()) <= std::max(file_col, style_col)) {
       throw FormatError("a row with " + std::to_string(cells.size()) + " cells", source, line_no);
     }
-    if (cells[static_cast<std::size_t>(file_col)].empty() || cells[static_cast<std::size_t>(style_col)].empty()) {
+    if (cells[static_cast<std::size_t>(file_col)].empty() ||
+        cells[static_cast<std::size_t>(style_col)].empty()) {
       throw FormatError("empty file or style", source, line_no);
     }
     out[cells[static_cast<std::size_t>(file_col)]] = cells[static_cast<std::size_t>(style_col)];
@@ -189,7 +207,8 @@ std::vector<std::string> list_bvh_files(const std::vector<std::string>& paths) {
     if (fs::is_directory(p)) {
       std::vector<std::string> found;
       for (const auto& e : fs::directory_iterator(p)) {
-        if (e.is_regular_file() && e.path().extension() == ".bvh") found.push_back(e.path().string());
+        if (e.is_regular_file() && e.path().extension() == ".bvh")
+          found.push_back(e.path().string());
       }
       std::sort(found.begin(), found.end());
       if (found.empty()) throw InvalidArgument("folder '" + p + "' holds no .bvh file");
@@ -204,7 +223,8 @@ std::vector<std::string> list_bvh_files(const std::vector<std::string>& paths) {
   return files;
 }
 
-MotionDataset load_motion_dataset(const std::vector<std::string>& paths, const DatasetOptions& options) {
+MotionDataset load_motion_dataset(const std::vector<std::string>& paths,
+                                  const DatasetOptions& options) {
   const std::vector<std::string> files = list_bvh_files(paths);
   std::map<std::string, std::map<std::string, std::string>> csv_cache;  // folder -> labels
   std::map<std::string, std::string> explicit_csv;
@@ -233,9 +253,11 @@ MotionDataset load_motion_dataset(const std::vector<std::string>& paths, const D
       const std::string folder = fs::path(f).parent_path().string();
       if (!csv_cache.count(folder)) {
         const fs::path csv = fs::path(folder.empty() ? "." : folder) / "labels.csv";
-        csv_cache[folder] = fs::exists(csv) ? read_labels_csv(csv.string()) : std::map<std::string, std::string>{};
+        csv_cache[folder] =
+            fs::exists(csv) ? read_labels_csv(csv.string()) : std::map<std::string, std::string>{};
       }
-      if (auto it = csv_cache[folder].find(t.name); it != csv_cache[folder].end()) style = it->second;
+      if (auto it = csv_cache[folder].find(t.name); it != csv_cache[folder].end())
+        style = it->second;
     }
     if (style.empty()) style = json_style(f);
     if (style.empty() && !options.pattern.empty()) {
@@ -245,11 +267,13 @@ MotionDataset load_motion_dataset(const std::vector<std::string>& paths, const D
     names.push_back(style);
     takes.push_back(std::move(t));
   }
-  const auto labelled = std::count_if(names.begin(), names.end(), [](const std::string& s) { return !s.empty(); });
+  const auto labelled =
+      std::count_if(names.begin(), names.end(), [](const std::string& s) { return !s.empty(); });
   if (labelled != 0 && labelled != static_cast<long>(names.size())) {
     for (std::size_t i = 0; i < names.size(); ++i) {
       if (names[i].empty()) {
-        throw InvalidArgument("'" + takes[i].path + "' has no style label while others have (give it one in "
+        throw InvalidArgument("'" + takes[i].path +
+                              "' has no style label while others have (give it one in "
                               "labels.csv, a JSON beside it, a pattern or on the command line)");
       }
     }
@@ -264,7 +288,8 @@ MotionDataset load_motion_dataset(const std::vector<std::string>& paths, const D
     if (it == styles.end()) {
       std::string valid;
       for (const auto& s : styles) valid += (valid.empty() ? "" : ", ") + s;
-      throw InvalidArgument("'" + takes[i].path + "' has style '" + names[i] + "', which is not one of: " + valid);
+      throw InvalidArgument("'" + takes[i].path + "' has style '" + names[i] +
+                            "', which is not one of: " + valid);
     }
     takes[i].style = static_cast<int>(it - styles.begin());
   }

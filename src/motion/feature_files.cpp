@@ -7,8 +7,8 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <cstdint>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <memory>
@@ -53,26 +53,34 @@ class Mat5Checker {
         continue;
       }
       at += 8;
-      if (bytes > n - at) fail("an element of " + std::to_string(bytes) + " bytes runs past the end");
-      // A variable is an array, compressed or not, and not empty (libmatio reads on past an empty one).
+      if (bytes > n - at)
+        fail("an element of " + std::to_string(bytes) + " bytes runs past the end");
+      // A variable is an array, compressed or not, and not empty (libmatio reads on past an empty
+      // one).
       if (top && ((type != 14 && type != 15) || bytes == 0)) {
         fail("a top-level element (type " + std::to_string(type) + ", " + std::to_string(bytes) +
              " bytes) is not a variable: expected a non-empty array or compressed array");
       }
-      if (type == 15) inflated(p + at, bytes, depth);
-      else if (type == 14) matrix(p + at, bytes, depth);
+      if (type == 15)
+        inflated(p + at, bytes, depth);
+      else if (type == 14)
+        matrix(p + at, bytes, depth);
       at += type == 15 ? bytes : pad8(bytes, n - at);
     }
   }
 
  private:
-  [[noreturn]] void fail(const std::string& what) const { throw FormatError("damaged MAT file: " + what, path_, 0); }
+  [[noreturn]] void fail(const std::string& what) const {
+    throw FormatError("damaged MAT file: " + what, path_, 0);
+  }
   std::uint32_t u32(const unsigned char* p) const {
     std::uint32_t v;
     std::memcpy(&v, p, 4);
     return swap_ ? __builtin_bswap32(v) : v;
   }
-  static std::size_t pad8(std::size_t bytes, std::size_t room) { return std::min(room, (bytes + 7) / 8 * 8); }
+  static std::size_t pad8(std::size_t bytes, std::size_t room) {
+    return std::min(room, (bytes + 7) / 8 * 8);
+  }
 
   void inflated(const unsigned char* p, std::size_t n, int depth) {
     constexpr std::size_t kLimit = std::size_t(1) << 31;  // 2 GiB of uncompressed variable
@@ -94,7 +102,8 @@ class Mat5Checker {
     inflateEnd(&z);
     if (rc != Z_STREAM_END) fail("a compressed variable does not inflate");
     const auto* q = reinterpret_cast<const unsigned char*>(out.data());
-    if (out.size() < 8 || u32(q) != 14 || u32(q + 4) == 0) fail("a compressed variable does not hold an array");
+    if (out.size() < 8 || u32(q) != 14 || u32(q + 4) == 0)
+      fail("a compressed variable does not hold an array");
     elements(q, out.size(), depth + 1, false);
   }
 
@@ -133,10 +142,14 @@ class Mat5Checker {
     for (std::size_t i = 0; i < bytes; i += 4) {
       std::uint32_t d = u32(data + i);
       if (d > 0x7fffffffu) fail("a negative array dimension");
-      count = d == 0 ? 0 : (count > (std::uint64_t(1) << 40) / d ? (std::uint64_t(1) << 40) : count * d);
+      count = d == 0
+                  ? 0
+                  : (count > (std::uint64_t(1) << 40) / d ? (std::uint64_t(1) << 40) : count * d);
     }
-    if (cls != 5 && count > n) fail("an array claims " + std::to_string(count) + " elements in " + std::to_string(n) + " bytes");
-    sub(type, data, bytes);  // the name
+    if (cls != 5 && count > n)
+      fail("an array claims " + std::to_string(count) + " elements in " + std::to_string(n) +
+           " bytes");
+    sub(type, data, bytes);      // the name
     if (cls == 2 || cls == 3) {  // struct / object: field name length, field names, the fields
       if (cls == 3) sub(type, data, bytes);  // class name
       sub(type, data, bytes);
@@ -146,15 +159,19 @@ class Mat5Checker {
       if (len == 0 || bytes % len != 0) fail("a struct's field names do not match their length");
       if ((bytes / len) * count > n) fail("a struct claims more fields than its bytes hold");
     }
-    if (cls == 1 || cls == 2 || cls == 3) elements(p + at, n - at, depth + 1, false);  // nested arrays
-    if (cls == 5) {  // sparse: row indices, column starts (columns + 1 of them), real [and imaginary] values
+    if (cls == 1 || cls == 2 || cls == 3)
+      elements(p + at, n - at, depth + 1, false);  // nested arrays
+    if (cls == 5) {  // sparse: row indices, column starts (columns + 1 of them), real [and
+                     // imaginary] values
       sub(type, data, bytes);
       if (type != 5 || bytes % 4) fail("a sparse array's row indices are not int32");
       sub(type, data, bytes);
-      if (type != 5 || bytes % 4 || bytes / 4 != columns + 1) fail("a sparse array's column starts do not match its columns");
+      if (type != 5 || bytes % 4 || bytes / 4 != columns + 1)
+        fail("a sparse array's column starts do not match its columns");
       sub(type, data, bytes);
       if (complex) sub(type, data, bytes);
-    } else if (cls >= 4 && cls <= 15 && (count > 0 || at < n)) {  // char and numeric: real [and imaginary] part
+    } else if (cls >= 4 && cls <= 15 &&
+               (count > 0 || at < n)) {  // char and numeric: real [and imaginary] part
       sub(type, data, bytes);
       if (complex) sub(type, data, bytes);
     }
@@ -173,10 +190,13 @@ void check_mat5(const std::string& path) {
   } catch (const Error& e) {
     throw FormatError(std::string("cannot open as a MAT file: ") + e.what(), path, 0);
   }
-  if (bytes.size() < 128) throw FormatError("too short for a MAT file (" + std::to_string(bytes.size()) + " bytes)", path, 0);
+  if (bytes.size() < 128)
+    throw FormatError("too short for a MAT file (" + std::to_string(bytes.size()) + " bytes)", path,
+                      0);
   const auto* p = reinterpret_cast<const unsigned char*>(bytes.data());
   const bool little = p[126] == 'I' && p[127] == 'M', big = p[126] == 'M' && p[127] == 'I';
-  if (!little && !big) throw FormatError("not a MAT file (no endian indicator at byte 126)", path, 0);
+  if (!little && !big)
+    throw FormatError("not a MAT file (no endian indicator at byte 126)", path, 0);
   const unsigned version = little ? p[124] | (p[125] << 8) : (p[124] << 8) | p[125];
   if (version == 0x0200) return;  // v7.3: HDF5, checked by libhdf5
   Mat5Checker(path, big).elements(p + 128, bytes.size() - 128, 0, true);
@@ -185,7 +205,9 @@ void check_mat5(const std::string& path) {
 MatFile open_mat(const std::string& path) {
   check_mat5(path);
   MatFile mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
-  if (!mat) throw FormatError("cannot open as a MAT file (missing, unreadable or not MAT v5/v7.3)", path, 0);
+  if (!mat)
+    throw FormatError("cannot open as a MAT file (missing, unreadable or not MAT v5/v7.3)", path,
+                      0);
   return mat;
 }
 
@@ -204,7 +226,8 @@ HostSequence matrix_sequence(matvar_t* var, const std::string& path, const std::
   if (var->dims[0] > (std::size_t(1) << 31) || var->dims[1] > (std::size_t(1) << 31) ||
       var->nbytes / element < static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols)) {
     throw FormatError(what + " is damaged: " + std::to_string(rows) + "x" + std::to_string(cols) +
-                          " elements in " + std::to_string(var->nbytes) + " bytes", path, 0);
+                          " elements in " + std::to_string(var->nbytes) + " bytes",
+                      path, 0);
   }
   HostSequence s;
   s.rows = rows;
@@ -216,8 +239,12 @@ HostSequence matrix_sequence(matvar_t* var, const std::string& path, const std::
       const std::size_t src = static_cast<std::size_t>(c * rows + r);
       double v;
       switch (var->class_type) {
-        case MAT_C_DOUBLE: v = static_cast<const double*>(var->data)[src]; break;
-        default: v = static_cast<const float*>(var->data)[src]; break;
+        case MAT_C_DOUBLE:
+          v = static_cast<const double*>(var->data)[src];
+          break;
+        default:
+          v = static_cast<const float*>(var->data)[src];
+          break;
       }
       if (!std::isfinite(v)) throw FormatError(what + " holds NaN or Inf", path, 0);
       s.frames[static_cast<std::size_t>(r * cols + c)] = static_cast<float>(v);
@@ -248,7 +275,8 @@ std::vector<HostSequence> read_mat_sequences(const std::string& path, const std:
   }
   std::vector<HostSequence> out;
   if (var->class_type == MAT_C_CELL) {
-    if (var->data_size == 0 || var->data == nullptr) throw FormatError(variable + " is an empty or damaged cell array", path, 0);
+    if (var->data_size == 0 || var->data == nullptr)
+      throw FormatError(variable + " is an empty or damaged cell array", path, 0);
     const std::size_t n = var->nbytes / var->data_size;
     for (std::size_t i = 0; i < n; ++i) {
       matvar_t* cell = Mat_VarGetCell(var.get(), static_cast<int>(i));
@@ -263,7 +291,8 @@ std::vector<HostSequence> read_mat_sequences(const std::string& path, const std:
   for (const auto& s : out) {
     if (s.dim != out[0].dim) {
       throw FormatError(s.name + " has " + std::to_string(s.dim) + " columns, " + out[0].name +
-                            " has " + std::to_string(out[0].dim), path, 0);
+                            " has " + std::to_string(out[0].dim),
+                        path, 0);
     }
   }
   return out;
@@ -276,7 +305,10 @@ void write_mat_sequences(const std::string& path, const std::string& variable,
   // bytes with write_file_atomically (temp file + rename), so no half-written file appears.
   const int fd = ::memfd_create("crbm.mat", MFD_CLOEXEC);
   if (fd < 0) throw Error("cannot write '" + path + "': " + std::strerror(errno));
-  struct FdCloser { int fd; ~FdCloser() { ::close(fd); } } closer{fd};
+  struct FdCloser {
+    int fd;
+    ~FdCloser() { ::close(fd); }
+  } closer{fd};
   const std::string scratch = "/proc/self/fd/" + std::to_string(fd);
   {
     MatFile mat(Mat_CreateVer(scratch.c_str(), nullptr, MAT_FT_MAT5));
@@ -289,11 +321,13 @@ void write_mat_sequences(const std::string& path, const std::string& variable,
       std::vector<double> column_major(static_cast<std::size_t>(s.rows * s.dim));
       for (std::int64_t r = 0; r < s.rows; ++r) {
         for (std::int64_t c = 0; c < s.dim; ++c) {
-          column_major[static_cast<std::size_t>(c * s.rows + r)] = s.frames[static_cast<std::size_t>(r * s.dim + c)];
+          column_major[static_cast<std::size_t>(c * s.rows + r)] =
+              s.frames[static_cast<std::size_t>(r * s.dim + c)];
         }
       }
       std::size_t dims[2] = {static_cast<std::size_t>(s.rows), static_cast<std::size_t>(s.dim)};
-      matvar_t* m = Mat_VarCreate(nullptr, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, column_major.data(), 0);
+      matvar_t* m =
+          Mat_VarCreate(nullptr, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, column_major.data(), 0);
       if (!m) throw Error("cannot write '" + path + "': libmatio could not create a matrix");
       Mat_VarSetCell(cell.get(), static_cast<int>(i), m);  // the cell array owns it now
     }
@@ -317,7 +351,8 @@ void write_mat_sequences(const std::string& path, const std::string& variable,
 HostSequence parse_csv_sequence(const std::string& text, const std::string& source) {
   HostSequence s;
   s.name = source;
-  if (text.find('\0') != std::string::npos) throw FormatError("binary data (NUL bytes) in a CSV file", source, 0);
+  if (text.find('\0') != std::string::npos)
+    throw FormatError("binary data (NUL bytes) in a CSV file", source, 0);
   std::istringstream in(text);
   std::string line;
   long line_no = 0;
@@ -352,8 +387,9 @@ HostSequence parse_csv_sequence(const std::string& text, const std::string& sour
     }
     if (s.rows == 0) s.dim = static_cast<std::int64_t>(row.size());
     if (static_cast<std::int64_t>(row.size()) != s.dim) {
-      throw FormatError(std::to_string(row.size()) + " values where earlier rows have " +
-                            std::to_string(s.dim), source, line_no);
+      throw FormatError(
+          std::to_string(row.size()) + " values where earlier rows have " + std::to_string(s.dim),
+          source, line_no);
     }
     s.frames.insert(s.frames.end(), row.begin(), row.end());
     ++s.rows;

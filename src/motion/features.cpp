@@ -90,7 +90,8 @@ FeaturePipeline::FeaturePipeline(const Skeleton& skeleton, int downsample, int b
   if (skeleton.joints.empty()) throw InvalidArgument("FeaturePipeline: empty skeleton");
   if (body_root >= static_cast<int>(skeleton.joints.size()) ||
       (body_root >= 0 && skeleton.joints[static_cast<std::size_t>(body_root)].end_site)) {
-    throw InvalidArgument("FeaturePipeline: body root " + std::to_string(body_root) + " is not a joint");
+    throw InvalidArgument("FeaturePipeline: body root " + std::to_string(body_root) +
+                          " is not a joint");
   }
   body_root_ = 0;
   for (std::size_t j = 0; body_root < 0 && j < skeleton.joints.size(); ++j) {
@@ -127,17 +128,21 @@ FeaturePipeline::FeaturePipeline(const Skeleton& skeleton, int downsample, int b
 }
 
 void FeaturePipeline::set_reference(const Motion& m) {
-  if (!same_skeleton(m.skeleton, skeleton_)) throw InvalidArgument("set_reference: another skeleton");
+  if (!same_skeleton(m.skeleton, skeleton_))
+    throw InvalidArgument("set_reference: another skeleton");
   if (m.frames < 1) throw InvalidArgument("set_reference: the motion has no frame");
   const Pose pose = local_pose(m, 0);
   for (const JointSlot& slot : slots_) {
-    if (slot.rotation_dim >= 0) reference_[static_cast<std::size_t>(slot.joint)] = pose.rotation[static_cast<std::size_t>(slot.joint)];
+    if (slot.rotation_dim >= 0)
+      reference_[static_cast<std::size_t>(slot.joint)] =
+          pose.rotation[static_cast<std::size_t>(slot.joint)];
   }
 }
 
 std::vector<double> FeaturePipeline::raw_features(const Motion& input, RootOrigin* origin) const {
   if (!same_skeleton(input.skeleton, skeleton_)) {
-    throw InvalidArgument("the motion's skeleton differs from the pipeline's (joints, names or channels)");
+    throw InvalidArgument(
+        "the motion's skeleton differs from the pipeline's (joints, names or channels)");
   }
   const Motion m = downsample(input, downsample_);
   const std::int64_t n = m.frames, d = raw_dim();
@@ -172,7 +177,8 @@ std::vector<double> FeaturePipeline::raw_features(const Motion& input, RootOrigi
       std::size_t p = 0;
       for (std::size_t c = 0; c < skeleton_.joints[j].channels.size(); ++c) {
         if (!is_rotation(skeleton_.joints[j].channels[c])) {
-          row[slot.position_dims[p++]] = m.value(f, skeleton_.joints[j].first_channel + static_cast<int>(c));
+          row[slot.position_dims[p++]] =
+              m.value(f, skeleton_.joints[j].first_channel + static_cast<int>(c));
         }
       }
     }
@@ -183,7 +189,8 @@ std::vector<double> FeaturePipeline::raw_features(const Motion& input, RootOrigi
     double* row = raw.data() + f * d;
     if (g < 0) continue;  // a single frame: no velocity
     const auto gi = static_cast<std::size_t>(g);
-    const double dx = position[gi + 1][0] - position[gi][0], dz = position[gi + 1][2] - position[gi][2];
+    const double dx = position[gi + 1][0] - position[gi][0],
+                 dz = position[gi + 1][2] - position[gi][2];
     const double c = std::cos(heading[gi]), s = std::sin(heading[gi]);
     // Ry(-theta) * (dx, 0, dz)
     row[0] = c * dx - s * dz;
@@ -223,8 +230,10 @@ Motion FeaturePipeline::to_motion(const std::vector<double>& raw, std::int64_t f
       const Joint& joint = skeleton_.joints[static_cast<std::size_t>(slot.joint)];
       std::vector<double> angles;
       if (slot.rotation_dim >= 0) {
-        const Mat3 r = exp_map({row[slot.rotation_dim], row[slot.rotation_dim + 1], row[slot.rotation_dim + 2]});
-        angles = matrix_to_euler(mat_mul(reference_[static_cast<std::size_t>(slot.joint)], r), rotation_axes(joint));
+        const Mat3 r = exp_map(
+            {row[slot.rotation_dim], row[slot.rotation_dim + 1], row[slot.rotation_dim + 2]});
+        angles = matrix_to_euler(mat_mul(reference_[static_cast<std::size_t>(slot.joint)], r),
+                                 rotation_axes(joint));
       }
       std::size_t r = 0, p = 0;
       for (std::size_t c = 0; c < joint.channels.size(); ++c) {
@@ -233,7 +242,8 @@ Motion FeaturePipeline::to_motion(const std::vector<double>& raw, std::int64_t f
       }
     }
     // The body root: world transform from the integrated trajectory, then local to its parent.
-    const Mat3 world_r = mat_mul(axis_rotation(1, heading * 180 / kPi), exp_map({row[4], 0.0, row[5]}));
+    const Mat3 world_r =
+        mat_mul(axis_rotation(1, heading * 180 / kPi), exp_map({row[4], 0.0, row[5]}));
     const Vec3 world_p = {x, row[2], z};
     Mat3 parent_r = {1, 0, 0, 0, 1, 0, 0, 0, 1};
     Vec3 parent_p = {0, 0, 0};
@@ -246,7 +256,9 @@ Motion FeaturePipeline::to_motion(const std::vector<double>& raw, std::int64_t f
       parent_p = wp[static_cast<std::size_t>(root.parent)];
     }
     const Mat3 local_r = mat_mul(transpose(parent_r), world_r);
-    const Vec3 local_p = mat_vec(transpose(parent_r), {world_p[0] - parent_p[0], world_p[1] - parent_p[1], world_p[2] - parent_p[2]});
+    const Vec3 local_p =
+        mat_vec(transpose(parent_r),
+                {world_p[0] - parent_p[0], world_p[1] - parent_p[1], world_p[2] - parent_p[2]});
     const std::vector<double> angles = matrix_to_euler(local_r, rotation_axes(root));
     std::size_t r = 0;
     for (std::size_t c = 0; c < root.channels.size(); ++c) {
@@ -282,13 +294,15 @@ void FeaturePipeline::fit(const std::vector<std::vector<double>>& raws) {
   std::vector<double> sum(static_cast<std::size_t>(d), 0.0), sq(static_cast<std::size_t>(d), 0.0);
   double count = 0;
   for (const auto& r : raws) {
-    if (static_cast<std::int64_t>(r.size()) % d != 0) throw InvalidArgument("fit: raw features of the wrong width");
+    if (static_cast<std::int64_t>(r.size()) % d != 0)
+      throw InvalidArgument("fit: raw features of the wrong width");
     for (std::size_t i = 0; i < r.size(); ++i) sum[i % static_cast<std::size_t>(d)] += r[i];
     count += double(r.size()) / double(d);
   }
   if (count < 2) throw InvalidArgument("fit: need at least two frames");
   mean_.assign(static_cast<std::size_t>(d), 0.0);
-  for (std::int64_t k = 0; k < d; ++k) mean_[static_cast<std::size_t>(k)] = sum[static_cast<std::size_t>(k)] / count;
+  for (std::int64_t k = 0; k < d; ++k)
+    mean_[static_cast<std::size_t>(k)] = sum[static_cast<std::size_t>(k)] / count;
   for (const auto& r : raws) {
     for (std::size_t i = 0; i < r.size(); ++i) {
       const double e = r[i] - mean_[i % static_cast<std::size_t>(d)];
@@ -316,7 +330,8 @@ std::vector<float> FeaturePipeline::normalize(const std::vector<double>& raw) co
   for (std::int64_t f = 0; f < frames; ++f) {
     for (int k : kept_) {
       const auto ks = static_cast<std::size_t>(k);
-      out.push_back(static_cast<float>((raw[static_cast<std::size_t>(f * d) + ks] - mean_[ks]) / std_[ks]));
+      out.push_back(
+          static_cast<float>((raw[static_cast<std::size_t>(f * d) + ks] - mean_[ks]) / std_[ks]));
     }
   }
   return out;
@@ -324,13 +339,16 @@ std::vector<float> FeaturePipeline::normalize(const std::vector<double>& raw) co
 
 std::vector<double> FeaturePipeline::denormalize(const std::vector<float>& features) const {
   if (!fitted()) throw InvalidArgument("denormalize: the pipeline is not fitted");
-  const std::int64_t d = raw_dim(), kd = dim(), frames = static_cast<std::int64_t>(features.size()) / kd;
+  const std::int64_t d = raw_dim(), kd = dim(),
+                     frames = static_cast<std::int64_t>(features.size()) / kd;
   std::vector<double> raw(static_cast<std::size_t>(frames * d));
   for (std::int64_t f = 0; f < frames; ++f) {
-    for (std::int64_t k = 0; k < d; ++k) raw[static_cast<std::size_t>(f * d + k)] = mean_[static_cast<std::size_t>(k)];
+    for (std::int64_t k = 0; k < d; ++k)
+      raw[static_cast<std::size_t>(f * d + k)] = mean_[static_cast<std::size_t>(k)];
     for (std::int64_t i = 0; i < kd; ++i) {
       const auto k = static_cast<std::size_t>(kept_[static_cast<std::size_t>(i)]);
-      raw[static_cast<std::size_t>(f * d) + k] = mean_[k] + std_[k] * features[static_cast<std::size_t>(f * kd + i)];
+      raw[static_cast<std::size_t>(f * d) + k] =
+          mean_[k] + std_[k] * features[static_cast<std::size_t>(f * kd + i)];
     }
   }
   return raw;
@@ -358,7 +376,8 @@ std::map<std::string, std::string> FeaturePipeline::to_metadata() const {
   std::ostringstream ref;
   ref.precision(17);
   for (std::size_t j = 0; j < reference_.size(); ++j)
-    for (int k = 0; k < 9; ++k) ref << (j || k ? "," : "") << reference_[j][static_cast<std::size_t>(k)];
+    for (int k = 0; k < 9; ++k)
+      ref << (j || k ? "," : "") << reference_[j][static_cast<std::size_t>(k)];
   md["crbm.features.reference"] = ref.str();
   md["crbm.features.mean"] = mean.str();
   md["crbm.features.std"] = sd.str();
@@ -381,7 +400,8 @@ FeaturePipeline FeaturePipeline::from_metadata(const std::map<std::string, std::
   }
   if (k < 1) throw FormatError("crbm.features.downsample must be >= 1", source, 0);
   const int root = skel.skeleton.find(get("crbm.features.body_root"));
-  if (root < 0) throw FormatError("crbm.features.body_root names no joint of the skeleton", source, 0);
+  if (root < 0)
+    throw FormatError("crbm.features.body_root names no joint of the skeleton", source, 0);
   FeaturePipeline p(skel.skeleton, k, root);
   const auto numbers = [&](const char* key) {
     std::vector<double> out;
@@ -393,7 +413,8 @@ FeaturePipeline FeaturePipeline::from_metadata(const std::map<std::string, std::
         out.push_back(std::stod(item, &used));
         if (used != item.size()) throw std::invalid_argument(item);
       } catch (const std::exception&) {
-        throw FormatError(std::string(key) + " holds '" + item.substr(0, 30) + "', not a number", source, 0);
+        throw FormatError(std::string(key) + " holds '" + item.substr(0, 30) + "', not a number",
+                          source, 0);
       }
     }
     return out;
@@ -408,12 +429,16 @@ FeaturePipeline FeaturePipeline::from_metadata(const std::map<std::string, std::
   p.std_ = numbers("crbm.features.std");
   for (double v : numbers("crbm.features.kept")) p.kept_.push_back(static_cast<int>(v));
   if (static_cast<std::int64_t>(p.mean_.size()) != p.raw_dim() || p.std_.size() != p.mean_.size()) {
-    throw FormatError("the normalisation does not match the skeleton's " + std::to_string(p.raw_dim()) + " features", source, 0);
+    throw FormatError("the normalisation does not match the skeleton's " +
+                          std::to_string(p.raw_dim()) + " features",
+                      source, 0);
   }
   for (std::size_t i = 0; i < p.kept_.size(); ++i) {
     const int k2 = p.kept_[i];
-    if (k2 < 0 || k2 >= p.raw_dim() || (i && k2 <= p.kept_[i - 1]) || !(p.std_[static_cast<std::size_t>(k2)] > 0)) {
-      throw FormatError("crbm.features.kept is not an increasing list of feature indices", source, 0);
+    if (k2 < 0 || k2 >= p.raw_dim() || (i && k2 <= p.kept_[i - 1]) ||
+        !(p.std_[static_cast<std::size_t>(k2)] > 0)) {
+      throw FormatError("crbm.features.kept is not an increasing list of feature indices", source,
+                        0);
     }
   }
   if (p.kept_.empty()) throw FormatError("crbm.features.kept is empty", source, 0);
@@ -427,8 +452,8 @@ Motion round_trip(const Motion& m, int k, double* relative_error) {
   const auto raw = pipeline.raw_features(m, &origin);
   pipeline.fit({raw});
   const Motion reference = downsample(m, k);
-  Motion back = pipeline.to_motion(pipeline.denormalize(pipeline.normalize(raw)), reference.frames, origin,
-                                   reference.frame_time);
+  Motion back = pipeline.to_motion(pipeline.denormalize(pipeline.normalize(raw)), reference.frames,
+                                   origin, reference.frame_time);
   if (relative_error) {
     const auto a = world_positions(reference), b = world_positions(back);
     const std::size_t nj = m.skeleton.joints.size();

@@ -61,8 +61,8 @@ void unwrap_near(std::vector<double>& angles, const std::vector<double>& previou
 // Contacts: the stretches during which a joint stays low (gaps shorter than `min_frames`
 // bridged) that hold at least `min_frames` frames where it is also slow. A contact so lasts from
 // touching down to lifting off, and sliding while low is inside it.
-std::vector<FootContact> contact_runs(const std::vector<bool>& low, const std::vector<bool>& slow, int min_frames,
-                                      int joint) {
+std::vector<FootContact> contact_runs(const std::vector<bool>& low, const std::vector<bool>& slow,
+                                      int min_frames, int joint) {
   const auto n = static_cast<std::int64_t>(low.size());
   std::vector<FootContact> runs;
   for (std::int64_t f = 0; f < n;) {
@@ -82,7 +82,8 @@ std::vector<FootContact> contact_runs(const std::vector<bool>& low, const std::v
   runs.erase(std::remove_if(runs.begin(), runs.end(),
                             [&](const FootContact& c) {
                               std::int64_t still = 0;
-                              for (std::int64_t f = c.begin; f < c.end; ++f) still += slow[static_cast<std::size_t>(f)] ? 1 : 0;
+                              for (std::int64_t f = c.begin; f < c.end; ++f)
+                                still += slow[static_cast<std::size_t>(f)] ? 1 : 0;
                               return still < min_frames;
                             }),
              runs.end());
@@ -96,7 +97,8 @@ double smoothstep(double x) {
 
 }  // namespace
 
-std::vector<CleanedLeg> cleanup_legs(const Skeleton& skeleton, const std::vector<std::string>& ankles) {
+std::vector<CleanedLeg> cleanup_legs(const Skeleton& skeleton,
+                                     const std::vector<std::string>& ankles) {
   const auto& js = skeleton.joints;
   std::vector<int> chosen;
   if (!ankles.empty()) {
@@ -117,7 +119,8 @@ std::vector<CleanedLeg> cleanup_legs(const Skeleton& skeleton, const std::vector
     if (chosen.empty()) {
       std::string all;
       for (const auto& j : js) all += (all.empty() ? "" : ", ") + j.name;
-      throw InvalidArgument("no joint is named like an ankle (Foot, Ankle): give --ankles NAME,... from: " + all);
+      throw InvalidArgument(
+          "no joint is named like an ankle (Foot, Ankle): give --ankles NAME,... from: " + all);
     }
   }
   const auto first_child = [&](int parent) {
@@ -140,13 +143,16 @@ std::vector<CleanedLeg> cleanup_legs(const Skeleton& skeleton, const std::vector
     leg.hip = leg.knee >= 0 ? js[static_cast<std::size_t>(leg.knee)].parent : -1;
     leg.toe = first_child(a);
     if (leg.hip < 0 || leg.toe < 0) {
-      throw InvalidArgument("ankle '" + ankle.name + "' needs a knee (its parent), a hip (the knee's parent) and a toe (a child)");
+      throw InvalidArgument(
+          "ankle '" + ankle.name +
+          "' needs a knee (its parent), a hip (the knee's parent) and a toe (a child)");
     }
     if (rotations(leg.toe) == 3) leg.tip = first_child(leg.toe);
     for (int j : {leg.hip, leg.knee, leg.ankle}) {
       if (rotations(j) != 3) {
-        throw InvalidArgument("the foot clean-up bends '" + js[static_cast<std::size_t>(j)].name + "', which has " +
-                              std::to_string(rotations(j)) + " rotation channels: it needs 3");
+        throw InvalidArgument("the foot clean-up bends '" + js[static_cast<std::size_t>(j)].name +
+                              "', which has " + std::to_string(rotations(j)) +
+                              " rotation channels: it needs 3");
       }
     }
     legs.push_back(leg);
@@ -156,21 +162,28 @@ std::vector<CleanedLeg> cleanup_legs(const Skeleton& skeleton, const std::vector
 
 Motion clean_feet(const Motion& motion, const FootCleanupOptions& o, FootCleanupReport* report) {
   std::vector<CleanedLeg> legs = cleanup_legs(motion.skeleton, o.ankles);
-  if (motion.frames < 4) throw InvalidArgument("the foot clean-up needs at least 4 frames, got " + std::to_string(motion.frames));
+  if (motion.frames < 4)
+    throw InvalidArgument("the foot clean-up needs at least 4 frames, got " +
+                          std::to_string(motion.frames));
   for (double v : motion.values) {
-    if (!std::isfinite(v)) throw InvalidArgument("the clip has values that are not finite: nothing to clean up");
+    if (!std::isfinite(v))
+      throw InvalidArgument("the clip has values that are not finite: nothing to clean up");
   }
-  if (!(o.height_fraction > 0) || !(o.speed_fraction > 0) || !(o.floor_window > 0) || !(o.max_slide > 0) ||
-      !(o.min_contact >= 0) || !(o.blend >= 0)) {
-    throw InvalidArgument("foot clean-up: the height and speed fractions, the largest slide and the floor window must be > 0, "
-                          "the shortest contact and the blend >= 0 seconds");
+  if (!(o.height_fraction > 0) || !(o.speed_fraction > 0) || !(o.floor_window > 0) ||
+      !(o.max_slide > 0) || !(o.min_contact >= 0) || !(o.blend >= 0)) {
+    throw InvalidArgument(
+        "foot clean-up: the height and speed fractions, the largest slide and the floor window "
+        "must be > 0, "
+        "the shortest contact and the blend >= 0 seconds");
   }
   if (!(motion.frame_time > 0) || !std::isfinite(motion.frame_time)) {
-    throw InvalidArgument("the foot clean-up needs a positive frame time, got " + std::to_string(motion.frame_time));
+    throw InvalidArgument("the foot clean-up needs a positive frame time, got " +
+                          std::to_string(motion.frame_time));
   }
   // Seconds to frames, at most the clip's length.
   const auto frames_of = [&](double seconds) {
-    return static_cast<int>(std::min<double>(static_cast<double>(motion.frames), std::round(seconds / motion.frame_time)));
+    return static_cast<int>(std::min<double>(static_cast<double>(motion.frames),
+                                             std::round(seconds / motion.frame_time)));
   };
   const int min_contact_frames = std::max(1, frames_of(o.min_contact));
   const Skeleton& sk = motion.skeleton;
@@ -196,15 +209,19 @@ Motion clean_feet(const Motion& motion, const FootCleanupOptions& o, FootCleanup
   const std::int64_t span = std::max(1, frames_of(1.0 / 15));
   const auto contacts_of = [&](int joint) {
     std::vector<double> height(static_cast<std::size_t>(n));
-    for (std::int64_t f = 0; f < n; ++f) height[static_cast<std::size_t>(f)] = body.up_sign * at(f, joint)[static_cast<std::size_t>(up)];
+    for (std::int64_t f = 0; f < n; ++f)
+      height[static_cast<std::size_t>(f)] =
+          body.up_sign * at(f, joint)[static_cast<std::size_t>(up)];
     std::vector<bool> low(static_cast<std::size_t>(n)), slow(static_cast<std::size_t>(n));
     for (std::int64_t f = 0; f < n; ++f) {
-      const std::int64_t lo = std::max<std::int64_t>(0, f - window), hi = std::min(n - 1, f + window);
+      const std::int64_t lo = std::max<std::int64_t>(0, f - window),
+                         hi = std::min(n - 1, f + window);
       const double floor = *std::min_element(height.begin() + lo, height.begin() + hi + 1);
       const std::int64_t a = std::max<std::int64_t>(0, f - span), b = std::min(n - 1, f + span);
       const Vec3 d = sub(at(b, joint), at(a, joint));
-      const double speed = std::hypot(d[static_cast<std::size_t>(h1)], d[static_cast<std::size_t>(h2)]) /
-                           (static_cast<double>(b - a) * motion.frame_time);
+      const double speed =
+          std::hypot(d[static_cast<std::size_t>(h1)], d[static_cast<std::size_t>(h2)]) /
+          (static_cast<double>(b - a) * motion.frame_time);
       // Planted below the height limit and the speed limit; held until the joint rises above
       // twice the height or moves at four times the speed (a toe swinging through just above
       // the floor), so that the correction fades out while the foot is off the ground.
@@ -229,7 +246,8 @@ Motion clean_feet(const Motion& motion, const FootCleanupOptions& o, FootCleanup
       while (!slow[static_cast<std::size_t>(r.begin)]) ++r.begin;
       const auto away = [&](std::int64_t f) {
         const Vec3 d = sub(at(f, joint), r.pin);
-        return std::hypot(d[static_cast<std::size_t>(h1)], d[static_cast<std::size_t>(h2)]) > slide_limit;
+        return std::hypot(d[static_cast<std::size_t>(h1)], d[static_cast<std::size_t>(h2)]) >
+               slide_limit;
       };
       while (r.end - r.begin > 1 && away(r.begin)) ++r.begin;
       while (r.end - r.begin > 1 && away(r.end - 1)) --r.end;
@@ -254,11 +272,14 @@ Motion clean_feet(const Motion& motion, const FootCleanupOptions& o, FootCleanup
       for (std::int64_t g = f; g < e; ++g) {
         Vec3 v{0, 0, 0};
         if (has_prev && has_next && gap <= 2 * blend) {
-          const double t = smoothstep(static_cast<double>(g - f + 1) / static_cast<double>(gap + 1));
+          const double t =
+              smoothstep(static_cast<double>(g - f + 1) / static_cast<double>(gap + 1));
           v = add(scale(prev, 1 - t), scale(next, t));
         } else {
-          if (has_prev && g - f < blend) v = add(v, scale(prev, 1 - smoothstep(static_cast<double>(g - f + 1) / (blend + 1))));
-          if (has_next && e - g <= blend) v = add(v, scale(next, 1 - smoothstep(static_cast<double>(e - g) / (blend + 1))));
+          if (has_prev && g - f < blend)
+            v = add(v, scale(prev, 1 - smoothstep(static_cast<double>(g - f + 1) / (blend + 1))));
+          if (has_next && e - g <= blend)
+            v = add(v, scale(next, 1 - smoothstep(static_cast<double>(e - g) / (blend + 1))));
         }
         d[static_cast<std::size_t>(g)] = v;
       }
@@ -283,7 +304,8 @@ Motion clean_feet(const Motion& motion, const FootCleanupOptions& o, FootCleanup
       if (joints[k] >= 0) runs[k] = contacts_of(joints[k]);
       leg.contacts.insert(leg.contacts.end(), runs[k].begin(), runs[k].end());
     }
-    std::sort(leg.contacts.begin(), leg.contacts.end(), [](const FootContact& a, const FootContact& b) { return a.begin < b.begin; });
+    std::sort(leg.contacts.begin(), leg.contacts.end(),
+              [](const FootContact& a, const FootContact& b) { return a.begin < b.begin; });
     Plan plan;
     std::vector<bool> known(static_cast<std::size_t>(n), false);
     plan.move[0].assign(static_cast<std::size_t>(n), Vec3{0, 0, 0});
@@ -308,7 +330,8 @@ Motion clean_feet(const Motion& motion, const FootCleanupOptions& o, FootCleanup
         const Vec3 by_toe = sub(pin, at(f, leg.toe));
         // The nearest ankle contact within this toe contact, and how far it is.
         std::int64_t nearest = -1, distance = blend + 1;
-        for (std::int64_t g = std::max(r.begin, f - blend); g < std::min(r.end, f + blend + 1); ++g) {
+        for (std::int64_t g = std::max(r.begin, f - blend); g < std::min(r.end, f + blend + 1);
+             ++g) {
           if (ankle_run[static_cast<std::size_t>(g)] >= 0 && std::llabs(g - f) < distance) {
             distance = std::llabs(g - f);
             nearest = g;
@@ -317,7 +340,9 @@ Motion clean_feet(const Motion& motion, const FootCleanupOptions& o, FootCleanup
         Vec3 move = by_toe;
         if (nearest >= 0) {
           const double t = smoothstep(static_cast<double>(distance) / (blend + 1));
-          const Vec3 by_ankle = sub(ankle_pin[static_cast<std::size_t>(ankle_run[static_cast<std::size_t>(nearest)])], at(f, leg.ankle));
+          const Vec3 by_ankle =
+              sub(ankle_pin[static_cast<std::size_t>(ankle_run[static_cast<std::size_t>(nearest)])],
+                  at(f, leg.ankle));
           move = add(scale(by_ankle, 1 - t), scale(by_toe, t));
         }
         plan.move[0][i] = move;
@@ -343,7 +368,8 @@ Motion clean_feet(const Motion& motion, const FootCleanupOptions& o, FootCleanup
     std::int64_t moved = 0;
     for (std::int64_t f = 0; f < n; ++f) {
       const auto i = static_cast<std::size_t>(f);
-      plan.active[i] = norm(plan.move[0][i]) > tiny || norm(plan.move[1][i]) > tiny || norm(plan.move[2][i]) > tiny;
+      plan.active[i] = norm(plan.move[0][i]) > tiny || norm(plan.move[1][i]) > tiny ||
+                       norm(plan.move[2][i]) > tiny;
       leg.largest_correction = std::max(leg.largest_correction, norm(plan.move[0][i]));
       if (plan.active[i]) {
         leg.mean_correction += norm(plan.move[0][i]);
@@ -389,7 +415,8 @@ Motion clean_feet(const Motion& motion, const FootCleanupOptions& o, FootCleanup
       CleanedLeg& leg = legs[l];
       const Plan& plan = plans[l];
       const auto hip = static_cast<std::size_t>(leg.hip), knee = static_cast<std::size_t>(leg.knee),
-                 ankle = static_cast<std::size_t>(leg.ankle), toe = static_cast<std::size_t>(leg.toe);
+                 ankle = static_cast<std::size_t>(leg.ankle),
+                 toe = static_cast<std::size_t>(leg.toe);
       const Vec3 H = wp[hip], K = wp[knee], A = wp[ankle];
       Vec3 T = add(A, plan.move[0][i]);
       const double l1 = norm(sub(K, H)), l2 = norm(sub(A, K));
@@ -434,7 +461,8 @@ Motion clean_feet(const Motion& motion, const FootCleanupOptions& o, FootCleanup
       const Mat3 turn = rotation_between(sub(wp[toe], A), sub(toe_target, T));
       const Mat3 ankle_world = mat_mul(turn, rot[ankle]);
       const int parent = sk.joints[hip].parent;
-      const Mat3 parent_world = parent >= 0 ? rot[static_cast<std::size_t>(parent)] : Mat3{1, 0, 0, 0, 1, 0, 0, 0, 1};
+      const Mat3 parent_world =
+          parent >= 0 ? rot[static_cast<std::size_t>(parent)] : Mat3{1, 0, 0, 0, 1, 0, 0, 0, 1};
       write_local(f, hip, mat_mul(transpose(parent_world), hip_world));
       write_local(f, knee, mat_mul(transpose(hip_world), knee_world));
       write_local(f, ankle, mat_mul(transpose(knee_world), ankle_world));
@@ -445,8 +473,9 @@ Motion clean_feet(const Motion& motion, const FootCleanupOptions& o, FootCleanup
         const Vec3 toe_now = add(T, mat_vec(turn, sub(wp[toe], A)));
         const Vec3 tip_carried = add(T, mat_vec(turn, sub(wp[tip], A)));
         const Vec3 tip_target = add(tip_carried, plan.move[2][i]);
-        const Mat3 toe_world = mat_mul(rotation_between(sub(tip_carried, toe_now), sub(tip_target, toe_now)),
-                                       mat_mul(turn, rot[toe]));
+        const Mat3 toe_world =
+            mat_mul(rotation_between(sub(tip_carried, toe_now), sub(tip_target, toe_now)),
+                    mat_mul(turn, rot[toe]));
         write_local(f, toe, mat_mul(transpose(ankle_world), toe_world));
       }
       changed[i] = true;
@@ -465,8 +494,10 @@ std::string foot_cleanup_json(const Motion& motion, const FootCleanupReport& rep
     const auto& leg = report.legs[i];
     char figures[160];
     std::snprintf(figures, sizeof figures,
-                  "\", \"contacts\": %zu, \"mean_correction\": %.6g, \"largest_correction\": %.6g, \"unreachable_frames\": %ld}",
-                  leg.contacts.size(), leg.mean_correction, leg.largest_correction, long(leg.unreachable_frames));
+                  "\", \"contacts\": %zu, \"mean_correction\": %.6g, \"largest_correction\": %.6g, "
+                  "\"unreachable_frames\": %ld}",
+                  leg.contacts.size(), leg.mean_correction, leg.largest_correction,
+                  long(leg.unreachable_frames));
     s += std::string(i ? ", " : "") + "{\"ankle\": \"" +
          json_escape(motion.skeleton.joints[static_cast<std::size_t>(leg.ankle)].name) + figures;
   }

@@ -29,9 +29,12 @@ Vec3 mat_vec(const Mat3& a, const Vec3& v) {
 Mat3 axis_rotation(int axis, double degrees) {
   const double c = std::cos(degrees * kDeg), s = std::sin(degrees * kDeg);
   switch (axis) {
-    case 0: return {1, 0, 0, 0, c, -s, 0, s, c};
-    case 1: return {c, 0, s, 0, 1, 0, -s, 0, c};
-    default: return {c, -s, 0, s, c, 0, 0, 0, 1};
+    case 0:
+      return {1, 0, 0, 0, c, -s, 0, s, c};
+    case 1:
+      return {c, 0, s, 0, 1, 0, -s, 0, c};
+    default:
+      return {c, -s, 0, s, c, 0, 0, 0, 1};
   }
 }
 
@@ -94,9 +97,8 @@ Mat3 exp_map(const Vec3& w) {
   if (angle < 1e-12) return {1, -w[2], w[1], w[2], 1, -w[0], -w[1], w[0], 1};
   const double x = w[0] / angle, y = w[1] / angle, z = w[2] / angle;
   const double c = std::cos(angle), s = std::sin(angle), t = 1 - c;
-  return {t * x * x + c,     t * x * y - s * z, t * x * z + s * y,
-          t * x * y + s * z, t * y * y + c,     t * y * z - s * x,
-          t * x * z - s * y, t * y * z + s * x, t * z * z + c};
+  return {t * x * x + c,     t * x * y - s * z, t * x * z + s * y, t * x * y + s * z, t * y * y + c,
+          t * y * z - s * x, t * x * z - s * y, t * y * z + s * x, t * z * z + c};
 }
 
 Vec3 closest_exp_map(const Vec3& w, const Vec3& previous) {
@@ -108,7 +110,8 @@ Vec3 closest_exp_map(const Vec3& w, const Vec3& previous) {
     const double f = (angle + 2 * kPi * k) / angle;
     const Vec3 c = {w[0] * f, w[1] * f, w[2] * f};
     const double d = (c[0] - previous[0]) * (c[0] - previous[0]) +
-                     (c[1] - previous[1]) * (c[1] - previous[1]) + (c[2] - previous[2]) * (c[2] - previous[2]);
+                     (c[1] - previous[1]) * (c[1] - previous[1]) +
+                     (c[2] - previous[2]) * (c[2] - previous[2]);
     if (d < best_d) {
       best_d = d;
       best = c;
@@ -168,7 +171,9 @@ std::vector<double> world_positions(const Motion& m) {
   for (std::int64_t f = 0; f < m.frames; ++f) {
     world_transforms(m.skeleton, local_pose(m, f), rot, pos);
     for (std::size_t j = 0; j < nj; ++j)
-      for (int k = 0; k < 3; ++k) out[(static_cast<std::size_t>(f) * nj + j) * 3 + static_cast<std::size_t>(k)] = pos[j][static_cast<std::size_t>(k)];
+      for (int k = 0; k < 3; ++k)
+        out[(static_cast<std::size_t>(f) * nj + j) * 3 + static_cast<std::size_t>(k)] =
+            pos[j][static_cast<std::size_t>(k)];
   }
   return out;
 }
@@ -177,11 +182,15 @@ std::vector<double> largest_joint_steps(const Motion& motion, int relative_to) {
   const auto w = world_positions(motion);
   const std::size_t nj = motion.skeleton.joints.size();
   if (relative_to >= static_cast<int>(nj)) {
-    throw InvalidArgument("largest_joint_steps: joint " + std::to_string(relative_to) + " of " + std::to_string(nj));
+    throw InvalidArgument("largest_joint_steps: joint " + std::to_string(relative_to) + " of " +
+                          std::to_string(nj));
   }
   const auto at = [&](std::int64_t f, std::size_t j, int k) {
     const std::size_t base = static_cast<std::size_t>(f) * nj;
-    const double rel = relative_to < 0 ? 0.0 : w[(base + static_cast<std::size_t>(relative_to)) * 3 + static_cast<std::size_t>(k)];
+    const double rel =
+        relative_to < 0
+            ? 0.0
+            : w[(base + static_cast<std::size_t>(relative_to)) * 3 + static_cast<std::size_t>(k)];
     return w[(base + j) * 3 + static_cast<std::size_t>(k)] - rel;
   };
   std::vector<double> out;
@@ -189,7 +198,8 @@ std::vector<double> largest_joint_steps(const Motion& motion, int relative_to) {
     double worst = 0;
     for (std::size_t j = 0; j < nj; ++j) {
       double d2 = 0;
-      for (int k = 0; k < 3; ++k) d2 += (at(f, j, k) - at(f - 1, j, k)) * (at(f, j, k) - at(f - 1, j, k));
+      for (int k = 0; k < 3; ++k)
+        d2 += (at(f, j, k) - at(f - 1, j, k)) * (at(f, j, k) - at(f - 1, j, k));
       worst = std::max(worst, d2);
     }
     out.push_back(std::sqrt(worst));
@@ -200,7 +210,8 @@ std::vector<double> largest_joint_steps(const Motion& motion, int relative_to) {
 BodyFrame body_frame(const Motion& motion, const std::vector<double>& positions, int root,
                      const std::vector<int>& feet) {
   const std::size_t nj = motion.skeleton.joints.size();
-  if (root < 0 || static_cast<std::size_t>(root) >= nj || positions.size() != static_cast<std::size_t>(motion.frames) * nj * 3) {
+  if (root < 0 || static_cast<std::size_t>(root) >= nj ||
+      positions.size() != static_cast<std::size_t>(motion.frames) * nj * 3) {
     throw InvalidArgument("body_frame: positions or root do not match the clip");
   }
   const auto at = [&](std::int64_t f, std::size_t j, int k) {
@@ -211,7 +222,8 @@ BodyFrame body_frame(const Motion& motion, const std::vector<double>& positions,
   b.body.assign(nj, false);
   for (std::size_t j = 0; j < nj; ++j) {
     const int parent = motion.skeleton.joints[j].parent;
-    b.body[j] = static_cast<int>(j) == root || (parent >= 0 && b.body[static_cast<std::size_t>(parent)]);
+    b.body[j] =
+        static_cast<int>(j) == root || (parent >= 0 && b.body[static_cast<std::size_t>(parent)]);
   }
   double extent[3] = {0, 0, 0};
   for (std::int64_t f = 0; f < motion.frames; ++f) {
@@ -229,7 +241,9 @@ BodyFrame body_frame(const Motion& motion, const std::vector<double>& positions,
   b.standing_height = extent[b.up_axis];
   double feet_below = 0;
   for (std::int64_t f = 0; f < motion.frames; ++f)
-    for (int foot : feet) feet_below += at(f, static_cast<std::size_t>(root), b.up_axis) - at(f, static_cast<std::size_t>(foot), b.up_axis);
+    for (int foot : feet)
+      feet_below += at(f, static_cast<std::size_t>(root), b.up_axis) -
+                    at(f, static_cast<std::size_t>(foot), b.up_axis);
   b.up_sign = feet_below >= 0 ? 1.0 : -1.0;
   return b;
 }

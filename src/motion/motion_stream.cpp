@@ -4,7 +4,8 @@
 
 namespace crbm {
 
-MotionStream::MotionStream(const FeaturePipeline& pipeline, double frame_time, RootOrigin origin, const Motion* prefix)
+MotionStream::MotionStream(const FeaturePipeline& pipeline, double frame_time, RootOrigin origin,
+                           const Motion* prefix)
     : pipeline_(pipeline), origin_(origin) {
   if (!(frame_time > 0)) throw InvalidArgument("MotionStream: the frame time must be > 0 seconds");
   motion_.skeleton = pipeline.skeleton();
@@ -21,7 +22,8 @@ MotionStream::MotionStream(const FeaturePipeline& pipeline, double frame_time, R
 
 std::vector<double> MotionStream::push(const float* features) {
   const std::int64_t dim = pipeline_.dim();
-  const std::vector<double> raw = pipeline_.denormalize(std::vector<float>(features, features + dim));
+  const std::vector<double> raw =
+      pipeline_.denormalize(std::vector<float>(features, features + dim));
   const Motion one = pipeline_.to_motion(raw, 1, origin_, motion_.frame_time);
   std::vector<double> channels = one.values;
   // Euler angles continuous with the previous frame (+- 360 degrees), as to_motion keeps them
@@ -47,10 +49,11 @@ std::vector<double> MotionStream::push(const float* features) {
 void MotionStream::push_frames(const std::vector<float>& features) {
   const std::int64_t dim = pipeline_.dim();
   if (static_cast<std::int64_t>(features.size()) % dim != 0) {
-    throw InvalidArgument("MotionStream: " + std::to_string(features.size()) + " values are not whole frames of " +
-                          std::to_string(dim));
+    throw InvalidArgument("MotionStream: " + std::to_string(features.size()) +
+                          " values are not whole frames of " + std::to_string(dim));
   }
-  for (std::size_t at = 0; at < features.size(); at += static_cast<std::size_t>(dim)) push(features.data() + at);
+  for (std::size_t at = 0; at < features.size(); at += static_cast<std::size_t>(dim))
+    push(features.data() + at);
 }
 
 }  // namespace crbm

@@ -20,35 +20,36 @@ struct GaitStyle {
 };
 
 const GaitStyle kStyles[] = {
-    {140, 0.90, 20, 3, 2.0, 45},   // normal
-    {175, 1.10, 38, 6, 3.0, 55},   // brisk
-    {95, 0.65, 7, 16, 1.0, 30},    // tired
-    {135, 1.00, 25, 0, 7.0, 60},   // bouncy
-    {115, 0.85, 4, 1, 0.8, 14},    // stiff
+    {140, 0.90, 20, 3, 2.0, 45},  // normal
+    {175, 1.10, 38, 6, 3.0, 55},  // brisk
+    {95, 0.65, 7, 16, 1.0, 30},   // tired
+    {135, 1.00, 25, 0, 7.0, 60},  // bouncy
+    {115, 0.85, 4, 1, 0.8, 14},   // stiff
 };
 
 const char* const kRot = "Zrotation Xrotation Yrotation";
 
 Skeleton gait_skeleton() {
   const std::string bvh =
-      std::string("HIERARCHY\nROOT Hips\n{\n OFFSET 0 95 0\n CHANNELS 6 Xposition Yposition Zposition ") + kRot +
-      "\n JOINT Spine\n {\n  OFFSET 0 12 0\n  CHANNELS 3 " + kRot +
+      std::string(
+          "HIERARCHY\nROOT Hips\n{\n OFFSET 0 95 0\n CHANNELS 6 Xposition Yposition Zposition ") +
+      kRot + "\n JOINT Spine\n {\n  OFFSET 0 12 0\n  CHANNELS 3 " + kRot +
       "\n  JOINT Chest\n  {\n   OFFSET 0 15 0\n   CHANNELS 3 " + kRot +
       "\n   JOINT Neck\n   {\n    OFFSET 0 20 0\n    CHANNELS 3 " + kRot +
       "\n    JOINT Head\n    {\n     OFFSET 0 10 0\n     CHANNELS 3 " + kRot +
       "\n     End Site\n     {\n      OFFSET 0 16 0\n     }\n    }\n   }\n"
-      "   JOINT LeftUpperArm\n   {\n    OFFSET 17 17 0\n    CHANNELS 3 " + kRot +
-      "\n    JOINT LeftLowerArm\n    {\n     OFFSET 0 -28 0\n     CHANNELS 3 " + kRot +
+      "   JOINT LeftUpperArm\n   {\n    OFFSET 17 17 0\n    CHANNELS 3 " +
+      kRot + "\n    JOINT LeftLowerArm\n    {\n     OFFSET 0 -28 0\n     CHANNELS 3 " + kRot +
       "\n     End Site\n     {\n      OFFSET 0 -26 0\n     }\n    }\n   }\n"
-      "   JOINT RightUpperArm\n   {\n    OFFSET -17 17 0\n    CHANNELS 3 " + kRot +
-      "\n    JOINT RightLowerArm\n    {\n     OFFSET 0 -28 0\n     CHANNELS 3 " + kRot +
+      "   JOINT RightUpperArm\n   {\n    OFFSET -17 17 0\n    CHANNELS 3 " +
+      kRot + "\n    JOINT RightLowerArm\n    {\n     OFFSET 0 -28 0\n     CHANNELS 3 " + kRot +
       "\n     End Site\n     {\n      OFFSET 0 -26 0\n     }\n    }\n   }\n  }\n }\n"
-      " JOINT LeftUpperLeg\n {\n  OFFSET 9 -4 0\n  CHANNELS 3 " + kRot +
-      "\n  JOINT LeftLowerLeg\n  {\n   OFFSET 0 -43 0\n   CHANNELS 3 " + kRot +
+      " JOINT LeftUpperLeg\n {\n  OFFSET 9 -4 0\n  CHANNELS 3 " +
+      kRot + "\n  JOINT LeftLowerLeg\n  {\n   OFFSET 0 -43 0\n   CHANNELS 3 " + kRot +
       "\n   JOINT LeftFoot\n   {\n    OFFSET 0 -43 0\n    CHANNELS 3 " + kRot +
       "\n    End Site\n    {\n     OFFSET 0 -5 15\n    }\n   }\n  }\n }\n"
-      " JOINT RightUpperLeg\n {\n  OFFSET -9 -4 0\n  CHANNELS 3 " + kRot +
-      "\n  JOINT RightLowerLeg\n  {\n   OFFSET 0 -43 0\n   CHANNELS 3 " + kRot +
+      " JOINT RightUpperLeg\n {\n  OFFSET -9 -4 0\n  CHANNELS 3 " +
+      kRot + "\n  JOINT RightLowerLeg\n  {\n   OFFSET 0 -43 0\n   CHANNELS 3 " + kRot +
       "\n   JOINT RightFoot\n   {\n    OFFSET 0 -43 0\n    CHANNELS 3 " + kRot +
       "\n    End Site\n    {\n     OFFSET 0 -5 15\n    }\n   }\n  }\n }\n}\n"
       "MOTION\nFrames: 0\nFrame Time: 0.0333333333333\n";
@@ -90,7 +91,8 @@ Motion synthetic_gait(int style, std::int64_t frames, std::uint64_t seed) {
   const auto set = [&](std::int64_t f, const char* joint, double zr, double xr, double yr) {
     const int j = m.skeleton.find(joint);
     const int first = m.skeleton.joints[static_cast<std::size_t>(j)].first_channel;
-    const int base = m.skeleton.joints[static_cast<std::size_t>(j)].channels.size() == 6 ? first + 3 : first;
+    const int base =
+        m.skeleton.joints[static_cast<std::size_t>(j)].channels.size() == 6 ? first + 3 : first;
     double* v = m.values.data() + f * c + base;
     v[0] = zr == 0 ? 0.0 : zr + jitter(gen);
     v[1] = xr == 0 ? 0.0 : xr + jitter(gen);
@@ -137,7 +139,8 @@ MotionDataset synthetic_gait_dataset(int per_style, std::int64_t frames, std::ui
   for (int s = 0; s < static_cast<int>(styles.size()); ++s) {
     for (int k = 0; k < per_style; ++k) {
       Take t;
-      t.name = "synthetic_" + styles[static_cast<std::size_t>(s)] + "_" + std::to_string(k + 1) + ".bvh";
+      t.name =
+          "synthetic_" + styles[static_cast<std::size_t>(s)] + "_" + std::to_string(k + 1) + ".bvh";
       t.path = "(built in) " + t.name;
       t.style = s;
       t.motion = synthetic_gait(s, frames, seed + static_cast<std::uint64_t>(k) * 7919);

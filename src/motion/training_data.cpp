@@ -11,7 +11,8 @@ namespace fs = std::filesystem;
 namespace {
 
 bool ends_with(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
 // The first BVH file of a path (a folder's first *.bvh in name order, or the file itself).
@@ -24,7 +25,9 @@ std::string first_bvh(const std::string& path) {
 }  // namespace
 
 bool is_mat_file(const std::string& path) { return ends_with(path, ".mat"); }
-bool is_feature_file(const std::string& path) { return is_mat_file(path) || ends_with(path, ".csv"); }
+bool is_feature_file(const std::string& path) {
+  return is_mat_file(path) || ends_with(path, ".csv");
+}
 
 std::vector<std::string> TrainingData::sequence_styles() const {
   std::vector<std::string> out;
@@ -44,11 +47,13 @@ TrainingData TrainingData::from_dataset(MotionDataset dataset) {
 
 TrainingData load_training_data(const DataSource& o, const FeaturePipeline* pipeline,
                                 const std::string& default_variable) {
-  if (o.paths.empty()) throw InvalidArgument("no data given: name BVH files or folders, or .mat / .csv feature files");
+  if (o.paths.empty())
+    throw InvalidArgument("no data given: name BVH files or folders, or .mat / .csv feature files");
   TrainingData out;
   bool features = false, bvh = false;
   for (const auto& p : o.paths) (is_feature_file(p) ? features : bvh) = true;
-  if (features && bvh) throw InvalidArgument("the data mixes feature files (.mat, .csv) with BVH motion");
+  if (features && bvh)
+    throw InvalidArgument("the data mixes feature files (.mat, .csv) with BVH motion");
   if (features) {
     for (const auto& p : o.paths) {
       if (is_mat_file(p)) {
@@ -71,7 +76,9 @@ TrainingData load_training_data(const DataSource& o, const FeaturePipeline* pipe
       try {
         pipeline->raw_features(t.motion, &t.origin);
       } catch (const InvalidArgument&) {
-        throw InvalidArgument("'" + t.path + "' has another skeleton than the model's (joints, names or channels differ)");
+        throw InvalidArgument(
+            "'" + t.path +
+            "' has another skeleton than the model's (joints, names or channels differ)");
       }
     }
     loaded.pipeline = *pipeline;

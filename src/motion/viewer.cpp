@@ -206,7 +206,8 @@ std::string viewer_html(const std::vector<ViewerClip>& clips, const std::string&
     const int body = c.motion.frames > 0 ? FeaturePipeline::choose_body_root(c.motion) : 0;
     std::vector<bool> in_body(js.size(), false);
     for (std::size_t j = 0; j < js.size(); ++j) {
-      in_body[j] = static_cast<int>(j) == body || (js[j].parent >= 0 && in_body[static_cast<std::size_t>(js[j].parent)]);
+      in_body[j] = static_cast<int>(j) == body ||
+                   (js[j].parent >= 0 && in_body[static_cast<std::size_t>(js[j].parent)]);
     }
     double size = 0;
     if (c.motion.frames > 0) {
@@ -223,16 +224,19 @@ std::string viewer_html(const std::vector<ViewerClip>& clips, const std::string&
     data += ", \"body\": " + std::to_string(body) + ", \"size\": ";
     append_number(data, size);
     data += ", \"inbody\": [";
-    for (std::size_t j = 0; j < js.size(); ++j) data += (j ? "," : "") + std::string(in_body[j] ? "1" : "0");
+    for (std::size_t j = 0; j < js.size(); ++j)
+      data += (j ? "," : "") + std::string(in_body[j] ? "1" : "0");
     data += "], \"rest\": [";
     for (std::size_t j = 0; j < js.size(); ++j) {
       if (j) data += ',';
       append_number(data, std::hypot(js[j].offset[0], js[j].offset[1], js[j].offset[2]));
     }
     data += "], \"parents\": [";
-    for (std::size_t j = 0; j < js.size(); ++j) data += (j ? "," : "") + std::to_string(js[j].parent);
+    for (std::size_t j = 0; j < js.size(); ++j)
+      data += (j ? "," : "") + std::to_string(js[j].parent);
     data += "], \"styles\": [";
-    for (std::size_t s = 0; s < c.styles.size(); ++s) data += (s ? "," : "") + json_string(c.styles[s]);
+    for (std::size_t s = 0; s < c.styles.size(); ++s)
+      data += (s ? "," : "") + json_string(c.styles[s]);
     data += "], \"labels\": [";
     for (std::size_t k = 0; k < c.labels.size(); ++k) {
       if (k) data += ',';
@@ -249,12 +253,14 @@ std::string viewer_html(const std::vector<ViewerClip>& clips, const std::string&
   std::string page = kPage;
   std::string safe_title;
   for (char ch : title) safe_title += (ch == '<' || ch == '>' || ch == '&') ? ' ' : ch;
-  for (std::size_t p; (p = page.find("__TITLE__")) != std::string::npos;) page.replace(p, 9, safe_title);
+  for (std::size_t p; (p = page.find("__TITLE__")) != std::string::npos;)
+    page.replace(p, 9, safe_title);
   page.replace(page.find("__DATA__"), 8, data);
   return page;
 }
 
-void write_viewer(const std::string& path, const std::vector<ViewerClip>& clips, const std::string& title) {
+void write_viewer(const std::string& path, const std::vector<ViewerClip>& clips,
+                  const std::string& title) {
   write_file_atomically(path, viewer_html(clips, title));
 }
 

@@ -9,8 +9,8 @@
 
 #include <cerrno>
 #include <cmath>
-#include <filesystem>
 #include <cstdio>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -67,7 +67,8 @@ PyObject* new_error_class(py::module_& m, const char* name, PyObject* bases, con
 }
 
 // Raises `cls(message)` with attributes.
-void raise(PyObject* cls, const char* message, const std::vector<std::pair<const char*, py::object>>& attributes = {}) {
+void raise(PyObject* cls, const char* message,
+           const std::vector<std::pair<const char*, py::object>>& attributes = {}) {
   py::object exc = py::reinterpret_steal<py::object>(PyObject_CallFunction(cls, "s", message));
   if (!exc) return;  // the call set its own error
   for (const auto& [name, value] : attributes) exc.attr(name) = value;
@@ -78,10 +79,12 @@ void translate(std::exception_ptr p) {
   try {
     if (p) std::rethrow_exception(p);
   } catch (const FormatError& e) {
-    raise(g_errors.format_error, e.what(), {{"file", py::str(e.file())}, {"line", py::int_(e.line())}});
+    raise(g_errors.format_error, e.what(),
+          {{"file", py::str(e.file())}, {"line", py::int_(e.line())}});
   } catch (const DeviceError& e) {
-    raise(g_errors.device_error, e.what(),
-          {{"code", py::int_(e.code())}, {"call", py::str(e.call())}, {"where", py::str(e.where())}});
+    raise(
+        g_errors.device_error, e.what(),
+        {{"code", py::int_(e.code())}, {"call", py::str(e.call())}, {"where", py::str(e.where())}});
   } catch (const BuildError& e) {
     raise(g_errors.build_error, e.what(), {{"log", py::str(e.log())}});
   } catch (const BackendLoadError& e) {
@@ -111,19 +114,22 @@ std::string dim_text(std::int64_t d) { return d < 0 ? "n" : std::to_string(d); }
 // `obj` as a C-contiguous 2-D array of T with `cols` columns (-1: any) and at least `min_rows`
 // rows: TypeError for what is not numeric, ValueError naming the expected shape otherwise.
 template <class Array>
-Array matrix(const py::handle& obj, const std::string& what, std::int64_t cols, std::int64_t min_rows = 0) {
+Array matrix(const py::handle& obj, const std::string& what, std::int64_t cols,
+             std::int64_t min_rows = 0) {
   if (py::isinstance<py::str>(obj) || py::isinstance<py::bytes>(obj)) {
-    throw py::type_error(what + " must be a numeric array of shape (frames, " + dim_text(cols) + "), not a string");
+    throw py::type_error(what + " must be a numeric array of shape (frames, " + dim_text(cols) +
+                         "), not a string");
   }
   Array a = Array::ensure(obj);
   if (!a) {
-    throw py::type_error(what + " must be a numeric array of shape (frames, " + dim_text(cols) + "), got " +
-                         std::string(py::str(py::type::of(obj).attr("__name__"))));
+    throw py::type_error(what + " must be a numeric array of shape (frames, " + dim_text(cols) +
+                         "), got " + std::string(py::str(py::type::of(obj).attr("__name__"))));
   }
   if (a.ndim() != 2 || (cols >= 0 && a.shape(1) != cols) || a.shape(0) < min_rows) {
-    throw py::value_error(what + " must have shape (frames, " + dim_text(cols) + ")" +
-                          (min_rows > 0 ? " with at least " + std::to_string(min_rows) + " frames" : std::string()) +
-                          ", got " + shape_text(a));
+    throw py::value_error(
+        what + " must have shape (frames, " + dim_text(cols) + ")" +
+        (min_rows > 0 ? " with at least " + std::to_string(min_rows) + " frames" : std::string()) +
+        ", got " + shape_text(a));
   }
   return a;
 }
@@ -177,7 +183,9 @@ void need_file(const Path& path) {
   }
 }
 
-py::object json_value(const std::string& text) { return py::module_::import("json").attr("loads")(text); }
+py::object json_value(const std::string& text) {
+  return py::module_::import("json").attr("loads")(text);
+}
 
 // ---- backends -----------------------------------------------------------------------------------
 
@@ -195,7 +203,8 @@ BackendRef shared_backend(const std::string& name) {
   py::gil_scoped_release nogil;
   static std::mutex lock;
   static auto* cache = new std::map<std::string, BackendRef>();  // never destroyed: used at exit
-  const std::string key = name.empty() ? Registry::instance().selected_name() : Registry::instance().canonical_name(name);
+  const std::string key = name.empty() ? Registry::instance().selected_name()
+                                       : Registry::instance().canonical_name(name);
   std::lock_guard<std::mutex> guard(lock);
   BackendRef& slot = (*cache)[key];
   if (!slot) {
@@ -252,7 +261,8 @@ ModelRef wrap(BackendRef backend, ModelBundle bundle) {
 
 const FeaturePipeline& pipeline_of(const PyModel& m) {
   if (!m.b().has_pipeline) {
-    throw InvalidArgument("this model was trained on feature files and has no skeleton: use generate_features()");
+    throw InvalidArgument(
+        "this model was trained on feature files and has no skeleton: use generate_features()");
   }
   return m.b().pipeline;
 }
@@ -298,7 +308,8 @@ LabelSchedule schedule_of(ModelBundle& b, const py::object& style, const py::obj
   return LabelSchedule::style(L, 0);
 }
 
-SamplerConfig sampler_config(const ModelBundle& b, std::uint64_t seed, const py::object& gibbs, const py::object& init_noise) {
+SamplerConfig sampler_config(const ModelBundle& b, std::uint64_t seed, const py::object& gibbs,
+                             const py::object& init_noise) {
   SamplerConfig sc = SamplerConfig::for_model(b.type);
   sc.seed = seed;
   if (!gibbs.is_none()) {
@@ -307,7 +318,8 @@ SamplerConfig sampler_config(const ModelBundle& b, std::uint64_t seed, const py:
   }
   if (!init_noise.is_none()) {
     sc.init_noise = init_noise.cast<float>();
-    if (!(sc.init_noise >= 0) || !std::isfinite(sc.init_noise)) throw py::value_error("init_noise must be >= 0");
+    if (!(sc.init_noise >= 0) || !std::isfinite(sc.init_noise))
+      throw py::value_error("init_noise must be >= 0");
   }
   return sc;
 }
@@ -325,9 +337,10 @@ Start start_of(ModelBundle& b, const py::object& init) {
   Start s;
   if (init.is_none()) return s;
   s.given = true;
-  if (py::isinstance<py::str>(init) || py::hasattr(init, "__fspath__") || py::isinstance<Motion>(init)) {
-    const Motion clip = py::isinstance<Motion>(init) ? init.cast<Motion>()
-                                                     : read_bvh(init.cast<Path>().string());
+  if (py::isinstance<py::str>(init) || py::hasattr(init, "__fspath__") ||
+      py::isinstance<Motion>(init)) {
+    const Motion clip =
+        py::isinstance<Motion>(init) ? init.cast<Motion>() : read_bvh(init.cast<Path>().string());
     s.continuation = b.continuation(clip);
     s.history = s.continuation.history;
     s.continues = true;
@@ -336,15 +349,16 @@ Start start_of(ModelBundle& b, const py::object& init) {
   const auto a = matrix<FloatArray>(init, "init", b.frame_dim());
   if (a.shape(0) != b.history_frames()) {
     throw py::value_error("init must have shape (" + std::to_string(b.history_frames()) + ", " +
-                          std::to_string(b.frame_dim()) + ") (the model's history, normalised features), got " + shape_text(a));
+                          std::to_string(b.frame_dim()) +
+                          ") (the model's history, normalised features), got " + shape_text(a));
   }
   s.history = to_vector<float>(a);
   return s;
 }
 
 // A generator of `streams` streams following `schedule` from `start` (the style's seed when none).
-Generator start_generator(ModelBundle& b, std::int64_t streams, const SamplerConfig& sc, LabelSchedule schedule,
-                          const Start& start) {
+Generator start_generator(ModelBundle& b, std::int64_t streams, const SamplerConfig& sc,
+                          LabelSchedule schedule, const Start& start) {
   Generator g = b.generator(streams, sc);
   g.set_schedule(std::move(schedule));
   if (start.given) {
@@ -398,7 +412,8 @@ py::dict epoch_dict(const RunEpoch& e) {
 
 const TrainingData& data_of(const py::handle& obj) {
   if (!py::isinstance<TrainingData>(obj)) {
-    throw py::type_error("data must be a crbm.Dataset (crbm.load_data, crbm.dataset or crbm.synthetic_gaits)");
+    throw py::type_error(
+        "data must be a crbm.Dataset (crbm.load_data, crbm.dataset or crbm.synthetic_gaits)");
   }
   return obj.cast<const TrainingData&>();
 }
@@ -410,44 +425,62 @@ PYBIND11_MODULE(_crbm, m) {
   m.attr("__version__") = CRBM_VERSION_STRING;
 
   // Errors: crbm.Error and its subclasses, each with the library's message.
-  PyObject* base = new_error_class(m, "Error", PyExc_RuntimeError, "Base of every error crbm raises.");
+  PyObject* base =
+      new_error_class(m, "Error", PyExc_RuntimeError, "Base of every error crbm raises.");
   g_errors.error = base;
   {
     py::tuple bases = py::make_tuple(py::handle(base), py::handle(PyExc_ValueError));
-    g_errors.invalid_argument = new_error_class(m, "InvalidArgument", bases.ptr(),
-        "A bad argument, shape, name or option (also a ValueError).");
+    g_errors.invalid_argument =
+        new_error_class(m, "InvalidArgument", bases.ptr(),
+                        "A bad argument, shape, name or option (also a ValueError).");
   }
   g_errors.format_error = new_error_class(m, "FormatError", base,
-      "A damaged file or one of another format; .file and .line locate the problem (line 0: none).");
+                                          "A damaged file or one of another format; .file and "
+                                          ".line locate the problem (line 0: none).");
   g_errors.device_error = new_error_class(m, "DeviceError", base,
-      "A device call failed; .code is the backend's status, .call the API function, .where crbm's source location.");
-  g_errors.build_error = new_error_class(m, "BuildError", base, "A device program failed to compile; .log is the build log.");
-  g_errors.backend_load_error = new_error_class(m, "BackendLoadError", base,
+                                          "A device call failed; .code is the backend's status, "
+                                          ".call the API function, .where crbm's source location.");
+  g_errors.build_error = new_error_class(
+      m, "BuildError", base, "A device program failed to compile; .log is the build log.");
+  g_errors.backend_load_error = new_error_class(
+      m, "BackendLoadError", base,
       "A backend could not be created: unknown name, plugin missing or incompatible, no device.");
-  g_errors.training_diverged = new_error_class(m, "TrainingDiverged", base,
-      "Training produced NaN or Inf; checkpoints written before stay good.");
+  g_errors.training_diverged =
+      new_error_class(m, "TrainingDiverged", base,
+                      "Training produced NaN or Inf; checkpoints written before stay good.");
   py::register_exception_translator(&translate);
 
   // ---- backends ----
   py::class_<PyBackend, BackendRef>(m, "Backend",
-      "A compute backend. Functions that take backend= accept a name (one shared backend per name for the "
-      "process) or a Backend of your own; None means CRBM_BACKEND (default cpu), set up by the environment "
-      "(CRBM_OPENCL_DEVICE, CRBM_CPU_THREADS, ...).")
+                                    "A compute backend. Functions that take backend= accept a name "
+                                    "(one shared backend per name for the "
+                                    "process) or a Backend of your own; None means CRBM_BACKEND "
+                                    "(default cpu), set up by the environment "
+                                    "(CRBM_OPENCL_DEVICE, CRBM_CPU_THREADS, ...).")
       .def(py::init([](const std::string& name) {
              auto b = std::make_shared<PyBackend>();
              py::gil_scoped_release nogil;
-             b->backend = name.empty() ? create_backend_from_env() : create_backend(name, BackendOptions::from_env());
+             b->backend = name.empty() ? create_backend_from_env()
+                                       : create_backend(name, BackendOptions::from_env());
              return b;
            }),
            py::arg("name") = "", "A new backend by name (\"cpu\", \"opencl\"; \"\": CRBM_BACKEND).")
-      .def_property_readonly("name", [](const PyBackend& b) { return b.backend->name(); }, "\"cpu\" or \"opencl\".")
-      .def_property_readonly("device", [](const PyBackend& b) { return device_dict(b.backend->device()); },
-                             "The device as a dict (name, platform, kind, version, compute_units, memory_bytes).")
-      .def("__repr__", [](const PyBackend& b) { return "<crbm.Backend " + b.backend->name() + ": " + b.backend->device().name + ">"; });
+      .def_property_readonly(
+          "name", [](const PyBackend& b) { return b.backend->name(); }, "\"cpu\" or \"opencl\".")
+      .def_property_readonly(
+          "device", [](const PyBackend& b) { return device_dict(b.backend->device()); },
+          "The device as a dict (name, platform, kind, version, compute_units, memory_bytes).")
+      .def("__repr__", [](const PyBackend& b) {
+        return "<crbm.Backend " + b.backend->name() + ": " + b.backend->device().name + ">";
+      });
 
-  m.def("backend", [](const std::string& name) { return shared_backend(name); }, py::arg("name") = "",
-        "The process-wide backend of a name (\"\": the one CRBM_BACKEND selects), created at first use.");
-  m.def("backends", [] {
+  m.def(
+      "backend", [](const std::string& name) { return shared_backend(name); }, py::arg("name") = "",
+      "The process-wide backend of a name (\"\": the one CRBM_BACKEND selects), created at first "
+      "use.");
+  m.def(
+      "backends",
+      [] {
         py::list out;
         for (const BackendStatus& s : Registry::instance().status(BackendOptions::from_env())) {
           py::dict d;
@@ -464,9 +497,12 @@ PYBIND11_MODULE(_crbm, m) {
         }
         return out;
       },
-      "Every backend crbm knows, as `crbm backends --json` lists them: name, description, builtin, available, "
+      "Every backend crbm knows, as `crbm backends --json` lists them: name, description, builtin, "
+      "available, "
       "location, reason (why it is not available) and devices.");
-  m.def("info", [](const py::object& backend) {
+  m.def(
+      "info",
+      [](const py::object& backend) {
         const BackendRef b = resolve_backend(backend);
         py::dict d;
         d["version"] = CRBM_VERSION_STRING;
@@ -474,42 +510,58 @@ PYBIND11_MODULE(_crbm, m) {
         d["device"] = device_dict(b->backend->device());
         return d;
       },
-      py::arg("backend") = py::none(), "The version, and the backend and device that `backend` (default CRBM_BACKEND) selects, as `crbm info --json` prints them.");
+      py::arg("backend") = py::none(),
+      "The version, and the backend and device that `backend` (default CRBM_BACKEND) selects, as "
+      "`crbm info --json` prints them.");
 
   // ---- motion ----
   py::class_<Joint>(m, "Joint", "One joint of a skeleton.")
       .def_readonly("name", &Joint::name, "End Sites are named after their parent + \"_End\".")
       .def_readonly("parent", &Joint::parent, "Index of the parent joint, -1 for the root.")
-      .def_property_readonly("offset", [](const Joint& j) { return py::make_tuple(j.offset[0], j.offset[1], j.offset[2]); },
-                             "(x, y, z) from the parent, in the skeleton's units.")
-      .def_property_readonly("channels", [](const Joint& j) {
-        std::vector<std::string> out;
-        for (Channel c : j.channels) out.push_back(channel_name(c));
-        return out;
-      }, "Channel names in file order, e.g. [\"Zrotation\", \"Xrotation\", \"Yrotation\"].")
+      .def_property_readonly(
+          "offset",
+          [](const Joint& j) { return py::make_tuple(j.offset[0], j.offset[1], j.offset[2]); },
+          "(x, y, z) from the parent, in the skeleton's units.")
+      .def_property_readonly(
+          "channels",
+          [](const Joint& j) {
+            std::vector<std::string> out;
+            for (Channel c : j.channels) out.push_back(channel_name(c));
+            return out;
+          },
+          "Channel names in file order, e.g. [\"Zrotation\", \"Xrotation\", \"Yrotation\"].")
       .def_readonly("end_site", &Joint::end_site, "An End Site (no channels).")
-      .def_readonly("first_channel", &Joint::first_channel, "Column of the joint's first channel in a frame.")
+      .def_readonly("first_channel", &Joint::first_channel,
+                    "Column of the joint's first channel in a frame.")
       .def("__repr__", [](const Joint& j) { return "<crbm.Joint " + j.name + ">"; });
 
   py::class_<Skeleton>(m, "Skeleton", "A BVH hierarchy: joints in file order (parents first).")
       .def_readonly("joints", &Skeleton::joints, "Every joint, End Sites included, parents first.")
       .def_readonly("channel_count", &Skeleton::channel_count, "Values per frame.")
       .def("find", &Skeleton::find, py::arg("name"), "The index of the joint called `name`, or -1.")
-      .def_property_readonly("joint_count", &Skeleton::joint_count, "Joints that are not End Sites.")
-      .def("channel_names", [](const Skeleton& s) {
-        std::vector<std::string> out;
-        for (const auto& j : s.joints) {
-          for (Channel c : j.channels) out.push_back(j.name + "." + channel_name(c));
-        }
-        return out;
-      }, "\"Joint.Channel\" for every column of a frame.")
+      .def_property_readonly("joint_count", &Skeleton::joint_count,
+                             "Joints that are not End Sites.")
+      .def(
+          "channel_names",
+          [](const Skeleton& s) {
+            std::vector<std::string> out;
+            for (const auto& j : s.joints) {
+              for (Channel c : j.channels) out.push_back(j.name + "." + channel_name(c));
+            }
+            return out;
+          },
+          "\"Joint.Channel\" for every column of a frame.")
       .def("__repr__", [](const Skeleton& s) {
-        return "<crbm.Skeleton " + std::to_string(s.joint_count()) + " joints, " + std::to_string(s.channel_count) + " channels>";
+        return "<crbm.Skeleton " + std::to_string(s.joint_count()) + " joints, " +
+               std::to_string(s.channel_count) + " channels>";
       });
 
-  py::class_<Motion>(m, "Motion", "A BVH clip: a skeleton and frames x channels values (degrees and the skeleton's units).")
+  py::class_<Motion>(
+      m, "Motion",
+      "A BVH clip: a skeleton and frames x channels values (degrees and the skeleton's units).")
       .def(py::init([](const Skeleton& skeleton, const py::object& values, double frame_time) {
-             if (!(frame_time > 0) || !std::isfinite(frame_time)) throw py::value_error("frame_time must be > 0 seconds");
+             if (!(frame_time > 0) || !std::isfinite(frame_time))
+               throw py::value_error("frame_time must be > 0 seconds");
              const auto a = matrix<DoubleArray>(values, "values", skeleton.channel_count);
              Motion mo;
              mo.skeleton = skeleton;
@@ -524,108 +576,161 @@ PYBIND11_MODULE(_crbm, m) {
       .def_readwrite("frame_time", &Motion::frame_time, "Seconds per frame.")
       .def_property_readonly("fps", &Motion::fps, "Frames per second.")
       .def_readonly("frames", &Motion::frames, "Number of frames.")
-      .def_property("values",
-          [](const Motion& mo) { return to_array(mo.values, mo.frames, mo.skeleton.channel_count); },
+      .def_property(
+          "values",
+          [](const Motion& mo) {
+            return to_array(mo.values, mo.frames, mo.skeleton.channel_count);
+          },
           [](Motion& mo, const py::object& values) {
             const auto a = matrix<DoubleArray>(values, "values", mo.skeleton.channel_count);
             mo.frames = a.shape(0);
             mo.values = to_vector<double>(a);
           },
-          "The frames as a (frames, channels) float64 array (a copy; assign an array to change them).")
+          "The frames as a (frames, channels) float64 array (a copy; assign an array to change "
+          "them).")
       .def("__len__", [](const Motion& mo) { return mo.frames; })
       .def("__repr__", [](const Motion& mo) {
         char buf[96];
-        std::snprintf(buf, sizeof buf, "<crbm.Motion %ld frames at %.4g fps, %d channels>", long(mo.frames), mo.fps(),
-                      mo.skeleton.channel_count);
+        std::snprintf(buf, sizeof buf, "<crbm.Motion %ld frames at %.4g fps, %d channels>",
+                      long(mo.frames), mo.fps(), mo.skeleton.channel_count);
         return std::string(buf);
       });
 
-  m.def("read_bvh", [](const Path& path) {
+  m.def(
+      "read_bvh",
+      [](const Path& path) {
         need_file(path);
         py::gil_scoped_release nogil;
         return read_bvh(path.string());
-      }, py::arg("path"), "Reads a BVH file. FileNotFoundError for a missing one, FormatError with file and line for a damaged one.");
-  m.def("parse_bvh", &parse_bvh, py::arg("text"), py::arg("source") = "<string>", "Parses BVH text (`source` names it in errors).");
-  m.def("write_bvh", [](const Path& path, const Motion& mo, int precision) {
+      },
+      py::arg("path"),
+      "Reads a BVH file. FileNotFoundError for a missing one, FormatError with file and line for a "
+      "damaged one.");
+  m.def("parse_bvh", &parse_bvh, py::arg("text"), py::arg("source") = "<string>",
+        "Parses BVH text (`source` names it in errors).");
+  m.def(
+      "write_bvh",
+      [](const Path& path, const Motion& mo, int precision) {
         py::gil_scoped_release nogil;
         write_bvh(path.string(), mo, precision);
       },
-      py::arg("path"), py::arg("motion"), py::arg("precision") = 9, "Writes a BVH file atomically (all or nothing).");
-  m.def("format_bvh", &format_bvh, py::arg("motion"), py::arg("precision") = 9, "The clip as BVH text.");
+      py::arg("path"), py::arg("motion"), py::arg("precision") = 9,
+      "Writes a BVH file atomically (all or nothing).");
+  m.def("format_bvh", &format_bvh, py::arg("motion"), py::arg("precision") = 9,
+        "The clip as BVH text.");
 
   py::class_<FeaturePipeline>(m, "FeaturePipeline",
-      "The features the models learn (docs/motion.md): exponential maps, a body-centred root, constant dimensions "
-      "dropped, z-scored; and the exact way back.")
-      .def_property_readonly("skeleton", &FeaturePipeline::skeleton, "The skeleton its clips are on.")
-      .def_property_readonly("downsample", &FeaturePipeline::downsample_factor, "Every k-th frame of a take is kept.")
+                              "The features the models learn (docs/motion.md): exponential maps, a "
+                              "body-centred root, constant dimensions "
+                              "dropped, z-scored; and the exact way back.")
+      .def_property_readonly("skeleton", &FeaturePipeline::skeleton,
+                             "The skeleton its clips are on.")
+      .def_property_readonly("downsample", &FeaturePipeline::downsample_factor,
+                             "Every k-th frame of a take is kept.")
       .def_property_readonly("dim", &FeaturePipeline::dim, "Feature dimensions per frame.")
-      .def_property_readonly("names", [](const FeaturePipeline& p) {
-        std::vector<std::string> out;
-        for (int k : p.kept()) out.push_back(p.raw_names()[static_cast<std::size_t>(k)]);
-        return out;
-      }, "The name of every feature (\"Hips.forward\", \"LeftArm.ex\", ...).")
-      .def("to_features", [](const FeaturePipeline& p, const Motion& mo) {
-        std::vector<float> f;
-        {
-          py::gil_scoped_release nogil;
-          f = p.normalize(p.raw_features(mo));
-        }
-        return to_array(f, static_cast<std::int64_t>(f.size()) / p.dim(), p.dim());
-      }, py::arg("motion"), "A clip on this skeleton as (frames, dim) float32 normalised features (after downsampling).")
-      .def("origin", [](const FeaturePipeline& p, const Motion& mo) {
-        RootOrigin o;
-        p.raw_features(mo, &o);
-        return py::make_tuple(o.heading, o.x, o.z);
-      }, py::arg("motion"), "Where the clip's root starts: (heading in radians about +Y, x, z).")
-      .def("from_features", [](const FeaturePipeline& p, const py::object& features, const py::object& origin, double frame_time) {
-        const auto a = matrix<FloatArray>(features, "features", p.dim());
-        if (!(frame_time > 0)) throw py::value_error("frame_time must be > 0 seconds");
-        RootOrigin o;
-        if (!origin.is_none()) {
-          const auto t = origin.cast<std::tuple<double, double, double>>();
-          o = {std::get<0>(t), std::get<1>(t), std::get<2>(t)};
-        }
-        MotionStream stream(p, frame_time, o);
-        stream.push_frames(to_vector<float>(a));
-        return stream.motion();
-      }, py::arg("features"), py::arg("origin") = py::none(), py::arg("frame_time") = 1.0 / 30,
-      "(frames, dim) normalised features back to a clip whose root starts at origin (heading, x, z).");
+      .def_property_readonly(
+          "names",
+          [](const FeaturePipeline& p) {
+            std::vector<std::string> out;
+            for (int k : p.kept()) out.push_back(p.raw_names()[static_cast<std::size_t>(k)]);
+            return out;
+          },
+          "The name of every feature (\"Hips.forward\", \"LeftArm.ex\", ...).")
+      .def(
+          "to_features",
+          [](const FeaturePipeline& p, const Motion& mo) {
+            std::vector<float> f;
+            {
+              py::gil_scoped_release nogil;
+              f = p.normalize(p.raw_features(mo));
+            }
+            return to_array(f, static_cast<std::int64_t>(f.size()) / p.dim(), p.dim());
+          },
+          py::arg("motion"),
+          "A clip on this skeleton as (frames, dim) float32 normalised features (after "
+          "downsampling).")
+      .def(
+          "origin",
+          [](const FeaturePipeline& p, const Motion& mo) {
+            RootOrigin o;
+            p.raw_features(mo, &o);
+            return py::make_tuple(o.heading, o.x, o.z);
+          },
+          py::arg("motion"), "Where the clip's root starts: (heading in radians about +Y, x, z).")
+      .def(
+          "from_features",
+          [](const FeaturePipeline& p, const py::object& features, const py::object& origin,
+             double frame_time) {
+            const auto a = matrix<FloatArray>(features, "features", p.dim());
+            if (!(frame_time > 0)) throw py::value_error("frame_time must be > 0 seconds");
+            RootOrigin o;
+            if (!origin.is_none()) {
+              const auto t = origin.cast<std::tuple<double, double, double>>();
+              o = {std::get<0>(t), std::get<1>(t), std::get<2>(t)};
+            }
+            MotionStream stream(p, frame_time, o);
+            stream.push_frames(to_vector<float>(a));
+            return stream.motion();
+          },
+          py::arg("features"), py::arg("origin") = py::none(), py::arg("frame_time") = 1.0 / 30,
+          "(frames, dim) normalised features back to a clip whose root starts at origin (heading, "
+          "x, z).");
 
   py::class_<TrainingData>(m, "Dataset",
-      "Training, validation or test data: normalised sequences with one-hot style labels, and for BVH takes the "
-      "takes and their feature pipeline.")
-      .def_readonly("is_motion", &TrainingData::motion, "BVH takes (with a pipeline) rather than feature files.")
-      .def_readonly("styles", &TrainingData::styles, "Style names (label i); empty when unlabelled.")
-      .def_property_readonly("sequence_styles", &TrainingData::sequence_styles, "The style of every sequence.")
-      .def_property_readonly("sequences", [](const TrainingData& d) {
-        py::list out;
-        for (const auto& s : d.sequences) out.append(to_array(s.frames, s.rows, s.dim));
-        return out;
-      }, "The normalised features of every sequence, each a (frames, dim) float32 array.")
-      .def_property_readonly("dim", [](const TrainingData& d) { return d.sequences.empty() ? 0 : d.sequences.front().dim; },
-                             "Feature dimensions per frame.")
-      .def_property_readonly("takes", [](const TrainingData& d) {
-        std::vector<std::string> out;
-        for (const auto& t : d.dataset.takes) out.push_back(t.name);
-        return out;
-      }, "The file name of every take (BVH data).")
-      .def_property_readonly("motions", [](const TrainingData& d) {
-        std::vector<Motion> out;
-        for (const auto& t : d.dataset.takes) out.push_back(t.motion);
-        return out;
-      }, "The takes as read (BVH data).")
-      .def_property_readonly("pipeline", [](const TrainingData& d) -> py::object {
-        return d.motion ? py::cast(d.dataset.pipeline) : py::none();
-      }, "The feature pipeline (None for feature files).")
+                           "Training, validation or test data: normalised sequences with one-hot "
+                           "style labels, and for BVH takes the "
+                           "takes and their feature pipeline.")
+      .def_readonly("is_motion", &TrainingData::motion,
+                    "BVH takes (with a pipeline) rather than feature files.")
+      .def_readonly("styles", &TrainingData::styles,
+                    "Style names (label i); empty when unlabelled.")
+      .def_property_readonly("sequence_styles", &TrainingData::sequence_styles,
+                             "The style of every sequence.")
+      .def_property_readonly(
+          "sequences",
+          [](const TrainingData& d) {
+            py::list out;
+            for (const auto& s : d.sequences) out.append(to_array(s.frames, s.rows, s.dim));
+            return out;
+          },
+          "The normalised features of every sequence, each a (frames, dim) float32 array.")
+      .def_property_readonly(
+          "dim",
+          [](const TrainingData& d) { return d.sequences.empty() ? 0 : d.sequences.front().dim; },
+          "Feature dimensions per frame.")
+      .def_property_readonly(
+          "takes",
+          [](const TrainingData& d) {
+            std::vector<std::string> out;
+            for (const auto& t : d.dataset.takes) out.push_back(t.name);
+            return out;
+          },
+          "The file name of every take (BVH data).")
+      .def_property_readonly(
+          "motions",
+          [](const TrainingData& d) {
+            std::vector<Motion> out;
+            for (const auto& t : d.dataset.takes) out.push_back(t.motion);
+            return out;
+          },
+          "The takes as read (BVH data).")
+      .def_property_readonly(
+          "pipeline",
+          [](const TrainingData& d) -> py::object {
+            return d.motion ? py::cast(d.dataset.pipeline) : py::none();
+          },
+          "The feature pipeline (None for feature files).")
       .def("__len__", [](const TrainingData& d) { return d.sequences.size(); })
       .def("__repr__", [](const TrainingData& d) {
-        return "<crbm.Dataset " + std::to_string(d.sequences.size()) + " sequences, " + std::to_string(d.styles.size()) + " styles" +
-               (d.motion ? ", BVH>" : ", features>");
+        return "<crbm.Dataset " + std::to_string(d.sequences.size()) + " sequences, " +
+               std::to_string(d.styles.size()) + " styles" + (d.motion ? ", BVH>" : ", features>");
       });
 
-  m.def("load_data", [](const std::vector<Path>& paths, const std::string& labels, const std::string& pattern,
-                        const std::map<std::string, std::string>& styles, const std::string& variable, double fps,
-                        const py::object& like) {
+  m.def(
+      "load_data",
+      [](const std::vector<Path>& paths, const std::string& labels, const std::string& pattern,
+         const std::map<std::string, std::string>& styles, const std::string& variable, double fps,
+         const py::object& like) {
         for (const auto& p : paths) need_file(p);
         DataSource s;
         s.paths = strings(paths);
@@ -650,19 +755,27 @@ PYBIND11_MODULE(_crbm, m) {
         return load_training_data(s, pipeline, "train_data");
       },
       py::arg("paths"), py::kw_only(), py::arg("labels") = "", py::arg("pattern") = "",
-      py::arg("styles") = std::map<std::string, std::string>{}, py::arg("variable") = "", py::arg("fps") = 0.0,
-      py::arg("like") = py::none(),
-      "Loads BVH files and folders (labelled by a labels.csv beside them, `labels`, `pattern` or `styles` "
-      "{file name: style}) or .mat / .csv feature files, as `crbm train --data` does. like=: map BVH takes "
-      "through a model's (or dataset's) pipeline instead of fitting one (for validation and test data).");
-  m.def("dataset", [](const std::vector<Motion>& motions, const std::vector<std::string>& styles,
-                      const std::vector<std::string>& names, int downsample) {
+      py::arg("styles") = std::map<std::string, std::string>{}, py::arg("variable") = "",
+      py::arg("fps") = 0.0, py::arg("like") = py::none(),
+      "Loads BVH files and folders (labelled by a labels.csv beside them, `labels`, `pattern` or "
+      "`styles` "
+      "{file name: style}) or .mat / .csv feature files, as `crbm train --data` does. like=: map "
+      "BVH takes "
+      "through a model's (or dataset's) pipeline instead of fitting one (for validation and test "
+      "data).");
+  m.def(
+      "dataset",
+      [](const std::vector<Motion>& motions, const std::vector<std::string>& styles,
+         const std::vector<std::string>& names, int downsample) {
         if (motions.empty()) throw py::value_error("dataset needs at least one motion");
-        if (!styles.empty() && styles.size() != motions.size()) throw py::value_error("styles needs one name per motion");
-        if (!names.empty() && names.size() != motions.size()) throw py::value_error("names needs one name per motion");
+        if (!styles.empty() && styles.size() != motions.size())
+          throw py::value_error("styles needs one name per motion");
+        if (!names.empty() && names.size() != motions.size())
+          throw py::value_error("names needs one name per motion");
         std::vector<std::string> style_names;
         for (const auto& s : styles) {
-          if (std::find(style_names.begin(), style_names.end(), s) == style_names.end()) style_names.push_back(s);
+          if (std::find(style_names.begin(), style_names.end(), s) == style_names.end())
+            style_names.push_back(s);
         }
         std::sort(style_names.begin(), style_names.end());
         std::vector<Take> takes;
@@ -674,20 +787,26 @@ PYBIND11_MODULE(_crbm, m) {
           if (!styles.empty()) t.style = style_index(style_names, styles[i]);
           takes.push_back(std::move(t));
         }
-        return TrainingData::from_dataset(make_motion_dataset(std::move(takes), style_names, downsample));
+        return TrainingData::from_dataset(
+            make_motion_dataset(std::move(takes), style_names, downsample));
       },
       py::arg("motions"), py::arg("styles") = std::vector<std::string>{}, py::kw_only(),
       py::arg("names") = std::vector<std::string>{}, py::arg("downsample") = 1,
-      "A dataset from clips in memory, with a pipeline fitted on them: styles[i] names motion i's style (styles "
+      "A dataset from clips in memory, with a pipeline fitted on them: styles[i] names motion i's "
+      "style (styles "
       "sorted by name become the labels).");
-  m.def("synthetic_gaits", [](int per_style, std::int64_t frames, std::uint64_t seed) {
+  m.def(
+      "synthetic_gaits",
+      [](int per_style, std::int64_t frames, std::uint64_t seed) {
         return TrainingData::from_dataset(synthetic_gait_dataset(per_style, frames, seed));
       },
       py::arg("per_style") = 3, py::arg("frames") = 400, py::arg("seed") = 1,
       "The built-in synthetic gaits (`crbm demo`'s data): per_style takes of every style.");
 
-  m.def("clean_feet", [](const Motion& mo, const std::vector<std::string>& ankles, double contact_height, double contact_speed,
-                         double max_slide, double contact_blend) {
+  m.def(
+      "clean_feet",
+      [](const Motion& mo, const std::vector<std::string>& ankles, double contact_height,
+         double contact_speed, double max_slide, double contact_blend) {
         FootCleanupOptions o;
         o.ankles = ankles;
         o.height_fraction = contact_height;
@@ -703,21 +822,28 @@ PYBIND11_MODULE(_crbm, m) {
         return py::make_tuple(out, json_value(foot_cleanup_json(out, report)));
       },
       py::arg("motion"), py::kw_only(), py::arg("ankles") = std::vector<std::string>{},
-      py::arg("contact_height") = FootCleanupOptions{}.height_fraction, py::arg("contact_speed") = FootCleanupOptions{}.speed_fraction,
-      py::arg("max_slide") = FootCleanupOptions{}.max_slide, py::arg("contact_blend") = FootCleanupOptions{}.blend,
-      "The foot clean-up (docs/motion.md): the clip with its planted feet pinned by a two-joint leg IK, and the "
+      py::arg("contact_height") = FootCleanupOptions{}.height_fraction,
+      py::arg("contact_speed") = FootCleanupOptions{}.speed_fraction,
+      py::arg("max_slide") = FootCleanupOptions{}.max_slide,
+      py::arg("contact_blend") = FootCleanupOptions{}.blend,
+      "The foot clean-up (docs/motion.md): the clip with its planted feet pinned by a two-joint "
+      "leg IK, and the "
       "report `crbm data clean-feet --json` prints. Returns (motion, report).");
 
-  m.def("write_viewer", [](const Path& path, const py::list& clips, const std::string& title) {
+  m.def(
+      "write_viewer",
+      [](const Path& path, const py::list& clips, const std::string& title) {
         std::vector<ViewerClip> out;
         for (const auto& item : clips) {
           const py::tuple t = py::reinterpret_borrow<py::object>(item).cast<py::tuple>();
-          if (t.size() != 2 && t.size() != 4) throw py::value_error("each clip is (name, motion) or (name, motion, styles, labels)");
+          if (t.size() != 2 && t.size() != 4)
+            throw py::value_error("each clip is (name, motion) or (name, motion, styles, labels)");
           ViewerClip c{t[0].cast<std::string>(), t[1].cast<Motion>(), {}, {}};
           if (t.size() == 4) {
             c.styles = t[2].cast<std::vector<std::string>>();
             if (!t[3].is_none()) {
-              const auto a = matrix<FloatArray>(t[3], "labels", static_cast<std::int64_t>(c.styles.size()));
+              const auto a =
+                  matrix<FloatArray>(t[3], "labels", static_cast<std::int64_t>(c.styles.size()));
               c.labels = to_vector<float>(a);
             }
           }
@@ -727,14 +853,17 @@ PYBIND11_MODULE(_crbm, m) {
         write_viewer(path.string(), out, title);
       },
       py::arg("path"), py::arg("clips"), py::arg("title") = "crbm",
-      "A self-contained HTML page that plays the clips: each (name, motion) or (name, motion, styles, labels) with "
+      "A self-contained HTML page that plays the clips: each (name, motion) or (name, motion, "
+      "styles, labels) with "
       "labels a (frames, len(styles)) array of style weights.");
 
-  m.def("evaluate", [](const std::vector<Path>& generated, const std::vector<Path>& reference,
-                       const std::vector<Path>& classifier, const std::map<std::string, std::string>& styles,
-                       const std::string& labels, const std::string& pattern, const std::string& reference_labels,
-                       const std::string& reference_pattern, const std::vector<std::string>& feet, double target_speed,
-                       double target_skate, const Path& html) {
+  m.def(
+      "evaluate",
+      [](const std::vector<Path>& generated, const std::vector<Path>& reference,
+         const std::vector<Path>& classifier, const std::map<std::string, std::string>& styles,
+         const std::string& labels, const std::string& pattern, const std::string& reference_labels,
+         const std::string& reference_pattern, const std::vector<std::string>& feet,
+         double target_speed, double target_skate, const Path& html) {
         MotionFiles f;
         f.generated = strings(generated);
         f.reference = strings(reference);
@@ -751,25 +880,33 @@ PYBIND11_MODULE(_crbm, m) {
         {
           py::gil_scoped_release nogil;
           const MotionEvaluation e = evaluate_motion_files(f, q);
-          if (!html.empty()) write_file_atomically(html.string(), quality_page_html(e.report, e.generated, e.reference, q));
+          if (!html.empty())
+            write_file_atomically(html.string(),
+                                  quality_page_html(e.report, e.generated, e.reference, q));
           json = quality_report_json(e.report, t);
         }
         return json_value(json);
       },
-      py::arg("generated"), py::arg("reference"), py::kw_only(), py::arg("classifier") = std::vector<Path>{},
-      py::arg("styles") = std::map<std::string, std::string>{}, py::arg("labels") = "", py::arg("pattern") = "",
-      py::arg("reference_labels") = "", py::arg("reference_pattern") = "", py::arg("feet") = std::vector<std::string>{},
-      py::arg("target_speed") = MotionTargets{}.speed, py::arg("target_skate") = MotionTargets{}.skate, py::arg("html") = Path(),
-      "Measures generated BVH files against real takes per style (speed, strides, foot skate, steps, jerk, freezes, "
+      py::arg("generated"), py::arg("reference"), py::kw_only(),
+      py::arg("classifier") = std::vector<Path>{},
+      py::arg("styles") = std::map<std::string, std::string>{}, py::arg("labels") = "",
+      py::arg("pattern") = "", py::arg("reference_labels") = "", py::arg("reference_pattern") = "",
+      py::arg("feet") = std::vector<std::string>{}, py::arg("target_speed") = MotionTargets{}.speed,
+      py::arg("target_skate") = MotionTargets{}.skate, py::arg("html") = Path(),
+      "Measures generated BVH files against real takes per style (speed, strides, foot skate, "
+      "steps, jerk, freezes, "
       "style recognition, blends, transitions) and returns what `crbm evaluate --json` prints.");
 
   // ---- models ----
   m.attr("model_types") = model_types();
-  py::class_<PyModel, ModelRef>(m, "Model",
-      "A model of any type (crbm, style-crbm, gated-crbm, factored-crbm, fcrbm, cdbn) with what generation needs: "
+  py::class_<PyModel, ModelRef>(
+      m, "Model",
+      "A model of any type (crbm, style-crbm, gated-crbm, factored-crbm, fcrbm, cdbn) with what "
+      "generation needs: "
       "the feature pipeline, style names and seed histories. The same files as the command line.")
-      .def(py::init([](const std::string& type, std::int64_t visible, std::int64_t labels, const std::vector<std::string>& styles,
-                       const py::object& backend, const py::dict& hyper, const py::kwargs& kwargs) {
+      .def(py::init([](const std::string& type, std::int64_t visible, std::int64_t labels,
+                       const std::vector<std::string>& styles, const py::object& backend,
+                       const py::dict& hyper, const py::kwargs& kwargs) {
              Hyperparameters h = hyperparameters(hyper);
              for (const auto& [k, v] : hyperparameters(kwargs)) h[k] = v;
              h["visible"] = std::to_string(visible);
@@ -780,191 +917,307 @@ PYBIND11_MODULE(_crbm, m) {
              }
              const BackendRef b = resolve_backend(backend);
              ModelBundle bundle;
-             on_device(*b, [&] { static_cast<ModelStack&>(bundle) = make_model(*b->backend, type, h); return 0; });
+             on_device(*b, [&] {
+               static_cast<ModelStack&>(bundle) = make_model(*b->backend, type, h);
+               return 0;
+             });
              bundle.styles = styles;
              return wrap(b, std::move(bundle));
            }),
            py::arg("type"), py::kw_only(), py::arg("visible"), py::arg("labels") = 0,
-           py::arg("styles") = std::vector<std::string>{}, py::arg("backend") = py::none(), py::arg("hyperparameters") = py::dict(),
-           "A fresh model with the type's defaults (those of `crbm train`), changed by keywords (hidden=, order=, "
-           "factors=, style_features=, sharing=, init_scale=, linear_autoregression=, ...) or hyperparameters= "
+           py::arg("styles") = std::vector<std::string>{}, py::arg("backend") = py::none(),
+           py::arg("hyperparameters") = py::dict(),
+           "A fresh model with the type's defaults (those of `crbm train`), changed by keywords "
+           "(hidden=, order=, "
+           "factors=, style_features=, sharing=, init_scale=, linear_autoregression=, ...) or "
+           "hyperparameters= "
            "(e.g. {\"layer1.hidden\": 100} for a cdbn).")
-      .def_property_readonly("type", [](const PyModel& mo) { return mo.b().type; }, "One of crbm.model_types.")
-      .def_property_readonly("backend", [](const PyModel& mo) { return mo.backend; }, "The crbm.Backend it lives on.")
-      .def_property_readonly("hyperparameters", [](const PyModel& mo) {
-        if (mo.b().model) return mo.b().model->hyperparameters();
-        std::map<std::string, std::string> out;  // a cdbn: every layer's, as "layer<i>.<key>"
-        const auto layers = mo.b().layers();
-        out["layers"] = std::to_string(layers.size());
-        for (std::size_t i = 0; i < layers.size(); ++i) {
-          for (const auto& [k, v] : layers[i]->hyperparameters()) out["layer" + std::to_string(i + 1) + "." + k] = v;
-        }
-        return out;
-      }, "Hyperparameters as text by name, as model files store them (\"layer<i>.<key>\" for a cdbn).")
-      .def_property_readonly("styles", [](const PyModel& mo) { return mo.b().styles; }, "Style names (label i).")
-      .def_property_readonly("frame_dim", [](const PyModel& mo) { return mo.b().frame_dim(); }, "Feature dimensions of a frame.")
-      .def_property_readonly("label_dim", [](const PyModel& mo) { return mo.b().label_dim(); }, "Label inputs (0 for unlabelled types).")
-      .def_property_readonly("history_frames", [](const PyModel& mo) { return mo.b().history_frames(); },
-                             "Frames of history generation needs.")
-      .def_property_readonly("frame_time", [](const PyModel& mo) { return mo.b().frame_time(); }, "Seconds per generated frame.")
-      .def_property_readonly("pipeline", [](const PyModel& mo) -> py::object {
-        return mo.b().has_pipeline ? py::cast(mo.b().pipeline) : py::none();
-      }, "The feature pipeline (None for a model trained on feature files).")
-      .def_property_readonly("info", [](const PyModel& mo) { return mo.b().info; }, "Free-form facts (data, epochs, validation curve, ...).")
-      .def_property_readonly("seeds", [](const PyModel& mo) {
-        py::dict out;
-        const std::int64_t n = mo.b().history_frames(), d = mo.b().frame_dim();
-        for (const auto& [style, h] : mo.b().seeds) out[py::str(style)] = to_array(h, n, d);
-        return out;
-      }, "The seed history of every style, (history_frames, frame_dim) normalised features.")
-      .def("parameters", [](const PyModel& mo) {
-        SafetensorsFile f = on_device(*mo.backend, [&] { return bundle_to_safetensors(mo.b()); });
-        py::dict out;
-        for (const auto& t : f.tensors) {
-          if (t.name.rfind("seed.", 0) == 0 || t.name.rfind("ar.", 0) == 0) continue;
-          out[py::str(t.name)] = to_array(t.data, t.rows, t.cols);
-        }
-        return out;
-      }, "Every parameter as a float32 array by the name model files give it (\"W\", \"Av\", \"layer1.W\", ...).")
-      .def("save", [](const PyModel& mo, const Path& path) {
-        on_device(*mo.backend, [&] { save_model_file(path.string(), mo.b()); return 0; });
-      }, py::arg("path"), "Writes the model file atomically (the CLI opens it).")
-      .def("labels", [](const PyModel& mo, std::int64_t frames, const py::object& style, const py::object& blend,
-                        const py::object& transition, int crossfade, const py::object& labels) {
-        const LabelSchedule s = schedule_of(mo.b(), style, blend, transition, crossfade, labels);
-        return to_array(s.rows(0, frames), frames, mo.b().label_dim());
-      }, py::arg("frames"), py::kw_only(), py::arg("style") = py::none(), py::arg("blend") = py::none(),
-      py::arg("transition") = py::none(), py::arg("crossfade") = 30, py::arg("labels") = py::none(),
-      "The label values generate() would use for these keywords, as a (frames, label_dim) array.")
-      .def("generate_features", [](const ModelRef& mo, std::int64_t frames, const py::object& style, const py::object& blend,
-                                   const py::object& transition, int crossfade, const py::object& labels, std::int64_t streams,
-                                   std::uint64_t seed, const py::object& gibbs, const py::object& init_noise, const py::object& init) {
-        if (frames < 1) throw py::value_error("frames must be >= 1");
-        if (streams < 1) throw py::value_error("streams must be >= 1");
-        ModelBundle& b = mo->b();
-        const SamplerConfig sc = sampler_config(b, seed, gibbs, init_noise);
-        const LabelSchedule schedule = schedule_of(b, style, blend, transition, crossfade, labels);
-        const Start start = start_of(b, init);
-        const auto out = on_device(*mo->backend, [&] { return start_generator(b, streams, sc, schedule, start).generate(frames); });
-        py::array_t<float> a({static_cast<py::ssize_t>(streams), static_cast<py::ssize_t>(frames), static_cast<py::ssize_t>(b.frame_dim())});
-        float* p = a.mutable_data();
-        for (const auto& s : out) p = std::copy(s.begin(), s.end(), p);
-        return a;
-      }, py::arg("frames"), py::kw_only(), py::arg("style") = py::none(), py::arg("blend") = py::none(),
-      py::arg("transition") = py::none(), py::arg("crossfade") = 30, py::arg("labels") = py::none(), py::arg("streams") = 1,
-      py::arg("seed") = 1, py::arg("gibbs") = py::none(), py::arg("init_noise") = py::none(), py::arg("init") = py::none(),
-      "Generated normalised features, a (streams, frames, frame_dim) float32 array (see generate()).")
-      .def("generate", [](const ModelRef& mo, std::int64_t frames, const py::object& style, const py::object& blend,
-                          const py::object& transition, int crossfade, const py::object& labels, const py::object& streams_arg,
-                          std::uint64_t seed, const py::object& gibbs, const py::object& init_noise, const py::object& init,
-                          bool prepend, bool clean) -> py::object {
-        if (frames < 1) throw py::value_error("frames must be >= 1");
-        const std::int64_t streams = streams_arg.is_none() ? 1 : streams_arg.cast<std::int64_t>();
-        if (streams < 1) throw py::value_error("streams must be >= 1");
-        ModelBundle& b = mo->b();
-        pipeline_of(*mo);
-        if (prepend && init.is_none()) throw py::value_error("prepend needs init= (the clip to put first)");
-        const SamplerConfig sc = sampler_config(b, seed, gibbs, init_noise);
-        const LabelSchedule schedule = schedule_of(b, style, blend, transition, crossfade, labels);
-        const Start start = start_of(b, init);
-        if (prepend && !start.continues) throw py::value_error("prepend needs init= a clip (a Motion or a BVH path), not features");
-        if (clean) cleanup_legs(b.pipeline.skeleton());  // the legs exist, before generating
-        const auto motions = on_device(*mo->backend, [&] {
-          const auto features = start_generator(b, streams, sc, schedule, start).generate(frames);
-          std::vector<Motion> out;
-          for (const auto& f : features) {
-            MotionStream stream = b.motion_stream(start.continuation.origin, prepend ? &start.continuation.clip : nullptr);
-            stream.push_frames(f);
-            out.push_back(clean ? clean_feet(stream.motion()) : stream.motion());
-          }
-          return out;
-        });
-        if (streams_arg.is_none()) return py::cast(motions.front());
-        return py::cast(motions);
-      }, py::arg("frames"), py::kw_only(), py::arg("style") = py::none(), py::arg("blend") = py::none(),
-      py::arg("transition") = py::none(), py::arg("crossfade") = 30, py::arg("labels") = py::none(), py::arg("streams") = py::none(),
-      py::arg("seed") = 1, py::arg("gibbs") = py::none(), py::arg("init_noise") = py::none(), py::arg("init") = py::none(),
-      py::arg("prepend") = false, py::arg("clean_feet") = false,
-      "Generates motion as `crbm generate` does: style= (a name), blend= ({name: weight}), transition= ([(name, "
-      "frame), ...] with crossfade= frames), or labels= (raw label values); streams=N independent streams "
-      "(a list of N clips; without it one clip); init= a clip (Motion or BVH path) to continue, or a "
-      "(history_frames, frame_dim) array of normalised features; prepend= puts the init clip first; "
-      "clean_feet= runs the foot clean-up on each clip. The same seed gives the CLI's numbers.")
-      .def("stream", [](const ModelRef& mo, std::uint64_t seed, const py::object& gibbs, const py::object& init_noise,
-                        const py::object& init, const py::object& style) {
-        ModelBundle& b = mo->b();
-        auto s = std::make_unique<PyStream>();
-        s->model = mo;
-        const SamplerConfig sc = sampler_config(b, seed, gibbs, init_noise);
-        const Start start = start_of(b, init);
-        const LabelSchedule schedule = schedule_of(b, style, py::none(), py::none(), 0, py::none());
-        on_device(*mo->backend, [&] {
-          s->generator = std::make_unique<Generator>(start_generator(b, 1, sc, schedule, start));
-          return 0;
-        });
-        if (b.has_pipeline) s->motion = std::make_unique<MotionStream>(b.motion_stream(start.continuation.origin));
-        return s;
-      }, py::arg("seed") = 1, py::kw_only(), py::arg("gibbs") = py::none(), py::arg("init_noise") = py::none(),
-      py::arg("init") = py::none(), py::arg("style") = py::none(),
-      "One stream for real-time use: Stream.step(labels) returns the next frame.")
-      .def("predict", [](const ModelRef& mo, const py::object& data, const py::object& gibbs, int chains, const py::object& ar_data) {
-        PredictionOptions o;
-        o.gibbs_steps = gibbs.is_none() ? -1 : gibbs.cast<int>();
-        o.chains = chains;
-        if (chains < 1) throw py::value_error("chains must be >= 1");
-        const TrainingData& d = data_of(data);
-        const TrainingData* ar = ar_data.is_none() ? nullptr : &data_of(ar_data);
-        const std::string json = on_device(*mo->backend, [&] { return prediction_report_json(predict_data(mo->b(), d, o, ar)); });
-        return json_value(json);
-      }, py::arg("data"), py::kw_only(), py::arg("gibbs") = py::none(), py::arg("chains") = 10, py::arg("ar_data") = py::none(),
-      "One-step prediction of data (load it with like=model) beside the previous-frame and AR(n) baselines: what "
-      "`crbm predict --json` prints. ar_data= fits the AR(n) baseline on that data (e.g. the training data).")
+      .def_property_readonly(
+          "type", [](const PyModel& mo) { return mo.b().type; }, "One of crbm.model_types.")
+      .def_property_readonly(
+          "backend", [](const PyModel& mo) { return mo.backend; }, "The crbm.Backend it lives on.")
+      .def_property_readonly(
+          "hyperparameters",
+          [](const PyModel& mo) {
+            if (mo.b().model) return mo.b().model->hyperparameters();
+            std::map<std::string, std::string> out;  // a cdbn: every layer's, as "layer<i>.<key>"
+            const auto layers = mo.b().layers();
+            out["layers"] = std::to_string(layers.size());
+            for (std::size_t i = 0; i < layers.size(); ++i) {
+              for (const auto& [k, v] : layers[i]->hyperparameters())
+                out["layer" + std::to_string(i + 1) + "." + k] = v;
+            }
+            return out;
+          },
+          "Hyperparameters as text by name, as model files store them (\"layer<i>.<key>\" for a "
+          "cdbn).")
+      .def_property_readonly(
+          "styles", [](const PyModel& mo) { return mo.b().styles; }, "Style names (label i).")
+      .def_property_readonly(
+          "frame_dim", [](const PyModel& mo) { return mo.b().frame_dim(); },
+          "Feature dimensions of a frame.")
+      .def_property_readonly(
+          "label_dim", [](const PyModel& mo) { return mo.b().label_dim(); },
+          "Label inputs (0 for unlabelled types).")
+      .def_property_readonly(
+          "history_frames", [](const PyModel& mo) { return mo.b().history_frames(); },
+          "Frames of history generation needs.")
+      .def_property_readonly(
+          "frame_time", [](const PyModel& mo) { return mo.b().frame_time(); },
+          "Seconds per generated frame.")
+      .def_property_readonly(
+          "pipeline",
+          [](const PyModel& mo) -> py::object {
+            return mo.b().has_pipeline ? py::cast(mo.b().pipeline) : py::none();
+          },
+          "The feature pipeline (None for a model trained on feature files).")
+      .def_property_readonly(
+          "info", [](const PyModel& mo) { return mo.b().info; },
+          "Free-form facts (data, epochs, validation curve, ...).")
+      .def_property_readonly(
+          "seeds",
+          [](const PyModel& mo) {
+            py::dict out;
+            const std::int64_t n = mo.b().history_frames(), d = mo.b().frame_dim();
+            for (const auto& [style, h] : mo.b().seeds) out[py::str(style)] = to_array(h, n, d);
+            return out;
+          },
+          "The seed history of every style, (history_frames, frame_dim) normalised features.")
+      .def(
+          "parameters",
+          [](const PyModel& mo) {
+            SafetensorsFile f =
+                on_device(*mo.backend, [&] { return bundle_to_safetensors(mo.b()); });
+            py::dict out;
+            for (const auto& t : f.tensors) {
+              if (t.name.rfind("seed.", 0) == 0 || t.name.rfind("ar.", 0) == 0) continue;
+              out[py::str(t.name)] = to_array(t.data, t.rows, t.cols);
+            }
+            return out;
+          },
+          "Every parameter as a float32 array by the name model files give it (\"W\", \"Av\", "
+          "\"layer1.W\", ...).")
+      .def(
+          "save",
+          [](const PyModel& mo, const Path& path) {
+            on_device(*mo.backend, [&] {
+              save_model_file(path.string(), mo.b());
+              return 0;
+            });
+          },
+          py::arg("path"), "Writes the model file atomically (the CLI opens it).")
+      .def(
+          "labels",
+          [](const PyModel& mo, std::int64_t frames, const py::object& style,
+             const py::object& blend, const py::object& transition, int crossfade,
+             const py::object& labels) {
+            const LabelSchedule s =
+                schedule_of(mo.b(), style, blend, transition, crossfade, labels);
+            return to_array(s.rows(0, frames), frames, mo.b().label_dim());
+          },
+          py::arg("frames"), py::kw_only(), py::arg("style") = py::none(),
+          py::arg("blend") = py::none(), py::arg("transition") = py::none(),
+          py::arg("crossfade") = 30, py::arg("labels") = py::none(),
+          "The label values generate() would use for these keywords, as a (frames, label_dim) "
+          "array.")
+      .def(
+          "generate_features",
+          [](const ModelRef& mo, std::int64_t frames, const py::object& style,
+             const py::object& blend, const py::object& transition, int crossfade,
+             const py::object& labels, std::int64_t streams, std::uint64_t seed,
+             const py::object& gibbs, const py::object& init_noise, const py::object& init) {
+            if (frames < 1) throw py::value_error("frames must be >= 1");
+            if (streams < 1) throw py::value_error("streams must be >= 1");
+            ModelBundle& b = mo->b();
+            const SamplerConfig sc = sampler_config(b, seed, gibbs, init_noise);
+            const LabelSchedule schedule =
+                schedule_of(b, style, blend, transition, crossfade, labels);
+            const Start start = start_of(b, init);
+            const auto out = on_device(*mo->backend, [&] {
+              return start_generator(b, streams, sc, schedule, start).generate(frames);
+            });
+            py::array_t<float> a({static_cast<py::ssize_t>(streams),
+                                  static_cast<py::ssize_t>(frames),
+                                  static_cast<py::ssize_t>(b.frame_dim())});
+            float* p = a.mutable_data();
+            for (const auto& s : out) p = std::copy(s.begin(), s.end(), p);
+            return a;
+          },
+          py::arg("frames"), py::kw_only(), py::arg("style") = py::none(),
+          py::arg("blend") = py::none(), py::arg("transition") = py::none(),
+          py::arg("crossfade") = 30, py::arg("labels") = py::none(), py::arg("streams") = 1,
+          py::arg("seed") = 1, py::arg("gibbs") = py::none(), py::arg("init_noise") = py::none(),
+          py::arg("init") = py::none(),
+          "Generated normalised features, a (streams, frames, frame_dim) float32 array (see "
+          "generate()).")
+      .def(
+          "generate",
+          [](const ModelRef& mo, std::int64_t frames, const py::object& style,
+             const py::object& blend, const py::object& transition, int crossfade,
+             const py::object& labels, const py::object& streams_arg, std::uint64_t seed,
+             const py::object& gibbs, const py::object& init_noise, const py::object& init,
+             bool prepend, bool clean) -> py::object {
+            if (frames < 1) throw py::value_error("frames must be >= 1");
+            const std::int64_t streams =
+                streams_arg.is_none() ? 1 : streams_arg.cast<std::int64_t>();
+            if (streams < 1) throw py::value_error("streams must be >= 1");
+            ModelBundle& b = mo->b();
+            pipeline_of(*mo);
+            if (prepend && init.is_none())
+              throw py::value_error("prepend needs init= (the clip to put first)");
+            const SamplerConfig sc = sampler_config(b, seed, gibbs, init_noise);
+            const LabelSchedule schedule =
+                schedule_of(b, style, blend, transition, crossfade, labels);
+            const Start start = start_of(b, init);
+            if (prepend && !start.continues)
+              throw py::value_error(
+                  "prepend needs init= a clip (a Motion or a BVH path), not features");
+            if (clean) cleanup_legs(b.pipeline.skeleton());  // the legs exist, before generating
+            const auto motions = on_device(*mo->backend, [&] {
+              const auto features =
+                  start_generator(b, streams, sc, schedule, start).generate(frames);
+              std::vector<Motion> out;
+              for (const auto& f : features) {
+                MotionStream stream = b.motion_stream(start.continuation.origin,
+                                                      prepend ? &start.continuation.clip : nullptr);
+                stream.push_frames(f);
+                out.push_back(clean ? clean_feet(stream.motion()) : stream.motion());
+              }
+              return out;
+            });
+            if (streams_arg.is_none()) return py::cast(motions.front());
+            return py::cast(motions);
+          },
+          py::arg("frames"), py::kw_only(), py::arg("style") = py::none(),
+          py::arg("blend") = py::none(), py::arg("transition") = py::none(),
+          py::arg("crossfade") = 30, py::arg("labels") = py::none(),
+          py::arg("streams") = py::none(), py::arg("seed") = 1, py::arg("gibbs") = py::none(),
+          py::arg("init_noise") = py::none(), py::arg("init") = py::none(),
+          py::arg("prepend") = false, py::arg("clean_feet") = false,
+          "Generates motion as `crbm generate` does: style= (a name), blend= ({name: weight}), "
+          "transition= ([(name, "
+          "frame), ...] with crossfade= frames), or labels= (raw label values); streams=N "
+          "independent streams "
+          "(a list of N clips; without it one clip); init= a clip (Motion or BVH path) to "
+          "continue, or a "
+          "(history_frames, frame_dim) array of normalised features; prepend= puts the init clip "
+          "first; "
+          "clean_feet= runs the foot clean-up on each clip. The same seed gives the CLI's numbers.")
+      .def(
+          "stream",
+          [](const ModelRef& mo, std::uint64_t seed, const py::object& gibbs,
+             const py::object& init_noise, const py::object& init, const py::object& style) {
+            ModelBundle& b = mo->b();
+            auto s = std::make_unique<PyStream>();
+            s->model = mo;
+            const SamplerConfig sc = sampler_config(b, seed, gibbs, init_noise);
+            const Start start = start_of(b, init);
+            const LabelSchedule schedule =
+                schedule_of(b, style, py::none(), py::none(), 0, py::none());
+            on_device(*mo->backend, [&] {
+              s->generator =
+                  std::make_unique<Generator>(start_generator(b, 1, sc, schedule, start));
+              return 0;
+            });
+            if (b.has_pipeline)
+              s->motion =
+                  std::make_unique<MotionStream>(b.motion_stream(start.continuation.origin));
+            return s;
+          },
+          py::arg("seed") = 1, py::kw_only(), py::arg("gibbs") = py::none(),
+          py::arg("init_noise") = py::none(), py::arg("init") = py::none(),
+          py::arg("style") = py::none(),
+          "One stream for real-time use: Stream.step(labels) returns the next frame.")
+      .def(
+          "predict",
+          [](const ModelRef& mo, const py::object& data, const py::object& gibbs, int chains,
+             const py::object& ar_data) {
+            PredictionOptions o;
+            o.gibbs_steps = gibbs.is_none() ? -1 : gibbs.cast<int>();
+            o.chains = chains;
+            if (chains < 1) throw py::value_error("chains must be >= 1");
+            const TrainingData& d = data_of(data);
+            const TrainingData* ar = ar_data.is_none() ? nullptr : &data_of(ar_data);
+            const std::string json = on_device(*mo->backend, [&] {
+              return prediction_report_json(predict_data(mo->b(), d, o, ar));
+            });
+            return json_value(json);
+          },
+          py::arg("data"), py::kw_only(), py::arg("gibbs") = py::none(), py::arg("chains") = 10,
+          py::arg("ar_data") = py::none(),
+          "One-step prediction of data (load it with like=model) beside the previous-frame and "
+          "AR(n) baselines: what "
+          "`crbm predict --json` prints. ar_data= fits the AR(n) baseline on that data (e.g. the "
+          "training data).")
       .def("__repr__", [](const PyModel& mo) {
-        return "<crbm.Model " + mo.b().type + ", " + std::to_string(mo.b().frame_dim()) + " dims, " +
-               std::to_string(mo.b().styles.size()) + " styles, on " + mo.backend->backend->name() + ">";
+        return "<crbm.Model " + mo.b().type + ", " + std::to_string(mo.b().frame_dim()) +
+               " dims, " + std::to_string(mo.b().styles.size()) + " styles, on " +
+               mo.backend->backend->name() + ">";
       });
 
-  m.def("load", [](const Path& path, const py::object& backend) {
+  m.def(
+      "load",
+      [](const Path& path, const py::object& backend) {
         need_file(path);
         const BackendRef b = resolve_backend(backend);
         return wrap(b, on_device(*b, [&] { return load_model_file(*b->backend, path.string()); }));
       },
-      py::arg("path"), py::arg("backend") = py::none(), "Opens a model file (written by `crbm train` or Model.save).");
+      py::arg("path"), py::arg("backend") = py::none(),
+      "Opens a model file (written by `crbm train` or Model.save).");
 
   py::class_<PyStream>(m, "Stream", "Frame-by-frame generation from one model (Model.stream()).")
-      .def("step", [](PyStream& s, const py::object& labels) -> py::object {
-        ModelBundle& b = s.model->b();
-        if (!labels.is_none()) {
-          LabelSchedule schedule;
-          if (py::isinstance<py::str>(labels)) schedule = schedule_of(b, labels, py::none(), py::none(), 0, py::none());
-          else if (py::isinstance<py::dict>(labels)) schedule = schedule_of(b, py::none(), labels, py::none(), 0, py::none());
-          else schedule = schedule_of(b, py::none(), py::none(), py::none(), 0, labels);
-          s.generator->set_schedule(schedule);
-        }
-        std::vector<double> channels;
-        on_device(*s.model->backend, [&] {
-          s.generator->step();
-          s.features = b.layers().front()->backend().download(s.generator->frame());
-          if (s.motion) channels = s.motion->push(s.features.data());
-          return 0;
-        });
-        if (!s.motion) return to_array(s.features, 1, b.frame_dim()).attr("reshape")(-1);
-        return to_array(channels, 1, static_cast<std::int64_t>(channels.size())).attr("reshape")(-1);
-      }, py::arg("labels") = py::none(),
-      "Generates the next frame: labels a style name, a {name: weight} blend or raw label values (None: as before). "
-      "Returns the frame's BVH channel values (float64), or its features for a model without a skeleton.")
-      .def_property_readonly("features", [](const PyStream& s) {
-        return to_array(s.features, 1, static_cast<std::int64_t>(s.features.size())).attr("reshape")(-1);
-      }, "The last frame's normalised features.")
-      .def_property_readonly("frames", [](const PyStream& s) { return s.generator->frames(); }, "Frames generated so far.")
-      .def_property_readonly("motion", [](const PyStream& s) -> py::object {
-        return s.motion ? py::cast(s.motion->motion()) : py::none();
-      }, "Every frame so far as a clip (None without a skeleton).");
+      .def(
+          "step",
+          [](PyStream& s, const py::object& labels) -> py::object {
+            ModelBundle& b = s.model->b();
+            if (!labels.is_none()) {
+              LabelSchedule schedule;
+              if (py::isinstance<py::str>(labels))
+                schedule = schedule_of(b, labels, py::none(), py::none(), 0, py::none());
+              else if (py::isinstance<py::dict>(labels))
+                schedule = schedule_of(b, py::none(), labels, py::none(), 0, py::none());
+              else
+                schedule = schedule_of(b, py::none(), py::none(), py::none(), 0, labels);
+              s.generator->set_schedule(schedule);
+            }
+            std::vector<double> channels;
+            on_device(*s.model->backend, [&] {
+              s.generator->step();
+              s.features = b.layers().front()->backend().download(s.generator->frame());
+              if (s.motion) channels = s.motion->push(s.features.data());
+              return 0;
+            });
+            if (!s.motion) return to_array(s.features, 1, b.frame_dim()).attr("reshape")(-1);
+            return to_array(channels, 1, static_cast<std::int64_t>(channels.size()))
+                .attr("reshape")(-1);
+          },
+          py::arg("labels") = py::none(),
+          "Generates the next frame: labels a style name, a {name: weight} blend or raw label "
+          "values (None: as before). "
+          "Returns the frame's BVH channel values (float64), or its features for a model without a "
+          "skeleton.")
+      .def_property_readonly(
+          "features",
+          [](const PyStream& s) {
+            return to_array(s.features, 1, static_cast<std::int64_t>(s.features.size()))
+                .attr("reshape")(-1);
+          },
+          "The last frame's normalised features.")
+      .def_property_readonly(
+          "frames", [](const PyStream& s) { return s.generator->frames(); },
+          "Frames generated so far.")
+      .def_property_readonly(
+          "motion",
+          [](const PyStream& s) -> py::object {
+            return s.motion ? py::cast(s.motion->motion()) : py::none();
+          },
+          "Every frame so far as a clip (None without a skeleton).");
 
   // ---- training ----
   py::class_<PyTraining>(m, "_Training")
-      .def(py::init([](const py::object& data, const std::string& type, const std::string& preset, const py::object& backend,
-                       const py::dict& config, const py::dict& run, const py::dict& hyper) {
+      .def(py::init([](const py::object& data, const std::string& type, const std::string& preset,
+                       const py::object& backend, const py::dict& config, const py::dict& run,
+                       const py::dict& hyper) {
              const TrainingData& d = data_of(data);
              TrainingRunOptions o;
              if (preset == "quick") {
@@ -980,19 +1233,32 @@ PYBIND11_MODULE(_crbm, m) {
              for (const auto& [key, value] : config) {
                const std::string k = py::str(key);
                if (value.is_none()) continue;
-               if (k == "epochs") c.epochs = value.cast<int>();
-               else if (k == "batch_size") c.batch_size = value.cast<std::int64_t>();
-               else if (k == "cd_steps") c.cd_steps = value.cast<int>();
-               else if (k == "weight_decay") c.weight_decay = value.cast<float>();
-               else if (k == "momentum") c.momentum = value.cast<float>();
-               else if (k == "momentum_delay") c.momentum_delay = value.cast<int>();
-               else if (k == "past_noise") c.past_noise = value.cast<float>();
-               else if (k == "learning_rate_scale") c.learning_rate_scale = value.cast<float>();
-               else if (k == "rate_decay_epochs") c.rate_decay_epochs = value.cast<int>();
-               else if (k == "final_rate_fraction") c.final_rate_fraction = value.cast<float>();
-               else if (k == "chain_start") c.chain_start = parse_chain_start(value.cast<std::string>());
-               else if (k == "seed") c.seed = value.cast<std::uint64_t>();
-               else throw py::value_error("unknown training setting '" + k + "'");
+               if (k == "epochs")
+                 c.epochs = value.cast<int>();
+               else if (k == "batch_size")
+                 c.batch_size = value.cast<std::int64_t>();
+               else if (k == "cd_steps")
+                 c.cd_steps = value.cast<int>();
+               else if (k == "weight_decay")
+                 c.weight_decay = value.cast<float>();
+               else if (k == "momentum")
+                 c.momentum = value.cast<float>();
+               else if (k == "momentum_delay")
+                 c.momentum_delay = value.cast<int>();
+               else if (k == "past_noise")
+                 c.past_noise = value.cast<float>();
+               else if (k == "learning_rate_scale")
+                 c.learning_rate_scale = value.cast<float>();
+               else if (k == "rate_decay_epochs")
+                 c.rate_decay_epochs = value.cast<int>();
+               else if (k == "final_rate_fraction")
+                 c.final_rate_fraction = value.cast<float>();
+               else if (k == "chain_start")
+                 c.chain_start = parse_chain_start(value.cast<std::string>());
+               else if (k == "seed")
+                 c.seed = value.cast<std::uint64_t>();
+               else
+                 throw py::value_error("unknown training setting '" + k + "'");
              }
              o.balance = run["balance"].cast<bool>();
              o.ar_init_least_squares = run["ar_init"].cast<std::string>() == "least-squares";
@@ -1010,24 +1276,33 @@ PYBIND11_MODULE(_crbm, m) {
              auto t = std::make_unique<PyTraining>();
              t->backend = resolve_backend(backend);
              t->checkpoint = o.checkpoint;
-             t->run = on_device(*t->backend, [&] { return std::make_unique<TrainingRun>(*t->backend->backend, d, o); });
+             t->run = on_device(*t->backend, [&] {
+               return std::make_unique<TrainingRun>(*t->backend->backend, d, o);
+             });
              return t;
            }),
-           py::arg("data"), py::arg("type"), py::arg("preset"), py::arg("backend"), py::arg("config"), py::arg("run"),
-           py::arg("hyperparameters"))
-      .def("train_epoch", [](PyTraining& t) {
-        TrainingRun& r = t.r();
-        return epoch_dict(on_device(*t.backend, [&] { return r.train_epoch(); }));
-      })
+           py::arg("data"), py::arg("type"), py::arg("preset"), py::arg("backend"),
+           py::arg("config"), py::arg("run"), py::arg("hyperparameters"))
+      .def("train_epoch",
+           [](PyTraining& t) {
+             TrainingRun& r = t.r();
+             return epoch_dict(on_device(*t.backend, [&] { return r.train_epoch(); }));
+           })
       .def_property_readonly("finished", [](PyTraining& t) { return t.r().finished(); })
       .def_property_readonly("epoch", [](PyTraining& t) { return t.r().epoch(); })
       .def_property_readonly("epochs", [](PyTraining& t) { return t.r().epochs(); })
       .def_property_readonly("type", [](PyTraining& t) { return t.r().options().type; })
       .def_property_readonly("checkpoint", [](PyTraining& t) { return t.checkpoint; })
-      .def("save_checkpoint", [](PyTraining& t, const Path& path) {
-        TrainingRun& r = t.r();
-        on_device(*t.backend, [&] { r.save_checkpoint(path.string()); return 0; });
-      }, py::arg("path"))
+      .def(
+          "save_checkpoint",
+          [](PyTraining& t, const Path& path) {
+            TrainingRun& r = t.r();
+            on_device(*t.backend, [&] {
+              r.save_checkpoint(path.string());
+              return 0;
+            });
+          },
+          py::arg("path"))
       .def("finish", [](PyTraining& t) {
         TrainingRun& r = t.r();
         ModelBundle b = on_device(*t.backend, [&] { return r.finish(); });

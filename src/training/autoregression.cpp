@@ -21,7 +21,8 @@ AutoregressiveBaseline::AutoregressiveBaseline(const std::vector<HostSequence>& 
           x(k * dim_ + d) = s.frames[static_cast<std::size_t>((t - order + k) * dim_ + d)];
       x(in - 1) = 1.0;
       xtx.selfadjointView<Eigen::Lower>().rankUpdate(x);
-      for (std::int64_t d = 0; d < dim_; ++d) xty.col(d) += x * s.frames[static_cast<std::size_t>(t * dim_ + d)];
+      for (std::int64_t d = 0; d < dim_; ++d)
+        xty.col(d) += x * s.frames[static_cast<std::size_t>(t * dim_ + d)];
       ++samples;
     }
   }
@@ -32,14 +33,18 @@ AutoregressiveBaseline::AutoregressiveBaseline(const std::vector<HostSequence>& 
   const Eigen::MatrixXd coef = xtx.ldlt().solve(xty);
   coef_.resize(static_cast<std::size_t>(in * dim_));
   for (std::int64_t r = 0; r < in; ++r)
-    for (std::int64_t c = 0; c < dim_; ++c) coef_[static_cast<std::size_t>(r * dim_ + c)] = coef(r, c);
+    for (std::int64_t c = 0; c < dim_; ++c)
+      coef_[static_cast<std::size_t>(r * dim_ + c)] = coef(r, c);
 }
 
-AutoregressiveBaseline::AutoregressiveBaseline(int order, std::int64_t dim, std::vector<double> coefficients)
+AutoregressiveBaseline::AutoregressiveBaseline(int order, std::int64_t dim,
+                                               std::vector<double> coefficients)
     : order_(order), dim_(dim), coef_(std::move(coefficients)) {
   if (order < 1 || dim < 1 || static_cast<std::int64_t>(coef_.size()) != (order * dim + 1) * dim) {
-    throw InvalidArgument("AR baseline: " + std::to_string(coef_.size()) + " coefficients for order " + std::to_string(order) +
-                          " and " + std::to_string(dim) + " dims, need " + std::to_string((order * dim + 1) * dim));
+    throw InvalidArgument("AR baseline: " + std::to_string(coef_.size()) +
+                          " coefficients for order " + std::to_string(order) + " and " +
+                          std::to_string(dim) + " dims, need " +
+                          std::to_string((order * dim + 1) * dim));
   }
 }
 
@@ -53,7 +58,8 @@ std::vector<float> AutoregressiveBaseline::predict(const std::vector<float>& tru
     for (std::int64_t d = 0; d < dim_; ++d) {
       double v = coef_[static_cast<std::size_t>((in - 1) * dim_ + d)];
       for (std::int64_t j = 0; j < in - 1; ++j) {
-        v += coef_[static_cast<std::size_t>(j * dim_ + d)] * truth[static_cast<std::size_t>((t - order_) * dim_ + j)];
+        v += coef_[static_cast<std::size_t>(j * dim_ + d)] *
+             truth[static_cast<std::size_t>((t - order_) * dim_ + j)];
       }
       out[i * dim_ + d] = static_cast<float>(v);
     }
@@ -64,9 +70,10 @@ std::vector<float> AutoregressiveBaseline::predict(const std::vector<float>& tru
 void initialise_autoregression(Model& model, const AutoregressiveBaseline& fit) {
   const std::int64_t d = model.visible_dim(), nd = model.order() * d;
   if (fit.order() != model.order() || fit.dim() != d) {
-    throw InvalidArgument("initialise_autoregression: a fit of order " + std::to_string(fit.order()) + " over " +
-                          std::to_string(fit.dim()) + " dims for a model of order " + std::to_string(model.order()) +
-                          " over " + std::to_string(d));
+    throw InvalidArgument("initialise_autoregression: a fit of order " +
+                          std::to_string(fit.order()) + " over " + std::to_string(fit.dim()) +
+                          " dims for a model of order " + std::to_string(model.order()) + " over " +
+                          std::to_string(d));
   }
   Parameter* a_dense = nullptr;
   Parameter* bias = nullptr;
@@ -75,15 +82,17 @@ void initialise_autoregression(Model& model, const AutoregressiveBaseline& fit) 
     if (p.name == "a" && p.value.rows() == 1 && p.value.cols() == d) bias = &p;
   }
   if (!a_dense || !bias || model.visible_type() != VisibleType::kGaussian) {
-    throw InvalidArgument("initialise_autoregression: a " + model.type() +
-                          " without an unfactored autoregressive term (parameter A of " + std::to_string(nd) + "x" +
-                          std::to_string(d) + " and Gaussian visibles)" +
-                          (model.type() == "fcrbm" || model.type() == "factored-crbm"
-                               ? "; build the FCRBM with linear_autoregression (crbm train --linear-ar)"
-                               : ""));
+    throw InvalidArgument(
+        "initialise_autoregression: a " + model.type() +
+        " without an unfactored autoregressive term (parameter A of " + std::to_string(nd) + "x" +
+        std::to_string(d) + " and Gaussian visibles)" +
+        (model.type() == "fcrbm" || model.type() == "factored-crbm"
+             ? "; build the FCRBM with linear_autoregression (crbm train --linear-ar)"
+             : ""));
   }
   const auto& c = fit.coefficients();  // (nd + 1) x d, the constant last
-  const std::vector<float> weights(c.begin(), c.begin() + nd * d), constant(c.begin() + nd * d, c.end());
+  const std::vector<float> weights(c.begin(), c.begin() + nd * d),
+      constant(c.begin() + nd * d, c.end());
   Backend& be = model.backend();
   be.upload(a_dense->value, weights.data(), weights.size());
   be.upload(bias->value, constant.data(), constant.size());

@@ -1,11 +1,10 @@
-#include "crbm/training.hpp"
-
 #include <algorithm>
 #include <chrono>
-#include <sstream>
 #include <cmath>
+#include <sstream>
 
 #include "crbm/error.hpp"
+#include "crbm/training.hpp"
 
 namespace crbm {
 
@@ -86,8 +85,8 @@ void contrastive_divergence(Model& model, const Batch& batch, int k, Rng& rng, C
   const std::int64_t b = batch.size();
   if (b < 1 || b > ws.rows || k < 1) {
     throw InvalidArgument("contrastive_divergence: batch of " + std::to_string(b) +
-                          " rows for a workspace of " + std::to_string(ws.rows) + ", k = " +
-                          std::to_string(k));
+                          " rows for a workspace of " + std::to_string(ws.rows) +
+                          ", k = " + std::to_string(k));
   }
   const float scale = 1.0f / static_cast<float>(b);
   const Tensor& v = batch.visible;
@@ -101,8 +100,8 @@ void contrastive_divergence(Model& model, const Batch& batch, int k, Rng& rng, C
   // given the chain's own start.
   if (!chain_start.empty()) {
     if (chain_start.rows() != b || chain_start.cols() != v.cols()) {
-      throw InvalidArgument("contrastive_divergence: the chain start must be " + std::to_string(b) + "x" +
-                            std::to_string(v.cols()) + ", got " + chain_start.describe());
+      throw InvalidArgument("contrastive_divergence: the chain start must be " + std::to_string(b) +
+                            "x" + std::to_string(v.cols()) + ", got " + chain_start.describe());
     }
     model.up(chain_start, hp, hs, rng.next(hs.size()));
   }
@@ -156,7 +155,8 @@ Trainer::Trainer(Model& model, const SequenceData& data, const TrainingConfig& c
     throw InvalidArgument("training: the data lives on another backend than the model");
   }
   if (config_.chain_start == ChainStart::kPreviousFrame && model.order() < 1) {
-    throw InvalidArgument("training: a chain that starts at the previous frame needs a model with history");
+    throw InvalidArgument(
+        "training: a chain that starts at the previous frame needs a model with history");
   }
   if (frames_.empty()) frames_ = data.valid_frames(model.order());
   if (frames_.empty()) {
@@ -173,7 +173,8 @@ Trainer::Trainer(Model& model, const SequenceData& data, const TrainingConfig& c
   model.reserve(config.batch_size);
 }
 
-void Trainer::step(std::int64_t first, std::int64_t count, Rng& rng, float momentum, float rate_factor) {
+void Trainer::step(std::int64_t first, std::int64_t count, Rng& rng, float momentum,
+                   float rate_factor) {
   Backend& be = model_.backend();
   const Tensor index = order_.rows(first, count);
   Batch batch;
@@ -182,7 +183,8 @@ void Trainer::step(std::int64_t first, std::int64_t count, Rng& rng, float momen
   if (model_.order() > 0) {
     batch.past = ws_.past.rows(0, count);
     be.gather_history(data_.frames, index, model_.order(), batch.past);
-    if (config_.past_noise > 0) be.add_gaussian(batch.past, config_.past_noise, rng.next(batch.past.size()));
+    if (config_.past_noise > 0)
+      be.add_gaussian(batch.past, config_.past_noise, rng.next(batch.past.size()));
   }
   if (model_.label_dim() > 0) {
     batch.labels = ws_.labels.rows(0, count);
@@ -195,8 +197,9 @@ void Trainer::step(std::int64_t first, std::int64_t count, Rng& rng, float momen
   }
   contrastive_divergence(model_, batch, config_.cd_steps, rng, ws_, start);
   for (auto& p : model_.parameters()) {
-    be.momentum_update(p.value, p.gradient, p.increment, p.learning_rate * config_.learning_rate_scale * rate_factor,
-                       momentum, p.decay ? config_.weight_decay : 0.0f);
+    be.momentum_update(p.value, p.gradient, p.increment,
+                       p.learning_rate * config_.learning_rate_scale * rate_factor, momentum,
+                       p.decay ? config_.weight_decay : 0.0f);
   }
 }
 
@@ -238,15 +241,14 @@ EpochReport Trainer::train_epoch() {
   report.epochs = config_.epochs;
   report.reconstruction_error = health[0] / static_cast<double>(n);
   report.parameter_norm = std::sqrt(static_cast<double>(health[1]));
-  report.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   report.batches = batches;
   report.frames = n;
   if (!std::isfinite(report.reconstruction_error) || !std::isfinite(report.parameter_norm)) {
-    throw TrainingDiverged("training diverged in epoch " + std::to_string(epoch_) + ": the reconstruction error is " +
-                           std::to_string(report.reconstruction_error) + " and the parameter norm " +
-                           std::to_string(report.parameter_norm) +
-                           " (lower the learning rate)");
+    throw TrainingDiverged(
+        "training diverged in epoch " + std::to_string(epoch_) + ": the reconstruction error is " +
+        std::to_string(report.reconstruction_error) + " and the parameter norm " +
+        std::to_string(report.parameter_norm) + " (lower the learning rate)");
   }
   return report;
 }
@@ -269,13 +271,16 @@ TrainingState Trainer::state() const {
   state.seed = config_.seed;
   state.learning_rate_scale = config_.learning_rate_scale;
   for (const auto& p : model_.parameters()) {
-    state.increments.push_back({p.name, p.increment.rows(), p.increment.cols(), model_.backend().download(p.increment)});
+    state.increments.push_back(
+        {p.name, p.increment.rows(), p.increment.cols(), model_.backend().download(p.increment)});
   }
   return state;
 }
 
 void Trainer::restore(const TrainingState& state) {
-  if (state.epoch < 0) throw InvalidArgument("the training state's epoch is negative (" + std::to_string(state.epoch) + ")");
+  if (state.epoch < 0)
+    throw InvalidArgument("the training state's epoch is negative (" + std::to_string(state.epoch) +
+                          ")");
   if (!(state.learning_rate_scale > 0) || !std::isfinite(state.learning_rate_scale)) {
     throw InvalidArgument("the training state's learning-rate scale must be positive, got " +
                           std::to_string(state.learning_rate_scale));
@@ -283,13 +288,16 @@ void Trainer::restore(const TrainingState& state) {
   auto& params = model_.parameters();
   std::vector<const TrainingState::Increment*> found;
   for (const auto& p : params) {
-    const auto it = std::find_if(state.increments.begin(), state.increments.end(),
-                                 [&](const TrainingState::Increment& i) { return i.name == p.name; });
-    if (it == state.increments.end()) throw InvalidArgument("the training state has no increment for parameter '" + p.name + "'");
+    const auto it =
+        std::find_if(state.increments.begin(), state.increments.end(),
+                     [&](const TrainingState::Increment& i) { return i.name == p.name; });
+    if (it == state.increments.end())
+      throw InvalidArgument("the training state has no increment for parameter '" + p.name + "'");
     if (it->rows != p.increment.rows() || it->cols != p.increment.cols() ||
         static_cast<std::int64_t>(it->values.size()) != it->rows * it->cols) {
-      throw InvalidArgument("the training state's increment for '" + p.name + "' is " + std::to_string(it->rows) + "x" +
-                            std::to_string(it->cols) + ", the model needs " + std::to_string(p.increment.rows()) + "x" +
+      throw InvalidArgument("the training state's increment for '" + p.name + "' is " +
+                            std::to_string(it->rows) + "x" + std::to_string(it->cols) +
+                            ", the model needs " + std::to_string(p.increment.rows()) + "x" +
                             std::to_string(p.increment.cols()));
     }
     found.push_back(&*it);
@@ -301,7 +309,8 @@ void Trainer::restore(const TrainingState& state) {
   // The increments (momentum) are in units of the rate they were made with: resuming at another
   // rate (e.g. lower, after a divergence) rescales them, or the old velocity would carry on.
   if (state.learning_rate_scale != config_.learning_rate_scale) {
-    for (auto& p : params) model_.backend().scale(p.increment, config_.learning_rate_scale / state.learning_rate_scale);
+    for (auto& p : params)
+      model_.backend().scale(p.increment, config_.learning_rate_scale / state.learning_rate_scale);
   }
 }
 
@@ -313,7 +322,8 @@ DbnTrainer::DbnTrainer(ConditionalDbn& dbn, const SequenceData& data, const Trai
 DbnTrainer::~DbnTrainer() = default;
 
 EpochReport DbnTrainer::train_epoch() {
-  if (!trainer_) throw InvalidArgument("the DBN's training is finished: every layer has had its epochs");
+  if (!trainer_)
+    throw InvalidArgument("the DBN's training is finished: every layer has had its epochs");
   const EpochReport report = trainer_->train_epoch();
   if (trainer_->epoch() >= config_.epochs) {
     if (layer_ + 1 < dbn_.layer_count()) {
@@ -336,7 +346,8 @@ void train_dbn(ConditionalDbn& dbn, const SequenceData& data, const TrainingConf
   while (!trainer.finished()) {
     const std::size_t layer = trainer.layer();
     EpochReport r = trainer.train_epoch();
-    r.elapsed_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    r.elapsed_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (callback && !callback(layer, r)) break;
   }
 }

@@ -1,5 +1,3 @@
-#include "crbm/workflow.hpp"
-
 #include <chrono>
 #include <cstdio>
 #include <optional>
@@ -8,6 +6,7 @@
 #include "crbm/error.hpp"
 #include "crbm/generation.hpp"
 #include "crbm/io.hpp"
+#include "crbm/workflow.hpp"
 
 namespace crbm {
 
@@ -27,16 +26,20 @@ struct TrainingRun::Impl {
 
   explicit Impl(Backend& be) : backend(be) {}
   void check_usable() const {
-    if (spent) throw InvalidArgument("this training run is finished: finish() has returned its model");
+    if (spent)
+      throw InvalidArgument("this training run is finished: finish() has returned its model");
   }
 };
 
 namespace {
 
-ModelBundle fresh_model(Backend& be, const TrainingRunOptions& o, std::int64_t dim, std::int64_t labels) {
+ModelBundle fresh_model(Backend& be, const TrainingRunOptions& o, std::int64_t dim,
+                        std::int64_t labels) {
   if (model_type_takes_labels(o.type) && labels == 0) {
-    throw InvalidArgument("a " + o.type + " needs style labels and the data has none: label the takes (a labels.csv, "
-                          "a label pattern or given styles), or train a crbm or factored-crbm");
+    throw InvalidArgument(
+        "a " + o.type +
+        " needs style labels and the data has none: label the takes (a labels.csv, "
+        "a label pattern or given styles), or train a crbm or factored-crbm");
   }
   Hyperparameters h = o.hyperparameters;
   if (!h.count("visible")) h["visible"] = std::to_string(dim);
@@ -45,8 +48,8 @@ ModelBundle fresh_model(Backend& be, const TrainingRunOptions& o, std::int64_t d
   ModelBundle b;
   static_cast<ModelStack&>(b) = make_model(be, o.type, h);
   if (b.frame_dim() != dim) {
-    throw InvalidArgument("the model has " + std::to_string(b.frame_dim()) + " visible units and the data " +
-                          std::to_string(dim) + " dimensions");
+    throw InvalidArgument("the model has " + std::to_string(b.frame_dim()) +
+                          " visible units and the data " + std::to_string(dim) + " dimensions");
   }
   return b;
 }
@@ -62,7 +65,11 @@ TrainingRunOptions TrainingRunOptions::for_model(const std::string& type) {
 
 TrainingRunOptions TrainingRunOptions::quick_fcrbm(int epochs) {
   TrainingRunOptions o = for_model("fcrbm");
-  o.hyperparameters = {{"hidden", "150"}, {"order", "6"}, {"factors", "60"}, {"style_features", "20"}, {"init_scale", "0.1"}};
+  o.hyperparameters = {{"hidden", "150"},
+                       {"order", "6"},
+                       {"factors", "60"},
+                       {"style_features", "20"},
+                       {"init_scale", "0.1"}};
   o.config.epochs = epochs;
   o.config.cd_steps = 3;
   o.config.batch_size = 50;
@@ -73,10 +80,12 @@ TrainingRunOptions TrainingRunOptions::quick_fcrbm(int epochs) {
 TrainingRun::TrainingRun(Backend& be, const TrainingData& data, TrainingRunOptions o)
     : impl_(std::make_unique<Impl>(be)) {
   Impl& m = *impl_;
-  if (data.sequences.empty()) throw InvalidArgument("no training data: the data holds no sequences");
+  if (data.sequences.empty())
+    throw InvalidArgument("no training data: the data holds no sequences");
   o.config.validate();
   if (o.checkpoint_every < 0) throw InvalidArgument("checkpoint_every must be >= 0");
-  if (o.checkpoint_every > 0 && o.checkpoint.empty()) throw InvalidArgument("checkpoint_every needs a checkpoint file");
+  if (o.checkpoint_every > 0 && o.checkpoint.empty())
+    throw InvalidArgument("checkpoint_every needs a checkpoint file");
   if (o.validate_every < 1) throw InvalidArgument("validate_every must be >= 1");
   if (o.patience < 0) throw InvalidArgument("patience must be >= 0");
   if ((o.early_stop || o.patience > 0) && !o.validation) {
@@ -84,24 +93,29 @@ TrainingRun::TrainingRun(Backend& be, const TrainingData& data, TrainingRunOptio
   }
   SafetensorsFile resume_file;
   if (!o.resume.empty()) {
-    if (o.ar_init_least_squares) throw InvalidArgument("the least-squares start applies to a new model, not to a resumed one");
+    if (o.ar_init_least_squares)
+      throw InvalidArgument("the least-squares start applies to a new model, not to a resumed one");
     resume_file = read_safetensors(o.resume);
     m.bundle = bundle_from_safetensors(be, resume_file, o.resume);
     if (m.bundle.type != o.type) {
       throw InvalidArgument(o.resume + " holds a " + m.bundle.type + ", not a " + o.type);
     }
     if (m.bundle.frame_dim() != data.sequences.front().dim) {
-      throw InvalidArgument(o.resume + " has " + std::to_string(m.bundle.frame_dim()) + " visible units and the data " +
+      throw InvalidArgument(o.resume + " has " + std::to_string(m.bundle.frame_dim()) +
+                            " visible units and the data " +
                             std::to_string(data.sequences.front().dim) + " dimensions");
     }
   } else {
-    m.bundle = fresh_model(be, o, data.sequences.front().dim, static_cast<std::int64_t>(data.styles.size()));
+    m.bundle = fresh_model(be, o, data.sequences.front().dim,
+                           static_cast<std::int64_t>(data.styles.size()));
   }
   ModelBundle& b = m.bundle;
   if (b.dbn && (!o.resume.empty() || o.checkpoint_every > 0 || !o.checkpoint.empty())) {
-    throw InvalidArgument("checkpoints and resuming are not supported for cdbn (train a crbm or fcrbm)");
+    throw InvalidArgument(
+        "checkpoints and resuming are not supported for cdbn (train a crbm or fcrbm)");
   }
-  if (b.dbn && o.validation) throw InvalidArgument("validation is not supported for cdbn (train a crbm or fcrbm)");
+  if (b.dbn && o.validation)
+    throw InvalidArgument("validation is not supported for cdbn (train a crbm or fcrbm)");
   b.styles = data.styles;
   b.has_pipeline = data.motion;
   if (data.motion) {
@@ -118,14 +132,18 @@ TrainingRun::TrainingRun(Backend& be, const TrainingData& data, TrainingRunOptio
       s.label_dim = 0;
     }
   } else if (b.label_dim() != static_cast<std::int64_t>(data.styles.size())) {
-    throw InvalidArgument("the model takes " + std::to_string(b.label_dim()) + " labels and the data has " +
-                          std::to_string(data.styles.size()) + " styles");
+    throw InvalidArgument("the model takes " + std::to_string(b.label_dim()) +
+                          " labels and the data has " + std::to_string(data.styles.size()) +
+                          " styles");
   }
   // The AR(n) fit of the data: stored in the model file (`crbm predict` scores against it) and,
   // with the least-squares start, where the unfactored autoregressive weights begin.
   m.ar_fit.emplace(m.sequences, b.history_frames());
   if (o.ar_init_least_squares) {
-    if (b.dbn) throw InvalidArgument("the least-squares start is for crbm, style-crbm, gated-crbm and fcrbm with linear_autoregression");
+    if (b.dbn)
+      throw InvalidArgument(
+          "the least-squares start is for crbm, style-crbm, gated-crbm and fcrbm with "
+          "linear_autoregression");
     initialise_autoregression(*b.model, *m.ar_fit);
   }
   // Seed histories now, so that checkpoints can generate too.
@@ -134,8 +152,9 @@ TrainingRun::TrainingRun(Backend& be, const TrainingData& data, TrainingRunOptio
   if (o.validation) {
     const TrainingData& v = *o.validation;
     if (v.motion != data.motion) {
-      throw InvalidArgument(data.motion ? "the validation data must be BVH motion, as the training data is"
-                                        : "the validation data must be feature files, as the training data is");
+      throw InvalidArgument(
+          data.motion ? "the validation data must be BVH motion, as the training data is"
+                      : "the validation data must be feature files, as the training data is");
     }
     m.monitor = std::make_unique<ValidationMonitor>(
         *b.model, with_model_labels(v.sequences, v.sequence_styles(), b.styles, b.label_dim()));
@@ -144,7 +163,8 @@ TrainingRun::TrainingRun(Backend& be, const TrainingData& data, TrainingRunOptio
     m.dbn_trainer = std::make_unique<DbnTrainer>(*b.dbn, m.device, o.config);
   } else {
     std::vector<std::int32_t> frames;
-    if (!data.styles.empty() && o.balance && data.motion) frames = data.dataset.balanced_frames(m.sequences, b.model->order());
+    if (!data.styles.empty() && o.balance && data.motion)
+      frames = data.dataset.balanced_frames(m.sequences, b.model->order());
     m.trainer = std::make_unique<Trainer>(*b.model, m.device, o.config, frames);
     if (!o.resume.empty()) {
       try {
@@ -180,7 +200,8 @@ bool TrainingRun::finished() const {
 RunEpoch TrainingRun::train_epoch() {
   Impl& m = *impl_;
   m.check_usable();
-  if (finished()) throw InvalidArgument("this training run has had its " + std::to_string(epochs()) + " epochs");
+  if (finished())
+    throw InvalidArgument("this training run has had its " + std::to_string(epochs()) + " epochs");
   if (!m.started) {
     m.start = std::chrono::steady_clock::now();
     m.started = true;
@@ -195,7 +216,8 @@ RunEpoch TrainingRun::train_epoch() {
     out.report = m.trainer->train_epoch();
   }
   m.last_epoch = out.report.epoch;
-  out.report.elapsed_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - m.start).count();
+  out.report.elapsed_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - m.start).count();
   const TrainingRunOptions& o = m.options;
   const EpochReport& r = out.report;
   if (o.checkpoint_every > 0 && r.epoch % o.checkpoint_every == 0) {
@@ -227,7 +249,8 @@ RunEpoch TrainingRun::run(const std::function<bool(const RunEpoch&)>& callback) 
 void TrainingRun::save_checkpoint(const std::string& path) {
   Impl& m = *impl_;
   m.check_usable();
-  if (!m.trainer) throw InvalidArgument("checkpoints are not supported for cdbn (train a crbm or fcrbm)");
+  if (!m.trainer)
+    throw InvalidArgument("checkpoints are not supported for cdbn (train a crbm or fcrbm)");
   SafetensorsFile file = bundle_to_safetensors(m.bundle);
   file.metadata["crbm.kind"] = "checkpoint";
   put_training_state(file, m.trainer->state());
@@ -272,19 +295,22 @@ PredictionReport predict_data(ModelBundle& b, const TrainingData& data, Predicti
                               const TrainingData* ar_data) {
   if (data.sequences.empty()) throw InvalidArgument("no data to predict: it holds no sequences");
   if (data.motion != b.has_pipeline) {
-    throw InvalidArgument(b.has_pipeline ? "the model was trained on BVH motion: give BVH files"
-                                         : "the model was trained on feature files: give .mat or .csv data");
+    throw InvalidArgument(b.has_pipeline
+                              ? "the model was trained on BVH motion: give BVH files"
+                              : "the model was trained on feature files: give .mat or .csv data");
   }
   if (data.sequences.front().dim != b.frame_dim()) {
-    throw InvalidArgument("the data has " + std::to_string(data.sequences.front().dim) + " dims, the model " +
-                          std::to_string(b.frame_dim()));
+    throw InvalidArgument("the data has " + std::to_string(data.sequences.front().dim) +
+                          " dims, the model " + std::to_string(b.frame_dim()));
   }
   // The data's style names mapped onto the model's labels.
-  const auto sequences = with_model_labels(data.sequences, data.sequence_styles(), b.styles, b.label_dim());
+  const auto sequences =
+      with_model_labels(data.sequences, data.sequence_styles(), b.styles, b.label_dim());
   if (options.ar_coefficients.empty()) options.ar_coefficients = b.ar_coefficients;
   if (ar_data) {
     options.ar_training = ar_data->sequences;
-    options.training = with_model_labels(ar_data->sequences, ar_data->sequence_styles(), b.styles, b.label_dim());
+    options.training =
+        with_model_labels(ar_data->sequences, ar_data->sequence_styles(), b.styles, b.label_dim());
   }
   return evaluate_prediction(b, sequences, options);
 }

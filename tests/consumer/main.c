@@ -10,7 +10,8 @@ int main(void) {
     return 1;
   }
   crbm_backend* bad = NULL;
-  const int refused = crbm_backend_create("nope", &bad) == CRBM_ERROR_BACKEND_LOAD && strstr(crbm_last_error(), "valid choices");
+  const int refused = crbm_backend_create("nope", &bad) == CRBM_ERROR_BACKEND_LOAD &&
+                      strstr(crbm_last_error(), "valid choices");
   printf("C consumer on %s; bad name refused: %s\n", crbm_backend_name(be), refused ? "yes" : "no");
   crbm_backend_free(be);
   return refused ? 0 : 1;

@@ -1,7 +1,6 @@
 // Uses crbm through its umbrella header alone: the backend the environment selects, a product,
 // and a model made by the factory.
 #include <crbm/crbm.hpp>
-
 #include <cstdio>
 #include <vector>
 
@@ -13,7 +12,8 @@ int main() {
     be->upload(a, v.data(), v.size());
     be->gemm(crbm::Transpose::kNo, crbm::Transpose::kNo, 1.0f, a, a, 0.0f, c);
     const auto out = be->download(c);
-    std::printf("crbm %s on %s: %g %g %g %g\n", CRBM_VERSION_STRING, be->name().c_str(), out[0], out[1], out[2], out[3]);
+    std::printf("crbm %s on %s: %g %g %g %g\n", CRBM_VERSION_STRING, be->name().c_str(), out[0],
+                out[1], out[2], out[3]);
     crbm::ModelStack model = crbm::make_model(*be, "crbm", {{"visible", "3"}, {"hidden", "4"}});
     if (model.frame_dim() != 3) return 1;
     return out == std::vector<float>{7, 10, 15, 22} ? 0 : 1;

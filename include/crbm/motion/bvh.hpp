@@ -13,7 +13,14 @@
 namespace crbm {
 
 /// A BVH channel: a translation or a rotation (degrees) about one axis.
-enum class Channel : std::uint8_t { kXposition, kYposition, kZposition, kXrotation, kYrotation, kZrotation };
+enum class Channel : std::uint8_t {
+  kXposition,
+  kYposition,
+  kZposition,
+  kXrotation,
+  kYrotation,
+  kZrotation
+};
 
 CRBM_API const char* channel_name(Channel c);
 inline bool is_rotation(Channel c) { return c >= Channel::kXrotation; }
@@ -21,12 +28,12 @@ inline bool is_rotation(Channel c) { return c >= Channel::kXrotation; }
 inline int channel_axis(Channel c) { return static_cast<int>(c) % 3; }
 
 struct Joint {
-  std::string name;             ///< "End Site" joints are named after their parent + "_End"
-  int parent = -1;              ///< index of the parent joint, -1 for the root
+  std::string name;  ///< "End Site" joints are named after their parent + "_End"
+  int parent = -1;   ///< index of the parent joint, -1 for the root
   std::array<double, 3> offset{};
   std::vector<Channel> channels;
-  bool end_site = false;        ///< an End Site (no channels, written as "End Site")
-  int first_channel = 0;        ///< index of its first channel in a frame
+  bool end_site = false;  ///< an End Site (no channels, written as "End Site")
+  int first_channel = 0;  ///< index of its first channel in a frame
 };
 
 /// The hierarchy: joints in file order (parents before children).

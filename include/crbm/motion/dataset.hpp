@@ -4,14 +4,14 @@
 
 #include <functional>
 #include <map>
-#include <utility>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "crbm/export.hpp"
+#include "crbm/host_sequence.hpp"
 #include "crbm/motion/bvh.hpp"
 #include "crbm/motion/features.hpp"
-#include "crbm/host_sequence.hpp"
 
 namespace crbm {
 
@@ -26,14 +26,14 @@ struct DatasetOptions {
   std::map<std::string, std::string> given;
   std::string labels_csv;
   std::string pattern;
-  int downsample = 1;            ///< keep every k-th frame (120 -> 30 fps: 4)
+  int downsample = 1;               ///< keep every k-th frame (120 -> 30 fps: 4)
   std::vector<std::string> styles;  ///< fixed style order (default: sorted names found)
 };
 
 struct Take {
   std::string path;
-  std::string name;   ///< file name without folder
-  int style = -1;     ///< index into MotionDataset::styles, -1 when unlabelled
+  std::string name;  ///< file name without folder
+  int style = -1;    ///< index into MotionDataset::styles, -1 when unlabelled
   Motion motion;
   RootOrigin origin;  ///< where the take's root started
 };
@@ -48,12 +48,14 @@ struct CRBM_API MotionDataset {
   /// Training frames with a full history, as indices into the concatenation of `sequences` (this
   /// dataset's sequences(), in order, as upload_sequences lays them out), where takes of rarer
   /// styles are repeated so that every style has about as many frames as the largest.
-  std::vector<std::int32_t> balanced_frames(const std::vector<HostSequence>& sequences, int order) const;
+  std::vector<std::int32_t> balanced_frames(const std::vector<HostSequence>& sequences,
+                                            int order) const;
   /// Frames per style (after downsampling).
   std::vector<std::int64_t> frames_per_style() const;
   /// Splits by take: the takes for which `held_out` is true form the second dataset. Both keep
   /// this dataset's styles and feature pipeline (fitted on all takes), so features agree.
-  std::pair<MotionDataset, MotionDataset> split(const std::function<bool(const Take&)>& held_out) const;
+  std::pair<MotionDataset, MotionDataset> split(
+      const std::function<bool(const Take&)>& held_out) const;
 };
 
 /// Parses a labels.csv (a header with columns `file` and `style`, then one row per file) into

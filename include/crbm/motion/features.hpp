@@ -87,17 +87,17 @@ class CRBM_API FeaturePipeline {
  private:
   struct JointSlot {
     int joint;
-    int rotation_dim = -1;              // first of 3 exp-map dims, -1 without rotation channels
-    std::vector<int> position_dims;     // one per position channel
+    int rotation_dim = -1;           // first of 3 exp-map dims, -1 without rotation channels
+    std::vector<int> position_dims;  // one per position channel
   };
   Skeleton skeleton_;
   int downsample_ = 1;
   int body_root_ = 0;
-  std::vector<JointSlot> slots_;        // every joint with channels except the body root
+  std::vector<JointSlot> slots_;                  // every joint with channels except the body root
   std::vector<std::array<double, 9>> reference_;  // per joint: rotation features are relative to it
   std::vector<std::string> names_;
   std::vector<int> kept_;
-  std::vector<double> mean_, std_;      // over raw dims
+  std::vector<double> mean_, std_;  // over raw dims
 };
 
 /// BVH -> float32 z-scored features -> BVH through a pipeline fitted on `motion` alone (what

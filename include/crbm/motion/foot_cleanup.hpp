@@ -54,7 +54,8 @@ struct CleanedLeg {
   std::vector<FootContact> contacts;
   double largest_correction = 0;  ///< the ankle's largest move, in the skeleton's unit
   double mean_correction = 0;     ///< the ankle's mean move over the frames the leg changed
-  std::int64_t unreachable_frames = 0;  ///< frames whose target was out of the leg's reach (clamped)
+  std::int64_t unreachable_frames =
+      0;  ///< frames whose target was out of the leg's reach (clamped)
 };
 struct FootCleanupReport {
   std::vector<CleanedLeg> legs;
@@ -64,7 +65,8 @@ struct FootCleanupReport {
 /// The legs the clean-up would use (hip, knee, ankle, toe; no contacts). InvalidArgument for a
 /// name that is not a joint, a joint without a parent, grandparent and child, or no leg found
 /// (listing the joints), and for a hip, knee or ankle without three rotation channels.
-CRBM_API std::vector<CleanedLeg> cleanup_legs(const Skeleton& skeleton, const std::vector<std::string>& ankles = {});
+CRBM_API std::vector<CleanedLeg> cleanup_legs(const Skeleton& skeleton,
+                                              const std::vector<std::string>& ankles = {});
 
 /// The clip with its planted feet pinned (`report`, when given, says what changed).
 /// InvalidArgument as cleanup_legs(), for fewer than 4 frames, non-finite values, a frame time

@@ -41,8 +41,8 @@ struct CRBM_API Pose {
 };
 CRBM_API Pose local_pose(const Motion& motion, std::int64_t frame);
 /// World rotations and positions of every joint (End Sites included) from a local pose.
-CRBM_API void world_transforms(const Skeleton& skeleton, const Pose& local, std::vector<Mat3>& rotation,
-                               std::vector<Vec3>& position);
+CRBM_API void world_transforms(const Skeleton& skeleton, const Pose& local,
+                               std::vector<Mat3>& rotation, std::vector<Vec3>& position);
 /// World positions of every joint at every frame: frames x joints x 3.
 CRBM_API std::vector<double> world_positions(const Motion& motion);
 /// Per frame f >= 1, the largest distance any joint moved since frame f - 1, with positions taken

@@ -19,6 +19,7 @@ CRBM_API const std::vector<std::string>& synthetic_gait_styles();
 /// with different seeds vary a little in every parameter, heading and turning.
 CRBM_API Motion synthetic_gait(int style, std::int64_t frames, std::uint64_t seed);
 /// `per_style` takes of every style, labelled, as a dataset (downsample 1).
-CRBM_API MotionDataset synthetic_gait_dataset(int per_style, std::int64_t frames, std::uint64_t seed);
+CRBM_API MotionDataset synthetic_gait_dataset(int per_style, std::int64_t frames,
+                                              std::uint64_t seed);
 
 }  // namespace crbm

@@ -20,14 +20,14 @@ struct DataSource {
   std::string labels_csv;          ///< labels.csv (default: one beside the files)
   std::string pattern;             ///< regex whose first group in a file name is its style
   std::map<std::string, std::string> given;  ///< file name -> style
-  std::string variable;            ///< MAT variable (empty: the caller's default)
-  double fps = 0;                  ///< resample BVH to this rate (it must divide theirs); 0: as is
+  std::string variable;                      ///< MAT variable (empty: the caller's default)
+  double fps = 0;  ///< resample BVH to this rate (it must divide theirs); 0: as is
 };
 
 /// Loaded data: normalised sequences with one-hot labels, and for BVH the takes and pipeline.
 struct CRBM_API TrainingData {
-  bool motion = false;              ///< BVH (with a pipeline) rather than feature files
-  MotionDataset dataset;            ///< when motion
+  bool motion = false;    ///< BVH (with a pipeline) rather than feature files
+  MotionDataset dataset;  ///< when motion
   std::vector<HostSequence> sequences;
   std::vector<std::string> styles;
   /// The style name of each sequence (empty when the data is unlabelled).
@@ -44,7 +44,8 @@ CRBM_API bool is_mat_file(const std::string& path);
 /// new one, and must share its skeleton. MAT files read `source.variable`, else
 /// `default_variable`. InvalidArgument for no path, a mix of feature files and BVH, another
 /// skeleton or an fps that does not divide the data's; FormatError for a damaged file.
-CRBM_API TrainingData load_training_data(const DataSource& source, const FeaturePipeline* pipeline = nullptr,
+CRBM_API TrainingData load_training_data(const DataSource& source,
+                                         const FeaturePipeline* pipeline = nullptr,
                                          const std::string& default_variable = "train_data");
 
 }  // namespace crbm
