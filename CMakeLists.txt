@@ -158,18 +158,7 @@ if(CRBM_BUILD_CLI)
     message(FATAL_ERROR "The crbm command-line tool needs CLI11: install libcli11-dev "
       "(.ci/install-deps does), or build the library alone with -DCRBM_BUILD_CLI=OFF")
   endif()
-  add_executable(crbm_cli src/cli/main.cpp src/cli/common.cpp src/cli/model_setup.cpp
-    src/cli/info_command.cpp src/cli/backends_command.cpp src/cli/data_commands.cpp
-    src/cli/train_command.cpp src/cli/generate_command.cpp src/cli/predict_command.cpp
-    src/cli/demo_command.cpp src/cli/evaluate_command.cpp src/cli/view_command.cpp
-    src/cli/compare_command.cpp src/cli/bench_commands.cpp)
-  set_target_properties(crbm_cli PROPERTIES OUTPUT_NAME crbm)
-  target_compile_options(crbm_cli PRIVATE ${CRBM_WARNINGS})
-  target_link_libraries(crbm_cli PRIVATE crbm)
-  target_link_libraries(crbm_cli PRIVATE CLI11::CLI11)
-  if(TARGET crbm-backend-opencl)
-    add_dependencies(crbm_cli crbm-backend-opencl)  # `crbm` is useless without its plugin
-  endif()
+  add_subdirectory(src/cli)
 endif()
 
 if(CRBM_BUILD_TESTS)
