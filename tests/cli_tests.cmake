@@ -220,6 +220,11 @@ set_tests_properties(cpu.malformed_inputs PROPERTIES LABELS "cpu;cli;reliability
 add_test(NAME cpu.kill_while_writing COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kill_test.sh
   $<TARGET_FILE:crbm_cli> ${CMAKE_CURRENT_BINARY_DIR}/kill_test 40)
 set_tests_properties(cpu.kill_while_writing PROPERTIES LABELS "cpu;cli;reliability")
+# Every output written past RLIMIT_FSIZE, into a full tmpfs, into a read-only folder and into a
+# folder that vanishes mid-run, and a model file read while others replace it (fs_faults_test.sh).
+add_test(NAME cpu.reliability.fs_faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fs_faults_test.sh
+  $<TARGET_FILE:crbm_cli>)
+set_tests_properties(cpu.reliability.fs_faults PROPERTIES LABELS "cpu;cli;reliability")
 
 if(CRBM_BUILD_OPENCL)
   # Out of device memory (PoCL's POCL_MEMORY_LIMIT, in GB; a buffer may take a quarter): a

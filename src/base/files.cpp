@@ -93,6 +93,10 @@ void write_file_atomically(const std::string& path, const std::string& bytes) {
   std::string name;
   const auto fail = [&](int err, bool named) {
     if (named) ::unlink(name.c_str());
+    struct stat now {};
+    if (err == ENOENT && ::stat(dir.c_str(), &now) != 0) {  // removed while the program ran
+      throw Error("cannot write '" + path + "': folder '" + dir + "' does not exist (any more)");
+    }
     throw Error("cannot write '" + path + "': " + std::strerror(err));
   };
 #ifdef O_TMPFILE

@@ -1,5 +1,6 @@
 // The crbm command-line tool. Every failure prints "crbm: error: ..." and exits non-zero.
 #include <CLI/CLI.hpp>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -10,6 +11,9 @@
 #include "crbm/version.hpp"
 
 int main(int argc, char** argv) {
+  // A file that outgrows RLIMIT_FSIZE (ulimit -f) must fail its write with EFBIG, reported as
+  // "File too large" with the previous file kept, rather than kill the tool with SIGXFSZ.
+  std::signal(SIGXFSZ, SIG_IGN);
   CLI::App app{"crbm: conditional RBMs, factored conditional RBMs and conditional DBNs for motion"};
   app.set_version_flag("--version", std::string(CRBM_VERSION_STRING));
   app.require_subcommand(1);
