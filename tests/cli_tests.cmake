@@ -225,6 +225,17 @@ set_tests_properties(cpu.kill_while_writing PROPERTIES LABELS "cpu;cli;reliabili
 add_test(NAME cpu.reliability.fs_faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fs_faults_test.sh
   $<TARGET_FILE:crbm_cli>)
 set_tests_properties(cpu.reliability.fs_faults PROPERTIES LABELS "cpu;cli;reliability")
+# Training killed with SIGKILL 20 times and resumed from its checkpoint ends with the uninterrupted
+# run's model, byte for byte (kill_resume_test.sh; fewer epochs on OpenCL, whose epochs are slower).
+add_test(NAME cpu.reliability.kill_resume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kill_resume_test.sh
+  $<TARGET_FILE:crbm_cli> cpu 20 400)
+set_tests_properties(cpu.reliability.kill_resume PROPERTIES LABELS "cpu;cli;reliability;slow" ENVIRONMENT "${CRBM_TEST_ENV}")
+if(CRBM_BUILD_OPENCL)
+  add_test(NAME opencl.reliability.kill_resume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kill_resume_test.sh
+    $<TARGET_FILE:crbm_cli> opencl 20 150)
+  set_tests_properties(opencl.reliability.kill_resume PROPERTIES LABELS "opencl;cli;reliability;slow"
+    ENVIRONMENT "${CRBM_TEST_ENV}" SKIP_REGULAR_EXPRESSION "CRBM_SKIP:")
+endif()
 
 if(CRBM_BUILD_OPENCL)
   # Out of device memory (PoCL's POCL_MEMORY_LIMIT, in GB; a buffer may take a quarter): a
