@@ -163,6 +163,39 @@ crbm_cli_test_each_backend(c_api c_api -DPROGRAM=$<TARGET_FILE:test_c_api> -DENV
 foreach(backend IN LISTS CRBM_TEST_BACKENDS)
   set_tests_properties(${backend}.c_api PROPERTIES FIXTURES_REQUIRED wf_model)
 endforeach()
+# Long runs through the C API (docs/reliability.md has the full runs' figures): one generator for
+# 100,000 frames, 64 generators in one process, 8 host threads each with its own backend and model.
+# Their model: crbm demo's quick FCRBM on the built-in gaits (100 epochs, a few seconds), whose
+# motion walks (the workflow's tiny test model settles into a still pose, which is its right).
+add_test(NAME cpu.reliability.long_run_model COMMAND $<TARGET_FILE:crbm_cli> demo --epochs 100 --frames 30
+  --quiet -o ${CMAKE_CURRENT_BINARY_DIR}/long_run)
+set_tests_properties(cpu.reliability.long_run_model PROPERTIES LABELS "cpu;reliability;slow"
+  FIXTURES_SETUP long_run_model)
+add_executable(long_run long_run.c)
+target_link_libraries(long_run PRIVATE crbm m Threads::Threads)
+set_target_properties(long_run PROPERTIES C_STANDARD 99)
+# CPU: 100,000 frames and 64 x 1,000; OpenCL (PoCL, about 5x slower here): 30,000 and 64 x 300.
+set(long_run_cpu_single "single 100000")
+set(long_run_cpu_many "many 64 1000")
+set(long_run_cpu_threads "threads 8 1000")
+set(long_run_opencl_single "single 30000")
+set(long_run_opencl_many "many 64 300")
+set(long_run_opencl_threads "threads 8 300")
+foreach(backend IN LISTS CRBM_TEST_BACKENDS)
+  set(needs "")
+  if(backend STREQUAL "opencl")
+    set(needs -DNEEDS_OPENCL=1)
+  endif()
+  foreach(name IN ITEMS single many threads)
+    # Labelled slow: instrumented or at -O0 they take many minutes (.ci/sanitize runs the threads
+    # case under TSan itself).
+    crbm_cli_test(${backend}.reliability.long_run_${name} "${backend};reliability;c_api;slow"
+      -DPROGRAM=$<TARGET_FILE:long_run> -DENV=CRBM_BACKEND=${backend} ${needs}
+      "-DARGS=${CMAKE_CURRENT_BINARY_DIR}/long_run/demo.crbm ${long_run_${backend}_${name}}"
+      -DEXPECT_RC=0 "-DEXPECT=long run OK")
+    set_tests_properties(${backend}.reliability.long_run_${name} PROPERTIES FIXTURES_REQUIRED long_run_model)
+  endforeach()
+endforeach()
 
 # ---- the Python module (pytest, tests/python) -----------------------------------------------------
 # <backend>.python: everything not marked `data`, on each backend; cpu.python.data: the shared

@@ -228,7 +228,7 @@ set_tests_properties(cpu.reliability.fs_faults PROPERTIES LABELS "cpu;cli;reliab
 # Training killed with SIGKILL 20 times and resumed from its checkpoint ends with the uninterrupted
 # run's model, byte for byte (kill_resume_test.sh; fewer epochs on OpenCL, whose epochs are slower).
 add_test(NAME cpu.reliability.kill_resume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kill_resume_test.sh
-  $<TARGET_FILE:crbm_cli> cpu 20 400)
+  $<TARGET_FILE:crbm_cli> cpu 20 600)
 set_tests_properties(cpu.reliability.kill_resume PROPERTIES LABELS "cpu;cli;reliability;slow" ENVIRONMENT "${CRBM_TEST_ENV}")
 if(CRBM_BUILD_OPENCL)
   add_test(NAME opencl.reliability.kill_resume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kill_resume_test.sh

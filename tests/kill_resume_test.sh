@@ -35,13 +35,13 @@ while ((killed < kills)); do
   pid=$!
   # After the run's first new checkpoint (each is a new file: a new inode), so that every run
   # makes progress whatever its start-up costs (OpenCL compiles its kernels), a random moment
-  # 0.00-0.29 s later.
+  # 0.00-0.09 s later.
   for _ in $(seq 1 400); do
     now=$(stat -c %i "$out.ckpt" 2> /dev/null)
     [[ -n $now && $now != "$before" ]] && break
     sleep 0.025
   done
-  sleep "0.$((RANDOM % 30))"
+  sleep "0.0$((RANDOM % 10))"
   if kill -9 $pid 2> /dev/null; then
     wait $pid 2> /dev/null
     killed=$((killed + 1))

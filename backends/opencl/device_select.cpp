@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cstdlib>
+#include <mutex>
 #include <sstream>
 
 #include "crbm/error.hpp"
@@ -66,6 +67,11 @@ DeviceInfo describe_device(cl_device_id device, int index) {
 }
 
 std::vector<DeviceEntry> enumerate_devices() {
+  // One thread at a time: the ICD loader and PoCL initialise their platforms and devices on the
+  // first calls, and a thread that asks while another initialises sees none (backends created on
+  // 8 threads at once failed with "no OpenCL platform found", or crashed).
+  static std::mutex lock;
+  std::lock_guard<std::mutex> guard(lock);
   std::vector<DeviceEntry> out;
   for (cl_platform_id p : platforms()) {
     for (cl_device_id d : devices(p)) {

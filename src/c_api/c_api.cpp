@@ -151,7 +151,11 @@ crbm_status crbm_generator_create(crbm_model* model, uint64_t seed, crbm_generat
     sc.seed = seed;
     // The first style, from its seed history (crbm::Generator's defaults).
     g->generator = std::make_unique<crbm::Generator>(b.generator(1, sc));
-    if (b.has_pipeline) g->motion = std::make_unique<crbm::MotionStream>(b.motion_stream());
+    if (b.has_pipeline) {
+      g->motion = std::make_unique<crbm::MotionStream>(b.motion_stream());
+      g->motion->keep_last(
+          1);  // frames are read one by one: memory stays flat however long it runs
+    }
     *out = g.release();
   });
 }
@@ -191,6 +195,7 @@ crbm_status crbm_generator_continue_bvh(crbm_generator* g, const char* path) {
     const crbm::ModelBundle::Continuation c = g->model->bundle.continuation(crbm::read_bvh(path));
     g->generator->set_history(c.history);
     g->motion = std::make_unique<crbm::MotionStream>(g->model->bundle.motion_stream(c.origin));
+    g->motion->keep_last(1);
   });
 }
 

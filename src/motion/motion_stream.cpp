@@ -42,8 +42,18 @@ std::vector<double> MotionStream::push(const float* features) {
   }
   motion_.values.insert(motion_.values.end(), channels.begin(), channels.end());
   ++motion_.frames;
+  if (keep_ > 0 && motion_.frames > keep_) {
+    const std::int64_t drop = motion_.frames - keep_;
+    motion_.values.erase(motion_.values.begin(), motion_.values.begin() + drop * count);
+    motion_.frames = keep_;
+  }
   origin_ = pipeline_.advance(origin_, raw.data());
   return channels;
+}
+
+void MotionStream::keep_last(std::int64_t frames) {
+  if (frames < 0) throw InvalidArgument("MotionStream::keep_last: frames must be >= 0");
+  keep_ = frames;
 }
 
 void MotionStream::push_frames(const std::vector<float>& features) {

@@ -1106,7 +1106,9 @@ PYBIND11_MODULE(_crbm, m) {
       .def(
           "stream",
           [](const ModelRef& mo, std::uint64_t seed, const py::object& gibbs,
-             const py::object& init_noise, const py::object& init, const py::object& style) {
+             const py::object& init_noise, const py::object& init, const py::object& style,
+             std::int64_t keep) {
+            if (keep < 0) throw py::value_error("keep must be >= 0");
             ModelBundle& b = mo->b();
             auto s = std::make_unique<PyStream>();
             s->model = mo;
@@ -1119,15 +1121,19 @@ PYBIND11_MODULE(_crbm, m) {
                   std::make_unique<Generator>(start_generator(b, 1, sc, schedule, start));
               return 0;
             });
-            if (b.has_pipeline)
+            if (b.has_pipeline) {
               s->motion =
                   std::make_unique<MotionStream>(b.motion_stream(start.continuation.origin));
+              s->motion->keep_last(keep);
+            }
             return s;
           },
           py::arg("seed") = 1, py::kw_only(), py::arg("gibbs") = py::none(),
           py::arg("init_noise") = py::none(), py::arg("init") = py::none(),
-          py::arg("style") = py::none(),
-          "One stream for real-time use: Stream.step(labels) returns the next frame.")
+          py::arg("style") = py::none(), py::arg("keep") = 0,
+          "One stream for real-time use: Stream.step(labels) returns the next frame. "
+          "Stream.motion keeps every frame, or only the last `keep` (>= 1), so that memory "
+          "stays flat in a stream that runs for hours.")
       .def(
           "predict",
           [](const ModelRef& mo, const py::object& data, const py::object& gibbs, int chains,

@@ -160,3 +160,12 @@ def test_two_threads_share_a_backend(quick_model):
         t.join()
     for r in results:
         np.testing.assert_array_equal(r, expected)
+
+
+def test_stream_keeps_the_last_frames(quick_model):
+    s = quick_model.stream(seed=3, style=quick_model.styles[1], keep=5)
+    frames = [s.step() for _ in range(12)]
+    assert s.motion.frames == 5
+    np.testing.assert_allclose(s.motion.values, np.stack(frames[-5:]), atol=1e-6)
+    with pytest.raises(ValueError, match="keep"):
+        quick_model.stream(keep=-1)

@@ -28,8 +28,12 @@ class CRBM_API MotionStream {
   /// Adds frames x pipeline.dim() normalised values.
   void push_frames(const std::vector<float>& features);
 
-  /// Everything pushed so far, as a clip.
+  /// Everything pushed so far, as a clip (the last keep_last() frames when that is set).
   const Motion& motion() const { return motion_; }
+  /// Keeps only the last `frames` frames in motion() (at least 1: the next frame's angles
+  /// continue from the last); 0, the default, keeps every frame. A stream that runs for hours
+  /// (the C API's generators) keeps its memory flat this way.
+  void keep_last(std::int64_t frames);
   /// Where the root stands for the next frame.
   const RootOrigin& origin() const { return origin_; }
 
@@ -37,6 +41,7 @@ class CRBM_API MotionStream {
   const FeaturePipeline& pipeline_;
   RootOrigin origin_;
   Motion motion_;
+  std::int64_t keep_ = 0;
 };
 
 }  // namespace crbm
