@@ -1,6 +1,6 @@
 /* Long runs through the C API (docs/reliability.md): streaming generation for many frames, with
  * resident memory sampled after warm-up, every frame checked for NaN or Inf, and the motion
- * checked for health: no divergence (every channel but the root's position within 1e4 of zero)
+ * checked for health: no divergence (every joint angle but the root's within 1e4 degrees)
  * and no freezing (no second, 30 frames, in which every joint rotation moves less than 1e-3
  * degrees per frame).
  *
@@ -49,7 +49,8 @@ typedef struct {
   double* frame;
   size_t channels;
   long still_frames, longest_still;
-  int bad; /* NaN, Inf or divergence seen */
+  long nonfinite, beyond; /* frames with a NaN or Inf, or a joint angle beyond 1e4 degrees */
+  double largest;         /* the largest |joint angle| */
 } stream;
 
 static int stream_open(stream* s, crbm_model* model, uint64_t seed, size_t style) {
@@ -73,13 +74,19 @@ static int stream_step(stream* s, long t, long fps) {
   CHECK(crbm_generator_step(s->generator));
   CHECK(crbm_generator_read_channels(s->generator, s->frame, s->channels));
   double moved = 0;
+  int nonfinite = 0, beyond = 0;
   for (size_t c = 0; c < s->channels; ++c) {
     const double v = s->frame[c];
-    /* The root's position (the first three channels) travels without bound as the figure walks;
-       every other channel is an angle (continuous over time) or a fixed offset. */
-    if (!isfinite(v) || (c >= 3 && fabs(v) > 1e4)) s->bad = 1;
-    if (c >= 6) moved = fmax(moved, fabs(v - s->previous[c]));
+    if (!isfinite(v)) nonfinite = 1;
+    /* The root's six channels (its position and heading) travel without bound as the figure
+       walks and turns; every other channel is a joint's angle, continuous over time. */
+    if (c < 6) continue;
+    if (fabs(v) > s->largest) s->largest = fabs(v);
+    if (fabs(v) > 1e4) beyond = 1;
+    moved = fmax(moved, fabs(v - s->previous[c]));
   }
+  s->nonfinite += nonfinite;
+  s->beyond += beyond;
   if (t > 0 && moved < 1e-3) {
     if (++s->still_frames > s->longest_still) s->longest_still = s->still_frames;
   } else {
@@ -103,8 +110,8 @@ typedef struct {
   /* results */
   int ok;
   double seconds, rss_warm, rss_end, rss_max;
-  long longest_still;
-  int bad;
+  long longest_still, nonfinite, beyond;
+  double largest;
 } job;
 
 /* `generators` streams of `frames` frames each, in turn, on one backend and model. */
@@ -137,7 +144,9 @@ static void* run_job(void* arg) {
   j->rss_end = rss_mib();
   for (long g = 0; g < j->generators; ++g) {
     if (streams[g].longest_still > j->longest_still) j->longest_still = streams[g].longest_still;
-    j->bad |= streams[g].bad;
+    j->nonfinite += streams[g].nonfinite;
+    j->beyond += streams[g].beyond;
+    if (streams[g].largest > j->largest) j->largest = streams[g].largest;
     if (streams[g].generator) stream_close(&streams[g]);
   }
   free(streams);
@@ -182,25 +191,29 @@ int main(int argc, char** argv) {
   } else {
     run_job(&all[0]);
   }
-  int failed = 0;
-  long longest = 0;
-  double seconds = 0;
+  int failed = 0, call_failed = 0;
+  long longest = 0, nonfinite = 0, beyond = 0;
+  double seconds = 0, largest = 0;
   for (long i = 0; i < jobs; ++i) {
-    failed |= !all[i].ok || all[i].bad;
+    call_failed |= !all[i].ok;
+    nonfinite += all[i].nonfinite;
+    beyond += all[i].beyond;
+    if (all[i].largest > largest) largest = all[i].largest;
     if (all[i].longest_still > longest) longest = all[i].longest_still;
     if (all[i].seconds > seconds) seconds = all[i].seconds;
   }
+  failed = call_failed || nonfinite || beyond;
   /* Memory: after warm-up the resident set may grow by at most 4 MiB plus 2% (allocator noise). */
   const double warm = all[0].rss_warm,
                peak = all[0].rss_max > all[0].rss_end ? all[0].rss_max : all[0].rss_end;
   const int grew = !threads && peak > warm * 1.02 + 4.0;
   const long streams = threads ? jobs : count;
   printf(
-      "%s: %ld stream(s) x %ld frames in %.1f s (%.0f frames/s); resident %.1f MiB after warm-up, "
-      "%.1f MiB at most "
-      "after; longest still stretch %ld frames; %s\n",
+      "%s: %ld stream(s) x %ld frames in %.1f s (%.0f frames/s); resident %.1f MiB after "
+      "warm-up, %.1f MiB at most after; longest still stretch %ld frames; largest joint angle "
+      "%.0f degrees; %ld frame(s) with NaN or Inf, %ld beyond 1e4 degrees%s\n",
       mode, streams, frames, seconds, (double)streams * (double)frames / seconds, warm, peak,
-      longest, failed ? "NaN, Inf, divergence or an error" : "every frame finite and bounded");
+      longest, largest, nonfinite, beyond, call_failed ? "; a call failed" : "");
   if (failed) return 1;
   if (grew) {
     printf("resident memory grew after warm-up\n");
