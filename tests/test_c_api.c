@@ -37,7 +37,7 @@ int main(int argc, char** argv) {
   CHECK(crbm_backend_create(NULL, &bogus) == CRBM_ERROR_INVALID_ARGUMENT);
 
   crbm_model* missing = NULL;
-  CHECK(crbm_model_load(be, "/nonexistent/model.crbm", &missing) != CRBM_OK);
+  CHECK(crbm_model_load(be, "/nonexistent/model.crbm", &missing) == CRBM_ERROR_INVALID_ARGUMENT);
   CHECK(strlen(crbm_last_error()) > 0);
 
   crbm_model* model = NULL;
@@ -120,7 +120,7 @@ int main(int argc, char** argv) {
     CHECK(f == NULL);
     if (f) fclose(f);
     CHECK(crbm_clean_feet_bvh(NULL, cleaned, NULL) == CRBM_ERROR_INVALID_ARGUMENT);
-    CHECK(crbm_clean_feet_bvh("/nonexistent/clip.bvh", never, NULL) != CRBM_OK);
+    CHECK(crbm_clean_feet_bvh("/nonexistent/clip.bvh", never, NULL) == CRBM_ERROR_INVALID_ARGUMENT);
   }
   crbm_model_free(model);
   crbm_backend_free(be);

@@ -23,12 +23,13 @@ extern "C" {
 
 typedef enum crbm_status {
   CRBM_OK = 0,
-  CRBM_ERROR_INVALID_ARGUMENT = 1, /* a bad argument, shape, name or option */
-  CRBM_ERROR_DEVICE = 2,           /* an OpenCL call failed */
-  CRBM_ERROR_BUILD = 3,            /* a device program failed to compile */
-  CRBM_ERROR_BACKEND_LOAD = 4,     /* no such backend, plugin missing, no device */
-  CRBM_ERROR_FORMAT = 5,           /* a damaged or foreign file */
-  CRBM_ERROR_INTERNAL = 6          /* anything else (out of memory, ...) */
+  CRBM_ERROR_INVALID_ARGUMENT =
+      1,                       /* a bad argument, shape, name or option; a path naming no file */
+  CRBM_ERROR_DEVICE = 2,       /* an OpenCL call failed */
+  CRBM_ERROR_BUILD = 3,        /* a device program failed to compile */
+  CRBM_ERROR_BACKEND_LOAD = 4, /* no such backend, plugin missing, no device */
+  CRBM_ERROR_FORMAT = 5,       /* a damaged or foreign file */
+  CRBM_ERROR_INTERNAL = 6      /* anything else (out of memory, ...) */
 } crbm_status;
 
 typedef struct crbm_backend crbm_backend;

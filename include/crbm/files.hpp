@@ -13,7 +13,8 @@ namespace crbm {
 /// old file or the new one, never a part. Throws Error with the reason.
 CRBM_API void write_file_atomically(const std::string& path, const std::string& bytes);
 
-/// The whole file; Error naming the path when it cannot be read.
+/// The whole file. InvalidArgument naming the path when it names no file; Error when the file
+/// cannot be read otherwise.
 CRBM_API std::string read_file_bytes(const std::string& path);
 
 /// `s` escaped for the inside of a JSON string (quotes, backslashes, control characters).

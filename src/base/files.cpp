@@ -20,7 +20,15 @@ namespace crbm {
 
 std::string read_file_bytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error("cannot open '" + path + "': " + std::strerror(errno));
+  if (!in) {
+    const int err = errno;
+    // A path that names no file is the caller's mistake (the C API's INVALID_ARGUMENT); other
+    // failures (permissions, I/O) are not.
+    if (err == ENOENT || err == ENOTDIR) {
+      throw InvalidArgument("cannot open '" + path + "': " + std::strerror(err));
+    }
+    throw Error("cannot open '" + path + "': " + std::strerror(err));
+  }
   std::ostringstream buf;
   buf << in.rdbuf();
   if (in.bad()) throw Error("cannot read '" + path + "'");
