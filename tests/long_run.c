@@ -70,7 +70,7 @@ static int stream_open(stream* s, crbm_model* model, uint64_t seed, size_t style
 }
 
 /* One frame: generate, read, check. Rotation channels are those after the root's six. */
-static int stream_step(stream* s, long t, long fps) {
+static int stream_step(stream* s, long t) {
   CHECK(crbm_generator_step(s->generator));
   CHECK(crbm_generator_read_channels(s->generator, s->frame, s->channels));
   double moved = 0;
@@ -92,7 +92,6 @@ static int stream_step(stream* s, long t, long fps) {
   } else {
     s->still_frames = 0;
   }
-  (void)fps;
   memcpy(s->previous, s->frame, s->channels * sizeof(double));
   return 1;
 }
@@ -133,7 +132,7 @@ static void* run_job(void* arg) {
   const long warm = j->frames / 20 > 0 ? j->frames / 20 : 1;
   const double start = now_seconds();
   for (long t = 0; t < j->frames && ok; ++t) {
-    for (long g = 0; g < j->generators && ok; ++g) ok = stream_step(&streams[g], t, 30);
+    for (long g = 0; g < j->generators && ok; ++g) ok = stream_step(&streams[g], t);
     if (t + 1 == warm) j->rss_warm = rss_mib();
     if (t + 1 >= warm && (t + 1) % warm == 0) {
       const double r = rss_mib();

@@ -1,7 +1,5 @@
 #include "cl_common.hpp"
 
-#include <mutex>
-
 #include "crbm/error.hpp"
 
 namespace crbm::opencl {
@@ -97,11 +95,6 @@ std::string platform_string(cl_platform_id platform, cl_platform_info what) {
 }
 
 std::vector<cl_platform_id> platforms() {
-  // The ICD loader (ocl-icd) loads its vendors on the first call and is not safe to enter from
-  // several threads while it does: backends created on several threads at once saw no platform
-  // (and crashed) until these calls were serialised.
-  static std::mutex lock;
-  std::lock_guard<std::mutex> guard(lock);
   cl_uint count = 0;
   const cl_int status = clGetPlatformIDs(0, nullptr, &count);
   if (status == -1001 /* CL_PLATFORM_NOT_FOUND_KHR */ || count == 0) return {};

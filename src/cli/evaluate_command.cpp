@@ -31,9 +31,7 @@ std::string percent(double v) {
 }
 
 int run_evaluate(const EvaluateOptions& o) {
-  if (o.reference.empty())
-    throw InvalidArgument(
-        "crbm evaluate needs --reference (real takes, labelled with their styles)");
+  // --reference is required by the option parser; evaluate_motion_files checks its labels.
   if (!o.html.empty()) check_output_path(o.html);
   MotionFiles files;
   files.generated = o.generated;

@@ -45,12 +45,7 @@ int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions&
     vd.paths = to.validate;
     vd.variable = to.validate_variable;  // empty: test_data, not the training variable
     validation = load_data(vd, data.motion ? &data.dataset.pipeline : nullptr, "test_data");
-    if (validation.motion != data.motion) {
-      throw InvalidArgument(
-          data.motion ? "--validate: the training data is BVH motion: give BVH files"
-                      : "--validate: the training data is feature files: give .mat or .csv data");
-    }
-    ro.validation = &validation;
+    ro.validation = &validation;  // TrainingRun refuses data of the other kind
   }
   TrainingRun run(be, data, ro);
   Progress progress(to.quiet || to.json);
