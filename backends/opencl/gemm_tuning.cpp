@@ -3,6 +3,7 @@
 #include <clblast.h>
 
 #include <cstdlib>
+#include <mutex>
 #include <unordered_map>
 
 #include "crbm/error.hpp"
@@ -43,7 +44,24 @@ const Tuning kTunings[] = {
 
 }  // namespace
 
-std::string apply_gemm_tuning(cl_device_id device) {
+std::string prepare_clblast(cl_device_id device, bool apply_tuning) {
+  static std::mutex lock;
+  static bool table_filled = false;
+  std::lock_guard<std::mutex> guard(lock);
+  if (!table_filled) {
+    // Any lookup fills CLBlast's static table; the parameters themselves are not needed.
+    std::unordered_map<std::string, std::size_t> parameters;
+    const auto status =
+        clblast::RetrieveParameters(device, "XgemmDirect", clblast::Precision::kSingle, parameters);
+    if (status != clblast::StatusCode::kSuccess) {
+      throw DeviceError("CLBlast could not read its parameters for this device (status " +
+                            std::to_string(static_cast<int>(status)) + ")",
+                        static_cast<int>(status), "clblast::RetrieveParameters",
+                        std::string(__FILE__) + ":" + std::to_string(__LINE__));
+    }
+    table_filled = true;
+  }
+  if (!apply_tuning) return "";
   const DeviceInfo info = describe_device(device, 0);
   cl_device_type type = 0;
   clGetDeviceInfo(device, CL_DEVICE_TYPE, sizeof type, &type, nullptr);

@@ -11,8 +11,15 @@
 
 namespace crbm::opencl {
 
-/// Applies the stored parameters that match `device`, if any; returns a one-line description of
-/// what was applied ("" when nothing was). Throws DeviceError if CLBlast refuses them.
-std::string apply_gemm_tuning(cl_device_id device);
+/// Readies CLBlast for `device` before the backend's first product, and with `apply_tuning`
+/// applies the stored parameters that match it, if any. Returns a one-line description of what
+/// was applied ("" when nothing was). Throws DeviceError if CLBlast refuses them.
+///
+/// Safe to call from many threads at once. CLBlast 1.5 fills its parameter table on the first
+/// lookup in the process without a lock, and two backends made at the same time in two threads
+/// raced there (ThreadSanitizer, tests/long_run.c threads). The first call here makes that
+/// lookup under a process-wide lock, so every later CLBlast call only reads the table. A host
+/// application that calls CLBlast in other threads while a backend is being made is not covered.
+std::string prepare_clblast(cl_device_id device, bool apply_tuning);
 
 }  // namespace crbm::opencl

@@ -185,7 +185,7 @@ OpenclBackend::OpenclBackend(cl_device_id device, const BackendOptions& options)
 void OpenclBackend::init(const BackendOptions& options) {
   try {
     build_programs(options);
-    const std::string tuned = options.clblast_tuning ? apply_gemm_tuning(device_) : "";
+    const std::string tuned = prepare_clblast(device_, options.clblast_tuning);
     if (!tuned.empty()) log(LogLevel::kDebug, "CLBlast: ", tuned);
   } catch (...) {
     // The destructor does not run for a half-made backend: release what it holds.
