@@ -50,11 +50,13 @@ struct OpenclInterop {
                                        const BackendOptions& options);
 };
 
-/// The OpenCL backend's interop functions (loads the plugin if needed).
+/// The OpenCL backend's interop functions (loads the plugin if needed, from the search path that
+/// CRBM_BACKEND_PATH begins, as create_backend_from_env does).
 inline const OpenclInterop& opencl_interop() {
   static const OpenclInterop* table = [] {
     auto* t = reinterpret_cast<const OpenclInterop*>(
-        Registry::instance().get_proc_address("opencl", "crbm_opencl_interop"));
+        Registry::instance().get_proc_address("opencl", "crbm_opencl_interop",
+                                              BackendOptions::from_env()));  // CRBM_BACKEND_PATH
     if (!t) throw BackendLoadError("the OpenCL plugin has no interop table (crbm_opencl_interop)");
     return t;
   }();
