@@ -47,9 +47,12 @@ void reference_gemm(bool ta, bool tb, std::int64_t m, std::int64_t n, std::int64
 
 TEST_CASE("gemm matches a double reference on odd shapes and every transpose", "[ops][gemm]") {
   CRBM_BACKEND_UNDER_TEST(be);
-  // Few rows (one generated stream: the OpenCL backend's own kernel) and many (CLBlast, OpenBLAS).
-  const Shape shapes[] = {{1, 1, 1},    {3, 7, 5},   {1, 600, 200},   {4, 200, 600},
-                          {5, 60, 200}, {17, 33, 9}, {100, 600, 744}, {100, 200, 600}};
+  // Few rows (one generated stream), narrow products (fewer than 32 columns: a small model's
+  // factors) and both transposed (the OpenCL backend's one-row kernel on CPU devices), the tiled
+  // kernels' shapes, and many rows (CLBlast on GPUs, OpenBLAS).
+  const Shape shapes[] = {{1, 1, 1},    {3, 7, 5},       {1, 600, 200},  {4, 200, 600},
+                          {5, 60, 200}, {17, 33, 9},     {100, 30, 60},  {28, 7, 100},
+                          {9, 31, 1},   {100, 600, 744}, {100, 200, 600}};
   for (const auto& s : shapes) {
     for (int t = 0; t < 4; ++t) {
       const bool ta = t & 1, tb = t & 2;

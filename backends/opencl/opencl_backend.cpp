@@ -337,26 +337,33 @@ void OpenclBackend::do_gemm(Transpose trans_a, Transpose trans_b, std::int64_t m
     do_axpby(0.0f, c, beta, c);
     return;
   }
-  if (m <= kSmallGemmRows) {  // one stream's products: our kernel, not CLBlast's tiles
-    launch(kernels_->gemm_small, static_cast<std::size_t>(m * ((n + 7) / 8)), a, b, c, u64(m),
-           u64(n), u64(k), cl_int(trans_a == Transpose::kYes), cl_int(trans_b == Transpose::kYes),
-           alpha, beta);
-    return;
-  }
   // Our kernels index tiles and sizes in 32 bits; larger products go to CLBlast.
   const std::int64_t row_tiles = (m + 3) / 4, wide_col_tiles = (n + 31) / 32,
                      dot_col_tiles = (n + 3) / 4;
   const bool fits = std::max({m, n, k}) < (std::int64_t{1} << 31) &&
                     row_tiles * dot_col_tiles < (std::int64_t{1} << 31);
-  if (own_gemm_ && fits && trans_b == Transpose::kNo && n >= 32) {
-    launch_in_groups(kernels_->gemm_rows, static_cast<std::size_t>(row_tiles * wide_col_tiles),
-                     kGemmLocalSize, a, b, c, cl_uint(m), cl_uint(n), cl_uint(k),
-                     cl_int(trans_a == Transpose::kYes), alpha, beta);
+  // One stream's products, and on CPU devices what the tiled kernels below do not take (fewer
+  // than 32 columns with op(B) = B, which the row tiles need; both operands transposed, which no
+  // model uses): our kernel, not CLBlast's. So on CPU devices CLBlast only sees products too
+  // large for 32-bit indices. Its first product on PoCL compiles its GEMM programs, 50-100 s of
+  // LLVM in each process while PoCL's kernel cache is cold (docs/reliability.md, "OpenCL under
+  // load"); models with fewer than 32 factors met it.
+  const bool tiled = trans_b == Transpose::kNo ? n >= 32 : trans_a == Transpose::kNo;
+  if (m <= kSmallGemmRows || (own_gemm_ && fits && !tiled)) {
+    launch(kernels_->gemm_small, static_cast<std::size_t>(m * ((n + 7) / 8)), a, b, c, u64(m),
+           u64(n), u64(k), cl_int(trans_a == Transpose::kYes), cl_int(trans_b == Transpose::kYes),
+           alpha, beta);
     return;
   }
-  if (own_gemm_ && fits && trans_b == Transpose::kYes && trans_a == Transpose::kNo) {
-    launch_in_groups(kernels_->gemm_dots, static_cast<std::size_t>(row_tiles * dot_col_tiles),
-                     kGemmLocalSize, a, b, c, cl_uint(m), cl_uint(n), cl_uint(k), alpha, beta);
+  if (own_gemm_ && fits) {  // tiled
+    if (trans_b == Transpose::kNo) {
+      launch_in_groups(kernels_->gemm_rows, static_cast<std::size_t>(row_tiles * wide_col_tiles),
+                       kGemmLocalSize, a, b, c, cl_uint(m), cl_uint(n), cl_uint(k),
+                       cl_int(trans_a == Transpose::kYes), alpha, beta);
+    } else {
+      launch_in_groups(kernels_->gemm_dots, static_cast<std::size_t>(row_tiles * dot_col_tiles),
+                       kGemmLocalSize, a, b, c, cl_uint(m), cl_uint(n), cl_uint(k), alpha, beta);
+    }
     return;
   }
   const auto ta = trans_a == Transpose::kYes ? clblast::Transpose::kYes : clblast::Transpose::kNo;
