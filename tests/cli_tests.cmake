@@ -235,6 +235,16 @@ if(CRBM_BUILD_OPENCL)
     $<TARGET_FILE:crbm_cli> opencl 20 150)
   set_tests_properties(opencl.reliability.kill_resume PROPERTIES LABELS "opencl;cli;reliability;slow"
     ENVIRONMENT "${CRBM_TEST_ENV}" SKIP_REGULAR_EXPRESSION "CRBM_SKIP:")
+  # OpenCL under load: on PoCL no product compiles CLBlast's kernels (from an empty PoCL cache), and
+  # an OpenCL process runs no crbm worker threads (opencl_load_test.sh).
+  set(load_example -)
+  if(TARGET example_opencl_host)
+    set(load_example $<TARGET_FILE:example_opencl_host>)
+  endif()
+  add_test(NAME opencl.reliability.under_load COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/opencl_load_test.sh
+    $<TARGET_FILE:crbm_cli> ${load_example})
+  set_tests_properties(opencl.reliability.under_load PROPERTIES LABELS "opencl;cli;reliability"
+    ENVIRONMENT "${CRBM_TEST_ENV}" SKIP_REGULAR_EXPRESSION "CRBM_SKIP:")
 endif()
 
 if(CRBM_BUILD_OPENCL)
@@ -265,6 +275,10 @@ crbm_cli_test_each_backend(cli.bench_train cli
 crbm_cli_test_each_backend(cli.bench_generate cli
   "-DARGS=bench generate --backend @BACKEND@ --hidden 50 --factors 20 --style-features 10 --order 3 --streams 4 --frames 5 --gibbs 5 --reps 1 --json"
   -DEXPECT_RC=0 "-DEXPECT=\"downloads_per_frame\": 0.0000, \"allocations_per_frame\": 0.0000")
+
+crbm_cli_test_each_backend(cli.bench_load cli
+  "-DARGS=bench load --backends @BACKEND@ --hidden 50 --factors 20 --style-features 10 --order 3 --steps 2 --reps 1 --rounds 1 --loops 1 --json"
+  -DEXPECT_RC=0 "-DEXPECT=\"loops\": 1, \"rounds\": 1, \"backends\": .{\"backend\": \"@BACKEND@\", .*\"quiet_ms\": [0-9.]+, \"loaded_ms\": [0-9.]+, \"ratio\": [0-9.]+")
 
 crbm_cli_test_each_backend(cli.bench_scaling cli
   "-DARGS=bench scaling --backend @BACKEND@ --hidden 50 --factors 20 --style-features 10 --order 3 --cd 1 --reps 1 --batches 1,20 --hiddens 30 --orders 2 --json"

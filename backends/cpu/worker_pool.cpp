@@ -49,7 +49,12 @@ WorkerPool::WorkerPool(int threads) : slots_(static_cast<std::size_t>(std::max(t
   forks_ = fork_count();
   workers_.reserve(static_cast<std::size_t>(threads - 1));
   try {
-    for (int i = 1; i < threads; ++i) workers_.emplace_back([this, i] { work(i); });
+    for (int i = 1; i < threads; ++i) {
+      workers_.emplace_back([this, i] { work(i); });
+      // "crbm-worker" in top -H and /proc/PID/task/*/comm (at most 15 characters); a failure
+      // to name it is harmless.
+      pthread_setname_np(workers_.back().native_handle(), "crbm-worker");
+    }
   } catch (...) {  // a thread could not be made: stop the ones that were
     stop_workers();
     throw;

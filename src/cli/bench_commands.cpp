@@ -1,7 +1,12 @@
-// crbm bench train | generate | scaling: an FCRBM CD-k step against its own GEMMs replayed alone
-// in the same run (the ratio the performance target is about), generated frames per second, and
-// how the step's cost grows with batch, hidden units and order.
+// crbm bench train | generate | scaling | load: an FCRBM CD-k step against its own GEMMs replayed
+// alone in the same run (the ratio the performance target is about), generated frames per second,
+// how the step's cost grows with batch, hidden units and order, and how much slower the step runs
+// while other processes load every core.
+#include <sched.h>
+#include <spawn.h>
 #include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -11,15 +16,19 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <thread>
 #include <tuple>
 
 #include "commands.hpp"
 #include "common.hpp"
+#include "crbm/error.hpp"
 #include "crbm/factored_conditional_rbm.hpp"
 #include "crbm/generation.hpp"
 #include "crbm/instrumentation.hpp"
 #include "crbm/registry.hpp"
 #include "crbm/training.hpp"
+
+extern char** environ;
 
 namespace crbm::cli {
 namespace {
@@ -45,7 +54,9 @@ struct BenchOptions {
   int gibbs = 100;
   std::vector<std::int64_t> batches = {1, 10, 30, 100, 300, 1000},
                             hiddens = {100, 300, 600, 1000, 2000},
-                            orders = {1, 3, 6, 12, 24};  // bench scaling's sweeps
+                            orders = {1, 3, 6, 12, 24};   // bench scaling's sweeps
+  std::vector<std::string> backends = {"cpu", "opencl"};  // bench load
+  int rounds = 3, loops = 0;                              // bench load; loops 0: one per core
   bool json = false;
   bool compare_openblas = false;  // bench train on the CPU: also replay the GEMMs through OpenBLAS
   Clock::time_point started = Clock::now();  // before the backend was made (the start-up figure)
@@ -93,10 +104,15 @@ double openblas_replay_ms(const Backend& be, const std::vector<GemmCall>& gemms,
   return replay_gemms(*openblas, gemms, reps) / steps * 1e3;
 }
 
-FactoredConditionalRbm make_model(Backend& be, BenchOptions o) {
-  o.model.factors = {o.factors, o.factors, o.factors};
-  o.model.sharing = parse_sharing(o.sharing);
-  return FactoredConditionalRbm(be, o.model);
+FcrbmConfig model_config(const BenchOptions& o) {
+  FcrbmConfig c = o.model;
+  c.factors = {o.factors, o.factors, o.factors};
+  c.sharing = parse_sharing(o.sharing);
+  return c;
+}
+
+FactoredConditionalRbm make_model(Backend& be, const BenchOptions& o) {
+  return FactoredConditionalRbm(be, model_config(o));
 }
 
 // One configuration's training figures (bench train prints them; bench scaling sweeps them).
@@ -113,11 +129,9 @@ struct TrainFigures {
   std::uint64_t device_bytes = 0;  // what the model, its trainer and the data allocated
 };
 
-TrainFigures measure_train(Backend& be, const BenchOptions& o) {
-  reset_counters(be);
-  FactoredConditionalRbm model = make_model(be, o);
-  const FcrbmConfig& c = model.config();
-  HostSequence seq;  // synthetic frames: the cost does not depend on the values
+// Synthetic frames for `o.steps` minibatches: the cost does not depend on the values.
+HostSequence synthetic_sequence(const FcrbmConfig& c, const BenchOptions& o) {
+  HostSequence seq;
   seq.dim = c.visible;
   seq.label_dim = c.labels;
   seq.rows = o.batch * o.steps + c.order;
@@ -127,10 +141,23 @@ TrainFigures measure_train(Backend& be, const BenchOptions& o) {
   seq.labels.assign(static_cast<std::size_t>(seq.rows * seq.label_dim), 0.0f);
   for (std::int64_t t = 0; t < seq.rows; ++t)
     seq.labels[static_cast<std::size_t>(t * c.labels + t % c.labels)] = 1.0f;
+  return seq;
+}
+
+TrainingConfig bench_training(const BenchOptions& o) {
   TrainingConfig t = TrainingConfig::fcrbm_release();
   t.epochs = 1 << 20;
   t.batch_size = o.batch;
   t.cd_steps = o.cd;
+  return t;
+}
+
+TrainFigures measure_train(Backend& be, const BenchOptions& o) {
+  reset_counters(be);
+  FactoredConditionalRbm model = make_model(be, o);
+  const FcrbmConfig& c = model.config();
+  const HostSequence seq = synthetic_sequence(c, o);
+  const TrainingConfig t = bench_training(o);
   TrainFigures f;
   std::uint64_t once_bytes = counters(be).allocated_bytes;
   {  // one CD step on the first batch: what a user waits for before training runs (freed after)
@@ -379,6 +406,149 @@ int bench_generate(Backend& be, const BenchOptions& o) {
   return 0;
 }
 
+// Busy processes, one loop each, for as long as the object lives. Each is a shell loop that ends
+// by itself once this process is gone, so that a crashed or killed benchmark leaves none behind.
+// posix_spawn, not fork: a child forked from a process with OpenCL and OpenBLAS threads would run
+// their fork handlers.
+class BusyLoops {
+ public:
+  explicit BusyLoops(int count) {
+    const std::string script =
+        "while kill -0 " + std::to_string(getpid()) + " 2>/dev/null; do :; done";
+    char sh[] = "sh", dash_c[] = "-c";
+    std::vector<char> body(script.begin(), script.end());
+    body.push_back('\0');
+    char* argv[] = {sh, dash_c, body.data(), nullptr};
+    for (int i = 0; i < count; ++i) {
+      pid_t pid = 0;
+      if (posix_spawn(&pid, "/bin/sh", nullptr, nullptr, argv, environ) != 0) {
+        stop();
+        throw Error("crbm bench load: could not start a busy loop (/bin/sh)");
+      }
+      pids_.push_back(pid);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // on the cores before timing
+  }
+  ~BusyLoops() { stop(); }
+  BusyLoops(const BusyLoops&) = delete;
+  BusyLoops& operator=(const BusyLoops&) = delete;
+
+ private:
+  void stop() {
+    for (pid_t pid : pids_) kill(pid, SIGKILL);
+    for (pid_t pid : pids_) waitpid(pid, nullptr, 0);
+    pids_.clear();
+  }
+  std::vector<pid_t> pids_;
+};
+
+int cores_of_this_process() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof set, &set) == 0 && CPU_COUNT(&set) > 0) return CPU_COUNT(&set);
+  return std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+}
+
+// The CD step of each backend with the machine quiet and with one busy loop per core, in rounds
+// (quiet, then loaded, for each backend in turn), so that the ratios compare within one run.
+int bench_load(const BenchOptions& o) {
+  struct Subject {
+    std::string name;
+    std::unique_ptr<Backend> backend;
+    std::unique_ptr<FactoredConditionalRbm> model;
+    std::unique_ptr<SequenceData> data;
+    std::unique_ptr<Trainer> trainer;
+    std::vector<double> quiet_ms, loaded_ms, ratios;
+  };
+  std::vector<Subject> subjects;
+  for (const std::string& name : o.backends) {
+    Subject s;
+    s.name = name;
+    try {
+      s.backend = make_backend(name);
+    } catch (const Error& e) {
+      std::fprintf(stderr, "crbm bench load: %s left out: %s\n", name.c_str(), e.what());
+      continue;
+    }
+    s.model = std::make_unique<FactoredConditionalRbm>(*s.backend, model_config(o));
+    s.data = std::make_unique<SequenceData>(
+        upload_sequences(*s.backend, {synthetic_sequence(s.model->config(), o)}));
+    s.trainer = std::make_unique<Trainer>(*s.model, *s.data, bench_training(o));
+    s.trainer->train_epoch();  // warm-up: kernels compiled, workspaces made
+    subjects.push_back(std::move(s));
+  }
+  if (subjects.empty()) throw InvalidArgument("crbm bench load: none of the backends is available");
+  const int loops = o.loops > 0 ? o.loops : cores_of_this_process();
+  const auto step_ms = [&](Subject& s) {
+    std::vector<double> t;
+    for (int i = 0; i < o.reps; ++i) {
+      const EpochReport r = s.trainer->train_epoch();
+      t.push_back(r.seconds / double(r.batches) * 1e3);
+    }
+    return median(t);
+  };
+  const FcrbmConfig& c = subjects.front().model->config();
+  if (!o.json) {
+    std::printf(
+        "FCRBM D=%ld n=%d H=%ld F=%ld Z=%ld L=%ld, batch %ld, CD-%d; %d busy loop(s), one "
+        "per core; each figure the median of %d epochs of %d steps\n",
+        long(c.visible), c.order, long(c.hidden), long(o.factors), long(c.style_features),
+        long(c.labels), long(o.batch), o.cd, loops, o.reps, o.steps);
+    std::printf(
+        "round  backend  device                                quiet ms  loaded ms  "
+        "loaded/quiet\n");
+  }
+  for (int round = 1; round <= o.rounds; ++round) {
+    for (Subject& s : subjects) {
+      const double quiet = step_ms(s);
+      double loaded = 0;
+      {
+        BusyLoops busy(loops);
+        loaded = step_ms(s);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      s.quiet_ms.push_back(quiet);
+      s.loaded_ms.push_back(loaded);
+      s.ratios.push_back(loaded / quiet);
+      if (!o.json) {
+        std::printf("%5d  %-7s  %-36.36s  %8.2f  %9.2f  %12.2f\n", round, s.name.c_str(),
+                    s.backend->device().name.c_str(), quiet, loaded, loaded / quiet);
+      }
+    }
+  }
+  const auto range = [](const std::vector<double>& v) {
+    return std::make_pair(*std::min_element(v.begin(), v.end()),
+                          *std::max_element(v.begin(), v.end()));
+  };
+  if (o.json) {
+    std::printf("{\"loops\": %d, \"rounds\": %d, \"backends\": [", loops, o.rounds);
+    for (std::size_t i = 0; i < subjects.size(); ++i) {
+      const Subject& s = subjects[i];
+      std::printf(
+          "%s{\"backend\": \"%s\", \"device\": \"%s\", \"quiet_ms\": %.4f, \"loaded_ms\": "
+          "%.4f, \"ratio\": %.4f, \"ratio_min\": %.4f, \"ratio_max\": %.4f}",
+          i ? ", " : "", s.name.c_str(), json_escape(s.backend->device().name).c_str(),
+          median(s.quiet_ms), median(s.loaded_ms), median(s.ratios), range(s.ratios).first,
+          range(s.ratios).second);
+    }
+    std::printf("]}\n");
+    return 0;
+  }
+  for (const Subject& s : subjects) {
+    std::printf("%s: loaded/quiet %.2f (median of %d rounds; %.2f-%.2f)\n", s.name.c_str(),
+                median(s.ratios), o.rounds, range(s.ratios).first, range(s.ratios).second);
+  }
+  if (subjects.size() == 2) {
+    std::printf("%s's ratio over %s's: %.2f (per round:", subjects[1].name.c_str(),
+                subjects[0].name.c_str(), median(subjects[1].ratios) / median(subjects[0].ratios));
+    for (int r = 0; r < o.rounds; ++r) {
+      std::printf(" %.2f", subjects[1].ratios[std::size_t(r)] / subjects[0].ratios[std::size_t(r)]);
+    }
+    std::printf(")\n");
+  }
+  return 0;
+}
+
 }  // namespace
 
 Runner add_bench_commands(CLI::App& app, std::string& backend_name) {
@@ -393,7 +563,9 @@ Runner add_bench_commands(CLI::App& app, std::string& backend_name) {
   auto* gen = bench->add_subcommand("generate", "Generated frames per second, 1 stream and many");
   auto* scaling = bench->add_subcommand(
       "scaling", "ms per CD step against batch (1-1000), hidden units (100-2000) and order (1-24)");
-  for (auto* sub : {train, gen, scaling}) {
+  auto* load = bench->add_subcommand(
+      "load", "ms per CD step on each backend, quiet and with one busy process per core");
+  for (auto* sub : {train, gen, scaling, load}) {
     sub->add_option("--visible", o->model.visible, "D (60)")->check(CLI::PositiveNumber);
     sub->add_option("--hidden", o->model.hidden, "H (600)")->check(CLI::PositiveNumber);
     sub->add_option("--order", o->model.order, "n (12)")->check(CLI::PositiveNumber);
@@ -405,9 +577,11 @@ Runner add_bench_commands(CLI::App& app, std::string& backend_name) {
         ->check(CLI::IsMember({"none", "style", "style-past", "style-past-visible", "full"}));
     sub->add_option("--reps", o->reps, "Timed repetitions (5)")->check(CLI::PositiveNumber);
     sub->add_flag("--json", o->json, "Machine-readable output");
+  }
+  for (auto* sub : {train, gen, scaling}) {
     sub->add_option("--backend", backend_name, "Override CRBM_BACKEND (cpu, opencl)");
   }
-  for (auto* sub : {train, scaling}) {
+  for (auto* sub : {train, scaling, load}) {
     sub->add_option("--batch", o->batch, "Minibatch (100)")->check(CLI::PositiveNumber);
     sub->add_option("--cd", o->cd, "CD-k (10)")->check(CLI::PositiveNumber);
   }
@@ -420,7 +594,16 @@ Runner add_bench_commands(CLI::App& app, std::string& backend_name) {
   scaling->add_option("--orders", o->orders, "Orders swept (1,3,6,12,24)")
       ->delimiter(',')
       ->check(CLI::PositiveNumber);
-  train->add_option("--steps", o->steps, "Steps per timed epoch (20)")->check(CLI::PositiveNumber);
+  for (auto* sub : {train, load}) {
+    sub->add_option("--steps", o->steps, "Steps per timed epoch (20)")->check(CLI::PositiveNumber);
+  }
+  load->add_option("--backends", o->backends, "Backends compared (cpu,opencl)")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"cpu", "opencl"}));
+  load->add_option("--rounds", o->rounds, "Rounds of quiet and loaded figures (3)")
+      ->check(CLI::PositiveNumber);
+  load->add_option("--loops", o->loops, "Busy processes (one per core of this process)")
+      ->check(CLI::PositiveNumber);
   gen->add_option("--streams", o->streams, "Streams for the batched figure (64)")
       ->check(CLI::PositiveNumber);
   gen->add_option("--frames", o->frames, "Frames timed (200)")->check(CLI::PositiveNumber);
@@ -429,6 +612,7 @@ Runner add_bench_commands(CLI::App& app, std::string& backend_name) {
   return [=, &backend_name]() -> int {
     if (!*bench) return -1;
     o->started = Clock::now();
+    if (*load) return bench_load(*o);
     auto backend = make_backend(backend_name);
     if (*train) return bench_train(*backend, *o);
     if (*scaling) return bench_scaling(*backend, *o);
