@@ -36,7 +36,7 @@ if [[ $example != - ]]; then
   "$example" --frames 20 > "$work/example.out" 2>&1 || { cat "$work/example.out"; fail "example_opencl_host"; }
 fi
 for factors in 200 16; do
-  "$crbm" bench train --backend opencl --factors "$factors" --steps 2 --reps 1 > "$work/bench.out" 2>&1 ||
+  "$crbm" bench train --backend opencl --factors "$factors" --steps 2 --reps 1 --sgemm 0 > "$work/bench.out" 2>&1 ||
     { cat "$work/bench.out"; fail "crbm bench train --factors $factors"; }
 done
 # PoCL keeps one folder per kernel, named after it, under its program's hash.

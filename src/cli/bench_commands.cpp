@@ -57,6 +57,7 @@ struct BenchOptions {
                             orders = {1, 3, 6, 12, 24};   // bench scaling's sweeps
   std::vector<std::string> backends = {"cpu", "opencl"};  // bench load
   int rounds = 3, loops = 0;                              // bench load; loops 0: one per core
+  std::int64_t sgemm = 2048;  // bench train: the square SGEMM the step is held against (0: none)
   bool json = false;
   bool compare_openblas = false;  // bench train on the CPU: also replay the GEMMs through OpenBLAS
   Clock::time_point started = Clock::now();  // before the backend was made (the start-up figure)
@@ -102,6 +103,21 @@ double openblas_replay_ms(const Backend& be, const std::vector<GemmCall>& gemms,
   options.cpu_gemm = "openblas";
   const std::unique_ptr<Backend> openblas = create_backend("cpu", options);
   return replay_gemms(*openblas, gemms, reps) / steps * 1e3;
+}
+
+// The rate of one large square SGEMM (2048^3 by default, 17.2 GFLOP), the ceiling a step's products
+// are held against: on the CPU backend the faster of crbm's GEMM and OpenBLAS on its own threads.
+double large_sgemm_gflops(Backend& be, std::int64_t size, int reps) {
+  const std::vector<GemmCall> one = {{Transpose::kNo, Transpose::kNo, size, size, size, 0.0f}};
+  const double flops = 2.0 * double(size) * double(size) * double(size);
+  double best = flops / replay_gemms(be, one, reps);
+  BackendOptions options = BackendOptions::from_env();
+  if (be.name() == "cpu" && options.cpu_gemm != "openblas") {
+    options.cpu_gemm = "openblas";
+    const std::unique_ptr<Backend> openblas = create_backend("cpu", options);
+    best = std::max(best, flops / replay_gemms(*openblas, one, reps));
+  }
+  return best * 1e-9;
 }
 
 FcrbmConfig model_config(const BenchOptions& o) {
@@ -230,6 +246,9 @@ int bench_train(Backend& be, BenchOptions o) {
   o.compare_openblas = true;
   const TrainFigures f = measure_train(be, o);
   const double rss = peak_rss_mib();
+  // The step's effective rate: the factored step's FLOPs (the path taken) over its time.
+  const double sgemm = o.sgemm > 0 ? large_sgemm_gflops(be, o.sgemm, std::max(o.reps, 3)) : 0.0;
+  const double effective = f.flops / f.step_ms * 1e-6;
   warn_if_disturbed(f.step_ms / f.fastest_gemm_ms());
   const FcrbmConfig& c = o.model;
   if (o.json) {
@@ -241,13 +260,15 @@ int bench_train(Backend& be, BenchOptions o) {
         "\"ratio_to_fastest_gemms\": %.4f, \"gflop_per_step\": %.5f, \"step_gflops\": %.2f, "
         "\"gemm_gflops\": %.2f, \"launches_per_step\": %.1f, \"downloads_per_step\": %.4f, "
         "\"allocations_per_step\": %.4f, \"first_epoch_s\": %.3f, \"startup_s\": %.3f, "
-        "\"device_mib\": %.2f, "
+        "\"device_mib\": %.2f, \"sgemm_size\": %ld, \"sgemm_gflops\": %.2f, "
+        "\"step_fraction_of_sgemm\": %.4f, "
         "\"peak_rss_mib\": %.1f}\n",
         be.name().c_str(), json_escape(be.device().name).c_str(), long(c.visible), long(c.hidden),
         c.order, long(o.factors), long(c.style_features), long(o.batch), o.cd, f.step_ms, f.gemm_ms,
         f.step_ms / f.gemm_ms, f.openblas_gemm_ms, f.step_ms / f.fastest_gemm_ms(), f.flops * 1e-9,
         f.flops / f.step_ms * 1e-6, f.flops / f.gemm_ms * 1e-6, f.launches, f.downloads,
-        f.allocations, f.first_epoch_s, f.startup_s, mib(f.device_bytes), rss);
+        f.allocations, f.first_epoch_s, f.startup_s, mib(f.device_bytes), long(o.sgemm), sgemm,
+        sgemm > 0 ? effective / sgemm : 0.0, rss);
   } else {
     std::printf("backend %s (%s)\n", be.name().c_str(), be.device().name.c_str());
     std::printf("FCRBM D=%ld n=%d H=%ld F=%ld Z=%ld L=%ld sharing=%s, batch %ld, CD-%d\n",
@@ -266,6 +287,15 @@ int bench_train(Backend& be, BenchOptions o) {
     std::printf("  ratio step / GEMMs             %9.3f\n", f.step_ms / f.gemm_ms);
     if (f.openblas_gemm_ms > 0) {
       std::printf("  ratio step / fastest GEMMs     %9.3f\n", f.step_ms / f.fastest_gemm_ms());
+    }
+    if (sgemm > 0) {
+      std::printf(
+          "  a %ld^3 SGEMM here             %9.1f GFLOP/s%s\n", long(o.sgemm), sgemm,
+          be.name() == "cpu" ? " (the faster of crbm's GEMM and OpenBLAS's own threads)" : "");
+      std::printf(
+          "  the step's effective rate      %9.1f GFLOP/s = %.2fx that SGEMM (%.3f GFLOP "
+          "per step on the path taken)\n",
+          effective, effective / sgemm, f.flops * 1e-9);
     }
     std::printf("  per step: %.1f kernel launches, %.3f downloads, %.3f allocations\n", f.launches,
                 f.downloads, f.allocations);
@@ -597,6 +627,10 @@ Runner add_bench_commands(CLI::App& app, std::string& backend_name) {
   for (auto* sub : {train, load}) {
     sub->add_option("--steps", o->steps, "Steps per timed epoch (20)")->check(CLI::PositiveNumber);
   }
+  train
+      ->add_option("--sgemm", o->sgemm,
+                   "Size of the square SGEMM the step is held against (2048; 0: none)")
+      ->check(CLI::NonNegativeNumber);
   load->add_option("--backends", o->backends, "Backends compared (cpu,opencl)")
       ->delimiter(',')
       ->check(CLI::IsMember({"cpu", "opencl"}));
