@@ -77,6 +77,20 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 find_package(ZLIB REQUIRED)  # zlib1g-dev comes with libmatio-dev; checks MAT files before libmatio
+# libxsmm (libxsmm-dev): the CPU backend's JIT kernels for the products of a fixed table
+# (backends/cpu/cpu_backend.cpp). AUTO uses it where it is installed.
+set(CRBM_XSMM AUTO CACHE STRING "The CPU backend's libxsmm kernels: AUTO (where installed), ON or OFF")
+set_property(CACHE CRBM_XSMM PROPERTY STRINGS AUTO ON OFF)
+set(CRBM_WITH_XSMM OFF)
+if(NOT CRBM_XSMM STREQUAL "OFF")
+  pkg_check_modules(CRBM_LIBXSMM QUIET IMPORTED_TARGET libxsmm)
+  if(CRBM_LIBXSMM_FOUND)
+    set(CRBM_WITH_XSMM ON)
+  elseif(CRBM_XSMM STREQUAL "ON")
+    message(FATAL_ERROR "CRBM_XSMM=ON: libxsmm not found (install libxsmm-dev, or -DCRBM_XSMM=OFF)")
+  endif()
+endif()
+message(STATUS "crbm: libxsmm kernels in the CPU backend: ${CRBM_WITH_XSMM}")
 find_path(CRBM_CBLAS_INCLUDE_DIR cblas.h
   HINTS /usr/include/${CMAKE_LIBRARY_ARCHITECTURE}/openblas-pthread
         /usr/include/${CMAKE_LIBRARY_ARCHITECTURE} /usr/include/openblas REQUIRED)

@@ -1,7 +1,8 @@
 // GEMM kernels at the CD step's own shapes (a program that prints figures, not a test). The
 // reference FCRBM's CD-10 step (D 60, n 12, H 600, F 200, Z 100, 7 labels, batch 100) records its
 // products; each distinct shape is then timed with every kernel of this build, in rounds:
-//   crbm        the CPU backend's default GEMM (Eigen, split by rows over crbm's threads)
+//   eigen       Eigen, split by rows over crbm's threads (the CPU backend, CRBM_CPU_GEMM=eigen)
+//   auto        the CPU backend's default: its table's libxsmm kernels or Eigen, on the same parts
 //   openblas    OpenBLAS on its own threads (the CPU backend with CRBM_CPU_GEMM=openblas)
 //   blis        BLIS on its own threads (bli_sgemm_ex with the thread count in its runtime)
 //   blis/parts  BLIS single-threaded on each part of C's rows, on this program's threads
@@ -11,9 +12,9 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <condition_variable>
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -157,8 +158,7 @@ BackendKernel backend_kernel(Backend& be) {
       be.upload(t[1], x.b.data(), x.b.size());
       it = tensors->emplace(&x, t).first;
     }
-    be.gemm(x.g.trans_a, x.g.trans_b, 1.0f, it->second[0], it->second[1], x.g.beta,
-            it->second[2]);
+    be.gemm(x.g.trans_a, x.g.trans_b, 1.0f, it->second[0], it->second[1], x.g.beta, it->second[2]);
     return true;
   };
   k.result = [&be, tensors](Operands& x) { return be.download(tensors->at(&x)[2]); };
@@ -219,7 +219,8 @@ libxsmm_smmfunction xsmm_kernel(const Operands& x, std::int64_t rows) {
   const libxsmm_blasint lda = x.tb() ? libxsmm_blasint(g.k) : libxsmm_blasint(g.n);
   const libxsmm_blasint ldb = x.ta() ? libxsmm_blasint(g.m) : libxsmm_blasint(g.k);
   const libxsmm_blasint ldc = libxsmm_blasint(g.n);
-  const int flags = (x.tb() ? LIBXSMM_GEMM_FLAG_TRANS_A : 0) | (x.ta() ? LIBXSMM_GEMM_FLAG_TRANS_B : 0);
+  const int flags =
+      (x.tb() ? LIBXSMM_GEMM_FLAG_TRANS_A : 0) | (x.ta() ? LIBXSMM_GEMM_FLAG_TRANS_B : 0);
   const float alpha = 1.0f, beta = g.beta;
   return libxsmm_smmdispatch(m, n, k, &lda, &ldb, &ldc, &alpha, &beta, &flags, nullptr);
 }
@@ -228,6 +229,10 @@ libxsmm_smmfunction xsmm_kernel(const Operands& x, std::int64_t rows) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // BLIS's OpenMP runtime otherwise binds the calling thread to one core after its first
+  // multi-threaded call, and every thread made later inherits that core (the split kernels then
+  // ran 100x slower). Set before libgomp is loaded with BLIS.
+  setenv("OMP_PROC_BIND", "false", 0);
   int rounds = 3, reps = 30, threads = 0;
   for (int i = 1; i < argc; ++i) {
     const auto value = [&](const char* flag) {
@@ -253,11 +258,12 @@ int main(int argc, char** argv) {
     return 2;
   }
   BackendOptions options = BackendOptions::from_env();
-  options.cpu_gemm = "";
+  options.cpu_gemm = "eigen";
   if (threads > 0) options.cpu_threads = threads;
   std::unique_ptr<Backend> crbm_cpu = create_backend("cpu", options);
   threads = std::max(1, crbm_cpu->device().compute_units);
-  if (options.cpu_threads > 0) threads = options.cpu_threads;
+  options.cpu_gemm = "auto";
+  std::unique_ptr<Backend> crbm_auto = create_backend("cpu", options);
   options.cpu_gemm = "openblas";
   std::unique_ptr<Backend> openblas = create_backend("cpu", options);
 
@@ -274,7 +280,8 @@ int main(int argc, char** argv) {
   seq.frames.resize(std::size_t(seq.rows * seq.dim));
   for (std::size_t i = 0; i < seq.frames.size(); ++i) seq.frames[i] = float(i % 11) * 0.1f - 0.5f;
   seq.labels.assign(std::size_t(seq.rows * seq.label_dim), 0.0f);
-  for (std::int64_t t = 0; t < seq.rows; ++t) seq.labels[std::size_t(t * c.labels + t % c.labels)] = 1;
+  for (std::int64_t t = 0; t < seq.rows; ++t)
+    seq.labels[std::size_t(t * c.labels + t % c.labels)] = 1;
   const SequenceData data = upload_sequences(*crbm_cpu, {seq});
   TrainingConfig tc = TrainingConfig::fcrbm_release();
   tc.batch_size = 100;
@@ -290,9 +297,9 @@ int main(int argc, char** argv) {
   std::vector<int> per_step;
   for (const auto& [key, n] : count) {
     const auto& [ta, tb, m, nn, k, beta] = key;
-    shapes.push_back(std::make_unique<Operands>(
-        GemmCall{ta ? Transpose::kYes : Transpose::kNo, tb ? Transpose::kYes : Transpose::kNo, m,
-                 nn, k, beta}));
+    shapes.push_back(std::make_unique<Operands>(GemmCall{ta ? Transpose::kYes : Transpose::kNo,
+                                                         tb ? Transpose::kYes : Transpose::kNo, m,
+                                                         nn, k, beta}));
     per_step.push_back(n);
   }
 
@@ -300,34 +307,39 @@ int main(int argc, char** argv) {
   struct Entry {
     std::string name;
     Kernel run;
-    Result result;                        // C after one call from C = 0
+    Result result;                         // C after one call from C = 0
     std::function<void(Operands&)> clear;  // C = 0
     bool split = false;                    // runs on the Parts threads
   };
   const auto host_result = [](Operands& x) { return x.c; };
   const auto host_clear = [](Operands& x) { std::fill(x.c.begin(), x.c.end(), 0.0f); };
   std::vector<Entry> kernels;
-  for (auto [name, be] : {std::make_pair("crbm", crbm_cpu.get()), std::make_pair("openblas", openblas.get())}) {
+  for (auto [name, be] :
+       {std::make_pair("eigen", crbm_cpu.get()), std::make_pair("auto", crbm_auto.get()),
+        std::make_pair("openblas", openblas.get())}) {
     BackendKernel k = backend_kernel(*be);
     kernels.push_back({name, k.run, k.result, k.clear});
   }
 #ifdef CRBM_BENCH_BLIS
-  if (!blis_gemm()) std::fprintf(stderr, "bench_gemm_kernels: %s: %s\n", CRBM_BENCH_BLIS_LIBRARY, dlerror());
-  if (blis_gemm()) kernels.push_back({"blis",
-                     [threads](Operands& x) {
-                       blis_rows(x, 0, x.g.m, threads);
-                       return true;
-                     },
-                     host_result, host_clear});
-  if (blis_gemm()) kernels.push_back({"blis/parts",
-                     [&parts](Operands& x) {
-                       parts.run([&](int p) {
-                         const auto [r0, r1] = part_rows(x.g.m, p, parts.count());
-                         if (r1 > r0) blis_rows(x, r0, r1, 1);
-                       });
-                       return true;
-                     },
-                     host_result, host_clear, true});
+  if (!blis_gemm())
+    std::fprintf(stderr, "bench_gemm_kernels: %s: %s\n", CRBM_BENCH_BLIS_LIBRARY, dlerror());
+  if (blis_gemm())
+    kernels.push_back({"blis",
+                       [threads](Operands& x) {
+                         blis_rows(x, 0, x.g.m, threads);
+                         return true;
+                       },
+                       host_result, host_clear});
+  if (blis_gemm())
+    kernels.push_back({"blis/parts",
+                       [&parts](Operands& x) {
+                         parts.run([&](int p) {
+                           const auto [r0, r1] = part_rows(x.g.m, p, parts.count());
+                           if (r1 > r0) blis_rows(x, r0, r1, 1);
+                         });
+                         return true;
+                       },
+                       host_result, host_clear, true});
 #endif
 #ifdef CRBM_BENCH_XSMM
   libxsmm_init();
@@ -360,9 +372,10 @@ int main(int argc, char** argv) {
     if (name && query) std::printf("BLIS runs its '%s' configuration here\n", name(query()));
   }
 #endif
-  std::printf("bench_gemm_kernels: %zu products per CD-10 step of the reference FCRBM, %zu shapes; "
-              "%d threads; each figure the median over %d rounds of the mean of %d calls\n",
-              calls.size(), shapes.size(), threads, rounds, reps);
+  std::printf(
+      "bench_gemm_kernels: %zu products per CD-10 step of the reference FCRBM, %zu shapes; "
+      "%d threads; each figure the median over %d rounds of the mean of %d calls\n",
+      calls.size(), shapes.size(), threads, rounds, reps);
   // times[kernel][shape][round], seconds per call; < 0: the kernel cannot run the shape.
   std::vector<std::vector<std::vector<double>>> times(
       kernels.size(), std::vector<std::vector<double>>(shapes.size()));
@@ -400,15 +413,16 @@ int main(int argc, char** argv) {
   }
   std::printf("\n%-4s %-28s %5s", "", "shape (ta tb m n k beta)", "calls");
   for (const auto& k : kernels) std::printf(" %12s", k.name.c_str());
-  std::printf("  best (>= 10%% ahead of crbm)\n");
+  std::printf("  best (>= 10%% ahead of eigen)\n");
   std::vector<double> step_us(kernels.size(), 0.0);
   double best_step_us = 0;
   for (std::size_t s = 0; s < shapes.size(); ++s) {
     const GemmCall& g = shapes[s]->g;
     const double flops = 2.0 * double(g.m) * double(g.n) * double(g.k);
     char shape[64];
-    std::snprintf(shape, sizeof shape, "%c%c %ld x %ld x %ld b%g", g.trans_a == Transpose::kYes ? 'T' : 'N',
-                  g.trans_b == Transpose::kYes ? 'T' : 'N', long(g.m), long(g.n), long(g.k), double(g.beta));
+    std::snprintf(
+        shape, sizeof shape, "%c%c %ld x %ld x %ld b%g", g.trans_a == Transpose::kYes ? 'T' : 'N',
+        g.trans_b == Transpose::kYes ? 'T' : 'N', long(g.m), long(g.n), long(g.k), double(g.beta));
     std::printf("%-4zu %-28s %5d", s + 1, shape, per_step[s]);
     std::size_t best = 0;
     std::vector<double> med(kernels.size());
@@ -422,12 +436,13 @@ int main(int argc, char** argv) {
       step_us[k] += per_step[s] * med[k] * 1e6;
       if (med[k] < med[best]) best = k;
     }
-    // Adopted only when at least 10% faster than crbm's own GEMM.
+    // Adopted only when at least 10% faster than Eigen on crbm's threads.
     if (med[best] > 0.9 * med[0]) best = 0;
     best_step_us += per_step[s] * med[best] * 1e6;
     std::printf("  %s\n", kernels[best].name.c_str());
   }
-  std::printf("\nthe step's products per kernel (us; shapes a kernel cannot run count crbm's time):\n");
+  std::printf(
+      "\nthe step's products per kernel (us; shapes a kernel cannot run count eigen's time):\n");
   for (std::size_t k = 0; k < kernels.size(); ++k) {
     double total = 0;
     for (std::size_t s = 0; s < shapes.size(); ++s) {
@@ -436,11 +451,11 @@ int main(int argc, char** argv) {
     }
     double worst = 0;
     for (double e : errors[k]) worst = std::max(worst, e);
-    std::printf("  %-12s %8.1f us  %.2fx crbm's   largest error against double: %.1e%s\n",
+    std::printf("  %-12s %8.1f us  %.2fx eigen's   largest error against double: %.1e%s\n",
                 kernels[k].name.c_str(), total, total / step_us[0], worst,
                 worst > 1e-4 ? "  WRONG" : "");
   }
-  std::printf("  %-12s %8.1f us  %.2fx crbm's (the best kernel per shape, if >= 10%% ahead)\n",
+  std::printf("  %-12s %8.1f us  %.2fx eigen's (the best kernel per shape, if >= 10%% ahead)\n",
               "table", best_step_us, best_step_us / step_us[0]);
   return 0;
 }

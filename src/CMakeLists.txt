@@ -83,6 +83,11 @@ set_source_files_properties(${PROJECT_SOURCE_DIR}/backends/cpu/cpu_backend.cpp P
 target_compile_definitions(crbm_core PRIVATE
   CRBM_INSTALL_LIBDIR="${CMAKE_INSTALL_FULL_LIBDIR}"
   $<$<NOT:$<BOOL:${CRBM_BUILD_OPENCL}>>:CRBM_NO_OPENCL_PLUGIN>)
+if(CRBM_WITH_XSMM)
+  target_compile_definitions(crbm_core PRIVATE CRBM_WITH_XSMM)
+  target_include_directories(crbm_core SYSTEM PRIVATE ${CRBM_LIBXSMM_INCLUDE_DIRS})
+  target_link_libraries(crbm PRIVATE PkgConfig::CRBM_LIBXSMM)
+endif()
 target_link_libraries(crbm_io PRIVATE nlohmann_json::nlohmann_json)
 target_link_libraries(crbm_motion PRIVATE nlohmann_json::nlohmann_json PkgConfig::MATIO ZLIB::ZLIB)
 target_link_libraries(crbm PRIVATE BLAS::BLAS nlohmann_json::nlohmann_json

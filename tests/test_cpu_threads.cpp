@@ -152,7 +152,14 @@ TEST_CASE(
     "[core][pool]") {
   crbm::BackendOptions o;
   o.cpu_gemm = "cublas";
-  CHECK_THROWS_WITH(crbm::create_backend("cpu", o), Catch::Contains("auto, openblas, eigen"));
+  CHECK_THROWS_WITH(crbm::create_backend("cpu", o), Catch::Contains("auto, eigen, xsmm, openblas"));
+  // xsmm: libxsmm's kernels where crbm was built with them; otherwise refused, naming libxsmm.
+  o.cpu_gemm = "xsmm";
+  try {
+    CHECK(crbm::create_backend("cpu", o)->name() == "cpu");
+  } catch (const crbm::InvalidArgument& e) {
+    CHECK_THAT(e.what(), Catch::Contains("built without libxsmm"));
+  }
   ScopedEnv env("CRBM_CPU_GEMM", "openblas");
   CHECK(crbm::BackendOptions::from_env().cpu_gemm == "openblas");
   ScopedEnv bad("CRBM_CPU_GEMM", "cublas");

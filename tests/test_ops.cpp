@@ -49,15 +49,19 @@ TEST_CASE("gemm matches a double reference on odd shapes and every transpose", "
   CRBM_BACKEND_UNDER_TEST(be);
   // Few rows (one generated stream), narrow products (fewer than 32 columns: a small model's
   // factors) and both transposed (the OpenCL backend's one-row kernel on CPU devices), the tiled
-  // kernels' shapes, and many rows (CLBlast on GPUs, OpenBLAS).
-  const Shape shapes[] = {{1, 1, 1},    {3, 7, 5},       {1, 600, 200},  {4, 200, 600},
-                          {5, 60, 200}, {17, 33, 9},     {100, 30, 60},  {28, 7, 100},
-                          {9, 31, 1},   {100, 600, 744}, {100, 200, 600}};
+  // kernels' shapes, uneven parts (97 rows over the CPU backend's threads), and many rows
+  // (CLBlast on GPUs, OpenBLAS, libxsmm's kernels on the CPU backend).
+  const Shape shapes[] = {{1, 1, 1},    {3, 7, 5},     {1, 600, 200},   {4, 200, 600},
+                          {5, 60, 200}, {17, 33, 9},   {100, 30, 60},   {28, 7, 100},
+                          {9, 31, 1},   {97, 64, 200}, {100, 600, 744}, {100, 200, 600}};
+  // alpha 1 with beta 1 or 0 are the products libxsmm's kernels take on the CPU backend.
+  const std::pair<float, float> scales[] = {{0.75f, -0.5f}, {1.0f, 1.0f}, {1.0f, 0.0f}};
   for (const auto& s : shapes) {
-    for (int t = 0; t < 4; ++t) {
+    for (int t = 0; t < 12; ++t) {
       const bool ta = t & 1, tb = t & 2;
-      const float alpha = 0.75f, beta = t == 3 ? 0.0f : -0.5f;
-      INFO("m=" << s.m << " n=" << s.n << " k=" << s.k << " ta=" << ta << " tb=" << tb);
+      const float alpha = scales[t / 4].first, beta = scales[t / 4].second;
+      INFO("m=" << s.m << " n=" << s.n << " k=" << s.k << " ta=" << ta << " tb=" << tb
+                << " alpha=" << alpha << " beta=" << beta);
       const auto av = random_values(s.m * s.k, 1 + t);
       const auto bv = random_values(s.k * s.n, 2 + t);
       auto cv = random_values(s.m * s.n, 3 + t);

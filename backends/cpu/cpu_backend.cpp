@@ -1,9 +1,13 @@
 // CPU backend. Eigen maps do the elementwise passes and the products, each pass split by rows over
-// the backend's WorkerPool when it is large enough to pay for the split; OpenBLAS runs the
+// the backend's WorkerPool when it is large enough to pay for the split; where crbm is built with
+// libxsmm, its JIT kernels run the products of a fixed table on the same parts; OpenBLAS runs the
 // products on request (CRBM_CPU_GEMM=openblas). See "How the CPU backend uses the cores" below.
 #include "cpu/cpu_backend.hpp"
 
 #include <cblas.h>
+#ifdef CRBM_WITH_XSMM
+#include <libxsmm.h>
+#endif
 
 // Eigen must not start threads of its own inside products: the WorkerPool splits them.
 #define EIGEN_DONT_PARALLELIZE
@@ -14,6 +18,7 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <mutex>
 #include <new>
 
 #include "cpu/worker_pool.hpp"
@@ -141,19 +146,30 @@ void for_each_draw_tile(WorkerPool& pool, std::int64_t n, const RandomDraw& draw
   });
 }
 
-// Which GEMM runs the products (BackendOptions::cpu_gemm, CRBM_CPU_GEMM): auto (the default) or
-// eigen: Eigen, split by rows over the backend's threads with every other pass; openblas: OpenBLAS
-// on its own threads, and then every other pass on the calling thread alone (two teams of spinning
-// threads on the same cores slow each other down: a CD step took 9.9 ms with both, 6.4 with the
-// pool alone). OpenBLAS's products alone are about as fast (10-15% faster or slower over a CD
-// step's products here, with the machine's load), but it splits them its own way, which costs the
-// passes around them (see above).
-enum class GemmChoice { kEigen, kOpenblas };
+// Which GEMM runs the products (BackendOptions::cpu_gemm, CRBM_CPU_GEMM). auto (the default):
+// the kernel the table below names for the product's shape, on the backend's threads; eigen:
+// Eigen for every product, split by rows over the backend's threads with every other pass; xsmm:
+// libxsmm for every product it can run; openblas: OpenBLAS on its own threads, and then every
+// other pass on the calling thread alone (two teams of spinning threads on the same cores slow
+// each other down: a CD step took 9.9 ms with both, 6.4 with the pool alone). OpenBLAS's products
+// alone are about as fast as Eigen's (10-15% faster or slower over a CD step's products here,
+// with the machine's load), but it splits them its own way, which costs the passes around them.
+enum class GemmChoice { kAuto, kEigen, kXsmm, kOpenblas };
 
 GemmChoice gemm_choice(const std::string& choice) {
-  if (choice.empty() || choice == "auto" || choice == "eigen") return GemmChoice::kEigen;
+  if (choice.empty() || choice == "auto") return GemmChoice::kAuto;
+  if (choice == "eigen") return GemmChoice::kEigen;
   if (choice == "openblas") return GemmChoice::kOpenblas;
-  throw InvalidArgument("cpu_gemm '" + choice + "' is not one of: auto, openblas, eigen");
+  if (choice == "xsmm") {
+#ifdef CRBM_WITH_XSMM
+    return GemmChoice::kXsmm;
+#else
+    throw InvalidArgument(
+        "cpu_gemm 'xsmm': this crbm was built without libxsmm (install libxsmm-dev and "
+        "configure with -DCRBM_XSMM=ON)");
+#endif
+  }
+  throw InvalidArgument("cpu_gemm '" + choice + "' is not one of: auto, eigen, xsmm, openblas");
 }
 
 // Rows [r0, r1) of C = alpha op(A) op(B) + beta C, with Eigen on the calling thread.
@@ -176,10 +192,59 @@ void eigen_gemm_rows(Transpose ta, Transpose tb, float alpha, const Tensor& a, c
     cm.noalias() += alpha * am.middleCols(r0, r1 - r0).transpose() * bm.transpose();
 }
 
-// C = alpha op(A) op(B) + beta C with Eigen, C's rows split over the pool like every other pass.
-// Returns whether it was split.
-bool eigen_gemm(WorkerPool& pool, Transpose ta, Transpose tb, float alpha, const Tensor& a,
-                const Tensor& b, float beta, const Tensor& c, double flops) {
+// libxsmm (1.17) JIT-compiles a kernel per shape, for op(B) = B, alpha 1 and beta 0 or 1.
+bool xsmm_can_run(Transpose tb, float alpha, float beta) {
+#ifdef CRBM_WITH_XSMM
+  return tb == Transpose::kNo && alpha == 1.0f && (beta == 0.0f || beta == 1.0f);
+#else
+  (void)tb, (void)alpha, (void)beta;
+  return false;
+#endif
+}
+
+// The products auto gives libxsmm: those it can run whose every dimension is at least 32. On the
+// reference CD step's shapes (bench_gemm_kernels, 3 rounds; docs/performance.md) its kernels ran
+// those 1.3-1.7x faster than Eigen on the same parts, and the others (a dimension of 7) slower.
+// A fixed rule of the shape, so that a run is reproducible and a resume bit-exact.
+bool xsmm_table(Transpose tb, std::int64_t m, std::int64_t n, std::int64_t k, float alpha,
+                float beta) {
+  return xsmm_can_run(tb, alpha, beta) && std::min({m, n, k}) >= 32;
+}
+
+#ifdef CRBM_WITH_XSMM
+// Rows [r0, r1) of C = op(A) B + beta C with libxsmm's kernel for them; false if libxsmm has none.
+// libxsmm is column-major: row-major C = op(A) B is column-major C^T = B^T op(A)^T, whose "A" is
+// our B (n x k, leading dimension n) and "B" our op(A)'s rows (transposed when A is stored k x m).
+bool xsmm_gemm_rows(Transpose ta, const Tensor& a, const Tensor& b, float beta, const Tensor& c,
+                    std::int64_t r0, std::int64_t r1) {
+  const bool tA = ta == Transpose::kYes;
+  const libxsmm_blasint m = libxsmm_blasint(c.cols()), n = libxsmm_blasint(r1 - r0),
+                        k = libxsmm_blasint(b.rows()), lda = libxsmm_blasint(b.cols()),
+                        ldb = libxsmm_blasint(a.cols()), ldc = libxsmm_blasint(c.cols());
+  const float alpha = 1.0f;
+  const int flags = tA ? LIBXSMM_GEMM_FLAG_TRANS_B : LIBXSMM_GEMM_FLAG_NONE;
+  const libxsmm_smmfunction kernel =
+      libxsmm_smmdispatch(m, n, k, &lda, &ldb, &ldc, &alpha, &beta, &flags, nullptr);
+  if (!kernel) return false;
+  const float* rows = tA ? ptr(a) + r0 : ptr(a) + r0 * a.cols();
+  kernel(ptr(b), rows, ptr(c) + r0 * c.cols());
+  return true;
+}
+#endif
+
+// C = alpha op(A) op(B) + beta C, C's rows split over the pool like every other pass; each part
+// runs libxsmm's kernel when `xsmm` (and libxsmm has one for it), Eigen otherwise. Returns
+// whether it was split.
+bool pool_gemm(WorkerPool& pool, bool xsmm, Transpose ta, Transpose tb, float alpha,
+               const Tensor& a, const Tensor& b, float beta, const Tensor& c, double flops) {
+  const auto rows = [&](std::int64_t r0, std::int64_t r1) {
+#ifdef CRBM_WITH_XSMM
+    if (xsmm && xsmm_gemm_rows(ta, a, b, beta, c, r0, r1)) return;
+#else
+    (void)xsmm;
+#endif
+    eigen_gemm_rows(ta, tb, alpha, a, b, beta, c, r0, r1);
+  };
   const std::int64_t m = c.rows();
   const int parts = pool.threads();
   // A^T B sums over the rows of A and B, which are the batch in the models' gradient products:
@@ -188,13 +253,13 @@ bool eigen_gemm(WorkerPool& pool, Transpose ta, Transpose tb, float alpha, const
   const std::int64_t sum_rows = ta == Transpose::kYes ? a.rows() : 2 * kMinRowsPerPart;
   if (parts == 1 || flops < kSplitFlops || m < 2 * kMinRowsPerPart ||
       sum_rows < 2 * kMinRowsPerPart) {
-    eigen_gemm_rows(ta, tb, alpha, a, b, beta, c, 0, m);
+    rows(0, m);
     return false;
   }
   const std::int64_t chunk = (m + parts - 1) / parts;
   pool.run(parts, [&](int p) {
     const std::int64_t r0 = std::min(m, p * chunk), r1 = std::min(m, r0 + chunk);
-    if (r0 < r1) eigen_gemm_rows(ta, tb, alpha, a, b, beta, c, r0, r1);
+    if (r0 < r1) rows(r0, r1);
   });
   return true;
 }
@@ -204,7 +269,12 @@ class CpuBackend final : public BackendImplementation {
   explicit CpuBackend(const BackendOptions& options)
       : options_(options),
         gemm_(gemm_choice(options.cpu_gemm)),
-        pool_(gemm_ == GemmChoice::kOpenblas ? 1 : cpu_thread_count(options.cpu_threads)) {}
+        pool_(gemm_ == GemmChoice::kOpenblas ? 1 : cpu_thread_count(options.cpu_threads)) {
+#ifdef CRBM_WITH_XSMM
+    static std::once_flag xsmm_ready;
+    std::call_once(xsmm_ready, [] { libxsmm_init(); });
+#endif
+  }
   DeviceInfo device() const override { return cpu_device_info(options_); }
 
  protected:
@@ -246,8 +316,11 @@ class CpuBackend final : public BackendImplementation {
       return;
     }
     const double flops = 2.0 * double(m) * double(n) * double(k);
-    if (gemm_ == GemmChoice::kEigen) {
-      host(c).rows_split = eigen_gemm(pool_, trans_a, trans_b, alpha, a, b, beta, c, flops);
+    if (gemm_ != GemmChoice::kOpenblas) {
+      const bool xsmm = gemm_ == GemmChoice::kXsmm ? xsmm_can_run(trans_b, alpha, beta)
+                                                   : gemm_ == GemmChoice::kAuto &&
+                                                         xsmm_table(trans_b, m, n, k, alpha, beta);
+      host(c).rows_split = pool_gemm(pool_, xsmm, trans_a, trans_b, alpha, a, b, beta, c, flops);
       return;
     }
     host(c).rows_split = false;

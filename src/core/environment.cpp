@@ -34,7 +34,7 @@ BackendOptions BackendOptions::from_env() {
   BackendOptions o;
   o.device = get("CRBM_OPENCL_DEVICE");
   o.cpu_gemm = get("CRBM_CPU_GEMM");
-  check_choice("CRBM_CPU_GEMM", o.cpu_gemm, {"auto", "openblas", "eigen"});
+  check_choice("CRBM_CPU_GEMM", o.cpu_gemm, {"auto", "eigen", "xsmm", "openblas"});
   if (const std::string threads = get("CRBM_CPU_THREADS"); !threads.empty()) {
     char* end = nullptr;
     const long n = std::strtol(threads.c_str(), &end, 10);
