@@ -192,12 +192,15 @@ void eigen_gemm_rows(Transpose ta, Transpose tb, float alpha, const Tensor& a, c
     cm.noalias() += alpha * am.middleCols(r0, r1 - r0).transpose() * bm.transpose();
 }
 
-// libxsmm (1.17) JIT-compiles a kernel per shape, for op(B) = B, alpha 1 and beta 0 or 1.
-bool xsmm_can_run(Transpose tb, float alpha, float beta) {
+// libxsmm (1.17) JIT-compiles a kernel per shape, for op(B) = B, alpha 1 and beta 0 or 1, with
+// dimensions in its (32-bit) index type.
+bool xsmm_can_run(Transpose tb, std::int64_t m, std::int64_t n, std::int64_t k, float alpha,
+                  float beta) {
 #ifdef CRBM_WITH_XSMM
-  return tb == Transpose::kNo && alpha == 1.0f && (beta == 0.0f || beta == 1.0f);
+  return tb == Transpose::kNo && alpha == 1.0f && (beta == 0.0f || beta == 1.0f) &&
+         std::max({m, n, k}) < (std::int64_t{1} << 30);
 #else
-  (void)tb, (void)alpha, (void)beta;
+  (void)tb, (void)m, (void)n, (void)k, (void)alpha, (void)beta;
   return false;
 #endif
 }
@@ -208,7 +211,7 @@ bool xsmm_can_run(Transpose tb, float alpha, float beta) {
 // A fixed rule of the shape, so that a run is reproducible and a resume bit-exact.
 bool xsmm_table(Transpose tb, std::int64_t m, std::int64_t n, std::int64_t k, float alpha,
                 float beta) {
-  return xsmm_can_run(tb, alpha, beta) && std::min({m, n, k}) >= 32;
+  return xsmm_can_run(tb, m, n, k, alpha, beta) && std::min({m, n, k}) >= 32;
 }
 
 #ifdef CRBM_WITH_XSMM
@@ -317,7 +320,7 @@ class CpuBackend final : public BackendImplementation {
     }
     const double flops = 2.0 * double(m) * double(n) * double(k);
     if (gemm_ != GemmChoice::kOpenblas) {
-      const bool xsmm = gemm_ == GemmChoice::kXsmm ? xsmm_can_run(trans_b, alpha, beta)
+      const bool xsmm = gemm_ == GemmChoice::kXsmm ? xsmm_can_run(trans_b, m, n, k, alpha, beta)
                                                    : gemm_ == GemmChoice::kAuto &&
                                                          xsmm_table(trans_b, m, n, k, alpha, beta);
       host(c).rows_split = pool_gemm(pool_, xsmm, trans_a, trans_b, alpha, a, b, beta, c, flops);
