@@ -82,6 +82,9 @@ crbm_backend_test(test_library test_library.cpp)
 # the internal target's objects.
 add_executable(test_core test_core.cpp test_motion.cpp test_quality.cpp test_foot_cleanup.cpp test_cpu_threads.cpp)
 target_link_libraries(test_core PRIVATE crbm_test_harness crbm_worker_pool)
+if(CRBM_WITH_XSMM)  # which answer CRBM_CPU_GEMM=xsmm must give
+  target_compile_definitions(test_core PRIVATE CRBM_TEST_WITH_XSMM)
+endif()
 crbm_discover(test_core "core." "" core)
 
 # ---- the command line, the plugin boundary and the link rule ------------------------------------

@@ -155,11 +155,11 @@ TEST_CASE(
   CHECK_THROWS_WITH(crbm::create_backend("cpu", o), Catch::Contains("auto, eigen, xsmm, openblas"));
   // xsmm: libxsmm's kernels where crbm was built with them; otherwise refused, naming libxsmm.
   o.cpu_gemm = "xsmm";
-  try {
-    CHECK(crbm::create_backend("cpu", o)->name() == "cpu");
-  } catch (const crbm::InvalidArgument& e) {
-    CHECK_THAT(e.what(), Catch::Contains("built without libxsmm"));
-  }
+#ifdef CRBM_TEST_WITH_XSMM
+  CHECK(crbm::create_backend("cpu", o)->name() == "cpu");
+#else
+  CHECK_THROWS_WITH(crbm::create_backend("cpu", o), Catch::Contains("built without libxsmm"));
+#endif
   ScopedEnv env("CRBM_CPU_GEMM", "openblas");
   CHECK(crbm::BackendOptions::from_env().cpu_gemm == "openblas");
   ScopedEnv bad("CRBM_CPU_GEMM", "cublas");
