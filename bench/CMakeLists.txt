@@ -6,7 +6,8 @@ crbm_use_eigen(bench_backend)
 target_compile_options(bench_backend PRIVATE ${CRBM_WARNINGS})
 
 # GEMM kernels at the CD step's shapes (issue 23): crbm's, OpenBLAS's, and where installed BLIS
-# (libblis-dev) and libxsmm (libxsmm-dev). Neither is a dependency of the library.
+# (libblis-dev, used by nothing else) and libxsmm (libxsmm-dev; looked up here on its own, so that
+# it is measured even in a build with CRBM_XSMM=OFF).
 add_executable(bench_gemm_kernels gemm_kernels.cpp)
 target_link_libraries(bench_gemm_kernels PRIVATE crbm)
 target_compile_options(bench_gemm_kernels PRIVATE ${CRBM_WARNINGS})
