@@ -5,11 +5,11 @@ target_link_libraries(bench_backend PRIVATE crbm)
 crbm_use_eigen(bench_backend)
 target_compile_options(bench_backend PRIVATE ${CRBM_WARNINGS})
 
-# GEMM kernels at the CD step's shapes (issue 23): crbm's, OpenBLAS's, and where installed BLIS
-# (libblis-dev, used by nothing else) and libxsmm (libxsmm-dev; looked up here on its own, so that
-# it is measured even in a build with CRBM_XSMM=OFF).
+# GEMM kernels at the CD step's shapes (issue 23): the CPU backend's choices (Eigen, libxsmm where
+# crbm has it, OpenBLAS) and, where libblis-dev is installed, BLIS, which nothing else uses. The
+# per-part kernels run on crbm's own WorkerPool.
 add_executable(bench_gemm_kernels gemm_kernels.cpp)
-target_link_libraries(bench_gemm_kernels PRIVATE crbm)
+target_link_libraries(bench_gemm_kernels PRIVATE crbm crbm_worker_pool)
 target_compile_options(bench_gemm_kernels PRIVATE ${CRBM_WARNINGS})
 find_path(CRBM_BLIS_INCLUDE blis.h PATH_SUFFIXES x86_64-linux-gnu/blis-openmp x86_64-linux-gnu/blis-pthread blis)
 find_library(CRBM_BLIS_LIBRARY blis PATH_SUFFIXES x86_64-linux-gnu/blis-openmp x86_64-linux-gnu/blis-pthread)
@@ -22,16 +22,7 @@ if(CRBM_BLIS_INCLUDE AND CRBM_BLIS_LIBRARY)
   target_compile_definitions(bench_gemm_kernels PRIVATE CRBM_BENCH_BLIS
     "CRBM_BENCH_BLIS_LIBRARY=\"${CRBM_BLIS_REAL}\"")
 endif()
-find_package(PkgConfig QUIET)
-if(PKG_CONFIG_FOUND)
-  pkg_check_modules(CRBM_XSMM QUIET IMPORTED_TARGET libxsmm)
-  if(CRBM_XSMM_FOUND)
-    # libxsmm falls back to a BLAS sgemm_ for shapes it does not JIT: OpenBLAS, as in the library.
-    target_link_libraries(bench_gemm_kernels PRIVATE PkgConfig::CRBM_XSMM BLAS::BLAS)
-    target_compile_definitions(bench_gemm_kernels PRIVATE CRBM_BENCH_XSMM)
-  endif()
-endif()
-message(STATUS "crbm: bench_gemm_kernels with BLIS: ${CRBM_BLIS_LIBRARY}, libxsmm: ${CRBM_XSMM_FOUND}")
+message(STATUS "crbm: bench_gemm_kernels with BLIS: ${CRBM_BLIS_LIBRARY}")
 
 # CLBlast parameter timing for backends/opencl/gemm_tuning.cpp (bench/tune_clblast.sh runs it).
 if(CRBM_BUILD_OPENCL)

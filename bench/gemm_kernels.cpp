@@ -2,31 +2,29 @@
 // reference FCRBM's CD-10 step (D 60, n 12, H 600, F 200, Z 100, 7 labels, batch 100) records its
 // products; each distinct shape is then timed with every kernel of this build, in rounds:
 //   eigen       Eigen, split by rows over crbm's threads (the CPU backend, CRBM_CPU_GEMM=eigen)
-//   auto        the CPU backend's default: its table's libxsmm kernels or Eigen, on the same parts
+//   auto        the CPU backend's default: libxsmm's kernels on the same parts for every product
+//               they take, where crbm is built with libxsmm, Eigen for the rest (op(B) = B^T)
 //   openblas    OpenBLAS on its own threads (the CPU backend with CRBM_CPU_GEMM=openblas)
 //   blis        BLIS on its own threads (bli_sgemm_ex with the thread count in its runtime)
-//   blis/parts  BLIS single-threaded on each part of C's rows, on this program's threads
-//   xsmm/parts  libxsmm's JIT kernel on each part, where libxsmm makes one for the shape
+//   blis/parts  BLIS single-threaded on each part of C's rows, on a crbm WorkerPool
 // and the step's products are summed per kernel, with the best kernel per shape beside them.
 //   bench_gemm_kernels [--rounds 3] [--reps 30] [--threads N]
 #include <algorithm>
 #include <array>
-#include <atomic>
 #include <chrono>
 #include <cmath>
-#include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <functional>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <string>
 #include <thread>
 #include <tuple>
 #include <vector>
 
+#include "cpu/worker_pool.hpp"
 #include "crbm/factored_conditional_rbm.hpp"
 #include "crbm/instrumentation.hpp"
 #include "crbm/registry.hpp"
@@ -35,9 +33,6 @@
 #ifdef CRBM_BENCH_BLIS
 #include <blis.h>
 #include <dlfcn.h>
-#endif
-#ifdef CRBM_BENCH_XSMM
-#include <libxsmm.h>
 #endif
 
 using namespace crbm;
@@ -49,69 +44,6 @@ double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
-
-// Persistent threads for the split kernels. While a session is open they spin between calls (as
-// crbm's pool does while a step runs), so that a split call pays no wake-up; outside one they
-// sleep, so that they take no core from the kernels timed on their own threads.
-class Parts {
- public:
-  explicit Parts(int parts) : parts_(parts) {
-    for (int i = 1; i < parts; ++i) {
-      threads_.emplace_back([this, i] {
-        std::uint64_t seen = 0;
-        for (;;) {
-          {
-            std::unique_lock<std::mutex> lock(mutex_);
-            wake_.wait(lock, [&] { return active_ || quit_; });
-            if (quit_) return;
-          }
-          std::uint64_t g;
-          while ((g = generation_.load(std::memory_order_acquire)) == seen && active_) {
-          }
-          if (g == seen) continue;  // the session closed
-          seen = g;
-          (*job_)(i);
-          done_.fetch_add(1, std::memory_order_acq_rel);
-        }
-      });
-    }
-  }
-  ~Parts() {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      quit_ = true;
-    }
-    wake_.notify_all();
-    for (auto& t : threads_) t.join();
-  }
-  void open() {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      active_ = true;
-    }
-    wake_.notify_all();
-  }
-  void close() { active_ = false; }
-  int count() const { return parts_; }
-  void run(const std::function<void(int)>& f) {
-    job_ = &f;
-    done_.store(0);
-    generation_.fetch_add(1, std::memory_order_acq_rel);
-    f(0);
-    while (done_.load(std::memory_order_acquire) < parts_ - 1) {
-    }
-  }
-
- private:
-  int parts_;
-  std::vector<std::thread> threads_;
-  std::mutex mutex_;
-  std::condition_variable wake_;
-  std::atomic<std::uint64_t> generation_{0};
-  std::atomic<int> done_{0};
-  std::atomic<bool> active_{false}, quit_{false};
-  const std::function<void(int)>* job_ = nullptr;
-};
 
 // Row-major operands of one product, on the host.
 struct Operands {
@@ -130,7 +62,7 @@ struct Operands {
   const float* a_rows(std::int64_t r0) const { return a.data() + (ta() ? r0 : r0 * g.k); }
 };
 
-using Kernel = std::function<bool(Operands&)>;  // false: this kernel cannot run the shape
+using Kernel = std::function<void(Operands&)>;
 // C as the kernel left it, for the check against a double reference.
 using Result = std::function<std::vector<float>(Operands&)>;
 
@@ -159,7 +91,6 @@ BackendKernel backend_kernel(Backend& be) {
       it = tensors->emplace(&x, t).first;
     }
     be.gemm(x.g.trans_a, x.g.trans_b, 1.0f, it->second[0], it->second[1], x.g.beta, it->second[2]);
-    return true;
   };
   k.result = [&be, tensors](Operands& x) { return be.download(tensors->at(&x)[2]); };
   k.clear = [&be, tensors](Operands& x) { be.fill(tensors->at(&x)[2], 0.0f); };
@@ -207,22 +138,6 @@ void blis_rows(Operands& x, std::int64_t r0, std::int64_t r1, dim_t threads) {
               x.tb() ? BLIS_TRANSPOSE : BLIS_NO_TRANSPOSE, r1 - r0, g.n, g.k, &alpha,
               const_cast<float*>(x.a_rows(r0)), x.ta() ? g.m : g.k, 1, x.b.data(),
               x.tb() ? g.k : g.n, 1, &beta, x.c.data() + r0 * g.n, g.n, 1, nullptr, &rntm);
-}
-#endif
-
-#ifdef CRBM_BENCH_XSMM
-// libxsmm is column-major: row-major C = op(A) op(B) is column-major C^T = op(B)^T op(A)^T.
-libxsmm_smmfunction xsmm_kernel(const Operands& x, std::int64_t rows) {
-  const GemmCall& g = x.g;
-  const libxsmm_blasint m = libxsmm_blasint(g.n), n = libxsmm_blasint(rows),
-                        k = libxsmm_blasint(g.k);
-  const libxsmm_blasint lda = x.tb() ? libxsmm_blasint(g.k) : libxsmm_blasint(g.n);
-  const libxsmm_blasint ldb = x.ta() ? libxsmm_blasint(g.m) : libxsmm_blasint(g.k);
-  const libxsmm_blasint ldc = libxsmm_blasint(g.n);
-  const int flags =
-      (x.tb() ? LIBXSMM_GEMM_FLAG_TRANS_A : 0) | (x.ta() ? LIBXSMM_GEMM_FLAG_TRANS_B : 0);
-  const float alpha = 1.0f, beta = g.beta;
-  return libxsmm_smmdispatch(m, n, k, &lda, &ldb, &ldc, &alpha, &beta, &flags, nullptr);
 }
 #endif
 
@@ -303,16 +218,13 @@ int main(int argc, char** argv) {
     per_step.push_back(n);
   }
 
-  Parts parts(threads);
+  WorkerPool parts(threads);  // crbm's own threads, for the kernels run per part
   struct Entry {
     std::string name;
     Kernel run;
     Result result;                         // C after one call from C = 0
     std::function<void(Operands&)> clear;  // C = 0
-    bool split = false;                    // runs on the Parts threads
   };
-  const auto host_result = [](Operands& x) { return x.c; };
-  const auto host_clear = [](Operands& x) { std::fill(x.c.begin(), x.c.end(), 0.0f); };
   std::vector<Entry> kernels;
   for (auto [name, be] :
        {std::make_pair("eigen", crbm_cpu.get()), std::make_pair("auto", crbm_auto.get()),
@@ -321,45 +233,22 @@ int main(int argc, char** argv) {
     kernels.push_back({name, k.run, k.result, k.clear});
   }
 #ifdef CRBM_BENCH_BLIS
-  if (!blis_gemm())
+  const auto host_result = [](Operands& x) { return x.c; };
+  const auto host_clear = [](Operands& x) { std::fill(x.c.begin(), x.c.end(), 0.0f); };
+  if (!blis_gemm()) {
     std::fprintf(stderr, "bench_gemm_kernels: %s: %s\n", CRBM_BENCH_BLIS_LIBRARY, dlerror());
-  if (blis_gemm())
-    kernels.push_back({"blis",
-                       [threads](Operands& x) {
-                         blis_rows(x, 0, x.g.m, threads);
-                         return true;
-                       },
+  } else {
+    kernels.push_back({"blis", [threads](Operands& x) { blis_rows(x, 0, x.g.m, threads); },
                        host_result, host_clear});
-  if (blis_gemm())
     kernels.push_back({"blis/parts",
                        [&parts](Operands& x) {
-                         parts.run([&](int p) {
-                           const auto [r0, r1] = part_rows(x.g.m, p, parts.count());
+                         parts.run(parts.threads(), [&](int p) {
+                           const auto [r0, r1] = part_rows(x.g.m, p, parts.threads());
                            if (r1 > r0) blis_rows(x, r0, r1, 1);
                          });
-                         return true;
                        },
-                       host_result, host_clear, true});
-#endif
-#ifdef CRBM_BENCH_XSMM
-  libxsmm_init();
-  kernels.push_back({"xsmm/parts",
-                     [&parts](Operands& x) {
-                       std::vector<libxsmm_smmfunction> fns(std::size_t(parts.count()));
-                       for (int p = 0; p < parts.count(); ++p) {
-                         const auto [r0, r1] = part_rows(x.g.m, p, parts.count());
-                         if (r1 > r0 && !(fns[std::size_t(p)] = xsmm_kernel(x, r1 - r0)))
-                           return false;
-                       }
-                       parts.run([&](int p) {
-                         const auto [r0, r1] = part_rows(x.g.m, p, parts.count());
-                         if (r1 <= r0) return;
-                         // Column-major C^T = op(B)^T op(A)^T: libxsmm's "A" is our B.
-                         fns[std::size_t(p)](x.b.data(), x.a_rows(r0), x.c.data() + r0 * x.g.n);
-                       });
-                       return true;
-                     },
-                     host_result, host_clear, true});
+                       host_result, host_clear});
+  }
 #endif
 
 #ifdef CRBM_BENCH_BLIS
@@ -376,38 +265,32 @@ int main(int argc, char** argv) {
       "bench_gemm_kernels: %zu products per CD-10 step of the reference FCRBM, %zu shapes; "
       "%d threads; each figure the median over %d rounds of the mean of %d calls\n",
       calls.size(), shapes.size(), threads, rounds, reps);
-  // times[kernel][shape][round], seconds per call; < 0: the kernel cannot run the shape.
+  // times[kernel][shape][round], seconds per call.
   std::vector<std::vector<std::vector<double>>> times(
       kernels.size(), std::vector<std::vector<double>>(shapes.size()));
   // Every kernel's product once from C = 0, against a double reference.
-  std::vector<std::vector<double>> errors(kernels.size(), std::vector<double>(shapes.size(), -1));
+  std::vector<double> worst_error(kernels.size(), 0.0);
   for (std::size_t k = 0; k < kernels.size(); ++k) {
-    if (kernels[k].split) parts.open();
-    for (std::size_t s = 0; s < shapes.size(); ++s) {
-      Operands& x = *shapes[s];
-      if (!kernels[k].run(x)) continue;  // cannot run the shape (made its operands)
-      kernels[k].clear(x);
-      kernels[k].run(x);
-      errors[k][s] = relative_error(x, kernels[k].result(x));
+    for (auto& x : shapes) {
+      kernels[k].run(*x);  // makes the backends' operands
+      kernels[k].clear(*x);
+      kernels[k].run(*x);
+      worst_error[k] = std::max(worst_error[k], relative_error(*x, kernels[k].result(*x)));
     }
-    parts.close();
   }
   for (int r = 0; r < rounds; ++r) {
     for (std::size_t s = 0; s < shapes.size(); ++s) {
       for (std::size_t k = 0; k < kernels.size(); ++k) {
         Operands& x = *shapes[s];
-        if (errors[k][s] < 0) {
-          times[k][s].push_back(-1);
-          continue;
-        }
-        if (kernels[k].split) parts.open();
+        // The previous kernel's pool threads yield for up to 2 ms before they sleep: let them,
+        // so that they take no core from this one.
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
         kernels[k].run(x);  // warm-up
         crbm_cpu->synchronize();
         const auto start = Clock::now();
         for (int i = 0; i < reps; ++i) kernels[k].run(x);
         crbm_cpu->synchronize();
         times[k][s].push_back(std::chrono::duration<double>(Clock::now() - start).count() / reps);
-        parts.close();
       }
     }
   }
@@ -428,10 +311,6 @@ int main(int argc, char** argv) {
     std::vector<double> med(kernels.size());
     for (std::size_t k = 0; k < kernels.size(); ++k) {
       med[k] = median(times[k][s]);
-      if (med[k] < 0) {
-        std::printf(" %12s", "-");
-        continue;
-      }
       std::printf(" %5.1f %6.1fG", med[k] * 1e6, flops / med[k] * 1e-9);
       step_us[k] += per_step[s] * med[k] * 1e6;
       if (med[k] < med[best]) best = k;
@@ -441,19 +320,11 @@ int main(int argc, char** argv) {
     best_step_us += per_step[s] * med[best] * 1e6;
     std::printf("  %s\n", kernels[best].name.c_str());
   }
-  std::printf(
-      "\nthe step's products per kernel (us; shapes a kernel cannot run count eigen's time):\n");
+  std::printf("\nthe step's products per kernel (us):\n");
   for (std::size_t k = 0; k < kernels.size(); ++k) {
-    double total = 0;
-    for (std::size_t s = 0; s < shapes.size(); ++s) {
-      const double t = median(times[k][s]);
-      total += per_step[s] * (t < 0 ? median(times[0][s]) : t) * 1e6;
-    }
-    double worst = 0;
-    for (double e : errors[k]) worst = std::max(worst, e);
     std::printf("  %-12s %8.1f us  %.2fx eigen's   largest error against double: %.1e%s\n",
-                kernels[k].name.c_str(), total, total / step_us[0], worst,
-                worst > 1e-4 ? "  WRONG" : "");
+                kernels[k].name.c_str(), step_us[k], step_us[k] / step_us[0], worst_error[k],
+                worst_error[k] > 1e-4 ? "  WRONG" : "");
   }
   std::printf("  %-12s %8.1f us  %.2fx eigen's (the best kernel per shape, if >= 10%% ahead)\n",
               "table", best_step_us, best_step_us / step_us[0]);

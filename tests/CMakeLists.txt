@@ -63,14 +63,10 @@ function(crbm_backend_test name)
 endfunction()
 
 crbm_backend_test(test_ops test_ops.cpp)
-# Each CPU GEMM choice through the same gemm cases: auto (above) runs libxsmm's kernels on the
-# shapes of its table and Eigen on the rest; eigen and xsmm force one (xsmm where crbm has it).
+# Eigen through the same gemm cases: auto (above) runs libxsmm's kernels, where crbm has them, on
+# every product they take (xsmm is the same choice), and Eigen on the rest.
 add_test(NAME cpu.gemm_eigen COMMAND test_ops --backend cpu "[gemm]")
 set_tests_properties(cpu.gemm_eigen PROPERTIES LABELS cpu ENVIRONMENT "${CRBM_TEST_ENV};CRBM_CPU_GEMM=eigen")
-if(CRBM_WITH_XSMM)
-  add_test(NAME cpu.gemm_xsmm COMMAND test_ops --backend cpu "[gemm]")
-  set_tests_properties(cpu.gemm_xsmm PROPERTIES LABELS cpu ENVIRONMENT "${CRBM_TEST_ENV};CRBM_CPU_GEMM=xsmm")
-endif()
 crbm_backend_test(test_models test_models.cpp)
 crbm_backend_test(test_training test_training.cpp)
 target_link_libraries(test_training PRIVATE Threads::Threads)

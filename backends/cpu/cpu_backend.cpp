@@ -1,6 +1,6 @@
 // CPU backend. Eigen maps do the elementwise passes and the products, each pass split by rows over
 // the backend's WorkerPool when it is large enough to pay for the split; where crbm is built with
-// libxsmm, its JIT kernels run the products of a fixed table on the same parts; OpenBLAS runs the
+// libxsmm, its JIT kernels run on the same parts every product they can; OpenBLAS runs the
 // products on request (CRBM_CPU_GEMM=openblas). See "How the CPU backend uses the cores" below.
 #include "cpu/cpu_backend.hpp"
 
@@ -147,14 +147,15 @@ void for_each_draw_tile(WorkerPool& pool, std::int64_t n, const RandomDraw& draw
 }
 
 // Which GEMM runs the products (BackendOptions::cpu_gemm, CRBM_CPU_GEMM). auto (the default):
-// the kernel the table below names for the product's shape, on the backend's threads; eigen:
-// Eigen for every product, split by rows over the backend's threads with every other pass; xsmm:
-// libxsmm for every product it can run; openblas: OpenBLAS on its own threads, and then every
+// libxsmm for every product it can run (xsmm_can_run: a fixed rule of the shape, so a run is
+// reproducible and a resume bit-exact) where crbm is built with it, Eigen for the rest, split by
+// rows over the backend's threads with every other pass; xsmm: the same, refused where crbm has
+// no libxsmm; eigen: Eigen for every product; openblas: OpenBLAS on its own threads, and then every
 // other pass on the calling thread alone (two teams of spinning threads on the same cores slow
 // each other down: a CD step took 9.9 ms with both, 6.4 with the pool alone). OpenBLAS's products
 // alone are about as fast as Eigen's (10-15% faster or slower over a CD step's products here,
 // with the machine's load), but it splits them its own way, which costs the passes around them.
-enum class GemmChoice { kAuto, kEigen, kXsmm, kOpenblas };
+enum class GemmChoice { kAuto, kEigen, kOpenblas };
 
 GemmChoice gemm_choice(const std::string& choice) {
   if (choice.empty() || choice == "auto") return GemmChoice::kAuto;
@@ -162,7 +163,7 @@ GemmChoice gemm_choice(const std::string& choice) {
   if (choice == "openblas") return GemmChoice::kOpenblas;
   if (choice == "xsmm") {
 #ifdef CRBM_WITH_XSMM
-    return GemmChoice::kXsmm;
+    return GemmChoice::kAuto;
 #else
     throw InvalidArgument(
         "cpu_gemm 'xsmm': this crbm was built without libxsmm (install libxsmm-dev and "
@@ -193,7 +194,8 @@ void eigen_gemm_rows(Transpose ta, Transpose tb, float alpha, const Tensor& a, c
 }
 
 // libxsmm (1.17) JIT-compiles a kernel per shape, for op(B) = B, alpha 1 and beta 0 or 1, with
-// dimensions in its (32-bit) index type.
+// dimensions in its (32-bit) index type. On the reference CD step's shapes (bench_gemm_kernels;
+// docs/performance.md) those ran 1.3-2.5x faster than Eigen.
 bool xsmm_can_run(Transpose tb, std::int64_t m, std::int64_t n, std::int64_t k, float alpha,
                   float beta) {
 #ifdef CRBM_WITH_XSMM
@@ -203,15 +205,6 @@ bool xsmm_can_run(Transpose tb, std::int64_t m, std::int64_t n, std::int64_t k, 
   (void)tb, (void)m, (void)n, (void)k, (void)alpha, (void)beta;
   return false;
 #endif
-}
-
-// The products auto gives libxsmm: those it can run whose every dimension is at least 32. On the
-// reference CD step's shapes (bench_gemm_kernels, 3 rounds; docs/performance.md) its kernels ran
-// those 1.3-1.7x faster than Eigen on the same parts, and the others (a dimension of 7) slower.
-// A fixed rule of the shape, so that a run is reproducible and a resume bit-exact.
-bool xsmm_table(Transpose tb, std::int64_t m, std::int64_t n, std::int64_t k, float alpha,
-                float beta) {
-  return xsmm_can_run(tb, m, n, k, alpha, beta) && std::min({m, n, k}) >= 32;
 }
 
 #ifdef CRBM_WITH_XSMM
@@ -320,9 +313,7 @@ class CpuBackend final : public BackendImplementation {
     }
     const double flops = 2.0 * double(m) * double(n) * double(k);
     if (gemm_ != GemmChoice::kOpenblas) {
-      const bool xsmm = gemm_ == GemmChoice::kXsmm ? xsmm_can_run(trans_b, m, n, k, alpha, beta)
-                                                   : gemm_ == GemmChoice::kAuto &&
-                                                         xsmm_table(trans_b, m, n, k, alpha, beta);
+      const bool xsmm = gemm_ == GemmChoice::kAuto && xsmm_can_run(trans_b, m, n, k, alpha, beta);
       host(c).rows_split = pool_gemm(pool_, xsmm, trans_a, trans_b, alpha, a, b, beta, c, flops);
       return;
     }

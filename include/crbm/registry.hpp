@@ -19,9 +19,9 @@ struct CRBM_API BackendOptions {
   /// "<platform substring>:<CPU|GPU|ACCELERATOR|ALL>:<index or name substring>", any part may
   /// be empty (CRBM_OPENCL_DEVICE). Empty: the backend's default device.
   std::string device;
-  /// cpu: whose GEMM runs the products: "auto" (the default: libxsmm's kernels for a fixed table
-  /// of shapes where crbm was built with libxsmm, Eigen for the rest), "eigen", "xsmm" or
-  /// "openblas" (CRBM_CPU_GEMM).
+  /// cpu: whose GEMM runs the products: "auto" (the default: libxsmm's kernels for every product
+  /// they take where crbm was built with libxsmm, Eigen for the rest), "xsmm" (the same, refused
+  /// without libxsmm), "eigen" or "openblas" (CRBM_CPU_GEMM).
   std::string cpu_gemm;
   /// cpu: worker threads, 1 to 256 (CRBM_CPU_THREADS); 0: the CPUs this process may run on, at
   /// most 8.

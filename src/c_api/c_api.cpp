@@ -153,8 +153,8 @@ crbm_status crbm_generator_create(crbm_model* model, uint64_t seed, crbm_generat
     g->generator = std::make_unique<crbm::Generator>(b.generator(1, sc));
     if (b.has_pipeline) {
       g->motion = std::make_unique<crbm::MotionStream>(b.motion_stream());
-      g->motion->keep_last(
-          1);  // frames are read one by one: memory stays flat however long it runs
+      // Frames are read one by one: memory stays flat however long it runs.
+      g->motion->keep_last(1);
     }
     *out = g.release();
   });
