@@ -93,16 +93,21 @@ double replay_gemms(Backend& be, const std::vector<GemmCall>& gemms, int reps) {
   return median(times);
 }
 
-// On the CPU backend, the same GEMMs through OpenBLAS on its own threads (a second CPU backend
-// made with cpu_gemm = openblas), so that the step is also measured against the fastest GEMM
-// here, whichever library runs it. 0 on other backends, or when the backend is that one already.
+// Beside the CPU backend, a second one with OpenBLAS on its own threads (cpu_gemm = openblas), so
+// that products are also measured against the fastest GEMM here, whichever library runs it;
+// nullptr for other backends, or when `be` is that one already.
+std::unique_ptr<Backend> openblas_twin(const Backend& be) {
+  BackendOptions options = BackendOptions::from_env();
+  if (be.name() != "cpu" || options.cpu_gemm == "openblas") return nullptr;
+  options.cpu_gemm = "openblas";
+  return create_backend("cpu", options);
+}
+
+// The same GEMMs through OpenBLAS (openblas_twin), in ms per step; 0 where there is no twin.
 double openblas_replay_ms(const Backend& be, const std::vector<GemmCall>& gemms, int reps,
                           double steps) {
-  BackendOptions options = BackendOptions::from_env();
-  if (be.name() != "cpu" || options.cpu_gemm == "openblas") return 0.0;
-  options.cpu_gemm = "openblas";
-  const std::unique_ptr<Backend> openblas = create_backend("cpu", options);
-  return replay_gemms(*openblas, gemms, reps) / steps * 1e3;
+  const std::unique_ptr<Backend> openblas = openblas_twin(be);
+  return openblas ? replay_gemms(*openblas, gemms, reps) / steps * 1e3 : 0.0;
 }
 
 // The rate of one large square SGEMM (2048^3 by default, 17.2 GFLOP), the ceiling a step's products
@@ -111,10 +116,7 @@ double large_sgemm_gflops(Backend& be, std::int64_t size, int reps) {
   const std::vector<GemmCall> one = {{Transpose::kNo, Transpose::kNo, size, size, size, 0.0f}};
   const double flops = 2.0 * double(size) * double(size) * double(size);
   double best = flops / replay_gemms(be, one, reps);
-  BackendOptions options = BackendOptions::from_env();
-  if (be.name() == "cpu" && options.cpu_gemm != "openblas") {
-    options.cpu_gemm = "openblas";
-    const std::unique_ptr<Backend> openblas = create_backend("cpu", options);
+  if (const std::unique_ptr<Backend> openblas = openblas_twin(be)) {
     best = std::max(best, flops / replay_gemms(*openblas, one, reps));
   }
   return best * 1e-9;
