@@ -24,6 +24,12 @@ if(CRBM_BLIS_INCLUDE AND CRBM_BLIS_LIBRARY)
 endif()
 message(STATUS "crbm: bench_gemm_kernels with BLIS: ${CRBM_BLIS_LIBRARY}")
 
+# The negative chain's cost per path: factored, through stored transposes, collapsed per label
+# group (issue 23's part 1, measured before building it), on any backend.
+add_executable(bench_chain_costs chain_costs.cpp)
+target_link_libraries(bench_chain_costs PRIVATE crbm)
+target_compile_options(bench_chain_costs PRIVATE ${CRBM_WARNINGS})
+
 # CLBlast parameter timing for backends/opencl/gemm_tuning.cpp (bench/tune_clblast.sh runs it).
 if(CRBM_BUILD_OPENCL)
   find_package(OpenCL REQUIRED)

@@ -70,6 +70,23 @@ __kernel void crbm_shift_history(__global const float* past, ulong past_off,
   out[out_off + e] = c + d < width ? past[past_off + e + d] : frame[frame_off + i * d + (c + d - width)];
 }
 
+// out = a^T, a rows x cols (out(j, i) = a(i, j)): one work-item per 4 x 4 block, so that each
+// reads four runs of a row of a and writes four runs of a row of out; blocks = ceil(rows / 4) *
+// ceil(cols / 4), consecutive items along a row of a.
+__kernel void crbm_transpose(__global const float* a, ulong a_off, __global float* out, ulong out_off,
+                             ulong blocks, ulong rows, ulong cols) {
+  const ulong e = get_global_id(0);
+  if (e >= blocks) return;
+  const ulong col_blocks = (cols + 3) / 4;
+  const ulong i0 = (e / col_blocks) * 4, j0 = (e - (e / col_blocks) * col_blocks) * 4;
+  const ulong ni = min((ulong)4, rows - i0), nj = min((ulong)4, cols - j0);
+  float t[4][4];
+  for (ulong r = 0; r < ni; ++r)
+    for (ulong c = 0; c < nj; ++c) t[r][c] = a[a_off + (i0 + r) * cols + j0 + c];
+  for (ulong c = 0; c < nj; ++c)
+    for (ulong r = 0; r < ni; ++r) out[out_off + (j0 + c) * rows + i0 + r] = t[r][c];
+}
+
 // out(r, i * m + k) = a(r, i) * b(r, k): row-wise outer products (three-way interactions).
 __kernel void crbm_row_outer(__global const float* a, ulong a_off, __global const float* b, ulong b_off,
                              __global float* out, ulong out_off, ulong total, ulong n, ulong m) {

@@ -22,7 +22,9 @@ using crbm::test::Vec;
 
 namespace {
 
-constexpr std::int64_t kD = 3, kH = 4, kL = 2, kB = 5;
+// kB rows: at least the FCRBM's kTransposedRows (16), so that its products through stored
+// transposes are checked as well as the direct ones (5 rows and fewer).
+constexpr std::int64_t kD = 3, kH = 4, kL = 2, kB = 20;
 constexpr int kOrder = 2;
 
 std::unique_ptr<Model> tiny_model(Backend& be, const std::string& kind, FactorSharing sharing) {
@@ -167,57 +169,63 @@ TEST_CASE("CD-k statistics match the reference given the same random draws", "[m
       // The negative chain from the positive hiddens (the releases'), or from its own start
       // (TrainingConfig::chain_start: each row's previous frame in training).
       for (bool own_start : {false, true}) {
-        INFO("model " << variant_name(variant) << ", CD-" << k
-                      << (own_start ? ", chain from its own start" : ""));
-        auto model = tiny_model(be, variant.first, variant.second);
-        randomize(*model, 300);
-        const HostBatch hb = host_batch(model->visible_type() == VisibleType::kBinary, 11);
-        const Batch batch = device_batch(be, *model, hb);
-        const HostBatch starts = host_batch(model->visible_type() == VisibleType::kBinary, 41);
-        CdWorkspace ws(be, *model, kB);
-        Rng rng(5, 3);
-        contrastive_divergence(*model, batch, k, rng, ws,
-                               own_start ? make_tensor(be, kB, kD, starts.v) : Tensor());
-        // The reference CD-k, row by row, sampling with the same Philox draws.
-        const RefModel ref = test::reference_of(*model);
-        Rng rr(5, 3);
-        const auto sample = sample_with;
-        std::vector<Vec> v(kB), past(kB), y(kB), ph(kB);
-        for (std::int64_t i = 0; i < kB; ++i) {
-          v[i] = hb.row(hb.v, i, kD);
-          past[i] = hb.row(hb.past, i, kOrder * kD);
-          y[i] = hb.row(hb.y, i, kL);
-          ph[i] = ref.up(v[i], past[i], y[i]);
-        }
-        const auto hs = sample(ph, rr.next(kB * kH));
-        const std::vector<Vec> h_pos = model->positive_phase_uses_samples() ? hs : ph;
-        std::vector<Vec> h = hs, vn(kB), phn(kB);
-        if (own_start) {
-          std::vector<Vec> ps(kB);
-          for (std::int64_t i = 0; i < kB; ++i)
-            ps[i] = ref.up(starts.row(starts.v, i, kD), past[i], y[i]);
-          h = sample(ps, rr.next(kB * kH));
-        }
-        double err = 0;
-        for (int step = 1; step <= k; ++step) {
-          for (std::int64_t i = 0; i < kB; ++i) {
-            vn[i] = ref.down(h[i], past[i], y[i]);
-            phn[i] = ref.up(vn[i], past[i], y[i]);
-            if (step == 1)
-              for (std::int64_t d = 0; d < kD; ++d)
-                err += (v[i][d] - vn[i][d]) * (v[i][d] - vn[i][d]);
+        for (std::int64_t rows : {std::int64_t{5}, kB}) {
+          INFO("model " << variant_name(variant) << ", CD-" << k << ", " << rows << " rows"
+                        << (own_start ? ", chain from its own start" : ""));
+          auto model = tiny_model(be, variant.first, variant.second);
+          randomize(*model, 300);
+          const HostBatch hb = host_batch(model->visible_type() == VisibleType::kBinary, 11);
+          Batch batch = device_batch(be, *model, hb);
+          batch.visible = batch.visible.rows(0, rows);
+          batch.past = batch.past.rows(0, rows);
+          if (!batch.labels.empty()) batch.labels = batch.labels.rows(0, rows);
+          const HostBatch starts = host_batch(model->visible_type() == VisibleType::kBinary, 41);
+          CdWorkspace ws(be, *model, rows);
+          Rng rng(5, 3);
+          contrastive_divergence(
+              *model, batch, k, rng, ws,
+              own_start ? make_tensor(be, kB, kD, starts.v).rows(0, rows) : Tensor());
+          // The reference CD-k, row by row, sampling with the same Philox draws.
+          const RefModel ref = test::reference_of(*model);
+          Rng rr(5, 3);
+          const auto sample = sample_with;
+          std::vector<Vec> v(rows), past(rows), y(rows), ph(rows);
+          for (std::int64_t i = 0; i < rows; ++i) {
+            v[i] = hb.row(hb.v, i, kD);
+            past[i] = hb.row(hb.past, i, kOrder * kD);
+            y[i] = hb.row(hb.y, i, kL);
+            ph[i] = ref.up(v[i], past[i], y[i]);
           }
-          if (step < k) h = sample(phn, rr.next(kB * kH));
-        }
-        const auto want = ref.minus_gradient([&](const RefModel& r) {
-          double e = 0;
-          for (std::int64_t i = 0; i < kB; ++i) {
-            e += r.energy(v[i], h_pos[i], past[i], y[i]) - r.energy(vn[i], phn[i], past[i], y[i]);
+          const auto hs = sample(ph, rr.next(rows * kH));
+          const std::vector<Vec> h_pos = model->positive_phase_uses_samples() ? hs : ph;
+          std::vector<Vec> h = hs, vn(rows), phn(rows);
+          if (own_start) {
+            std::vector<Vec> ps(rows);
+            for (std::int64_t i = 0; i < rows; ++i)
+              ps[i] = ref.up(starts.row(starts.v, i, kD), past[i], y[i]);
+            h = sample(ps, rr.next(rows * kH));
           }
-          return e / kB;
-        });
-        check_gradients(*model, want, 2e-5);
-        CHECK(be.download(ws.error_sum)[0] == Approx(err).epsilon(1e-5));
+          double err = 0;
+          for (int step = 1; step <= k; ++step) {
+            for (std::int64_t i = 0; i < rows; ++i) {
+              vn[i] = ref.down(h[i], past[i], y[i]);
+              phn[i] = ref.up(vn[i], past[i], y[i]);
+              if (step == 1)
+                for (std::int64_t d = 0; d < kD; ++d)
+                  err += (v[i][d] - vn[i][d]) * (v[i][d] - vn[i][d]);
+            }
+            if (step < k) h = sample(phn, rr.next(rows * kH));
+          }
+          const auto want = ref.minus_gradient([&](const RefModel& r) {
+            double e = 0;
+            for (std::int64_t i = 0; i < rows; ++i) {
+              e += r.energy(v[i], h_pos[i], past[i], y[i]) - r.energy(vn[i], phn[i], past[i], y[i]);
+            }
+            return e / static_cast<double>(rows);
+          });
+          check_gradients(*model, want, 2e-5);
+          CHECK(be.download(ws.error_sum)[0] == Approx(err).epsilon(1e-5));
+        }
       }
     }
   }
@@ -228,8 +236,9 @@ TEST_CASE("Gibbs chains of generation match the reference given the same random 
   CRBM_BACKEND_UNDER_TEST(be);
   for (const auto& variant : kVariants) {
     // One row: a single generated stream (the FCRBM's collapsed weights from 3 steps on, its
-    // cost rule at these sizes); kB rows: the factored steps. 1 step stays factored everywhere.
-    for (std::int64_t rows : {std::int64_t{1}, kB}) {
+    // cost rule at these sizes); 5 and kB rows: the factored steps, kB through the stored
+    // transposes. 1 step stays factored everywhere.
+    for (std::int64_t rows : {std::int64_t{1}, std::int64_t{5}, kB}) {
       for (int steps : {1, 3}) {
         INFO("model " << variant_name(variant) << ", " << rows << " rows, " << steps << " steps");
         auto model = tiny_model(be, variant.first, variant.second);

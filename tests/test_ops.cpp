@@ -593,6 +593,31 @@ TEST_CASE("row_outer and row_contract match a double reference", "[ops][elementw
   CHECK_THROWS_AS(be.row_contract(be.alloc(3, 8), b, be.alloc(2, 4)), crbm::InvalidArgument);
 }
 
+TEST_CASE("transpose copies every element to its mirrored place, views included",
+          "[ops][elementwise]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const std::int64_t shapes[][2] = {{1, 1}, {1, 9}, {9, 1}, {3, 7}, {17, 33}, {600, 200}};
+  for (const auto& s : shapes) {
+    const std::int64_t r = s[0], c = s[1];
+    INFO("shape " << r << "x" << c);
+    // A view: rows [1, r + 1) of a taller tensor, so that the op reads from an offset.
+    const auto av = random_values((r + 2) * c, 91);
+    Tensor whole = make_tensor(be, r + 2, c, av);
+    Tensor a = whole.rows(1, r);
+    Tensor out = make_tensor(be, c + 1, r, random_values((c + 1) * r, 92));
+    const auto before = be.download(out);
+    be.transpose(a, out.rows(0, c));
+    const auto got = be.download(out);
+    for (std::int64_t j = 0; j < c; ++j)
+      for (std::int64_t i = 0; i < r; ++i) CHECK(got[j * r + i] == av[(i + 1) * c + j]);
+    for (std::int64_t k = c * r; k < (c + 1) * r; ++k) CHECK(got[k] == before[k]);  // untouched
+  }
+  Tensor a = be.alloc(3, 4), wrong = be.alloc(3, 4), square = be.alloc(4, 4);
+  CHECK_THROWS_AS(be.transpose(a, wrong), crbm::InvalidArgument);
+  CHECK_THROWS_AS(be.transpose(square, square), crbm::InvalidArgument);
+  CHECK_THROWS_WITH(be.transpose(a, wrong), Catch::Contains("out must be 4x3"));
+}
+
 TEST_CASE("softplus, momentum_update, sigmoid_bernoulli and shift_history match references",
           "[ops][elementwise]") {
   CRBM_BACKEND_UNDER_TEST(be);

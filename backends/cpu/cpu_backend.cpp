@@ -443,6 +443,16 @@ class CpuBackend final : public BackendImplementation {
     });
   }
 
+  void do_transpose(const Tensor& a, const Tensor& out) override {
+    count_launches();
+    const auto in = mat(a);
+    auto o = mat(out);
+    // out's rows split over the pool: each part reads a band of a's columns.
+    parallel_range(pool_, out.rows(), 1, out.cols(), [&](std::int64_t r0, std::int64_t r1) {
+      o.middleRows(r0, r1 - r0) = in.middleCols(r0, r1 - r0).transpose();
+    });
+  }
+
   void do_shift_history(const Tensor& past, const Tensor& frame, const Tensor& out) override {
     count_launches();
     const std::int64_t width = past.cols(), d = frame.cols();

@@ -106,7 +106,8 @@ bool use_own_gemm(cl_device_id device, const std::string& choice) {
 struct OpenclBackend::Kernels {
   cl_kernel fill, axpby, hadamard, add_row_vector, sigmoid, uniform, bernoulli, gaussian,
       bias_sigmoid_bernoulli, column_sums, sum_squares, gather, softplus, momentum_update,
-      shift_history, row_outer, row_contract, gemm_small, gemm_rows, gemm_dots, gibbs_hidden;
+      shift_history, transpose, row_outer, row_contract, gemm_small, gemm_rows, gemm_dots,
+      gibbs_hidden;
 
   Kernels(cl_program program) {
     const auto make = [&](const char* name) {
@@ -130,6 +131,7 @@ struct OpenclBackend::Kernels {
     softplus = make("crbm_softplus");
     momentum_update = make("crbm_momentum_update");
     shift_history = make("crbm_shift_history");
+    transpose = make("crbm_transpose");
     row_outer = make("crbm_row_outer");
     row_contract = make("crbm_row_contract");
     gemm_small = make("crbm_gemm_small");
@@ -143,8 +145,9 @@ struct OpenclBackend::Kernels {
                         bernoulli,      gaussian,        bias_sigmoid_bernoulli,
                         column_sums,    sum_squares,     gather,
                         softplus,       momentum_update, shift_history,
-                        row_outer,      row_contract,    gemm_small,
-                        gemm_rows,      gemm_dots,       gibbs_hidden}) {
+                        transpose,      row_outer,       row_contract,
+                        gemm_small,     gemm_rows,       gemm_dots,
+                        gibbs_hidden}) {
       if (k) clReleaseKernel(k);
     }
   }
@@ -490,6 +493,11 @@ void OpenclBackend::do_momentum_update(const Tensor& value, const Tensor& gradie
 void OpenclBackend::do_shift_history(const Tensor& past, const Tensor& frame, const Tensor& out) {
   launch(kernels_->shift_history, out.size(), past, frame, out, u64(out.size()), u64(past.cols()),
          u64(frame.cols()));
+}
+
+void OpenclBackend::do_transpose(const Tensor& a, const Tensor& out) {
+  const std::size_t blocks = static_cast<std::size_t>(((a.rows() + 3) / 4) * ((a.cols() + 3) / 4));
+  launch(kernels_->transpose, blocks, a, out, u64(blocks), u64(a.rows()), u64(a.cols()));
 }
 
 void OpenclBackend::do_row_outer(const Tensor& a, const Tensor& b, const Tensor& out) {

@@ -64,6 +64,7 @@ class OpenclBackend final : public BackendImplementation {
   void do_momentum_update(const Tensor& value, const Tensor& gradient, const Tensor& increment,
                           float rate, float momentum, float decay) override;
   void do_shift_history(const Tensor& past, const Tensor& frame, const Tensor& out) override;
+  void do_transpose(const Tensor& a, const Tensor& out) override;
   void do_row_outer(const Tensor& a, const Tensor& b, const Tensor& out) override;
   void do_row_contract(const Tensor& t, const Tensor& b, const Tensor& out) override;
   void do_column_sums(const Tensor& x, const Tensor& out, float alpha, float beta) override;

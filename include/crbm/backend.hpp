@@ -124,6 +124,10 @@ class CRBM_API Backend final {
   ///   increment = momentum * increment + rate * (gradient - decay * value);  value += increment.
   void momentum_update(const Tensor& value, const Tensor& gradient, const Tensor& increment,
                        float rate, float momentum, float decay);
+  /// out = a^T: a is R x C, out C x R, and out must not overlap a. For weights a model reads as
+  /// op(B) = B^T many times between two updates: a stored transpose turns those products into
+  /// op(B) = B ones, which some kernels run faster (the CPU backend's libxsmm).
+  void transpose(const Tensor& a, const Tensor& out);
   /// Shifts a history window by one frame: out(i, :) = [past(i, D:), frame(i, :)], D =
   /// frame.cols(), so the oldest frame drops out. out must not alias past.
   void shift_history(const Tensor& past, const Tensor& frame, const Tensor& out);

@@ -93,6 +93,9 @@ class CRBM_API FactoredConditionalRbm : public Model {
   const Tensor& input(Var var, const Tensor& v, const Tensor& h) const;
   Tensor act(std::size_t param) const { return act_[param].rows(0, rows_); }
   void compute_acts(bool varying, const Tensor& v, const Tensor& h);
+  /// c = alpha x W^T + beta c for the factor weight `param` (a weight read transposed): through
+  /// its stored transpose when condition() made one, else as an A B^T product.
+  void gemm_bt(float alpha, const Tensor& x, std::size_t param, float beta, const Tensor& c);
 
   FcrbmConfig config_;
   std::size_t a_ = 0, b_ = 0, r_ = 0;
@@ -104,6 +107,11 @@ class CRBM_API FactoredConditionalRbm : public Model {
   Tensor tmp_f_, z_, dz_, vis_bias_, hid_bias_, hid_in_, vis_tmp_, ones_h_, ones_d_;
   Tensor constant_label_;        // rows x 1 of ones: the input in place of labels without labels
   Tensor collapsed_, gated_wv_;  // gibbs_chain's G (D x H) and Wv diag(z Wz) (D x F)
+  // Per factor weight read as W^T (Wv, Wh, Av, Bh, Wz): its transpose, made by condition() for a
+  // batch of at least kTransposedRows rows, so that those products run as x W^T = x (W^T) with
+  // op(B) = B (faster on the CPU backend's libxsmm; docs/performance.md).
+  std::vector<Tensor> transposed_;
+  bool use_transposed_ = false;
 };
 
 }  // namespace crbm

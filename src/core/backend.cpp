@@ -334,6 +334,18 @@ void Backend::momentum_update(const Tensor& value, const Tensor& gradient, const
   if (value.size()) impl_->do_momentum_update(value, gradient, increment, rate, momentum, decay);
 }
 
+void Backend::transpose(const Tensor& a, const Tensor& out) {
+  const char* op = "transpose";
+  check_f32(op, {{"a", &a}, {"out", &out}});
+  if (out.rows() != a.cols() || out.cols() != a.rows()) {
+    fail(op, "out must be " + std::to_string(a.cols()) + "x" + std::to_string(a.rows()) +
+                 " for a " + a.describe() + ", got " + out.describe());
+  }
+  if (overlaps(a, out)) fail(op, "out overlaps a");
+  ++impl_->counters_.ops;
+  if (out.size()) impl_->do_transpose(a, out);
+}
+
 void Backend::shift_history(const Tensor& past, const Tensor& frame, const Tensor& out) {
   const char* op = "shift_history";
   check_f32(op, {{"past", &past}, {"frame", &frame}, {"out", &out}});

@@ -33,6 +33,12 @@ FactorSharing parse_sharing(const std::string& name) {
 
 namespace {
 
+// From this many rows, condition() stores the transposes of the weights read as W^T: at the
+// reference size they cost ~0.29 M element moves per condition() and each up() then saves about
+// half of its F x H product's time on the CPU backend (docs/performance.md, training speed round
+// 2); below it (one generated stream, a few) the products are too small to pay for them.
+constexpr std::int64_t kTransposedRows = 16;
+
 void validate(const FcrbmConfig& c) {
   const auto bad = [](const std::string& what) { throw InvalidArgument("FCRBM: " + what); };
   const auto positive = [&](const char* what, std::int64_t v) {
@@ -198,6 +204,15 @@ void FactoredConditionalRbm::compute_acts(bool varying, const Tensor& v, const T
   }
 }
 
+void FactoredConditionalRbm::gemm_bt(float alpha, const Tensor& x, std::size_t param, float beta,
+                                     const Tensor& c) {
+  if (use_transposed_) {
+    backend().gemm(Transpose::kNo, Transpose::kNo, alpha, x, transposed_[param], beta, c);
+  } else {
+    backend().gemm(Transpose::kNo, Transpose::kYes, alpha, x, parameters()[param].value, beta, c);
+  }
+}
+
 void FactoredConditionalRbm::condition(const Batch& batch) {
   const std::int64_t r = batch.size();
   if (batch.visible.cols() != visible_dim() || batch.past.rows() != r ||
@@ -215,6 +230,24 @@ void FactoredConditionalRbm::condition(const Batch& batch) {
   labels_ = label_dim() > 0 ? batch.labels : constant_label_.rows(0, r);
   Backend& be = backend();
   auto& ps = parameters();
+  // The transposes are made from the parameters as they are now, like the dynamic biases below:
+  // up, down and the rest read them until the next condition().
+  use_transposed_ = r >= kTransposedRows;
+  if (use_transposed_) {
+    if (transposed_.empty()) transposed_.assign(ps.size(), Tensor());
+    for (const auto& group : interactions_) {
+      for (const auto& side : group) {
+        if (side.var == kP) continue;  // Ap and Bp are only read as stored
+        Tensor& t = transposed_[side.param];
+        if (t.empty()) t = be.alloc(ps[side.param].value.cols(), ps[side.param].value.rows());
+      }
+    }
+    std::vector<bool> done(ps.size(), false);
+    for (std::size_t p = 0; p < ps.size(); ++p) {
+      if (!transposed_[p].empty() && !done[p]) be.transpose(ps[p].value, transposed_[p]);
+      done[p] = true;
+    }
+  }
   be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, labels_, ps[r_].value, 0.0f, z_.rows(0, r));
   compute_acts(false, Tensor(), Tensor());
   // Dynamic biases from the interactions whose other two sides are fixed (p and z).
@@ -222,16 +255,14 @@ void FactoredConditionalRbm::condition(const Batch& batch) {
   const auto& ph = interactions_[2];  // (p, z, h): b^ = b + (ypB .* yzB) Bh^T
   const Tensor t1 = tmp_f_.view(r, ps[ar[0].param].value.cols());
   be.hadamard(act(ar[1].param), act(ar[2].param), t1);
-  be.gemm(Transpose::kNo, Transpose::kYes, 1.0f, t1, ps[ar[0].param].value, 0.0f,
-          vis_bias_.rows(0, r));
+  gemm_bt(1.0f, t1, ar[0].param, 0.0f, vis_bias_.rows(0, r));
   be.add_row_vector(vis_bias_.rows(0, r), ps[a_].value);
   if (linear_ != SIZE_MAX)
     be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, past_, ps[linear_].value, 1.0f,
             vis_bias_.rows(0, r));
   const Tensor t2 = tmp_f_.view(r, ps[ph[2].param].value.cols());
   be.hadamard(act(ph[0].param), act(ph[1].param), t2);
-  be.gemm(Transpose::kNo, Transpose::kYes, 1.0f, t2, ps[ph[2].param].value, 0.0f,
-          hid_bias_.rows(0, r));
+  gemm_bt(1.0f, t2, ph[2].param, 0.0f, hid_bias_.rows(0, r));
   be.add_row_vector(hid_bias_.rows(0, r), ps[b_].value);
 }
 
@@ -246,7 +277,7 @@ void FactoredConditionalRbm::up(const Tensor& v, const Tensor& prob, const Tenso
   be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, v, ps[un[0].param].value, 0.0f, yvf);
   be.hadamard(yvf, act(un[2].param), yvf);
   be.copy(hid_bias_.rows(0, rows_), in);
-  be.gemm(Transpose::kNo, Transpose::kYes, 1.0f, yvf, ps[un[1].param].value, 1.0f, in);
+  gemm_bt(1.0f, yvf, un[1].param, 1.0f, in);
   if (sample.empty()) {
     be.sigmoid(in, prob);
   } else {
@@ -263,7 +294,7 @@ void FactoredConditionalRbm::down(const Tensor& h, const Tensor& mean) {
   be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, h, ps[un[1].param].value, 0.0f, yhf);
   be.hadamard(yhf, act(un[2].param), yhf);
   be.copy(vis_bias_.rows(0, rows_), mean);
-  be.gemm(Transpose::kNo, Transpose::kYes, 1.0f, yhf, ps[un[0].param].value, 1.0f, mean);
+  gemm_bt(1.0f, yhf, un[0].param, 1.0f, mean);
 }
 
 void FactoredConditionalRbm::gibbs_step(const Tensor& v, const Tensor& prob, const Tensor& sample,
@@ -275,10 +306,15 @@ void FactoredConditionalRbm::gibbs_step(const Tensor& v, const Tensor& prob, con
   // up(): yvf = (v Wv) .* yz; the hiddens; yhf = (h Wh) .* yz in the same buffer; then down().
   const Tensor yf = msg_[un[0].param].rows(0, rows_);
   be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, v, ps[un[0].param].value, 0.0f, yf);
-  be.gibbs_hidden(yf, act(un[2].param), Transpose::kYes, ps[un[1].param].value,
-                  hid_bias_.rows(0, rows_), prob, sample, draw, yf);
+  if (use_transposed_) {  // Wh^T stored F x H: op(W) = W
+    be.gibbs_hidden(yf, act(un[2].param), Transpose::kNo, transposed_[un[1].param],
+                    hid_bias_.rows(0, rows_), prob, sample, draw, yf);
+  } else {
+    be.gibbs_hidden(yf, act(un[2].param), Transpose::kYes, ps[un[1].param].value,
+                    hid_bias_.rows(0, rows_), prob, sample, draw, yf);
+  }
   be.copy(vis_bias_.rows(0, rows_), v);
-  be.gemm(Transpose::kNo, Transpose::kYes, 1.0f, yf, ps[un[0].param].value, 1.0f, v);
+  gemm_bt(1.0f, yf, un[0].param, 1.0f, v);
 }
 
 void FactoredConditionalRbm::gibbs_chain(const Tensor& v, const Tensor& prob, const Tensor& sample,
@@ -340,8 +376,7 @@ void FactoredConditionalRbm::statistics(const Tensor& v, const Tensor& h, float 
       const Tensor x = side.var == kZ ? z_.rows(0, rows_) : input(side.var, v, h);
       be.gemm(Transpose::kYes, Transpose::kNo, scale, x, msg, beta, ps[side.param].gradient);
       if (side.var == kZ) {
-        be.gemm(Transpose::kNo, Transpose::kYes, 1.0f, msg, ps[side.param].value,
-                dz_started ? 1.0f : 0.0f, dz_.rows(0, rows_));
+        gemm_bt(1.0f, msg, side.param, dz_started ? 1.0f : 0.0f, dz_.rows(0, rows_));
         dz_started = true;
       }
     }
@@ -371,7 +406,7 @@ void FactoredConditionalRbm::free_energy(const Tensor& v, const Tensor& out) {
   be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, v, ps[un[0].param].value, 0.0f, yvf);
   be.hadamard(yvf, act(un[2].param), yvf);
   be.copy(hid_bias_.rows(0, rows_), in);
-  be.gemm(Transpose::kNo, Transpose::kYes, 1.0f, yvf, ps[un[1].param].value, 1.0f, in);
+  gemm_bt(1.0f, yvf, un[1].param, 1.0f, in);
   be.softplus(in, in);
   be.gemm(Transpose::kNo, Transpose::kNo, -1.0f, in, ones_h_, 0.0f, out);
   // + 0.5 |v - a|^2 - v.(a^ - a)

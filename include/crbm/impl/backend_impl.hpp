@@ -71,6 +71,7 @@ class CRBM_API BackendImplementation {
   virtual void do_momentum_update(const Tensor& value, const Tensor& gradient,
                                   const Tensor& increment, float rate, float momentum,
                                   float decay) = 0;
+  virtual void do_transpose(const Tensor& a, const Tensor& out) = 0;
   virtual void do_shift_history(const Tensor& past, const Tensor& frame, const Tensor& out) = 0;
   virtual void do_row_outer(const Tensor& a, const Tensor& b, const Tensor& out) = 0;
   virtual void do_row_contract(const Tensor& t, const Tensor& b, const Tensor& out) = 0;

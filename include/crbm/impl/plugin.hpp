@@ -16,7 +16,7 @@
 
 namespace crbm {
 
-constexpr std::uint32_t kPluginAbiVersion = 5;
+constexpr std::uint32_t kPluginAbiVersion = 6;
 
 struct PluginInterface {
   std::uint32_t abi_version;
