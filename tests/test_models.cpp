@@ -169,16 +169,33 @@ TEST_CASE("CD-k statistics match the reference given the same random draws", "[m
       // The negative chain from the positive hiddens (the releases'), or from its own start
       // (TrainingConfig::chain_start: each row's previous frame in training).
       for (bool own_start : {false, true}) {
-        for (std::int64_t rows : {std::int64_t{5}, kB}) {
-          INFO("model " << variant_name(variant) << ", CD-" << k << ", " << rows << " rows"
-                        << (own_start ? ", chain from its own start" : ""));
+        // grouped: the rows in three runs of equal labels (Batch::label_groups) and the FCRBM's
+        // chain forced onto the groups' collapsed weights.
+        for (auto [rows, grouped] :
+             {std::pair<std::int64_t, bool>{5, false}, {kB, false}, {5, true}, {kB, true}}) {
           auto model = tiny_model(be, variant.first, variant.second);
+          auto* fcrbm = dynamic_cast<FactoredConditionalRbm*>(model.get());
+          if (grouped && !(fcrbm && model->label_dim() > 0)) continue;
+          INFO("model " << variant_name(variant) << ", CD-" << k << ", " << rows << " rows"
+                        << (own_start ? ", chain from its own start" : "")
+                        << (grouped ? ", collapsed per label group" : ""));
           randomize(*model, 300);
-          const HostBatch hb = host_batch(model->visible_type() == VisibleType::kBinary, 11);
+          HostBatch hb = host_batch(model->visible_type() == VisibleType::kBinary, 11);
+          std::vector<std::int64_t> groups;
+          if (grouped) {
+            const float group_labels[3][kL] = {{1.0f, 0.0f}, {0.0f, 1.0f}, {0.25f, 0.75f}};
+            for (std::int64_t i = 0; i < rows; ++i) {
+              const std::int64_t g = i * 3 / rows;
+              if (groups.empty() || (i - 1) * 3 / rows != g) groups.push_back(i);
+              for (std::int64_t j = 0; j < kL; ++j) hb.y[i * kL + j] = group_labels[g][j];
+            }
+            fcrbm->set_chain_path(ChainPath::kCollapsed);
+          }
           Batch batch = device_batch(be, *model, hb);
           batch.visible = batch.visible.rows(0, rows);
           batch.past = batch.past.rows(0, rows);
           if (!batch.labels.empty()) batch.labels = batch.labels.rows(0, rows);
+          batch.label_groups = groups;
           const HostBatch starts = host_batch(model->visible_type() == VisibleType::kBinary, 41);
           CdWorkspace ws(be, *model, rows);
           Rng rng(5, 3);
@@ -225,6 +242,7 @@ TEST_CASE("CD-k statistics match the reference given the same random draws", "[m
           });
           check_gradients(*model, want, 2e-5);
           CHECK(be.download(ws.error_sum)[0] == Approx(err).epsilon(1e-5));
+          if (fcrbm) CHECK(fcrbm->collapsed_by_group() == grouped);
         }
       }
     }

@@ -85,6 +85,61 @@ TEST_CASE("gemm matches a double reference on odd shapes and every transpose", "
   }
 }
 
+TEST_CASE("gemm_groups gives each row group its own B, split as one product", "[ops][gemm]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  // Shapes of the FCRBM's collapsed chain (100 rows, 7 groups of 14-15, 60 x 600), small odd
+  // ones, one group, and groups of one row; C is a view of a taller tensor.
+  struct Case {
+    std::int64_t m, k, n;
+    std::vector<std::int64_t> starts;
+  };
+  const std::vector<Case> cases = {{100, 60, 600, {0, 14, 28, 42, 57, 71, 85}},
+                                   {100, 600, 60, {0, 14, 28, 42, 57, 71, 85}},
+                                   {7, 3, 5, {0, 1, 2, 6}},
+                                   {9, 4, 6, {0}},
+                                   {40, 17, 33, {0, 5, 6, 39}}};
+  for (const auto& t : cases) {
+    for (float beta : {0.0f, 1.0f}) {
+      INFO(t.m << "x" << t.k << " times " << t.n << " columns, " << t.starts.size()
+               << " groups, beta " << beta);
+      const auto av = random_values(t.m * t.k, 31), cv = random_values((t.m + 3) * t.n, 32);
+      Tensor a = make_tensor(be, t.m, t.k, av);
+      std::vector<Tensor> b;
+      std::vector<std::vector<float>> bv;
+      for (std::size_t g = 0; g < t.starts.size(); ++g) {
+        bv.push_back(random_values(t.k * t.n, 40 + std::uint32_t(g)));
+        b.push_back(make_tensor(be, t.k, t.n, bv.back()));
+      }
+      Tensor whole = make_tensor(be, t.m + 3, t.n, cv);
+      be.gemm_groups(t.starts, a, b, beta, whole.rows(2, t.m));
+      const auto got = be.download(whole);
+      std::size_t g = 0;
+      for (std::int64_t i = 0; i < t.m; ++i) {
+        while (g + 1 < t.starts.size() && t.starts[g + 1] <= i) ++g;
+        for (std::int64_t j = 0; j < t.n; ++j) {
+          double want = beta * cv[(i + 2) * t.n + j];
+          for (std::int64_t p = 0; p < t.k; ++p)
+            want += double(av[i * t.k + p]) * bv[g][p * t.n + j];
+          CHECK(got[(i + 2) * t.n + j] == Approx(want).margin(1e-4));
+        }
+      }
+      for (std::int64_t e = 0; e < 2 * t.n; ++e) CHECK(got[e] == cv[e]);  // rows 0-1 untouched
+      for (std::int64_t e = (t.m + 2) * t.n; e < (t.m + 3) * t.n; ++e) CHECK(got[e] == cv[e]);
+    }
+  }
+  Tensor a = be.alloc(6, 3), b = be.alloc(3, 4), c = be.alloc(6, 4), bad = be.alloc(4, 4);
+  CHECK_THROWS_WITH(be.gemm_groups({0, 2}, a, {b}, 0.0f, c), Catch::Contains("one start per B"));
+  CHECK_THROWS_WITH(be.gemm_groups({1}, a, {b}, 0.0f, c), Catch::Contains("begin at 0"));
+  CHECK_THROWS_WITH(be.gemm_groups({0, 3, 3}, a, {b, b, b}, 0.0f, c), Catch::Contains("ascend"));
+  CHECK_THROWS_WITH(be.gemm_groups({0, 6}, a, {b, b}, 0.0f, c), Catch::Contains("ascend"));
+  CHECK_THROWS_WITH(be.gemm_groups({0}, a, {bad}, 0.0f, c), Catch::Contains("need 3x4"));
+  CHECK_THROWS_WITH(be.gemm_groups({0}, a, {b}, 0.0f, be.alloc(5, 4)), Catch::Contains("A's rows"));
+  Tensor cb = be.alloc(3, 4);  // C is B itself
+  CHECK_THROWS_WITH(be.gemm_groups({0}, be.alloc(3, 3), {cb}, 0.0f, cb),
+                    Catch::Contains("overlaps"));
+  CHECK_THROWS_AS(be.gemm_groups({}, a, {}, 0.0f, c), crbm::InvalidArgument);
+}
+
 TEST_CASE("gemm works on row-range views and leaves the rest alone", "[ops][gemm][views]") {
   CRBM_BACKEND_UNDER_TEST(be);
   const auto big_a = random_values(20 * 9, 11);

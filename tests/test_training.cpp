@@ -333,6 +333,42 @@ TEST_CASE("training is bit-identical for a seed, and resume equals the uninterru
   CHECK(other_seed != a);
 }
 
+TEST_CASE("an FCRBM trains alike on its collapsed and factored chains, with the same draws",
+          "[training][fcrbm]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  // Three styles, shuffled into every minibatch: the trainer orders each batch's rows by label
+  // and the model runs each label's rows on its collapsed weights, or the factored products.
+  const SequenceData data = upload_sequences(be, oscillator_sequences(2, 200, 3));
+  const auto train = [&](ChainPath path, bool* collapsed) {
+    FactoredConditionalRbm m(be, small_fcrbm());
+    m.set_chain_path(path);
+    Trainer(m, data, quick(2, 3)).run();
+    *collapsed = m.collapsed_by_group();
+    return snapshot(m);
+  };
+  bool collapsed = false, factored = true, chosen = false;
+  const auto a = train(ChainPath::kCollapsed, &collapsed);
+  const auto b = train(ChainPath::kFactored, &factored);
+  train(ChainPath::kAuto, &chosen);
+  CHECK(collapsed);
+  CHECK_FALSE(factored);
+  CHECK(chosen == (be.name() == "cpu"));  // the cost rule: the CPU backend only
+  // Only the rounding differs (the same rows, the same draws): after 2 epochs of 16 steps the
+  // parameters agree to within float rounding grown by training, far below their changes.
+  double worst = 0, moved = 0;
+  FactoredConditionalRbm start(be, small_fcrbm());
+  const auto s0 = snapshot(start);
+  for (std::size_t p = 0; p < a.size(); ++p) {
+    for (std::size_t i = 0; i < a[p].size(); ++i) {
+      worst = std::max(worst, double(std::fabs(a[p][i] - b[p][i])));
+      moved = std::max(moved, double(std::fabs(b[p][i] - s0[p][i])));
+    }
+  }
+  INFO("largest difference " << worst << ", largest change in training " << moved);
+  CHECK(worst < 1e-6);
+  CHECK(moved > 1e-2);
+}
+
 TEST_CASE("the learning-rate decay and the chain start: schedules, effects, and resume across them",
           "[training][determinism]") {
   CRBM_BACKEND_UNDER_TEST(be);

@@ -231,25 +231,27 @@ bool xsmm_gemm_rows(Transpose ta, const Tensor& a, const Tensor& b, float beta, 
 // C = alpha op(A) op(B) + beta C, C's rows split over the pool like every other pass; each part
 // runs libxsmm's kernel when `xsmm` (and libxsmm has one for it), Eigen otherwise. Returns
 // whether it was split.
-bool pool_gemm(WorkerPool& pool, bool xsmm, Transpose ta, Transpose tb, float alpha,
-               const Tensor& a, const Tensor& b, float beta, const Tensor& c, double flops) {
-  const auto rows = [&](std::int64_t r0, std::int64_t r1) {
+// Rows [r0, r1) of C = alpha op(A) op(B) + beta C: libxsmm's kernel when `xsmm` (and libxsmm
+// has one for it), Eigen otherwise.
+void gemm_rows(bool xsmm, Transpose ta, Transpose tb, float alpha, const Tensor& a, const Tensor& b,
+               float beta, const Tensor& c, std::int64_t r0, std::int64_t r1) {
 #ifdef CRBM_WITH_XSMM
-    if (xsmm && xsmm_gemm_rows(ta, a, b, beta, c, r0, r1)) return;
+  if (xsmm && xsmm_gemm_rows(ta, a, b, beta, c, r0, r1)) return;
 #else
-    (void)xsmm;
+  (void)xsmm;
 #endif
-    eigen_gemm_rows(ta, tb, alpha, a, b, beta, c, r0, r1);
-  };
-  const std::int64_t m = c.rows();
+  eigen_gemm_rows(ta, tb, alpha, a, b, beta, c, r0, r1);
+}
+
+// Runs rows(r0, r1) over C's m rows, split over the pool like every other pass when the product
+// is large enough (`flops`; `sum_rows`: the rows an A^T B sums over). Returns whether it split.
+template <class Rows>
+bool split_gemm_rows(WorkerPool& pool, std::int64_t m, double flops, std::int64_t sum_rows,
+                     const Rows& rows) {
   const int parts = pool.threads();
-  // A^T B sums over the rows of A and B, which are the batch in the models' gradient products:
-  // it splits only when the batch's own products (as many rows as A has) would, so that a
-  // parameter's passes (its gradient, its update, the products that read it) split together.
-  const std::int64_t sum_rows = ta == Transpose::kYes ? a.rows() : 2 * kMinRowsPerPart;
   if (parts == 1 || flops < kSplitFlops || m < 2 * kMinRowsPerPart ||
       sum_rows < 2 * kMinRowsPerPart) {
-    rows(0, m);
+    rows(std::int64_t{0}, m);
     return false;
   }
   const std::int64_t chunk = (m + parts - 1) / parts;
@@ -258,6 +260,17 @@ bool pool_gemm(WorkerPool& pool, bool xsmm, Transpose ta, Transpose tb, float al
     if (r0 < r1) rows(r0, r1);
   });
   return true;
+}
+
+bool pool_gemm(WorkerPool& pool, bool xsmm, Transpose ta, Transpose tb, float alpha,
+               const Tensor& a, const Tensor& b, float beta, const Tensor& c, double flops) {
+  // A^T B sums over the rows of A and B, which are the batch in the models' gradient products:
+  // it splits only when the batch's own products (as many rows as A has) would, so that a
+  // parameter's passes (its gradient, its update, the products that read it) split together.
+  const std::int64_t sum_rows = ta == Transpose::kYes ? a.rows() : 2 * kMinRowsPerPart;
+  return split_gemm_rows(pool, c.rows(), flops, sum_rows, [&](std::int64_t r0, std::int64_t r1) {
+    gemm_rows(xsmm, ta, tb, alpha, a, b, beta, c, r0, r1);
+  });
 }
 
 class CpuBackend final : public BackendImplementation {
@@ -322,6 +335,30 @@ class CpuBackend final : public BackendImplementation {
                 trans_b == Transpose::kYes ? CblasTrans : CblasNoTrans, static_cast<int>(m),
                 static_cast<int>(n), static_cast<int>(k), alpha, ptr(a), static_cast<int>(a.cols()),
                 ptr(b), static_cast<int>(b.cols()), beta, ptr(c), static_cast<int>(c.cols()));
+  }
+
+  void do_gemm_groups(const std::vector<std::int64_t>& starts, const Tensor& a,
+                      const std::vector<Tensor>& b, float beta, const Tensor& c) override {
+    if (gemm_ == GemmChoice::kOpenblas || a.cols() == 0) {
+      BackendImplementation::do_gemm_groups(starts, a, b, beta, c);
+      return;
+    }
+    count_launches();
+    const std::int64_t m = c.rows(), n = c.cols(), k = a.cols();
+    const bool xsmm =
+        gemm_ == GemmChoice::kAuto && xsmm_can_run(Transpose::kNo, m, n, k, 1.0f, beta);
+    // Each part of C's rows runs the pieces of the groups that fall in it, so the rows land on
+    // the threads every other pass of the batch puts them on.
+    host(c).rows_split = split_gemm_rows(
+        pool_, m, 2.0 * double(m) * double(n) * double(k), 2 * kMinRowsPerPart,
+        [&](std::int64_t r0, std::int64_t r1) {
+          for (std::size_t g = 0; g < b.size(); ++g) {
+            const std::int64_t s = std::max(r0, starts[g]);
+            const std::int64_t e = std::min(r1, g + 1 < b.size() ? starts[g + 1] : m);
+            if (s < e)
+              gemm_rows(xsmm, Transpose::kNo, Transpose::kNo, 1.0f, a, b[g], beta, c, s, e);
+          }
+        });
   }
 
   void do_axpby(float alpha, const Tensor& x, float beta, const Tensor& y) override {

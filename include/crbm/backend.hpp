@@ -80,6 +80,16 @@ class CRBM_API Backend final {
   void gemm(Transpose trans_a, Transpose trans_b, float alpha, const Tensor& a, const Tensor& b,
             float beta, const Tensor& c);
 
+  /// One product whose row groups each have their own B: for group g, rows [starts[g],
+  /// starts[g + 1]) of A and C (the last group up to A's last row),
+  ///   C_g = A_g B_g + beta C_g
+  /// with A M x K, every B_g K x N and C M x N (op(A) = A, op(B) = B). starts ascends from 0,
+  /// one entry per B. C's rows split over a backend's threads as one M-row product's would,
+  /// whatever the groups: a batch ordered by label, multiplied by per-label weights (the FCRBM's
+  /// collapsed chain). Counted in gemm_flops and record_gemms as one M x N x K product.
+  void gemm_groups(const std::vector<std::int64_t>& starts, const Tensor& a,
+                   const std::vector<Tensor>& b, float beta, const Tensor& c);
+
   // ---- elementwise and broadcasts --------------------------------------------------------------
   /// y = alpha * x + beta * y.
   void axpby(float alpha, const Tensor& x, float beta, const Tensor& y);

@@ -53,6 +53,18 @@ struct FcrbmConfig {
   std::uint64_t seed = 1;
 };
 
+/// How up() and down() run over a batch whose rows come in runs of equal labels
+/// (Batch::label_groups): kAuto by the cost rule of condition(), or forced.
+enum class ChainPath {
+  kAuto,       ///< collapsed where the rule says it costs less (docs/performance.md)
+  kFactored,   ///< always the factored products
+  kCollapsed,  ///< collapsed whenever the batch has label groups
+};
+
+CRBM_API const char* chain_path_name(ChainPath path);
+/// Parses "auto", "factored", "collapsed" (throws InvalidArgument listing them).
+CRBM_API ChainPath parse_chain_path(const std::string& name);
+
 class CRBM_API FactoredConditionalRbm : public Model {
  public:
   /// Throws InvalidArgument for D, H, L, Z or a factor count < 1, order < 1, shared groups with
@@ -66,7 +78,18 @@ class CRBM_API FactoredConditionalRbm : public Model {
   std::map<std::string, std::string> hyperparameters() const override;
   void reserve(std::int64_t rows) override;
   bool positive_phase_uses_samples() const override { return false; }
+  /// With Batch::label_groups and enough passes to follow, up() and down() may run each group on
+  /// its collapsed weights G_g = Wv diag(z_g Wz) Wh^T (D x H, with G_g^T beside it), made here:
+  /// 2 D H multiply-adds per row and pass instead of 2 F (D + H), after D F H per group. The
+  /// rule: when that costs fewer multiply-adds over Batch::passes, on the CPU backend only (on
+  /// PoCL the groups' smaller products ran slower: docs/performance.md). The same
+  /// distribution with the same draws; rounded differently.
   void condition(const Batch& batch) override;
+  bool groups_rows_by_label() const override { return label_dim() > 0; }
+  void set_chain_path(ChainPath path) { chain_path_ = path; }
+  ChainPath chain_path() const { return chain_path_; }
+  /// Whether the batch conditioned last runs collapsed per label group.
+  bool collapsed_by_group() const { return !groups_.empty(); }
   void up(const Tensor& v, const Tensor& prob, const Tensor& sample, RandomDraw draw) override;
   void down(const Tensor& h, const Tensor& mean) override;
   void gibbs_step(const Tensor& v, const Tensor& prob, const Tensor& sample,
@@ -96,6 +119,8 @@ class CRBM_API FactoredConditionalRbm : public Model {
   /// c = alpha x W^T + beta c for the factor weight `param` (a weight read transposed): through
   /// its stored transpose when condition() made one, else as an A B^T product.
   void gemm_bt(float alpha, const Tensor& x, std::size_t param, float beta, const Tensor& c);
+  /// Whether the conditioned batch runs collapsed per label group (checks the groups).
+  bool collapse(const Batch& batch) const;
 
   FcrbmConfig config_;
   std::size_t a_ = 0, b_ = 0, r_ = 0;
@@ -112,6 +137,11 @@ class CRBM_API FactoredConditionalRbm : public Model {
   // op(B) = B (faster on the CPU backend's libxsmm; docs/performance.md).
   std::vector<Tensor> transposed_;
   bool use_transposed_ = false;
+  ChainPath chain_path_ = ChainPath::kAuto;
+  // When the conditioned batch runs collapsed: where its label groups begin, and per group G_g
+  // (D x H) and G_g^T (H x D); empty groups_: the factored products.
+  std::vector<std::int64_t> groups_;
+  std::vector<Tensor> group_g_, group_gt_, spare_g_, spare_gt_;
 };
 
 }  // namespace crbm

@@ -42,6 +42,15 @@ struct Batch {
   Tensor visible;  ///< B x D
   Tensor past;     ///< B x (n * D)
   Tensor labels;   ///< B x L
+  /// Optional, host-side: where runs of rows with equal label vectors begin (ascending, the
+  /// first 0), when the rows are ordered so (Trainer does it for models whose
+  /// groups_rows_by_label() is true). Group i is rows [label_groups[i], label_groups[i + 1]),
+  /// the last up to size(). Empty: nothing is known.
+  std::vector<std::int64_t> label_groups;
+  /// Optional: how many up() and down() calls will follow condition() for this batch (a CD-k
+  /// step: 2 k + 1); 0: unknown. With label_groups, a model may rearrange its weights per group
+  /// when that costs less over those passes.
+  int passes = 0;
   std::int64_t size() const { return visible.rows(); }
 };
 
@@ -84,6 +93,9 @@ class CRBM_API Model {
   /// Per-batch conditioning: dynamic biases a^ = a + (past terms), b^ = b + (past terms), style
   /// features. Must precede up / down / statistics for the same batch.
   virtual void condition(const Batch& batch) = 0;
+  /// Whether the model runs faster when a batch's rows come in runs of equal label vectors
+  /// (Batch::label_groups); the trainer then orders each minibatch's rows so.
+  virtual bool groups_rows_by_label() const { return false; }
   /// prob = p(h = 1 | v, condition); if `sample` is not empty, sample ~ Bernoulli(prob) with
   /// `draw`.
   virtual void up(const Tensor& v, const Tensor& prob, const Tensor& sample, RandomDraw draw) = 0;

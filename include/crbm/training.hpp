@@ -135,6 +135,12 @@ class CRBM_API Trainer {
   const SequenceData& data_;
   TrainingConfig config_;
   std::vector<std::int32_t> frames_;
+  // Per frame of the data, the id of its label vector, when the model groups rows by label
+  // (Model::groups_rows_by_label); empty otherwise. Each minibatch's rows are then ordered by it
+  // (stably, so the order still depends only on seed and epoch), and batch_groups_ holds where
+  // each minibatch's runs begin.
+  std::vector<std::int32_t> label_key_;
+  std::vector<std::vector<std::int64_t>> batch_groups_;
   Tensor order_;   // this epoch's minibatch order (device, i32)
   Tensor health_;  // 3 x 1: the epoch's error sum, the parameters' sum of squares, scratch
   CdWorkspace ws_;

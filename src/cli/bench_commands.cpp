@@ -48,6 +48,7 @@ struct BenchOptions {
   FcrbmConfig model;
   std::int64_t factors = 200;
   std::string sharing = "style";
+  std::string chain = "auto";  // bench train: the FCRBM's chain path (ChainPath)
   std::int64_t batch = 100;
   int cd = 10, steps = 20, reps = 5;
   std::int64_t streams = 64, frames = 200;
@@ -136,7 +137,9 @@ FactoredConditionalRbm make_model(Backend& be, const BenchOptions& o) {
 // One configuration's training figures (bench train prints them; bench scaling sweeps them).
 struct TrainFigures {
   std::int64_t steps_per_epoch = 0;
-  double step_ms = 0, gemm_ms = 0, flops = 0;  // flops: GEMM FLOPs per step
+  double step_ms = 0, gemm_ms = 0, flops = 0;  // flops: GEMM FLOPs per step on the path taken
+  double factored_flops = 0;    // the same step's on the factored path (the reference's count)
+  bool collapsed = false;       // whether the path taken ran the chain collapsed per label group
   double openblas_gemm_ms = 0;  // the same GEMMs through OpenBLAS (CPU, bench train only)
   double fastest_gemm_ms() const {
     return openblas_gemm_ms > 0 ? std::min(gemm_ms, openblas_gemm_ms) : gemm_ms;
@@ -173,6 +176,7 @@ TrainingConfig bench_training(const BenchOptions& o) {
 TrainFigures measure_train(Backend& be, const BenchOptions& o) {
   reset_counters(be);
   FactoredConditionalRbm model = make_model(be, o);
+  model.set_chain_path(parse_chain_path(o.chain));
   const FcrbmConfig& c = model.config();
   const HostSequence seq = synthetic_sequence(c, o);
   const TrainingConfig t = bench_training(o);
@@ -204,6 +208,16 @@ TrainFigures measure_train(Backend& be, const BenchOptions& o) {
   const double steps = double(r.batches);
   f.steps_per_epoch = r.batches;
   f.flops = double(n.gemm_flops) / steps;
+  f.collapsed = model.collapsed_by_group();
+  f.factored_flops = f.flops;
+  if (f.collapsed) {  // count (not time) one epoch on the factored path, then go back
+    const ChainPath taken = model.chain_path();
+    model.set_chain_path(ChainPath::kFactored);
+    reset_counters(be);
+    trainer.train_epoch();
+    f.factored_flops = double(counters(be).gemm_flops) / steps;
+    model.set_chain_path(taken);
+  }
   f.launches = double(n.launches) / steps;
   f.downloads = double(n.downloads) / steps;
   f.allocations = double(n.allocations) / steps;
@@ -248,9 +262,9 @@ int bench_train(Backend& be, BenchOptions o) {
   o.compare_openblas = true;
   const TrainFigures f = measure_train(be, o);
   const double rss = peak_rss_mib();
-  // The step's effective rate: the factored step's FLOPs (the path taken) over its time.
+  // The step's effective rate: the factored step's FLOPs over the time of the path taken.
   const double sgemm = o.sgemm > 0 ? large_sgemm_gflops(be, o.sgemm, std::max(o.reps, 3)) : 0.0;
-  const double effective = f.flops / f.step_ms * 1e-6;
+  const double effective = f.factored_flops / f.step_ms * 1e-6;
   warn_if_disturbed(f.step_ms / f.fastest_gemm_ms());
   const FcrbmConfig& c = o.model;
   if (o.json) {
@@ -263,14 +277,15 @@ int bench_train(Backend& be, BenchOptions o) {
         "\"gemm_gflops\": %.2f, \"launches_per_step\": %.1f, \"downloads_per_step\": %.4f, "
         "\"allocations_per_step\": %.4f, \"first_epoch_s\": %.3f, \"startup_s\": %.3f, "
         "\"device_mib\": %.2f, \"sgemm_size\": %ld, \"sgemm_gflops\": %.2f, "
-        "\"step_fraction_of_sgemm\": %.4f, "
+        "\"step_fraction_of_sgemm\": %.4f, \"chain\": \"%s\", \"factored_gflop_per_step\": %.5f, "
         "\"peak_rss_mib\": %.1f}\n",
         be.name().c_str(), json_escape(be.device().name).c_str(), long(c.visible), long(c.hidden),
         c.order, long(o.factors), long(c.style_features), long(o.batch), o.cd, f.step_ms, f.gemm_ms,
         f.step_ms / f.gemm_ms, f.openblas_gemm_ms, f.step_ms / f.fastest_gemm_ms(), f.flops * 1e-9,
         f.flops / f.step_ms * 1e-6, f.flops / f.gemm_ms * 1e-6, f.launches, f.downloads,
         f.allocations, f.first_epoch_s, f.startup_s, mib(f.device_bytes), long(o.sgemm), sgemm,
-        sgemm > 0 ? effective / sgemm : 0.0, rss);
+        sgemm > 0 ? effective / sgemm : 0.0, f.collapsed ? "collapsed" : "factored",
+        f.factored_flops * 1e-9, rss);
   } else {
     std::printf("backend %s (%s)\n", be.name().c_str(), be.device().name.c_str());
     std::printf("FCRBM D=%ld n=%d H=%ld F=%ld Z=%ld L=%ld sharing=%s, batch %ld, CD-%d\n",
@@ -278,6 +293,9 @@ int bench_train(Backend& be, BenchOptions o) {
                 long(c.labels), o.sharing.c_str(), long(o.batch), o.cd);
     std::printf("  CD step (gather, CD, updates)  %9.3f ms   median of %d epochs of %ld steps\n",
                 f.step_ms, o.reps, long(f.steps_per_epoch));
+    std::printf("  the negative chain             %s%s\n",
+                f.collapsed ? "collapsed per label group" : "factored",
+                o.chain == "auto" ? " (the cost rule's choice; --chain to force)" : " (forced)");
     std::printf("  its GEMMs alone                %9.3f ms   %.3f GFLOP per step, %.1f GFLOP/s\n",
                 f.gemm_ms, f.flops * 1e-9, f.flops / f.gemm_ms * 1e-6);
     if (f.openblas_gemm_ms > 0) {
@@ -295,9 +313,9 @@ int bench_train(Backend& be, BenchOptions o) {
           "  a %ld^3 SGEMM here             %9.1f GFLOP/s%s\n", long(o.sgemm), sgemm,
           be.name() == "cpu" ? " (the faster of crbm's GEMM and OpenBLAS's own threads)" : "");
       std::printf(
-          "  the step's effective rate      %9.1f GFLOP/s = %.2fx that SGEMM (%.3f GFLOP "
-          "per step on the path taken)\n",
-          effective, effective / sgemm, f.flops * 1e-9);
+          "  the step's effective rate      %9.1f GFLOP/s = %.2fx that SGEMM (the factored "
+          "step's %.3f GFLOP per step time; the path taken does %.3f)\n",
+          effective, effective / sgemm, f.factored_flops * 1e-9, f.flops * 1e-9);
     }
     std::printf("  per step: %.1f kernel launches, %.3f downloads, %.3f allocations\n", f.launches,
                 f.downloads, f.allocations);
@@ -616,6 +634,10 @@ Runner add_bench_commands(CLI::App& app, std::string& backend_name) {
   for (auto* sub : {train, scaling, load}) {
     sub->add_option("--batch", o->batch, "Minibatch (100)")->check(CLI::PositiveNumber);
     sub->add_option("--cd", o->cd, "CD-k (10)")->check(CLI::PositiveNumber);
+    sub->add_option("--chain", o->chain,
+                    "The negative chain: auto (the cost rule), factored, or collapsed per label "
+                    "group")
+        ->check(CLI::IsMember({"auto", "factored", "collapsed"}));
   }
   scaling->add_option("--batches", o->batches, "Batch sizes swept (1,10,30,100,300,1000)")
       ->delimiter(',')

@@ -183,6 +183,46 @@ void Backend::gemm(Transpose trans_a, Transpose trans_b, float alpha, const Tens
   impl_->do_gemm(trans_a, trans_b, m, n, k, alpha, a, b, beta, c);
 }
 
+void Backend::gemm_groups(const std::vector<std::int64_t>& starts, const Tensor& a,
+                          const std::vector<Tensor>& b, float beta, const Tensor& c) {
+  const char* op = "gemm_groups";
+  check_f32(op, {{"A", &a}, {"C", &c}});
+  if (b.empty() || starts.size() != b.size()) {
+    fail(op, "need one start per B and at least one group; got " + std::to_string(starts.size()) +
+                 " starts for " + std::to_string(b.size()) + " B");
+  }
+  const std::int64_t m = a.rows(), k = a.cols(), n = c.cols();
+  if (c.rows() != m) fail(op, "C must have A's rows: A " + a.describe() + ", C " + c.describe());
+  for (std::size_t g = 0; g < b.size(); ++g) {
+    check_f32(op, {{"B", &b[g]}});
+    if (b[g].rows() != k || b[g].cols() != n) {
+      fail(op, "B[" + std::to_string(g) + "] is " + b[g].describe() + ", need " +
+                   std::to_string(k) + "x" + std::to_string(n));
+    }
+    if ((g == 0 && starts[g] != 0) || (g > 0 && starts[g] <= starts[g - 1]) || starts[g] >= m) {
+      fail(op, "starts must begin at 0 and ascend within A's " + std::to_string(m) + " rows");
+    }
+    if (overlaps(b[g], c)) fail(op, "C overlaps a B");
+  }
+  if (overlaps(a, c)) fail(op, "C overlaps A");
+  ++impl_->counters_.ops;
+  impl_->counters_.gemm_flops += static_cast<std::uint64_t>(2 * m * n * k);
+  if (impl_->gemm_sink_)
+    impl_->gemm_sink_->push_back({Transpose::kNo, Transpose::kNo, m, n, k, beta});
+  if (n == 0) return;
+  impl_->do_gemm_groups(starts, a, b, beta, c);
+}
+
+void BackendImplementation::do_gemm_groups(const std::vector<std::int64_t>& starts, const Tensor& a,
+                                           const std::vector<Tensor>& b, float beta,
+                                           const Tensor& c) {
+  for (std::size_t g = 0; g < b.size(); ++g) {
+    const std::int64_t r0 = starts[g], r1 = g + 1 < b.size() ? starts[g + 1] : a.rows();
+    do_gemm(Transpose::kNo, Transpose::kNo, r1 - r0, c.cols(), a.cols(), 1.0f, a.rows(r0, r1 - r0),
+            b[g], beta, c.rows(r0, r1 - r0));
+  }
+}
+
 void Backend::axpby(float alpha, const Tensor& x, float beta, const Tensor& y) {
   check_f32("axpby", {{"x", &x}, {"y", &y}});
   check_same_shape("axpby", "x", x, "y", y);

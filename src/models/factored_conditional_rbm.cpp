@@ -31,6 +31,26 @@ FactorSharing parse_sharing(const std::string& name) {
                         "'; valid choices: none, style, style-past, style-past-visible, full");
 }
 
+const char* chain_path_name(ChainPath path) {
+  switch (path) {
+    case ChainPath::kAuto:
+      return "auto";
+    case ChainPath::kFactored:
+      return "factored";
+    case ChainPath::kCollapsed:
+      return "collapsed";
+  }
+  return "?";
+}
+
+ChainPath parse_chain_path(const std::string& name) {
+  for (ChainPath p : {ChainPath::kAuto, ChainPath::kFactored, ChainPath::kCollapsed}) {
+    if (name == chain_path_name(p)) return p;
+  }
+  throw InvalidArgument("unknown chain path '" + name +
+                        "'; valid choices: auto, factored, collapsed");
+}
+
 namespace {
 
 // From this many rows, condition() stores the transposes of the weights read as W^T: at the
@@ -264,6 +284,54 @@ void FactoredConditionalRbm::condition(const Batch& batch) {
   be.hadamard(act(ph[0].param), act(ph[1].param), t2);
   gemm_bt(1.0f, t2, ph[2].param, 0.0f, hid_bias_.rows(0, r));
   be.add_row_vector(hid_bias_.rows(0, r), ps[b_].value);
+  // Collapsed weights per label group, when the rule (or the forced path) says so.
+  groups_.clear();
+  if (!collapse(batch)) return;
+  groups_ = batch.label_groups;
+  const auto& un = interactions_[0];  // (v, h, z)
+  // One G_g and G_g^T per group (the buffers stay for later batches: spare_g_ keeps those that
+  // a batch with fewer groups does not use).
+  while (group_g_.size() > groups_.size()) {
+    spare_g_.push_back(group_g_.back()), group_g_.pop_back();
+    spare_gt_.push_back(group_gt_.back()), group_gt_.pop_back();
+  }
+  while (group_g_.size() < groups_.size()) {
+    if (!spare_g_.empty()) {
+      group_g_.push_back(spare_g_.back()), spare_g_.pop_back();
+      group_gt_.push_back(spare_gt_.back()), spare_gt_.pop_back();
+    } else {
+      group_g_.push_back(be.alloc(visible_dim(), hidden_dim()));
+      group_gt_.push_back(be.alloc(hidden_dim(), visible_dim()));
+    }
+  }
+  for (std::size_t g = 0; g < groups_.size(); ++g) {
+    // Wv diag(z_g Wz), the group's style factors from its first row, then G_g and G_g^T.
+    be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, ones_d_, act(un[2].param).rows(groups_[g], 1),
+            0.0f, gated_wv_);
+    be.hadamard(ps[un[0].param].value, gated_wv_, gated_wv_);
+    gemm_bt(1.0f, gated_wv_, un[1].param, 0.0f, group_g_[g]);
+    be.transpose(group_g_[g], group_gt_[g]);
+  }
+}
+
+bool FactoredConditionalRbm::collapse(const Batch& batch) const {
+  const auto& groups = batch.label_groups;
+  if (chain_path_ == ChainPath::kFactored || groups.empty() || label_dim() == 0) return false;
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    if ((g == 0 && groups[g] != 0) || (g > 0 && groups[g] <= groups[g - 1]) || groups[g] >= rows_) {
+      throw InvalidArgument(
+          "FCRBM::condition: label_groups must start at 0 and ascend within the " +
+          std::to_string(rows_) + " rows of the batch");
+    }
+  }
+  if (chain_path_ == ChainPath::kCollapsed) return true;
+  if (batch.passes < 1 || backend().name() != "cpu") return false;
+  // Multiply-adds: factored F (D + H) per row and pass; collapsed D H per row and pass after
+  // D F H per group.
+  const double d = static_cast<double>(visible_dim()), h = static_cast<double>(hidden_dim());
+  const double f = static_cast<double>(config_.factors[0]), rows = static_cast<double>(rows_);
+  const double passes = batch.passes, groups_count = static_cast<double>(groups.size());
+  return groups_count * d * f * h + passes * rows * d * h < passes * rows * f * (d + h);
 }
 
 void FactoredConditionalRbm::up(const Tensor& v, const Tensor& prob, const Tensor& sample,
@@ -273,11 +341,16 @@ void FactoredConditionalRbm::up(const Tensor& v, const Tensor& prob, const Tenso
   const auto& un = interactions_[0];  // (v, h, z)
   const auto& ps = parameters();
   const Tensor in = hid_in_.rows(0, rows_);
-  const Tensor yvf = msg_[un[0].param].rows(0, rows_);  // scratch of width F0
-  be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, v, ps[un[0].param].value, 0.0f, yvf);
-  be.hadamard(yvf, act(un[2].param), yvf);
-  be.copy(hid_bias_.rows(0, rows_), in);
-  gemm_bt(1.0f, yvf, un[1].param, 1.0f, in);
+  if (groups_.empty()) {
+    const Tensor yvf = msg_[un[0].param].rows(0, rows_);  // scratch of width F0
+    be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, v, ps[un[0].param].value, 0.0f, yvf);
+    be.hadamard(yvf, act(un[2].param), yvf);
+    be.copy(hid_bias_.rows(0, rows_), in);
+    gemm_bt(1.0f, yvf, un[1].param, 1.0f, in);
+  } else {
+    be.copy(hid_bias_.rows(0, rows_), in);
+    be.gemm_groups(groups_, v, group_g_, 1.0f, in);  // in_g += v_g G_g
+  }
   if (sample.empty()) {
     be.sigmoid(in, prob);
   } else {
@@ -290,16 +363,24 @@ void FactoredConditionalRbm::down(const Tensor& h, const Tensor& mean) {
   Backend& be = backend();
   const auto& un = interactions_[0];
   const auto& ps = parameters();
+  be.copy(vis_bias_.rows(0, rows_), mean);
+  if (!groups_.empty()) {
+    be.gemm_groups(groups_, h, group_gt_, 1.0f, mean);  // mean_g += h_g G_g^T
+    return;
+  }
   const Tensor yhf = msg_[un[1].param].rows(0, rows_);  // scratch of width F0
   be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, h, ps[un[1].param].value, 0.0f, yhf);
   be.hadamard(yhf, act(un[2].param), yhf);
-  be.copy(vis_bias_.rows(0, rows_), mean);
   gemm_bt(1.0f, yhf, un[0].param, 1.0f, mean);
 }
 
 void FactoredConditionalRbm::gibbs_step(const Tensor& v, const Tensor& prob, const Tensor& sample,
                                         RandomDraw draw) {
   check_rows("gibbs_step", v);
+  if (!groups_.empty()) {  // up() and down() on the groups' collapsed weights
+    Model::gibbs_step(v, prob, sample, draw);
+    return;
+  }
   Backend& be = backend();
   const auto& un = interactions_[0];  // (v, h, z)
   const auto& ps = parameters();

@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <sstream>
 
 #include "crbm/error.hpp"
@@ -168,6 +169,19 @@ Trainer::Trainer(Model& model, const SequenceData& data, const TrainingConfig& c
       throw InvalidArgument("training: frame " + std::to_string(f) + " has no full history");
     }
   }
+  if (model.groups_rows_by_label() && data.label_dim() > 0) {
+    // One download, at the start: equal label rows (bit for bit) get one id.
+    const auto labels = model.backend().download(data.labels);
+    const std::size_t l = static_cast<std::size_t>(data.label_dim());
+    std::map<std::vector<float>, std::int32_t> ids;
+    label_key_.resize(static_cast<std::size_t>(data.total_frames()));
+    for (std::size_t t = 0; t < label_key_.size(); ++t) {
+      std::vector<float> row(labels.begin() + static_cast<std::ptrdiff_t>(t * l),
+                             labels.begin() + static_cast<std::ptrdiff_t>((t + 1) * l));
+      label_key_[t] =
+          ids.emplace(std::move(row), static_cast<std::int32_t>(ids.size())).first->second;
+    }
+  }
   order_ = model.backend().alloc(static_cast<std::int64_t>(frames_.size()), 1, DType::kI32);
   health_ = model.backend().alloc(3, 1);
   model.reserve(config.batch_size);
@@ -195,6 +209,9 @@ void Trainer::step(std::int64_t first, std::int64_t count, Rng& rng, float momen
     start = ws_.start.rows(0, count);
     be.gather_history(data_.frames, index, 1, start);  // each row's previous frame
   }
+  if (!batch_groups_.empty())
+    batch.label_groups = batch_groups_[static_cast<std::size_t>(first / config_.batch_size)];
+  batch.passes = 2 * config_.cd_steps + (start.empty() ? 1 : 2);
   contrastive_divergence(model_, batch, config_.cd_steps, rng, ws_, start);
   for (auto& p : model_.parameters()) {
     be.momentum_update(p.value, p.gradient, p.increment,
@@ -213,6 +230,25 @@ EpochReport Trainer::train_epoch() {
   for (std::size_t i = order.size(); i > 1; --i) {
     const std::size_t j = static_cast<std::size_t>(splitmix64(state) % i);
     std::swap(order[i - 1], order[j]);
+  }
+  batch_groups_.clear();
+  if (!label_key_.empty()) {
+    const auto key = [&](std::int32_t frame) {
+      return label_key_[static_cast<std::size_t>(frame)];
+    };
+    for (std::size_t first = 0; first < order.size();
+         first += static_cast<std::size_t>(config_.batch_size)) {
+      const auto begin = order.begin() + static_cast<std::ptrdiff_t>(first);
+      const auto end =
+          order.begin() + static_cast<std::ptrdiff_t>(std::min(
+                              order.size(), first + static_cast<std::size_t>(config_.batch_size)));
+      std::stable_sort(begin, end, [&](std::int32_t a, std::int32_t b) { return key(a) < key(b); });
+      std::vector<std::int64_t> starts;
+      for (auto it = begin; it != end; ++it) {
+        if (it == begin || key(*it) != key(*(it - 1))) starts.push_back(it - begin);
+      }
+      batch_groups_.push_back(std::move(starts));
+    }
   }
   be.upload(order_, order.data(), order.size());
   Rng rng(config_.seed, /*stream=*/1 + static_cast<std::uint64_t>(e));

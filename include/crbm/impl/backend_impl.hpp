@@ -53,6 +53,9 @@ class CRBM_API BackendImplementation {
   virtual void do_gemm(Transpose trans_a, Transpose trans_b, std::int64_t m, std::int64_t n,
                        std::int64_t k, float alpha, const Tensor& a, const Tensor& b, float beta,
                        const Tensor& c) = 0;
+  /// Backend::gemm_groups; this default runs one do_gemm per group on row views.
+  virtual void do_gemm_groups(const std::vector<std::int64_t>& starts, const Tensor& a,
+                              const std::vector<Tensor>& b, float beta, const Tensor& c);
   virtual void do_axpby(float alpha, const Tensor& x, float beta, const Tensor& y) = 0;
   virtual void do_hadamard(const Tensor& a, const Tensor& b, const Tensor& out) = 0;
   virtual void do_add_row_vector(const Tensor& x, const Tensor& row, float alpha) = 0;
