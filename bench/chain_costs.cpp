@@ -6,7 +6,7 @@
 //                       FCRBM does from 16 rows on), the transposes made once per step
 //   collapsed           per label group g: G_g = Wv diag(z_g) Wh^T (D x H) once per step, then
 //                       up v_g G_g and down h_g G_g^T on the group's rows (G_g^T stored too, so
-//                       that both run as op(B) = B)
+//                       that both run as op(B) = B), each pass one Backend::gemm_groups
 // Each is timed in rounds (median and range) on the backend CRBM_BACKEND chooses, and the CD-k
 // step's chain (k + 1 ups, k downs and what each path makes once per step) is summed per path.
 //   bench_chain_costs [--rounds 3] [--reps 200] [--groups 7] [--cd 10]
@@ -81,10 +81,8 @@ int main(int argc, char** argv) {
   be.fill(ones, 1.0f);
   std::vector<Tensor> g(groups), g_t(groups);
   for (int i = 0; i < groups; ++i) g[i] = make(d, h), g_t[i] = make(h, d);
-  const auto group_rows = [&](int i) {
-    const std::int64_t r0 = b * i / groups, r1 = b * (i + 1) / groups;
-    return std::make_pair(r0, r1 - r0);
-  };
+  std::vector<std::int64_t> starts;
+  for (int i = 0; i < groups; ++i) starts.push_back(b * i / groups);
   const Transpose N = Transpose::kNo, T = Transpose::kYes;
 
   struct Part {
@@ -122,20 +120,8 @@ int main(int argc, char** argv) {
          be.transpose(wh, wh_t);
          be.transpose(wv, wv_t);
        }},
-      {"collapsed up (every group)",
-       [&] {
-         for (int i = 0; i < groups; ++i) {
-           const auto [r0, n] = group_rows(i);
-           be.gemm(N, N, 1, v.rows(r0, n), g[i], 1, in.rows(r0, n));
-         }
-       }},
-      {"collapsed down (every group)",
-       [&] {
-         for (int i = 0; i < groups; ++i) {
-           const auto [r0, n] = group_rows(i);
-           be.gemm(N, N, 1, hid.rows(r0, n), g_t[i], 1, mean.rows(r0, n));
-         }
-       }},
+      {"collapsed up (gemm_groups)", [&] { be.gemm_groups(starts, v, g, 1, in); }},
+      {"collapsed down (gemm_groups)", [&] { be.gemm_groups(starts, hid, g_t, 1, mean); }},
       {"collapsed G and G^T (once per step)",
        [&] {
          be.transpose(wh, wh_t);
@@ -157,8 +143,10 @@ int main(int argc, char** argv) {
       p.us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count() / reps);
     }
   }
-  std::printf("negative chain at D %d, H %d, F %d, batch %d, %d label groups, CD-%d (%s; %d rounds of %d)\n",
-              int(d), int(h), int(f), int(b), groups, k, be.name().c_str(), rounds, reps);
+  std::printf(
+      "negative chain at D %d, H %d, F %d, batch %d, %d label groups, CD-%d (%s; %d rounds of "
+      "%d)\n",
+      int(d), int(h), int(f), int(b), groups, k, be.name().c_str(), rounds, reps);
   std::printf("  %-38s %9s %9s %9s\n", "part", "median", "min", "max");
   for (const auto& p : parts) {
     std::printf("  %-38s %7.1f us %7.1f us %7.1f us\n", p.name, median(p.us),
@@ -173,7 +161,8 @@ int main(int argc, char** argv) {
   std::printf("per CD-%d step's chain (%d ups, %d downs), from the medians:\n", k, int(ups),
               int(downs));
   std::printf("  factored                 %8.1f us\n", factored);
-  std::printf("  factored, stored W^T     %8.1f us   %.2fx the factored\n", stored, stored / factored);
+  std::printf("  factored, stored W^T     %8.1f us   %.2fx the factored\n", stored,
+              stored / factored);
   std::printf("  collapsed per group      %8.1f us   %.2fx the factored, %.2fx the stored\n",
               collapsed, collapsed / factored, collapsed / stored);
   return 0;
