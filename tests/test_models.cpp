@@ -171,8 +171,11 @@ TEST_CASE("CD-k statistics match the reference given the same random draws", "[m
       for (bool own_start : {false, true}) {
         // grouped: the rows in three runs of equal labels (Batch::label_groups) and the FCRBM's
         // chain forced onto the groups' collapsed weights.
-        for (auto [rows, grouped] :
+        for (const auto& shape :
              {std::pair<std::int64_t, bool>{5, false}, {kB, false}, {5, true}, {kB, true}}) {
+          // Named copies, not a structured binding: C++17 lambdas may not capture one (clang).
+          const std::int64_t rows = shape.first;
+          const bool grouped = shape.second;
           auto model = tiny_model(be, variant.first, variant.second);
           auto* fcrbm = dynamic_cast<FactoredConditionalRbm*>(model.get());
           if (grouped && !(fcrbm && model->label_dim() > 0)) continue;
