@@ -9,6 +9,7 @@
 //                       that both run as op(B) = B), each pass one Backend::gemm_groups
 // Each is timed in rounds (median and range) on the backend CRBM_BACKEND chooses, and the CD-k
 // step's chain (k + 1 ups, k downs and what each path makes once per step) is summed per path.
+// Beside them, round 1's leftovers: the past's two products merged, and the bias copies.
 //   bench_chain_costs [--rounds 3] [--reps 200] [--groups 7] [--cd 10]
 // docs/performance.md (training speed, round 2) gives the figures and what they decided.
 #include <algorithm>
@@ -77,6 +78,10 @@ int main(int argc, char** argv) {
   const Tensor v = make(b, d), hid = make(b, h), wv = make(d, f), wh = make(h, f), yz = make(b, f);
   const Tensor yf = make(b, f), in = make(b, h), mean = make(b, d);
   const Tensor wh_t = make(f, h), wv_t = make(f, d), gated = make(d, f), style = make(1, f);
+  const std::int64_t np = 12 * d;  // the past: order 12
+  const Tensor past = make(b, np), ap = make(np, f), bp = make(np, f), apbp = make(np, 2 * f);
+  const Tensor pa = make(b, f), pb = make(b, f), papb = make(b, 2 * f);
+  const Tensor in_copy = make(b, h), mean_copy = make(b, d);
   const Tensor ones = be.alloc(d, 1);
   be.fill(ones, 1.0f);
   std::vector<Tensor> g(groups), g_t(groups);
@@ -132,6 +137,20 @@ int main(int argc, char** argv) {
            be.transpose(g[i], g_t[i]);
          }
        }},
+      // Round 1's leftovers (issue 23, part 3), measured: the past's two products against one
+      // over both weights side by side (which would need them stored so), and the bias copies
+      // each up and down makes before its product adds to them.
+      {"condition: p Ap and p Bp, two products",
+       [&] {
+         be.gemm(N, N, 1, past, ap, 0, pa);
+         be.gemm(N, N, 1, past, bp, 0, pb);
+       }},
+      {"condition: p [Ap | Bp], one product", [&] { be.gemm(N, N, 1, past, apbp, 0, papb); }},
+      {"the bias copies of one up and one down",
+       [&] {
+         be.copy(in, in_copy);
+         be.copy(mean, mean_copy);
+       }},
   };
   for (int r = 0; r < rounds; ++r) {
     for (auto& p : parts) {
@@ -165,5 +184,10 @@ int main(int argc, char** argv) {
               stored / factored);
   std::printf("  collapsed per group      %8.1f us   %.2fx the factored, %.2fx the stored\n",
               collapsed, collapsed / factored, collapsed / stored);
+  std::printf("per step, what round 1's leftovers could save at most:\n");
+  std::printf("  the past's products merged  %6.1f us (once per step)\n", m(8) - m(9));
+  std::printf(
+      "  the bias copies             %6.1f us (at most: %d copies of an up's and a down's)\n",
+      ups * m(10), int(ups));
   return 0;
 }
