@@ -76,7 +76,8 @@ def main():
     if "W" in p or "A" in p or model.hyperparameters.get("sharing", "style") != "style":
         sys.exit("finetune_prediction.py: an FCRBM with the release's sharing and no linear term only")
     order, styles = int(model.hyperparameters["order"]), list(model.styles)
-    sets = {part: frames_of(crbm.load_data(getattr(args, part), like=model), order, styles)
+    like = {"like": model} if model.pipeline is not None else {}  # feature files as they are
+    sets = {part: frames_of(crbm.load_data(getattr(args, part), **like), order, styles)
             for part in ("train", "validate", "test")}
     score = lambda part: error(forward(p, sets[part][1], sets[part][2], sets[part][0].shape[1])[0],
                                sets[part][0])

@@ -84,8 +84,10 @@ def main():
     styles = list(model.styles)
     sets = {}
     for part in ("train", "validate", "test"):
-        data = crbm.load_data(getattr(args, part), like=model,
-                              variable=getattr(args, part + "_variable"))
+        # BVH takes go through the model's pipeline; feature files (MIT) are used as they are.
+        like = {"like": model} if model.pipeline is not None else {}
+        data = crbm.load_data(getattr(args, part), variable=getattr(args, part + "_variable"),
+                              **like)
         v, past, y = frames_of(data, order, styles)
         ahat, contribution = parts(p, kind, past, y, v.shape[1])
         sets[part] = (data, v, np.hstack([np.ones((len(v), 1)), past]), ahat, contribution)
