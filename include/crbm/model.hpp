@@ -46,7 +46,7 @@ struct Batch {
   /// first 0), when the rows are ordered so (Trainer does it for models whose
   /// groups_rows_by_label() is true). Group i is rows [label_groups[i], label_groups[i + 1]),
   /// the last up to size(). Empty: nothing is known.
-  std::vector<std::int64_t> label_groups;
+  std::vector<std::int64_t> label_groups = {};
   /// Optional: how many up() and down() calls will follow condition() for this batch (a CD-k
   /// step: 2 k + 1); 0: unknown. With label_groups, a model may rearrange its weights per group
   /// when that costs less over those passes.
