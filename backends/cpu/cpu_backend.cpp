@@ -228,9 +228,6 @@ bool xsmm_gemm_rows(Transpose ta, const Tensor& a, const Tensor& b, float beta, 
 }
 #endif
 
-// C = alpha op(A) op(B) + beta C, C's rows split over the pool like every other pass; each part
-// runs libxsmm's kernel when `xsmm` (and libxsmm has one for it), Eigen otherwise. Returns
-// whether it was split.
 // Rows [r0, r1) of C = alpha op(A) op(B) + beta C: libxsmm's kernel when `xsmm` (and libxsmm
 // has one for it), Eigen otherwise.
 void gemm_rows(bool xsmm, Transpose ta, Transpose tb, float alpha, const Tensor& a, const Tensor& b,
@@ -262,6 +259,9 @@ bool split_gemm_rows(WorkerPool& pool, std::int64_t m, double flops, std::int64_
   return true;
 }
 
+// C = alpha op(A) op(B) + beta C, C's rows split over the pool like every other pass; each part
+// runs libxsmm's kernel when `xsmm` (and libxsmm has one for it), Eigen otherwise. Returns
+// whether it was split.
 bool pool_gemm(WorkerPool& pool, bool xsmm, Transpose ta, Transpose tb, float alpha,
                const Tensor& a, const Tensor& b, float beta, const Tensor& c, double flops) {
   // A^T B sums over the rows of A and B, which are the batch in the models' gradient products:
