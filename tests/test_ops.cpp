@@ -54,10 +54,12 @@ TEST_CASE("gemm matches a double reference on odd shapes and every transpose", "
   const Shape shapes[] = {{1, 1, 1},    {3, 7, 5},     {1, 600, 200},   {4, 200, 600},
                           {5, 60, 200}, {17, 33, 9},   {100, 30, 60},   {28, 7, 100},
                           {9, 31, 1},   {97, 64, 200}, {100, 600, 744}, {100, 200, 600}};
-  // alpha 1 with beta 1 or 0 are the products libxsmm's kernels take on the CPU backend.
-  const std::pair<float, float> scales[] = {{0.75f, -0.5f}, {1.0f, 1.0f}, {1.0f, 0.0f}};
+  // Beta 1 or 0 are the products libxsmm's kernels take on the CPU backend: alpha 1, and the
+  // gradients' 1 / batch (scaling C around the kernel), positive and accumulated negative.
+  const std::pair<float, float> scales[] = {
+      {0.75f, -0.5f}, {1.0f, 1.0f}, {1.0f, 0.0f}, {0.01f, 0.0f}, {-0.01f, 1.0f}};
   for (const auto& s : shapes) {
-    for (int t = 0; t < 12; ++t) {
+    for (int t = 0; t < 20; ++t) {
       const bool ta = t & 1, tb = t & 2;
       const float alpha = scales[t / 4].first, beta = scales[t / 4].second;
       INFO("m=" << s.m << " n=" << s.n << " k=" << s.k << " ta=" << ta << " tb=" << tb

@@ -195,12 +195,15 @@ void eigen_gemm_rows(Transpose ta, Transpose tb, float alpha, const Tensor& a, c
 
 // libxsmm (1.17) JIT-compiles a kernel per shape, for op(B) = B, alpha 1 and beta 0 or 1, with
 // dimensions in its (32-bit) index type. On the reference CD step's shapes (bench_gemm_kernels;
-// docs/performance.md) those ran 1.3-2.5x faster than Eigen.
+// docs/performance.md) those ran 1.3-2.5x faster than Eigen. Another alpha (the gradients'
+// 1 / batch) scales C's rows around the kernel (xsmm_gemm_rows), for alphas whose reciprocal is
+// a normal float.
 bool xsmm_can_run(Transpose tb, std::int64_t m, std::int64_t n, std::int64_t k, float alpha,
                   float beta) {
 #ifdef CRBM_WITH_XSMM
-  return tb == Transpose::kNo && alpha == 1.0f && (beta == 0.0f || beta == 1.0f) &&
-         std::max({m, n, k}) < (std::int64_t{1} << 30);
+  const float size = std::fabs(alpha);
+  return tb == Transpose::kNo && size >= 1e-30f && size <= 1e30f &&
+         (beta == 0.0f || beta == 1.0f) && std::max({m, n, k}) < (std::int64_t{1} << 30);
 #else
   (void)tb, (void)m, (void)n, (void)k, (void)alpha, (void)beta;
   return false;
@@ -208,11 +211,13 @@ bool xsmm_can_run(Transpose tb, std::int64_t m, std::int64_t n, std::int64_t k, 
 }
 
 #ifdef CRBM_WITH_XSMM
-// Rows [r0, r1) of C = op(A) B + beta C with libxsmm's kernel for them; false if libxsmm has none.
-// libxsmm is column-major: row-major C = op(A) B is column-major C^T = B^T op(A)^T, whose "A" is
-// our B (n x k, leading dimension n) and "B" our op(A)'s rows (transposed when A is stored k x m).
-bool xsmm_gemm_rows(Transpose ta, const Tensor& a, const Tensor& b, float beta, const Tensor& c,
-                    std::int64_t r0, std::int64_t r1) {
+// Rows [r0, r1) of C = alpha op(A) B + beta C with libxsmm's kernel for them; false if libxsmm
+// has none. libxsmm is column-major: row-major C = op(A) B is column-major C^T = B^T op(A)^T,
+// whose "A" is our B (n x k, leading dimension n) and "B" our op(A)'s rows (transposed when A is
+// stored k x m). The kernel runs with alpha 1: for another alpha C's rows are scaled after it,
+// and with beta 1 also by 1 / alpha before it (C = alpha (C / alpha + op(A) B)).
+bool xsmm_gemm_rows(Transpose ta, float alpha_c, const Tensor& a, const Tensor& b, float beta,
+                    const Tensor& c, std::int64_t r0, std::int64_t r1) {
   const bool tA = ta == Transpose::kYes;
   const libxsmm_blasint m = libxsmm_blasint(c.cols()), n = libxsmm_blasint(r1 - r0),
                         k = libxsmm_blasint(b.rows()), lda = libxsmm_blasint(b.cols()),
@@ -223,7 +228,10 @@ bool xsmm_gemm_rows(Transpose ta, const Tensor& a, const Tensor& b, float beta, 
       libxsmm_smmdispatch(m, n, k, &lda, &ldb, &ldc, &alpha, &beta, &flags, nullptr);
   if (!kernel) return false;
   const float* rows = tA ? ptr(a) + r0 : ptr(a) + r0 * a.cols();
+  Eigen::Map<Eigen::ArrayXf> part(ptr(c) + r0 * c.cols(), (r1 - r0) * c.cols());
+  if (alpha_c != 1.0f && beta != 0.0f) part *= 1.0f / alpha_c;
   kernel(ptr(b), rows, ptr(c) + r0 * c.cols());
+  if (alpha_c != 1.0f) part *= alpha_c;
   return true;
 }
 #endif
@@ -233,7 +241,7 @@ bool xsmm_gemm_rows(Transpose ta, const Tensor& a, const Tensor& b, float beta, 
 void gemm_rows(bool xsmm, Transpose ta, Transpose tb, float alpha, const Tensor& a, const Tensor& b,
                float beta, const Tensor& c, std::int64_t r0, std::int64_t r1) {
 #ifdef CRBM_WITH_XSMM
-  if (xsmm && xsmm_gemm_rows(ta, a, b, beta, c, r0, r1)) return;
+  if (xsmm && xsmm_gemm_rows(ta, alpha, a, b, beta, c, r0, r1)) return;
 #else
   (void)xsmm;
 #endif
