@@ -45,7 +45,8 @@ struct Batch {
   /// Optional, host-side: where runs of rows with equal label vectors begin (ascending, the
   /// first 0), when the rows are ordered so (Trainer does it for models whose
   /// groups_rows_by_label() is true). Group i is rows [label_groups[i], label_groups[i + 1]),
-  /// the last up to size(). Empty: nothing is known.
+  /// the last up to size(). Empty: nothing is known. A model trusts it (checking the labels
+  /// would need a download): rows of one group with other labels give wrong results.
   std::vector<std::int64_t> label_groups = {};
   /// Optional: how many up() and down() calls will follow condition() for this batch (a CD-k
   /// step: 2 k + 1); 0: unknown. With label_groups, a model may rearrange its weights per group
