@@ -121,6 +121,9 @@ class CRBM_API FactoredConditionalRbm : public Model {
   void gemm_bt(float alpha, const Tensor& x, std::size_t param, float beta, const Tensor& c);
   /// Whether the conditioned batch runs collapsed per label group (checks the groups).
   bool collapse(const Batch& batch) const;
+  /// out (D x H) = Wv diag(gate) Wh^T for a 1 x F row of style factors: the collapsed weights of
+  /// one style, for one generated stream (gibbs_chain) or one label group (condition()).
+  void collapse_weights(const Tensor& gate, const Tensor& out);
 
   FcrbmConfig config_;
   std::size_t a_ = 0, b_ = 0, r_ = 0;
@@ -141,7 +144,8 @@ class CRBM_API FactoredConditionalRbm : public Model {
   // When the conditioned batch runs collapsed: where its label groups begin, and per group G_g
   // (D x H) and G_g^T (H x D); empty groups_: the factored products.
   std::vector<std::int64_t> groups_;
-  std::vector<Tensor> group_g_, group_gt_, spare_g_, spare_gt_;
+  std::vector<Tensor> group_g_, group_gt_;  // the conditioned batch's, from the pools below
+  std::vector<Tensor> g_pool_, gt_pool_;    // every G_g and G_g^T made so far, kept for reuse
 };
 
 }  // namespace crbm

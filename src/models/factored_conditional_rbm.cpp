@@ -262,10 +262,8 @@ void FactoredConditionalRbm::condition(const Batch& batch) {
         if (t.empty()) t = be.alloc(ps[side.param].value.cols(), ps[side.param].value.rows());
       }
     }
-    std::vector<bool> done(ps.size(), false);
     for (std::size_t p = 0; p < ps.size(); ++p) {
-      if (!transposed_[p].empty() && !done[p]) be.transpose(ps[p].value, transposed_[p]);
-      done[p] = true;
+      if (!transposed_[p].empty()) be.transpose(ps[p].value, transposed_[p]);
     }
   }
   be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, labels_, ps[r_].value, 0.0f, z_.rows(0, r));
@@ -289,29 +287,29 @@ void FactoredConditionalRbm::condition(const Batch& batch) {
   if (!collapse(batch)) return;
   groups_ = batch.label_groups;
   const auto& un = interactions_[0];  // (v, h, z)
-  // One G_g and G_g^T per group (the buffers stay for later batches: spare_g_ keeps those that
-  // a batch with fewer groups does not use).
-  while (group_g_.size() > groups_.size()) {
-    spare_g_.push_back(group_g_.back()), group_g_.pop_back();
-    spare_gt_.push_back(group_gt_.back()), group_gt_.pop_back();
+  // One G_g and G_g^T per group, from buffers kept for later batches.
+  const std::size_t n = groups_.size();
+  while (g_pool_.size() < n) {
+    g_pool_.push_back(be.alloc(visible_dim(), hidden_dim()));
+    gt_pool_.push_back(be.alloc(hidden_dim(), visible_dim()));
   }
-  while (group_g_.size() < groups_.size()) {
-    if (!spare_g_.empty()) {
-      group_g_.push_back(spare_g_.back()), spare_g_.pop_back();
-      group_gt_.push_back(spare_gt_.back()), spare_gt_.pop_back();
-    } else {
-      group_g_.push_back(be.alloc(visible_dim(), hidden_dim()));
-      group_gt_.push_back(be.alloc(hidden_dim(), visible_dim()));
-    }
-  }
-  for (std::size_t g = 0; g < groups_.size(); ++g) {
-    // Wv diag(z_g Wz), the group's style factors from its first row, then G_g and G_g^T.
-    be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, ones_d_, act(un[2].param).rows(groups_[g], 1),
-            0.0f, gated_wv_);
-    be.hadamard(ps[un[0].param].value, gated_wv_, gated_wv_);
-    gemm_bt(1.0f, gated_wv_, un[1].param, 0.0f, group_g_[g]);
+  group_g_.assign(g_pool_.begin(), g_pool_.begin() + static_cast<std::ptrdiff_t>(n));
+  group_gt_.assign(gt_pool_.begin(), gt_pool_.begin() + static_cast<std::ptrdiff_t>(n));
+  for (std::size_t g = 0; g < n; ++g) {
+    // The group's style factors from its first row (every row of a group has its labels).
+    collapse_weights(act(un[2].param).rows(groups_[g], 1), group_g_[g]);
     be.transpose(group_g_[g], group_gt_[g]);
   }
+}
+
+void FactoredConditionalRbm::collapse_weights(const Tensor& gate, const Tensor& out) {
+  Backend& be = backend();
+  const auto& un = interactions_[0];  // (v, h, z)
+  const auto& ps = parameters();
+  // Wv diag(gate): every row of Wv times the style factors, then G = (Wv diag(gate)) Wh^T.
+  be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, ones_d_, gate, 0.0f, gated_wv_);
+  be.hadamard(ps[un[0].param].value, gated_wv_, gated_wv_);
+  gemm_bt(1.0f, gated_wv_, un[1].param, 0.0f, out);
 }
 
 bool FactoredConditionalRbm::collapse(const Batch& batch) const {
@@ -410,13 +408,8 @@ void FactoredConditionalRbm::gibbs_chain(const Tensor& v, const Tensor& prob, co
     return;
   }
   Backend& be = backend();
-  const auto& un = interactions_[0];  // (v, h, z)
-  const auto& ps = parameters();
-  // Wv diag(yz): every row of Wv times this row's style factors, then G = (Wv diag(yz)) Wh^T.
-  be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, ones_d_, act(un[2].param), 0.0f, gated_wv_);
-  be.hadamard(ps[un[0].param].value, gated_wv_, gated_wv_);
-  be.gemm(Transpose::kNo, Transpose::kYes, 1.0f, gated_wv_, ps[un[1].param].value, 0.0f,
-          collapsed_);
+  const auto& un = interactions_[0];               // (v, h, z)
+  collapse_weights(act(un[2].param), collapsed_);  // this row's G = Wv diag(z Wz) Wh^T
   be.gibbs_hidden(v, Tensor(), Transpose::kNo, collapsed_, hid_bias_.rows(0, 1), prob, sample,
                   rng.next_run(sample.size(), steps), v, vis_bias_.rows(0, 1),
                   steps);  // steps >= 1 here

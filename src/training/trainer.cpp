@@ -93,7 +93,10 @@ void contrastive_divergence(Model& model, const Batch& batch, int k, Rng& rng, C
   const Tensor& v = batch.visible;
   const Tensor hp = ws.h_prob.rows(0, b), hs = ws.h_sample.rows(0, b);
   const Tensor vn = ws.negative.rows(0, b);
-  model.condition(batch);
+  // The passes below: the data's up, the chain start's when given, then k downs and k ups.
+  Batch conditioned = batch;
+  conditioned.passes = 2 * k + (chain_start.empty() ? 1 : 2);
+  model.condition(conditioned);
   // Data statistics.
   model.up(v, hp, hs, rng.next(hs.size()));
   model.statistics(v, model.positive_phase_uses_samples() ? hs : hp, scale, false);
@@ -211,7 +214,6 @@ void Trainer::step(std::int64_t first, std::int64_t count, Rng& rng, float momen
   }
   if (!batch_groups_.empty())
     batch.label_groups = batch_groups_[static_cast<std::size_t>(first / config_.batch_size)];
-  batch.passes = 2 * config_.cd_steps + (start.empty() ? 1 : 2);
   contrastive_divergence(model_, batch, config_.cd_steps, rng, ws_, start);
   for (auto& p : model_.parameters()) {
     be.momentum_update(p.value, p.gradient, p.increment,
