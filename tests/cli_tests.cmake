@@ -135,6 +135,17 @@ crbm_workflow_test(ar_init_without_term "" wf_data
 crbm_workflow_test(decay_longer_than_training "" wf_data
   "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 3 --decay-epochs 5 -o ${WF}/never.crbm" -DEXPECT_RC=1
   "-DEXPECT=rate decay epochs must be in \\[0, epochs = 3\\], got 5" -DNO_FILE=${WF}/never.crbm)
+# Parameter averaging: the model written is the mean over the last epochs' steps, said on the
+# way out and in the JSON; a window longer than the training is refused.
+crbm_workflow_test(train_average "" wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 4 --average-epochs 2 -o ${WF}/averaged.crbm"
+  -DEXPECT_RC=0 "-DEXPECT=the model is the mean of the parameters over the last 2 epochs \\([1-9][0-9]* steps\\).*wrote .*averaged.crbm")
+crbm_workflow_test(train_average_json "" wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 3 --average-epochs 1 --json -o ${WF}/averaged_json.crbm"
+  -DEXPECT_RC=0 "-DEXPECT=\"averaged_steps\": [1-9][0-9]*")
+crbm_workflow_test(average_longer_than_training "" wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 3 --average-epochs 5 -o ${WF}/never.crbm" -DEXPECT_RC=1
+  "-DEXPECT=average epochs must be in \\[0, epochs = 3\\], got 5" -DNO_FILE=${WF}/never.crbm)
 crbm_workflow_test(fcrbm_without_labels "" wf_data
   "-DARGS=train --model fcrbm --data ${FIXTURES}/small.bvh --epochs 1 -o ${WF}/never.crbm" -DEXPECT_RC=1
   "-DEXPECT=needs style labels" -DNO_FILE=${WF}/never.crbm)

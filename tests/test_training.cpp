@@ -424,6 +424,84 @@ TEST_CASE("the learning-rate decay and the chain start: schedules, effects, and 
   std::remove(path);
 }
 
+TEST_CASE("parameter averaging: the mean of every step's parameters, and resume inside it",
+          "[training][determinism]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const SequenceData data = upload_sequences(be, oscillator_sequences(1, 200, 4));
+  // One step per epoch (a batch larger than the data), so each epoch's parameters are a step's.
+  TrainingConfig plain = quick(6, 2, 1000);
+  TrainingConfig averaged = plain;
+  averaged.average_epochs = 3;
+  CHECK(averaged.average_start() == 3);
+  TrainingConfig bad = averaged;
+  bad.average_epochs = 7;
+  CHECK_THROWS_WITH(bad.validate(), Catch::Contains("average epochs must be in [0, epochs = 6]"));
+  // Without averaging: the parameters after steps 4, 5 and 6, and their mean in double.
+  std::vector<std::vector<double>> mean;
+  std::vector<std::vector<float>> last;
+  {
+    FactoredConditionalRbm m(be, small_fcrbm());
+    Trainer trainer(m, data, plain);
+    trainer.run([&](const EpochReport& r) {
+      CHECK(r.averaged_steps == 0);
+      if (r.epoch <= 3) return true;
+      last = snapshot(m);
+      if (mean.empty()) mean.assign(last.size(), {});
+      for (std::size_t p = 0; p < last.size(); ++p) {
+        mean[p].resize(last[p].size(), 0.0);
+        for (std::size_t i = 0; i < last[p].size(); ++i) mean[p][i] += last[p][i] / 3.0;
+      }
+      return true;
+    });
+  }
+  char path[] = "/tmp/crbm-average-XXXXXX";
+  const int fd = mkstemp(path);
+  REQUIRE(fd >= 0);
+  close(fd);
+  const auto train = [&](const TrainingConfig& config, int stop_after, const std::string& resume) {
+    auto m = std::make_unique<FactoredConditionalRbm>(be, small_fcrbm());
+    Trainer trainer(*m, data, config);
+    if (!resume.empty()) load_checkpoint(resume, trainer);
+    EpochReport final_report;
+    trainer.run([&](const EpochReport& r) {
+      final_report = r;
+      return r.epoch != stop_after;
+    });
+    if (stop_after > 0) save_checkpoint(path, trainer);
+    if (stop_after == 0) CHECK(final_report.averaged_steps == (config.average_epochs > 0 ? 3 : 0));
+    return snapshot(*m);
+  };
+  const auto whole = train(averaged, 0, "");
+  double worst = 0, from_last = 0;
+  for (std::size_t p = 0; p < whole.size(); ++p) {
+    for (std::size_t i = 0; i < whole[p].size(); ++i) {
+      worst = std::max(worst, std::fabs(whole[p][i] - mean[p][i]) / (1.0 + std::fabs(mean[p][i])));
+      from_last = std::max(from_last, std::fabs(double(last[p][i]) - mean[p][i]));
+    }
+  }
+  INFO("largest difference from the double mean " << worst << ", the mean from the last step "
+                                                  << from_last);
+  CHECK(worst < 1e-6);
+  CHECK(from_last > 1e-3);  // the mean is not the last step's parameters
+  // Stopped inside the window and resumed: exactly the uninterrupted run (the running mean and
+  // its count are in the checkpoint).
+  train(averaged, 5, "");
+  {
+    const SafetensorsFile file = read_safetensors(path);
+    CHECK(file.metadata.at("crbm.training.averaged_steps") == "2");
+    CHECK(file.metadata.at("crbm.training.average_start") == "3");
+  }
+  CHECK(train(averaged, 0, path) == whole);
+  // A checkpoint from before the window resumes into averaging; one from inside it without the
+  // running mean is refused, with what to do.
+  train(plain, 2, "");
+  CHECK(train(averaged, 0, path) == whole);
+  train(plain, 5, "");
+  CHECK_THROWS_WITH(train(averaged, 0, path), Catch::Contains("holds no running mean") &&
+                                                  Catch::Contains("at or before epoch 3"));
+  std::remove(path);
+}
+
 TEST_CASE("a CD step and a generated frame make no host round trip and no allocation",
           "[training][counters]") {
   CRBM_BACKEND_UNDER_TEST(be);

@@ -51,7 +51,8 @@ CRBM_API void load_parameters(Model& model, const SafetensorsFile& file, const s
 
 /// Adds a training state to a file that holds its model (e.g. a model file written by the command
 /// line tool): tensors "increment.<name>", metadata crbm.epoch, crbm.training.seed and
-/// crbm.training.learning_rate_scale.
+/// crbm.training.learning_rate_scale; once parameter averaging has begun also tensors
+/// "average.<name>" and crbm.training.averaged_steps and crbm.training.average_start.
 CRBM_API void put_training_state(SafetensorsFile& file, const TrainingState& state);
 /// The training state put_training_state stored; FormatError naming `source` when a key is
 /// missing or malformed.

@@ -42,6 +42,10 @@ struct CRBM_API TrainingConfig {
   /// final_rate_fraction of their value in the last epoch (0: constant rates, the releases').
   int rate_decay_epochs = 0;
   float final_rate_fraction = 0.1f;
+  /// Over the last average_epochs epochs the trainer keeps the running mean of the parameters
+  /// after every step (Polyak-Ruppert averaging); after the last epoch the model's parameters
+  /// are that mean (0: the last step's parameters, as the releases).
+  int average_epochs = 0;
   ChainStart chain_start = ChainStart::kData;  ///< where the negative chain starts
   std::uint64_t seed = 1;                      ///< minibatch order and every random draw
 
@@ -54,6 +58,8 @@ struct CRBM_API TrainingConfig {
   static TrainingConfig for_model(const std::string& type);
   /// The factor on every learning rate in 0-based epoch `epoch` (1 before the decay starts).
   float rate_factor(int epoch) const;
+  /// The 0-based epoch whose steps the running mean starts with (epochs - average_epochs).
+  int average_start() const { return epochs - average_epochs; }
   /// Throws InvalidArgument naming the first bad field.
   void validate() const;
 };
@@ -62,15 +68,21 @@ struct CRBM_API TrainingConfig {
 /// parameters it lets training stop and continue exactly as the uninterrupted run would have.
 /// io.hpp stores it in checkpoints and model files (save_checkpoint, put_training_state).
 struct TrainingState {
+  /// One parameter's values: its momentum increment, or its running mean.
   struct Increment {
     std::string name;  ///< the parameter's name (Model::parameters())
     std::int64_t rows = 0, cols = 0;
-    std::vector<float> values;  ///< the momentum increment, rows x cols
+    std::vector<float> values;  ///< rows x cols
   };
   int epoch = 0;                      ///< epochs finished
   std::uint64_t seed = 1;             ///< the TrainingConfig::seed it ran with
   float learning_rate_scale = 1;      ///< the rate scale its increments were made with
   std::vector<Increment> increments;  ///< one per parameter
+  /// Parameter averaging (TrainingConfig::average_epochs): the steps in the running mean so far
+  /// (0: none), the 0-based epoch it started with, and the mean of each parameter.
+  std::int64_t averaged_steps = 0;
+  int average_start = 0;
+  std::vector<Increment> averages;
 };
 
 /// What the trainer reports after each epoch.
@@ -83,6 +95,9 @@ struct EpochReport {
   double elapsed_seconds = 0;       ///< since run() started
   std::int64_t batches = 0;
   std::int64_t frames = 0;
+  /// After the last epoch with TrainingConfig::average_epochs: the model's parameters are now the
+  /// mean over this many steps (parameter_norm is theirs); 0 otherwise.
+  std::int64_t averaged_steps = 0;
 };
 
 /// Called after every epoch; return false to stop (e.g. on Ctrl-C).
@@ -117,6 +132,8 @@ class CRBM_API Trainer {
   EpochReport train_epoch();
   /// Epochs finished so far.
   int epoch() const { return epoch_; }
+  /// Steps in the running mean of the parameters so far (TrainingConfig::average_epochs).
+  std::int64_t averaged_steps() const { return averaged_steps_; }
   const TrainingConfig& config() const { return config_; }
   Model& model() { return model_; }
   const Model& model() const { return model_; }
@@ -124,13 +141,16 @@ class CRBM_API Trainer {
   /// The training state now (downloads the increments).
   TrainingState state() const;
   /// Continues from `state` (the parameters are restored separately, e.g. by load_checkpoint):
-  /// the epoch and every increment; increments made at another learning-rate scale are rescaled
-  /// to this one. Training then continues exactly as the uninterrupted run would have (same
-  /// seed, same result). InvalidArgument when an increment is missing or has another shape.
+  /// the epoch, every increment and, inside the averaging window, the running mean; increments
+  /// made at another learning-rate scale are rescaled to this one. Training then continues
+  /// exactly as the uninterrupted run would have (same seed, same result). InvalidArgument when
+  /// an increment is missing or has another shape, or when the state is inside this config's
+  /// averaging window without the running mean from the window's start.
   void restore(const TrainingState& state);
 
  private:
   void step(std::int64_t first, std::int64_t count, Rng& rng, float momentum, float rate_factor);
+  void accumulate_average();
   Model& model_;
   const SequenceData& data_;
   TrainingConfig config_;
@@ -145,6 +165,8 @@ class CRBM_API Trainer {
   Tensor health_;  // 3 x 1: the epoch's error sum, the parameters' sum of squares, scratch
   CdWorkspace ws_;
   int epoch_ = 0;
+  std::vector<Tensor> average_;  // the running mean of each parameter, once averaging has begun
+  std::int64_t averaged_steps_ = 0;
 };
 
 /// Trains a conditional DBN greedily, layer by layer, with the one Trainer, epoch by epoch:

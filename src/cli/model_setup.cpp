@@ -19,6 +19,7 @@ TrainingConfig training_config(const std::string& type, const TrainOptions& t) {
   c.learning_rate_scale = t.lr_scale;
   c.rate_decay_epochs = t.decay_epochs;
   c.final_rate_fraction = t.decay_to;
+  c.average_epochs = t.average_epochs;
   c.chain_start = parse_chain_start(t.chain_start);
   c.seed = t.seed;
   c.validate();

@@ -36,8 +36,9 @@ struct TrainOptions {
   std::int64_t batch = 100;
   int cd = 0;
   float lr_scale = 1;
-  int decay_epochs = 0;   // the rates fall linearly over the last N epochs
-  float decay_to = 0.1f;  // to this fraction
+  int decay_epochs = 0;    // the rates fall linearly over the last N epochs
+  float decay_to = 0.1f;   // to this fraction
+  int average_epochs = 0;  // the model is the mean of the parameters over the last N epochs
   std::string chain_start = "data";
   float past_noise = -1;  // -1: the model's default
   std::uint64_t seed = 1;

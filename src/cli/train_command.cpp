@@ -99,6 +99,13 @@ int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions&
   const double best = monitor ? monitor->best_score() : 0;
   const int best_epoch = monitor ? monitor->best_epoch() : 0;
   ModelBundle bundle = run.finish();
+  const auto averaged = bundle.info.find("averaged_steps");
+  const std::string averaged_steps = averaged == bundle.info.end() ? "0" : averaged->second;
+  if (averaged != bundle.info.end()) {
+    progress.note("the model is the mean of the parameters over the last " +
+                  std::to_string(ro.config.average_epochs) + " epochs (" + averaged_steps +
+                  " steps)");
+  }
   write_safetensors(to.output, bundle_to_safetensors(bundle));
   if (to.json) {
     std::string validation_json;
@@ -110,10 +117,10 @@ int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions&
     }
     std::printf(
         "{\"model\": \"%s\", \"type\": \"%s\", \"epochs\": %d, \"reconstruction_error\": %.6f, "
-        "\"seconds\": %.2f, \"backend\": \"%s\"%s}\n",
+        "\"seconds\": %.2f, \"backend\": \"%s\", \"averaged_steps\": %s%s}\n",
         json_escape(to.output).c_str(), mo.type.c_str(), last.report.epoch,
         last.report.reconstruction_error, last.report.elapsed_seconds, be.name().c_str(),
-        validation_json.c_str());
+        averaged_steps.c_str(), validation_json.c_str());
   } else {
     std::printf("wrote %s (%s, %d epochs, reconstruction error %.4f, %.1f s on %s)\n",
                 to.output.c_str(), mo.type.c_str(), last.report.epoch,
@@ -174,6 +181,11 @@ Runner add_train_command(CLI::App& app, std::string& backend_name) {
       ->check(CLI::NonNegativeNumber);
   train->add_option("--decay-to", to->decay_to, "... to this fraction of their value (0.1)")
       ->check(CLI::Range(0.0, 1.0));
+  train
+      ->add_option("--average-epochs", to->average_epochs,
+                   "The model is the mean of the parameters over every step of the last N epochs "
+                   "(0: the last step's)")
+      ->check(CLI::NonNegativeNumber);
   train
       ->add_option("--chain-start", to->chain_start,
                    "CD's negative chain starts at the data (as the releases) or the previous-frame")

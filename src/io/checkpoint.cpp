@@ -38,6 +38,12 @@ void put_training_state(SafetensorsFile& file, const TrainingState& state) {
   rate.precision(9);  // round-trips a float
   rate << state.learning_rate_scale;
   file.metadata["crbm.training.learning_rate_scale"] = rate.str();
+  if (state.averaged_steps > 0) {
+    for (const auto& a : state.averages)
+      file.tensors.push_back({"average." + a.name, a.rows, a.cols, a.values});
+    file.metadata["crbm.training.averaged_steps"] = std::to_string(state.averaged_steps);
+    file.metadata["crbm.training.average_start"] = std::to_string(state.average_start);
+  }
 }
 
 TrainingState get_training_state(const SafetensorsFile& file, const std::string& source) {
@@ -60,10 +66,23 @@ TrainingState get_training_state(const SafetensorsFile& file, const std::string&
                         0);
     }
   }
-  const std::string prefix = "increment.";
+  // Files without them were written by a run that had not averaged (yet).
+  if (const std::string* steps = find_meta(file, "crbm.training.averaged_steps")) {
+    parse(*steps, "crbm.training.averaged_steps", "a whole number", source, state.averaged_steps,
+          [](const std::string& t, std::size_t* used) { return std::stoll(t, used); });
+    if (state.averaged_steps < 0)
+      throw FormatError("negative crbm.training.averaged_steps", source, 0);
+    const std::string* start = find_meta(file, "crbm.training.average_start");
+    if (!start) throw FormatError("crbm.training.averaged_steps without average_start", source, 0);
+    parse(*start, "crbm.training.average_start", "a number", source, state.average_start,
+          [](const std::string& t, std::size_t* used) { return std::stoi(t, used); });
+  }
   for (const auto& t : file.tensors) {
-    if (t.name.rfind(prefix, 0) == 0)
-      state.increments.push_back({t.name.substr(prefix.size()), t.rows, t.cols, t.data});
+    for (const auto& [prefix, list] : {std::pair{std::string("increment."), &state.increments},
+                                       std::pair{std::string("average."), &state.averages}}) {
+      if (t.name.rfind(prefix, 0) == 0)
+        list->push_back({t.name.substr(prefix.size()), t.rows, t.cols, t.data});
+    }
   }
   return state;
 }

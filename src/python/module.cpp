@@ -402,6 +402,7 @@ py::dict epoch_dict(const RunEpoch& e) {
   d["elapsed_seconds"] = e.report.elapsed_seconds;
   d["batches"] = e.report.batches;
   d["frames"] = e.report.frames;
+  d["averaged_steps"] = e.report.averaged_steps;
   d["checkpointed"] = e.checkpointed;
   d["validation"] = e.validated ? py::object(py::float_(e.validation)) : py::none();
   d["best_validation"] = e.validated ? py::object(py::float_(e.best_validation)) : py::none();
@@ -1259,6 +1260,8 @@ PYBIND11_MODULE(_crbm, m) {
                  c.rate_decay_epochs = value.cast<int>();
                else if (k == "final_rate_fraction")
                  c.final_rate_fraction = value.cast<float>();
+               else if (k == "average_epochs")
+                 c.average_epochs = value.cast<int>();
                else if (k == "chain_start")
                  c.chain_start = parse_chain_start(value.cast<std::string>());
                else if (k == "seed")

@@ -58,6 +58,10 @@ void TrainingConfig::validate() const {
   if (!std::isfinite(final_rate_fraction) || final_rate_fraction < 0 || final_rate_fraction > 1) {
     bad("final rate fraction must be in [0, 1], got " + std::to_string(final_rate_fraction));
   }
+  if (average_epochs < 0 || average_epochs > epochs) {
+    bad("average epochs must be in [0, epochs = " + std::to_string(epochs) + "], got " +
+        std::to_string(average_epochs));
+  }
 }
 
 float TrainingConfig::rate_factor(int epoch) const {
@@ -220,6 +224,25 @@ void Trainer::step(std::int64_t first, std::int64_t count, Rng& rng, float momen
                        p.learning_rate * config_.learning_rate_scale * rate_factor, momentum,
                        p.decay ? config_.weight_decay : 0.0f);
   }
+  if (config_.average_epochs > 0 && epoch_ >= config_.average_start()) accumulate_average();
+}
+
+void Trainer::accumulate_average() {
+  // The running mean after n steps: m_n = m_{n-1} + (p - m_{n-1}) / n, on the device.
+  Backend& be = model_.backend();
+  auto& params = model_.parameters();
+  if (average_.empty()) {
+    for (const auto& p : params) average_.push_back(be.alloc(p.value.rows(), p.value.cols()));
+  }
+  ++averaged_steps_;
+  for (std::size_t i = 0; i < params.size(); ++i) {
+    if (averaged_steps_ == 1) {
+      be.copy(params[i].value, average_[i]);
+    } else {
+      const float w = 1.0f / static_cast<float>(averaged_steps_);
+      be.axpby(w, params[i].value, 1.0f - w, average_[i]);
+    }
+  }
 }
 
 EpochReport Trainer::train_epoch() {
@@ -263,6 +286,12 @@ EpochReport Trainer::train_epoch() {
     step(first, std::min(config_.batch_size, n - first), rng, momentum, rate_factor);
     ++batches;
   }
+  // After the last epoch, the averaged parameters become the model's.
+  const bool use_average = epoch_ + 1 == config_.epochs && averaged_steps_ > 0;
+  if (use_average) {
+    auto& params = model_.parameters();
+    for (std::size_t i = 0; i < params.size(); ++i) be.copy(average_[i], params[i].value);
+  }
   // The error sum and the parameters' sum of squares come back in one download, the one wait of
   // the epoch; a NaN or Inf anywhere in the parameters shows in the second.
   be.copy(ws_.error_sum, health_.row(0));
@@ -282,6 +311,7 @@ EpochReport Trainer::train_epoch() {
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   report.batches = batches;
   report.frames = n;
+  if (use_average) report.averaged_steps = averaged_steps_;
   if (!std::isfinite(report.reconstruction_error) || !std::isfinite(report.parameter_norm)) {
     throw TrainingDiverged(
         "training diverged in epoch " + std::to_string(epoch_) + ": the reconstruction error is " +
@@ -312,6 +342,13 @@ TrainingState Trainer::state() const {
     state.increments.push_back(
         {p.name, p.increment.rows(), p.increment.cols(), model_.backend().download(p.increment)});
   }
+  state.averaged_steps = averaged_steps_;
+  state.average_start = config_.average_start();
+  const auto& params = model_.parameters();
+  for (std::size_t i = 0; i < average_.size(); ++i) {
+    state.averages.push_back({params[i].name, average_[i].rows(), average_[i].cols(),
+                              model_.backend().download(average_[i])});
+  }
   return state;
 }
 
@@ -324,24 +361,57 @@ void Trainer::restore(const TrainingState& state) {
                           std::to_string(state.learning_rate_scale));
   }
   auto& params = model_.parameters();
-  std::vector<const TrainingState::Increment*> found;
-  for (const auto& p : params) {
-    const auto it =
-        std::find_if(state.increments.begin(), state.increments.end(),
-                     [&](const TrainingState::Increment& i) { return i.name == p.name; });
-    if (it == state.increments.end())
-      throw InvalidArgument("the training state has no increment for parameter '" + p.name + "'");
-    if (it->rows != p.increment.rows() || it->cols != p.increment.cols() ||
-        static_cast<std::int64_t>(it->values.size()) != it->rows * it->cols) {
-      throw InvalidArgument("the training state's increment for '" + p.name + "' is " +
-                            std::to_string(it->rows) + "x" + std::to_string(it->cols) +
-                            ", the model needs " + std::to_string(p.increment.rows()) + "x" +
-                            std::to_string(p.increment.cols()));
+  // Per parameter, its entry in `list` (InvalidArgument when one is missing or misshapen).
+  const auto match = [&](const std::vector<TrainingState::Increment>& list, const char* what) {
+    std::vector<const TrainingState::Increment*> found;
+    for (const auto& p : params) {
+      const auto it =
+          std::find_if(list.begin(), list.end(),
+                       [&](const TrainingState::Increment& i) { return i.name == p.name; });
+      if (it == list.end()) {
+        throw InvalidArgument(std::string("the training state has no ") + what +
+                              " for parameter '" + p.name + "'");
+      }
+      if (it->rows != p.value.rows() || it->cols != p.value.cols() ||
+          static_cast<std::int64_t>(it->values.size()) != it->rows * it->cols) {
+        throw InvalidArgument(std::string("the training state's ") + what + " for '" + p.name +
+                              "' is " + std::to_string(it->rows) + "x" + std::to_string(it->cols) +
+                              ", the model needs " + std::to_string(p.value.rows()) + "x" +
+                              std::to_string(p.value.cols()));
+      }
+      found.push_back(&*it);
     }
-    found.push_back(&*it);
+    return found;
+  };
+  const auto increments = match(state.increments, "increment");
+  // Inside this run's averaging window the state must carry the mean from the window's start;
+  // before it, whatever mean it carries belongs to another run and is not used.
+  const bool averaging = config_.average_epochs > 0 && state.epoch > config_.average_start();
+  std::vector<const TrainingState::Increment*> averages;
+  if (averaging) {
+    if (state.averaged_steps < 1 || state.average_start != config_.average_start()) {
+      throw InvalidArgument(
+          "the training state is at epoch " + std::to_string(state.epoch) +
+          ", inside the averaging of the last " + std::to_string(config_.average_epochs) +
+          " epochs (from epoch " + std::to_string(config_.average_start() + 1) +
+          "), but holds no running mean from that epoch: resume from a checkpoint at or before "
+          "epoch " +
+          std::to_string(config_.average_start()) + ", or average as that run did");
+    }
+    averages = match(state.averages, "running mean");
   }
   for (std::size_t i = 0; i < params.size(); ++i) {
-    model_.backend().upload(params[i].increment, found[i]->values.data(), found[i]->values.size());
+    model_.backend().upload(params[i].increment, increments[i]->values.data(),
+                            increments[i]->values.size());
+  }
+  average_.clear();
+  averaged_steps_ = 0;
+  if (averaging) {
+    for (std::size_t i = 0; i < params.size(); ++i) {
+      average_.push_back(model_.backend().alloc(params[i].value.rows(), params[i].value.cols()));
+      model_.backend().upload(average_[i], averages[i]->values.data(), averages[i]->values.size());
+    }
+    averaged_steps_ = state.averaged_steps;
   }
   epoch_ = state.epoch;
   // The increments (momentum) are in units of the rate they were made with: resuming at another

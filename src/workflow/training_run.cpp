@@ -269,6 +269,10 @@ ModelBundle TrainingRun::finish() {
   m.check_usable();
   ModelBundle& b = m.bundle;
   b.info["epochs"] = std::to_string(m.trainer ? m.trainer->epoch() : m.last_epoch);
+  // The parameters are the running mean once the last epoch has run (Trainer::train_epoch),
+  // unless early stopping restores another epoch's below.
+  bool averaged =
+      m.trainer && m.trainer->averaged_steps() > 0 && m.trainer->epoch() == m.options.config.epochs;
   if (m.monitor && !m.monitor->curve().empty()) {
     std::string curve;
     for (const auto& [epoch, score] : m.monitor->curve()) {
@@ -281,7 +285,14 @@ ModelBundle TrainingRun::finish() {
     if (m.options.early_stop) {
       m.monitor->restore_best();
       b.info["epochs"] = std::to_string(m.monitor->best_epoch());
+      if (m.monitor->best_epoch() != m.options.config.epochs) averaged = false;
     }
+  }
+  b.info.erase("averaged_steps");
+  b.info.erase("average_epochs");
+  if (averaged) {
+    b.info["averaged_steps"] = std::to_string(m.trainer->averaged_steps());
+    b.info["average_epochs"] = std::to_string(m.options.config.average_epochs);
   }
   b.ar_coefficients = m.ar_fit->coefficients();
   m.trainer.reset();

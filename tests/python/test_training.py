@@ -48,6 +48,30 @@ def test_resume_continues_exactly(gaits, tmp_path, backend_name):
         np.testing.assert_allclose(resumed.parameters()[name], value, rtol=1e-5, atol=1e-6)
 
 
+def test_parameter_averaging(gaits, tmp_path, backend_name):
+    last = crbm.train(gaits, "fcrbm", epochs=4, backend=backend_name, progress=False, **SMALL)
+    reports = []
+    averaged = crbm.train(gaits, "fcrbm", epochs=4, average_epochs=2, backend=backend_name, progress=False,
+                          callback=reports.append, **SMALL)
+    assert [r.averaged_steps > 0 for r in reports] == [False, False, False, True]
+    assert averaged.info["averaged_steps"] == str(reports[-1].averaged_steps)
+    assert averaged.info["average_epochs"] == "2" and "averaged_steps" not in last.info
+    assert any(not np.allclose(averaged.parameters()[n], v) for n, v in last.parameters().items())
+    # Stopped inside the window and resumed: the running mean is in the checkpoint.
+    ckpt = tmp_path / "inside.ckpt"
+    first = crbm.Training(gaits, "fcrbm", epochs=4, average_epochs=2, backend=backend_name, checkpoint=ckpt,
+                          checkpoint_every=3, **SMALL)
+    for r in first:
+        if r.epoch == 3:
+            break
+    resumed = crbm.train(gaits, "fcrbm", epochs=4, average_epochs=2, backend=backend_name, resume=ckpt,
+                         progress=False, **SMALL)
+    for name, value in averaged.parameters().items():
+        np.testing.assert_allclose(resumed.parameters()[name], value, rtol=1e-5, atol=1e-6)
+    with pytest.raises(crbm.InvalidArgument, match="average epochs must be in"):
+        crbm.train(gaits, "fcrbm", epochs=2, average_epochs=3, backend=backend_name, **SMALL)
+
+
 def test_validation_and_early_stop(gaits, backend_name):
     held_out = crbm.dataset(gaits.motions[:5], gaits.sequence_styles[:5])  # its own pipeline: refit below
     validation = crbm.load_data  # noqa: F841 (files not needed: map the clips through the model's pipeline)
