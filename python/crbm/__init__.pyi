@@ -196,6 +196,7 @@ class EpochReport(Dict[str, Any]):
     elapsed_seconds: float
     batches: int
     frames: int
+    averaged_steps: int
     checkpointed: bool
     validation: Optional[float]
     best_validation: Optional[float]
@@ -208,7 +209,8 @@ class Training(Iterator[EpochReport]):
                  cd_steps: Optional[int] = None, weight_decay: Optional[float] = None, momentum: Optional[float] = None,
                  momentum_delay: Optional[int] = None, past_noise: Optional[float] = None,
                  learning_rate_scale: Optional[float] = None, rate_decay_epochs: Optional[int] = None,
-                 final_rate_fraction: Optional[float] = None, chain_start: Optional[str] = None, seed: int = 1,
+                 final_rate_fraction: Optional[float] = None, average_epochs: Optional[int] = None,
+                 chain_start: Optional[str] = None, seed: int = 1,
                  balance: bool = True, ar_init: str = "random", resume: Optional[_Path] = None,
                  checkpoint: Optional[_Path] = None, checkpoint_every: int = 0, validation: Optional[Dataset] = None,
                  validate_every: int = 5, early_stop: bool = False, patience: int = 0,
