@@ -129,6 +129,29 @@ std::vector<std::vector<float>> snapshot(Model& m) {
   return out;
 }
 
+struct Trained {
+  std::vector<std::vector<float>> parameters;
+  EpochReport last;  // the report of the last epoch run
+};
+
+// A small FCRBM trained under `config`: from the checkpoint `resume` when given, to the end or,
+// with stop_after > 0, to that epoch, and then checkpointed to `checkpoint`.
+Trained train_small_fcrbm(Backend& be, const SequenceData& data, const TrainingConfig& config,
+                          int stop_after, const std::string& resume,
+                          const std::string& checkpoint) {
+  FactoredConditionalRbm m(be, small_fcrbm());
+  Trainer trainer(m, data, config);
+  if (!resume.empty()) load_checkpoint(resume, trainer);
+  Trained out;
+  trainer.run([&](const EpochReport& r) {
+    out.last = r;
+    return r.epoch != stop_after;
+  });
+  if (stop_after > 0) save_checkpoint(checkpoint, trainer);
+  out.parameters = snapshot(m);
+  return out;
+}
+
 }  // namespace
 
 TEST_CASE("a CRBM learns an oscillator and predicts better than the previous frame",
@@ -390,17 +413,10 @@ TEST_CASE("the learning-rate decay and the chain start: schedules, effects, and 
   // Stopped in the middle of the decay and resumed, training ends where the uninterrupted run
   // does; and the decay changes the result.
   const SequenceData data = upload_sequences(be, oscillator_sequences(1, 200, 4));
-  char path[] = "/tmp/crbm-decay-XXXXXX";
-  const int fd = mkstemp(path);
-  REQUIRE(fd >= 0);
-  close(fd);
+  const test::TempDir dir("decay");
+  const std::string path = dir / "decay.ckpt";
   const auto train = [&](const TrainingConfig& config, int stop_after, const std::string& resume) {
-    auto m = std::make_unique<FactoredConditionalRbm>(be, small_fcrbm());
-    Trainer trainer(*m, data, config);
-    if (!resume.empty()) load_checkpoint(resume, trainer);
-    trainer.run([&](const EpochReport& r) { return r.epoch != stop_after; });
-    if (stop_after > 0) save_checkpoint(path, trainer);
-    return snapshot(*m);
+    return train_small_fcrbm(be, data, config, stop_after, resume, path).parameters;
   };
   const auto whole = train(t, 0, "");
   train(t, 8, "");
@@ -421,7 +437,6 @@ TEST_CASE("the learning-rate decay and the chain start: schedules, effects, and 
   CHECK(std::string(chain_start_name(ChainStart::kData)) == "data");
   CHECK_THROWS_WITH(parse_chain_start("noise"),
                     Catch::Contains("valid choices: data, previous-frame"));
-  std::remove(path);
 }
 
 TEST_CASE("parameter averaging: the mean of every step's parameters, and resume inside it",
@@ -454,22 +469,12 @@ TEST_CASE("parameter averaging: the mean of every step's parameters, and resume 
       return true;
     });
   }
-  char path[] = "/tmp/crbm-average-XXXXXX";
-  const int fd = mkstemp(path);
-  REQUIRE(fd >= 0);
-  close(fd);
+  const test::TempDir dir("average");
+  const std::string path = dir / "average.ckpt";
   const auto train = [&](const TrainingConfig& config, int stop_after, const std::string& resume) {
-    auto m = std::make_unique<FactoredConditionalRbm>(be, small_fcrbm());
-    Trainer trainer(*m, data, config);
-    if (!resume.empty()) load_checkpoint(resume, trainer);
-    EpochReport final_report;
-    trainer.run([&](const EpochReport& r) {
-      final_report = r;
-      return r.epoch != stop_after;
-    });
-    if (stop_after > 0) save_checkpoint(path, trainer);
-    if (stop_after == 0) CHECK(final_report.averaged_steps == (config.average_epochs > 0 ? 3 : 0));
-    return snapshot(*m);
+    const Trained t = train_small_fcrbm(be, data, config, stop_after, resume, path);
+    if (stop_after == 0) CHECK(t.last.averaged_steps == (config.average_epochs > 0 ? 3 : 0));
+    return t.parameters;
   };
   const auto whole = train(averaged, 0, "");
   double worst = 0, from_last = 0;
@@ -499,7 +504,6 @@ TEST_CASE("parameter averaging: the mean of every step's parameters, and resume 
   train(plain, 5, "");
   CHECK_THROWS_WITH(train(averaged, 0, path), Catch::Contains("holds no running mean") &&
                                                   Catch::Contains("at or before epoch 3"));
-  std::remove(path);
 }
 
 TEST_CASE("a CD step and a generated frame make no host round trip and no allocation",
