@@ -66,9 +66,12 @@ using Kernel = std::function<void(Operands&)>;
 // C as the kernel left it, for the check against a double reference.
 using Result = std::function<std::vector<float>(Operands&)>;
 
+#ifdef CRBM_BENCH_BLIS
+// Rows [first, end) of part `part` of `parts` (BLIS's kernels run per part).
 std::pair<std::int64_t, std::int64_t> part_rows(std::int64_t m, int part, int parts) {
   return {m * part / parts, m * (part + 1) / parts};
 }
+#endif
 
 struct BackendKernel {
   Kernel run;

@@ -63,27 +63,30 @@ int run_evaluate(const EvaluateOptions& o) {
       "second)\n\n",
       r.clips + static_cast<int>(r.blends.size() + r.transitions.size()), r.reference_clips,
       r.reference_styles.size());
-  std::printf(
-      "| style | clips | root speed (real) | speed error | strides/s (real) | foot skate (real) | "
-      "skate ratio | largest step (real) | jerk (real) | recognised | longest freeze |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
-  for (const StyleQuality& q : r.styles) {
-    std::printf(
-        "| %s | %d%s | %.1f (%.1f) | %s | %.2f (%.2f) | %.2f (%.2f) | %.2fx | %.2f (%.2f) | %.0f "
-        "(%.0f) | %d/%d | %.1f s |\n",
-        q.style.c_str(), q.clips, q.finite < q.clips ? " (NaN in some)" : "", q.root_speed,
-        q.reference_root_speed, percent(q.speed_error).c_str(), q.stride_frequency,
-        q.reference_stride_frequency, q.foot_skate, q.reference_foot_skate, q.skate_ratio,
-        q.max_joint_step, q.reference_max_joint_step, q.jerk, q.reference_jerk, q.recognised,
-        q.clips, q.longest_freeze);
-  }
-  std::printf(
-      "\noverall: %d/%d clips recognised (the classifier on the reference takes: %d/%d), mean "
-      "|speed error| %.0f%%, "
-      "mean skate ratio %.2fx, longest freeze %.1f s, %d/%d clips finite\n",
-      r.recognised, r.clips, r.reference_recognised, r.reference_clips,
-      100 * r.mean_abs_speed_error, r.mean_skate_ratio, r.longest_freeze, r.finite, r.clips);
+  // The per-style table and its totals, when some clip is of one style (not only blends and
+  // transitions).
   if (!r.styles.empty()) {
+    std::printf(
+        "| style | clips | root speed (real) | speed error | strides/s (real) | "
+        "foot skate (real) | skate ratio | largest step (real) | jerk (real) | recognised | "
+        "longest freeze |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for (const StyleQuality& q : r.styles) {
+      std::printf(
+          "| %s | %d%s | %.1f (%.1f) | %s | %.2f (%.2f) | %.2f (%.2f) | %.2fx | %.2f (%.2f) | %.0f "
+          "(%.0f) | %d/%d | %.1f s |\n",
+          q.style.c_str(), q.clips, q.finite < q.clips ? " (NaN in some)" : "", q.root_speed,
+          q.reference_root_speed, percent(q.speed_error).c_str(), q.stride_frequency,
+          q.reference_stride_frequency, q.foot_skate, q.reference_foot_skate, q.skate_ratio,
+          q.max_joint_step, q.reference_max_joint_step, q.jerk, q.reference_jerk, q.recognised,
+          q.clips, q.longest_freeze);
+    }
+    std::printf(
+        "\noverall: %d/%d clips recognised (the classifier on the reference takes: %d/%d), mean "
+        "|speed error| %.0f%%, "
+        "mean skate ratio %.2fx, longest freeze %.1f s, %d/%d clips finite\n",
+        r.recognised, r.clips, r.reference_recognised, r.reference_clips,
+        100 * r.mean_abs_speed_error, r.mean_skate_ratio, r.longest_freeze, r.finite, r.clips);
     std::printf(
         "targets (speed within %.0f%%, skate at most %.2gx, recognised): %zu of %zu styles meet "
         "them%s%s\n",
