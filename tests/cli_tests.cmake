@@ -143,6 +143,9 @@ crbm_workflow_test(train_average "" wf_data
 crbm_workflow_test(train_average_json "" wf_data
   "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 3 --average-epochs 1 --json -o ${WF}/averaged_json.crbm"
   -DEXPECT_RC=0 "-DEXPECT=\"averaged_steps\": [1-9][0-9]*")
+crbm_workflow_test(train_average_cdbn "" wf_data
+  "-DARGS=train --model cdbn --data ${WF}/data --hidden 20 --hidden2 10 --order 2 --order2 2 --epochs 3 --average-epochs 1 -o ${WF}/averaged_dbn.crbm"
+  -DEXPECT_RC=0 "-DEXPECT=the model is the mean of the parameters over the last 1 epochs \\([1-9][0-9]* steps\\).*wrote .*averaged_dbn.crbm")
 crbm_workflow_test(average_longer_than_training "" wf_data
   "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 3 --average-epochs 5 -o ${WF}/never.crbm" -DEXPECT_RC=1
   "-DEXPECT=average epochs must be in \\[0, epochs = 3\\], got 5" -DNO_FILE=${WF}/never.crbm)

@@ -23,6 +23,9 @@ struct TrainingRun::Impl {
   std::chrono::steady_clock::time_point start;
   bool started = false, stopped = false, spent = false;
   int last_epoch = 0;  // epochs of the last trained layer
+  // The last epoch's EpochReport::averaged_steps: nonzero when the model (a DBN: its last layer)
+  // now holds the running mean of its parameters.
+  std::int64_t averaged_steps = 0;
 
   explicit Impl(Backend& be) : backend(be) {}
   void check_usable() const {
@@ -216,6 +219,7 @@ RunEpoch TrainingRun::train_epoch() {
     out.report = m.trainer->train_epoch();
   }
   m.last_epoch = out.report.epoch;
+  m.averaged_steps = out.report.averaged_steps;
   out.report.elapsed_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - m.start).count();
   const TrainingRunOptions& o = m.options;
@@ -269,10 +273,9 @@ ModelBundle TrainingRun::finish() {
   m.check_usable();
   ModelBundle& b = m.bundle;
   b.info["epochs"] = std::to_string(m.trainer ? m.trainer->epoch() : m.last_epoch);
-  // The parameters are the running mean once the last epoch has run (Trainer::train_epoch),
+  // The parameters are the running mean when the last epoch has run (Trainer::train_epoch),
   // unless early stopping restores another epoch's below.
-  bool averaged =
-      m.trainer && m.trainer->averaged_steps() > 0 && m.trainer->epoch() == m.options.config.epochs;
+  bool averaged = m.averaged_steps > 0;
   if (m.monitor && !m.monitor->curve().empty()) {
     std::string curve;
     for (const auto& [epoch, score] : m.monitor->curve()) {
@@ -291,7 +294,7 @@ ModelBundle TrainingRun::finish() {
   b.info.erase("averaged_steps");
   b.info.erase("average_epochs");
   if (averaged) {
-    b.info["averaged_steps"] = std::to_string(m.trainer->averaged_steps());
+    b.info["averaged_steps"] = std::to_string(m.averaged_steps);
     b.info["average_epochs"] = std::to_string(m.options.config.average_epochs);
   }
   b.ar_coefficients = m.ar_fit->coefficients();
