@@ -79,6 +79,12 @@ crbm_workflow_test(generate_transition "" wf_model
   -DEXPECT_RC=0 "-DEXPECT=\"streams\": 2")
 crbm_workflow_test(generate_values "" wf_model
   "-DARGS=generate ${WF}/m.crbm --frames 20 --style-values 0.2,0.2,0.2,0.2,0.2 --features ${WF}/v.csv" -DEXPECT_RC=0)
+crbm_workflow_test(generate_init_noise "" wf_model
+  "-DARGS=generate ${WF}/m.crbm --frames 20 --gibbs 1 --init-noise 0.5 --features ${WF}/noise.csv" -DEXPECT_RC=0
+  "-DEXPECT=wrote .*noise.csv")
+crbm_workflow_test(generate_bad_init_noise "" wf_model
+  "-DARGS=generate ${WF}/m.crbm --frames 20 --init-noise -0.5 --features ${WF}/never_noise.csv" -DEXPECT_RC=1
+  "-DEXPECT=--init-noise must be finite and >= 0" -DNO_FILE=${WF}/never_noise.csv)
 crbm_workflow_test(unknown_style "" wf_model
   "-DARGS=generate ${WF}/m.crbm --frames 20 --style sprightly -o ${WF}/never.bvh" -DEXPECT_RC=1
   "-DEXPECT=unknown style 'sprightly'; the model's styles are: bouncy, brisk, normal, stiff, tired"

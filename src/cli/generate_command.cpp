@@ -1,4 +1,5 @@
 // crbm generate: motion from a model file, in a style, a blend, a transition or raw label values.
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <sstream>
@@ -20,6 +21,8 @@ struct GenerateOptions {
   std::int64_t frames = 0, streams = 1;
   std::uint64_t seed = 1;
   int gibbs = -1;
+  float init_noise = 0;
+  bool init_noise_given = false;  // else the model type's default
   bool json = false, prepend = false, clean_feet = false;
   CleanFeetOptions feet;
 };
@@ -59,6 +62,12 @@ int run_generate(const GenerateOptions& g, const StyleOptions& so,
   SamplerConfig sc = SamplerConfig::for_model(b.type);
   sc.seed = g.seed;
   if (g.gibbs >= 0) sc.gibbs_steps = g.gibbs;
+  if (g.init_noise_given) {
+    if (!(g.init_noise >= 0) || !std::isfinite(g.init_noise))
+      throw InvalidArgument("--init-noise must be finite and >= 0, got " +
+                            std::to_string(g.init_noise));
+    sc.init_noise = g.init_noise;
+  }
   if (g.clean_feet && !b.has_pipeline)
     throw InvalidArgument("--clean-feet needs a model trained on BVH motion (a skeleton)");
   if (g.clean_feet)
@@ -152,6 +161,10 @@ Runner add_generate_command(CLI::App& app, std::string& backend_name) {
   gen->add_option("--streams", go->streams, "Independent streams generated together (1)");
   gen->add_option("--gibbs", go->gibbs, "Gibbs steps per frame (crbm 30, fcrbm 100)")
       ->check(CLI::NonNegativeNumber);
+  gen->add_option("--init-noise", go->init_noise,
+                  "Noise stddev around the previous frame where each frame's chain starts (crbm "
+                  "0.01, fcrbm 0.05)")
+      ->each([go](const std::string&) { go->init_noise_given = true; });
   gen->add_option("-o,--output", go->output, "BVH to write (more streams: OUT-2.bvh, ...)");
   gen->add_option("--html", go->html, "Viewer page to write");
   gen->add_option("--features", go->features, "CSV of the generated (normalised) features");
