@@ -152,6 +152,19 @@ crbm_workflow_test(train_average_json "" wf_data
 crbm_workflow_test(train_average_cdbn "" wf_data
   "-DARGS=train --model cdbn --data ${WF}/data --hidden 20 --hidden2 10 --order 2 --order2 2 --epochs 3 --average-epochs 1 -o ${WF}/averaged_dbn.crbm"
   -DEXPECT_RC=0 "-DEXPECT=the model is the mean of the parameters over the last 1 epochs \\([1-9][0-9]* steps\\).*wrote .*averaged_dbn.crbm")
+crbm_workflow_test(train_root_past_noise "" wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --past-noise 0.3 --root-past-noise 1 -o ${WF}/root_noise.crbm"
+  -DEXPECT_RC=0 "-DEXPECT=past noise: 1 on the body root's features \\(velocity, height, turn, tilt\\), 0.3 on the others.*wrote .*root_noise.crbm")
+crbm_workflow_test(train_root_past_noise_negative "" wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --root-past-noise -1 -o ${WF}/never_root.crbm"
+  -DEXPECT_RC=1 "-DEXPECT=--root-past-noise must be finite and >= 0" -DNO_FILE=${WF}/never_root.crbm)
+crbm_workflow_test(train_root_past_noise_cdbn "" wf_data
+  "-DARGS=train --model cdbn --data ${WF}/data --hidden 20 --hidden2 10 --order 2 --order2 2 --epochs 1 --root-past-noise 1 -o ${WF}/never_root_dbn.crbm"
+  -DEXPECT_RC=1 "-DEXPECT=the root's past noise is for one-layer models, not a cdbn" -DNO_FILE=${WF}/never_root_dbn.crbm)
+crbm_cli_test(cpu.cli.train_root_past_noise_features "cpu;cli"
+  "-DARGS=train --model crbm --data ${FIXTURES}/cells.mat --epochs 1 --root-past-noise 1 -o ${CMAKE_CURRENT_BINARY_DIR}/never_root_mat.crbm"
+  -DEXPECT_RC=1 "-DEXPECT=the root's past noise needs BVH motion \\(a body root\\), not feature files"
+  -DNO_FILE=${CMAKE_CURRENT_BINARY_DIR}/never_root_mat.crbm)
 crbm_workflow_test(average_longer_than_training "" wf_data
   "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 3 --average-epochs 5 -o ${WF}/never.crbm" -DEXPECT_RC=1
   "-DEXPECT=average epochs must be in \\[0, epochs = 3\\], got 5" -DNO_FILE=${WF}/never.crbm)

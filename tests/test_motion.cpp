@@ -3,6 +3,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -214,6 +215,18 @@ TEST_CASE("the synthetic gait set is deterministic and its styles differ", "[cor
   CHECK(test.takes.size() == 5);
   CHECK(test.styles == d.styles);
   CHECK(test.sequences()[0].frames == seqs[1].frames);
+  // The body root's features: the kept dimensions whose raw names are the root's six.
+  const FeaturePipeline& p = d.pipeline;
+  const std::string root = p.skeleton().joints[static_cast<std::size_t>(p.body_root())].name + ".";
+  const std::vector<int> root_dims = p.root_dims();
+  CHECK(!root_dims.empty());
+  for (std::int64_t i = 0; i < p.dim(); ++i) {
+    const std::string& name =
+        p.raw_names()[static_cast<std::size_t>(p.kept()[static_cast<std::size_t>(i)])];
+    INFO(name);
+    const bool is_root = std::find(root_dims.begin(), root_dims.end(), i) != root_dims.end();
+    CHECK(is_root == (name.rfind(root, 0) == 0 && p.kept()[static_cast<std::size_t>(i)] < 6));
+  }
 }
 
 TEST_CASE("datasets: labels from labels.csv, JSON, a pattern or given; balancing",

@@ -439,6 +439,50 @@ TEST_CASE("the learning-rate decay and the chain start: schedules, effects, and 
                     Catch::Contains("valid choices: data, previous-frame"));
 }
 
+TEST_CASE("past noise per dimension: all equal is the one stddev, each dimension its own",
+          "[training][determinism]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const SequenceData data = upload_sequences(be, oscillator_sequences(1, 200, 4));
+  const test::TempDir dir("noise");
+  const std::string path = dir / "noise.ckpt";
+  TrainingConfig t = quick(6, 2);
+  t.past_noise = 0.4f;
+  const auto train = [&](const TrainingConfig& config, int stop_after = 0,
+                         const std::string& resume = "") {
+    return train_small_fcrbm(be, data, config, stop_after, resume, path).parameters;
+  };
+  const auto one = train(t);
+  TrainingConfig equal = t;
+  equal.past_noise_per_dim = {0.4f, 0.4f, 0.4f, 0.4f};
+  const auto per_dim = train(equal);
+  REQUIRE(per_dim.size() == one.size());
+  for (std::size_t p = 0; p < one.size(); ++p)
+    for (std::size_t i = 0; i < one[p].size(); ++i)
+      REQUIRE(per_dim[p][i] == Approx(one[p][i]).margin(1e-5));
+  // Noise on the first dimension only: another result than on all or on none, as repeatable,
+  // and resumed exactly (the stddevs come from the config, not the checkpoint).
+  TrainingConfig first = t;
+  first.past_noise_per_dim = {0.4f, 0.0f, 0.0f, 0.0f};
+  TrainingConfig none = t;
+  none.past_noise_per_dim = {0.0f, 0.0f, 0.0f, 0.0f};
+  const auto only_first = train(first);
+  CHECK(only_first != one);
+  CHECK(only_first != train(none));
+  CHECK(train(first) == only_first);
+  train(first, 3);
+  CHECK(train(first, 0, path) == only_first);
+  // The past_noise scalar no longer matters once the dimensions have theirs.
+  first.past_noise = 3.0f;
+  CHECK(train(first) == only_first);
+  TrainingConfig bad = t;
+  bad.past_noise_per_dim = {0.4f, -0.1f, 0.0f, 0.0f};
+  CHECK_THROWS_WITH(bad.validate(), Catch::Contains("past noise per dimension must be finite"));
+  bad.past_noise_per_dim = {0.4f, 0.4f};
+  FactoredConditionalRbm m(be, small_fcrbm());
+  CHECK_THROWS_WITH(Trainer(m, data, bad),
+                    Catch::Contains("2 past noise values per dimension for the fcrbm's 4 visible"));
+}
+
 TEST_CASE("parameter averaging: the mean of every step's parameters, and resume inside it",
           "[training][determinism]") {
   CRBM_BACKEND_UNDER_TEST(be);

@@ -32,11 +32,15 @@ CRBM_API ChainStart parse_chain_start(const std::string& name);
 struct CRBM_API TrainingConfig {
   int epochs = 2000;
   std::int64_t batch_size = 100;
-  int cd_steps = 1;                  ///< k of CD-k
-  float weight_decay = 2e-4f;        ///< on parameters with decay (weights), never biases
-  float momentum = 0.9f;             ///< after the first momentum_delay epochs
-  int momentum_delay = 5;            ///< epochs with momentum 0
-  float past_noise = 0.0f;           ///< stddev of Gaussian noise added to the past in training
+  int cd_steps = 1;            ///< k of CD-k
+  float weight_decay = 2e-4f;  ///< on parameters with decay (weights), never biases
+  float momentum = 0.9f;       ///< after the first momentum_delay epochs
+  int momentum_delay = 5;      ///< epochs with momentum 0
+  float past_noise = 0.0f;     ///< stddev of Gaussian noise added to the past in training
+  /// When not empty, the stddev of that noise per frame dimension (one value per visible unit,
+  /// applied to the dimension in every past frame), replacing past_noise; e.g. another noise on
+  /// the body root's features (TrainingRunOptions::root_past_noise).
+  std::vector<float> past_noise_per_dim;
   float learning_rate_scale = 1.0f;  ///< multiplies every parameter's learning rate
   /// Over the last rate_decay_epochs epochs the rates fall linearly, epoch by epoch, to
   /// final_rate_fraction of their value in the last epoch (0: constant rates, the releases').
@@ -163,6 +167,8 @@ class CRBM_API Trainer {
   std::vector<std::vector<std::int64_t>> batch_groups_;
   Tensor order_;   // this epoch's minibatch order (device, i32)
   Tensor health_;  // 3 x 1: the epoch's error sum, the parameters' sum of squares, scratch
+  // With past_noise_per_dim: each past value's noise stddev (batch x order * D) and the draws.
+  Tensor past_noise_std_, past_noise_draw_;
   CdWorkspace ws_;
   int epoch_ = 0;
   std::vector<Tensor> average_;  // the running mean of each parameter, once averaging has begun

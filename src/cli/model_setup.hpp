@@ -41,6 +41,8 @@ struct TrainOptions {
   int average_epochs = 0;  // the model is the mean of the parameters over the last N epochs
   std::string chain_start = "data";
   float past_noise = -1;  // -1: the model's default
+  float root_past_noise = 0;
+  bool root_past_noise_given = false;  // else the root's past noise is past_noise
   std::uint64_t seed = 1;
   int checkpoint_every = 0;
   std::string resume;

@@ -11,6 +11,7 @@ namespace crbm {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+constexpr int kRootFeatures = 6;  // the first raw dimensions: forward, lateral, height, turn, tilt
 
 double wrap(double a) {
   while (a > kPi) a -= 2 * kPi;
@@ -125,6 +126,13 @@ FeaturePipeline::FeaturePipeline(const Skeleton& skeleton, int downsample, int b
     }
     slots_.push_back(slot);
   }
+}
+
+std::vector<int> FeaturePipeline::root_dims() const {
+  std::vector<int> dims;  // the root's six come first among the raw dimensions
+  for (std::size_t i = 0; i < kept_.size(); ++i)
+    if (kept_[i] < kRootFeatures) dims.push_back(static_cast<int>(i));
+  return dims;
 }
 
 void FeaturePipeline::set_reference(const Motion& m) {

@@ -48,6 +48,9 @@ void TrainingConfig::validate() const {
   if (!std::isfinite(weight_decay) || weight_decay < 0) bad("weight decay must be finite, >= 0");
   if (!std::isfinite(momentum) || momentum < 0 || momentum >= 1) bad("momentum must be in [0, 1)");
   if (!std::isfinite(past_noise) || past_noise < 0) bad("past noise must be finite and >= 0");
+  for (float v : past_noise_per_dim) {
+    if (!std::isfinite(v) || v < 0) bad("every past noise per dimension must be finite and >= 0");
+  }
   if (!std::isfinite(learning_rate_scale) || learning_rate_scale < 0) {
     bad("learning rate scale must be finite and >= 0, got " + std::to_string(learning_rate_scale));
   }
@@ -189,6 +192,23 @@ Trainer::Trainer(Model& model, const SequenceData& data, const TrainingConfig& c
           ids.emplace(std::move(row), static_cast<std::int32_t>(ids.size())).first->second;
     }
   }
+  if (!config_.past_noise_per_dim.empty()) {
+    const std::int64_t d = model.visible_dim(), width = model.order() * d;
+    if (static_cast<std::int64_t>(config_.past_noise_per_dim.size()) != d) {
+      throw InvalidArgument("training: " + std::to_string(config_.past_noise_per_dim.size()) +
+                            " past noise values per dimension for the " + model.type() + "'s " +
+                            std::to_string(d) + " visible units");
+    }
+    if (width > 0) {
+      std::vector<float> std_rows(static_cast<std::size_t>(config.batch_size * width));
+      for (std::size_t i = 0; i < std_rows.size(); ++i)
+        std_rows[i] = config_.past_noise_per_dim[i % static_cast<std::size_t>(width) %
+                                                 static_cast<std::size_t>(d)];
+      past_noise_std_ = model.backend().alloc(config.batch_size, width);
+      model.backend().upload(past_noise_std_, std_rows.data(), std_rows.size());
+      past_noise_draw_ = model.backend().alloc(config.batch_size, width);
+    }
+  }
   order_ = model.backend().alloc(static_cast<std::int64_t>(frames_.size()), 1, DType::kI32);
   health_ = model.backend().alloc(3, 1);
   model.reserve(config.batch_size);
@@ -204,8 +224,14 @@ void Trainer::step(std::int64_t first, std::int64_t count, Rng& rng, float momen
   if (model_.order() > 0) {
     batch.past = ws_.past.rows(0, count);
     be.gather_history(data_.frames, index, model_.order(), batch.past);
-    if (config_.past_noise > 0)
+    if (!past_noise_std_.empty()) {  // N(0, 1) scaled by each value's stddev
+      const Tensor draw = past_noise_draw_.rows(0, count);
+      be.gaussian(draw, 0.0f, 1.0f, rng.next(batch.past.size()));
+      be.hadamard(draw, past_noise_std_.rows(0, count), draw);
+      be.axpby(1.0f, draw, 1.0f, batch.past);
+    } else if (config_.past_noise > 0) {
       be.add_gaussian(batch.past, config_.past_noise, rng.next(batch.past.size()));
+    }
   }
   if (model_.label_dim() > 0) {
     batch.labels = ws_.labels.rows(0, count);

@@ -1,6 +1,8 @@
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <optional>
+#include <sstream>
 
 #include "crbm/autoregression.hpp"
 #include "crbm/error.hpp"
@@ -161,6 +163,21 @@ TrainingRun::TrainingRun(Backend& be, const TrainingData& data, TrainingRunOptio
     }
     m.monitor = std::make_unique<ValidationMonitor>(
         *b.model, with_model_labels(v.sequences, v.sequence_styles(), b.styles, b.label_dim()));
+  }
+  if (o.root_past_noise >= 0) {
+    if (!std::isfinite(o.root_past_noise))
+      throw InvalidArgument("the root's past noise must be finite and >= 0");
+    if (!data.motion)
+      throw InvalidArgument(
+          "the root's past noise needs BVH motion (a body root), not feature files");
+    if (b.dbn) throw InvalidArgument("the root's past noise is for one-layer models, not a cdbn");
+    o.config.past_noise_per_dim.assign(static_cast<std::size_t>(b.frame_dim()),
+                                       o.config.past_noise);
+    for (int d : b.pipeline.root_dims())
+      o.config.past_noise_per_dim[static_cast<std::size_t>(d)] = o.root_past_noise;
+    std::ostringstream noise;
+    noise << o.root_past_noise;
+    b.info["root_past_noise"] = noise.str();
   }
   if (b.dbn) {
     m.dbn_trainer = std::make_unique<DbnTrainer>(*b.dbn, m.device, o.config);

@@ -72,6 +72,22 @@ def test_parameter_averaging(gaits, tmp_path, backend_name):
         crbm.train(gaits, "fcrbm", epochs=2, average_epochs=3, backend=backend_name, **SMALL)
 
 
+def test_root_past_noise(gaits, backend_name):
+    base = crbm.train(gaits, "fcrbm", epochs=2, past_noise=0.4, backend=backend_name, progress=False, **SMALL)
+    same = crbm.train(gaits, "fcrbm", epochs=2, past_noise=0.4, root_past_noise=0.4, backend=backend_name,
+                      progress=False, **SMALL)
+    louder = crbm.train(gaits, "fcrbm", epochs=2, past_noise=0.4, root_past_noise=1.5, backend=backend_name,
+                        progress=False, **SMALL)
+    assert louder.info["root_past_noise"] == "1.5" and "root_past_noise" not in base.info
+    for name, value in base.parameters().items():  # the root's noise equal to the others': as before
+        np.testing.assert_allclose(same.parameters()[name], value, rtol=1e-5, atol=1e-6)
+    assert any(not np.allclose(louder.parameters()[n], v) for n, v in base.parameters().items())
+    with pytest.raises(ValueError, match="root_past_noise must be >= 0"):
+        crbm.train(gaits, "fcrbm", epochs=1, root_past_noise=-0.5, backend=backend_name, **SMALL)
+    with pytest.raises(crbm.InvalidArgument, match="one-layer models, not a cdbn"):
+        crbm.train(gaits, "cdbn", epochs=1, root_past_noise=1.0, backend=backend_name)
+
+
 def test_validation_and_early_stop(gaits, backend_name):
     held_out = crbm.dataset(gaits.motions[:5], gaits.sequence_styles[:5])  # its own pipeline: refit below
     validation = crbm.load_data  # noqa: F841 (files not needed: map the clips through the model's pipeline)

@@ -74,6 +74,9 @@ class CRBM_API FeaturePipeline {
   /// Feature dimensions after dropping constants.
   std::int64_t dim() const { return static_cast<std::int64_t>(kept_.size()); }
   const std::vector<int>& kept() const { return kept_; }
+  /// The feature dimensions (after dropping constants) of the body root's six: its velocity
+  /// forward and lateral, height, heading change and tilt.
+  std::vector<int> root_dims() const;
   /// z-scored kept dimensions (float, frames x dim()).
   std::vector<float> normalize(const std::vector<double>& raw) const;
   /// Back to raw features with the constants reinserted.
