@@ -38,3 +38,9 @@ if(CRBM_BUILD_OPENCL)
   target_link_libraries(tune_clblast PRIVATE OpenCL::OpenCL clblast)
   target_compile_options(tune_clblast PRIVATE ${CRBM_WARNINGS})
 endif()
+
+# Where a clip's foot skate comes from: foot-frames by contact weight, plants, and the vertical
+# motion of a foot near the floor (docs/quality.md).
+add_executable(bench_foot_contacts foot_contacts.cpp)
+target_link_libraries(bench_foot_contacts PRIVATE crbm)
+target_compile_options(bench_foot_contacts PRIVATE ${CRBM_WARNINGS})

@@ -54,6 +54,10 @@ struct MotionMeasures {
   std::vector<bool> body;  ///< per joint: the body root or below it (what the figure is)
 };
 
+/// The contact weight of a foot at height h above its own lowest level: clamp(2 - 2^(h / h0),
+/// 0, 1) (1 on the ground, 0 from h0 up; 0 when h0 <= 0).
+CRBM_API double contact_weight(double height, double h0);
+
 /// Measures a clip (at least 4 frames).
 CRBM_API MotionMeasures measure_motion(const Motion& motion,
                                        const MotionQualityOptions& options = {});

@@ -47,6 +47,10 @@ std::vector<int> foot_joints(const Skeleton& skeleton, const std::vector<std::st
   return out;
 }
 
+double contact_weight(double height, double h0) {
+  return h0 > 0 ? std::clamp(2.0 - std::pow(2.0, height / h0), 0.0, 1.0) : 0.0;
+}
+
 MotionMeasures measure_motion(const Motion& motion, const MotionQualityOptions& options) {
   if (motion.frames < 4)
     throw InvalidArgument("a clip to measure needs at least 4 frames, got " +
@@ -117,9 +121,7 @@ MotionMeasures measure_motion(const Motion& motion, const MotionQualityOptions& 
       lowest = std::min(lowest, height[static_cast<std::size_t>(f)]);
     }
     for (auto& h : height) h -= lowest;
-    const auto weight = [&](double h) {
-      return h0 > 0 ? std::clamp(2.0 - std::pow(2.0, h / h0), 0.0, 1.0) : 0.0;
-    };
+    const auto weight = [&](double h) { return contact_weight(h, h0); };
     bool on_ground = weight(height[0]) >= 0.5;  // a contact under way at the start is not a new one
     int onsets = 0;
     for (std::int64_t f = 1; f < motion.frames; ++f) {
