@@ -39,6 +39,8 @@ json=$("$crbm" evaluate "$out/gen" --reference "$data" --json --html "$out/quali
 grep -q '<svg' "$out/quality.html" || fail "--html wrote no plots"
 grep -q 'brisk: brisk.bvh against' "$out/quality.html" || fail "--html lacks the brisk plots"
 grep -q '"styles": \[{"style": "brisk", "clips": 1, "finite": 1' <<< "$json" || fail "JSON: $json"
+grep -Eq '"planted_speed": [0-9.e+-]+, "reference_planted_speed": [0-9.e+-]+, "planted_ratio": ' <<< "$json" ||
+  fail "JSON without the planted foot speed: $json"
 # The continuation is one clip: the take's 150 frames, then 60 generated (the seam itself, and its
 # root path, are checked in test_library; this workflow's 5-epoch model is too weak to judge).
 grep -q '^Frames: 210' "$out/continued.bvh" || fail "the continued clip is not the take plus 60 frames"

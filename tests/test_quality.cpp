@@ -75,11 +75,24 @@ TEST_CASE("foot skate: a figure sliding without stepping skates at its speed; a 
   // One pose throughout: every foot stays at its own lowest level (h = 0, w = 1) and slides at
   // the root's 60 cm/s, so the skate is exactly that.
   CHECK(s.foot_skate == Approx(60).epsilon(0.01));
+  CHECK(s.planted_speed == Approx(60).epsilon(0.01));  // every foot-frame is planted
+  CHECK(s.planted_fraction == Approx(1));
   CHECK(s.stride_frequency == 0);
   CHECK(s.joint_speed == Approx(0).margin(1e-9));  // the joints do not move relative to the root
   const MotionMeasures w = measure_motion(walk);
   CHECK(w.joint_speed > 10);
   CHECK(w.foot_skate < s.foot_skate);
+  // A walk's planted feet are some of its foot-frames, and slide slower than the sliding figure.
+  CHECK(w.planted_fraction > 0.05);
+  CHECK(w.planted_fraction < 0.9);
+  CHECK(w.planted_speed < 0.5 * s.planted_speed);
+  MotionQualityOptions stricter;
+  stricter.planted_weight = 0.99;
+  CHECK(measure_motion(walk, stricter).planted_fraction < w.planted_fraction);
+  CHECK(contact_weight(0, 2) == 1);
+  CHECK(contact_weight(2, 2) == 0);
+  CHECK(contact_weight(0.585 * 2, 2) == Approx(0.5).margin(1e-3));
+  CHECK(contact_weight(0, 0) == 0);
 }
 
 TEST_CASE("freezing: a clip that stops is frozen for as long as it stands still",

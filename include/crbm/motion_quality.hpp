@@ -20,6 +20,8 @@ struct MotionQualityOptions {
   /// h0 of the contact weight w = clamp(2 - 2^(h / h0), 0, 1), as a fraction of the standing
   /// height (1.5%).
   double contact_fraction = 0.015;
+  /// A foot-frame is planted when its contact weight exceeds this (planted_speed).
+  double planted_weight = 0.9;
 };
 
 /// The feet the measures use (joint indices); InvalidArgument naming a given name that is not a
@@ -41,6 +43,10 @@ struct MotionMeasures {
   double stride_frequency =
       0;                  ///< ground contacts per second of the feet that lift (mean): strides/s
   double foot_skate = 0;  ///< mean over feet and frames of the horizontal speed weighted by w
+  /// Mean horizontal speed of the planted foot-frames (w > planted_weight): how fast a foot
+  /// slides while it stands, apart from feet landing or lifting near the ground (0 when none).
+  double planted_speed = 0;
+  double planted_fraction = 0;  ///< the share of foot-frames that are planted
   double max_joint_step =
       0;  ///< largest frame-to-frame step of any body joint relative to the root
   double mean_joint_step = 0;  ///< mean over frames of that frame's largest step
@@ -103,12 +109,13 @@ struct LabelledClip {
 struct StyleQuality {
   std::string style;
   int clips = 0, finite = 0;
-  double root_speed = 0, stride_frequency = 0, foot_skate = 0, max_joint_step = 0,
-         mean_joint_step = 0, jerk = 0;
+  double root_speed = 0, stride_frequency = 0, foot_skate = 0, planted_speed = 0,
+         max_joint_step = 0, mean_joint_step = 0, jerk = 0;
   double reference_root_speed = 0, reference_stride_frequency = 0, reference_foot_skate = 0,
-         reference_max_joint_step = 0, reference_jerk = 0;
+         reference_planted_speed = 0, reference_max_joint_step = 0, reference_jerk = 0;
   double speed_error = 0;     ///< root_speed / reference_root_speed - 1
   double skate_ratio = 0;     ///< foot_skate / reference_foot_skate
+  double planted_ratio = 0;   ///< planted_speed / reference_planted_speed
   int recognised = 0;         ///< clips the classifier fitted on the reference calls this style
   double longest_freeze = 0;  ///< seconds, the longest over its clips
 };

@@ -68,18 +68,18 @@ int run_evaluate(const EvaluateOptions& o) {
   if (!r.styles.empty()) {
     std::printf(
         "| style | clips | root speed (real) | speed error | strides/s (real) | "
-        "foot skate (real) | skate ratio | largest step (real) | jerk (real) | recognised | "
-        "longest freeze |\n");
-    std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+        "foot skate (real) | skate ratio | planted foot speed (real) | largest step (real) | "
+        "jerk (real) | recognised | longest freeze |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (const StyleQuality& q : r.styles) {
       std::printf(
-          "| %s | %d%s | %.1f (%.1f) | %s | %.2f (%.2f) | %.2f (%.2f) | %.2fx | %.2f (%.2f) | %.0f "
-          "(%.0f) | %d/%d | %.1f s |\n",
+          "| %s | %d%s | %.1f (%.1f) | %s | %.2f (%.2f) | %.2f (%.2f) | %.2fx | %.1f (%.1f) | "
+          "%.2f (%.2f) | %.0f (%.0f) | %d/%d | %.1f s |\n",
           q.style.c_str(), q.clips, q.finite < q.clips ? " (NaN in some)" : "", q.root_speed,
           q.reference_root_speed, percent(q.speed_error).c_str(), q.stride_frequency,
           q.reference_stride_frequency, q.foot_skate, q.reference_foot_skate, q.skate_ratio,
-          q.max_joint_step, q.reference_max_joint_step, q.jerk, q.reference_jerk, q.recognised,
-          q.clips, q.longest_freeze);
+          q.planted_speed, q.reference_planted_speed, q.max_joint_step, q.reference_max_joint_step,
+          q.jerk, q.reference_jerk, q.recognised, q.clips, q.longest_freeze);
     }
     std::printf(
         "\noverall: %d/%d clips recognised (the classifier on the reference takes: %d/%d), mean "

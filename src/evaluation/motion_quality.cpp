@@ -109,7 +109,7 @@ MotionMeasures measure_motion(const Motion& motion, const MotionQualityOptions& 
   m.joint_speed = joint_total / static_cast<double>(motion.frames - 1);
   // Feet: height above the foot's own lowest level, contact weight, horizontal speed.
   const double h0 = options.contact_fraction * m.standing_height;
-  double skate = 0;
+  double skate = 0, planted_speed = 0, planted_frames = 0;
   std::vector<int> contacts;
   std::vector<double> ranges;
   for (int foot : m.feet) {
@@ -129,6 +129,10 @@ MotionMeasures measure_motion(const Motion& motion, const MotionQualityOptions& 
       const double h = height[static_cast<std::size_t>(f)];
       const double w = weight(h);
       skate += v * w;
+      if (w > options.planted_weight) {
+        planted_speed += v;
+        ++planted_frames;
+      }
       speed.push_back(v);
       // A contact starts when w reaches 0.5 and ends only when the foot is off the ground
       // (w = 0, h >= h0): noise around one level does not count as steps.
@@ -144,8 +148,11 @@ MotionMeasures measure_motion(const Motion& motion, const MotionQualityOptions& 
     m.foot_height.push_back(std::move(height));
     m.foot_speed.push_back(std::move(speed));
   }
-  m.foot_skate =
-      skate / (static_cast<double>(m.feet.size()) * static_cast<double>(motion.frames - 1));
+  const double foot_frames =
+      static_cast<double>(m.feet.size()) * static_cast<double>(motion.frames - 1);
+  m.foot_skate = skate / foot_frames;
+  m.planted_speed = planted_frames > 0 ? planted_speed / planted_frames : 0;
+  m.planted_fraction = planted_frames / foot_frames;
   // Strides: the contacts of the feet that lift (height range at least half the largest foot's;
   // a toe that dips twice in a step does not count double).
   const double lift = *std::max_element(ranges.begin(), ranges.end());
@@ -353,6 +360,8 @@ struct MeasureSums {
     sum.root_speed += m.root_speed;
     sum.stride_frequency += m.stride_frequency;
     sum.foot_skate += m.foot_skate;
+    sum.planted_speed += m.planted_speed;
+    sum.planted_fraction += m.planted_fraction;
     sum.joint_speed += m.joint_speed;
     sum.mean_joint_step += m.mean_joint_step;
     sum.jerk += m.jerk;
@@ -362,8 +371,8 @@ struct MeasureSums {
   MotionMeasures mean() const {
     MotionMeasures m = sum;
     const double n = std::max(1, count);
-    for (double* v : {&m.root_speed, &m.stride_frequency, &m.foot_skate, &m.joint_speed,
-                      &m.mean_joint_step, &m.jerk})
+    for (double* v : {&m.root_speed, &m.stride_frequency, &m.foot_skate, &m.planted_speed,
+                      &m.planted_fraction, &m.joint_speed, &m.mean_joint_step, &m.jerk})
       *v /= n;
     return m;
   }
@@ -471,6 +480,7 @@ QualityReport evaluate_motion(const std::vector<LabelledClip>& generated,
     q.reference_root_speed = style_mean[s].root_speed;
     q.reference_stride_frequency = style_mean[s].stride_frequency;
     q.reference_foot_skate = style_mean[s].foot_skate;
+    q.reference_planted_speed = style_mean[s].planted_speed;
     q.reference_max_joint_step = style_mean[s].max_joint_step;
     q.reference_jerk = style_mean[s].jerk;
   }
@@ -533,6 +543,9 @@ QualityReport evaluate_motion(const std::vector<LabelledClip>& generated,
     q.jerk = mean.jerk;
     q.speed_error = q.reference_root_speed > 0 ? q.root_speed / q.reference_root_speed - 1 : 0;
     q.skate_ratio = q.reference_foot_skate > 0 ? q.foot_skate / q.reference_foot_skate : 0;
+    q.planted_speed = mean.planted_speed;
+    q.planted_ratio =
+        q.reference_planted_speed > 0 ? q.planted_speed / q.reference_planted_speed : 0;
     report.longest_freeze = std::max(report.longest_freeze, q.longest_freeze);
     if (q.finite > 0) {
       report.mean_abs_speed_error += std::fabs(q.speed_error);

@@ -100,7 +100,9 @@ std::string quality_report_json(const QualityReport& r, const MotionTargets& tar
       << ", \"reference_stride_frequency\": " << q.reference_stride_frequency
       << ", \"foot_skate\": " << q.foot_skate
       << ", \"reference_foot_skate\": " << q.reference_foot_skate
-      << ", \"skate_ratio\": " << q.skate_ratio << ", \"max_joint_step\": " << q.max_joint_step
+      << ", \"skate_ratio\": " << q.skate_ratio << ", \"planted_speed\": " << q.planted_speed
+      << ", \"reference_planted_speed\": " << q.reference_planted_speed
+      << ", \"planted_ratio\": " << q.planted_ratio << ", \"max_joint_step\": " << q.max_joint_step
       << ", \"reference_max_joint_step\": " << q.reference_max_joint_step
       << ", \"mean_joint_step\": " << q.mean_joint_step << ", \"jerk\": " << q.jerk
       << ", \"reference_jerk\": " << q.reference_jerk << ", \"recognised\": " << q.recognised
