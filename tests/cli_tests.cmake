@@ -157,7 +157,7 @@ crbm_workflow_test(train_root_past_noise "" wf_data
   -DEXPECT_RC=0 "-DEXPECT=past noise: 1 on the body root's features \\(velocity, height, turn, tilt\\), 0.3 on the others.*wrote .*root_noise.crbm")
 crbm_workflow_test(train_root_past_noise_negative "" wf_data
   "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --root-past-noise -1 -o ${WF}/never_root.crbm"
-  -DEXPECT_RC=1 "-DEXPECT=--root-past-noise must be finite and >= 0" -DNO_FILE=${WF}/never_root.crbm)
+  -DEXPECT_RC=1 "-DEXPECT=the root's past noise must be finite and >= 0, got -1" -DNO_FILE=${WF}/never_root.crbm)
 crbm_workflow_test(train_root_past_noise_cdbn "" wf_data
   "-DARGS=train --model cdbn --data ${WF}/data --hidden 20 --hidden2 10 --order 2 --order2 2 --epochs 1 --root-past-noise 1 -o ${WF}/never_root_dbn.crbm"
   -DEXPECT_RC=1 "-DEXPECT=the root's past noise is for one-layer models, not a cdbn" -DNO_FILE=${WF}/never_root_dbn.crbm)

@@ -8,6 +8,7 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -28,10 +29,10 @@ struct CRBM_API TrainingRunOptions {
   Hyperparameters hyperparameters;
   /// The training configuration: start from TrainingConfig::for_model(type).
   TrainingConfig config;
-  /// When >= 0, the stddev of the training noise on the past of the body root's features
+  /// When set, the stddev of the training noise on the past of the body root's features
   /// (FeaturePipeline::root_dims) instead of config.past_noise, which the other dimensions keep
-  /// (TrainingConfig::past_noise_per_dim). BVH data and one-layer models only.
-  float root_past_noise = -1;
+  /// (TrainingConfig::past_noise_per_dim). Finite and >= 0; BVH data and one-layer models only.
+  std::optional<float> root_past_noise;
   /// Repeat takes of rarer styles so that every style trains on about as many frames.
   bool balance = true;
   /// The unfactored autoregressive weights (and the visible biases) start at the AR(n)

@@ -115,7 +115,7 @@ class Training:
                "checkpoint": _os.fspath(checkpoint) if checkpoint else "", "checkpoint_every": int(checkpoint_every),
                "validation": validation, "validate_every": int(validate_every), "early_stop": bool(early_stop),
                "patience": int(patience),
-               "root_past_noise": -1.0 if root_past_noise is None else float(root_past_noise)}
+               "root_past_noise": None if root_past_noise is None else float(root_past_noise)}
         hyper = dict(hyperparameters or {})
         hyper.update(model_keywords)
         self._run = _crbm._Training(data, model, preset or "", backend, config, run, hyper)

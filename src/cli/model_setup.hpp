@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -40,9 +41,8 @@ struct TrainOptions {
   float decay_to = 0.1f;   // to this fraction
   int average_epochs = 0;  // the model is the mean of the parameters over the last N epochs
   std::string chain_start = "data";
-  float past_noise = -1;  // -1: the model's default
-  float root_past_noise = 0;
-  bool root_past_noise_given = false;  // else the root's past noise is past_noise
+  float past_noise = -1;                 // -1: the model's default
+  std::optional<float> root_past_noise;  // unset: the root's past noise is past_noise
   std::uint64_t seed = 1;
   int checkpoint_every = 0;
   std::string resume;

@@ -1,5 +1,4 @@
 // crbm train: a model of any type on motion (BVH) or feature files, with checkpoints and resume.
-#include <cmath>
 #include <cstdio>
 #include <memory>
 
@@ -27,13 +26,7 @@ int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions&
   ro.hyperparameters = model_hyperparameters(mo);
   ro.config = training_config(mo.type, to);
   ro.balance = !to.no_balance;
-  if (to.root_past_noise_given) {
-    if (!(to.root_past_noise >= 0) || !std::isfinite(to.root_past_noise)) {
-      throw InvalidArgument("--root-past-noise must be finite and >= 0, got " +
-                            std::to_string(to.root_past_noise));
-    }
-    ro.root_past_noise = to.root_past_noise;
-  }
+  ro.root_past_noise = to.root_past_noise;  // TrainingRun checks it
   ro.ar_init_least_squares = mo.ar_init == "least-squares";
   ro.resume = to.resume;
   const std::string checkpoint = to.output + ".ckpt";
@@ -57,12 +50,12 @@ int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions&
   }
   TrainingRun run(be, data, ro);
   Progress progress(to.quiet || to.json);
-  if (ro.root_past_noise >= 0) {
+  if (ro.root_past_noise) {
     char line[160];
     std::snprintf(line, sizeof line,
                   "past noise: %g on the body root's features (velocity, height, turn, tilt), %g "
                   "on the others",
-                  double(ro.root_past_noise), double(ro.config.past_noise));
+                  double(*ro.root_past_noise), double(ro.config.past_noise));
     progress.note(line);
   }
   if (const ValidationMonitor* monitor = run.validation()) {
@@ -208,11 +201,9 @@ Runner add_train_command(CLI::App& app, std::string& backend_name) {
       ->check(CLI::IsMember({"data", "previous-frame"}));
   train->add_option("--past-noise", to->past_noise,
                     "Noise stddev on the past in training (fcrbm 1, crbm 0)");
-  train
-      ->add_option("--root-past-noise", to->root_past_noise,
-                   "Noise stddev on the past of the body root's six features (its velocity, "
-                   "height, turn and tilt) instead of --past-noise (BVH data)")
-      ->each([to](const std::string&) { to->root_past_noise_given = true; });
+  train->add_option("--root-past-noise", to->root_past_noise,
+                    "Noise stddev on the past of the body root's six features (its velocity, "
+                    "height, turn and tilt) instead of --past-noise (BVH data)");
   train->add_option("--seed", to->seed, "Seed (1)");
   train->add_option("--checkpoint-every", to->checkpoint_every, "Write OUTPUT.ckpt every N epochs")
       ->check(CLI::NonNegativeNumber);

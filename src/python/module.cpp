@@ -1280,10 +1280,8 @@ PYBIND11_MODULE(_crbm, m) {
              o.validate_every = run["validate_every"].cast<int>();
              o.early_stop = run["early_stop"].cast<bool>();
              o.patience = run["patience"].cast<int>();
-             o.root_past_noise = run["root_past_noise"].cast<float>();
-             if (run["root_past_noise"].cast<double>() != -1.0 && !(o.root_past_noise >= 0)) {
-               throw py::value_error("root_past_noise must be >= 0");
-             }
+             if (!run["root_past_noise"].is_none())
+               o.root_past_noise = run["root_past_noise"].cast<float>();  // TrainingRun checks it
              const py::object validation = run["validation"];
              if (!validation.is_none()) o.validation = &data_of(validation);
              auto t = std::make_unique<PyTraining>();

@@ -164,9 +164,11 @@ TrainingRun::TrainingRun(Backend& be, const TrainingData& data, TrainingRunOptio
     m.monitor = std::make_unique<ValidationMonitor>(
         *b.model, with_model_labels(v.sequences, v.sequence_styles(), b.styles, b.label_dim()));
   }
-  if (o.root_past_noise >= 0) {
-    if (!std::isfinite(o.root_past_noise))
-      throw InvalidArgument("the root's past noise must be finite and >= 0");
+  if (o.root_past_noise) {
+    const float root = *o.root_past_noise;
+    if (!std::isfinite(root) || !(root >= 0))
+      throw InvalidArgument("the root's past noise must be finite and >= 0, got " +
+                            std::to_string(root));
     if (!data.motion)
       throw InvalidArgument(
           "the root's past noise needs BVH motion (a body root), not feature files");
@@ -174,9 +176,9 @@ TrainingRun::TrainingRun(Backend& be, const TrainingData& data, TrainingRunOptio
     o.config.past_noise_per_dim.assign(static_cast<std::size_t>(b.frame_dim()),
                                        o.config.past_noise);
     for (int d : b.pipeline.root_dims())
-      o.config.past_noise_per_dim[static_cast<std::size_t>(d)] = o.root_past_noise;
+      o.config.past_noise_per_dim[static_cast<std::size_t>(d)] = root;
     std::ostringstream noise;
-    noise << o.root_past_noise;
+    noise << root;
     b.info["root_past_noise"] = noise.str();
   }
   if (b.dbn) {

@@ -82,7 +82,7 @@ def test_root_past_noise(gaits, backend_name):
     for name, value in base.parameters().items():  # the root's noise equal to the others': as before
         np.testing.assert_allclose(same.parameters()[name], value, rtol=1e-5, atol=1e-6)
     assert any(not np.allclose(louder.parameters()[n], v) for n, v in base.parameters().items())
-    with pytest.raises(ValueError, match="root_past_noise must be >= 0"):
+    with pytest.raises(ValueError, match="root's past noise must be finite and >= 0"):
         crbm.train(gaits, "fcrbm", epochs=1, root_past_noise=-0.5, backend=backend_name, **SMALL)
     with pytest.raises(crbm.InvalidArgument, match="one-layer models, not a cdbn"):
         crbm.train(gaits, "cdbn", epochs=1, root_past_noise=1.0, backend=backend_name)
