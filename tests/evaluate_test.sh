@@ -41,6 +41,9 @@ grep -q 'brisk: brisk.bvh against' "$out/quality.html" || fail "--html lacks the
 grep -q '"styles": \[{"style": "brisk", "clips": 1, "finite": 1' <<< "$json" || fail "JSON: $json"
 grep -Eq '"planted_speed": [0-9.e+-]+, "reference_planted_speed": [0-9.e+-]+, "planted_ratio": ' <<< "$json" ||
   fail "JSON without the planted foot speed: $json"
+grep -Eq '"planted_fraction": [0-9.e+-]+, "reference_planted_fraction": [0-9.e+-]+' <<< "$json" ||
+  fail "JSON without the planted share: $json"
+grep -q 'planted foot speed per style' "$out/quality.html" || fail "--html lacks the planted foot speed"
 # The continuation is one clip: the take's 150 frames, then 60 generated (the seam itself, and its
 # root path, are checked in test_library; this workflow's 5-epoch model is too weak to judge).
 grep -q '^Frames: 210' "$out/continued.bvh" || fail "the continued clip is not the take plus 60 frames"

@@ -110,9 +110,10 @@ struct StyleQuality {
   std::string style;
   int clips = 0, finite = 0;
   double root_speed = 0, stride_frequency = 0, foot_skate = 0, planted_speed = 0,
-         max_joint_step = 0, mean_joint_step = 0, jerk = 0;
+         planted_fraction = 0, max_joint_step = 0, mean_joint_step = 0, jerk = 0;
   double reference_root_speed = 0, reference_stride_frequency = 0, reference_foot_skate = 0,
-         reference_planted_speed = 0, reference_max_joint_step = 0, reference_jerk = 0;
+         reference_planted_speed = 0, reference_planted_fraction = 0, reference_max_joint_step = 0,
+         reference_jerk = 0;
   double speed_error = 0;     ///< root_speed / reference_root_speed - 1
   double skate_ratio = 0;     ///< foot_skate / reference_foot_skate
   double planted_ratio = 0;   ///< planted_speed / reference_planted_speed

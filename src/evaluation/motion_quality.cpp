@@ -481,6 +481,7 @@ QualityReport evaluate_motion(const std::vector<LabelledClip>& generated,
     q.reference_stride_frequency = style_mean[s].stride_frequency;
     q.reference_foot_skate = style_mean[s].foot_skate;
     q.reference_planted_speed = style_mean[s].planted_speed;
+    q.reference_planted_fraction = style_mean[s].planted_fraction;
     q.reference_max_joint_step = style_mean[s].max_joint_step;
     q.reference_jerk = style_mean[s].jerk;
   }
@@ -544,6 +545,7 @@ QualityReport evaluate_motion(const std::vector<LabelledClip>& generated,
     q.speed_error = q.reference_root_speed > 0 ? q.root_speed / q.reference_root_speed - 1 : 0;
     q.skate_ratio = q.reference_foot_skate > 0 ? q.foot_skate / q.reference_foot_skate : 0;
     q.planted_speed = mean.planted_speed;
+    q.planted_fraction = mean.planted_fraction;
     q.planted_ratio =
         q.reference_planted_speed > 0 ? q.planted_speed / q.reference_planted_speed : 0;
     report.longest_freeze = std::max(report.longest_freeze, q.longest_freeze);

@@ -119,16 +119,19 @@ std::string quality_page_html(const QualityReport& report,
        << "%; mean skate ratio " << number(report.mean_skate_ratio) << "; longest freeze "
        << number(report.longest_freeze) << " s.</p>";
   std::vector<std::string> names;
-  std::vector<double> real_speed, gen_speed, real_skate, gen_skate;
+  std::vector<double> real_speed, gen_speed, real_skate, gen_skate, real_planted, gen_planted;
   for (const StyleQuality& q : report.styles) {
     names.push_back(q.style);
     real_speed.push_back(q.reference_root_speed);
     gen_speed.push_back(q.root_speed);
     real_skate.push_back(q.reference_foot_skate);
     gen_skate.push_back(q.foot_skate);
+    real_planted.push_back(q.reference_planted_speed);
+    gen_planted.push_back(q.planted_speed);
   }
   page << bars("root speed per style", names, real_speed, gen_speed)
-       << bars("foot skate per style", names, real_skate, gen_skate);
+       << bars("foot skate per style", names, real_skate, gen_skate)
+       << bars("planted foot speed per style", names, real_planted, gen_planted);
   for (const StyleQuality& q : report.styles) {
     const LabelledClip* g = first_of(generated, q.style);
     const LabelledClip* r = first_of(reference, q.style);

@@ -102,7 +102,10 @@ std::string quality_report_json(const QualityReport& r, const MotionTargets& tar
       << ", \"reference_foot_skate\": " << q.reference_foot_skate
       << ", \"skate_ratio\": " << q.skate_ratio << ", \"planted_speed\": " << q.planted_speed
       << ", \"reference_planted_speed\": " << q.reference_planted_speed
-      << ", \"planted_ratio\": " << q.planted_ratio << ", \"max_joint_step\": " << q.max_joint_step
+      << ", \"planted_ratio\": " << q.planted_ratio
+      << ", \"planted_fraction\": " << q.planted_fraction
+      << ", \"reference_planted_fraction\": " << q.reference_planted_fraction
+      << ", \"max_joint_step\": " << q.max_joint_step
       << ", \"reference_max_joint_step\": " << q.reference_max_joint_step
       << ", \"mean_joint_step\": " << q.mean_joint_step << ", \"jerk\": " << q.jerk
       << ", \"reference_jerk\": " << q.reference_jerk << ", \"recognised\": " << q.recognised
