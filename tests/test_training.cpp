@@ -285,6 +285,19 @@ TEST_CASE("a conditional DBN trains layer by layer and generates top-down", "[tr
     REQUIRE(errors[l].size() == 15);
     CHECK(errors[l].back() < errors[l].front());
   }
+  // Noise per data dimension reaches layer 1 only: layer 2, with 30 visibles, trains too.
+  ConditionalDbn noisy(be, 4, {{30, 3}, {20, 2}}, 1e-2f);
+  TrainingConfig per_dim = quick(3, 1);
+  per_dim.past_noise_per_dim = {0.5f, 0.0f, 0.0f, 0.0f};
+  int epochs = 0;
+  REQUIRE_NOTHROW(train_dbn(noisy, data, per_dim, [&](std::size_t, const EpochReport&) {
+    ++epochs;
+    return true;
+  }));
+  CHECK(epochs == 6);
+  ConditionalDbn quiet(be, 4, {{30, 3}, {20, 2}}, 1e-2f);
+  train_dbn(quiet, data, quick(3, 1));
+  CHECK(snapshot(noisy.layer(0)) != snapshot(quiet.layer(0)));
   const SequenceData upper = dbn.filter(0, data);
   CHECK(upper.dim() == 30);
   CHECK(upper.starts[0] == 3);

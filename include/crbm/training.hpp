@@ -177,7 +177,9 @@ class CRBM_API Trainer {
 
 /// Trains a conditional DBN greedily, layer by layer, with the one Trainer, epoch by epoch:
 /// layer 1 on `data`, each layer above on the filtered hidden probabilities of the layer below
-/// (ConditionalDbn::filter), config.epochs epochs each. The DBN and the data must outlive it.
+/// (ConditionalDbn::filter), config.epochs epochs each. config.past_noise_per_dim, when set, is
+/// for layer 1 (the data's dimensions); the layers above take config.past_noise. The DBN and the
+/// data must outlive it.
 class CRBM_API DbnTrainer {
  public:
   DbnTrainer(ConditionalDbn& dbn, const SequenceData& data, const TrainingConfig& config);

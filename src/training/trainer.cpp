@@ -465,7 +465,11 @@ EpochReport DbnTrainer::train_epoch() {
       trainer_.reset();
       filtered_ = std::move(next);
       ++layer_;
-      trainer_ = std::make_unique<Trainer>(dbn_.layer(layer_), filtered_, config_);
+      // The per-dimension noise is for the data's dimensions: the layers above, whose
+      // visibles are the hiddens below, take the one stddev.
+      TrainingConfig upper = config_;
+      upper.past_noise_per_dim.clear();
+      trainer_ = std::make_unique<Trainer>(dbn_.layer(layer_), filtered_, upper);
     } else {
       trainer_.reset();
     }
