@@ -2,9 +2,14 @@
 // foot-frames by contact weight w (docs/evaluation.md), with each band's share of the frames, its
 // mean horizontal speed and its part of the skate; the plants (runs of frames with the foot below
 // h0 / 2), the lowest point of each; and how much a foot near the floor moves up and down from one
-// frame to the next. Lengths in the skeleton's unit (cm for Bandai), speeds per second.
+// frame to the next. Then how a planted foot (w > 0.9) moves along the direction of travel: its
+// mean (a steady slide) and its jitter (what a 5-frame centred mean does not follow), with the
+// jitter of the parts that add up to it: the body root's own move, the body root turning with the
+// leg held, and the leg's joints. In a real take the parts cancel; a foot whose parts do not
+// cancel slides. Lengths in the skeleton's unit (cm for Bandai), speeds per second.
 //   bench_foot_contacts [--feet NAME,...] FILE.bvh...
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <exception>
@@ -13,6 +18,7 @@
 #include <vector>
 
 #include "crbm/motion/bvh.hpp"
+#include "crbm/motion/kinematics.hpp"
 #include "crbm/motion_quality.hpp"
 
 namespace {
@@ -33,6 +39,103 @@ double stddev(const std::vector<double>& v) {
   double s = 0;
   for (double x : v) s += (x - m) * (x - m);
   return v.empty() ? 0 : std::sqrt(s / static_cast<double>(v.size()));
+}
+
+// Each value minus the centred mean of `half` values either side (fewer at the ends).
+std::vector<double> jitter(const std::vector<double>& v, int half = 2) {
+  std::vector<double> out(v.size());
+  const auto n = static_cast<std::ptrdiff_t>(v.size());
+  for (std::ptrdiff_t i = 0; i < n; ++i) {
+    const std::ptrdiff_t a = std::max<std::ptrdiff_t>(0, i - half), b = std::min(n - 1, i + half);
+    double s = 0;
+    for (std::ptrdiff_t j = a; j <= b; ++j) s += v[static_cast<std::size_t>(j)];
+    out[static_cast<std::size_t>(i)] =
+        v[static_cast<std::size_t>(i)] - s / static_cast<double>(b - a + 1);
+  }
+  return out;
+}
+
+// The planted feet along the direction of travel (the body root's horizontal move over 15
+// frames): per foot-frame f (from f - 1 to f) the foot's move split as root + turn + leg, where
+// turn = (R(f) - R(f - 1)) L and L is the foot in the root's frame at f - 1.
+void planted_parts(const crbm::Motion& motion, const crbm::MotionMeasures& m, double h0,
+                   double planted_weight) {
+  using crbm::Mat3;
+  using crbm::Vec3;
+  const std::int64_t frames = motion.frames;
+  const auto root = static_cast<std::size_t>(m.body_root);
+  std::vector<Mat3> root_rotation(static_cast<std::size_t>(frames));
+  std::vector<std::vector<Vec3>> position(static_cast<std::size_t>(frames));
+  std::vector<Mat3> rotation;
+  for (std::int64_t f = 0; f < frames; ++f) {
+    crbm::world_transforms(motion.skeleton, crbm::local_pose(motion, f), rotation,
+                           position[static_cast<std::size_t>(f)]);
+    root_rotation[static_cast<std::size_t>(f)] = rotation[root];
+  }
+  const int up = m.up_axis, a0 = up == 0 ? 1 : 0, a1 = up == 2 ? 1 : 2;
+  const double fps = motion.fps();
+  // Direction of travel at each move f (from f - 1 to f), over the 15 moves around it.
+  std::vector<std::array<double, 2>> direction(static_cast<std::size_t>(frames), {0, 0});
+  for (std::int64_t f = 1; f < frames; ++f) {
+    const std::int64_t a = std::max<std::int64_t>(0, f - 8), b = std::min(frames - 1, f + 7);
+    const Vec3& pa = position[static_cast<std::size_t>(a)][root];
+    const Vec3& pb = position[static_cast<std::size_t>(b)][root];
+    const double dx = pb[static_cast<std::size_t>(a0)] - pa[static_cast<std::size_t>(a0)],
+                 dz = pb[static_cast<std::size_t>(a1)] - pa[static_cast<std::size_t>(a1)];
+    const double len = std::hypot(dx, dz);
+    if (len > 0) direction[static_cast<std::size_t>(f)] = {dx / len, dz / len};
+  }
+  const auto forward = [&](const Vec3& d, std::int64_t f) {
+    const auto& u = direction[static_cast<std::size_t>(f)];
+    return (d[static_cast<std::size_t>(a0)] * u[0] + d[static_cast<std::size_t>(a1)] * u[1]) * fps;
+  };
+  std::vector<double> mean_move, total_j, root_j, turn_j, leg_j;
+  for (std::size_t k = 0; k < m.feet.size(); ++k) {
+    const auto foot = static_cast<std::size_t>(m.feet[k]);
+    std::vector<double> total(static_cast<std::size_t>(frames), 0.0),
+        by_root = total, by_turn = total, by_leg = total;
+    for (std::int64_t f = 1; f < frames; ++f) {
+      const auto& p0 = position[static_cast<std::size_t>(f - 1)];
+      const auto& p1 = position[static_cast<std::size_t>(f)];
+      const Mat3& r0 = root_rotation[static_cast<std::size_t>(f - 1)];
+      const Mat3& r1 = root_rotation[static_cast<std::size_t>(f)];
+      Vec3 foot_move, root_move, relative;
+      for (std::size_t i = 0; i < 3; ++i) {
+        foot_move[i] = p1[foot][i] - p0[foot][i];
+        root_move[i] = p1[root][i] - p0[root][i];
+        relative[i] = p0[foot][i] - p0[root][i];
+      }
+      const Vec3 in_root = crbm::mat_vec(crbm::transpose(r0), relative);
+      const Vec3 turned = crbm::mat_vec(r1, in_root);
+      Vec3 turn;
+      for (std::size_t i = 0; i < 3; ++i) turn[i] = turned[i] - relative[i];
+      const auto i = static_cast<std::size_t>(f);
+      total[i] = forward(foot_move, f);
+      by_root[i] = forward(root_move, f);
+      by_turn[i] = forward(turn, f);
+      by_leg[i] = total[i] - by_root[i] - by_turn[i];
+    }
+    const auto jt = jitter(total), jr = jitter(by_root), jn = jitter(by_turn), jl = jitter(by_leg);
+    const std::vector<double>& h = m.foot_height[k];
+    for (std::int64_t f = 1; f < frames; ++f) {
+      const auto i = static_cast<std::size_t>(f);
+      if (crbm::contact_weight(h[i], h0) <= planted_weight) continue;
+      mean_move.push_back(total[i]);
+      total_j.push_back(jt[i]);
+      root_j.push_back(jr[i]);
+      turn_j.push_back(jn[i]);
+      leg_j.push_back(jl[i]);
+    }
+  }
+  const auto rms = [](const std::vector<double>& v) {
+    double s = 0;
+    for (double x : v) s += x * x;
+    return v.empty() ? 0 : std::sqrt(s / static_cast<double>(v.size()));
+  };
+  std::printf(
+      "  planted, along the travel: mean %+.1f, jitter %.1f; its parts' jitter: root %.1f, root "
+      "turning %.1f, leg joints %.1f\n",
+      mean(mean_move), rms(total_j), rms(root_j), rms(turn_j), rms(leg_j));
 }
 
 void report(const std::string& path, const crbm::MotionQualityOptions& options) {
@@ -82,6 +185,7 @@ void report(const std::string& path, const crbm::MotionQualityOptions& options) 
   }
   std::printf("  plants %zu, lowest point %.3f h0 (sd %.3f); near the floor |dh| %.3f h0 a frame\n",
               plants.size(), mean(plants), stddev(plants), mean(near_floor_steps));
+  planted_parts(motion, m, h0, options.planted_weight);
 }
 
 }  // namespace
