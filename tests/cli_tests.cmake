@@ -101,6 +101,12 @@ crbm_workflow_test(damaged_model "" ""
 crbm_workflow_test(clean_feet "" wf_data
   "-DARGS=data clean-feet ${WF}/data/synthetic_normal_1.bvh -o ${WF}/normal_clean.bvh --json" -DEXPECT_RC=0
   "-DEXPECT=\"clean_up\": {\"frames_changed\": [0-9]+, \"legs\": \\[{\"ankle\": \"LeftFoot\", \"contacts\": [0-9]+")
+crbm_workflow_test(data_smooth "" wf_data
+  "-DARGS=data smooth ${WF}/data/synthetic_normal_1.bvh -o ${WF}/normal_smooth.bvh --sigma 0.05" -DEXPECT_RC=0
+  "-DEXPECT=wrote .*normal_smooth.bvh: 150 frames smoothed with sigma 0.05 s \\(1.5 frames\\)")
+crbm_workflow_test(data_smooth_negative "" wf_data
+  "-DARGS=data smooth ${WF}/data/synthetic_normal_1.bvh -o ${WF}/never_smooth.bvh --sigma -1" -DEXPECT_RC=1
+  "-DEXPECT=synthetic_normal_1.bvh: the smoothing's sigma must be finite and >= 0 seconds, got -1" -DNO_FILE=${WF}/never_smooth.bvh)
 crbm_workflow_test(clean_feet_bad_ankle "" wf_data
   "-DARGS=data clean-feet ${WF}/data/synthetic_normal_1.bvh -o ${WF}/never_clean.bvh --ankles LeftFoot,Tail"
   -DEXPECT_RC=1 "-DEXPECT='Tail' is not a joint" -DNO_FILE=${WF}/never_clean.bvh)
@@ -161,6 +167,23 @@ crbm_workflow_test(train_root_past_noise_negative "" wf_data
 crbm_workflow_test(train_root_past_noise_cdbn "" wf_data
   "-DARGS=train --model cdbn --data ${WF}/data --hidden 20 --hidden2 10 --order 2 --order2 2 --epochs 1 --root-past-noise 1 -o ${WF}/never_root_dbn.crbm"
   -DEXPECT_RC=1 "-DEXPECT=the root's past noise is for one-layer models, not a cdbn" -DNO_FILE=${WF}/never_root_dbn.crbm)
+crbm_workflow_test(train_root_children_heading "" wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --root-children heading -o ${WF}/heading.crbm"
+  -DEXPECT_RC=0 "-DEXPECT=wrote .*heading.crbm")
+crbm_workflow_test(train_root_children_bad "" wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --root-children sideways -o ${WF}/never_sideways.crbm"
+  -DEXPECT_RC=nonzero "-DEXPECT=--root-children: sideways not in \\{local,heading\\}" -DNO_FILE=${WF}/never_sideways.crbm)
+crbm_workflow_test(train_smooth_data "" wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --smooth-data 0.033 -o ${WF}/smoothed.crbm"
+  -DEXPECT_RC=0 "-DEXPECT=wrote .*smoothed.crbm")
+crbm_cli_test(cpu.cli.train_smooth_data_features "cpu;cli"
+  "-DARGS=train --model crbm --data ${FIXTURES}/cells.mat --epochs 1 --smooth-data 0.033 -o ${CMAKE_CURRENT_BINARY_DIR}/never_smooth_mat.crbm"
+  -DEXPECT_RC=1 "-DEXPECT=smoothing is for BVH motion, not feature files"
+  -DNO_FILE=${CMAKE_CURRENT_BINARY_DIR}/never_smooth_mat.crbm)
+crbm_cli_test(cpu.cli.train_root_children_features "cpu;cli"
+  "-DARGS=train --model crbm --data ${FIXTURES}/cells.mat --epochs 1 --root-children heading -o ${CMAKE_CURRENT_BINARY_DIR}/never_heading_mat.crbm"
+  -DEXPECT_RC=1 "-DEXPECT=the heading frame for the body root's children is for BVH motion, not feature files"
+  -DNO_FILE=${CMAKE_CURRENT_BINARY_DIR}/never_heading_mat.crbm)
 crbm_cli_test(cpu.cli.train_root_past_noise_features "cpu;cli"
   "-DARGS=train --model crbm --data ${FIXTURES}/cells.mat --epochs 1 --root-past-noise 1 -o ${CMAKE_CURRENT_BINARY_DIR}/never_root_mat.crbm"
   -DEXPECT_RC=1 "-DEXPECT=the root's past noise needs BVH motion \\(a body root\\), not feature files"

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -36,9 +37,9 @@ const char* const kSmall =
 
 // BVH -> features (float32, z-scored) -> BVH, then through BVH text once more: worst joint
 // position error / height.
-double round_trip_error(const Motion& m, int k) {
+double round_trip_error(const Motion& m, int k, bool heading = false) {
   double error = 0;
-  const Motion back = parse_bvh(format_bvh(round_trip(m, k, &error)), "round trip");
+  const Motion back = parse_bvh(format_bvh(round_trip(m, k, &error, heading)), "round trip");
   const Motion reference = downsample(m, k);
   const auto a = world_positions(reference), b = world_positions(back);
   double lo = 1e300, hi = -1e300, worst = 0;
@@ -153,13 +154,76 @@ TEST_CASE("forward kinematics places joints from offsets and channels", "[core][
 
 TEST_CASE("features round-trip on the synthetic gaits and the small file",
           "[core][motion][features]") {
-  CHECK(round_trip_error(parse_bvh(kSmall, "small"), 1) < 1e-6);
-  for (int s = 0; s < 5; ++s) {
-    INFO("style " << synthetic_gait_styles()[static_cast<std::size_t>(s)]);
-    const Motion m = synthetic_gait(s, 240, 5);
-    CHECK(round_trip_error(m, 1) < 1e-5);
-    CHECK(round_trip_error(m, 2) < 1e-5);
+  for (const bool heading : {false, true}) {
+    INFO("the body root's children in the heading frame: " << heading);
+    CHECK(round_trip_error(parse_bvh(kSmall, "small"), 1, heading) < 1e-6);
+    for (int s = 0; s < 5; ++s) {
+      INFO("style " << synthetic_gait_styles()[static_cast<std::size_t>(s)]);
+      const Motion m = synthetic_gait(s, 240, 5);
+      CHECK(round_trip_error(m, 1, heading) < 1e-5);
+      CHECK(round_trip_error(m, 2, heading) < 1e-5);
+    }
   }
+}
+
+TEST_CASE("the body root's children in the heading frame: the root's tilt leaves them be",
+          "[core][motion][features]") {
+  // Two frames alike but for the body root's tilt (its heading stays 10 degrees): measured
+  // relative to the root (the releases'), the leg's features change with the tilt; in the heading
+  // frame they stay, as the leg's world rotation does.
+  Motion tilted = parse_bvh(kSmall, "small");
+  const auto at = [&](int frame, int channel) -> double& {
+    return tilted.values[static_cast<std::size_t>(frame * tilted.skeleton.channel_count + channel)];
+  };
+  // Hips: Xposition Yposition Zposition Yrotation Xrotation Zrotation; Leg: X, Y, Z rotations.
+  for (int f = 0; f < 2; ++f) {
+    at(f, 3) = 10;
+    at(f, 4) = f == 0 ? 20 : 30;
+    at(f, 5) = 0;
+  }
+  const auto leg0 = euler_to_matrix({0, 1, 2}, {at(0, 6), at(0, 7), at(0, 8)});
+  const auto root = [&](int f) {
+    return euler_to_matrix({1, 0, 2}, {at(f, 3), at(f, 4), at(f, 5)});
+  };
+  const auto leg1 = matrix_to_euler(mat_mul(transpose(root(1)), mat_mul(root(0), leg0)), {0, 1, 2});
+  for (int i = 0; i < 3; ++i) at(1, 6 + i) = leg1[static_cast<std::size_t>(i)];
+  const FeaturePipeline local(tilted.skeleton, 1, 0, false), heading(tilted.skeleton, 1, 0, true);
+  CHECK_FALSE(local.children_in_heading_frame());
+  CHECK(heading.children_in_heading_frame());
+  const auto leg_change = [&](const FeaturePipeline& p) {
+    const auto raw = p.raw_features(tilted);
+    const auto d = static_cast<std::size_t>(p.raw_dim());
+    double change = 0;
+    for (std::size_t i = 0; i < d; ++i) {
+      const std::string& name = p.raw_names()[i];
+      if (name.rfind("Leg.e", 0) == 0) change = std::max(change, std::fabs(raw[d + i] - raw[i]));
+    }
+    return change;
+  };
+  CHECK(leg_change(local) > 0.1);  // 10 degrees are 0.17 rad
+  CHECK(leg_change(heading) < 1e-9);
+  // Both ways back give the clip again, and a model file keeps the choice.
+  for (const FeaturePipeline* p : {&local, &heading}) {
+    RootOrigin origin;
+    const auto raw = p->raw_features(tilted, &origin);
+    const Motion back = p->to_motion(raw, 2, origin, tilted.frame_time);
+    const auto a = world_positions(tilted), b = world_positions(back);
+    double worst = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) worst = std::max(worst, std::fabs(a[i] - b[i]));
+    CHECK(worst < 1e-9);
+  }
+  FeaturePipeline fitted(tilted.skeleton, 1, 0, true);
+  fitted.fit({fitted.raw_features(tilted)});
+  const auto md = fitted.to_metadata();
+  CHECK(md.at("crbm.features.root_children") == "heading");
+  CHECK(FeaturePipeline::from_metadata(md, "t").children_in_heading_frame());
+  auto no_key = md;
+  no_key.erase("crbm.features.root_children");
+  CHECK_FALSE(FeaturePipeline::from_metadata(no_key, "t").children_in_heading_frame());
+  auto bad = md;
+  bad["crbm.features.root_children"] = "sideways";
+  CHECK_THROWS_WITH(FeaturePipeline::from_metadata(bad, "t"),
+                    Catch::Contains("not local or heading"));
 }
 
 TEST_CASE("features round-trip within 1e-3 of the skeleton's height on every BVH set",
@@ -181,13 +245,62 @@ TEST_CASE("features round-trip within 1e-3 of the skeleton's height on every BVH
     int files = 0;
     for (const auto& e : fs::directory_iterator(dir)) {
       if (e.path().extension() != ".bvh") continue;
-      worst = std::max(worst, round_trip_error(read_bvh(e.path().string()), set.downsample));
+      const Motion m = read_bvh(e.path().string());
+      worst = std::max(worst, round_trip_error(m, set.downsample));
+      worst = std::max(worst, round_trip_error(m, set.downsample, true));
       ++files;
     }
     INFO(set.folder << ": " << files << " files, worst error " << worst << " of the height");
     CHECK(files > 0);
     CHECK(worst < 1e-3);
   }
+}
+
+TEST_CASE("smoothing a clip: a low pass over its features, the walk kept",
+          "[core][motion][features]") {
+  const Motion walk = synthetic_gait(0, 240, 5);
+  CHECK(smooth_motion(walk, 0).values == walk.values);
+  CHECK_THROWS_WITH(smooth_motion(walk, -0.1), Catch::Contains("must be finite and >= 0 seconds"));
+  CHECK_THROWS_WITH(smooth_motion(walk, std::nan("")), Catch::Contains("must be finite"));
+  CHECK_THROWS_WITH(smooth_motion(walk, 1e9), Catch::Contains("is longer than the clip (8 s)"));
+  // Jitter of +-2 degrees from frame to frame on a leg joint: a sigma of one frame takes most of
+  // it out, and the walk (its path, its start) stays.
+  Motion noisy = walk;
+  int channel = -1;
+  for (const Joint& j : walk.skeleton.joints) {
+    if (j.parent < 0 || j.channels.empty() || j.name.find("LowerLeg") == std::string::npos)
+      continue;
+    for (std::size_t c = 0; c < j.channels.size() && channel < 0; ++c)
+      if (is_rotation(j.channels[c])) channel = j.first_channel + static_cast<int>(c);
+  }
+  REQUIRE(channel >= 0);
+  const int channels = walk.skeleton.channel_count;
+  for (std::int64_t f = 0; f < walk.frames; ++f)
+    noisy.values[static_cast<std::size_t>(f * channels + channel)] += f % 2 ? 2.0 : -2.0;
+  const Motion smooth = smooth_motion(noisy, walk.frame_time);
+  REQUIRE(smooth.frames == walk.frames);
+  const auto roughness = [&](const Motion& m) {  // mean |second difference| of the channel
+    double sum = 0;
+    for (std::int64_t f = 1; f + 1 < m.frames; ++f)
+      sum += std::fabs(m.value(f + 1, channel) - 2 * m.value(f, channel) + m.value(f - 1, channel));
+    return sum / static_cast<double>(m.frames - 2);
+  };
+  INFO("roughness: walk " << roughness(walk) << ", noisy " << roughness(noisy) << ", smoothed "
+                          << roughness(smooth));
+  CHECK(roughness(smooth) < 0.25 * roughness(noisy));
+  const auto path = [](const Motion& m) {  // the root's ground path: length and start
+    const auto p = world_positions(m);
+    const std::size_t stride = p.size() / static_cast<std::size_t>(m.frames);
+    double length = 0;
+    for (std::size_t f = 1; f < static_cast<std::size_t>(m.frames); ++f)
+      length += std::hypot(p[f * stride] - p[(f - 1) * stride],
+                           p[f * stride + 2] - p[(f - 1) * stride + 2]);
+    return std::array<double, 3>{length, p[0], p[2]};
+  };
+  const auto a = path(walk), b = path(smooth);
+  CHECK(b[0] == Approx(a[0]).epsilon(0.01));
+  CHECK(b[1] == Approx(a[1]).margin(1e-9));
+  CHECK(b[2] == Approx(a[2]).margin(1e-9));
 }
 
 TEST_CASE("the synthetic gait set is deterministic and its styles differ", "[core][motion]") {

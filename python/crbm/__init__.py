@@ -53,6 +53,7 @@ from ._crbm import (  # noqa: F401  (the native module; re-exported)
     model_types,
     parse_bvh,
     read_bvh,
+    smooth,
     synthetic_gaits,
     write_bvh,
     write_viewer,
@@ -63,7 +64,7 @@ __all__ = [
     "FeaturePipeline", "FormatError", "InvalidArgument", "Joint", "Model", "Motion", "Skeleton", "Stream",
     "Training", "TrainingDiverged", "__version__", "backend", "backends", "clean_feet", "dataset",
     "evaluate", "format_bvh", "info", "load", "load_data", "model_types", "parse_bvh", "read_bvh", "save",
-    "synthetic_gaits", "train", "write_bvh", "write_viewer",
+    "smooth", "synthetic_gaits", "train", "write_bvh", "write_viewer",
 ]
 
 

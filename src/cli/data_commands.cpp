@@ -1,6 +1,6 @@
-// crbm data inspect / convert / synthetic / split / clean-feet: look at motion files, pass them
-// through the feature pipeline and back, write the built-in synthetic gait set, hold sequences of
-// a MAT file out, pin a clip's planted feet.
+// crbm data inspect / convert / synthetic / split / clean-feet / smooth: look at motion files, pass
+// them through the feature pipeline and back, write the built-in synthetic gait set, hold
+// sequences of a MAT file out, pin a clip's planted feet, low-pass a clip.
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -112,6 +112,7 @@ Runner add_data_commands(CLI::App& app) {
     std::uint64_t seed = 1;
     std::string variable = "train_data", held_out;
     int every = 5;
+    double sigma = 0.033;
   };
   auto o = std::make_shared<Options>();
   auto feet = std::make_shared<CleanFeetOptions>();
@@ -161,7 +162,29 @@ Runner add_data_commands(CLI::App& app) {
   feet->add_to(clean);
   clean->add_flag("--json", o->json, "Machine-readable output");
 
+  auto* smooth = data->add_subcommand(
+      "smooth",
+      "Low-pass a BVH clip over time in the feature space (what train --smooth-data does)");
+  smooth->add_option("input", o->input, "Input BVH")->required()->check(CLI::ExistingFile);
+  smooth->add_option("-o,--output", o->output, "Output BVH")->required();
+  smooth->add_option("--sigma", o->sigma,
+                     "The Gaussian's standard deviation in seconds (0.033: a frame at 30 fps)");
+
   return [=]() -> int {
+    if (*smooth) {
+      check_output_path(o->output);
+      const Motion in = read_bvh(o->input);
+      Motion out;
+      try {
+        out = smooth_motion(in, o->sigma);
+      } catch (const InvalidArgument& e) {
+        throw InvalidArgument(o->input + ": " + e.what());
+      }
+      write_bvh(o->output, out);
+      std::printf("wrote %s: %ld frames smoothed with sigma %g s (%.3g frames)\n",
+                  o->output.c_str(), long(out.frames), o->sigma, o->sigma / in.frame_time);
+      return 0;
+    }
     if (*clean) {
       check_output_path(o->output);
       const Motion in = read_bvh(o->input);

@@ -20,7 +20,10 @@ int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions&
   install_interrupt_handler();
   auto backend = make_backend(backend_name);
   Backend& be = *backend;
-  const TrainingData data = load_data(dop, nullptr, "train_data");
+  DataSource source = data_source(dop);
+  source.children_in_heading_frame = to.root_children == "heading";
+  source.smooth_seconds = to.smooth_data;
+  const TrainingData data = load_training_data(source, nullptr, "train_data");
   TrainingRunOptions ro;
   ro.type = mo.type;
   ro.hyperparameters = model_hyperparameters(mo);
@@ -204,6 +207,14 @@ Runner add_train_command(CLI::App& app, std::string& backend_name) {
   train->add_option("--root-past-noise", to->root_past_noise,
                     "Noise stddev on the past of the body root's six features (its velocity, "
                     "height, turn and tilt) instead of --past-noise (BVH data)");
+  train
+      ->add_option("--root-children", to->root_children,
+                   "BVH: measure the rotations of the body root's children (thighs, spine) "
+                   "relative to it (local, the releases') or in the heading frame (heading)")
+      ->check(CLI::IsMember({"local", "heading"}));
+  train->add_option("--smooth-data", to->smooth_data,
+                    "BVH: low-pass each training take first, a Gaussian of this sigma in seconds "
+                    "over its features (crbm data smooth; 0: as read)");
   train->add_option("--seed", to->seed, "Seed (1)");
   train->add_option("--checkpoint-every", to->checkpoint_every, "Write OUTPUT.ckpt every N epochs")
       ->check(CLI::NonNegativeNumber);

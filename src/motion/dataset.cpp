@@ -139,16 +139,19 @@ std::pair<MotionDataset, MotionDataset> MotionDataset::split(
   std::pair<MotionDataset, MotionDataset> out;
   out.first.styles = out.second.styles = styles;
   out.first.pipeline = out.second.pipeline = pipeline;
+  out.first.smooth_seconds = out.second.smooth_seconds = smooth_seconds;
   for (const auto& t : takes) (held_out(t) ? out.second : out.first).takes.push_back(t);
   return out;
 }
 
-MotionDataset make_motion_dataset(std::vector<Take> takes, std::vector<std::string> styles, int k) {
+MotionDataset make_motion_dataset(std::vector<Take> takes, std::vector<std::string> styles, int k,
+                                  bool children_in_heading_frame) {
   if (takes.empty()) throw InvalidArgument("a dataset needs at least one take");
   MotionDataset d;
   d.styles = std::move(styles);
   d.pipeline = FeaturePipeline(takes[0].motion.skeleton, k,
-                               FeaturePipeline::choose_body_root(takes[0].motion));
+                               FeaturePipeline::choose_body_root(takes[0].motion),
+                               children_in_heading_frame);
   d.pipeline.set_reference(takes[0].motion);
   std::vector<std::vector<double>> raws;
   for (auto& t : takes) {
@@ -244,6 +247,11 @@ MotionDataset load_motion_dataset(const std::vector<std::string>& paths,
     t.path = f;
     t.name = fs::path(f).filename().string();
     t.motion = read_bvh(f);
+    try {
+      t.motion = smooth_motion(t.motion, options.smooth_seconds);
+    } catch (const InvalidArgument& e) {
+      throw InvalidArgument(f + ": " + e.what());
+    }
     std::string style;
     if (auto it = options.given.find(t.name); it != options.given.end()) style = it->second;
     if (style.empty() && !explicit_csv.empty()) {
@@ -293,7 +301,10 @@ MotionDataset load_motion_dataset(const std::vector<std::string>& paths,
     }
     takes[i].style = static_cast<int>(it - styles.begin());
   }
-  return make_motion_dataset(std::move(takes), std::move(styles), options.downsample);
+  MotionDataset d = make_motion_dataset(std::move(takes), std::move(styles), options.downsample,
+                                        options.children_in_heading_frame);
+  d.smooth_seconds = options.smooth_seconds;
+  return d;
 }
 
 }  // namespace crbm

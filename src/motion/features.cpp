@@ -32,6 +32,17 @@ double heading_of(const Mat3& r) {
   return 2 * std::atan2(y, w);
 }
 
+// The body root's world rotation without its heading, from the two tilt features as to_motion
+// rebuilds it.
+Mat3 body_tilt(const Skeleton& skeleton, const Pose& pose, int body_root) {
+  std::vector<Mat3> wrot;
+  std::vector<Vec3> wpos;
+  world_transforms(skeleton, pose, wrot, wpos);
+  const Mat3& r = wrot[static_cast<std::size_t>(body_root)];
+  const Vec3 tilt = log_map(mat_mul(axis_rotation(1, -heading_of(r) * 180 / kPi), r));
+  return exp_map({tilt[0], 0.0, tilt[2]});
+}
+
 bool same_skeleton(const Skeleton& a, const Skeleton& b) {
   if (a.joints.size() != b.joints.size()) return false;
   for (std::size_t i = 0; i < a.joints.size(); ++i) {
@@ -85,8 +96,11 @@ int FeaturePipeline::choose_body_root(const Motion& m) {
   return first_with_position < 0 ? 0 : first_with_position;
 }
 
-FeaturePipeline::FeaturePipeline(const Skeleton& skeleton, int downsample, int body_root)
-    : skeleton_(skeleton), downsample_(downsample) {
+FeaturePipeline::FeaturePipeline(const Skeleton& skeleton, int downsample, int body_root,
+                                 bool children_in_heading_frame)
+    : skeleton_(skeleton),
+      downsample_(downsample),
+      children_in_heading_frame_(children_in_heading_frame) {
   if (downsample < 1) throw InvalidArgument("downsample factor must be >= 1");
   if (skeleton.joints.empty()) throw InvalidArgument("FeaturePipeline: empty skeleton");
   if (body_root >= static_cast<int>(skeleton.joints.size()) ||
@@ -114,6 +128,7 @@ FeaturePipeline::FeaturePipeline(const Skeleton& skeleton, int downsample, int b
     if (static_cast<int>(j) == body_root_ || joint.channels.empty()) continue;
     JointSlot slot;
     slot.joint = static_cast<int>(j);
+    slot.heading_frame = children_in_heading_frame && joint.parent == body_root_;
     if (!rotation_axes(joint).empty()) {
       slot.rotation_dim = static_cast<int>(names_.size());
       for (const char* n : {".ex", ".ey", ".ez"}) names_.push_back(joint.name + n);
@@ -140,10 +155,12 @@ void FeaturePipeline::set_reference(const Motion& m) {
     throw InvalidArgument("set_reference: another skeleton");
   if (m.frames < 1) throw InvalidArgument("set_reference: the motion has no frame");
   const Pose pose = local_pose(m, 0);
+  const Mat3 tilt = body_tilt(m.skeleton, pose, body_root_);
   for (const JointSlot& slot : slots_) {
-    if (slot.rotation_dim >= 0)
-      reference_[static_cast<std::size_t>(slot.joint)] =
-          pose.rotation[static_cast<std::size_t>(slot.joint)];
+    if (slot.rotation_dim >= 0) {
+      const Mat3& r = pose.rotation[static_cast<std::size_t>(slot.joint)];
+      reference_[static_cast<std::size_t>(slot.joint)] = slot.heading_frame ? mat_mul(tilt, r) : r;
+    }
   }
 }
 
@@ -177,7 +194,10 @@ std::vector<double> FeaturePipeline::raw_features(const Motion& input, RootOrigi
       const JointSlot& slot = slots_[s];
       const auto j = static_cast<std::size_t>(slot.joint);
       if (slot.rotation_dim >= 0) {
-        const Vec3 r = log_map(mat_mul(transpose(reference_[j]), pose.rotation[j]));
+        const Mat3 measured = slot.heading_frame
+                                  ? mat_mul(exp_map({tilt[0], 0.0, tilt[2]}), pose.rotation[j])
+                                  : pose.rotation[j];
+        const Vec3 r = log_map(mat_mul(transpose(reference_[j]), measured));
         const Vec3 w = f == 0 ? r : closest_exp_map(r, previous_exp[s]);
         previous_exp[s] = w;
         for (int k = 0; k < 3; ++k) row[slot.rotation_dim + k] = w[static_cast<std::size_t>(k)];
@@ -240,8 +260,9 @@ Motion FeaturePipeline::to_motion(const std::vector<double>& raw, std::int64_t f
       if (slot.rotation_dim >= 0) {
         const Mat3 r = exp_map(
             {row[slot.rotation_dim], row[slot.rotation_dim + 1], row[slot.rotation_dim + 2]});
-        angles = matrix_to_euler(mat_mul(reference_[static_cast<std::size_t>(slot.joint)], r),
-                                 rotation_axes(joint));
+        Mat3 local = mat_mul(reference_[static_cast<std::size_t>(slot.joint)], r);
+        if (slot.heading_frame) local = mat_mul(transpose(exp_map({row[4], 0.0, row[5]})), local);
+        angles = matrix_to_euler(local, rotation_axes(joint));
       }
       std::size_t r = 0, p = 0;
       for (std::size_t c = 0; c < joint.channels.size(); ++c) {
@@ -371,6 +392,7 @@ std::map<std::string, std::string> FeaturePipeline::to_metadata() const {
   md["crbm.skeleton.bvh"] = bvh;
   md["crbm.features.downsample"] = std::to_string(downsample_);
   md["crbm.features.body_root"] = skeleton_.joints[static_cast<std::size_t>(body_root_)].name;
+  if (children_in_heading_frame_) md["crbm.features.root_children"] = "heading";
   std::ostringstream kept, mean, sd;
   kept.precision(17);
   mean.precision(17);
@@ -410,7 +432,15 @@ FeaturePipeline FeaturePipeline::from_metadata(const std::map<std::string, std::
   const int root = skel.skeleton.find(get("crbm.features.body_root"));
   if (root < 0)
     throw FormatError("crbm.features.body_root names no joint of the skeleton", source, 0);
-  FeaturePipeline p(skel.skeleton, k, root);
+  bool heading = false;
+  if (const auto it = md.find("crbm.features.root_children"); it != md.end()) {
+    if (it->second != "heading" && it->second != "local")
+      throw FormatError(
+          "crbm.features.root_children is '" + it->second.substr(0, 30) + "', not local or heading",
+          source, 0);
+    heading = it->second == "heading";
+  }
+  FeaturePipeline p(skel.skeleton, k, root, heading);
   const auto numbers = [&](const char* key) {
     std::vector<double> out;
     std::stringstream in(get(key));
@@ -453,8 +483,54 @@ FeaturePipeline FeaturePipeline::from_metadata(const std::map<std::string, std::
   return p;
 }
 
-Motion round_trip(const Motion& m, int k, double* relative_error) {
-  FeaturePipeline pipeline(m.skeleton, k, FeaturePipeline::choose_body_root(m));
+Motion smooth_motion(const Motion& m, double sigma_seconds) {
+  if (!std::isfinite(sigma_seconds) || sigma_seconds < 0) {
+    std::ostringstream msg;
+    msg << "the smoothing's sigma must be finite and >= 0 seconds, got " << sigma_seconds;
+    throw InvalidArgument(msg.str());
+  }
+  if (sigma_seconds == 0 || m.frames < 2) return m;
+  const double sigma = sigma_seconds / m.frame_time;  // in frames
+  if (sigma > static_cast<double>(m.frames)) {
+    std::ostringstream msg;
+    msg << "the smoothing's sigma (" << sigma_seconds << " s) is longer than the clip ("
+        << static_cast<double>(m.frames) * m.frame_time << " s)";
+    throw InvalidArgument(msg.str());
+  }
+  FeaturePipeline pipeline(m.skeleton, 1, FeaturePipeline::choose_body_root(m));
+  pipeline.set_reference(m);
+  RootOrigin origin;
+  const std::vector<double> raw = pipeline.raw_features(m, &origin);
+  const auto radius = static_cast<std::int64_t>(std::ceil(3 * sigma));
+  std::vector<double> kernel(static_cast<std::size_t>(2 * radius + 1));
+  double total = 0;
+  for (std::int64_t i = -radius; i <= radius; ++i) {
+    const double w =
+        std::exp(-0.5 * (static_cast<double>(i) / sigma) * (static_cast<double>(i) / sigma));
+    kernel[static_cast<std::size_t>(i + radius)] = w;
+    total += w;
+  }
+  for (double& w : kernel) w /= total;
+  const std::int64_t n = m.frames, d = pipeline.raw_dim();
+  const auto mirrored = [n](std::int64_t i) {
+    while (i < 0 || i >= n) i = i < 0 ? -i : 2 * (n - 1) - i;  // d c b | a b c d | c b a
+    return i;
+  };
+  std::vector<double> smooth(raw.size(), 0.0);
+  for (std::int64_t f = 0; f < n; ++f) {
+    double* out = smooth.data() + f * d;
+    for (std::int64_t i = -radius; i <= radius; ++i) {
+      const double w = kernel[static_cast<std::size_t>(i + radius)];
+      const double* in = raw.data() + mirrored(f + i) * d;
+      for (std::int64_t k = 0; k < d; ++k) out[k] += w * in[k];
+    }
+  }
+  return pipeline.to_motion(smooth, n, origin, m.frame_time);
+}
+
+Motion round_trip(const Motion& m, int k, double* relative_error, bool children_in_heading_frame) {
+  FeaturePipeline pipeline(m.skeleton, k, FeaturePipeline::choose_body_root(m),
+                           children_in_heading_frame);
   pipeline.set_reference(m);
   RootOrigin origin;
   const auto raw = pipeline.raw_features(m, &origin);

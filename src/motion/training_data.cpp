@@ -54,6 +54,14 @@ TrainingData load_training_data(const DataSource& o, const FeaturePipeline* pipe
   for (const auto& p : o.paths) (is_feature_file(p) ? features : bvh) = true;
   if (features && bvh)
     throw InvalidArgument("the data mixes feature files (.mat, .csv) with BVH motion");
+  if (o.children_in_heading_frame && features)
+    throw InvalidArgument(
+        "the heading frame for the body root's children is for BVH motion, not feature files");
+  if (o.smooth_seconds != 0 && features)
+    throw InvalidArgument("smoothing is for BVH motion, not feature files");
+  if (o.children_in_heading_frame && pipeline)
+    throw InvalidArgument(
+        "the takes go through a model's pipeline: its frame for the body root's children holds");
   if (features) {
     for (const auto& p : o.paths) {
       if (is_mat_file(p)) {
@@ -66,6 +74,7 @@ TrainingData load_training_data(const DataSource& o, const FeaturePipeline* pipe
     return out;
   }
   DatasetOptions d;
+  d.smooth_seconds = o.smooth_seconds;
   d.labels_csv = o.labels_csv;
   d.pattern = o.pattern;
   d.given = o.given;
@@ -95,6 +104,7 @@ TrainingData load_training_data(const DataSource& o, const FeaturePipeline* pipe
     }
   }
   d.downsample = k;
+  d.children_in_heading_frame = o.children_in_heading_frame;
   return TrainingData::from_dataset(load_motion_dataset(o.paths, d));
 }
 

@@ -630,6 +630,13 @@ PYBIND11_MODULE(_crbm, m) {
                              "Every k-th frame of a take is kept.")
       .def_property_readonly("dim", &FeaturePipeline::dim, "Feature dimensions per frame.")
       .def_property_readonly(
+          "root_children",
+          [](const FeaturePipeline& p) {
+            return std::string(p.children_in_heading_frame() ? "heading" : "local");
+          },
+          "Where the body root's children's rotations are measured: \"local\" (relative to the "
+          "body root) or \"heading\" (in the heading frame).")
+      .def_property_readonly(
           "names",
           [](const FeaturePipeline& p) {
             std::vector<std::string> out;
@@ -731,8 +738,11 @@ PYBIND11_MODULE(_crbm, m) {
       "load_data",
       [](const std::vector<Path>& paths, const std::string& labels, const std::string& pattern,
          const std::map<std::string, std::string>& styles, const std::string& variable, double fps,
-         const py::object& like) {
+         const py::object& like, const std::string& root_children, double smooth) {
         for (const auto& p : paths) need_file(p);
+        if (root_children != "local" && root_children != "heading")
+          throw py::value_error("root_children must be \"local\" or \"heading\", not '" +
+                                root_children + "'");
         DataSource s;
         s.paths = strings(paths);
         s.labels_csv = labels;
@@ -740,6 +750,8 @@ PYBIND11_MODULE(_crbm, m) {
         s.given = styles;
         s.variable = variable;
         s.fps = fps;
+        s.children_in_heading_frame = root_children == "heading";
+        s.smooth_seconds = smooth;
         const FeaturePipeline* pipeline = nullptr;
         if (!like.is_none()) {
           if (py::isinstance<PyModel>(like)) {
@@ -757,13 +769,17 @@ PYBIND11_MODULE(_crbm, m) {
       },
       py::arg("paths"), py::kw_only(), py::arg("labels") = "", py::arg("pattern") = "",
       py::arg("styles") = std::map<std::string, std::string>{}, py::arg("variable") = "",
-      py::arg("fps") = 0.0, py::arg("like") = py::none(),
+      py::arg("fps") = 0.0, py::arg("like") = py::none(), py::arg("root_children") = "local",
+      py::arg("smooth") = 0.0,
       "Loads BVH files and folders (labelled by a labels.csv beside them, `labels`, `pattern` or "
       "`styles` "
       "{file name: style}) or .mat / .csv feature files, as `crbm train --data` does. like=: map "
       "BVH takes "
       "through a model's (or dataset's) pipeline instead of fitting one (for validation and test "
-      "data).");
+      "data). root_children=\"heading\": the body root's children's rotations in the heading frame "
+      "(`crbm train --root-children`). smooth=: each take low-passed over time first, a Gaussian "
+      "of "
+      "this sigma in seconds (`crbm train --smooth-data`).");
   m.def(
       "dataset",
       [](const std::vector<Motion>& motions, const std::vector<std::string>& styles,
@@ -804,6 +820,15 @@ PYBIND11_MODULE(_crbm, m) {
       py::arg("per_style") = 3, py::arg("frames") = 400, py::arg("seed") = 1,
       "The built-in synthetic gaits (`crbm demo`'s data): per_style takes of every style.");
 
+  m.def(
+      "smooth",
+      [](const Motion& mo, double sigma) {
+        py::gil_scoped_release nogil;
+        return smooth_motion(mo, sigma);
+      },
+      py::arg("motion"), py::arg("sigma") = 0.033,
+      "The clip low-passed over time (docs/motion.md): a Gaussian of `sigma` seconds on every "
+      "feature, then back to a clip, as `crbm data smooth` does.");
   m.def(
       "clean_feet",
       [](const Motion& mo, const std::vector<std::string>& ankles, double contact_height,

@@ -128,6 +128,12 @@ TrainingRun::TrainingRun(Backend& be, const TrainingData& data, TrainingRunOptio
     char ft[32];
     std::snprintf(ft, sizeof ft, "%.17g", data.dataset.takes.front().motion.frame_time);
     b.info["frame_time"] = ft;
+    if (b.pipeline.children_in_heading_frame()) b.info["root_children"] = "heading";
+    if (data.dataset.smooth_seconds > 0) {
+      std::ostringstream sigma;
+      sigma << data.dataset.smooth_seconds;
+      b.info["smooth_data"] = sigma.str();
+    }
   }
   b.info["data"] = std::to_string(data.sequences.size()) + " sequences";
   m.sequences = data.sequences;

@@ -1,6 +1,7 @@
 # Models from Python on the test's backend: constructors, files shared with the CLI, generation
 # with the CLI's numbers, streaming, prediction and evaluation equal to the CLI's JSON.
 import json
+import os
 
 import numpy as np
 import pytest
@@ -50,6 +51,47 @@ def test_model_files_cli_to_python(gait_folder, tmp_path, cli, backend_name):
     m = crbm.load(path, backend=backend_name)
     assert m.type == "crbm" and m.history_frames == 2 and m.info["epochs"] == "3"
     assert m.generate(10).frames == 10
+
+
+def test_root_children_in_the_heading_frame(gait_folder, tmp_path, cli, backend_name):
+    local = crbm.load_data([gait_folder])
+    heading = crbm.load_data([gait_folder], root_children="heading")
+    assert local.pipeline.root_children == "local" and heading.pipeline.root_children == "heading"
+    # The built-in thighs swing about one axis of the body root, so their other two exponential-map
+    # dimensions are constant and dropped; in the heading frame the root's sway enters them.
+    assert "LeftUpperLeg.ey" in heading.pipeline.names and "LeftUpperLeg.ey" not in local.pipeline.names
+    assert heading.pipeline.to_features(heading.motions[0]).shape[1] == heading.pipeline.dim
+    model = crbm.train(heading, "crbm", hidden=16, order=2, epochs=2, backend=backend_name, progress=False)
+    assert model.info["root_children"] == "heading" and model.pipeline.root_children == "heading"
+    path = tmp_path / "heading.crbm"
+    crbm.save(model, path)
+    assert crbm.load(path).pipeline.root_children == "heading"
+    clip = model.generate(20, seed=3)
+    assert np.isfinite(clip.values).all()
+    ours = cli.json("train", "--model", "crbm", "--data", gait_folder, "--hidden", 16, "--order", 2, "--epochs", 2,
+                    "--root-children", "heading", "-o", tmp_path / "cli.crbm")
+    assert crbm.load(tmp_path / "cli.crbm").pipeline.root_children == "heading", ours
+    with pytest.raises(ValueError, match="root_children must be"):
+        crbm.load_data([gait_folder], root_children="sideways")
+    with pytest.raises(crbm.InvalidArgument, match="its frame for the body root's children holds"):
+        crbm.load_data([gait_folder], like=model, root_children="heading")
+
+
+def test_smoothing_matches_the_cli(gait_folder, tmp_path, cli, backend_name):
+    take = os.path.join(gait_folder, "synthetic_normal_1.bvh")
+    cli("data", "smooth", take, "-o", tmp_path / "s.bvh", "--sigma", 0.05)
+    ours = crbm.smooth(crbm.read_bvh(take), 0.05)
+    np.testing.assert_allclose(ours.values, crbm.read_bvh(tmp_path / "s.bvh").values, atol=1e-6)
+    assert crbm.smooth(crbm.read_bvh(take), 0).values.tolist() == crbm.read_bvh(take).values.tolist()
+    with pytest.raises(crbm.InvalidArgument, match="must be finite and >= 0 seconds"):
+        crbm.smooth(ours, -1)
+    # load_data(smooth=) smooths every take before the pipeline is fitted; the model records it.
+    data = crbm.load_data([gait_folder], smooth=0.05)
+    first = sorted(p for p in os.listdir(gait_folder) if p.endswith(".bvh"))[0]
+    np.testing.assert_allclose(data.motions[0].values,
+                               crbm.smooth(crbm.read_bvh(os.path.join(gait_folder, first)), 0.05).values, atol=1e-9)
+    model = crbm.train(data, "crbm", hidden=16, order=2, epochs=2, backend=backend_name, progress=False)
+    assert model.info["smooth_data"] == "0.05"
 
 
 def test_generation_matches_the_cli(quick_model, tmp_path, cli):

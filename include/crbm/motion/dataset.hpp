@@ -26,7 +26,11 @@ struct DatasetOptions {
   std::map<std::string, std::string> given;
   std::string labels_csv;
   std::string pattern;
-  int downsample = 1;               ///< keep every k-th frame (120 -> 30 fps: 4)
+  int downsample = 1;  ///< keep every k-th frame (120 -> 30 fps: 4)
+  /// The body root's children's rotations in the heading frame (FeaturePipeline's constructor).
+  bool children_in_heading_frame = false;
+  /// Each take low-passed by smooth_motion with this sigma in seconds (0: as read).
+  double smooth_seconds = 0;
   std::vector<std::string> styles;  ///< fixed style order (default: sorted names found)
 };
 
@@ -42,6 +46,7 @@ struct CRBM_API MotionDataset {
   std::vector<Take> takes;
   std::vector<std::string> styles;
   FeaturePipeline pipeline;
+  double smooth_seconds = 0;  ///< the takes were smoothed with this sigma (DatasetOptions)
 
   /// Normalised feature sequences (one per take) with one-hot labels (none when unlabelled).
   std::vector<HostSequence> sequences() const;
@@ -73,6 +78,7 @@ CRBM_API MotionDataset load_motion_dataset(const std::vector<std::string>& paths
                                            const DatasetOptions& options);
 /// A dataset from takes already in memory (e.g. the built-in synthetic gaits).
 CRBM_API MotionDataset make_motion_dataset(std::vector<Take> takes, std::vector<std::string> styles,
-                                           int downsample = 1);
+                                           int downsample = 1,
+                                           bool children_in_heading_frame = false);
 
 }  // namespace crbm

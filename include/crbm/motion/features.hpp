@@ -37,8 +37,13 @@ class CRBM_API FeaturePipeline {
   /// An empty pipeline (no skeleton); assign a real one before use.
   FeaturePipeline() = default;
   /// A pipeline for motions on `skeleton`, downsampled by `downsample` (>= 1), body-centred on
-  /// joint `body_root` (-1: the first joint with position channels).
-  explicit FeaturePipeline(const Skeleton& skeleton, int downsample = 1, int body_root = -1);
+  /// joint `body_root` (-1: the first joint with position channels). With
+  /// `children_in_heading_frame`, the rotations of the body root's children (the thighs and the
+  /// spine of a Hips root) are measured in the heading frame (their world rotation without the
+  /// heading) rather than relative to the body root, so that the root's tilt does not swing
+  /// whole legs with it.
+  explicit FeaturePipeline(const Skeleton& skeleton, int downsample = 1, int body_root = -1,
+                           bool children_in_heading_frame = false);
   /// Measures every joint rotation relative to its rotation in the first frame of `reference`
   /// (features = log(R_ref^T R)). Keeps exponential maps far from angle pi for skeletons whose
   /// bones rest rotated by ~180 degrees (e.g. legs modelled along +X), where the representation
@@ -52,6 +57,8 @@ class CRBM_API FeaturePipeline {
   int downsample_factor() const { return downsample_; }
   /// The joint whose world transform becomes the body-centred root.
   int body_root() const { return body_root_; }
+  /// The body root's children's rotations are in the heading frame (see the constructor).
+  bool children_in_heading_frame() const { return children_in_heading_frame_; }
   /// Dimensions before dropping constants, and their names ("Hips.forward", "LeftArm.ex", ...).
   std::int64_t raw_dim() const { return static_cast<std::int64_t>(names_.size()); }
   const std::vector<std::string>& raw_names() const { return names_; }
@@ -91,11 +98,13 @@ class CRBM_API FeaturePipeline {
   struct JointSlot {
     int joint;
     int rotation_dim = -1;           // first of 3 exp-map dims, -1 without rotation channels
+    bool heading_frame = false;      // a child of the body root, measured in the heading frame
     std::vector<int> position_dims;  // one per position channel
   };
   Skeleton skeleton_;
   int downsample_ = 1;
   int body_root_ = 0;
+  bool children_in_heading_frame_ = false;
   std::vector<JointSlot> slots_;                  // every joint with channels except the body root
   std::vector<std::array<double, 9>> reference_;  // per joint: rotation features are relative to it
   std::vector<std::string> names_;
@@ -103,9 +112,18 @@ class CRBM_API FeaturePipeline {
   std::vector<double> mean_, std_;  // over raw dims
 };
 
+/// The clip low-passed over time: each feature of the body-centred representation (a pipeline
+/// on the clip's own skeleton and first frame: exponential maps, the root's velocity, height,
+/// turn and tilt) convolved with a Gaussian of standard deviation `sigma_seconds` (mirrored at
+/// the ends), then back to a clip that starts where this one does. 0 returns the clip as it is;
+/// InvalidArgument for a negative or non-finite sigma, or one longer than the clip. What `crbm
+/// train --smooth-data` does to each training take and `crbm data smooth` writes.
+CRBM_API Motion smooth_motion(const Motion& motion, double sigma_seconds);
+
 /// BVH -> float32 z-scored features -> BVH through a pipeline fitted on `motion` alone (what
 /// `crbm data convert` does), downsampled by k. With `relative_error`, also the largest world
 /// joint position error against the downsampled input, relative to the skeleton's height.
-CRBM_API Motion round_trip(const Motion& motion, int k, double* relative_error = nullptr);
+CRBM_API Motion round_trip(const Motion& motion, int k, double* relative_error = nullptr,
+                           bool children_in_heading_frame = false);
 
 }  // namespace crbm

@@ -22,6 +22,13 @@ struct DataSource {
   std::map<std::string, std::string> given;  ///< file name -> style
   std::string variable;                      ///< MAT variable (empty: the caller's default)
   double fps = 0;  ///< resample BVH to this rate (it must divide theirs); 0: as is
+  /// BVH: the body root's children's rotations in the heading frame (FeaturePipeline's
+  /// constructor). Refused for feature files and when a model's pipeline maps the takes (the
+  /// pipeline's choice holds).
+  bool children_in_heading_frame = false;
+  /// BVH: each take low-passed over time first (smooth_motion, sigma in seconds; 0: as read).
+  /// Refused for feature files.
+  double smooth_seconds = 0;
 };
 
 /// Loaded data: normalised sequences with one-hot labels, and for BVH the takes and pipeline.
