@@ -176,6 +176,9 @@ crbm_workflow_test(train_root_children_bad "" wf_data
 crbm_workflow_test(train_smooth_data "" wf_data
   "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --smooth-data 0.033 -o ${WF}/smoothed.crbm"
   -DEXPECT_RC=0 "-DEXPECT=wrote .*smoothed.crbm")
+crbm_workflow_test(train_smooth_data_negative "" wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --smooth-data -0.5 -o ${WF}/never_smoothed.crbm"
+  -DEXPECT_RC=1 "-DEXPECT=the smoothing's sigma must be finite and >= 0 seconds, got -0.5" -DNO_FILE=${WF}/never_smoothed.crbm)
 crbm_cli_test(cpu.cli.train_smooth_data_features "cpu;cli"
   "-DARGS=train --model crbm --data ${FIXTURES}/cells.mat --epochs 1 --smooth-data 0.033 -o ${CMAKE_CURRENT_BINARY_DIR}/never_smooth_mat.crbm"
   -DEXPECT_RC=1 "-DEXPECT=smoothing is for BVH motion, not feature files"

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <sstream>
 
 #include "crbm/error.hpp"
 #include "crbm/motion/feature_files.hpp"
@@ -57,6 +58,11 @@ TrainingData load_training_data(const DataSource& o, const FeaturePipeline* pipe
   if (o.children_in_heading_frame && features)
     throw InvalidArgument(
         "the heading frame for the body root's children is for BVH motion, not feature files");
+  if (!std::isfinite(o.smooth_seconds) || o.smooth_seconds < 0) {
+    std::ostringstream msg;
+    msg << "the smoothing's sigma must be finite and >= 0 seconds, got " << o.smooth_seconds;
+    throw InvalidArgument(msg.str());
+  }
   if (o.smooth_seconds != 0 && features)
     throw InvalidArgument("smoothing is for BVH motion, not feature files");
   if (o.children_in_heading_frame && pipeline)
