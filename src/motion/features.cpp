@@ -32,16 +32,14 @@ double heading_of(const Mat3& r) {
   return 2 * std::atan2(y, w);
 }
 
-// The body root's world rotation without its heading, from the two tilt features as to_motion
-// rebuilds it.
-Mat3 body_tilt(const Skeleton& skeleton, const Pose& pose, int body_root) {
-  std::vector<Mat3> wrot;
-  std::vector<Vec3> wpos;
-  world_transforms(skeleton, pose, wrot, wpos);
-  const Mat3& r = wrot[static_cast<std::size_t>(body_root)];
-  const Vec3 tilt = log_map(mat_mul(axis_rotation(1, -heading_of(r) * 180 / kPi), r));
-  return exp_map({tilt[0], 0.0, tilt[2]});
+// The body root's tilt: its world rotation without the heading, as an exponential map (its
+// component about +Y is zero); the features keep the other two.
+Vec3 tilt_of(const Mat3& root_world) {
+  return log_map(mat_mul(axis_rotation(1, -heading_of(root_world) * 180 / kPi), root_world));
 }
+
+// The tilt rotation from its two features, as to_motion rebuilds it.
+Mat3 tilt_rotation(double x, double z) { return exp_map({x, 0.0, z}); }
 
 bool same_skeleton(const Skeleton& a, const Skeleton& b) {
   if (a.joints.size() != b.joints.size()) return false;
@@ -155,7 +153,11 @@ void FeaturePipeline::set_reference(const Motion& m) {
     throw InvalidArgument("set_reference: another skeleton");
   if (m.frames < 1) throw InvalidArgument("set_reference: the motion has no frame");
   const Pose pose = local_pose(m, 0);
-  const Mat3 tilt = body_tilt(m.skeleton, pose, body_root_);
+  std::vector<Mat3> wrot;
+  std::vector<Vec3> wpos;
+  world_transforms(m.skeleton, pose, wrot, wpos);
+  const Vec3 t = tilt_of(wrot[static_cast<std::size_t>(body_root_)]);
+  const Mat3 tilt = tilt_rotation(t[0], t[2]);
   for (const JointSlot& slot : slots_) {
     if (slot.rotation_dim >= 0) {
       const Mat3& r = pose.rotation[static_cast<std::size_t>(slot.joint)];
@@ -186,17 +188,17 @@ std::vector<double> FeaturePipeline::raw_features(const Motion& input, RootOrigi
     const double th = heading_of(wrot[b]);
     heading[static_cast<std::size_t>(f)] = th;
     position[static_cast<std::size_t>(f)] = wpos[b];
-    const Vec3 tilt = log_map(mat_mul(axis_rotation(1, -th * 180 / kPi), wrot[b]));
+    const Vec3 tilt = tilt_of(wrot[b]);
     row[2] = wpos[b][1];
     row[4] = tilt[0];
     row[5] = tilt[2];
+    const Mat3 tilt_r = tilt_rotation(tilt[0], tilt[2]);  // heading-frame children
     for (std::size_t s = 0; s < slots_.size(); ++s) {
       const JointSlot& slot = slots_[s];
       const auto j = static_cast<std::size_t>(slot.joint);
       if (slot.rotation_dim >= 0) {
-        const Mat3 measured = slot.heading_frame
-                                  ? mat_mul(exp_map({tilt[0], 0.0, tilt[2]}), pose.rotation[j])
-                                  : pose.rotation[j];
+        const Mat3 measured =
+            slot.heading_frame ? mat_mul(tilt_r, pose.rotation[j]) : pose.rotation[j];
         const Vec3 r = log_map(mat_mul(transpose(reference_[j]), measured));
         const Vec3 w = f == 0 ? r : closest_exp_map(r, previous_exp[s]);
         previous_exp[s] = w;
@@ -253,6 +255,7 @@ Motion FeaturePipeline::to_motion(const std::vector<double>& raw, std::int64_t f
   for (std::int64_t f = 0; f < frames; ++f) {
     const double* row = raw.data() + f * d;
     double* out = m.values.data() + f * channels;
+    const Mat3 tilt_r = tilt_rotation(row[4], row[5]);
     // Joints other than the body root: rotations and positions straight back.
     for (const JointSlot& slot : slots_) {
       const Joint& joint = skeleton_.joints[static_cast<std::size_t>(slot.joint)];
@@ -261,7 +264,7 @@ Motion FeaturePipeline::to_motion(const std::vector<double>& raw, std::int64_t f
         const Mat3 r = exp_map(
             {row[slot.rotation_dim], row[slot.rotation_dim + 1], row[slot.rotation_dim + 2]});
         Mat3 local = mat_mul(reference_[static_cast<std::size_t>(slot.joint)], r);
-        if (slot.heading_frame) local = mat_mul(transpose(exp_map({row[4], 0.0, row[5]})), local);
+        if (slot.heading_frame) local = mat_mul(transpose(tilt_r), local);
         angles = matrix_to_euler(local, rotation_axes(joint));
       }
       std::size_t r = 0, p = 0;
@@ -271,8 +274,7 @@ Motion FeaturePipeline::to_motion(const std::vector<double>& raw, std::int64_t f
       }
     }
     // The body root: world transform from the integrated trajectory, then local to its parent.
-    const Mat3 world_r =
-        mat_mul(axis_rotation(1, heading * 180 / kPi), exp_map({row[4], 0.0, row[5]}));
+    const Mat3 world_r = mat_mul(axis_rotation(1, heading * 180 / kPi), tilt_r);
     const Vec3 world_p = {x, row[2], z};
     Mat3 parent_r = {1, 0, 0, 0, 1, 0, 0, 0, 1};
     Vec3 parent_p = {0, 0, 0};
@@ -483,12 +485,16 @@ FeaturePipeline FeaturePipeline::from_metadata(const std::map<std::string, std::
   return p;
 }
 
-Motion smooth_motion(const Motion& m, double sigma_seconds) {
+void check_smoothing_sigma(double sigma_seconds) {
   if (!std::isfinite(sigma_seconds) || sigma_seconds < 0) {
     std::ostringstream msg;
     msg << "the smoothing's sigma must be finite and >= 0 seconds, got " << sigma_seconds;
     throw InvalidArgument(msg.str());
   }
+}
+
+Motion smooth_motion(const Motion& m, double sigma_seconds) {
+  check_smoothing_sigma(sigma_seconds);
   if (sigma_seconds == 0 || m.frames < 2) return m;
   const double sigma = sigma_seconds / m.frame_time;  // in frames
   if (sigma > static_cast<double>(m.frames)) {

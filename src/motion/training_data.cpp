@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <filesystem>
-#include <sstream>
 
 #include "crbm/error.hpp"
 #include "crbm/motion/feature_files.hpp"
@@ -58,11 +57,7 @@ TrainingData load_training_data(const DataSource& o, const FeaturePipeline* pipe
   if (o.children_in_heading_frame && features)
     throw InvalidArgument(
         "the heading frame for the body root's children is for BVH motion, not feature files");
-  if (!std::isfinite(o.smooth_seconds) || o.smooth_seconds < 0) {
-    std::ostringstream msg;
-    msg << "the smoothing's sigma must be finite and >= 0 seconds, got " << o.smooth_seconds;
-    throw InvalidArgument(msg.str());
-  }
+  check_smoothing_sigma(o.smooth_seconds);
   if (o.smooth_seconds != 0 && features)
     throw InvalidArgument("smoothing is for BVH motion, not feature files");
   if (o.children_in_heading_frame && pipeline)

@@ -119,6 +119,9 @@ class CRBM_API FeaturePipeline {
 /// InvalidArgument for a negative or non-finite sigma, or one longer than the clip. What `crbm
 /// train --smooth-data` does to each training take and `crbm data smooth` writes.
 CRBM_API Motion smooth_motion(const Motion& motion, double sigma_seconds);
+/// InvalidArgument unless `sigma_seconds` is finite and >= 0 (smooth_motion's first check, for
+/// callers that check an option before reading any clip).
+CRBM_API void check_smoothing_sigma(double sigma_seconds);
 
 /// BVH -> float32 z-scored features -> BVH through a pipeline fitted on `motion` alone (what
 /// `crbm data convert` does), downsampled by k. With `relative_error`, also the largest world
