@@ -173,6 +173,15 @@ crbm_workflow_test(train_root_children_heading "" wf_data
 crbm_workflow_test(train_root_children_bad "" wf_data
   "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --root-children sideways -o ${WF}/never_sideways.crbm"
   -DEXPECT_RC=nonzero "-DEXPECT=--root-children: sideways not in \\{local,heading\\}" -DNO_FILE=${WF}/never_sideways.crbm)
+crbm_workflow_test(train_feature_scale_kinematic wf_kinematic wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --feature-scale kinematic -o ${WF}/kinematic.crbm"
+  -DEXPECT_RC=0 "-DEXPECT=wrote .*kinematic.crbm")
+crbm_workflow_test(generate_feature_scale_kinematic "" wf_kinematic
+  "-DARGS=generate ${WF}/kinematic.crbm --frames 40 --style brisk -o ${WF}/kinematic_brisk.bvh"
+  -DEXPECT_RC=0 "-DEXPECT=wrote .*kinematic_brisk.bvh")
+crbm_workflow_test(train_feature_scale_bad "" wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --feature-scale joint -o ${WF}/never_joint.crbm"
+  -DEXPECT_RC=nonzero "-DEXPECT=--feature-scale: joint not in \\{unit,kinematic\\}" -DNO_FILE=${WF}/never_joint.crbm)
 crbm_workflow_test(train_smooth_data "" wf_data
   "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --smooth-data 0.033 -o ${WF}/smoothed.crbm"
   -DEXPECT_RC=0 "-DEXPECT=wrote .*smoothed.crbm")
@@ -183,6 +192,10 @@ crbm_cli_test(cpu.cli.train_smooth_data_features "cpu;cli"
   "-DARGS=train --model crbm --data ${FIXTURES}/cells.mat --epochs 1 --smooth-data 0.033 -o ${CMAKE_CURRENT_BINARY_DIR}/never_smooth_mat.crbm"
   -DEXPECT_RC=1 "-DEXPECT=smoothing is for BVH motion, not feature files"
   -DNO_FILE=${CMAKE_CURRENT_BINARY_DIR}/never_smooth_mat.crbm)
+crbm_cli_test(cpu.cli.train_feature_scale_features "cpu;cli"
+  "-DARGS=train --model crbm --data ${FIXTURES}/cells.mat --epochs 1 --feature-scale kinematic -o ${CMAKE_CURRENT_BINARY_DIR}/never_kinematic_mat.crbm"
+  -DEXPECT_RC=1 "-DEXPECT=the feature scale 'kinematic' is for BVH motion, not feature files"
+  -DNO_FILE=${CMAKE_CURRENT_BINARY_DIR}/never_kinematic_mat.crbm)
 crbm_cli_test(cpu.cli.train_root_children_features "cpu;cli"
   "-DARGS=train --model crbm --data ${FIXTURES}/cells.mat --epochs 1 --root-children heading -o ${CMAKE_CURRENT_BINARY_DIR}/never_heading_mat.crbm"
   -DEXPECT_RC=1 "-DEXPECT=the heading frame for the body root's children is for BVH motion, not feature files"

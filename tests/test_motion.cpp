@@ -226,6 +226,82 @@ TEST_CASE("the body root's children in the heading frame: the root's tilt leaves
                     Catch::Contains("not local or heading"));
 }
 
+TEST_CASE("the kinematic feature scale: weights by how far a feature moves the body",
+          "[core][motion][features]") {
+  CHECK(parse_feature_scale("unit") == FeatureScale::kUnit);
+  CHECK(parse_feature_scale("kinematic") == FeatureScale::kKinematic);
+  CHECK(feature_scale_name(FeatureScale::kKinematic) == "kinematic");
+  CHECK_THROWS_WITH(parse_feature_scale("joint"), Catch::Contains("not one of: unit, kinematic"));
+  std::vector<Motion> takes;
+  for (int s = 0; s < 5; ++s) takes.push_back(synthetic_gait(s, 240, 5));
+  FeaturePipeline unit(takes[0].skeleton), kin(takes[0].skeleton);
+  unit.set_reference(takes[0]);
+  kin.set_reference(takes[0]);
+  std::vector<std::vector<double>> raws;
+  for (const auto& m : takes) raws.push_back(unit.raw_features(m));
+  unit.fit(raws);
+  kin.fit(raws, FeatureScale::kKinematic);
+  CHECK(unit.feature_scale() == FeatureScale::kUnit);
+  REQUIRE(kin.feature_scale() == FeatureScale::kKinematic);
+  REQUIRE(kin.kept() == unit.kept());
+  // Each kinematic feature is its z-score times its weight: over the training frames its
+  // variance is the weight squared.
+  const auto d = static_cast<std::size_t>(kin.dim());
+  std::vector<double> sum(d, 0), sq(d, 0), usq(d, 0);
+  double frames = 0;
+  for (const auto& r : raws) {
+    const auto a = kin.normalize(r), u = unit.normalize(r);
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      sum[i % d] += a[i];
+      sq[i % d] += double(a[i]) * a[i];
+      usq[i % d] += double(u[i]) * u[i];
+    }
+    frames += double(a.size() / d);
+  }
+  std::vector<double> w(d);
+  double mean_square = 0;
+  for (std::size_t i = 0; i < d; ++i) {
+    CHECK(std::fabs(sum[i] / frames) < 1e-4);                 // still centred
+    CHECK(usq[i] / (frames - 1) == Approx(1).epsilon(1e-4));  // unit: z-scores
+    w[i] = std::sqrt(sq[i] / (frames - 1));
+    mean_square += w[i] * w[i] / double(d);
+  }
+  CHECK(mean_square == Approx(1).epsilon(1e-4));  // the total variance stays the dimension
+  const auto largest = [&](const std::string& joint) {
+    double best = 0;
+    for (std::size_t i = 0; i < d; ++i) {
+      const std::string& name = kin.raw_names()[static_cast<std::size_t>(kin.kept()[i])];
+      if (name.rfind(joint + ".", 0) == 0) best = std::max(best, w[i]);
+    }
+    return best;
+  };
+  // A thigh swings the whole leg; a foot moves only its toe, the head only its own end.
+  CHECK(largest("LeftUpperLeg") > 2 * largest("LeftFoot"));
+  CHECK(largest("LeftUpperLeg") > 2 * largest("Head"));
+  CHECK(largest("LeftUpperLeg") > largest("LeftLowerLeg"));
+  // Floored at a quarter of the RMS weight (before the last rescaling, which is at most 3%).
+  for (double x : w) CHECK(x > 0.24);
+  // The way back is exact, and a model file keeps the scale.
+  RootOrigin origin;
+  const auto raw = kin.raw_features(takes[3], &origin);
+  const Motion back = kin.to_motion(kin.denormalize(kin.normalize(raw)), takes[3].frames, origin,
+                                    takes[3].frame_time);
+  const auto a = world_positions(takes[3]), b = world_positions(back);
+  double worst = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) worst = std::max(worst, std::fabs(a[i] - b[i]));
+  CHECK(worst < 1e-3);  // float32 features of a 190 cm figure
+  const auto md = kin.to_metadata();
+  CHECK(md.at("crbm.features.scale") == "kinematic");
+  CHECK(unit.to_metadata().count("crbm.features.scale") == 0);
+  const FeaturePipeline loaded = FeaturePipeline::from_metadata(md, "t");
+  CHECK(loaded.feature_scale() == FeatureScale::kKinematic);
+  CHECK(loaded.normalize(raw) == kin.normalize(raw));
+  auto bad = md;
+  bad["crbm.features.scale"] = "sideways";
+  CHECK_THROWS_WITH(FeaturePipeline::from_metadata(bad, "t"),
+                    Catch::Contains("crbm.features.scale") && Catch::Contains("unit, kinematic"));
+}
+
 TEST_CASE("features round-trip within 1e-3 of the skeleton's height on every BVH set",
           "[core][motion][features][data][slow]") {
   const std::string root = shared_data_dir();

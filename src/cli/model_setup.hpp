@@ -44,6 +44,7 @@ struct TrainOptions {
   float past_noise = -1;                 // -1: the model's default
   std::optional<float> root_past_noise;  // unset: the root's past noise is past_noise
   std::string root_children = "local";   // or "heading": FeaturePipeline's children frame
+  std::string feature_scale = "unit";    // or "kinematic": FeaturePipeline::fit's scale
   double smooth_data = 0;                // seconds: the training takes low-passed first
   std::uint64_t seed = 1;
   int checkpoint_every = 0;

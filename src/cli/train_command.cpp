@@ -23,6 +23,7 @@ int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions&
   DataSource source = data_source(dop);
   source.children_in_heading_frame = to.root_children == "heading";
   source.smooth_seconds = to.smooth_data;
+  source.feature_scale = parse_feature_scale(to.feature_scale);
   const TrainingData data = load_training_data(source, nullptr, "train_data");
   TrainingRunOptions ro;
   ro.type = mo.type;
@@ -212,6 +213,11 @@ Runner add_train_command(CLI::App& app, std::string& backend_name) {
                    "BVH: measure the rotations of the body root's children (thighs, spine) "
                    "relative to it (local, the releases') or in the heading frame (heading)")
       ->check(CLI::IsMember({"local", "heading"}));
+  train
+      ->add_option("--feature-scale", to->feature_scale,
+                   "BVH: each feature at unit variance (unit, the releases') or weighted by how "
+                   "far it moves the body's joints (kinematic; docs/motion.md)")
+      ->check(CLI::IsMember({"unit", "kinematic"}));
   train->add_option("--smooth-data", to->smooth_data,
                     "BVH: low-pass each training take first, a Gaussian of this sigma in seconds "
                     "over its features (crbm data smooth; 0: as read)");

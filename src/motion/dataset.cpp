@@ -145,7 +145,7 @@ std::pair<MotionDataset, MotionDataset> MotionDataset::split(
 }
 
 MotionDataset make_motion_dataset(std::vector<Take> takes, std::vector<std::string> styles, int k,
-                                  bool children_in_heading_frame) {
+                                  bool children_in_heading_frame, FeatureScale scale) {
   if (takes.empty()) throw InvalidArgument("a dataset needs at least one take");
   MotionDataset d;
   d.styles = std::move(styles);
@@ -162,7 +162,7 @@ MotionDataset make_motion_dataset(std::vector<Take> takes, std::vector<std::stri
                             " (every take must share the first take's skeleton)");
     }
   }
-  d.pipeline.fit(raws);
+  d.pipeline.fit(raws, scale);
   d.takes = std::move(takes);
   return d;
 }
@@ -302,7 +302,7 @@ MotionDataset load_motion_dataset(const std::vector<std::string>& paths,
     takes[i].style = static_cast<int>(it - styles.begin());
   }
   MotionDataset d = make_motion_dataset(std::move(takes), std::move(styles), options.downsample,
-                                        options.children_in_heading_frame);
+                                        options.children_in_heading_frame, options.feature_scale);
   d.smooth_seconds = options.smooth_seconds;
   return d;
 }

@@ -320,7 +320,51 @@ RootOrigin FeaturePipeline::advance(const RootOrigin& o, const double* row) cons
   return {o.heading + row[3], o.x + cs * row[0] + sn * row[1], o.z - sn * row[0] + cs * row[1]};
 }
 
-void FeaturePipeline::fit(const std::vector<std::vector<double>>& raws) {
+std::string feature_scale_name(FeatureScale scale) {
+  return scale == FeatureScale::kKinematic ? "kinematic" : "unit";
+}
+
+FeatureScale parse_feature_scale(const std::string& name) {
+  if (name == "unit") return FeatureScale::kUnit;
+  if (name == "kinematic") return FeatureScale::kKinematic;
+  throw InvalidArgument("the feature scale is '" + name.substr(0, 30) +
+                        "', not one of: unit, kinematic");
+}
+
+std::vector<double> FeaturePipeline::joint_moves(
+    const std::vector<std::vector<double>>& raws) const {
+  const std::int64_t d = raw_dim();
+  const auto joints = static_cast<std::int64_t>(skeleton_.joints.size());
+  std::vector<double> sum(kept_.size(), 0.0);
+  double samples = 0;
+  for (const auto& r : raws) {
+    const std::int64_t frames = static_cast<std::int64_t>(r.size()) / d;
+    for (std::int64_t t = 1; t < frames; t += 10) {
+      // Frames t - 1 and t as a clip: a pose feature moves frame t's pose, a velocity (a move
+      // to the next frame) frame t's place.
+      const std::vector<double> pair(r.begin() + (t - 1) * d, r.begin() + (t + 1) * d);
+      const auto base = world_positions(to_motion(pair, 2, RootOrigin{}, 1.0));
+      for (std::size_t i = 0; i < kept_.size(); ++i) {
+        const auto k = static_cast<std::size_t>(kept_[i]);
+        std::vector<double> moved = pair;
+        moved[k] += std_[k];
+        moved[static_cast<std::size_t>(d) + k] += std_[k];
+        const auto p = world_positions(to_motion(moved, 2, RootOrigin{}, 1.0));
+        double s = 0;
+        for (std::int64_t e = joints * 3; e < joints * 6; ++e) {
+          const double diff = p[static_cast<std::size_t>(e)] - base[static_cast<std::size_t>(e)];
+          s += diff * diff;
+        }
+        sum[i] += s / static_cast<double>(joints);
+      }
+      samples += 1;
+    }
+  }
+  for (double& v : sum) v = samples > 0 ? std::sqrt(v / samples) : 0.0;
+  return sum;
+}
+
+void FeaturePipeline::fit(const std::vector<std::vector<double>>& raws, FeatureScale scale) {
   const std::int64_t d = raw_dim();
   std::vector<double> sum(static_cast<std::size_t>(d), 0.0), sq(static_cast<std::size_t>(d), 0.0);
   double count = 0;
@@ -351,6 +395,20 @@ void FeaturePipeline::fit(const std::vector<std::vector<double>>& raws) {
     }
   }
   if (kept_.empty()) throw InvalidArgument("fit: every feature is constant");
+  scale_ = scale;
+  if (scale != FeatureScale::kKinematic) return;
+  std::vector<double> w = joint_moves(raws);
+  const auto rms = [](const std::vector<double>& v) {
+    double s = 0;
+    for (double x : v) s += x * x;
+    return std::sqrt(s / static_cast<double>(v.size()));
+  };
+  const double r = rms(w);
+  if (!(r > 0)) return;  // nothing moves the body (no two frames): unit weights
+  for (double& x : w) x = std::max(x / r, 0.25);
+  const double r2 = rms(w);
+  for (std::size_t i = 0; i < kept_.size(); ++i)
+    std_[static_cast<std::size_t>(kept_[i])] /= w[i] / r2;
 }
 
 std::vector<float> FeaturePipeline::normalize(const std::vector<double>& raw) const {
@@ -395,6 +453,7 @@ std::map<std::string, std::string> FeaturePipeline::to_metadata() const {
   md["crbm.features.downsample"] = std::to_string(downsample_);
   md["crbm.features.body_root"] = skeleton_.joints[static_cast<std::size_t>(body_root_)].name;
   if (children_in_heading_frame_) md["crbm.features.root_children"] = "heading";
+  if (scale_ != FeatureScale::kUnit) md["crbm.features.scale"] = feature_scale_name(scale_);
   std::ostringstream kept, mean, sd;
   kept.precision(17);
   mean.precision(17);
@@ -443,6 +502,13 @@ FeaturePipeline FeaturePipeline::from_metadata(const std::map<std::string, std::
     heading = it->second == "heading";
   }
   FeaturePipeline p(skel.skeleton, k, root, heading);
+  if (const auto it = md.find("crbm.features.scale"); it != md.end()) {
+    try {
+      p.scale_ = parse_feature_scale(it->second);
+    } catch (const InvalidArgument& e) {
+      throw FormatError(std::string("crbm.features.scale: ") + e.what(), source, 0);
+    }
+  }
   const auto numbers = [&](const char* key) {
     std::vector<double> out;
     std::stringstream in(get(key));

@@ -63,6 +63,11 @@ TrainingData load_training_data(const DataSource& o, const FeaturePipeline* pipe
   if (o.children_in_heading_frame && pipeline)
     throw InvalidArgument(
         "the takes go through a model's pipeline: its frame for the body root's children holds");
+  if (o.feature_scale != FeatureScale::kUnit && features)
+    throw InvalidArgument("the feature scale '" + feature_scale_name(o.feature_scale) +
+                          "' is for BVH motion, not feature files");
+  if (o.feature_scale != FeatureScale::kUnit && pipeline)
+    throw InvalidArgument("the takes go through a model's pipeline: its feature scale holds");
   if (features) {
     for (const auto& p : o.paths) {
       if (is_mat_file(p)) {
@@ -106,6 +111,7 @@ TrainingData load_training_data(const DataSource& o, const FeaturePipeline* pipe
   }
   d.downsample = k;
   d.children_in_heading_frame = o.children_in_heading_frame;
+  d.feature_scale = o.feature_scale;
   return TrainingData::from_dataset(load_motion_dataset(o.paths, d));
 }
 

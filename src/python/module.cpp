@@ -29,6 +29,7 @@
 #include "crbm/motion/bvh.hpp"
 #include "crbm/motion/dataset.hpp"
 #include "crbm/motion/foot_cleanup.hpp"
+#include "crbm/motion/kinematics.hpp"
 #include "crbm/motion/motion_stream.hpp"
 #include "crbm/motion/synthetic_gait.hpp"
 #include "crbm/motion/training_data.hpp"
@@ -589,6 +590,21 @@ PYBIND11_MODULE(_crbm, m) {
           },
           "The frames as a (frames, channels) float64 array (a copy; assign an array to change "
           "them).")
+      .def(
+          "world_positions",
+          [](const Motion& mo) {
+            std::vector<double> p;
+            {
+              py::gil_scoped_release nogil;
+              p = world_positions(mo);
+            }
+            const auto joints = static_cast<py::ssize_t>(mo.skeleton.joints.size());
+            py::array_t<double> out({static_cast<py::ssize_t>(mo.frames), joints, py::ssize_t{3}});
+            std::copy(p.begin(), p.end(), out.mutable_data());
+            return out;
+          },
+          "Every joint's world position (End Sites included, in skeleton.joints order) at every "
+          "frame: a (frames, joints, 3) float64 array in the skeleton's units.")
       .def("__len__", [](const Motion& mo) { return mo.frames; })
       .def("__repr__", [](const Motion& mo) {
         char buf[96];
@@ -636,6 +652,11 @@ PYBIND11_MODULE(_crbm, m) {
           },
           "Where the body root's children's rotations are measured: \"local\" (relative to the "
           "body root) or \"heading\" (in the heading frame).")
+      .def_property_readonly(
+          "feature_scale",
+          [](const FeaturePipeline& p) { return feature_scale_name(p.feature_scale()); },
+          "How the features are scaled: \"unit\" (z-scores) or \"kinematic\" (z-scores weighted "
+          "by how far each moves the body's joints).")
       .def_property_readonly(
           "names",
           [](const FeaturePipeline& p) {
@@ -738,7 +759,8 @@ PYBIND11_MODULE(_crbm, m) {
       "load_data",
       [](const std::vector<Path>& paths, const std::string& labels, const std::string& pattern,
          const std::map<std::string, std::string>& styles, const std::string& variable, double fps,
-         const py::object& like, const std::string& root_children, double smooth) {
+         const py::object& like, const std::string& root_children, double smooth,
+         const std::string& feature_scale) {
         for (const auto& p : paths) need_file(p);
         if (root_children != "local" && root_children != "heading")
           throw py::value_error("root_children must be \"local\" or \"heading\", not '" +
@@ -752,6 +774,7 @@ PYBIND11_MODULE(_crbm, m) {
         s.fps = fps;
         s.children_in_heading_frame = root_children == "heading";
         s.smooth_seconds = smooth;
+        s.feature_scale = parse_feature_scale(feature_scale);
         const FeaturePipeline* pipeline = nullptr;
         if (!like.is_none()) {
           if (py::isinstance<PyModel>(like)) {
@@ -770,7 +793,7 @@ PYBIND11_MODULE(_crbm, m) {
       py::arg("paths"), py::kw_only(), py::arg("labels") = "", py::arg("pattern") = "",
       py::arg("styles") = std::map<std::string, std::string>{}, py::arg("variable") = "",
       py::arg("fps") = 0.0, py::arg("like") = py::none(), py::arg("root_children") = "local",
-      py::arg("smooth") = 0.0,
+      py::arg("smooth") = 0.0, py::arg("feature_scale") = "unit",
       "Loads BVH files and folders (labelled by a labels.csv beside them, `labels`, `pattern` or "
       "`styles` "
       "{file name: style}) or .mat / .csv feature files, as `crbm train --data` does. like=: map "
@@ -779,12 +802,14 @@ PYBIND11_MODULE(_crbm, m) {
       "data). root_children=\"heading\": the body root's children's rotations in the heading frame "
       "(`crbm train --root-children`). smooth=: each take low-passed over time first, a Gaussian "
       "of "
-      "this sigma in seconds (`crbm train --smooth-data`).");
+      "this sigma in seconds (`crbm train --smooth-data`). feature_scale=\"kinematic\": each "
+      "feature weighted by how far it moves the body (`crbm train --feature-scale`).");
   m.def(
       "dataset",
       [](const std::vector<Motion>& motions, const std::vector<std::string>& styles,
-         const std::vector<std::string>& names, int downsample) {
+         const std::vector<std::string>& names, int downsample, const std::string& feature_scale) {
         if (motions.empty()) throw py::value_error("dataset needs at least one motion");
+        const FeatureScale scale = parse_feature_scale(feature_scale);
         if (!styles.empty() && styles.size() != motions.size())
           throw py::value_error("styles needs one name per motion");
         if (!names.empty() && names.size() != motions.size())
@@ -805,13 +830,13 @@ PYBIND11_MODULE(_crbm, m) {
           takes.push_back(std::move(t));
         }
         return TrainingData::from_dataset(
-            make_motion_dataset(std::move(takes), style_names, downsample));
+            make_motion_dataset(std::move(takes), style_names, downsample, false, scale));
       },
       py::arg("motions"), py::arg("styles") = std::vector<std::string>{}, py::kw_only(),
       py::arg("names") = std::vector<std::string>{}, py::arg("downsample") = 1,
+      py::arg("feature_scale") = "unit",
       "A dataset from clips in memory, with a pipeline fitted on them: styles[i] names motion i's "
-      "style (styles "
-      "sorted by name become the labels).");
+      "style (styles sorted by name become the labels); feature_scale as load_data's.");
   m.def(
       "synthetic_gaits",
       [](int per_style, std::int64_t frames, std::uint64_t seed) {

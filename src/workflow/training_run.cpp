@@ -129,6 +129,8 @@ TrainingRun::TrainingRun(Backend& be, const TrainingData& data, TrainingRunOptio
     std::snprintf(ft, sizeof ft, "%.17g", data.dataset.takes.front().motion.frame_time);
     b.info["frame_time"] = ft;
     if (b.pipeline.children_in_heading_frame()) b.info["root_children"] = "heading";
+    if (b.pipeline.feature_scale() != FeatureScale::kUnit)
+      b.info["feature_scale"] = feature_scale_name(b.pipeline.feature_scale());
     if (data.dataset.smooth_seconds > 0) {
       std::ostringstream sigma;
       sigma << data.dataset.smooth_seconds;

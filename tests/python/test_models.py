@@ -77,6 +77,41 @@ def test_root_children_in_the_heading_frame(gait_folder, tmp_path, cli, backend_
         crbm.load_data([gait_folder], like=model, root_children="heading")
 
 
+def test_kinematic_feature_scale(gait_folder, tmp_path, cli, backend_name):
+    unit = crbm.load_data([gait_folder])
+    kin = crbm.load_data([gait_folder], feature_scale="kinematic")
+    assert unit.pipeline.feature_scale == "unit" and kin.pipeline.feature_scale == "kinematic"
+    # The same features, each z-score times its weight: a thigh's weighs more than a foot's.
+    names = kin.pipeline.names
+    assert names == unit.pipeline.names
+    fu = np.concatenate([unit.pipeline.to_features(m) for m in unit.motions])
+    fk = np.concatenate([kin.pipeline.to_features(m) for m in kin.motions])
+    weight = {n: np.std(fk[:, i]) / np.std(fu[:, i]) for i, n in enumerate(names)}
+    thigh = max(w for n, w in weight.items() if n.startswith("LeftUpperLeg."))
+    foot = max(w for n, w in weight.items() if n.startswith("LeftFoot."))
+    assert thigh > 2 * foot
+    model = crbm.train(kin, "crbm", hidden=16, order=2, epochs=2, backend=backend_name, progress=False)
+    assert model.info["feature_scale"] == "kinematic" and model.pipeline.feature_scale == "kinematic"
+    assert "feature_scale" not in crbm.train(unit, "crbm", hidden=16, order=2, epochs=1, backend=backend_name,
+                                             progress=False).info
+    path = tmp_path / "kinematic.crbm"
+    crbm.save(model, path)
+    again = crbm.load(path, backend=backend_name)
+    assert again.pipeline.feature_scale == "kinematic"
+    np.testing.assert_array_equal(again.pipeline.to_features(kin.motions[1]), kin.pipeline.to_features(kin.motions[1]))
+    assert np.isfinite(again.generate(20, seed=3).values).all()
+    cli("train", "--model", "crbm", "--data", gait_folder, "--hidden", 16, "--order", 2, "--epochs", 2,
+        "--feature-scale", "kinematic", "-o", tmp_path / "cli.crbm")
+    assert crbm.load(tmp_path / "cli.crbm").info["feature_scale"] == "kinematic"
+    with pytest.raises(ValueError, match="not one of: unit, kinematic"):
+        crbm.load_data([gait_folder], feature_scale="joint")
+    # Clips in memory take the same choice.
+    clips = crbm.dataset(kin.motions, kin.sequence_styles, feature_scale="kinematic")
+    np.testing.assert_array_equal(clips.pipeline.to_features(kin.motions[2]), kin.pipeline.to_features(kin.motions[2]))
+    with pytest.raises(crbm.InvalidArgument, match="its feature scale holds"):
+        crbm.load_data([gait_folder], like=model, feature_scale="kinematic")
+
+
 def test_smoothing_matches_the_cli(gait_folder, tmp_path, cli, backend_name):
     take = os.path.join(gait_folder, "synthetic_normal_1.bvh")
     cli("data", "smooth", take, "-o", tmp_path / "s.bvh", "--sigma", 0.05)

@@ -31,6 +31,22 @@ def test_motion_arrays(gaits):
     assert len(names) == m.skeleton.channel_count and names[0].startswith(m.skeleton.joints[0].name + ".")
 
 
+def test_world_positions(gaits):
+    m = gaits.motions[0]
+    p = m.world_positions()
+    joints = m.skeleton.joints
+    assert p.dtype == np.float64 and p.shape == (m.frames, len(joints), 3)
+    # The root stands where its position channels put it.
+    names = m.skeleton.channel_names()
+    for axis, c in enumerate("XYZ"):
+        np.testing.assert_allclose(p[:, 0, axis], m.values[:, names.index(joints[0].name + "." + c + "position")])
+    # Every bone keeps its length (a rotation moves a child round its parent).
+    for k, j in enumerate(joints):
+        if j.parent >= 0:
+            np.testing.assert_allclose(np.linalg.norm(p[:, k] - p[:, j.parent], axis=1), np.linalg.norm(j.offset),
+                                       rtol=1e-9, atol=1e-9)
+
+
 def test_features_round_trip(gaits):
     p = gaits.pipeline
     m = gaits.motions[0]

@@ -31,6 +31,8 @@ struct DatasetOptions {
   bool children_in_heading_frame = false;
   /// Each take low-passed by smooth_motion with this sigma in seconds (0: as read).
   double smooth_seconds = 0;
+  /// How the pipeline scales the features (FeaturePipeline::fit).
+  FeatureScale feature_scale = FeatureScale::kUnit;
   std::vector<std::string> styles;  ///< fixed style order (default: sorted names found)
 };
 
@@ -79,6 +81,7 @@ CRBM_API MotionDataset load_motion_dataset(const std::vector<std::string>& paths
 /// A dataset from takes already in memory (e.g. the built-in synthetic gaits).
 CRBM_API MotionDataset make_motion_dataset(std::vector<Take> takes, std::vector<std::string> styles,
                                            int downsample = 1,
-                                           bool children_in_heading_frame = false);
+                                           bool children_in_heading_frame = false,
+                                           FeatureScale scale = FeatureScale::kUnit);
 
 }  // namespace crbm

@@ -5,7 +5,8 @@
 //   3. the body root (the first joint with position channels, e.g. Hips) -> body-centred:
 //      ground-plane velocity in the heading frame (forward, lateral), height, heading change per
 //      frame, and the remaining tilt (two angles); the last frame repeats the previous velocities;
-//   4. drop dimensions that never change; z-score the rest.
+//   4. drop dimensions that never change; z-score the rest (optionally weighted by how far each
+//      moves the body, FeatureScale::kKinematic).
 // The inverse un-normalises, reinserts the constants, integrates heading and velocity from a
 // RootOrigin back to a world trajectory, and writes Euler angles in each joint's channel order.
 // The vertical axis is Y.
@@ -28,6 +29,20 @@ struct RootOrigin {
   double x = 0;
   double z = 0;
 };
+
+/// How the kept features are scaled after centring.
+///   kUnit: each divided by its standard deviation (unit variance, as in the releases).
+///   kKinematic: each z-score then multiplied by a weight for how far one standard deviation of
+///     it moves the body: the RMS move of every joint (End Sites included) when the feature grows
+///     by one standard deviation at a frame and the one before it, over every 10th frame of the
+///     training takes (so a velocity counts by the step it makes, a thigh by the leg it swings).
+///     The weights are divided by their RMS, raised to at least 0.25 and divided by their RMS
+///     again, so the features' total variance stays the number of features. A model of unit
+///     variance visibles then treats an error of a thigh as the error of the foot it moves.
+enum class FeatureScale { kUnit, kKinematic };
+/// "unit" or "kinematic"; and back (InvalidArgument naming the choices).
+CRBM_API std::string feature_scale_name(FeatureScale scale);
+CRBM_API FeatureScale parse_feature_scale(const std::string& name);
 
 /// Every k-th frame of a motion (frame time times k). k = 1 returns a copy.
 CRBM_API Motion downsample(const Motion& motion, int k);
@@ -75,8 +90,11 @@ class CRBM_API FeaturePipeline {
                    double frame_time) const;
 
   /// Fits the normalisation on the raw features of several motions: keeps the dimensions whose
-  /// standard deviation exceeds 1e-6 (relative to their scale), with their mean and std.
-  void fit(const std::vector<std::vector<double>>& raws);
+  /// standard deviation exceeds 1e-6 (relative to their scale), with their mean and std, scaled
+  /// as `scale` says (with kKinematic the divisor of each is its std over its weight).
+  void fit(const std::vector<std::vector<double>>& raws, FeatureScale scale = FeatureScale::kUnit);
+  /// How fit scaled the features (model files keep it; older files are kUnit).
+  FeatureScale feature_scale() const { return scale_; }
   bool fitted() const { return !mean_.empty(); }
   /// Feature dimensions after dropping constants.
   std::int64_t dim() const { return static_cast<std::int64_t>(kept_.size()); }
@@ -84,7 +102,8 @@ class CRBM_API FeaturePipeline {
   /// The feature dimensions (after dropping constants) of the body root's six: its velocity
   /// forward and lateral, height, heading change and tilt.
   std::vector<int> root_dims() const;
-  /// z-scored kept dimensions (float, frames x dim()).
+  /// The kept dimensions centred and scaled (float, frames x dim()): z-scores, times the
+  /// kinematic weights when fitted so.
   std::vector<float> normalize(const std::vector<double>& raw) const;
   /// Back to raw features with the constants reinserted.
   std::vector<double> denormalize(const std::vector<float>& features) const;
@@ -109,7 +128,10 @@ class CRBM_API FeaturePipeline {
   std::vector<std::array<double, 9>> reference_;  // per joint: rotation features are relative to it
   std::vector<std::string> names_;
   std::vector<int> kept_;
-  std::vector<double> mean_, std_;  // over raw dims
+  std::vector<double> mean_, std_;  // over raw dims; std_ is the divisor (std / weight)
+  FeatureScale scale_ = FeatureScale::kUnit;
+  /// Per kept dim, the RMS joint move of one std (std_ still the plain std), for kKinematic.
+  std::vector<double> joint_moves(const std::vector<std::vector<double>>& raws) const;
 };
 
 /// The clip low-passed over time: each feature of the body-centred representation (a pipeline

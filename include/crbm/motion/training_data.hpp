@@ -29,6 +29,9 @@ struct DataSource {
   /// BVH: each take low-passed over time first (smooth_motion, sigma in seconds; 0: as read).
   /// Refused for feature files.
   double smooth_seconds = 0;
+  /// BVH: how the fitted pipeline scales the features (FeaturePipeline::fit). Anything but
+  /// kUnit is refused for feature files and when a model's pipeline maps the takes.
+  FeatureScale feature_scale = FeatureScale::kUnit;
 };
 
 /// Loaded data: normalised sequences with one-hot labels, and for BVH the takes and pipeline.
