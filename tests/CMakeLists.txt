@@ -225,6 +225,12 @@ if(CRBM_BUILD_PYTHON)
   set_tests_properties(cpu.python.style_walk PROPERTIES LABELS "cpu;python;example"
     ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;CRBM_BACKEND=cpu;PYTHONDONTWRITEBYTECODE=1"
     PASS_REGULAR_EXPRESSION "wrote 7 BVH files")
+  # bench/one_step_feet.py (docs/quality.md) on the workflow's model and takes: a row per style.
+  add_test(NAME cpu.python.one_step_feet COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/bench/one_step_feet.py
+    ${WF}/m.crbm --train ${WF}/data ${WF}/data)
+  set_tests_properties(cpu.python.one_step_feet PROPERTIES FIXTURES_REQUIRED "wf_model;wf_data"
+    LABELS "cpu;python;workflow" ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;CRBM_BACKEND=cpu;PYTHONDONTWRITEBYTECODE=1"
+    PASS_REGULAR_EXPRESSION "feature scale unit.*normal +[0-9.]+ +[0-9.]+ +[0-9.]+ +[0-9.]+ +[0-9]+")
 endif()
 
 # Install into a temporary prefix and build a consumer project (C++ and C) against it, and import
