@@ -68,6 +68,8 @@ def main():
         sys.exit(f"{a.model} was trained on feature files: it has no motion pipeline")
     ar = fit_ar(pipe, crbm.load_data(a.train.split(), like=model).motions, n)
     held = crbm.load_data(a.takes, like=model)
+    if not held.sequence_styles or not model.styles:
+        sys.exit("the takes need style labels (a labels.csv beside them, ...) and the model styles")
     print(f"{a.model}: history {n} frames, feature scale {pipe.feature_scale}")
     print("planted foot's move into one predicted frame (w > 0.9 at t - 1 and t), per second")
     print(f"{'style':12s} {'take':>8s} {'AR(n)':>8s} {'model':>8s} {'model/AR':>9s}  foot-frames")
