@@ -5,6 +5,8 @@
 #include <filesystem>
 
 #include "crbm/error.hpp"
+#include "crbm/motion/bvh.hpp"
+#include "crbm/motion/features.hpp"
 #include "crbm/motion/synthetic_gait.hpp"
 #include "crbm/motion/viewer.hpp"
 #include "crbm/motion_quality.hpp"
@@ -192,4 +194,45 @@ TEST_CASE(
   }
   CHECK(speed[0] < speed[1]);
   CHECK(speed[1] < speed[2]);
+}
+
+TEST_CASE("one body root for every clip of an evaluation, as most reference takes choose",
+          "[core][quality]") {
+  const Motion walk = synthetic_gait(0, 120, 1);
+  MotionQualityOptions o;
+  CHECK(measure_motion(walk, o).body_root == 0);  // Hips, whose translation moves
+  o.body_root = 1;
+  CHECK(measure_motion(walk, o).body_root == 1);
+  o.body_root = static_cast<int>(walk.skeleton.joints.size());
+  CHECK_THROWS_WITH(measure_motion(walk, o), Catch::Contains("the body root's joint index is"));
+  CHECK(reference_body_root({}) == -1);
+  CHECK(reference_body_root({{"a", "normal", walk}, {"b", "brisk", synthetic_gait(1, 120, 1)}}) ==
+        0);
+}
+
+TEST_CASE("evaluate_motion on bandai1: a take too short to move its hips is measured as the others",
+          "[core][quality][data]") {
+  // dataset-1_walk_normal_002 holds 31 frames in which the hips' translation does not move but
+  // the motionless scene root's does a little: alone it would be measured about joint_Root, and
+  // its style windows would not match the other takes'.
+  const std::string dir = shared_data_dir() + "/bandai1-walk";
+  if (!std::filesystem::exists(dir + "/dataset-1_walk_normal_002.bvh")) {
+    WARN("CRBM_SKIP: " << dir << " not found");
+    return;
+  }
+  std::vector<LabelledClip> reference, generated;
+  for (const std::string style : {"active", "normal", "sad"}) {
+    reference.push_back(
+        {style + " 002", style, read_bvh(dir + "/dataset-1_walk_" + style + "_002.bvh")});
+    generated.push_back(
+        {style + " 001", style, read_bvh(dir + "/dataset-1_walk_" + style + "_001.bvh")});
+  }
+  const Motion& short_take = reference[1].motion;
+  REQUIRE(short_take.frames < 40);
+  const int hips = short_take.skeleton.find("Hips");
+  CHECK(FeaturePipeline::choose_body_root(short_take) != hips);
+  CHECK(reference_body_root(reference) == hips);
+  const QualityReport r = evaluate_motion(generated, reference);
+  CHECK(r.reference_clips == 3);
+  CHECK(r.clips == 3);
 }

@@ -22,6 +22,11 @@ struct MotionQualityOptions {
   double contact_fraction = 0.015;
   /// A foot-frame is planted when its contact weight exceeds this (planted_speed).
   double planted_weight = 0.9;
+  /// The body root's joint index; -1: the clip's own choice (FeaturePipeline::choose_body_root,
+  /// the first joint whose translation moves). evaluate_motion sets it to the choice most of
+  /// the reference takes make, so that a take that hardly moves its hips is measured as one
+  /// figure with the others.
+  int body_root = -1;
 };
 
 /// The feet the measures use (joint indices); InvalidArgument naming a given name that is not a
@@ -167,6 +172,11 @@ CRBM_API std::string quality_page_html(const QualityReport& report,
                                        const std::vector<LabelledClip>& generated,
                                        const std::vector<LabelledClip>& reference,
                                        const MotionQualityOptions& options = {});
+
+/// The body root most of the reference takes choose (FeaturePipeline::choose_body_root; ties go
+/// to the first joint; -1 for no take): evaluate_motion and quality_page_html measure every clip
+/// with it unless the options fix one.
+CRBM_API int reference_body_root(const std::vector<LabelledClip>& reference);
 
 /// Measures `generated` against `reference` (real takes labelled with their styles, at least
 /// two styles). The style classifier is fitted on `classifier_takes` (e.g. the training takes,

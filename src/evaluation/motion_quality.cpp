@@ -6,6 +6,7 @@
 #include <cctype>
 #include <cmath>
 #include <limits>
+#include <map>
 
 #include "crbm/error.hpp"
 #include "crbm/motion/features.hpp"
@@ -69,7 +70,12 @@ MotionMeasures measure_motion(const Motion& motion, const MotionQualityOptions& 
   const auto at = [&](std::int64_t f, std::size_t j, int k) {
     return pos[(static_cast<std::size_t>(f) * nj + j) * 3 + static_cast<std::size_t>(k)];
   };
-  m.body_root = FeaturePipeline::choose_body_root(motion);
+  if (options.body_root >= static_cast<int>(nj)) {
+    throw InvalidArgument("the body root's joint index is " + std::to_string(options.body_root) +
+                          ", but the skeleton has " + std::to_string(nj) + " joints");
+  }
+  m.body_root =
+      options.body_root >= 0 ? options.body_root : FeaturePipeline::choose_body_root(motion);
   m.feet = foot_joints(motion.skeleton, options.feet);
   const auto root = static_cast<std::size_t>(m.body_root);
   const BodyFrame frame = body_frame(motion, pos, m.body_root, m.feet);
@@ -391,9 +397,22 @@ double position_between(const std::vector<double>& a, const std::vector<double>&
 
 }  // namespace
 
+int reference_body_root(const std::vector<LabelledClip>& reference) {
+  std::map<int, int> votes;
+  for (const auto& c : reference) ++votes[FeaturePipeline::choose_body_root(c.motion)];
+  int root = -1, best = 0;
+  for (const auto& [joint, count] : votes) {
+    if (count > best) {
+      best = count;
+      root = joint;
+    }
+  }
+  return root;
+}
+
 QualityReport evaluate_motion(const std::vector<LabelledClip>& generated,
                               const std::vector<LabelledClip>& reference,
-                              const MotionQualityOptions& options,
+                              const MotionQualityOptions& given_options,
                               const std::vector<LabelledClip>& classifier_takes) {
   QualityReport report;
   for (const auto& c : reference) {
@@ -416,6 +435,9 @@ QualityReport evaluate_motion(const std::vector<LabelledClip>& generated,
     return static_cast<int>(it - names.begin());
   };
   const int joints = reference.front().motion.skeleton.joint_count();
+  // One figure for every clip, unless the caller fixed one.
+  MotionQualityOptions options = given_options;
+  if (options.body_root < 0) options.body_root = reference_body_root(reference);
   const auto same_skeleton = [&](const LabelledClip& c) {
     if (c.motion.skeleton.joint_count() != joints ||
         c.motion.skeleton.joints.size() != reference.front().motion.skeleton.joints.size()) {
