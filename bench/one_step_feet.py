@@ -13,7 +13,7 @@ horizontal move of the planted foot-frames in the skeleton's units per second.
     PYTHONPATH=build/python python3 bench/one_step_feet.py MODEL.crbm --train "TAKE.bvh ..." TAKE.bvh...
 
 The takes' styles come as `crbm train` labels them (a labels.csv beside them, ...). Lengths in the
-skeleton's unit (cm for Bandai). The feet are the joints named like a foot, toe or ankle.
+skeleton's unit (cm for Bandai). The feet and their contact weights are `crbm.measure`'s.
 """
 import argparse
 import sys
@@ -24,16 +24,10 @@ import crbm
 
 
 def planted(motion):
-    """Per frame and foot: the contact weight w of docs/evaluation.md, and the feet."""
-    names = [j.name.lower() for j in motion.skeleton.joints]
-    feet = [k for k, n in enumerate(names) if any(w in n for w in ("foot", "toe", "ankle"))]
-    if not feet:
-        sys.exit("no joint is named like a foot, toe or ankle")
-    p = motion.world_positions()
-    height = p[:, feet, 1] - p[:, feet, 1].min(axis=0)
-    standing = (p[:, :, 1].max(axis=1) - p[:, :, 1].min(axis=1)).mean()
-    h0 = 0.015 * standing
-    return np.clip(2 - 2 ** (height / h0), 0, 1), feet
+    """Per frame and foot: the contact weight w of docs/evaluation.md (crbm.measure), and the
+    feet's joint indices."""
+    m = crbm.measure(motion)
+    return m["contact_weight"].T, [motion.skeleton.find(name) for name in m["feet"]]
 
 
 def foot_move(pipeline, before, after, frame_time, feet):

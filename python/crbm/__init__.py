@@ -50,6 +50,7 @@ from ._crbm import (  # noqa: F401  (the native module; re-exported)
     info,
     load,
     load_data,
+    measure,
     model_types,
     parse_bvh,
     read_bvh,
@@ -63,7 +64,7 @@ __all__ = [
     "Backend", "BackendLoadError", "BuildError", "Dataset", "DeviceError", "EpochReport", "Error",
     "FeaturePipeline", "FormatError", "InvalidArgument", "Joint", "Model", "Motion", "Skeleton", "Stream",
     "Training", "TrainingDiverged", "__version__", "backend", "backends", "clean_feet", "dataset",
-    "evaluate", "format_bvh", "info", "load", "load_data", "model_types", "parse_bvh", "read_bvh", "save",
+    "evaluate", "format_bvh", "info", "load", "load_data", "measure", "model_types", "parse_bvh", "read_bvh", "save",
     "smooth", "synthetic_gaits", "train", "write_bvh", "write_viewer",
 ]
 

@@ -846,6 +846,49 @@ PYBIND11_MODULE(_crbm, m) {
       "The built-in synthetic gaits (`crbm demo`'s data): per_style takes of every style.");
 
   m.def(
+      "measure",
+      [](const Motion& mo) {
+        MotionMeasures r;
+        {
+          py::gil_scoped_release nogil;
+          r = measure_motion(mo);
+        }
+        py::dict d;
+        d["frames"] = r.frames;
+        d["seconds"] = r.seconds;
+        d["finite"] = r.finite;
+        if (!r.finite) return d;
+        const auto& joints = mo.skeleton.joints;
+        d["body_root"] = joints[static_cast<std::size_t>(r.body_root)].name;
+        d["standing_height"] = r.standing_height;
+        d["root_speed"] = r.root_speed;
+        d["stride_frequency"] = r.stride_frequency;
+        d["foot_skate"] = r.foot_skate;
+        d["planted_speed"] = r.planted_speed;
+        d["planted_fraction"] = r.planted_fraction;
+        d["jerk"] = r.jerk;
+        std::vector<std::string> feet;
+        std::vector<double> height, weight;
+        const double h0 = MotionQualityOptions{}.contact_fraction * r.standing_height;
+        for (std::size_t i = 0; i < r.feet.size(); ++i) {
+          feet.push_back(joints[static_cast<std::size_t>(r.feet[i])].name);
+          for (double h : r.foot_height[i]) {
+            height.push_back(h);
+            weight.push_back(contact_weight(h, h0));
+          }
+        }
+        const auto n = static_cast<std::int64_t>(r.feet.size());
+        d["feet"] = feet;
+        d["foot_height"] = to_array(height, n, r.frames);
+        d["contact_weight"] = to_array(weight, n, r.frames);
+        return d;
+      },
+      py::arg("motion"),
+      "The clip's measures of docs/evaluation.md (body root, standing height, root speed, "
+      "strides, foot skate, planted speed and share, jerk), and per foot (joint names in `feet`) "
+      "and frame its height above its own lowest level and its contact weight w, as "
+      "(feet, frames) arrays.");
+  m.def(
       "smooth",
       [](const Motion& mo, double sigma) {
         py::gil_scoped_release nogil;

@@ -47,6 +47,19 @@ def test_world_positions(gaits):
                                        rtol=1e-9, atol=1e-9)
 
 
+def test_measure(gaits):
+    m = gaits.motions[0]
+    r = crbm.measure(m)
+    assert r["finite"] and r["body_root"] == "Hips" and r["frames"] == m.frames
+    assert r["feet"] and all(any(k in f.lower() for k in ("foot", "toe", "ankle")) for f in r["feet"])
+    h, w = r["foot_height"], r["contact_weight"]
+    assert h.shape == w.shape == (len(r["feet"]), m.frames)
+    np.testing.assert_allclose(h.min(axis=1), 0, atol=1e-9)  # above each foot's own lowest level
+    h0 = 0.015 * r["standing_height"]
+    np.testing.assert_allclose(w, np.clip(2 - 2 ** (h / h0), 0, 1), atol=1e-12)
+    assert r["root_speed"] > 0 and 0 <= r["planted_fraction"] <= 1
+
+
 def test_features_round_trip(gaits):
     p = gaits.pipeline
     m = gaits.motions[0]
