@@ -217,7 +217,8 @@ Runner add_train_command(CLI::App& app, std::string& backend_name) {
       ->add_option("--feature-scale", to->feature_scale,
                    "BVH: each feature at unit variance (unit, the releases') or weighted by how "
                    "far it moves the body's joints (kinematic; docs/motion.md)")
-      ->check(CLI::IsMember({"unit", "kinematic"}));
+      ->check(CLI::IsMember(
+          {feature_scale_name(FeatureScale::kUnit), feature_scale_name(FeatureScale::kKinematic)}));
   train->add_option("--smooth-data", to->smooth_data,
                     "BVH: low-pass each training take first, a Gaussian of this sigma in seconds "
                     "over its features (crbm data smooth; 0: as read)");
