@@ -109,6 +109,8 @@ for f in mat_dims_tag_1gb mat_name_tag_4gb mat_sparse_cell_4gb mat_empty_variabl
   cp "$src/fuzz/$f.mat.in" "$work/$f.mat"
   expect "mat.fuzz_$f" "$f.mat.*damaged MAT" -- train --model crbm --data "$work/$f.mat" --variable train_data --quiet -o "$out/result.crbm"
 done
+cp "$src/fuzz/mat_function_handle_leak.mat.in" "$work/handle.mat"
+expect mat.fuzz_function_handle "handle.mat.*function handle" -- train --model crbm --data "$work/handle.mat" --variable train_data --quiet -o "$out/result.crbm"
 cp "$src/cells.mat.in" "$work/cells.mat"
 expect mat.missing_variable "cells.mat.*nope.*train_data" -- train --model crbm --data "$work/cells.mat" --variable nope --quiet -o "$out/result.crbm"
 head -c 1000 "$work/cells.mat" > "$work/cutmat.mat"

@@ -171,6 +171,19 @@ TEST_CASE("MAT v5 files written by crbm read back exactly, and damaged ones are 
     } catch (const FormatError&) {
     }
   }
+  // A function handle is refused before libmatio reads it: its reader leaks the variables it has
+  // read for one when a later one fails (a fuzz finding, tests/data/fuzz/). So is a class the
+  // format does not define. Byte 0x90 is the class in the top-level array's flags.
+  std::string odd = bytes;
+  REQUIRE(odd[0x90] == 1);  // the cell array
+  odd[0x90] = 16;
+  write_file_atomically(dir + "/handle.mat", odd);
+  CHECK_THROWS_WITH(mat_variables(dir + "/handle.mat"), Catch::Contains("function handle"));
+  CHECK_THROWS_WITH(read_mat_sequences(dir + "/handle.mat", "train_data"),
+                    Catch::Contains("handle.mat") && Catch::Contains("function handle"));
+  odd[0x90] = 18;
+  write_file_atomically(dir + "/odd.mat", odd);
+  CHECK_THROWS_WITH(mat_variables(dir + "/odd.mat"), Catch::Contains("unknown class 18"));
 }
 
 TEST_CASE("MAT v5 cell arrays of frames: the MIT benchmark split", "[core][io][data]") {

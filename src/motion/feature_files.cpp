@@ -135,6 +135,15 @@ class Mat5Checker {
     if (bytes < 8) fail("array flags are missing");
     const std::uint32_t cls = u32(data) & 0xff;
     const bool complex = (u32(data) & 0x800) != 0;
+    // Function handles are read by libmatio as a run of further variables, and it leaks those it
+    // read when a later one fails; crbm never reads them. Classes 1-15 and 17 (opaque objects,
+    // which MATLAB files may hold beside data) are the format's; anything else is damage.
+    if (cls == 16)
+      throw FormatError(
+          "holds a function handle (MAT class 16): crbm reads double or single "
+          "matrices and cell arrays of them; save those in a file of their own",
+          path_, 0);
+    if (cls == 0 || cls > 17) fail("an array of unknown class " + std::to_string(cls));
     sub(type, data, bytes);  // dimensions (int32)
     if (type != 5 || bytes % 4 != 0 || bytes < 8) fail("array dimensions are not int32 pairs");
     const std::uint64_t columns = u32(data + 4);
