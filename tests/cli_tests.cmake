@@ -165,8 +165,19 @@ crbm_workflow_test(train_root_past_noise_negative "" wf_data
   "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --root-past-noise -1 -o ${WF}/never_root.crbm"
   -DEXPECT_RC=1 "-DEXPECT=the root's past noise must be finite and >= 0, got -1" -DNO_FILE=${WF}/never_root.crbm)
 crbm_workflow_test(train_root_past_noise_cdbn "" wf_data
-  "-DARGS=train --model cdbn --data ${WF}/data --hidden 20 --hidden2 10 --order 2 --order2 2 --epochs 1 --root-past-noise 1 -o ${WF}/never_root_dbn.crbm"
-  -DEXPECT_RC=1 "-DEXPECT=the root's past noise is for one-layer models, not a cdbn" -DNO_FILE=${WF}/never_root_dbn.crbm)
+  "-DARGS=train --model cdbn --data ${WF}/data --hidden 20 --hidden2 10 --order 2 --order2 2 --epochs 1 --root-past-noise 1 -o ${WF}/root_dbn.crbm"
+  -DEXPECT_RC=0 "-DEXPECT=past noise: 1 on the body root's features.*wrote .*root_dbn.crbm")
+# The level noise on the root's height and tilt: said on the way in, a cdbn's first layer takes it
+# too, a negative one and feature files are refused.
+crbm_workflow_test(train_root_level_noise "" wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --root-level-noise 0.3 -o ${WF}/level.crbm"
+  -DEXPECT_RC=0 "-DEXPECT=level noise: 0.3 on the body root's height and tilt, one draw per training row for all its past frames.*wrote .*level.crbm")
+crbm_workflow_test(train_root_level_noise_cdbn "" wf_data
+  "-DARGS=train --model cdbn --data ${WF}/data --hidden 20 --hidden2 10 --order 2 --order2 2 --epochs 1 --root-level-noise 0.3 -o ${WF}/level_dbn.crbm"
+  -DEXPECT_RC=0 "-DEXPECT=level noise: 0.3 on the body root's height and tilt.*wrote .*level_dbn.crbm")
+crbm_workflow_test(train_root_level_noise_negative "" wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --root-level-noise -0.5 -o ${WF}/never_level.crbm"
+  -DEXPECT_RC=1 "-DEXPECT=the root's level noise must be finite and >= 0, got -0.5" -DNO_FILE=${WF}/never_level.crbm)
 crbm_workflow_test(train_root_children_heading "" wf_data
   "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --root-children heading -o ${WF}/heading.crbm"
   -DEXPECT_RC=0 "-DEXPECT=wrote .*heading.crbm")
@@ -204,6 +215,10 @@ crbm_cli_test(cpu.cli.train_root_past_noise_features "cpu;cli"
   "-DARGS=train --model crbm --data ${FIXTURES}/cells.mat --epochs 1 --root-past-noise 1 -o ${CMAKE_CURRENT_BINARY_DIR}/never_root_mat.crbm"
   -DEXPECT_RC=1 "-DEXPECT=the root's past noise needs BVH motion \\(a body root\\), not feature files"
   -DNO_FILE=${CMAKE_CURRENT_BINARY_DIR}/never_root_mat.crbm)
+crbm_cli_test(cpu.cli.train_root_level_noise_features "cpu;cli"
+  "-DARGS=train --model crbm --data ${FIXTURES}/cells.mat --epochs 1 --root-level-noise 0.3 -o ${CMAKE_CURRENT_BINARY_DIR}/never_level_mat.crbm"
+  -DEXPECT_RC=1 "-DEXPECT=the root's level noise needs BVH motion \\(a body root\\), not feature files"
+  -DNO_FILE=${CMAKE_CURRENT_BINARY_DIR}/never_level_mat.crbm)
 crbm_workflow_test(average_longer_than_training "" wf_data
   "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 3 --average-epochs 5 -o ${WF}/never.crbm" -DEXPECT_RC=1
   "-DEXPECT=average epochs must be in \\[0, epochs = 3\\], got 5" -DNO_FILE=${WF}/never.crbm)

@@ -416,6 +416,12 @@ TEST_CASE("the synthetic gait set is deterministic and its styles differ", "[cor
     const bool is_root = std::find(root_dims.begin(), root_dims.end(), i) != root_dims.end();
     CHECK(is_root == (name.rfind(root, 0) == 0 && p.kept()[static_cast<std::size_t>(i)] < 6));
   }
+  // Of those, the levels measured against gravity: the height and the two tilts.
+  std::vector<std::string> levels;
+  for (int i : p.root_level_dims())
+    levels.push_back(
+        p.raw_names()[static_cast<std::size_t>(p.kept()[static_cast<std::size_t>(i)])]);
+  CHECK(levels == std::vector<std::string>{root + "height", root + "tilt_x", root + "tilt_z"});
 }
 
 TEST_CASE("datasets: labels from labels.csv, JSON, a pattern or given; balancing",

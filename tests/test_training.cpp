@@ -285,10 +285,12 @@ TEST_CASE("a conditional DBN trains layer by layer and generates top-down", "[tr
     REQUIRE(errors[l].size() == 15);
     CHECK(errors[l].back() < errors[l].front());
   }
-  // Noise per data dimension reaches layer 1 only: layer 2, with 30 visibles, trains too.
+  // Noise per data dimension (jitter and offset) reaches layer 1 only: layer 2, with 30
+  // visibles, trains too.
   ConditionalDbn noisy(be, 4, {{30, 3}, {20, 2}}, 1e-2f);
   TrainingConfig per_dim = quick(3, 1);
   per_dim.past_noise_per_dim = {0.5f, 0.0f, 0.0f, 0.0f};
+  per_dim.past_offset_noise_per_dim = {0.0f, 0.3f, 0.0f, 0.0f};
   int epochs = 0;
   REQUIRE_NOTHROW(train_dbn(noisy, data, per_dim, [&](std::size_t, const EpochReport&) {
     ++epochs;
@@ -494,6 +496,64 @@ TEST_CASE("past noise per dimension: all equal is the one stddev, each dimension
   FactoredConditionalRbm m(be, small_fcrbm());
   CHECK_THROWS_WITH(Trainer(m, data, bad),
                     Catch::Contains("2 past noise values per dimension for the fcrbm's 4 visible"));
+}
+
+TEST_CASE("past offset noise: one draw per row and dimension, for every past frame",
+          "[training][determinism]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const SequenceData data = upload_sequences(be, oscillator_sequences(1, 200, 4));
+  const test::TempDir dir("offset");
+  const std::string path = dir / "offset.ckpt";
+  TrainingConfig t = quick(6, 2);
+  t.past_noise = 0.0f;
+  const auto train_order = [&](int order, const TrainingConfig& config) {
+    FcrbmConfig c = small_fcrbm();
+    c.order = order;
+    FactoredConditionalRbm m(be, c);
+    Trainer(m, data, config).run();
+    return snapshot(m);
+  };
+  // With one past frame an offset is that frame's noise: the same draws, scaled alike.
+  TrainingConfig jitter = t, offset = t;
+  jitter.past_noise_per_dim = {0.4f, 0.2f, 0.0f, 0.3f};
+  offset.past_offset_noise_per_dim = {0.4f, 0.2f, 0.0f, 0.3f};
+  const auto a = train_order(1, offset), b = train_order(1, jitter);
+  REQUIRE(a.size() == b.size());
+  jitter.past_noise_per_dim = {0.4f, 0.2f, 0.1f, 0.3f};
+  offset.past_offset_noise_per_dim = {0.4f, 0.2f, 0.1f, 0.3f};
+  const auto c = train_order(1, offset), d = train_order(1, jitter);
+  for (std::size_t p = 0; p < c.size(); ++p)
+    for (std::size_t i = 0; i < c[p].size(); ++i) REQUIRE(c[p][i] == Approx(d[p][i]).margin(1e-5));
+  // (a zero leaves its dimension out of the draws, so there the draws differ)
+  CHECK(a != b);
+  // With four past frames one offset for all of them is another noise than one per frame.
+  offset.past_offset_noise_per_dim = {0.4f, 0.0f, 0.0f, 0.0f};
+  jitter.past_noise_per_dim = {0.4f, 0.0f, 0.0f, 0.0f};
+  const auto shared = train_order(4, offset);
+  CHECK(shared != train_order(4, jitter));
+  CHECK(shared != train_order(4, t));
+  CHECK(train_order(4, offset) == shared);
+  // All zeros is no offset noise, bit for bit (no draws).
+  TrainingConfig zeros = t;
+  zeros.past_offset_noise_per_dim = {0.0f, 0.0f, 0.0f, 0.0f};
+  CHECK(train_order(4, zeros) == train_order(4, t));
+  // Beside the jitter, and resumed exactly (the stddevs come from the config).
+  TrainingConfig both = t;
+  both.past_noise = 0.4f;
+  both.past_offset_noise_per_dim = {0.3f, 0.0f, 0.3f, 0.0f};
+  const auto whole = train_small_fcrbm(be, data, both, 0, "", path).parameters;
+  train_small_fcrbm(be, data, both, 3, "", path);
+  CHECK(train_small_fcrbm(be, data, both, 0, path, path).parameters == whole);
+  TrainingConfig bad = t;
+  bad.past_offset_noise_per_dim = {0.4f, -0.1f, 0.0f, 0.0f};
+  CHECK_THROWS_WITH(bad.validate(),
+                    Catch::Contains("past offset noise per dimension must be finite"));
+  bad.past_offset_noise_per_dim = {0.4f, std::nanf(""), 0.0f, 0.0f};
+  CHECK_THROWS_WITH(bad.validate(), Catch::Contains("past offset noise"));
+  bad.past_offset_noise_per_dim = {0.4f, 0.4f};
+  FactoredConditionalRbm m(be, small_fcrbm());
+  CHECK_THROWS_WITH(Trainer(m, data, bad),
+                    Catch::Contains("2 past offset noise values per dimension for the fcrbm's 4"));
 }
 
 TEST_CASE("parameter averaging: the mean of every step's parameters, and resume inside it",

@@ -41,6 +41,12 @@ struct CRBM_API TrainingConfig {
   /// applied to the dimension in every past frame), replacing past_noise; e.g. another noise on
   /// the body root's features (TrainingRunOptions::root_past_noise).
   std::vector<float> past_noise_per_dim;
+  /// When not empty, the stddev per frame dimension (one value per visible unit; 0 leaves a
+  /// dimension alone) of a second noise on the past: one draw per training row and dimension,
+  /// added to that dimension in every past frame alike. It shifts the past's level rather than
+  /// jittering it, so the model learns not to carry a displaced level forward (a slow drift in
+  /// generation, e.g. of the body root's tilt: TrainingRunOptions::root_level_noise).
+  std::vector<float> past_offset_noise_per_dim;
   float learning_rate_scale = 1.0f;  ///< multiplies every parameter's learning rate
   /// Over the last rate_decay_epochs epochs the rates fall linearly, epoch by epoch, to
   /// final_rate_fraction of their value in the last epoch (0: constant rates, the releases').
@@ -169,6 +175,10 @@ class CRBM_API Trainer {
   Tensor health_;  // 3 x 1: the epoch's error sum, the parameters' sum of squares, scratch
   // With past_noise_per_dim: each past value's noise stddev (batch x order * D) and the draws.
   Tensor past_noise_std_, past_noise_draw_;
+  // With past_offset_noise_per_dim: M x (order * D), row i holding the stddev of the i-th noisy
+  // dimension at that dimension in every past frame, and the N(0, 1) draws (batch x M), whose
+  // product is each row's offset.
+  Tensor past_offset_map_, past_offset_draw_;
   CdWorkspace ws_;
   int epoch_ = 0;
   std::vector<Tensor> average_;  // the running mean of each parameter, once averaging has begun
@@ -177,9 +187,9 @@ class CRBM_API Trainer {
 
 /// Trains a conditional DBN greedily, layer by layer, with the one Trainer, epoch by epoch:
 /// layer 1 on `data`, each layer above on the filtered hidden probabilities of the layer below
-/// (ConditionalDbn::filter), config.epochs epochs each. config.past_noise_per_dim, when set, is
-/// for layer 1 (the data's dimensions); the layers above take config.past_noise. The DBN and the
-/// data must outlive it.
+/// (ConditionalDbn::filter), config.epochs epochs each. config.past_noise_per_dim and
+/// past_offset_noise_per_dim, when set, are for layer 1 (the data's dimensions); the layers above
+/// take config.past_noise and no offset noise. The DBN and the data must outlive it.
 class CRBM_API DbnTrainer {
  public:
   DbnTrainer(ConditionalDbn& dbn, const SequenceData& data, const TrainingConfig& config);

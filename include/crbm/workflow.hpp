@@ -31,8 +31,14 @@ struct CRBM_API TrainingRunOptions {
   TrainingConfig config;
   /// When set, the stddev of the training noise on the past of the body root's features
   /// (FeaturePipeline::root_dims) instead of config.past_noise, which the other dimensions keep
-  /// (TrainingConfig::past_noise_per_dim). Finite and >= 0; BVH data and one-layer models only.
+  /// (TrainingConfig::past_noise_per_dim). Finite and >= 0; BVH data only (for a cdbn, its first
+  /// layer).
   std::optional<float> root_past_noise;
+  /// When set, the stddev of a level noise on the past of the body root's height and tilt
+  /// (FeaturePipeline::root_level_dims, TrainingConfig::past_offset_noise_per_dim): one draw per
+  /// training row and dimension, the same in all the row's past frames. Finite and >= 0; BVH
+  /// data only (for a cdbn, its first layer). Info key "root_level_noise".
+  std::optional<float> root_level_noise;
   /// Repeat takes of rarer styles so that every style trains on about as many frames.
   bool balance = true;
   /// The unfactored autoregressive weights (and the visible biases) start at the AR(n)

@@ -217,7 +217,7 @@ class Training(Iterator[EpochReport]):
                  backend: _BackendArg = None, epochs: Optional[int] = None, batch_size: Optional[int] = None,
                  cd_steps: Optional[int] = None, weight_decay: Optional[float] = None, momentum: Optional[float] = None,
                  momentum_delay: Optional[int] = None, past_noise: Optional[float] = None,
-                 root_past_noise: Optional[float] = None,
+                 root_past_noise: Optional[float] = None, root_level_noise: Optional[float] = None,
                  learning_rate_scale: Optional[float] = None, rate_decay_epochs: Optional[int] = None,
                  final_rate_fraction: Optional[float] = None, average_epochs: Optional[int] = None,
                  chain_start: Optional[str] = None, seed: int = 1,

@@ -41,11 +41,12 @@ struct TrainOptions {
   float decay_to = 0.1f;   // to this fraction
   int average_epochs = 0;  // the model is the mean of the parameters over the last N epochs
   std::string chain_start = "data";
-  float past_noise = -1;                 // -1: the model's default
-  std::optional<float> root_past_noise;  // unset: the root's past noise is past_noise
-  std::string root_children = "local";   // or "heading": FeaturePipeline's children frame
-  std::string feature_scale = "unit";    // or "kinematic": FeaturePipeline::fit's scale
-  double smooth_data = 0;                // seconds: the training takes low-passed first
+  float past_noise = -1;                  // -1: the model's default
+  std::optional<float> root_past_noise;   // unset: the root's past noise is past_noise
+  std::optional<float> root_level_noise;  // unset: no level noise on the root's height and tilt
+  std::string root_children = "local";    // or "heading": FeaturePipeline's children frame
+  std::string feature_scale = "unit";     // or "kinematic": FeaturePipeline::fit's scale
+  double smooth_data = 0;                 // seconds: the training takes low-passed first
   std::uint64_t seed = 1;
   int checkpoint_every = 0;
   std::string resume;

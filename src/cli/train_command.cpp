@@ -30,7 +30,8 @@ int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions&
   ro.hyperparameters = model_hyperparameters(mo);
   ro.config = training_config(mo.type, to);
   ro.balance = !to.no_balance;
-  ro.root_past_noise = to.root_past_noise;  // TrainingRun checks it
+  ro.root_past_noise = to.root_past_noise;    // TrainingRun checks it
+  ro.root_level_noise = to.root_level_noise;  // TrainingRun checks it
   ro.ar_init_least_squares = mo.ar_init == "least-squares";
   ro.resume = to.resume;
   const std::string checkpoint = to.output + ".ckpt";
@@ -60,6 +61,14 @@ int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions&
                   "past noise: %g on the body root's features (velocity, height, turn, tilt), %g "
                   "on the others",
                   double(*ro.root_past_noise), double(ro.config.past_noise));
+    progress.note(line);
+  }
+  if (ro.root_level_noise) {
+    char line[160];
+    std::snprintf(line, sizeof line,
+                  "level noise: %g on the body root's height and tilt, one draw per training row "
+                  "for all its past frames",
+                  double(*ro.root_level_noise));
     progress.note(line);
   }
   if (const ValidationMonitor* monitor = run.validation()) {
@@ -208,6 +217,10 @@ Runner add_train_command(CLI::App& app, std::string& backend_name) {
   train->add_option("--root-past-noise", to->root_past_noise,
                     "Noise stddev on the past of the body root's six features (its velocity, "
                     "height, turn and tilt) instead of --past-noise (BVH data)");
+  train->add_option("--root-level-noise", to->root_level_noise,
+                    "Noise stddev on the level of the body root's height and tilt in the past: "
+                    "one draw per training row, the same in all its past frames, so that a drifted "
+                    "pelvis is not carried forward (BVH data; the generation recipe's 0.3)");
   train
       ->add_option("--root-children", to->root_children,
                    "BVH: measure the rotations of the body root's children (thighs, spine) "

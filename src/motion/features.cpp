@@ -148,6 +148,13 @@ std::vector<int> FeaturePipeline::root_dims() const {
   return dims;
 }
 
+std::vector<int> FeaturePipeline::root_level_dims() const {
+  std::vector<int> dims;  // raw 2 (height), 4 and 5 (tilt)
+  for (std::size_t i = 0; i < kept_.size(); ++i)
+    if (kept_[i] == 2 || kept_[i] == 4 || kept_[i] == 5) dims.push_back(static_cast<int>(i));
+  return dims;
+}
+
 void FeaturePipeline::set_reference(const Motion& m) {
   if (!same_skeleton(m.skeleton, skeleton_))
     throw InvalidArgument("set_reference: another skeleton");

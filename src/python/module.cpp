@@ -1375,6 +1375,8 @@ PYBIND11_MODULE(_crbm, m) {
              o.patience = run["patience"].cast<int>();
              if (!run["root_past_noise"].is_none())
                o.root_past_noise = run["root_past_noise"].cast<float>();  // TrainingRun checks it
+             if (!run["root_level_noise"].is_none())
+               o.root_level_noise = run["root_level_noise"].cast<float>();  // TrainingRun checks it
              const py::object validation = run["validation"];
              if (!validation.is_none()) o.validation = &data_of(validation);
              auto t = std::make_unique<PyTraining>();

@@ -51,6 +51,10 @@ void TrainingConfig::validate() const {
   for (float v : past_noise_per_dim) {
     if (!std::isfinite(v) || v < 0) bad("every past noise per dimension must be finite and >= 0");
   }
+  for (float v : past_offset_noise_per_dim) {
+    if (!std::isfinite(v) || v < 0)
+      bad("every past offset noise per dimension must be finite and >= 0");
+  }
   if (!std::isfinite(learning_rate_scale) || learning_rate_scale < 0) {
     bad("learning rate scale must be finite and >= 0, got " + std::to_string(learning_rate_scale));
   }
@@ -209,6 +213,30 @@ Trainer::Trainer(Model& model, const SequenceData& data, const TrainingConfig& c
       past_noise_draw_ = model.backend().alloc(config.batch_size, width);
     }
   }
+  if (!config_.past_offset_noise_per_dim.empty()) {
+    const std::int64_t d = model.visible_dim(), width = model.order() * d;
+    if (static_cast<std::int64_t>(config_.past_offset_noise_per_dim.size()) != d) {
+      throw InvalidArgument(
+          "training: " + std::to_string(config_.past_offset_noise_per_dim.size()) +
+          " past offset noise values per dimension for the " + model.type() + "'s " +
+          std::to_string(d) + " visible units");
+    }
+    std::vector<std::int64_t> noisy;
+    for (std::int64_t j = 0; j < d; ++j)
+      if (config_.past_offset_noise_per_dim[static_cast<std::size_t>(j)] > 0) noisy.push_back(j);
+    if (width > 0 && !noisy.empty()) {
+      const auto m = static_cast<std::int64_t>(noisy.size());
+      std::vector<float> map(static_cast<std::size_t>(m * width), 0.0f);
+      for (std::int64_t i = 0; i < m; ++i)
+        for (std::int64_t k = 0; k < model.order(); ++k)
+          map[static_cast<std::size_t>(i * width + k * d + noisy[static_cast<std::size_t>(i)])] =
+              config_.past_offset_noise_per_dim[static_cast<std::size_t>(
+                  noisy[static_cast<std::size_t>(i)])];
+      past_offset_map_ = model.backend().alloc(m, width);
+      model.backend().upload(past_offset_map_, map.data(), map.size());
+      past_offset_draw_ = model.backend().alloc(config.batch_size, m);
+    }
+  }
   order_ = model.backend().alloc(static_cast<std::int64_t>(frames_.size()), 1, DType::kI32);
   health_ = model.backend().alloc(3, 1);
   model.reserve(config.batch_size);
@@ -231,6 +259,11 @@ void Trainer::step(std::int64_t first, std::int64_t count, Rng& rng, float momen
       be.axpby(1.0f, draw, 1.0f, batch.past);
     } else if (config_.past_noise > 0) {
       be.add_gaussian(batch.past, config_.past_noise, rng.next(batch.past.size()));
+    }
+    if (!past_offset_map_.empty()) {  // one offset per row and noisy dimension, every frame
+      const Tensor draw = past_offset_draw_.rows(0, count);
+      be.gaussian(draw, 0.0f, 1.0f, rng.next(draw.size()));
+      be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, draw, past_offset_map_, 1.0f, batch.past);
     }
   }
   if (model_.label_dim() > 0) {
@@ -469,6 +502,7 @@ EpochReport DbnTrainer::train_epoch() {
       // visibles are the hiddens below, take the one stddev.
       TrainingConfig upper = config_;
       upper.past_noise_per_dim.clear();
+      upper.past_offset_noise_per_dim.clear();
       trainer_ = std::make_unique<Trainer>(dbn_.layer(layer_), filtered_, upper);
     } else {
       trainer_.reset();

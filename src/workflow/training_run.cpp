@@ -180,7 +180,6 @@ TrainingRun::TrainingRun(Backend& be, const TrainingData& data, TrainingRunOptio
     if (!data.motion)
       throw InvalidArgument(
           "the root's past noise needs BVH motion (a body root), not feature files");
-    if (b.dbn) throw InvalidArgument("the root's past noise is for one-layer models, not a cdbn");
     o.config.past_noise_per_dim.assign(static_cast<std::size_t>(b.frame_dim()),
                                        o.config.past_noise);
     for (int d : b.pipeline.root_dims())
@@ -188,6 +187,21 @@ TrainingRun::TrainingRun(Backend& be, const TrainingData& data, TrainingRunOptio
     std::ostringstream noise;
     noise << root;
     b.info["root_past_noise"] = noise.str();
+  }
+  if (o.root_level_noise) {
+    const float level = *o.root_level_noise;
+    if (!std::isfinite(level) || !(level >= 0))
+      throw InvalidArgument("the root's level noise must be finite and >= 0, got " +
+                            std::to_string(level));
+    if (!data.motion)
+      throw InvalidArgument(
+          "the root's level noise needs BVH motion (a body root), not feature files");
+    o.config.past_offset_noise_per_dim.assign(static_cast<std::size_t>(b.frame_dim()), 0.0f);
+    for (int d : b.pipeline.root_level_dims())
+      o.config.past_offset_noise_per_dim[static_cast<std::size_t>(d)] = level;
+    std::ostringstream noise;
+    noise << level;
+    b.info["root_level_noise"] = noise.str();
   }
   if (b.dbn) {
     m.dbn_trainer = std::make_unique<DbnTrainer>(*b.dbn, m.device, o.config);

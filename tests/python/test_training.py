@@ -14,6 +14,7 @@ import pytest
 import crbm
 
 SMALL = dict(hidden=24, order=3, factors=8, style_features=6, cd_steps=2, batch_size=50)
+SMALL_DBN = {"layer1.hidden": 20, "layer1.order": 2, "layer2.hidden": 10, "layer2.order": 2}
 
 
 def test_iterator_reports_every_epoch(gaits, backend_name):
@@ -84,8 +85,26 @@ def test_root_past_noise(gaits, backend_name):
     assert any(not np.allclose(louder.parameters()[n], v) for n, v in base.parameters().items())
     with pytest.raises(ValueError, match="root's past noise must be finite and >= 0"):
         crbm.train(gaits, "fcrbm", epochs=1, root_past_noise=-0.5, backend=backend_name, **SMALL)
-    with pytest.raises(crbm.InvalidArgument, match="one-layer models, not a cdbn"):
-        crbm.train(gaits, "cdbn", epochs=1, root_past_noise=1.0, backend=backend_name)
+    dbn = crbm.train(gaits, "cdbn", epochs=1, root_past_noise=1.0, backend=backend_name, progress=False,
+                     hyperparameters=SMALL_DBN)  # its first layer takes it
+    assert dbn.info["root_past_noise"] == "1"
+
+
+def test_root_level_noise(gaits, backend_name):
+    base = crbm.train(gaits, "fcrbm", epochs=2, past_noise=0.4, backend=backend_name, progress=False, **SMALL)
+    zero = crbm.train(gaits, "fcrbm", epochs=2, past_noise=0.4, root_level_noise=0.0, backend=backend_name,
+                      progress=False, **SMALL)
+    level = crbm.train(gaits, "fcrbm", epochs=2, past_noise=0.4, root_level_noise=0.3, backend=backend_name,
+                       progress=False, **SMALL)
+    assert level.info["root_level_noise"] == "0.3" and "root_level_noise" not in base.info
+    for name, value in base.parameters().items():  # no level noise draws nothing: as before, bit for bit
+        np.testing.assert_array_equal(zero.parameters()[name], value)
+    assert any(not np.allclose(level.parameters()[n], v) for n, v in base.parameters().items())
+    with pytest.raises(ValueError, match="root's level noise must be finite and >= 0"):
+        crbm.train(gaits, "fcrbm", epochs=1, root_level_noise=-0.5, backend=backend_name, **SMALL)
+    dbn = crbm.train(gaits, "cdbn", epochs=1, root_level_noise=0.3, backend=backend_name, progress=False,
+                     hyperparameters=SMALL_DBN)
+    assert dbn.info["root_level_noise"] == "0.3"
 
 
 def test_validation_and_early_stop(gaits, backend_name):

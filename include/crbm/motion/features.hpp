@@ -102,6 +102,9 @@ class CRBM_API FeaturePipeline {
   /// The feature dimensions (after dropping constants) of the body root's six: its velocity
   /// forward and lateral, height, heading change and tilt.
   std::vector<int> root_dims() const;
+  /// Of those, the ones measured against gravity rather than from frame to frame: the height and
+  /// the two tilt angles (a level the body can drift away from, where the other three are rates).
+  std::vector<int> root_level_dims() const;
   /// The kept dimensions centred and scaled (float, frames x dim()): z-scores, times the
   /// kinematic weights when fitted so.
   std::vector<float> normalize(const std::vector<double>& raw) const;
