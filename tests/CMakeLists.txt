@@ -231,6 +231,12 @@ if(CRBM_BUILD_PYTHON)
   set_tests_properties(cpu.python.one_step_feet PROPERTIES FIXTURES_REQUIRED "wf_model;wf_data"
     LABELS "cpu;python;workflow" ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;CRBM_BACKEND=cpu;PYTHONDONTWRITEBYTECODE=1"
     PASS_REGULAR_EXPRESSION "feature scale unit.*normal +[0-9.]+ +[0-9.]+ +[0-9.]+ +[0-9.]+ +[0-9]+")
+  # bench/root_drift.py (docs/quality.md) on the workflow's model: a row per style, then the worst.
+  add_test(NAME cpu.python.root_drift COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/bench/root_drift.py
+    --frames 80 --train ${WF}/data ${WF}/m.crbm)
+  set_tests_properties(cpu.python.root_drift PROPERTIES FIXTURES_REQUIRED "wf_model;wf_data"
+    LABELS "cpu;python;workflow" ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;CRBM_BACKEND=cpu;PYTHONDONTWRITEBYTECODE=1"
+    PASS_REGULAR_EXPRESSION "normal +[-+][0-9.]+ +[-+][0-9.]+ +[-+][0-9.]+.*largest \\|drift\\| [0-9.]+ \\([a-z]+ [A-Za-z_]+\\.(height|tilt_x|tilt_z)\\)")
 endif()
 
 # Install into a temporary prefix and build a consumer project (C++ and C) against it, and import

@@ -217,10 +217,12 @@ Runner add_train_command(CLI::App& app, std::string& backend_name) {
   train->add_option("--root-past-noise", to->root_past_noise,
                     "Noise stddev on the past of the body root's six features (its velocity, "
                     "height, turn and tilt) instead of --past-noise (BVH data)");
-  train->add_option("--root-level-noise", to->root_level_noise,
-                    "Noise stddev on the level of the body root's height and tilt in the past: "
-                    "one draw per training row, the same in all its past frames, so that a drifted "
-                    "pelvis is not carried forward (BVH data; the generation recipe's 0.3)");
+  train->add_option(
+      "--root-level-noise", to->root_level_noise,
+      "Noise stddev on the level of the body root's height and tilt in the past: "
+      "one draw per training row, the same in all its past frames, so that a drifted "
+      "pelvis is not carried forward (BVH data; off by default; 0.15 stops a drift on "
+      "bandai2, docs/models.md)");
   train
       ->add_option("--root-children", to->root_children,
                    "BVH: measure the rotations of the body root's children (thighs, spine) "
