@@ -59,6 +59,28 @@ ModelBundle fresh_model(Backend& be, const TrainingRunOptions& o, std::int64_t d
   return b;
 }
 
+// A noise stddev for some of the body root's features (TrainingRunOptions::root_past_noise and
+// root_level_noise): checked, then one value per frame dimension, `elsewhere` on the others.
+std::vector<float> root_noise_per_dim(const std::string& what, float value,
+                                      const std::vector<int>& dims, std::int64_t frame_dim,
+                                      float elsewhere, bool motion) {
+  if (!std::isfinite(value) || !(value >= 0))
+    throw InvalidArgument("the root's " + what + " must be finite and >= 0, got " +
+                          std::to_string(value));
+  if (!motion)
+    throw InvalidArgument("the root's " + what +
+                          " needs BVH motion (a body root), not feature files");
+  std::vector<float> per_dim(static_cast<std::size_t>(frame_dim), elsewhere);
+  for (int d : dims) per_dim[static_cast<std::size_t>(d)] = value;
+  return per_dim;
+}
+
+std::string shortest_text(float value) {
+  std::ostringstream text;
+  text << value;
+  return text.str();
+}
+
 }  // namespace
 
 TrainingRunOptions TrainingRunOptions::for_model(const std::string& type) {
@@ -173,35 +195,16 @@ TrainingRun::TrainingRun(Backend& be, const TrainingData& data, TrainingRunOptio
         *b.model, with_model_labels(v.sequences, v.sequence_styles(), b.styles, b.label_dim()));
   }
   if (o.root_past_noise) {
-    const float root = *o.root_past_noise;
-    if (!std::isfinite(root) || !(root >= 0))
-      throw InvalidArgument("the root's past noise must be finite and >= 0, got " +
-                            std::to_string(root));
-    if (!data.motion)
-      throw InvalidArgument(
-          "the root's past noise needs BVH motion (a body root), not feature files");
-    o.config.past_noise_per_dim.assign(static_cast<std::size_t>(b.frame_dim()),
-                                       o.config.past_noise);
-    for (int d : b.pipeline.root_dims())
-      o.config.past_noise_per_dim[static_cast<std::size_t>(d)] = root;
-    std::ostringstream noise;
-    noise << root;
-    b.info["root_past_noise"] = noise.str();
+    o.config.past_noise_per_dim =
+        root_noise_per_dim("past noise", *o.root_past_noise, b.pipeline.root_dims(), b.frame_dim(),
+                           o.config.past_noise, data.motion);
+    b.info["root_past_noise"] = shortest_text(*o.root_past_noise);
   }
   if (o.root_level_noise) {
-    const float level = *o.root_level_noise;
-    if (!std::isfinite(level) || !(level >= 0))
-      throw InvalidArgument("the root's level noise must be finite and >= 0, got " +
-                            std::to_string(level));
-    if (!data.motion)
-      throw InvalidArgument(
-          "the root's level noise needs BVH motion (a body root), not feature files");
-    o.config.past_offset_noise_per_dim.assign(static_cast<std::size_t>(b.frame_dim()), 0.0f);
-    for (int d : b.pipeline.root_level_dims())
-      o.config.past_offset_noise_per_dim[static_cast<std::size_t>(d)] = level;
-    std::ostringstream noise;
-    noise << level;
-    b.info["root_level_noise"] = noise.str();
+    o.config.past_offset_noise_per_dim =
+        root_noise_per_dim("level noise", *o.root_level_noise, b.pipeline.root_level_dims(),
+                           b.frame_dim(), 0.0f, data.motion);
+    b.info["root_level_noise"] = shortest_text(*o.root_level_noise);
   }
   if (b.dbn) {
     m.dbn_trainer = std::make_unique<DbnTrainer>(*b.dbn, m.device, o.config);
