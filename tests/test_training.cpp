@@ -526,6 +526,12 @@ TEST_CASE("past offset noise: one draw per row and dimension, for every past fra
     for (std::size_t i = 0; i < c[p].size(); ++i) REQUIRE(c[p][i] == Approx(d[p][i]).margin(1e-5));
   // (a zero leaves its dimension out of the draws, so there the draws differ)
   CHECK(a != b);
+  // The map the draws go through: a row per noisy dimension, its stddev in every past frame.
+  CHECK(past_offset_map({0.4f, 0.0f, 0.2f}, 2) ==
+        std::vector<float>{0.4f, 0, 0, 0.4f, 0, 0,    // dimension 0 in frames 1 and 2
+                           0, 0, 0.2f, 0, 0, 0.2f});  // dimension 2
+  CHECK(past_offset_map({0.0f, 0.0f}, 3).empty());
+  CHECK(past_offset_map({0.3f}, 0).empty());
   // With four past frames one offset for all of them is another noise than one per frame.
   offset.past_offset_noise_per_dim = {0.4f, 0.0f, 0.0f, 0.0f};
   jitter.past_noise_per_dim = {0.4f, 0.0f, 0.0f, 0.0f};

@@ -74,6 +74,13 @@ struct CRBM_API TrainingConfig {
   void validate() const;
 };
 
+/// The map from past offset draws to the past (TrainingConfig::past_offset_noise_per_dim): one
+/// row per dimension with a stddev > 0, in order, holding that stddev at the dimension in each
+/// of the `order` past frames (frame k's dimension j at column k * D + j) and zeros elsewhere, so
+/// that N(0, 1) draws (rows x M) times the map is one offset per row and dimension, the same in
+/// every past frame. M x (order * D) values, row-major; empty when no stddev is > 0.
+CRBM_API std::vector<float> past_offset_map(const std::vector<float>& stddev_per_dim, int order);
+
 /// Everything training has added beside the parameters, as host values: with the model's
 /// parameters it lets training stop and continue exactly as the uninterrupted run would have.
 /// io.hpp stores it in checkpoints and model files (save_checkpoint, put_training_state).

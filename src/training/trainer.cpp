@@ -71,6 +71,20 @@ void TrainingConfig::validate() const {
   }
 }
 
+std::vector<float> past_offset_map(const std::vector<float>& stddev_per_dim, int order) {
+  const auto d = static_cast<std::int64_t>(stddev_per_dim.size()), width = order * d;
+  std::vector<float> map;
+  if (order < 1) return map;
+  for (std::int64_t j = 0; j < d; ++j) {
+    const float s = stddev_per_dim[static_cast<std::size_t>(j)];
+    if (!(s > 0)) continue;
+    const std::size_t row = map.size();
+    map.resize(row + static_cast<std::size_t>(width), 0.0f);
+    for (std::int64_t k = 0; k < order; ++k) map[row + static_cast<std::size_t>(k * d + j)] = s;
+  }
+  return map;
+}
+
 float TrainingConfig::rate_factor(int epoch) const {
   const int start = epochs - rate_decay_epochs;  // the first epoch of the decay
   if (rate_decay_epochs == 0 || epoch < start) return 1.0f;
@@ -221,17 +235,10 @@ Trainer::Trainer(Model& model, const SequenceData& data, const TrainingConfig& c
           " past offset noise values per dimension for the " + model.type() + "'s " +
           std::to_string(d) + " visible units");
     }
-    std::vector<std::int64_t> noisy;
-    for (std::int64_t j = 0; j < d; ++j)
-      if (config_.past_offset_noise_per_dim[static_cast<std::size_t>(j)] > 0) noisy.push_back(j);
-    if (width > 0 && !noisy.empty()) {
-      const auto m = static_cast<std::int64_t>(noisy.size());
-      std::vector<float> map(static_cast<std::size_t>(m * width), 0.0f);
-      for (std::int64_t i = 0; i < m; ++i)
-        for (std::int64_t k = 0; k < model.order(); ++k)
-          map[static_cast<std::size_t>(i * width + k * d + noisy[static_cast<std::size_t>(i)])] =
-              config_.past_offset_noise_per_dim[static_cast<std::size_t>(
-                  noisy[static_cast<std::size_t>(i)])];
+    const std::vector<float> map =
+        past_offset_map(config_.past_offset_noise_per_dim, model.order());
+    if (!map.empty()) {
+      const auto m = static_cast<std::int64_t>(map.size()) / width;
       past_offset_map_ = model.backend().alloc(m, width);
       model.backend().upload(past_offset_map_, map.data(), map.size());
       past_offset_draw_ = model.backend().alloc(config.batch_size, m);
