@@ -44,7 +44,9 @@ struct MotionMeasures {
   int up_axis = 1;             ///< 0, 1, 2: the axis of the largest per-frame extent of the body
   double up_sign = 1;          ///< +1 when the feet lie at lower coordinates along it
   double standing_height = 0;  ///< mean per-frame extent of the body along the up axis
-  double root_speed = 0;       ///< mean horizontal speed of the body root
+  /// h0 of contact_weight: options.contact_fraction times the standing height.
+  double contact_height = 0;
+  double root_speed = 0;  ///< mean horizontal speed of the body root
   double stride_frequency =
       0;                  ///< ground contacts per second of the feet that lift (mean): strides/s
   double foot_skate = 0;  ///< mean over feet and frames of the horizontal speed weighted by w
@@ -148,6 +150,7 @@ struct QualityReport {
   std::vector<std::string> reference_styles;
   int reference_recognised = 0, reference_clips = 0;  ///< the classifier on the reference itself
   double reference_max_joint_step = 0;
+  int body_root = -1;  ///< the joint every clip was measured about (MotionQualityOptions)
   // Over every generated style clip:
   int clips = 0, recognised = 0, finite = 0;
   double mean_abs_speed_error = 0, mean_skate_ratio = 0, longest_freeze = 0;
@@ -174,8 +177,8 @@ CRBM_API std::string quality_page_html(const QualityReport& report,
                                        const MotionQualityOptions& options = {});
 
 /// The body root most of the reference takes choose (FeaturePipeline::choose_body_root; ties go
-/// to the first joint; -1 for no take): evaluate_motion and quality_page_html measure every clip
-/// with it unless the options fix one.
+/// to the first joint; -1 for no take): evaluate_motion measures every clip with it unless the
+/// options fix one (QualityReport::body_root), and quality_page_html draws with the report's.
 CRBM_API int reference_body_root(const std::vector<LabelledClip>& reference);
 
 /// Measures `generated` against `reference` (real takes labelled with their styles, at least

@@ -103,9 +103,9 @@ class Training:
 
     def __init__(self, data, model="fcrbm", *, preset=None, backend=None, epochs=None, batch_size=None,
                  cd_steps=None, weight_decay=None, momentum=None, momentum_delay=None, past_noise=None,
-                 root_past_noise=None, root_level_noise=None, learning_rate_scale=None, rate_decay_epochs=None, final_rate_fraction=None,
-                 average_epochs=None, chain_start=None, seed=1, balance=True, ar_init="random", resume=None,
-                 checkpoint=None, checkpoint_every=0,
+                 root_past_noise=None, root_level_noise=None, learning_rate_scale=None, rate_decay_epochs=None,
+                 final_rate_fraction=None, average_epochs=None, chain_start=None, seed=1, balance=True,
+                 ar_init="random", resume=None, checkpoint=None, checkpoint_every=0,
                  validation=None, validate_every=5, early_stop=False, patience=0, hyperparameters=None,
                  **model_keywords):
         config = {"epochs": epochs, "batch_size": batch_size, "cd_steps": cd_steps, "weight_decay": weight_decay,
@@ -206,8 +206,9 @@ def train(data, model="fcrbm", *, callback=None, progress=None, **options):
     left out): epochs, batch_size, cd_steps, weight_decay, momentum, momentum_delay, past_noise,
     root_past_noise (the noise on the past of the body root's features instead of past_noise; BVH
     data), root_level_noise (a noise on the level of the root's height and tilt, one draw per
-    training row for all its past frames; BVH data), learning_rate_scale, rate_decay_epochs, final_rate_fraction, average_epochs (the model is the mean
-    of the parameters over the last N epochs), chain_start ("data" or "previous-frame"), seed. Run
+    training row for all its past frames; BVH data), learning_rate_scale, rate_decay_epochs,
+    final_rate_fraction, average_epochs (the model is the mean of the parameters over the last N
+    epochs), chain_start ("data" or "previous-frame"), seed. Run
     settings: balance, ar_init ("random" or "least-squares"), resume (a checkpoint), checkpoint and
     checkpoint_every, validation (a Dataset loaded with like=), validate_every, early_stop, patience,
     backend. Anything else is a hyperparameter of the model.

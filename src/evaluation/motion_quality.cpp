@@ -114,7 +114,8 @@ MotionMeasures measure_motion(const Motion& motion, const MotionQualityOptions& 
   m.root_speed = root_total / static_cast<double>(motion.frames - 1);
   m.joint_speed = joint_total / static_cast<double>(motion.frames - 1);
   // Feet: height above the foot's own lowest level, contact weight, horizontal speed.
-  const double h0 = options.contact_fraction * m.standing_height;
+  m.contact_height = options.contact_fraction * m.standing_height;
+  const double h0 = m.contact_height;
   double skate = 0, planted_speed = 0, planted_frames = 0;
   std::vector<int> contacts;
   std::vector<double> ranges;
@@ -438,6 +439,7 @@ QualityReport evaluate_motion(const std::vector<LabelledClip>& generated,
   // One figure for every clip, unless the caller fixed one.
   MotionQualityOptions options = given_options;
   if (options.body_root < 0) options.body_root = reference_body_root(reference);
+  report.body_root = options.body_root;
   const auto same_skeleton = [&](const LabelledClip& c) {
     if (c.motion.skeleton.joint_count() != joints ||
         c.motion.skeleton.joints.size() != reference.front().motion.skeleton.joints.size()) {

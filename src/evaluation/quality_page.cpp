@@ -105,7 +105,8 @@ std::string quality_page_html(const QualityReport& report,
                               const std::vector<LabelledClip>& reference,
                               const MotionQualityOptions& given_options) {
   MotionQualityOptions options = given_options;  // one figure for every clip, as evaluate_motion
-  if (options.body_root < 0) options.body_root = reference_body_root(reference);
+  if (options.body_root < 0)
+    options.body_root = report.body_root >= 0 ? report.body_root : reference_body_root(reference);
   std::ostringstream page;
   page << "<!doctype html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>crbm "
           "evaluate</title><style>"

@@ -869,12 +869,11 @@ PYBIND11_MODULE(_crbm, m) {
         d["jerk"] = r.jerk;
         std::vector<std::string> feet;
         std::vector<double> height, weight;
-        const double h0 = MotionQualityOptions{}.contact_fraction * r.standing_height;
         for (std::size_t i = 0; i < r.feet.size(); ++i) {
           feet.push_back(joints[static_cast<std::size_t>(r.feet[i])].name);
           for (double h : r.foot_height[i]) {
             height.push_back(h);
-            weight.push_back(contact_weight(h, h0));
+            weight.push_back(contact_weight(h, r.contact_height));
           }
         }
         const auto n = static_cast<std::int64_t>(r.feet.size());
