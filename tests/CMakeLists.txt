@@ -13,14 +13,15 @@ target_compile_definitions(crbm_test_harness PUBLIC CRBM_SOURCE_DATA_DIR="${PROJ
 
 set(CRBM_TEST_ENV "CRBM_CL_CACHE_DIR=${PROJECT_BINARY_DIR}/cl-cache")
 
-# crbm_discover(<program> <prefix> <catch spec> <label> [extra catch_discover_tests arguments]):
+# crbm_discover(<program> <prefix> <catch spec> <label> [the program's own arguments]):
 # registers the program's cases matching the spec, each named <prefix><case> with the CTest label
 # <label>. Cases tagged [slow] (a minute or more at -O0 or under a sanitizer) are
 # labelled <label>-slow instead: `-L cpu` still selects them and `-LE slow` leaves them out, as
 # the Debug and ASan configurations do (docs/testing.md). (One label, because
 # catch_discover_tests flattens a list of labels into separate words.)
 # A discovery whose spec matches no case warns at every build, so a tag's discovery is added only
-# where the program's sources use the tag.
+# where the program's sources use the tag. Every registered case runs with `-w NoTests`: a name
+# Catch cannot match (a `;` splits it in CMake) fails instead of passing with no test run.
 function(crbm_program_has_tag program tag out)
   get_target_property(sources ${program} SOURCES)
   set(found FALSE)
@@ -34,13 +35,13 @@ function(crbm_program_has_tag program tag out)
   endforeach()
   set(${out} ${found} PARENT_SCOPE)
 endfunction()
-function(crbm_discover program prefix spec label)
-  catch_discover_tests(${program} TEST_PREFIX "${prefix}" TEST_SPEC "${spec}~[slow]" ${ARGN}
-    PROPERTIES LABELS ${label} SKIP_REGULAR_EXPRESSION "CRBM_SKIP:" ENVIRONMENT "${CRBM_TEST_ENV}")
+function(crbm_discover program prefix spec label)  # ARGN: the program's own arguments
+  catch_discover_tests(${program} TEST_PREFIX "${prefix}" TEST_SPEC "${spec}~[slow]"
+    EXTRA_ARGS -w NoTests ${ARGN} PROPERTIES LABELS ${label} SKIP_REGULAR_EXPRESSION "CRBM_SKIP:" ENVIRONMENT "${CRBM_TEST_ENV}")
   crbm_program_has_tag(${program} slow has_slow)
   if(has_slow)
-    catch_discover_tests(${program} TEST_PREFIX "${prefix}" TEST_SPEC "${spec}[slow]" ${ARGN}
-      PROPERTIES LABELS ${label}-slow SKIP_REGULAR_EXPRESSION "CRBM_SKIP:" ENVIRONMENT "${CRBM_TEST_ENV}")
+    catch_discover_tests(${program} TEST_PREFIX "${prefix}" TEST_SPEC "${spec}[slow]"
+      EXTRA_ARGS -w NoTests ${ARGN} PROPERTIES LABELS ${label}-slow SKIP_REGULAR_EXPRESSION "CRBM_SKIP:" ENVIRONMENT "${CRBM_TEST_ENV}")
   endif()
 endfunction()
 
@@ -50,14 +51,14 @@ function(crbm_backend_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE crbm_test_harness)
   foreach(backend IN LISTS CRBM_TEST_BACKENDS)
-    crbm_discover(${name} "${backend}." "~[cross]" ${backend} EXTRA_ARGS --backend ${backend})
+    crbm_discover(${name} "${backend}." "~[cross]" ${backend} --backend ${backend})
   endforeach()
   crbm_program_has_tag(${name} cross has_cross)
   if(CRBM_BUILD_OPENCL)
     add_dependencies(${name} crbm-backend-opencl)
     if(has_cross)  # (no [cross] case is [slow])
       catch_discover_tests(${name} TEST_PREFIX "opencl.cross." TEST_SPEC "[cross]"
-        PROPERTIES LABELS opencl SKIP_REGULAR_EXPRESSION "CRBM_SKIP:" ENVIRONMENT "${CRBM_TEST_ENV}")
+        EXTRA_ARGS -w NoTests PROPERTIES LABELS opencl SKIP_REGULAR_EXPRESSION "CRBM_SKIP:" ENVIRONMENT "${CRBM_TEST_ENV}")
     endif()
   endif()
 endfunction()
@@ -104,7 +105,7 @@ if(CRBM_BUILD_OPENCL)
   add_executable(test_opencl test_opencl.cpp)
   target_link_libraries(test_opencl PRIVATE crbm_test_harness crbm_opencl_common)
   add_dependencies(test_opencl crbm-backend-opencl)
-  crbm_discover(test_opencl "opencl." "" opencl EXTRA_ARGS --backend opencl)
+  crbm_discover(test_opencl "opencl." "" opencl --backend opencl)
 
   # A stand-in plugin with a wrong ABI version, in a folder of its own.
   add_library(fake_abi_plugin MODULE fake_abi_plugin.cpp)

@@ -102,7 +102,7 @@ TEST_CASE("atomic writes leave the old file intact on failure and no temp files"
   CHECK(rmdir(dir.path().c_str()) == 0);  // empty: no temp file left behind
 }
 
-TEST_CASE("model parameters save and load; other model types are refused", "[io][models]") {
+TEST_CASE("model parameters save and load, and other model types are refused", "[io][models]") {
   CRBM_BACKEND_UNDER_TEST(be);
   CrbmConfig c;
   c.visible = 5;

@@ -424,7 +424,7 @@ TEST_CASE("the synthetic gait set is deterministic and its styles differ", "[cor
   CHECK(levels == std::vector<std::string>{root + "height", root + "tilt_x", root + "tilt_z"});
 }
 
-TEST_CASE("datasets: labels from labels.csv, JSON, a pattern or given; balancing",
+TEST_CASE("datasets: labels from labels.csv, JSON, a pattern or given, and balancing",
           "[core][motion][dataset]") {
   const test::TempDir tmp("dataset");
   const fs::path dir = tmp.path();

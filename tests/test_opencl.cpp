@@ -113,7 +113,7 @@ TEST_CASE("a backend made from the host's own context, device and queue retains 
   clReleaseContext(context);
 }
 
-TEST_CASE("host buffers wrap without a copy; ordering on one queue and across queues by events",
+TEST_CASE("host buffers wrap without a copy, and ordering on one queue and across queues by events",
           "[opencl]") {
   if (!crbm::test::backend_or_skip()) return;
   const crbm::OpenclInterop& cl = crbm::opencl_interop();

@@ -363,7 +363,7 @@ TEST_CASE("bernoulli and fused bias-sigmoid-bernoulli sample with the reference 
   }
 }
 
-TEST_CASE("gaussian draws have mean 0 and variance 1; add_gaussian accumulates", "[ops][rng]") {
+TEST_CASE("gaussian draws have mean 0 and variance 1, and add_gaussian accumulates", "[ops][rng]") {
   CRBM_BACKEND_UNDER_TEST(be);
   const std::int64_t n = 1 << 18;
   Tensor g = be.alloc(1, n);

@@ -68,8 +68,7 @@ TEST_CASE("measures of the built-in gaits: body root, up axis, speed, cadence, f
         measure_motion(synthetic_gait(2, 300, 1)).root_speed);
 }
 
-TEST_CASE("foot skate: a figure sliding without stepping skates at its speed; a real step hardly",
-          "[core][quality]") {
+TEST_CASE("foot skate: a figure sliding without stepping skates at its speed", "[core][quality]") {
   const Motion walk = synthetic_gait(0, 300, 1);
   const Motion slide = sliding(walk, 120, 2.0);  // 2 cm a frame at 30 fps: 60 cm/s
   const MotionMeasures s = measure_motion(slide);
@@ -84,10 +83,11 @@ TEST_CASE("foot skate: a figure sliding without stepping skates at its speed; a 
   const MotionMeasures w = measure_motion(walk);
   CHECK(w.joint_speed > 10);
   CHECK(w.foot_skate < s.foot_skate);
-  // A walk's planted feet are some of its foot-frames, and slide slower than the sliding figure.
+  // A walk's planted feet are some of its foot-frames. (The built-in gaits swing their legs on a
+  // root that advances steadily without pinning the stance foot, so their planted feet move at
+  // about the root's speed: that real steps hardly slide is checked on real takes below.)
   CHECK(w.planted_fraction > 0.05);
   CHECK(w.planted_fraction < 0.9);
-  CHECK(w.planted_speed < 0.5 * s.planted_speed);
   MotionQualityOptions stricter;
   stricter.planted_weight = 0.99;
   CHECK(measure_motion(walk, stricter).planted_fraction < w.planted_fraction);
@@ -184,6 +184,9 @@ TEST_CASE(
       // (Foot skate is not small for every real style: an elderly shuffle keeps its swinging
       // feet within h0 of the ground, 19 cm/s at 76 cm/s in take 005.)
       CHECK(q.foot_skate < 0.3 * q.root_speed);
+      // A real step hardly slides: planted feet at 4-10% of the walk's speed in these takes.
+      CHECK(q.planted_fraction > 0.1);
+      CHECK(q.planted_speed < 0.15 * q.root_speed);
       speed[s] += q.root_speed / 2;
       // The viewer follows the same body root.
       const std::string page = viewer_html({{"take", m, {}, {}}}, "t");
@@ -235,4 +238,8 @@ TEST_CASE("evaluate_motion on bandai1: a take too short to move its hips is meas
   const QualityReport r = evaluate_motion(generated, reference);
   CHECK(r.reference_clips == 3);
   CHECK(r.clips == 3);
+  CHECK(r.body_root == hips);  // the report says which, and the page draws with it
+  MotionQualityOptions fixed;
+  fixed.body_root = 0;
+  CHECK(evaluate_motion(generated, reference, fixed).body_root == 0);
 }
