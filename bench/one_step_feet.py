@@ -87,4 +87,7 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except (crbm.Error, OSError) as e:  # a missing or malformed file: one line, no traceback
+        sys.exit(f"one_step_feet.py: error: {e}")

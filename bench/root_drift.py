@@ -56,4 +56,7 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except (crbm.Error, OSError) as e:  # a missing or malformed file: one line, no traceback
+        sys.exit(f"root_drift.py: error: {e}")

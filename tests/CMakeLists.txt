@@ -238,6 +238,11 @@ if(CRBM_BUILD_PYTHON)
   set_tests_properties(cpu.python.root_drift PROPERTIES FIXTURES_REQUIRED "wf_model;wf_data"
     LABELS "cpu;python;workflow" ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;CRBM_BACKEND=cpu;PYTHONDONTWRITEBYTECODE=1"
     PASS_REGULAR_EXPRESSION "normal +[-+][0-9.]+ +[-+][0-9.]+ +[-+][0-9.]+.*largest \\|drift\\| [0-9.]+ \\([a-z]+ [A-Za-z_]+\\.(height|tilt_x|tilt_z)\\)")
+  # A missing file is one line and exit 1 from the bench scripts, not a traceback.
+  crbm_cli_test(cpu.python.bench_missing_file "cpu;python;cli" -DPROGRAM=${Python3_EXECUTABLE}
+    "-DENV=PYTHONPATH=${PROJECT_BINARY_DIR}/python;CRBM_BACKEND=cpu;PYTHONDONTWRITEBYTECODE=1"
+    "-DARGS=${PROJECT_SOURCE_DIR}/bench/root_drift.py --train x.bvh ${CMAKE_CURRENT_BINARY_DIR}/no_such_model.crbm"
+    -DEXPECT_RC=1 "-DEXPECT=^root_drift.py: error: .*No such file or directory: '[^']*no_such_model.crbm'")
 endif()
 
 # Install into a temporary prefix and build a consumer project (C++ and C) against it, and import
