@@ -178,6 +178,10 @@ crbm_workflow_test(train_root_level_noise_cdbn "" wf_data
 crbm_workflow_test(train_root_level_noise_negative "" wf_data
   "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --root-level-noise -0.5 -o ${WF}/never_level.crbm"
   -DEXPECT_RC=1 "-DEXPECT=the root's level noise must be finite and >= 0, got -0.5" -DNO_FILE=${WF}/never_level.crbm)
+# The repeats after a divergence (tests/diverge_test.sh runs them): a count out of range is refused.
+crbm_workflow_test(train_divergence_retries_negative "" wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --divergence-retries -1 -o ${WF}/never_retries.crbm"
+  -DEXPECT_RC=105 "-DEXPECT=--divergence-retries: Value -1 not in range 0 to 30" -DNO_FILE=${WF}/never_retries.crbm)
 crbm_workflow_test(train_root_children_heading "" wf_data
   "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --root-children heading -o ${WF}/heading.crbm"
   -DEXPECT_RC=0 "-DEXPECT=wrote .*heading.crbm")

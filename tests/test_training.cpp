@@ -2,6 +2,7 @@
 // control, determinism, checkpoint/resume, CPU against OpenCL, and no host round trips.
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -38,6 +39,15 @@ FcrbmConfig small_fcrbm() {
   // The release's 0.01 starts the three-way products at a near-saddle that tens of thousands of
   // steps on real data escape; a test this small starts further out.
   c.init_scale = 0.1f;
+  return c;
+}
+
+// A CRBM for one unlabelled oscillator of 4 dimensions (oscillator_sequences(1, 200, 6)), whose
+// training diverges at rates of a few hundred times the demo's.
+CrbmConfig divergence_crbm() {
+  CrbmConfig c;
+  c.visible = 4;
+  c.hidden = 20;
   return c;
 }
 
@@ -664,10 +674,7 @@ TEST_CASE("a CD step and a generated frame make no host round trip and no alloca
 TEST_CASE("training diverging to NaN stops with a clear message", "[training][errors]") {
   CRBM_BACKEND_UNDER_TEST(be);
   const SequenceData data = upload_sequences(be, without_labels(oscillator_sequences(1, 200, 6)));
-  CrbmConfig c;
-  c.visible = 4;
-  c.hidden = 20;
-  ConditionalRbm m(be, c);
+  ConditionalRbm m(be, divergence_crbm());
   TrainingConfig t = quick(20, 1);
   t.learning_rate_scale = 1e6f;
   Trainer trainer(m, data, t);
@@ -675,6 +682,164 @@ TEST_CASE("training diverging to NaN stops with a clear message", "[training][er
   Trainer again(m, data, t);
   CHECK_THROWS_WITH(again.run(),
                     Catch::Contains("diverged in epoch 1") && Catch::Contains("parameter norm"));
+}
+
+TEST_CASE("a diverged epoch goes back to the epoch before at half the rate, as a resumed run would",
+          "[training][errors][determinism]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const SequenceData data = upload_sequences(be, without_labels(oscillator_sequences(1, 200, 6)));
+  const CrbmConfig c = divergence_crbm();
+  // At this rate an early epoch diverges (here epoch 3), with momentum from epoch 2 on, so that
+  // the increments kept at an epoch's start matter.
+  TrainingConfig t = quick(6, 1);
+  t.momentum_delay = 1;
+  t.learning_rate_scale = 1000;
+  // No averaging; averaging from epoch 3; from epoch 1 (going back then restores a running mean).
+  const int averaging = GENERATE(0, 4, 6);
+  INFO("average_epochs " << averaging);
+  t.average_epochs = averaging;
+  std::vector<EpochReport> reports;
+  std::vector<int> halved_at;
+  std::vector<std::vector<float>> guarded;
+  {
+    ConditionalRbm m(be, c);
+    Trainer trainer(m, data, t);
+    trainer.run([&](const EpochReport& r) {
+      reports.push_back(r);
+      return true;
+    });
+    REQUIRE(reports.size() == 6);
+    halved_at = trainer.rate_halved_at();
+    REQUIRE(!halved_at.empty());  // the case needs a divergence
+    CHECK(trainer.state().rate_halved_at == halved_at);
+    int halvings = 0;
+    for (const auto& r : reports) {
+      CHECK(std::isfinite(r.parameter_norm));
+      // Each halving is recorded at the epoch the lower rate runs from: the one before the
+      // diverged epoch (its start is kept), or the first.
+      for (int i = halvings; i < halvings + r.repeats; ++i)
+        CHECK(halved_at[static_cast<std::size_t>(i)] == std::max(1, r.epoch - 1));
+      halvings += r.repeats;
+      CHECK(r.rate_halvings == halvings);
+    }
+    CHECK(halvings == static_cast<int>(halved_at.size()));
+    CHECK(halvings <= t.divergence_retries);
+    guarded = snapshot(m);
+  }
+  // The same run by hand: each epoch by a trainer of its own at the rate that epoch finally ran
+  // at, continuing the state of the one before (restore rescales the increments), none allowed
+  // to repeat. Going back to anything but the kept start, or at another rate, differs.
+  ConditionalRbm by_hand(be, c);
+  TrainingState state;
+  for (int e = 1; e <= 6; ++e) {
+    TrainingConfig stage = t;
+    stage.divergence_retries = 0;
+    const auto halved =
+        std::count_if(halved_at.begin(), halved_at.end(), [&](int from) { return from <= e; });
+    stage.learning_rate_scale = std::ldexp(t.learning_rate_scale, -static_cast<int>(halved));
+    Trainer trainer(by_hand, data, stage);
+    if (e > 1) trainer.restore(state);
+    trainer.train_epoch();
+    state = trainer.state();
+  }
+  CHECK(snapshot(by_hand) == guarded);
+  // Without repeats the first divergence throws.
+  const auto first = std::find_if(reports.begin(), reports.end(),
+                                  [](const EpochReport& r) { return r.repeats > 0; });
+  ConditionalRbm m(be, c);
+  TrainingConfig once = t;
+  once.divergence_retries = 0;
+  Trainer trainer(m, data, once);
+  for (int e = 1; e < first->epoch; ++e) trainer.train_epoch();
+  CHECK_THROWS_WITH(trainer.train_epoch(),
+                    Catch::Contains("diverged in epoch " + std::to_string(first->epoch) + ": "));
+}
+
+TEST_CASE("the repeats after a divergence have a limit, and checkpoints keep what they go back to",
+          "[training][errors]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const SequenceData data = upload_sequences(be, without_labels(oscillator_sequences(1, 200, 6)));
+  const CrbmConfig c = divergence_crbm();
+  TrainingConfig t = quick(6, 1);
+  {
+    t.learning_rate_scale = 1e6f;  // diverges at a quarter of it as well
+    t.divergence_retries = 2;
+    ConditionalRbm m(be, c);
+    Trainer trainer(m, data, t);
+    CHECK_THROWS_WITH(trainer.run(),
+                      Catch::Contains("diverged in epoch 1 at 0.25 of the learning rate set, which "
+                                      "had been halved 2 times after divergences (from epochs 1, "
+                                      "1), the limit of 2 divergence retries: "));
+    t.divergence_retries = -1;
+    CHECK_THROWS_WITH(Trainer(m, data, t), Catch::Contains("divergence retries must be >= 0"));
+  }
+  {  // A run that never diverges is the same, bit for bit, with repeats allowed or not.
+    TrainingConfig calm = quick(4, 1);
+    calm.average_epochs = 2;
+    ConditionalRbm a(be, c), b(be, c);
+    calm.divergence_retries = 0;
+    Trainer(a, data, calm).run();
+    calm.divergence_retries = 3;
+    Trainer(b, data, calm).run();
+    CHECK(snapshot(a) == snapshot(b));
+  }
+  t.divergence_retries = 3;
+  t.momentum_delay = 1;
+  t.learning_rate_scale = 1000;  // an epoch repeats (the case above)
+  t.average_epochs = 5;
+  ConditionalRbm whole(be, c);
+  Trainer whole_run(whole, data, t);
+  std::vector<int> diverged;  // the epochs whose call went back
+  whole_run.run([&](const EpochReport& r) {
+    if (r.repeats > 0) diverged.push_back(r.epoch);
+    return true;
+  });
+  REQUIRE(!diverged.empty());
+  // Checkpoints just before the first divergence (it goes back to the start the checkpoint
+  // carries) and at the last: resumed, each gives the uninterrupted run.
+  for (const int at : {diverged.front() - 1, diverged.back()}) {
+    if (at < 1) continue;
+    INFO("checkpoint at epoch " << at);
+    char path[] = "/tmp/crbm-halved-XXXXXX";
+    const int fd = mkstemp(path);
+    REQUIRE(fd >= 0);
+    close(fd);
+    std::vector<int> kept;
+    {
+      ConditionalRbm m(be, c);
+      Trainer trainer(m, data, t);
+      for (int e = 0; e < at; ++e) trainer.train_epoch();
+      kept = trainer.rate_halved_at();
+      save_checkpoint(path, trainer);
+    }
+    const SafetensorsFile file = read_safetensors(path);
+    CHECK(get_training_state(file, path).rate_halved_at == kept);
+    CHECK(get_training_state(file, path).previous_values.size() == whole.parameters().size());
+    if (!kept.empty()) {
+      std::string list;
+      for (int e : kept) list += (list.empty() ? "" : ",") + std::to_string(e);
+      CHECK(file.metadata.at("crbm.training.rate_halved_at") == list);
+    }
+    ConditionalRbm resumed(be, c);
+    Trainer trainer(resumed, data, t);
+    load_checkpoint(path, trainer);
+    CHECK(trainer.rate_halved_at() == kept);
+    trainer.run();
+    CHECK(trainer.rate_halved_at() == whole_run.rate_halved_at());
+    CHECK(snapshot(resumed) == snapshot(whole));
+    if (!kept.empty()) {  // Malformed lists are refused with the key named.
+      std::vector<std::string> malformed = {"", "1,", "x", "0", std::to_string(at + 1)};
+      if (at >= 2) malformed.push_back(std::to_string(at) + ",1");  // out of order
+      for (const std::string& bad : malformed) {
+        SafetensorsFile f = file;
+        f.metadata["crbm.training.rate_halved_at"] = bad;
+        INFO("'" << bad << "'");
+        CHECK_THROWS_WITH(get_training_state(f, "ckpt"),
+                          Catch::Contains("crbm.training.rate_halved_at"));
+      }
+    }
+    std::remove(path);
+  }
 }
 
 TEST_CASE("CPU and OpenCL agree after a few CD steps from the same seed", "[cross]") {

@@ -52,7 +52,11 @@ CRBM_API void load_parameters(Model& model, const SafetensorsFile& file, const s
 /// Adds a training state to a file that holds its model (e.g. a model file written by the command
 /// line tool): tensors "increment.<name>", metadata crbm.epoch, crbm.training.seed and
 /// crbm.training.learning_rate_scale; once parameter averaging has begun also tensors
-/// "average.<name>" and crbm.training.averaged_steps and crbm.training.average_start.
+/// "average.<name>" and crbm.training.averaged_steps and crbm.training.average_start; after a
+/// divergence crbm.training.rate_halved_at, the epochs as a comma-separated list; with divergence
+/// repeats the start of the epoch before (TrainingState::previous_values and the rest) as tensors
+/// "previous.value.<name>", "previous.increment.<name>", "previous.average.<name>" and
+/// crbm.training.previous_averaged_steps.
 CRBM_API void put_training_state(SafetensorsFile& file, const TrainingState& state);
 /// The training state put_training_state stored; FormatError naming `source` when a key is
 /// missing or malformed.

@@ -56,6 +56,17 @@ struct CRBM_API TrainingConfig {
   /// after every step (Polyak-Ruppert averaging); after the last epoch the model's parameters
   /// are that mean (0: the last step's parameters, as the releases).
   int average_epochs = 0;
+  /// When an epoch ends with a non-finite reconstruction error or parameter (CD on Gaussian
+  /// visibles can run away within a dozen steps once its negative chain leaves the data), the
+  /// trainer goes back to the start of the epoch before it (parameters, increments, running
+  /// mean; the diverged epoch's own start for the first epoch) and trains on from there at half
+  /// the learning rate, which then stays for the rest of the run; at most this many times in a
+  /// run, and then throws TrainingDiverged. Going back two epochs' starts rather than one: a
+  /// run-away that begins in an epoch's last steps overflows only in the next. 0: throw at the
+  /// first, as the releases stop; the trainer then keeps no copies (which otherwise cost device
+  /// memory for the parameters and increments twice more). A run that never diverges is bit for
+  /// bit the same either way.
+  int divergence_retries = 3;
   ChainStart chain_start = ChainStart::kData;  ///< where the negative chain starts
   std::uint64_t seed = 1;                      ///< minibatch order and every random draw
 
@@ -100,6 +111,15 @@ struct TrainingState {
   std::int64_t averaged_steps = 0;
   int average_start = 0;
   std::vector<Increment> averages;
+  /// The 1-based epochs from which the learning rate was halved after a divergence
+  /// (TrainingConfig::divergence_retries), in order: epoch e runs at learning_rate_scale times
+  /// 2^-(the entries <= e).
+  std::vector<int> rate_halved_at;
+  /// With divergence repeats: the start of the last epoch run (0-based epoch - 1), which a
+  /// divergence in the next epoch goes back to: each parameter's value and increment (in units
+  /// of the rate now), and the running mean with its step count. Empty when none is kept.
+  std::vector<Increment> previous_values, previous_increments, previous_averages;
+  std::int64_t previous_averaged_steps = 0;
 };
 
 /// What the trainer reports after each epoch.
@@ -115,6 +135,13 @@ struct EpochReport {
   /// After the last epoch with TrainingConfig::average_epochs: the model's parameters are now the
   /// mean over this many steps (parameter_norm is theirs); 0 otherwise.
   std::int64_t averaged_steps = 0;
+  /// Times this epoch diverged and training went back (to the epoch before's start) at half the
+  /// rate before the epoch finished (0: it did not).
+  int repeats = 0;
+  /// With repeats: the 1-based epoch whose start training went back to, the last time.
+  int repeated_from = 0;
+  /// Times the run's learning rate has been halved so far (TrainingConfig::divergence_retries).
+  int rate_halvings = 0;
 };
 
 /// Called after every epoch; return false to stop (e.g. on Ctrl-C).
@@ -145,21 +172,26 @@ class CRBM_API Trainer {
 
   /// Runs the remaining epochs, calling `callback` after each; returns the last report.
   EpochReport run(const EpochCallback& callback = {});
-  /// Trains the next epoch.
+  /// Trains the next epoch; after a divergence, goes back and trains again at half the rate
+  /// (TrainingConfig::divergence_retries) before it returns, or throws TrainingDiverged.
   EpochReport train_epoch();
   /// Epochs finished so far.
   int epoch() const { return epoch_; }
   /// Steps in the running mean of the parameters so far (TrainingConfig::average_epochs).
   std::int64_t averaged_steps() const { return averaged_steps_; }
   const TrainingConfig& config() const { return config_; }
+  /// The 1-based epochs the rate was halved from after divergences
+  /// (TrainingState::rate_halved_at).
+  const std::vector<int>& rate_halved_at() const { return rate_halved_at_; }
   Model& model() { return model_; }
   const Model& model() const { return model_; }
 
   /// The training state now (downloads the increments).
   TrainingState state() const;
   /// Continues from `state` (the parameters are restored separately, e.g. by load_checkpoint):
-  /// the epoch, every increment and, inside the averaging window, the running mean; increments
-  /// made at another learning-rate scale are rescaled to this one. Training then continues
+  /// the epoch, every increment, the rate halvings after divergences and, inside the averaging
+  /// window, the running mean; increments made at another learning-rate scale are rescaled to
+  /// this one. Training then continues
   /// exactly as the uninterrupted run would have (same seed, same result). InvalidArgument when
   /// an increment is missing or has another shape, or when the state is inside this config's
   /// averaging window without the running mean from the window's start.
@@ -168,6 +200,21 @@ class CRBM_API Trainer {
  private:
   void step(std::int64_t first, std::int64_t count, Rng& rng, float momentum, float rate_factor);
   void accumulate_average();
+  // One pass over the epoch's minibatches; the report's error and norm may be non-finite.
+  EpochReport run_epoch();
+  // The start of a 0-based epoch (-1: none kept): each parameter's value and increment, and the
+  // running mean with its step count. With divergence_retries > 0 the trainer keeps the starts
+  // of the epoch it runs and of the one before, at [epoch % 2]: a run-away can begin in the last
+  // steps of one epoch and overflow only in the next.
+  struct EpochStart {
+    int epoch = -1;
+    std::vector<Tensor> values, increments, average;
+    std::int64_t averaged_steps = 0;
+  };
+  bool keeps_starts() const;
+  void keep_epoch_start();               // now, as the start of epoch_
+  void go_back_to(const EpochStart& s);  // the parameters, increments, mean and epoch of s
+  void allocate_average(std::vector<Tensor>& list) const;
   Model& model_;
   const SequenceData& data_;
   TrainingConfig config_;
@@ -190,6 +237,8 @@ class CRBM_API Trainer {
   int epoch_ = 0;
   std::vector<Tensor> average_;  // the running mean of each parameter, once averaging has begun
   std::int64_t averaged_steps_ = 0;
+  std::vector<int> rate_halved_at_;
+  EpochStart starts_[2];
 };
 
 /// Trains a conditional DBN greedily, layer by layer, with the one Trainer, epoch by epoch:

@@ -12,6 +12,7 @@ The library's own API with NumPy arrays in and out, on the same backends as the 
 
 import os as _os
 import sys as _sys
+import warnings as _warnings
 
 try:
     import numpy as _numpy  # noqa: F401  (the native module's arrays)
@@ -76,8 +77,10 @@ def save(model, path):
 
 class EpochReport(dict):
     """What one epoch did: a dict (epoch, epochs, layer, stage, reconstruction_error, parameter_norm,
-    seconds, elapsed_seconds, batches, frames, checkpointed, validation, best_validation, best_epoch,
-    stopped_by_patience) whose keys are also attributes."""
+    seconds, elapsed_seconds, batches, frames, averaged_steps, repeats (times the epoch diverged and
+    training went back, to repeated_from's start, at half the rate), repeated_from, rate_halvings
+    (so far in the run), checkpointed, validation, best_validation, best_epoch, stopped_by_patience)
+    whose keys are also attributes."""
 
     __slots__ = ()
 
@@ -104,7 +107,8 @@ class Training:
     def __init__(self, data, model="fcrbm", *, preset=None, backend=None, epochs=None, batch_size=None,
                  cd_steps=None, weight_decay=None, momentum=None, momentum_delay=None, past_noise=None,
                  root_past_noise=None, root_level_noise=None, learning_rate_scale=None, rate_decay_epochs=None,
-                 final_rate_fraction=None, average_epochs=None, chain_start=None, seed=1, balance=True,
+                 final_rate_fraction=None, average_epochs=None, divergence_retries=None, chain_start=None,
+                 seed=1, balance=True,
                  ar_init="random", resume=None, checkpoint=None, checkpoint_every=0,
                  validation=None, validate_every=5, early_stop=False, patience=0, hyperparameters=None,
                  **model_keywords):
@@ -112,7 +116,7 @@ class Training:
                   "momentum": momentum, "momentum_delay": momentum_delay, "past_noise": past_noise,
                   "learning_rate_scale": learning_rate_scale, "rate_decay_epochs": rate_decay_epochs,
                   "final_rate_fraction": final_rate_fraction, "average_epochs": average_epochs,
-                  "chain_start": chain_start, "seed": seed}
+                  "divergence_retries": divergence_retries, "chain_start": chain_start, "seed": seed}
         run = {"balance": bool(balance), "ar_init": ar_init, "resume": _os.fspath(resume) if resume else "",
                "checkpoint": _os.fspath(checkpoint) if checkpoint else "", "checkpoint_every": int(checkpoint_every),
                "validation": validation, "validate_every": int(validate_every), "early_stop": bool(early_stop),
@@ -129,7 +133,14 @@ class Training:
     def __next__(self):
         if self._run.finished:
             raise StopIteration
-        return EpochReport(self._run.train_epoch())
+        report = EpochReport(self._run.train_epoch())
+        if report.repeats:
+            _warnings.warn("%s epoch %d diverged (NaN or Inf): training went back to the start of epoch %d "
+                           "and on from there at half the learning rate%s; the run goes on at %g of the rate set"
+                           % (report.stage, report.epoch, report.repeated_from,
+                              " (%d times)" % report.repeats if report.repeats > 1 else "",
+                              0.5 ** report.rate_halvings), RuntimeWarning, stacklevel=2)
+        return report
 
     @property
     def epoch(self):
@@ -208,7 +219,9 @@ def train(data, model="fcrbm", *, callback=None, progress=None, **options):
     data), root_level_noise (a noise on the level of the root's height and tilt, one draw per
     training row for all its past frames; BVH data), learning_rate_scale, rate_decay_epochs,
     final_rate_fraction, average_epochs (the model is the mean of the parameters over the last N
-    epochs), chain_start ("data" or "previous-frame"), seed. Run
+    epochs), divergence_retries (when an epoch diverges, training goes back to the start of the
+    epoch before and on at half the learning rate, kept from then on, at most this many times: 3;
+    0 raises TrainingDiverged at once), chain_start ("data" or "previous-frame"), seed. Run
     settings: balance, ar_init ("random" or "least-squares"), resume (a checkpoint), checkpoint and
     checkpoint_every, validation (a Dataset loaded with like=), validate_every, early_stop, patience,
     backend. Anything else is a hyperparameter of the model.

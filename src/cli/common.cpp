@@ -35,6 +35,16 @@ std::unique_ptr<Backend> make_backend(const std::string& override_name) {
 Progress::Progress(bool quiet) : tty_(isatty(STDOUT_FILENO) != 0), quiet_(quiet) {}
 
 void Progress::epoch(const std::string& what, const EpochReport& r) {
+  if (r.repeats > 0) {  // a warning, shown even when quiet: the run's rate has changed
+    done();
+    const std::string times = r.repeats > 1 ? " (" + std::to_string(r.repeats) + " times)" : "";
+    std::fprintf(stderr,
+                 "crbm: warning: %s epoch %d diverged (NaN or Inf): training went back to the "
+                 "start of epoch %d and on from there at half the learning rate%s; the run goes "
+                 "on at %g of the rate set\n",
+                 what.c_str(), r.epoch, r.repeated_from, times.c_str(),
+                 std::ldexp(1.0, -r.rate_halvings));
+  }
   if (quiet_) return;
   const double eta = r.epoch > 0 ? r.elapsed_seconds / r.epoch * (r.epochs - r.epoch) : 0;
   const int m = static_cast<int>(eta) / 60, s = static_cast<int>(eta) % 60;

@@ -209,6 +209,11 @@ Runner add_train_command(CLI::App& app, std::string& backend_name) {
                    "(0: the last step's)")
       ->check(CLI::NonNegativeNumber);
   train
+      ->add_option("--divergence-retries", to->divergence_retries,
+                   "When an epoch diverges (NaN), repeat it from its start at half the learning "
+                   "rate, kept from then on; at most N times in the run (3; 0: stop at once)")
+      ->check(CLI::Range(0, 30));
+  train
       ->add_option("--chain-start", to->chain_start,
                    "CD's negative chain starts at the data (as the releases) or the previous-frame")
       ->check(CLI::IsMember({"data", "previous-frame"}));

@@ -38,6 +38,21 @@ void put_training_state(SafetensorsFile& file, const TrainingState& state) {
   rate.precision(9);  // round-trips a float
   rate << state.learning_rate_scale;
   file.metadata["crbm.training.learning_rate_scale"] = rate.str();
+  if (!state.rate_halved_at.empty()) {
+    std::string epochs;
+    for (int e : state.rate_halved_at) epochs += (epochs.empty() ? "" : ",") + std::to_string(e);
+    file.metadata["crbm.training.rate_halved_at"] = epochs;
+  }
+  if (!state.previous_values.empty()) {
+    for (const auto& [prefix, list] : {std::pair{"previous.value.", &state.previous_values},
+                                       std::pair{"previous.increment.", &state.previous_increments},
+                                       std::pair{"previous.average.", &state.previous_averages}}) {
+      for (const auto& i : *list)
+        file.tensors.push_back({std::string(prefix) + i.name, i.rows, i.cols, i.values});
+    }
+    file.metadata["crbm.training.previous_averaged_steps"] =
+        std::to_string(state.previous_averaged_steps);
+  }
   if (state.averaged_steps > 0) {
     for (const auto& a : state.averages)
       file.tensors.push_back({"average." + a.name, a.rows, a.cols, a.values});
@@ -66,6 +81,28 @@ TrainingState get_training_state(const SafetensorsFile& file, const std::string&
                         0);
     }
   }
+  // Files without it were written by a run that had not diverged (or before the key existed).
+  if (const std::string* halved = find_meta(file, "crbm.training.rate_halved_at")) {
+    const char* key = "crbm.training.rate_halved_at";
+    std::stringstream list(*halved);
+    std::string item;
+    while (std::getline(list, item, ',')) {
+      int e = 0;
+      parse(item, key, "a comma-separated list of epochs", source, e,
+            [](const std::string& t, std::size_t* used) { return std::stoi(t, used); });
+      if (e < 1 || e > state.epoch ||
+          (!state.rate_halved_at.empty() && e < state.rate_halved_at.back()))
+        throw FormatError(std::string(key) + " '" + *halved +
+                              "' must list epochs from 1 to crbm.epoch (" +
+                              std::to_string(state.epoch) + ") in order",
+                          source, 0);
+      state.rate_halved_at.push_back(e);
+    }
+    if (state.rate_halved_at.empty() || halved->back() == ',')
+      throw FormatError(
+          std::string(key) + " '" + *halved + "' is not a comma-separated list of epochs", source,
+          0);
+  }
   // Files without them were written by a run that had not averaged (yet).
   if (const std::string* steps = find_meta(file, "crbm.training.averaged_steps")) {
     parse(*steps, "crbm.training.averaged_steps", "a whole number", source, state.averaged_steps,
@@ -77,9 +114,20 @@ TrainingState get_training_state(const SafetensorsFile& file, const std::string&
     parse(*start, "crbm.training.average_start", "a number", source, state.average_start,
           [](const std::string& t, std::size_t* used) { return std::stoi(t, used); });
   }
+  if (const std::string* steps = find_meta(file, "crbm.training.previous_averaged_steps")) {
+    parse(*steps, "crbm.training.previous_averaged_steps", "a whole number", source,
+          state.previous_averaged_steps,
+          [](const std::string& t, std::size_t* used) { return std::stoll(t, used); });
+    if (state.previous_averaged_steps < 0)
+      throw FormatError("negative crbm.training.previous_averaged_steps", source, 0);
+  }
   for (const auto& t : file.tensors) {
-    for (const auto& [prefix, list] : {std::pair{std::string("increment."), &state.increments},
-                                       std::pair{std::string("average."), &state.averages}}) {
+    for (const auto& [prefix, list] :
+         {std::pair{std::string("increment."), &state.increments},
+          std::pair{std::string("average."), &state.averages},
+          std::pair{std::string("previous.value."), &state.previous_values},
+          std::pair{std::string("previous.increment."), &state.previous_increments},
+          std::pair{std::string("previous.average."), &state.previous_averages}}) {
       if (t.name.rfind(prefix, 0) == 0)
         list->push_back({t.name.substr(prefix.size()), t.rows, t.cols, t.data});
     }

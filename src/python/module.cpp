@@ -404,6 +404,9 @@ py::dict epoch_dict(const RunEpoch& e) {
   d["batches"] = e.report.batches;
   d["frames"] = e.report.frames;
   d["averaged_steps"] = e.report.averaged_steps;
+  d["repeats"] = e.report.repeats;
+  d["repeated_from"] = e.report.repeated_from;
+  d["rate_halvings"] = e.report.rate_halvings;
   d["checkpointed"] = e.checkpointed;
   d["validation"] = e.validated ? py::object(py::float_(e.validation)) : py::none();
   d["best_validation"] = e.validated ? py::object(py::float_(e.best_validation)) : py::none();
@@ -1354,6 +1357,8 @@ PYBIND11_MODULE(_crbm, m) {
                  c.final_rate_fraction = value.cast<float>();
                else if (k == "average_epochs")
                  c.average_epochs = value.cast<int>();
+               else if (k == "divergence_retries")
+                 c.divergence_retries = value.cast<int>();
                else if (k == "chain_start")
                  c.chain_start = parse_chain_start(value.cast<std::string>());
                else if (k == "seed")

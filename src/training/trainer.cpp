@@ -65,6 +65,9 @@ void TrainingConfig::validate() const {
   if (!std::isfinite(final_rate_fraction) || final_rate_fraction < 0 || final_rate_fraction > 1) {
     bad("final rate fraction must be in [0, 1], got " + std::to_string(final_rate_fraction));
   }
+  if (divergence_retries < 0) {
+    bad("divergence retries must be >= 0, got " + std::to_string(divergence_retries));
+  }
   if (average_epochs < 0 || average_epochs > epochs) {
     bad("average epochs must be in [0, epochs = " + std::to_string(epochs) + "], got " +
         std::to_string(average_epochs));
@@ -246,6 +249,14 @@ Trainer::Trainer(Model& model, const SequenceData& data, const TrainingConfig& c
   }
   order_ = model.backend().alloc(static_cast<std::int64_t>(frames_.size()), 1, DType::kI32);
   health_ = model.backend().alloc(3, 1);
+  if (config_.divergence_retries > 0) {
+    for (EpochStart& start : starts_) {
+      for (const auto& p : model.parameters()) {
+        start.values.push_back(model.backend().alloc(p.value.rows(), p.value.cols()));
+        start.increments.push_back(model.backend().alloc(p.value.rows(), p.value.cols()));
+      }
+    }
+  }
   model.reserve(config.batch_size);
 }
 
@@ -311,7 +322,95 @@ void Trainer::accumulate_average() {
   }
 }
 
+bool Trainer::keeps_starts() const {
+  return config_.divergence_retries > static_cast<int>(rate_halved_at_.size());
+}
+
+void Trainer::allocate_average(std::vector<Tensor>& list) const {
+  for (std::size_t i = list.size(); i < model_.parameters().size(); ++i) {
+    const Tensor& v = model_.parameters()[i].value;
+    list.push_back(model_.backend().alloc(v.rows(), v.cols()));
+  }
+}
+
+void Trainer::keep_epoch_start() {
+  Backend& be = model_.backend();
+  EpochStart& start = starts_[epoch_ % 2];
+  const auto& params = model_.parameters();
+  for (std::size_t i = 0; i < params.size(); ++i) {
+    be.copy(params[i].value, start.values[i]);
+    be.copy(params[i].increment, start.increments[i]);
+  }
+  start.averaged_steps = averaged_steps_;
+  if (averaged_steps_ > 0) {
+    allocate_average(start.average);
+    for (std::size_t i = 0; i < average_.size(); ++i) be.copy(average_[i], start.average[i]);
+  }
+  start.epoch = epoch_;
+}
+
+void Trainer::go_back_to(const EpochStart& start) {
+  Backend& be = model_.backend();
+  auto& params = model_.parameters();
+  for (std::size_t i = 0; i < params.size(); ++i) {
+    be.copy(start.values[i], params[i].value);
+    be.copy(start.increments[i], params[i].increment);
+  }
+  averaged_steps_ = start.averaged_steps;
+  if (averaged_steps_ == 0) {
+    average_.clear();  // averaging starts afresh when the run gets to it again
+  } else {
+    allocate_average(average_);
+    for (std::size_t i = 0; i < average_.size(); ++i) be.copy(start.average[i], average_[i]);
+  }
+  epoch_ = start.epoch;
+}
+
 EpochReport Trainer::train_epoch() {
+  const int target = epoch_;  // the 0-based epoch this call finishes
+  int repeats = 0;
+  for (;;) {
+    if (keeps_starts()) keep_epoch_start();
+    EpochReport report = run_epoch();
+    if (std::isfinite(report.reconstruction_error) && std::isfinite(report.parameter_norm)) {
+      if (++epoch_ <= target) continue;  // an epoch before the target, trained again
+      report.repeats = repeats;
+      if (repeats > 0) report.repeated_from = rate_halved_at_.back();
+      report.rate_halvings = static_cast<int>(rate_halved_at_.size());
+      return report;
+    }
+    const int halvings = static_cast<int>(rate_halved_at_.size());
+    if (!keeps_starts()) {
+      std::string after;
+      if (halvings > 0) {
+        std::ostringstream text;
+        text << " at " << std::ldexp(1.0, -halvings)
+             << " of the learning rate set, which had been halved " << halvings
+             << (halvings == 1 ? " time" : " times") << " after divergences (from epochs";
+        for (std::size_t i = 0; i < rate_halved_at_.size(); ++i)
+          text << (i ? ", " : " ") << rate_halved_at_[i];
+        text << "), the limit of " << config_.divergence_retries << " divergence retries";
+        after = text.str();
+      }
+      throw TrainingDiverged("training diverged in epoch " + std::to_string(report.epoch) + after +
+                             ": the reconstruction error is " +
+                             std::to_string(report.reconstruction_error) +
+                             " and the parameter norm " + std::to_string(report.parameter_norm) +
+                             " (lower the learning rate)");
+    }
+    // Back to the start of the epoch before (kept unless this is the first epoch, or the first
+    // after a resume from a state without it), at half the rate from there on. The increments
+    // (momentum) are in units of the rate, so the kept ones halve too, as restore() rescales them.
+    EpochStart& before = starts_[(epoch_ + 1) % 2];
+    EpochStart& back = epoch_ > 0 && before.epoch == epoch_ - 1 ? before : starts_[epoch_ % 2];
+    for (const Tensor& inc : back.increments) model_.backend().scale(inc, 0.5f);
+    go_back_to(back);
+    rate_halved_at_.push_back(epoch_ + 1);
+    ++repeats;
+  }
+}
+
+EpochReport Trainer::run_epoch() {
   const auto start = std::chrono::steady_clock::now();
   Backend& be = model_.backend();
   const int e = epoch_;
@@ -344,7 +443,9 @@ EpochReport Trainer::train_epoch() {
   be.upload(order_, order.data(), order.size());
   Rng rng(config_.seed, /*stream=*/1 + static_cast<std::uint64_t>(e));
   const float momentum = e < config_.momentum_delay ? 0.0f : config_.momentum;
-  const float rate_factor = config_.rate_factor(e);
+  // Each halving after a divergence is a power of two: exact, as a run at that rate scale.
+  const float rate_factor =
+      std::ldexp(config_.rate_factor(e), -static_cast<int>(rate_halved_at_.size()));
   be.fill(ws_.error_sum, 0.0f);
   const std::int64_t n = static_cast<std::int64_t>(order.size());
   std::int64_t batches = 0;
@@ -368,9 +469,8 @@ EpochReport Trainer::train_epoch() {
   }
   float health[2] = {0, 0};
   be.download(health_.rows(0, 2), health, 2);
-  ++epoch_;
   EpochReport report;
-  report.epoch = epoch_;
+  report.epoch = epoch_ + 1;
   report.epochs = config_.epochs;
   report.reconstruction_error = health[0] / static_cast<double>(n);
   report.parameter_norm = std::sqrt(static_cast<double>(health[1]));
@@ -378,12 +478,6 @@ EpochReport Trainer::train_epoch() {
   report.batches = batches;
   report.frames = n;
   if (use_average) report.averaged_steps = averaged_steps_;
-  if (!std::isfinite(report.reconstruction_error) || !std::isfinite(report.parameter_norm)) {
-    throw TrainingDiverged(
-        "training diverged in epoch " + std::to_string(epoch_) + ": the reconstruction error is " +
-        std::to_string(report.reconstruction_error) + " and the parameter norm " +
-        std::to_string(report.parameter_norm) + " (lower the learning rate)");
-  }
   return report;
 }
 
@@ -410,6 +504,23 @@ TrainingState Trainer::state() const {
   }
   state.averaged_steps = averaged_steps_;
   state.average_start = config_.average_start();
+  state.rate_halved_at = rate_halved_at_;
+  const EpochStart& previous = starts_[(epoch_ + 1) % 2];
+  if (epoch_ > 0 && previous.epoch == epoch_ - 1) {
+    const auto& params = model_.parameters();
+    for (std::size_t i = 0; i < params.size(); ++i) {
+      const Tensor& v = previous.values[i];
+      state.previous_values.push_back(
+          {params[i].name, v.rows(), v.cols(), model_.backend().download(v)});
+      state.previous_increments.push_back(
+          {params[i].name, v.rows(), v.cols(), model_.backend().download(previous.increments[i])});
+      if (previous.averaged_steps > 0) {
+        state.previous_averages.push_back(
+            {params[i].name, v.rows(), v.cols(), model_.backend().download(previous.average[i])});
+      }
+    }
+    state.previous_averaged_steps = previous.averaged_steps;
+  }
   const auto& params = model_.parameters();
   for (std::size_t i = 0; i < average_.size(); ++i) {
     state.averages.push_back({params[i].name, average_[i].rows(), average_[i].cols(),
@@ -480,11 +591,39 @@ void Trainer::restore(const TrainingState& state) {
     averaged_steps_ = state.averaged_steps;
   }
   epoch_ = state.epoch;
+  rate_halved_at_ = state.rate_halved_at;
+  // The start of the epoch before, for a divergence in the next epoch (when the state has it
+  // and this trainer keeps starts).
+  for (EpochStart& start : starts_) start.epoch = -1;
+  if (!state.previous_values.empty() && keeps_starts()) {
+    if (state.epoch < 1)
+      throw InvalidArgument("the training state has a previous epoch's start at epoch 0");
+    const auto values = match(state.previous_values, "previous epoch's value");
+    const auto incs = match(state.previous_increments, "previous epoch's increment");
+    EpochStart& start = starts_[(state.epoch - 1) % 2];
+    for (std::size_t i = 0; i < params.size(); ++i) {
+      model_.backend().upload(start.values[i], values[i]->values.data(), values[i]->values.size());
+      model_.backend().upload(start.increments[i], incs[i]->values.data(), incs[i]->values.size());
+    }
+    start.averaged_steps = state.previous_averaged_steps;
+    if (start.averaged_steps > 0) {
+      const auto means = match(state.previous_averages, "previous epoch's running mean");
+      allocate_average(start.average);
+      for (std::size_t i = 0; i < params.size(); ++i) {
+        model_.backend().upload(start.average[i], means[i]->values.data(), means[i]->values.size());
+      }
+    }
+    start.epoch = state.epoch - 1;
+  }
   // The increments (momentum) are in units of the rate they were made with: resuming at another
   // rate (e.g. lower, after a divergence) rescales them, or the old velocity would carry on.
   if (state.learning_rate_scale != config_.learning_rate_scale) {
-    for (auto& p : params)
-      model_.backend().scale(p.increment, config_.learning_rate_scale / state.learning_rate_scale);
+    const float ratio = config_.learning_rate_scale / state.learning_rate_scale;
+    for (auto& p : params) model_.backend().scale(p.increment, ratio);
+    for (EpochStart& start : starts_) {
+      if (start.epoch >= 0)
+        for (const Tensor& inc : start.increments) model_.backend().scale(inc, ratio);
+    }
   }
 }
 

@@ -28,6 +28,9 @@ struct TrainingRun::Impl {
   // The last epoch's EpochReport::averaged_steps: nonzero when the model (a DBN: its last layer)
   // now holds the running mean of its parameters.
   std::int64_t averaged_steps = 0;
+  // The epochs from which the rate was halved after a divergence ("E", for a DBN "layer:E"), for
+  // the model's info.
+  std::vector<std::string> rate_halved_at;
 
   explicit Impl(Backend& be) : backend(be) {}
   void check_usable() const {
@@ -219,6 +222,7 @@ TrainingRun::TrainingRun(Backend& be, const TrainingData& data, TrainingRunOptio
       } catch (const InvalidArgument& e) {
         throw FormatError(e.what(), o.resume, 0);
       }
+      for (int e : m.trainer->rate_halved_at()) m.rate_halved_at.push_back(std::to_string(e));
     }
   }
   o.validation = nullptr;  // read above only
@@ -264,6 +268,10 @@ RunEpoch TrainingRun::train_epoch() {
   }
   m.last_epoch = out.report.epoch;
   m.averaged_steps = out.report.averaged_steps;
+  for (int i = 0; i < out.report.repeats; ++i) {  // within one epoch they go back alike
+    m.rate_halved_at.push_back((m.dbn_trainer ? std::to_string(out.layer + 1) + ":" : "") +
+                               std::to_string(out.report.repeated_from));
+  }
   out.report.elapsed_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - m.start).count();
   const TrainingRunOptions& o = m.options;
@@ -334,6 +342,12 @@ ModelBundle TrainingRun::finish() {
       b.info["epochs"] = std::to_string(m.monitor->best_epoch());
       if (m.monitor->best_epoch() != m.options.config.epochs) averaged = false;
     }
+  }
+  b.info.erase("rate_halved_at");
+  if (!m.rate_halved_at.empty()) {
+    std::string list;
+    for (const auto& e : m.rate_halved_at) list += (list.empty() ? "" : ",") + e;
+    b.info["rate_halved_at"] = list;
   }
   b.info.erase("averaged_steps");
   b.info.erase("average_epochs");

@@ -7,6 +7,7 @@ import sys
 import textwrap
 import threading
 import time
+import warnings
 
 import numpy as np
 import pytest
@@ -195,3 +196,39 @@ def test_ctrl_c_stops_after_the_epoch(tmp_path, backend_name):
     resumed = crbm.Training(crbm.synthetic_gaits(2, 240, 1), "fcrbm", epochs=kept + 1, resume=ckpt,
                             backend=backend_name, hidden=200, factors=60, cd_steps=10)
     assert resumed.epoch == kept and next(resumed).epoch == kept + 1
+
+
+def test_divergence_repeats_at_half_the_rate(gaits, backend_name):
+    tiny = dict(hidden=20, order=3, factors=10, style_features=5)
+    with pytest.raises(crbm.TrainingDiverged, match=r"diverged in epoch \d+: "):
+        crbm.train(gaits, "fcrbm", epochs=30, learning_rate_scale=200, divergence_retries=0,
+                   backend=backend_name, progress=False, **tiny)
+    # Just past stable, a run diverges and finishes at a lower rate (which rate's runs do depends
+    # on the arithmetic: the first one saved is checked).
+    saved = None
+    for rate in (20, 25, 30, 35, 40, 50):
+        run = crbm.Training(gaits, "fcrbm", epochs=30, learning_rate_scale=rate, backend=backend_name, **tiny)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                reports = list(run)
+            except crbm.TrainingDiverged as e:
+                assert "halved 3 times after divergences" in str(e)
+                continue
+        if any(r.repeats for r in reports):
+            saved = (run.finish(), reports, caught)
+            break
+    assert saved is not None, "no run was saved by the repeats"
+    model, reports, caught = saved
+    halved_at = model.info["rate_halved_at"].split(",")
+    assert reports[-1].rate_halvings == len(halved_at) == sum(r.repeats for r in reports)
+    went_back = [r.repeated_from for r in reports if r.repeats]  # the last time, per epoch
+    assert all(str(e) in halved_at for e in went_back)
+    assert all(r.repeated_from == max(1, r.epoch - 1) for r in reports if r.repeats)
+    messages = [str(w.message) for w in caught if issubclass(w.category, RuntimeWarning)]
+    assert len(messages) == sum(1 for r in reports if r.repeats)
+    assert all("diverged (NaN or Inf): training went back to the start of epoch" in m and
+               "and on from there at half the learning rate" in m for m in messages)
+    assert all(np.isfinite(v).all() for v in model.parameters().values())
+    with pytest.raises(ValueError, match="divergence retries must be >= 0"):
+        crbm.train(gaits, "fcrbm", epochs=1, divergence_retries=-1, backend=backend_name, **tiny)
