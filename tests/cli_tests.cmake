@@ -263,6 +263,16 @@ endforeach()
 crbm_workflow_test(compare_table "" wf_data
   "-DARGS=compare --data ${WF}/data ${SMALL_COMPARE} --models crbm,fcrbm"
   -DEXPECT_RC=0 "-DEXPECT=\\| previous frame \\| - \\| - \\| [0-9.]+ \\|.*\\| fcrbm \\| [0-9]+ \\| [0-9.]+ s \\| [0-9.]+ \\| [0-9.]+ \\| [0-5]/5 \\|.*per held-out style")
+# The recipe's feature scale for the models compared, and for the demo's own gaits.
+crbm_workflow_test(compare_feature_scale "" wf_data
+  "-DARGS=compare --data ${WF}/data ${SMALL_COMPARE} --models crbm --feature-scale kinematic"
+  -DEXPECT_RC=0 "-DEXPECT=CD-2, kinematic feature scale, seed 1.*\\| crbm \\|")
+crbm_workflow_test(demo_feature_scale "" ""
+  "-DARGS=demo -o ${WF}/demo_kinematic --epochs 2 --frames 30 --feature-scale kinematic --json"
+  -DEXPECT_RC=0 "-DEXPECT=\"feature_scale\": \"kinematic\"")
+crbm_workflow_test(demo_feature_scale_bad "" ""
+  "-DARGS=demo -o ${WF}/demo_never --epochs 2 --feature-scale metric"
+  -DEXPECT_RC=105 "-DEXPECT=--feature-scale: metric not in {unit,kinematic}")
 crbm_workflow_test(compare_unlabelled "" ""
   "-DARGS=compare --data ${FIXTURES}/small.bvh --epochs 1" -DEXPECT_RC=1 "-DEXPECT=needs BVH takes labelled")
 crbm_workflow_test(compare_bad_model "" ""

@@ -150,6 +150,14 @@ DataSource data_source(const DataOptions& o) {
   return d;
 }
 
+void add_feature_scale_option(CLI::App* app, std::string* scale) {
+  app->add_option("--feature-scale", *scale,
+                  "BVH: each feature at unit variance (unit, the releases') or weighted by how "
+                  "far it moves the body's joints (kinematic; docs/motion.md)")
+      ->check(CLI::IsMember(
+          {feature_scale_name(FeatureScale::kUnit), feature_scale_name(FeatureScale::kKinematic)}));
+}
+
 TrainingData load_data(const DataOptions& o, const FeaturePipeline* pipeline,
                        const std::string& default_variable) {
   return load_training_data(data_source(o), pipeline, default_variable);

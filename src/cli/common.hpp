@@ -59,6 +59,10 @@ struct DataOptions {
 /// "FILE=STYLE" items (--style) as file name -> style; InvalidArgument for a malformed item.
 std::map<std::string, std::string> given_styles(const std::vector<std::string>& items);
 
+/// --feature-scale unit|kinematic for the commands that fit a pipeline on BVH takes (train,
+/// compare, demo --data); parse_feature_scale turns the choice into the DataSource's.
+void add_feature_scale_option(CLI::App* app, std::string* scale);
+
 /// The data the options name, with the tool's error for a malformed --style FILE=STYLE.
 DataSource data_source(const DataOptions& options);
 

@@ -17,13 +17,16 @@ namespace {
 struct CompareOptions : ComparisonConfig {
   bool json = false;
   bool quiet = false;
+  std::string feature_scale = "unit";
 };
 
 int run_compare(const CompareOptions& o, const DataOptions& dop, const std::string& backend_name) {
   install_interrupt_handler();
   auto backend = make_backend(backend_name);
   Backend& be = *backend;
-  const TrainingData loaded = load_data(dop, nullptr, "");
+  DataSource source = data_source(dop);
+  source.feature_scale = parse_feature_scale(o.feature_scale);
+  const TrainingData loaded = load_training_data(source, nullptr, "");
   if (!loaded.motion || loaded.styles.size() < 2) {
     throw InvalidArgument(
         "crbm compare needs BVH takes labelled with at least two styles (--labels, "
@@ -51,7 +54,8 @@ int run_compare(const CompareOptions& o, const DataOptions& dop, const std::stri
       << json_escape(be.name()) << "\", \"train_takes\": " << train_takes
       << ", \"test_takes\": " << test_takes << ", \"test_frames\": " << predicted
       << ", \"epochs\": " << o.epochs << ", \"hidden\": " << o.hidden << ", \"order\": " << o.order
-      << ", \"seed\": " << o.seed << ", \"styles\": [";
+      << ", \"feature_scale\": \"" << o.feature_scale << "\", \"seed\": " << o.seed
+      << ", \"styles\": [";
     for (std::size_t s = 0; s < styles; ++s)
       j << (s ? ", " : "") << "\"" << json_escape(all.styles[s]) << "\"";
     j << "], \"rows\": [";
@@ -83,9 +87,10 @@ int run_compare(const CompareOptions& o, const DataOptions& dop, const std::stri
   }
   std::printf(
       "\n%s: %zu styles; %zu takes trained on, %zu held out (%zu frames predicted); %d epochs, "
-      "H %ld, order %d, CD-%d, seed %llu, on %s\n\n",
+      "H %ld, order %d, CD-%d, %s feature scale, seed %llu, on %s\n\n",
       dop.paths.front().c_str(), styles, train_takes, test_takes, predicted, o.epochs,
-      long(o.hidden), o.order, o.cd, static_cast<unsigned long long>(o.seed), be.name().c_str());
+      long(o.hidden), o.order, o.cd, o.feature_scale.c_str(),
+      static_cast<unsigned long long>(o.seed), be.name().c_str());
   std::printf(
       "| model | parameters | training | prediction, mean-field | prediction, one chain | styles "
       "recognised | speed error | transition jump |\n");
@@ -165,6 +170,7 @@ Runner add_compare_command(CLI::App& app, std::string& backend_name) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--frames", o->frames, "Frames generated per style (600)")
       ->check(CLI::Range(std::int64_t(20), std::int64_t(1000000)));
+  add_feature_scale_option(cmd, &o->feature_scale);
   cmd->add_option("--seed", o->seed, "Seed for every model (1)");
   cmd->add_flag("--json", o->json, "Machine-readable result");
   cmd->add_flag("--quiet", o->quiet, "No progress output");

@@ -25,6 +25,7 @@ struct DemoOptions {
   std::int64_t frames = 300;
   bool quiet = false;
   bool json = false;
+  std::string feature_scale = "unit";
 };
 
 int run_demo(const DemoOptions& o, const std::string& backend_name) {
@@ -45,21 +46,28 @@ int run_demo(const DemoOptions& o, const std::string& backend_name) {
   Backend& be = *backend;
   TrainingData data;
   std::string source;
+  const FeatureScale scale = parse_feature_scale(o.feature_scale);
   if (o.data.empty()) {
-    data = TrainingData::from_dataset(synthetic_gait_dataset(3, 400, 1));
+    MotionDataset gaits = synthetic_gait_dataset(3, 400, 1);
+    if (scale != FeatureScale::kUnit)  // the pipeline fitted again, at that scale
+      gaits = make_motion_dataset(std::move(gaits.takes), gaits.styles, 1, false, scale);
+    data = TrainingData::from_dataset(std::move(gaits));
     source = "the built-in synthetic gaits";
   } else {
     DataOptions d;
     d.paths = {o.data};
-    data = load_data(d, nullptr, "");
+    DataSource from = data_source(d);
+    from.feature_scale = scale;
+    data = load_training_data(from, nullptr, "");
     if (data.styles.empty())
       throw InvalidArgument("the demo needs style labels for " + o.data + " (a labels.csv)");
     source = o.data;
   }
   const bool text = !o.json;
   if (text) {
-    std::printf("crbm demo on %s backend: %zu takes in %zu styles from %s\n", be.name().c_str(),
-                data.dataset.takes.size(), data.styles.size(), source.c_str());
+    std::printf("crbm demo on %s backend: %zu takes in %zu styles from %s (%s feature scale)\n",
+                be.name().c_str(), data.dataset.takes.size(), data.styles.size(), source.c_str(),
+                o.feature_scale.c_str());
   }
   // The quick preset: a small FCRBM, CD-3, a few minutes at most on two cores.
   TrainingRun run(be, data, TrainingRunOptions::quick_fcrbm(o.epochs));
@@ -103,9 +111,9 @@ int run_demo(const DemoOptions& o, const std::string& backend_name) {
   if (o.json) {
     std::printf(
         "{\"model\": \"%s\", \"viewer\": \"%s\", \"seconds\": %.2f, \"reconstruction_error\": "
-        "%.5f, \"bvh\": [",
+        "%.5f, \"feature_scale\": \"%s\", \"bvh\": [",
         json_escape(model_path).c_str(), json_escape(html).c_str(), r.report.elapsed_seconds,
-        r.report.reconstruction_error);
+        r.report.reconstruction_error, o.feature_scale.c_str());
     for (std::size_t i = 0; i < written.size(); ++i)
       std::printf("%s\"%s\"", i ? ", " : "", json_escape(written[i]).c_str());
     std::printf("]}\n");
@@ -127,6 +135,7 @@ Runner add_demo_command(CLI::App& app, std::string& backend_name) {
                                   "every style, a blend and a transition, and write a viewer");
   demo->add_option("--data", dm->data,
                    "A folder of labelled BVH takes instead of the built-in gaits");
+  add_feature_scale_option(demo, &dm->feature_scale);
   demo->add_option("-o,--output", dm->output, "Output folder (crbm-demo)");
   demo->add_option("--epochs", dm->epochs, "Training epochs (100)")->check(CLI::PositiveNumber);
   demo->add_option("--frames", dm->frames, "Frames per generated clip (300)")

@@ -233,12 +233,7 @@ Runner add_train_command(CLI::App& app, std::string& backend_name) {
                    "BVH: measure the rotations of the body root's children (thighs, spine) "
                    "relative to it (local, the releases') or in the heading frame (heading)")
       ->check(CLI::IsMember({"local", "heading"}));
-  train
-      ->add_option("--feature-scale", to->feature_scale,
-                   "BVH: each feature at unit variance (unit, the releases') or weighted by how "
-                   "far it moves the body's joints (kinematic; docs/motion.md)")
-      ->check(CLI::IsMember(
-          {feature_scale_name(FeatureScale::kUnit), feature_scale_name(FeatureScale::kKinematic)}));
+  add_feature_scale_option(train, &to->feature_scale);
   train->add_option("--smooth-data", to->smooth_data,
                     "BVH: low-pass each training take first, a Gaussian of this sigma in seconds "
                     "over its features (crbm data smooth; 0: as read)");
