@@ -4,8 +4,10 @@
 #include <stdlib.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include "crbm/error.hpp"
 #include "crbm/instrumentation.hpp"
@@ -181,9 +183,19 @@ TEST_CASE("host buffers wrap without a copy, and ordering on one queue and acros
     clReleaseMemObject(foreign);
     clReleaseContext(other);
   }
+  // crbm released its references with the tensors. A finished command's own reference is
+  // released by the runtime's worker thread shortly after the command completes (PoCL: 3 runs
+  // of 300 still saw 2 right after the blocking read), so wait for that, up to 2 s; a reference
+  // that crbm kept would stay (an extra clRetainMemObject fails the check).
+  clFinish(q1);
+  clFinish(q2);
   cl_uint refs = 0;
-  clGetMemObjectInfo(host_in, CL_MEM_REFERENCE_COUNT, sizeof refs, &refs, nullptr);
-  CHECK(refs == 1);  // crbm released its references with the tensors
+  for (int waited_ms = 0; waited_ms <= 2000; ++waited_ms) {
+    clGetMemObjectInfo(host_in, CL_MEM_REFERENCE_COUNT, sizeof refs, &refs, nullptr);
+    if (refs == 1) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  CHECK(refs == 1);
   clReleaseMemObject(host_in);
   clReleaseMemObject(host_out);
   clReleaseKernel(fill);
