@@ -9,9 +9,17 @@ that carries a displaced level forward lets it grow over a long clip (a crouch w
 tilt drifts). It compares models on the same frames and seed; it is not a test against the takes,
 whose quarters differ too (the bandai2 takes, 7-8 s each: a median 0.8, at most 2.1).
 
+Beside them, how far the feet's stance level moves (docs/quality.md, 2026-12-23): per foot joint
+of `crbm.measure`, the 10th percentile of its height above the clip's lowest level over the last
+quarter minus the same over the first, in the clip's units (cm for bandai2), the mean over the
+feet. In the 42 bandai2 walk takes it moves by 0.6 cm at most; a foot whose stance sinks or
+rises over the clip is planted (within the contact height of its lowest level) in only part of
+it.
+
     PYTHONPATH=build/python python3 bench/root_drift.py [--frames N] [--seed S] --train "TAKE.bvh ..." MODEL.crbm...
 
-Printed per model: a row per style with the three drifts, then the largest |drift| and its style.
+Printed per model: a row per style with the three drifts and the stance level's change, then the
+largest |drift| and its style.
 """
 import argparse
 import sys
@@ -43,12 +51,15 @@ def main():
         spread = spread[:, dims].astype(np.float64).std(axis=0)
         q = a.frames // 4
         print(f"{path}: {a.frames} frames, generation seed {a.seed}; drift of {', '.join(pipe.names[d] for d in dims)}"
-              " (last quarter - first, in training-take standard deviations)")
+              " (last quarter - first, in training-take standard deviations); the feet's stance level"
+              " (last quarter - first, in the clip's units)")
         worst = (0.0, "")
         for style in model.styles:
             f = model.generate_features(a.frames, style=style, seed=a.seed)[0][:, dims].astype(np.float64)
             drift = (f[-q:].mean(axis=0) - f[:q].mean(axis=0)) / np.where(spread > 0, spread, 1.0)
-            print(f"  {style:12s} " + " ".join(f"{d:+6.2f}" for d in drift))
+            h = np.asarray(crbm.measure(model.generate(a.frames, style=style, seed=a.seed))["foot_height"])
+            stance = float(np.mean(np.percentile(h[:, -q:], 10, axis=1) - np.percentile(h[:, :q], 10, axis=1)))
+            print(f"  {style:12s} " + " ".join(f"{d:+6.2f}" for d in drift) + f"   stance {stance:+6.2f}")
             i = int(np.argmax(np.abs(drift)))
             if abs(drift[i]) > worst[0]:
                 worst = (abs(drift[i]), f"{style} {pipe.names[dims[i]]}")
