@@ -17,6 +17,7 @@ rises over the clip is planted (within the contact height of its lowest level) i
 it.
 
     PYTHONPATH=build/python python3 bench/root_drift.py [--frames N] [--seed S] --train "TAKE.bvh ..." MODEL.crbm...
+    PYTHONPATH=build/python python3 bench/root_drift.py TAKE.bvh...     # the stance level of real takes
 
 Printed per model: a row per style with the three drifts and the stance level's change, then the
 largest |drift| and its style.
@@ -29,16 +30,28 @@ import numpy as np
 import crbm
 
 
+def stance_change(motion):
+    """The feet's stance level over the last quarter minus the first (see the module's text)."""
+    h = np.asarray(crbm.measure(motion)["foot_height"])
+    q = h.shape[1] // 4
+    return float(np.mean(np.percentile(h[:, -q:], 10, axis=1) - np.percentile(h[:, :q], 10, axis=1)))
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("models", nargs="+")
-    ap.add_argument("--train", required=True, help="the training takes (for the spread), one string")
+    ap.add_argument("--train", help="the training takes (for the spread), one string; needed for models")
     ap.add_argument("--frames", type=int, default=600)
     ap.add_argument("--seed", type=int, default=1)
     a = ap.parse_args()
     if a.frames < 8:
         sys.exit("--frames must be at least 8 (four quarters of two frames)")
     for path in a.models:
+        if path.endswith(".bvh"):
+            print(f"{path}: stance {stance_change(crbm.read_bvh(path)):+6.2f}")
+            continue
+        if not a.train:
+            sys.exit("--train is needed for a model (the training takes' spread)")
         model = crbm.load(path)
         pipe = model.pipeline
         if pipe is None:
@@ -57,8 +70,7 @@ def main():
         for style in model.styles:
             f = model.generate_features(a.frames, style=style, seed=a.seed)[0][:, dims].astype(np.float64)
             drift = (f[-q:].mean(axis=0) - f[:q].mean(axis=0)) / np.where(spread > 0, spread, 1.0)
-            h = np.asarray(crbm.measure(model.generate(a.frames, style=style, seed=a.seed))["foot_height"])
-            stance = float(np.mean(np.percentile(h[:, -q:], 10, axis=1) - np.percentile(h[:, :q], 10, axis=1)))
+            stance = stance_change(model.generate(a.frames, style=style, seed=a.seed))
             print(f"  {style:12s} " + " ".join(f"{d:+6.2f}" for d in drift) + f"   stance {stance:+6.2f}")
             i = int(np.argmax(np.abs(drift)))
             if abs(drift[i]) > worst[0]:
