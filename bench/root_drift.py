@@ -32,8 +32,13 @@ import crbm
 
 def stance_change(motion):
     """The feet's stance level over the last quarter minus the first (see the module's text)."""
-    h = np.asarray(crbm.measure(motion)["foot_height"])
+    r = crbm.measure(motion)
+    if not r["finite"]:
+        return float("nan")
+    h = np.asarray(r["foot_height"])
     q = h.shape[1] // 4
+    if q < 2:
+        sys.exit(f"root_drift.py: error: a clip of {h.shape[1]} frames is too short (at least 8)")
     return float(np.mean(np.percentile(h[:, -q:], 10, axis=1) - np.percentile(h[:, :q], 10, axis=1)))
 
 
