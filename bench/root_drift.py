@@ -73,9 +73,11 @@ def main():
               " (last quarter - first, in the clip's units)")
         worst = (0.0, "")
         for style in model.styles:
-            f = model.generate_features(a.frames, style=style, seed=a.seed)[0][:, dims].astype(np.float64)
+            features = model.generate_features(a.frames, style=style, seed=a.seed)[0]
+            f = features[:, dims].astype(np.float64)
             drift = (f[-q:].mean(axis=0) - f[:q].mean(axis=0)) / np.where(spread > 0, spread, 1.0)
-            stance = stance_change(model.generate(a.frames, style=style, seed=a.seed))
+            # The clip `crbm generate` writes, from the same features (one sampling per style).
+            stance = stance_change(pipe.from_features(features, frame_time=model.frame_time))
             print(f"  {style:12s} " + " ".join(f"{d:+6.2f}" for d in drift) + f"   stance {stance:+6.2f}")
             i = int(np.argmax(np.abs(drift)))
             if abs(drift[i]) > worst[0]:
