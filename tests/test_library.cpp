@@ -254,6 +254,24 @@ TEST_CASE("the training state goes into a file and back, and a mismatched one is
   wrong = state;
   wrong.increments.pop_back();
   CHECK_THROWS_WITH(again.restore(wrong), Catch::Contains("has no increment for parameter"));
+  // A malformed start of the epoch before (kept for a go-back after a divergence) is refused
+  // before anything is restored: the trainer keeps its epoch and its increments.
+  REQUIRE(!state.previous_increments.empty());
+  wrong = state;
+  wrong.epoch = 1;
+  for (auto& inc : wrong.increments)
+    for (float& v : inc.values) v += 1.0f;
+  wrong.previous_increments.back().cols += 1;
+  CHECK_THROWS_WITH(again.restore(wrong), Catch::Contains("previous epoch's increment"));
+  wrong.previous_increments = state.previous_increments;
+  wrong.previous_values.pop_back();
+  CHECK_THROWS_WITH(again.restore(wrong), Catch::Contains("has no previous epoch's value"));
+  CHECK(again.epoch() == 2);
+  for (const auto& p : m.model->parameters()) {
+    const auto it = std::find_if(state.increments.begin(), state.increments.end(),
+                                 [&](const auto& i) { return i.name == p.name; });
+    CHECK(be.download(p.increment) == it->values);
+  }
   SafetensorsFile empty;
   CHECK_THROWS_WITH(get_training_state(empty, "f"), Catch::Contains("not a checkpoint"));
 }

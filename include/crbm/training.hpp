@@ -194,7 +194,8 @@ class CRBM_API Trainer {
   /// this one. Training then continues
   /// exactly as the uninterrupted run would have (same seed, same result). InvalidArgument when
   /// an increment is missing or has another shape, or when the state is inside this config's
-  /// averaging window without the running mean from the window's start.
+  /// averaging window without the running mean from the window's start; every check runs
+  /// before anything is restored, so a refused state leaves the trainer as it was.
   void restore(const TrainingState& state);
 
  private:

@@ -577,6 +577,19 @@ void Trainer::restore(const TrainingState& state) {
     }
     averages = match(state.averages, "running mean");
   }
+  // The start of the epoch before, for a divergence in the next epoch (when the state has it
+  // and this trainer keeps starts). Checked with the rest before anything is uploaded, so that a
+  // malformed state leaves the trainer as it was.
+  const bool previous = !state.previous_values.empty() && keeps_starts();
+  std::vector<const TrainingState::Increment*> previous_values, previous_incs, previous_means;
+  if (previous) {
+    if (state.epoch < 1)
+      throw InvalidArgument("the training state has a previous epoch's start at epoch 0");
+    previous_values = match(state.previous_values, "previous epoch's value");
+    previous_incs = match(state.previous_increments, "previous epoch's increment");
+    if (state.previous_averaged_steps > 0)
+      previous_means = match(state.previous_averages, "previous epoch's running mean");
+  }
   for (std::size_t i = 0; i < params.size(); ++i) {
     model_.backend().upload(params[i].increment, increments[i]->values.data(),
                             increments[i]->values.size());
@@ -592,25 +605,21 @@ void Trainer::restore(const TrainingState& state) {
   }
   epoch_ = state.epoch;
   rate_halved_at_ = state.rate_halved_at;
-  // The start of the epoch before, for a divergence in the next epoch (when the state has it
-  // and this trainer keeps starts).
   for (EpochStart& start : starts_) start.epoch = -1;
-  if (!state.previous_values.empty() && keeps_starts()) {
-    if (state.epoch < 1)
-      throw InvalidArgument("the training state has a previous epoch's start at epoch 0");
-    const auto values = match(state.previous_values, "previous epoch's value");
-    const auto incs = match(state.previous_increments, "previous epoch's increment");
+  if (previous) {
     EpochStart& start = starts_[(state.epoch - 1) % 2];
     for (std::size_t i = 0; i < params.size(); ++i) {
-      model_.backend().upload(start.values[i], values[i]->values.data(), values[i]->values.size());
-      model_.backend().upload(start.increments[i], incs[i]->values.data(), incs[i]->values.size());
+      model_.backend().upload(start.values[i], previous_values[i]->values.data(),
+                              previous_values[i]->values.size());
+      model_.backend().upload(start.increments[i], previous_incs[i]->values.data(),
+                              previous_incs[i]->values.size());
     }
     start.averaged_steps = state.previous_averaged_steps;
     if (start.averaged_steps > 0) {
-      const auto means = match(state.previous_averages, "previous epoch's running mean");
       allocate_average(start.average);
       for (std::size_t i = 0; i < params.size(); ++i) {
-        model_.backend().upload(start.average[i], means[i]->values.data(), means[i]->values.size());
+        model_.backend().upload(start.average[i], previous_means[i]->values.data(),
+                                previous_means[i]->values.size());
       }
     }
     start.epoch = state.epoch - 1;
