@@ -238,6 +238,13 @@ if(CRBM_BUILD_PYTHON)
   set_tests_properties(cpu.python.root_drift PROPERTIES FIXTURES_REQUIRED "wf_model;wf_data"
     LABELS "cpu;python;workflow" ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;CRBM_BACKEND=cpu;PYTHONDONTWRITEBYTECODE=1"
     PASS_REGULAR_EXPRESSION "normal +[-+][0-9.]+ +[-+][0-9.]+ +[-+][0-9.]+.*largest \\|drift\\| [0-9.]+ \\([a-z]+ [A-Za-z_]+\\.(height|tilt_x|tilt_z)\\)")
+  # bench/root_drift.py on takes (no model): each prints its stance level's change, and a take's
+  # planted feet keep their level (under 1 cm; the bandai2 takes 0.6 at most, docs/quality.md).
+  add_test(NAME cpu.python.root_drift_takes COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/bench/root_drift.py
+    ${WF}/data/synthetic_brisk_1.bvh ${WF}/data/synthetic_stiff_2.bvh)
+  set_tests_properties(cpu.python.root_drift_takes PROPERTIES FIXTURES_REQUIRED "wf_data"
+    LABELS "cpu;python;workflow" ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;CRBM_BACKEND=cpu;PYTHONDONTWRITEBYTECODE=1"
+    PASS_REGULAR_EXPRESSION "synthetic_brisk_1.bvh: stance +[-+]0\\.[0-9]+\n.*synthetic_stiff_2.bvh: stance +[-+]0\\.[0-9]+\n")
   # A missing file is one line and exit 1 from the bench scripts, not a traceback.
   crbm_cli_test(cpu.python.bench_missing_file "cpu;python;cli" -DPROGRAM=${Python3_EXECUTABLE}
     "-DENV=PYTHONPATH=${PROJECT_BINARY_DIR}/python;CRBM_BACKEND=cpu;PYTHONDONTWRITEBYTECODE=1"
