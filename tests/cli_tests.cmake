@@ -178,6 +178,13 @@ crbm_workflow_test(train_root_level_noise_cdbn "" wf_data
 crbm_workflow_test(train_root_level_noise_negative "" wf_data
   "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --root-level-noise -0.5 -o ${WF}/never_level.crbm"
   -DEXPECT_RC=1 "-DEXPECT=the root's level noise must be finite and >= 0, got -0.5" -DNO_FILE=${WF}/never_level.crbm)
+# Rollout levels: said on the way in and in the model's info; a cdbn and feature files are refused.
+crbm_workflow_test(train_rollout_levels "" wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 5 --rollout-levels 6 -o ${WF}/rollout.crbm"
+  -DEXPECT_RC=0 "-DEXPECT=rollout levels: every 1 epochs from epoch 2, 0.2 of the rows as rollouts of 6 frames.*wrote .*rollout.crbm")
+crbm_workflow_test(train_rollout_levels_cdbn "" wf_data
+  "-DARGS=train --model cdbn --data ${WF}/data --hidden 20 --hidden2 10 --order 2 --order2 2 --epochs 1 --rollout-levels 6 -o ${WF}/never_rollout_dbn.crbm"
+  -DEXPECT_RC=1 "-DEXPECT=rollout levels are not supported for cdbn" -DNO_FILE=${WF}/never_rollout_dbn.crbm)
 # The repeats after a divergence (tests/diverge_test.sh runs them): a count out of range is refused.
 crbm_workflow_test(train_divergence_retries_negative "" wf_data
   "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --divergence-retries -1 -o ${WF}/never_retries.crbm"
@@ -223,6 +230,10 @@ crbm_cli_test(cpu.cli.train_root_level_noise_features "cpu;cli"
   "-DARGS=train --model crbm --data ${FIXTURES}/cells.mat --epochs 1 --root-level-noise 0.3 -o ${CMAKE_CURRENT_BINARY_DIR}/never_level_mat.crbm"
   -DEXPECT_RC=1 "-DEXPECT=the root's level noise needs BVH motion \\(a body root\\), not feature files"
   -DNO_FILE=${CMAKE_CURRENT_BINARY_DIR}/never_level_mat.crbm)
+crbm_cli_test(cpu.cli.train_rollout_levels_features "cpu;cli"
+  "-DARGS=train --model crbm --data ${FIXTURES}/cells.mat --epochs 1 --rollout-levels 6 -o ${CMAKE_CURRENT_BINARY_DIR}/never_rollout_mat.crbm"
+  -DEXPECT_RC=1 "-DEXPECT=rollout levels need BVH motion \\(a body root\\), not feature files"
+  -DNO_FILE=${CMAKE_CURRENT_BINARY_DIR}/never_rollout_mat.crbm)
 crbm_workflow_test(average_longer_than_training "" wf_data
   "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 3 --average-epochs 5 -o ${WF}/never.crbm" -DEXPECT_RC=1
   "-DEXPECT=average epochs must be in \\[0, epochs = 3\\], got 5" -DNO_FILE=${WF}/never.crbm)

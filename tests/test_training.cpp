@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <set>
 #include <thread>
 
 #include "crbm/conditional_dbn.hpp"
@@ -17,6 +18,7 @@
 #include "crbm/io.hpp"
 #include "crbm/registry.hpp"
 #include "crbm/training.hpp"
+#include "crbm/workflow.hpp"
 #include "harness.hpp"
 #include "synthetic.hpp"
 
@@ -570,6 +572,161 @@ TEST_CASE("past offset noise: one draw per row and dimension, for every past fra
   FactoredConditionalRbm m(be, small_fcrbm());
   CHECK_THROWS_WITH(Trainer(m, data, bad),
                     Catch::Contains("2 past offset noise values per dimension for the fcrbm's 4"));
+}
+
+TEST_CASE("extra rows: true pasts shifted on some dimensions, trained after the regular rows",
+          "[training][determinism]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const SequenceData data = upload_sequences(be, oscillator_sequences(1, 200, 4));  // 3 styles
+  const test::TempDir dir("extra");
+  const std::string path = dir / "extra.ckpt";
+  TrainingConfig t = quick(4, 2);
+  t.past_noise = 0.3f;
+  std::vector<std::int32_t> frames;  // every seventh frame that has a history, from each style
+  const auto valid = data.valid_frames(small_fcrbm().order);
+  for (std::size_t i = 0; i < valid.size(); i += 7) frames.push_back(valid[i]);
+  const std::size_t n = frames.size();
+  std::vector<float> zeros(n * 2, 0.0f), up(n * 2), down(n * 2);
+  for (std::size_t i = 0; i < up.size(); ++i) {
+    up[i] = i % 2 ? 0.5f : -0.25f * static_cast<float>(i % 5);
+    down[i] = -up[i];
+  }
+  // A small FCRBM trained for t's epochs, with the extra rows set before the first when `set`.
+  const auto train = [&](bool set, const std::vector<int>& dims, const std::vector<float>& offsets,
+                         EpochReport* last = nullptr) {
+    FactoredConditionalRbm m(be, small_fcrbm());
+    Trainer trainer(m, data, t);
+    if (set) trainer.set_extra_rows(frames, dims, offsets);
+    const EpochReport r = trainer.run();
+    if (last) *last = r;
+    return snapshot(m);
+  };
+  EpochReport plain, extra;
+  const auto none = train(false, {}, {}, &plain);
+  const auto unshifted = train(true, {}, {}, &extra);
+  CHECK(plain.extra_rows == 0);
+  CHECK(extra.extra_rows == static_cast<std::int64_t>(n));
+  CHECK(extra.frames == plain.frames);
+  CHECK(extra.batches == plain.batches + static_cast<std::int64_t>((n + 49) / 50));
+  CHECK(unshifted != none);
+  // A zero shift is no shift, bit for bit; a shift changes what is learnt, and its sign too.
+  CHECK(train(true, {1, 3}, zeros) == unshifted);
+  const auto shifted = train(true, {1, 3}, up);
+  CHECK(shifted != unshifted);
+  CHECK(shifted != train(true, {1, 3}, down));
+  CHECK(train(true, {1, 3}, up) == shifted);
+  // The rows are part of the training state: a checkpoint after epoch 2, resumed, trains on as
+  // the uninterrupted run did.
+  {
+    FactoredConditionalRbm m(be, small_fcrbm());
+    Trainer trainer(m, data, t);
+    trainer.set_extra_rows(frames, {1, 3}, up);
+    trainer.train_epoch();
+    trainer.train_epoch();
+    save_checkpoint(path, trainer);
+    const TrainingState state = get_training_state(read_safetensors(path), path);
+    CHECK(state.extra_frames.size() == n);
+    CHECK(state.extra_dims == std::vector<int>{1, 3});
+    CHECK(state.extra_offsets.size() == n * 2);
+  }
+  {
+    FactoredConditionalRbm m(be, small_fcrbm());
+    Trainer trainer(m, data, t);
+    load_checkpoint(path, trainer);
+    CHECK(trainer.extra_frames().size() == n);
+    trainer.run();
+    CHECK(snapshot(m) == shifted);
+  }
+  // A damaged checkpoint is refused with what is wrong.
+  SafetensorsFile file = read_safetensors(path);
+  for (auto& tensor : file.tensors)
+    if (tensor.name == "extra.frames") tensor.data[0] = 1.5f;
+  CHECK_THROWS_WITH(get_training_state(file, "ckpt"), Catch::Contains("not a frame number"));
+  file = read_safetensors(path);
+  file.metadata.erase("crbm.training.extra_dims");
+  CHECK_THROWS_WITH(get_training_state(file, "ckpt"), Catch::Contains("do not fit"));
+  // Bad rows are refused before anything changes: the rows set before stay.
+  FactoredConditionalRbm m(be, small_fcrbm());
+  Trainer trainer(m, data, t);
+  trainer.set_extra_rows(frames, {1, 3}, up);
+  CHECK_THROWS_WITH(trainer.set_extra_rows({0}, {}, {}),
+                    Catch::Contains("frame 0 has no 4-frame history inside its sequence"));
+  CHECK_THROWS_WITH(trainer.set_extra_rows({200}, {}, {}), Catch::Contains("frame 200 has no"));
+  CHECK_THROWS_WITH(trainer.set_extra_rows(frames, {3, 1}, up),
+                    Catch::Contains("dimension 1 is out of range or order"));
+  CHECK_THROWS_WITH(trainer.set_extra_rows(frames, {1, 4}, up),
+                    Catch::Contains("dimension 4 is out of range or order"));
+  CHECK_THROWS_WITH(trainer.set_extra_rows(frames, {1}, up), Catch::Contains("offsets for"));
+  std::vector<float> bad = up;
+  bad[3] = std::nanf("");
+  CHECK_THROWS_WITH(trainer.set_extra_rows(frames, {1, 3}, bad), Catch::Contains("not finite"));
+  CHECK(trainer.extra_frames().size() == n);
+  trainer.run();
+  CHECK(snapshot(m) == shifted);
+  // An empty list removes them: training on is as without them.
+  FactoredConditionalRbm again(be, small_fcrbm());
+  Trainer cleared(again, data, t);
+  cleared.set_extra_rows(frames, {1, 3}, up);
+  cleared.set_extra_rows({}, {}, {});
+  cleared.run();
+  CHECK(snapshot(again) == none);
+}
+
+TEST_CASE("rollout offsets: the model's own rollouts against the true frames, on some dimensions",
+          "[training][generation]") {
+  CRBM_BACKEND_UNDER_TEST(be);
+  const auto seqs = without_labels(oscillator_sequences(1, 60, 2));
+  const SequenceData data = upload_sequences(be, seqs);
+  CrbmConfig c;
+  c.visible = 4;
+  c.hidden = 10;
+  c.order = 3;
+  ConditionalRbm m(be, c);
+  // Every weight 0: each generated frame is the visible bias a, whatever the history.
+  const std::vector<float> bias = {0.5f, -1.0f, 2.0f, 0.25f};
+  for (auto& p : m.parameters()) {
+    be.fill(p.value, 0.0f);
+    if (p.name == "a") be.upload(p.value, bias.data(), bias.size());
+  }
+  const std::vector<int> dims = {0, 2};
+  const int length = 5;
+  const float clip = 1.5f;
+  const RolloutOffsets r = rollout_offsets(m, data, dims, length, 40, SamplerConfig(), clip, 9);
+  REQUIRE(r.frames.size() == 40);
+  REQUIRE(r.offsets.size() == 80);
+  std::set<std::int32_t> distinct;
+  for (std::size_t i = 0; i < r.frames.size(); ++i) {
+    const std::int32_t f = r.frames[i];
+    distinct.insert(f);
+    // Inside one sequence of 60 frames, with the history and the rollout before it.
+    const std::int32_t q = f / 60, at = f % 60;
+    REQUIRE(q < 3);
+    CHECK(at >= c.order + length);
+    for (std::size_t j = 0; j < dims.size(); ++j) {
+      double mean = 0;
+      for (int k = 1; k <= c.order; ++k) {
+        const auto row = static_cast<std::size_t>(at - k);
+        mean +=
+            bias[static_cast<std::size_t>(dims[j])] -
+            seqs[static_cast<std::size_t>(q)].frames[row * 4 + static_cast<std::size_t>(dims[j])];
+      }
+      mean /= c.order;
+      const double expected = std::max(-double(clip), std::min(double(clip), mean));
+      CHECK(r.offsets[i * 2 + j] == Approx(expected).margin(1e-5));
+    }
+  }
+  CHECK(distinct.size() > 20);
+  // One seed, one draw; another seed, other starts.
+  CHECK(rollout_offsets(m, data, dims, length, 40, SamplerConfig(), clip, 9).frames == r.frames);
+  CHECK(rollout_offsets(m, data, dims, length, 40, SamplerConfig(), clip, 10).frames != r.frames);
+  CHECK_THROWS_WITH(rollout_offsets(m, data, dims, 57, 4, SamplerConfig(), clip, 1),
+                    Catch::Contains("no sequence has room"));
+  CHECK_THROWS_WITH(rollout_offsets(m, data, {2, 0}, 5, 4, SamplerConfig(), clip, 1),
+                    Catch::Contains("out of range or order"));
+  CHECK_THROWS_WITH(rollout_offsets(m, data, dims, 0, 4, SamplerConfig(), clip, 1),
+                    Catch::Contains("at least 1 frame"));
+  CHECK_THROWS_WITH(rollout_offsets(m, data, dims, 5, 4, SamplerConfig(), 0.0f, 1),
+                    Catch::Contains("clip must be positive"));
 }
 
 TEST_CASE("parameter averaging: the mean of every step's parameters, and resume inside it",

@@ -16,6 +16,16 @@ struct RandomDraw {
   std::uint64_t offset = 0;
 };
 
+/// splitmix64: a small portable generator on the host, for choices such as a minibatch order
+/// (std::shuffle and the standard distributions differ between standard libraries; this does
+/// not). Advances `state` and returns the next value.
+inline std::uint64_t splitmix64(std::uint64_t& state) {
+  std::uint64_t z = (state += 0x9E3779B97F4A7C15ULL);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
 /// Philox blocks a draw of `count` elements consumes: ceil(count / 4).
 inline std::uint64_t draw_blocks(std::int64_t count) {
   return static_cast<std::uint64_t>((count + 3) / 4);

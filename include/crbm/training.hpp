@@ -120,6 +120,12 @@ struct TrainingState {
   /// of the rate now), and the running mean with its step count. Empty when none is kept.
   std::vector<Increment> previous_values, previous_increments, previous_averages;
   std::int64_t previous_averaged_steps = 0;
+  /// The extra rows trained after each epoch's regular ones (Trainer::set_extra_rows): the
+  /// frames they predict, the dimensions their pasts are shifted on and the shifts (one row of
+  /// extra_dims.size() values per frame). Empty when there are none.
+  std::vector<std::int32_t> extra_frames;
+  std::vector<int> extra_dims;
+  std::vector<float> extra_offsets;
 };
 
 /// What the trainer reports after each epoch.
@@ -131,7 +137,8 @@ struct EpochReport {
   double seconds = 0;               ///< this epoch
   double elapsed_seconds = 0;       ///< since run() started
   std::int64_t batches = 0;
-  std::int64_t frames = 0;
+  std::int64_t frames = 0;      ///< regular rows trained (reconstruction_error is their mean)
+  std::int64_t extra_rows = 0;  ///< rows trained after them (Trainer::set_extra_rows)
   /// After the last epoch with TrainingConfig::average_epochs: the model's parameters are now the
   /// mean over this many steps (parameter_norm is theirs); 0 otherwise.
   std::int64_t averaged_steps = 0;
@@ -186,6 +193,21 @@ class CRBM_API Trainer {
   Model& model() { return model_; }
   const Model& model() const { return model_; }
 
+  /// Rows trained after each epoch's regular ones from the next epoch on, until replaced (an
+  /// empty `frames` removes them): row i predicts data frame frames[i] (which must have a full
+  /// history in its sequence) from its true past shifted, alike in every past frame, by
+  /// offsets[i * dims.size() + j] on dimension dims[j] (ascending, each < D), with the config's
+  /// past noise on top, as a regular row gets it. E.g. the root's level errors that the model's
+  /// own rollouts make (TrainingRunOptions::rollout_levels). They are part of state(). Every
+  /// check runs before anything changes: InvalidArgument for a frame without a history, a
+  /// dimension out of range or out of order, offsets of the wrong count or not finite.
+  void set_extra_rows(std::vector<std::int32_t> frames, std::vector<int> dims,
+                      std::vector<float> offsets);
+  /// The regular rows' frames (each epoch trains them in a new order).
+  const std::vector<std::int32_t>& frames() const { return frames_; }
+  /// The frames of the extra rows (set_extra_rows).
+  const std::vector<std::int32_t>& extra_frames() const { return extra_frames_; }
+
   /// The training state now (downloads the increments).
   TrainingState state() const;
   /// Continues from `state` (the parameters are restored separately, e.g. by load_checkpoint):
@@ -199,7 +221,9 @@ class CRBM_API Trainer {
   void restore(const TrainingState& state);
 
  private:
-  void step(std::int64_t first, std::int64_t count, Rng& rng, float momentum, float rate_factor);
+  // One minibatch: rows [first, first + count) of this epoch's order, or of the extra rows.
+  void step(std::int64_t first, std::int64_t count, Rng& rng, float momentum, float rate_factor,
+            bool extra = false);
   void accumulate_average();
   // One pass over the epoch's minibatches; the report's error and norm may be non-finite.
   EpochReport run_epoch();
@@ -212,6 +236,10 @@ class CRBM_API Trainer {
     std::vector<Tensor> values, increments, average;
     std::int64_t averaged_steps = 0;
   };
+  void check_extra_rows(const std::vector<std::int32_t>& frames, const std::vector<int>& dims,
+                        const std::vector<float>& offsets) const;
+  void apply_extra_rows(std::vector<std::int32_t> frames, std::vector<int> dims,
+                        std::vector<float> offsets);
   bool keeps_starts() const;
   void keep_epoch_start();               // now, as the start of epoch_
   void go_back_to(const EpochStart& s);  // the parameters, increments, mean and epoch of s
@@ -234,6 +262,15 @@ class CRBM_API Trainer {
   // dimension at that dimension in every past frame, and the N(0, 1) draws (batch x M), whose
   // product is each row's offset.
   Tensor past_offset_map_, past_offset_draw_;
+  // The extra rows (set_extra_rows), ordered by label key when the model groups rows by label:
+  // their frames (host and device, i32), dimensions, offsets (host; device count x M) and the
+  // M x (order * D) map that spreads an offset over the past frames; extra_groups_ as
+  // batch_groups_.
+  std::vector<std::int32_t> extra_frames_;
+  std::vector<int> extra_dims_;
+  std::vector<float> extra_offsets_;
+  Tensor extra_index_, extra_offset_rows_, extra_map_;
+  std::vector<std::vector<std::int64_t>> extra_groups_;
   CdWorkspace ws_;
   int epoch_ = 0;
   std::vector<Tensor> average_;  // the running mean of each parameter, once averaging has begun

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "crbm/evaluation.hpp"
+#include "crbm/generation.hpp"
 #include "crbm/model_factory.hpp"
 #include "crbm/model_file.hpp"
 #include "crbm/motion/training_data.hpp"
@@ -39,6 +40,24 @@ struct CRBM_API TrainingRunOptions {
   /// training row and dimension, the same in all the row's past frames. Finite and >= 0; BVH
   /// data only (for a cdbn, its first layer). Info key "root_level_noise".
   std::optional<float> root_level_noise;
+  /// Rollout levels: the model learns to pull back the drift of the body root's level that its
+  /// own generation makes. From epoch `from` (0-based) on, every `every` epochs, it generates
+  /// `frames` frames from each of `fraction` x (the training rows) true histories drawn at
+  /// random (the generation's sampler with `gibbs_steps` per frame: rollout_offsets). Until the
+  /// next such refresh, each rollout trains one extra row per epoch (Trainer::set_extra_rows):
+  /// the true frame that follows it, from its true past shifted on the root's height and tilt
+  /// (FeaturePipeline::root_level_dims) by the rollout's mean error there over its last n
+  /// frames. The gait's phase in the past stays the data's: only its level is the model's.
+  /// frames = 0: off. BVH data only; not for cdbn. Info key "rollout_levels".
+  struct RolloutLevels {
+    int frames = 0;         ///< the rollout's length (> 0 turns it on)
+    double fraction = 0.2;  ///< rollouts per refresh, as a fraction of the training rows
+    int every = 0;          ///< epochs between refreshes (0: epochs / 20, at least 1)
+    int from = -1;          ///< the first refresh, before this 0-based epoch (-1: epochs / 5)
+    int gibbs_steps = 10;   ///< per generated frame
+    float clip = 3;         ///< the largest |shift|, in the features' units
+  };
+  RolloutLevels rollout_levels;
   /// Repeat takes of rarer styles so that every style trains on about as many frames.
   bool balance = true;
   /// The unfactored autoregressive weights (and the visible biases) start at the AR(n)
@@ -68,6 +87,23 @@ struct CRBM_API TrainingRunOptions {
   /// with CD-3 on minibatches of 50 and the release's unit noise on the past, seed 1.
   static TrainingRunOptions quick_fcrbm(int epochs = 100);
 };
+
+/// The rollouts of TrainingRunOptions::rollout_levels. `count` starts drawn (with repeats, from
+/// `seed`) among the frames of `data` that have the model's history and `frames` more frames in
+/// their sequence; from each start's true history the model generates `frames` frames with the
+/// sampler of `config` and the data's labels of those frames. Per rollout: the frame after it
+/// (`frames[i]`, start + frames) and, on each of `dims` (ascending), the mean over the rollout's
+/// last order frames of the rollout minus the true frames there, clipped to +-clip (a
+/// non-finite mean gives 0): offsets[i * dims.size() + j]. InvalidArgument when no frame has
+/// room, for a model without history, or a bad count, length, clip or dimension.
+struct RolloutOffsets {
+  std::vector<std::int32_t> frames;
+  std::vector<float> offsets;
+};
+CRBM_API RolloutOffsets rollout_offsets(Model& model, const SequenceData& data,
+                                        const std::vector<int>& dims, int frames,
+                                        std::int64_t count, const SamplerConfig& config, float clip,
+                                        std::uint64_t seed);
 
 /// What one epoch of a run did.
 struct RunEpoch {

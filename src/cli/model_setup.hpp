@@ -45,6 +45,7 @@ struct TrainOptions {
   float past_noise = -1;                  // -1: the model's default
   std::optional<float> root_past_noise;   // unset: the root's past noise is past_noise
   std::optional<float> root_level_noise;  // unset: no level noise on the root's height and tilt
+  int rollout_levels = 0;                 // rollout length in frames; 0: off
   std::string root_children = "local";    // or "heading": FeaturePipeline's children frame
   std::string feature_scale = "unit";     // or "kinematic": FeaturePipeline::fit's scale
   double smooth_data = 0;                 // seconds: the training takes low-passed first

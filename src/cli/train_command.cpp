@@ -32,6 +32,7 @@ int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions&
   ro.balance = !to.no_balance;
   ro.root_past_noise = to.root_past_noise;    // TrainingRun checks it
   ro.root_level_noise = to.root_level_noise;  // TrainingRun checks it
+  ro.rollout_levels.frames = to.rollout_levels;
   ro.ar_init_least_squares = mo.ar_init == "least-squares";
   ro.resume = to.resume;
   const std::string checkpoint = to.output + ".ckpt";
@@ -69,6 +70,15 @@ int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions&
                   "level noise: %g on the body root's height and tilt, one draw per training row "
                   "for all its past frames",
                   double(*ro.root_level_noise));
+    progress.note(line);
+  }
+  if (ro.rollout_levels.frames > 0) {
+    const TrainingRunOptions::RolloutLevels& r = run.options().rollout_levels;  // resolved
+    char line[200];
+    std::snprintf(line, sizeof line,
+                  "rollout levels: every %d epochs from epoch %d, %g of the rows as rollouts of "
+                  "%d frames, whose root level errors shift the true pasts of extra rows",
+                  r.every, r.from + 1, r.fraction, r.frames);
     progress.note(line);
   }
   if (const ValidationMonitor* monitor = run.validation()) {
@@ -228,6 +238,15 @@ Runner add_train_command(CLI::App& app, std::string& backend_name) {
       "one draw per training row, the same in all its past frames, so that a drifted "
       "pelvis is not carried forward (BVH data; off by default; 0.15 stops a drift on "
       "bandai2, docs/models.md)");
+  train
+      ->add_option("--rollout-levels", to->rollout_levels,
+                   "Train the body root's level back from the model's own drift: every "
+                   "twentieth of the epochs from a fifth of the way (every 10 from epoch 41 of "
+                   "200), rollouts of this many frames from 0.2 of the rows; "
+                   "each trains the true next frame from its true past shifted by the "
+                   "rollout's height and tilt error (BVH data; 0: off, the default; "
+                   "docs/models.md)")
+      ->check(CLI::Range(0, 100000));
   train
       ->add_option("--root-children", to->root_children,
                    "BVH: measure the rotations of the body root's children (thighs, spine) "

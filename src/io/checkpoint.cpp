@@ -53,6 +53,20 @@ void put_training_state(SafetensorsFile& file, const TrainingState& state) {
     file.metadata["crbm.training.previous_averaged_steps"] =
         std::to_string(state.previous_averaged_steps);
   }
+  if (!state.extra_frames.empty()) {  // frame numbers as float32: exact below 2^24
+    const auto count = static_cast<std::int64_t>(state.extra_frames.size());
+    file.tensors.push_back(
+        {"extra.frames", count, 1,
+         std::vector<float>(state.extra_frames.begin(), state.extra_frames.end())});
+    if (!state.extra_dims.empty()) {
+      std::string dims;
+      for (int d : state.extra_dims) dims += (dims.empty() ? "" : ",") + std::to_string(d);
+      file.metadata["crbm.training.extra_dims"] = dims;
+      file.tensors.push_back({"extra.offsets", count,
+                              static_cast<std::int64_t>(state.extra_dims.size()),
+                              state.extra_offsets});
+    }
+  }
   if (state.averaged_steps > 0) {
     for (const auto& a : state.averages)
       file.tensors.push_back({"average." + a.name, a.rows, a.cols, a.values});
@@ -120,6 +134,41 @@ TrainingState get_training_state(const SafetensorsFile& file, const std::string&
           [](const std::string& t, std::size_t* used) { return std::stoll(t, used); });
     if (state.previous_averaged_steps < 0)
       throw FormatError("negative crbm.training.previous_averaged_steps", source, 0);
+  }
+  for (const auto& t : file.tensors) {
+    if (t.name == "extra.frames") {
+      if (t.cols != 1)
+        throw FormatError("extra.frames must be one column, got " + std::to_string(t.cols), source,
+                          0);
+      for (float f : t.data) {
+        if (!(f >= 0) || f >= 16777216.0f || f != std::floor(f))
+          throw FormatError("extra.frames holds a value that is not a frame number", source, 0);
+        state.extra_frames.push_back(static_cast<std::int32_t>(f));
+      }
+    } else if (t.name == "extra.offsets") {
+      state.extra_offsets = t.data;  // its shape is checked against the frames below
+    }
+  }
+  if (const std::string* dims = find_meta(file, "crbm.training.extra_dims")) {
+    const char* key = "crbm.training.extra_dims";
+    std::stringstream list(*dims);
+    std::string item;
+    while (std::getline(list, item, ',')) {
+      int d = 0;
+      parse(item, key, "a comma-separated list of dimensions", source, d,
+            [](const std::string& t, std::size_t* used) { return std::stoi(t, used); });
+      state.extra_dims.push_back(d);
+    }
+    if (state.extra_dims.empty() || dims->back() == ',')
+      throw FormatError(std::string(key) + " '" + *dims + "' is not a comma-separated list", source,
+                        0);
+  }
+  if (state.extra_offsets.size() != state.extra_frames.size() * state.extra_dims.size()) {
+    throw FormatError(
+        "the extra rows' offsets (extra.offsets, " + std::to_string(state.extra_offsets.size()) +
+            " values) do not fit " + std::to_string(state.extra_frames.size()) + " frames and " +
+            std::to_string(state.extra_dims.size()) + " dimensions (crbm.training.extra_dims)",
+        source, 0);
   }
   for (const auto& t : file.tensors) {
     for (const auto& [prefix, list] :

@@ -403,6 +403,7 @@ py::dict epoch_dict(const RunEpoch& e) {
   d["elapsed_seconds"] = e.report.elapsed_seconds;
   d["batches"] = e.report.batches;
   d["frames"] = e.report.frames;
+  d["extra_rows"] = e.report.extra_rows;
   d["averaged_steps"] = e.report.averaged_steps;
   d["repeats"] = e.report.repeats;
   d["repeated_from"] = e.report.repeated_from;
@@ -1381,6 +1382,7 @@ PYBIND11_MODULE(_crbm, m) {
                o.root_past_noise = run["root_past_noise"].cast<float>();  // TrainingRun checks it
              if (!run["root_level_noise"].is_none())
                o.root_level_noise = run["root_level_noise"].cast<float>();  // TrainingRun checks it
+             o.rollout_levels.frames = run["rollout_levels"].cast<int>();   // TrainingRun checks it
              const py::object validation = run["validation"];
              if (!validation.is_none()) o.validation = &data_of(validation);
              auto t = std::make_unique<PyTraining>();

@@ -152,19 +152,6 @@ void contrastive_divergence(Model& model, const Batch& batch, int k, Rng& rng, C
   model.statistics(vn, hp, -scale, true);
 }
 
-namespace {
-
-// splitmix64: a portable generator for the minibatch order (std::shuffle differs between
-// standard libraries; this does not).
-std::uint64_t splitmix64(std::uint64_t& state) {
-  std::uint64_t z = (state += 0x9E3779B97F4A7C15ULL);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  return z ^ (z >> 31);
-}
-
-}  // namespace
-
 Trainer::Trainer(Model& model, const SequenceData& data, const TrainingConfig& config,
                  std::vector<std::int32_t> frames)
     : model_(model),
@@ -261,9 +248,9 @@ Trainer::Trainer(Model& model, const SequenceData& data, const TrainingConfig& c
 }
 
 void Trainer::step(std::int64_t first, std::int64_t count, Rng& rng, float momentum,
-                   float rate_factor) {
+                   float rate_factor, bool extra) {
   Backend& be = model_.backend();
-  const Tensor index = order_.rows(first, count);
+  const Tensor index = (extra ? extra_index_ : order_).rows(first, count);
   Batch batch;
   batch.visible = ws_.visible.rows(0, count);
   be.gather_rows(data_.frames, index, batch.visible);
@@ -283,6 +270,10 @@ void Trainer::step(std::int64_t first, std::int64_t count, Rng& rng, float momen
       be.gaussian(draw, 0.0f, 1.0f, rng.next(draw.size()));
       be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, draw, past_offset_map_, 1.0f, batch.past);
     }
+    if (extra && !extra_map_.empty()) {  // each extra row's own shift, in every past frame
+      be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, extra_offset_rows_.rows(first, count),
+              extra_map_, 1.0f, batch.past);
+    }
   }
   if (model_.label_dim() > 0) {
     batch.labels = ws_.labels.rows(0, count);
@@ -293,8 +284,9 @@ void Trainer::step(std::int64_t first, std::int64_t count, Rng& rng, float momen
     start = ws_.start.rows(0, count);
     be.gather_history(data_.frames, index, 1, start);  // each row's previous frame
   }
-  if (!batch_groups_.empty())
-    batch.label_groups = batch_groups_[static_cast<std::size_t>(first / config_.batch_size)];
+  const auto& groups = extra ? extra_groups_ : batch_groups_;
+  if (!groups.empty())
+    batch.label_groups = groups[static_cast<std::size_t>(first / config_.batch_size)];
   contrastive_divergence(model_, batch, config_.cd_steps, rng, ws_, start);
   for (auto& p : model_.parameters()) {
     be.momentum_update(p.value, p.gradient, p.increment,
@@ -302,6 +294,96 @@ void Trainer::step(std::int64_t first, std::int64_t count, Rng& rng, float momen
                        p.decay ? config_.weight_decay : 0.0f);
   }
   if (config_.average_epochs > 0 && epoch_ >= config_.average_start()) accumulate_average();
+}
+
+void Trainer::set_extra_rows(std::vector<std::int32_t> frames, std::vector<int> dims,
+                             std::vector<float> offsets) {
+  check_extra_rows(frames, dims, offsets);
+  apply_extra_rows(std::move(frames), std::move(dims), std::move(offsets));
+}
+
+void Trainer::check_extra_rows(const std::vector<std::int32_t>& frames,
+                               const std::vector<int>& dims,
+                               const std::vector<float>& offsets) const {
+  const std::int64_t d = data_.dim();
+  for (std::size_t j = 0; j < dims.size(); ++j) {
+    if (dims[j] < 0 || dims[j] >= d || (j > 0 && dims[j] <= dims[j - 1])) {
+      throw InvalidArgument("extra rows: dimension " + std::to_string(dims[j]) +
+                            " is out of range or order (the dimensions ascend, from 0 to " +
+                            std::to_string(d - 1) + ")");
+    }
+  }
+  if (offsets.size() != frames.size() * dims.size()) {
+    throw InvalidArgument("extra rows: " + std::to_string(offsets.size()) + " offsets for " +
+                          std::to_string(frames.size()) + " frames and " +
+                          std::to_string(dims.size()) +
+                          " dimensions (one per frame and dimension)");
+  }
+  for (float v : offsets) {
+    if (!std::isfinite(v)) throw InvalidArgument("extra rows: an offset is not finite");
+  }
+  if (!dims.empty() && !frames.empty() && model_.order() < 1)
+    throw InvalidArgument("extra rows: shifted pasts need a model with history (order >= 1)");
+  std::vector<char> valid(static_cast<std::size_t>(data_.total_frames()), 0);
+  for (auto f : data_.valid_frames(model_.order())) valid[static_cast<std::size_t>(f)] = 1;
+  for (auto f : frames) {
+    if (f < 0 || f >= data_.total_frames() || !valid[static_cast<std::size_t>(f)]) {
+      throw InvalidArgument("extra rows: frame " + std::to_string(f) + " has no " +
+                            std::to_string(model_.order()) + "-frame history inside its sequence");
+    }
+  }
+}
+
+void Trainer::apply_extra_rows(std::vector<std::int32_t> frames, std::vector<int> dims,
+                               std::vector<float> offsets) {
+  Backend& be = model_.backend();
+  const std::size_t m = dims.size(), count = frames.size();
+  const auto batch = static_cast<std::size_t>(config_.batch_size);
+  extra_groups_.clear();
+  if (!label_key_.empty() && count > 0) {
+    // Within each minibatch, rows ordered by label (stably), as the regular minibatches are.
+    std::vector<std::size_t> perm(count);
+    for (std::size_t i = 0; i < count; ++i) perm[i] = i;
+    const auto key = [&](std::size_t i) { return label_key_[static_cast<std::size_t>(frames[i])]; };
+    for (std::size_t first = 0; first < count; first += batch) {
+      const auto begin = perm.begin() + static_cast<std::ptrdiff_t>(first);
+      const auto end = perm.begin() + static_cast<std::ptrdiff_t>(std::min(count, first + batch));
+      std::stable_sort(begin, end, [&](std::size_t a, std::size_t b) { return key(a) < key(b); });
+      std::vector<std::int64_t> starts;
+      for (auto it = begin; it != end; ++it) {
+        if (it == begin || key(*it) != key(*(it - 1))) starts.push_back(it - begin);
+      }
+      extra_groups_.push_back(std::move(starts));
+    }
+    std::vector<std::int32_t> f(count);
+    std::vector<float> o(offsets.size());
+    for (std::size_t i = 0; i < count; ++i) {
+      f[i] = frames[perm[i]];
+      std::copy_n(offsets.begin() + static_cast<std::ptrdiff_t>(perm[i] * m), m,
+                  o.begin() + static_cast<std::ptrdiff_t>(i * m));
+    }
+    frames = std::move(f);
+    offsets = std::move(o);
+  }
+  extra_index_ = Tensor();
+  extra_offset_rows_ = Tensor();
+  extra_map_ = Tensor();
+  if (count > 0) {
+    extra_index_ = be.alloc(static_cast<std::int64_t>(count), 1, DType::kI32);
+    be.upload(extra_index_, frames.data(), frames.size());
+    if (m > 0) {
+      extra_offset_rows_ = be.alloc(static_cast<std::int64_t>(count), static_cast<std::int64_t>(m));
+      be.upload(extra_offset_rows_, offsets.data(), offsets.size());
+      std::vector<float> ones(static_cast<std::size_t>(data_.dim()), 0.0f);
+      for (int j : dims) ones[static_cast<std::size_t>(j)] = 1.0f;
+      const std::vector<float> map = past_offset_map(ones, model_.order());
+      extra_map_ = be.alloc(static_cast<std::int64_t>(m), model_.order() * data_.dim());
+      be.upload(extra_map_, map.data(), map.size());
+    }
+  }
+  extra_frames_ = std::move(frames);
+  extra_dims_ = std::move(dims);
+  extra_offsets_ = std::move(offsets);
 }
 
 void Trainer::accumulate_average() {
@@ -453,6 +535,13 @@ EpochReport Trainer::run_epoch() {
     step(first, std::min(config_.batch_size, n - first), rng, momentum, rate_factor);
     ++batches;
   }
+  // The error sum of the regular rows: the extra ones are not the data's frames as they are.
+  be.copy(ws_.error_sum, health_.row(0));
+  const auto extra = static_cast<std::int64_t>(extra_frames_.size());
+  for (std::int64_t first = 0; first < extra; first += config_.batch_size) {
+    step(first, std::min(config_.batch_size, extra - first), rng, momentum, rate_factor, true);
+    ++batches;
+  }
   // After the last epoch, the averaged parameters become the model's.
   const bool use_average = epoch_ + 1 == config_.epochs && averaged_steps_ > 0;
   if (use_average) {
@@ -461,7 +550,6 @@ EpochReport Trainer::run_epoch() {
   }
   // The error sum and the parameters' sum of squares come back in one download, the one wait of
   // the epoch; a NaN or Inf anywhere in the parameters shows in the second.
-  be.copy(ws_.error_sum, health_.row(0));
   be.fill(health_.row(1), 0.0f);
   for (const auto& p : model_.parameters()) {
     be.sum_squares(p.value, health_.row(2));
@@ -477,6 +565,7 @@ EpochReport Trainer::run_epoch() {
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   report.batches = batches;
   report.frames = n;
+  report.extra_rows = extra;
   if (use_average) report.averaged_steps = averaged_steps_;
   return report;
 }
@@ -521,6 +610,9 @@ TrainingState Trainer::state() const {
     }
     state.previous_averaged_steps = previous.averaged_steps;
   }
+  state.extra_frames = extra_frames_;
+  state.extra_dims = extra_dims_;
+  state.extra_offsets = extra_offsets_;
   const auto& params = model_.parameters();
   for (std::size_t i = 0; i < average_.size(); ++i) {
     state.averages.push_back({params[i].name, average_[i].rows(), average_[i].cols(),
@@ -590,10 +682,12 @@ void Trainer::restore(const TrainingState& state) {
     if (state.previous_averaged_steps > 0)
       previous_means = match(state.previous_averages, "previous epoch's running mean");
   }
+  check_extra_rows(state.extra_frames, state.extra_dims, state.extra_offsets);
   for (std::size_t i = 0; i < params.size(); ++i) {
     model_.backend().upload(params[i].increment, increments[i]->values.data(),
                             increments[i]->values.size());
   }
+  apply_extra_rows(state.extra_frames, state.extra_dims, state.extra_offsets);
   average_.clear();
   averaged_steps_ = 0;
   if (averaging) {

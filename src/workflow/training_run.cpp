@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -8,6 +9,7 @@
 #include "crbm/error.hpp"
 #include "crbm/generation.hpp"
 #include "crbm/io.hpp"
+#include "crbm/rng.hpp"
 #include "crbm/workflow.hpp"
 
 namespace crbm {
@@ -31,6 +33,8 @@ struct TrainingRun::Impl {
   // The epochs from which the rate was halved after a divergence ("E", for a DBN "layer:E"), for
   // the model's info.
   std::vector<std::string> rate_halved_at;
+  // With TrainingRunOptions::rollout_levels: the root's level dimensions the rollouts shift.
+  std::vector<int> rollout_dims;
 
   explicit Impl(Backend& be) : backend(be) {}
   void check_usable() const {
@@ -85,6 +89,82 @@ std::string shortest_text(float value) {
 }
 
 }  // namespace
+
+RolloutOffsets rollout_offsets(Model& model, const SequenceData& data, const std::vector<int>& dims,
+                               int frames, std::int64_t count, const SamplerConfig& config,
+                               float clip, std::uint64_t seed) {
+  const int n = model.order();
+  const std::int64_t d = data.dim();
+  if (n < 1) throw InvalidArgument("rollouts need a model with history (order >= 1)");
+  if (frames < 1) throw InvalidArgument("rollouts need a length of at least 1 frame");
+  if (count < 1) throw InvalidArgument("rollouts need a count of at least 1");
+  if (!(clip > 0) || !std::isfinite(clip))
+    throw InvalidArgument("the rollouts' clip must be positive and finite");
+  if (d != model.visible_dim())
+    throw InvalidArgument("rollouts: the data has " + std::to_string(d) + " dimensions, the " +
+                          model.type() + " " + std::to_string(model.visible_dim()));
+  for (std::size_t j = 0; j < dims.size(); ++j) {
+    if (dims[j] < 0 || dims[j] >= d || (j > 0 && dims[j] <= dims[j - 1]))
+      throw InvalidArgument("rollouts: dimension " + std::to_string(dims[j]) +
+                            " is out of range or order");
+  }
+  std::vector<std::int32_t> room;  // starts with a history and `frames` frames after them
+  for (std::size_t q = 0; q < data.starts.size(); ++q) {
+    const std::int64_t last = data.starts[q] + data.lengths[q] - 1 - frames;
+    for (std::int64_t t = data.starts[q] + n; t <= last; ++t)
+      room.push_back(static_cast<std::int32_t>(t));
+  }
+  if (room.empty()) {
+    throw InvalidArgument("rollouts of " + std::to_string(frames) +
+                          " frames: no sequence has room for them after a " + std::to_string(n) +
+                          "-frame history");
+  }
+  RolloutOffsets out;
+  std::vector<std::int32_t> start(static_cast<std::size_t>(count));
+  std::uint64_t state = seed;
+  for (auto& t : start) t = room[static_cast<std::size_t>(splitmix64(state) % room.size())];
+  out.frames.resize(start.size());
+  for (std::size_t i = 0; i < start.size(); ++i) out.frames[i] = start[i] + frames;
+  Backend& be = model.backend();
+  Tensor index = be.alloc(count, 1, DType::kI32);
+  be.upload(index, start.data(), start.size());
+  Tensor history = be.alloc(count, n * d);
+  be.gather_history(data.frames, index, n, history);
+  Sampler sampler(model, count, config);
+  sampler.set_history(history);
+  Tensor frame = be.alloc(count, d), labels;
+  if (model.label_dim() > 0) labels = be.alloc(count, model.label_dim());
+  std::vector<std::int32_t> at = start;
+  for (int k = 0; k < frames; ++k) {  // each generated frame with the data's labels there
+    if (!labels.empty()) {
+      be.upload(index, at.data(), at.size());
+      be.gather_rows(data.labels, index, labels);
+    }
+    sampler.step(labels, frame);
+    for (auto& t : at) ++t;
+  }
+  // The rollout's last n frames against the true ones before the frame it leads to.
+  be.upload(index, out.frames.data(), out.frames.size());
+  be.gather_history(data.frames, index, n, history);
+  const std::vector<float> rolled = be.download(sampler.history());
+  const std::vector<float> truth = be.download(history);
+  out.offsets.resize(start.size() * dims.size());
+  const std::int64_t w = n * d;
+  for (std::int64_t i = 0; i < count; ++i) {
+    for (std::size_t j = 0; j < dims.size(); ++j) {
+      double sum = 0;
+      for (int f = 0; f < n; ++f) {
+        const auto at_f = static_cast<std::size_t>(i * w + f * d + dims[j]);
+        sum += static_cast<double>(rolled[at_f]) - static_cast<double>(truth[at_f]);
+      }
+      double mean = sum / n;
+      if (!std::isfinite(mean)) mean = 0;
+      out.offsets[static_cast<std::size_t>(i) * dims.size() + j] =
+          static_cast<float>(std::max(-double(clip), std::min(double(clip), mean)));
+    }
+  }
+  return out;
+}
 
 TrainingRunOptions TrainingRunOptions::for_model(const std::string& type) {
   TrainingRunOptions o;
@@ -209,6 +289,31 @@ TrainingRun::TrainingRun(Backend& be, const TrainingData& data, TrainingRunOptio
                            b.frame_dim(), 0.0f, data.motion);
     b.info["root_level_noise"] = shortest_text(*o.root_level_noise);
   }
+  TrainingRunOptions::RolloutLevels& r = o.rollout_levels;
+  if (r.frames < 0) throw InvalidArgument("rollout levels: the length must be >= 0 frames");
+  if (r.every == 0) r.every = std::max(1, o.config.epochs / 20);
+  if (r.from == -1) r.from = o.config.epochs / 5;
+  if (r.frames > 0) {
+    if (b.dbn) throw InvalidArgument("rollout levels are not supported for cdbn");
+    if (!data.motion)
+      throw InvalidArgument("rollout levels need BVH motion (a body root), not feature files");
+    if (b.model->order() < 1) throw InvalidArgument("rollout levels need a model with history");
+    if (!(r.fraction > 0) || !std::isfinite(r.fraction))
+      throw InvalidArgument("rollout levels: the fraction must be positive");
+    if (r.every < 1)
+      throw InvalidArgument("rollout levels: every must be >= 1 epoch (0: the default)");
+    if (r.from < 0) throw InvalidArgument("rollout levels: from must be >= 0 (-1: the default)");
+    if (r.gibbs_steps < 0) throw InvalidArgument("rollout levels: gibbs steps must be >= 0");
+    if (!(r.clip > 0) || !std::isfinite(r.clip))
+      throw InvalidArgument("rollout levels: the clip must be positive and finite");
+    m.rollout_dims = b.pipeline.root_level_dims();
+    if (m.rollout_dims.empty())
+      throw InvalidArgument("rollout levels: the features keep none of the root's levels");
+    std::ostringstream text;
+    text << r.frames << " frames, " << r.fraction << " of the rows, every " << r.every
+         << " epochs from epoch " << r.from + 1;
+    b.info["rollout_levels"] = text.str();
+  }
   if (b.dbn) {
     m.dbn_trainer = std::make_unique<DbnTrainer>(*b.dbn, m.device, o.config);
   } else {
@@ -264,6 +369,21 @@ RunEpoch TrainingRun::train_epoch() {
     out.report = m.dbn_trainer->train_epoch();
   } else {
     out.stage = m.bundle.type;
+    const TrainingRunOptions::RolloutLevels& r = m.options.rollout_levels;
+    const int e = m.trainer->epoch();
+    if (r.frames > 0 && e >= r.from && (e - r.from) % r.every == 0) {
+      // The model's own rollouts now, from its current parameters; a resumed run gets the same
+      // (the rows between refreshes come back with the training state).
+      SamplerConfig sampler = SamplerConfig::for_model(m.bundle.type);
+      sampler.gibbs_steps = r.gibbs_steps;
+      sampler.seed = m.options.config.seed * 0x9E3779B97F4A7C15ULL + static_cast<std::uint64_t>(e);
+      const auto count = std::max<std::int64_t>(
+          1, static_cast<std::int64_t>(
+                 std::llround(r.fraction * static_cast<double>(m.trainer->frames().size()))));
+      RolloutOffsets rows = rollout_offsets(*m.bundle.model, m.device, m.rollout_dims, r.frames,
+                                            count, sampler, r.clip, sampler.seed);
+      m.trainer->set_extra_rows(std::move(rows.frames), m.rollout_dims, std::move(rows.offsets));
+    }
     out.report = m.trainer->train_epoch();
   }
   m.last_epoch = out.report.epoch;

@@ -108,6 +108,28 @@ def test_root_level_noise(gaits, backend_name):
     assert dbn.info["root_level_noise"] == "0.3"
 
 
+def test_rollout_levels(gaits, backend_name):
+    """Extra rows from the model's own rollouts: from a fifth of the epochs, every twentieth (at least 1)."""
+    reports = []
+    base = crbm.train(gaits, "fcrbm", epochs=5, backend=backend_name, progress=False, **SMALL)
+    rolled = crbm.train(gaits, "fcrbm", epochs=5, rollout_levels=6, backend=backend_name, progress=False,
+                        callback=reports.append, **SMALL)
+    assert rolled.info["rollout_levels"] == "6 frames, 0.2 of the rows, every 1 epochs from epoch 2"
+    assert "rollout_levels" not in base.info
+    assert [r["extra_rows"] for r in reports][0] == 0
+    rows = round(0.2 * reports[0]["frames"])
+    assert [r["extra_rows"] for r in reports][1:] == [rows] * 4
+    assert any(not np.allclose(rolled.parameters()[n], v) for n, v in base.parameters().items())
+    again = crbm.train(gaits, "fcrbm", epochs=5, rollout_levels=6, backend=backend_name, progress=False, **SMALL)
+    for name, value in rolled.parameters().items():  # one seed, one run
+        np.testing.assert_array_equal(again.parameters()[name], value)
+    with pytest.raises(ValueError, match="rollout levels are not supported for cdbn"):
+        crbm.train(gaits, "cdbn", epochs=1, rollout_levels=6, backend=backend_name, progress=False,
+                   hyperparameters=SMALL_DBN)
+    with pytest.raises(ValueError, match="the length must be >= 0 frames"):
+        crbm.train(gaits, "fcrbm", epochs=1, rollout_levels=-1, backend=backend_name, **SMALL)
+
+
 def test_validation_and_early_stop(gaits, backend_name):
     held_out = crbm.dataset(gaits.motions[:5], gaits.sequence_styles[:5])  # its own pipeline: refit below
     validation = crbm.load_data  # noqa: F841 (files not needed: map the clips through the model's pipeline)
