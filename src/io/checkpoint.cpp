@@ -27,6 +27,23 @@ void parse(const std::string& text, const char* key, const char* what, const std
   }
 }
 
+// A comma-separated list of whole numbers under metadata `key` (`what` names it in errors).
+std::vector<int> parse_list(const std::string& text, const char* key, const char* what,
+                            const std::string& source) {
+  std::vector<int> out;
+  std::stringstream list(text);
+  std::string item;
+  while (std::getline(list, item, ',')) {
+    int v = 0;
+    parse(item, key, what, source, v,
+          [](const std::string& t, std::size_t* used) { return std::stoi(t, used); });
+    out.push_back(v);
+  }
+  if (out.empty() || text.back() == ',')
+    throw FormatError(std::string(key) + " '" + text + "' is not " + what, source, 0);
+  return out;
+}
+
 }  // namespace
 
 void put_training_state(SafetensorsFile& file, const TrainingState& state) {
@@ -98,24 +115,15 @@ TrainingState get_training_state(const SafetensorsFile& file, const std::string&
   // Files without it were written by a run that had not diverged (or before the key existed).
   if (const std::string* halved = find_meta(file, "crbm.training.rate_halved_at")) {
     const char* key = "crbm.training.rate_halved_at";
-    std::stringstream list(*halved);
-    std::string item;
-    while (std::getline(list, item, ',')) {
-      int e = 0;
-      parse(item, key, "a comma-separated list of epochs", source, e,
-            [](const std::string& t, std::size_t* used) { return std::stoi(t, used); });
-      if (e < 1 || e > state.epoch ||
-          (!state.rate_halved_at.empty() && e < state.rate_halved_at.back()))
+    state.rate_halved_at = parse_list(*halved, key, "a comma-separated list of epochs", source);
+    for (std::size_t k = 0; k < state.rate_halved_at.size(); ++k) {
+      const int e = state.rate_halved_at[k];
+      if (e < 1 || e > state.epoch || (k > 0 && e < state.rate_halved_at[k - 1]))
         throw FormatError(std::string(key) + " '" + *halved +
                               "' must list epochs from 1 to crbm.epoch (" +
                               std::to_string(state.epoch) + ") in order",
                           source, 0);
-      state.rate_halved_at.push_back(e);
     }
-    if (state.rate_halved_at.empty() || halved->back() == ',')
-      throw FormatError(
-          std::string(key) + " '" + *halved + "' is not a comma-separated list of epochs", source,
-          0);
   }
   // Files without them were written by a run that had not averaged (yet).
   if (const std::string* steps = find_meta(file, "crbm.training.averaged_steps")) {
@@ -150,18 +158,8 @@ TrainingState get_training_state(const SafetensorsFile& file, const std::string&
     }
   }
   if (const std::string* dims = find_meta(file, "crbm.training.extra_dims")) {
-    const char* key = "crbm.training.extra_dims";
-    std::stringstream list(*dims);
-    std::string item;
-    while (std::getline(list, item, ',')) {
-      int d = 0;
-      parse(item, key, "a comma-separated list of dimensions", source, d,
-            [](const std::string& t, std::size_t* used) { return std::stoi(t, used); });
-      state.extra_dims.push_back(d);
-    }
-    if (state.extra_dims.empty() || dims->back() == ',')
-      throw FormatError(std::string(key) + " '" + *dims + "' is not a comma-separated list", source,
-                        0);
+    state.extra_dims = parse_list(*dims, "crbm.training.extra_dims",
+                                  "a comma-separated list of dimensions", source);
   }
   if (state.extra_offsets.size() != state.extra_frames.size() * state.extra_dims.size()) {
     throw FormatError(
