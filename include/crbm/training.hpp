@@ -236,6 +236,11 @@ class CRBM_API Trainer {
     std::vector<Tensor> values, increments, average;
     std::int64_t averaged_steps = 0;
   };
+  // Within each minibatch of `frames`, the rows ordered by label key (stably) when the model
+  // groups rows by label (label_key_); returns where each minibatch's label runs begin (empty
+  // otherwise) and, in `moved`, each row's index before.
+  std::vector<std::vector<std::int64_t>> order_by_label(
+      std::vector<std::int32_t>& frames, std::vector<std::size_t>* moved = nullptr) const;
   void check_extra_rows(const std::vector<std::int32_t>& frames, const std::vector<int>& dims,
                         const std::vector<float>& offsets) const;
   void apply_extra_rows(std::vector<std::int32_t> frames, std::vector<int> dims,

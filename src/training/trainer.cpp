@@ -296,6 +296,31 @@ void Trainer::step(std::int64_t first, std::int64_t count, Rng& rng, float momen
   if (config_.average_epochs > 0 && epoch_ >= config_.average_start()) accumulate_average();
 }
 
+std::vector<std::vector<std::int64_t>> Trainer::order_by_label(
+    std::vector<std::int32_t>& frames, std::vector<std::size_t>* moved) const {
+  std::vector<std::vector<std::int64_t>> groups;
+  if (label_key_.empty() || frames.empty()) return groups;
+  const auto key = [&](std::size_t i) { return label_key_[static_cast<std::size_t>(frames[i])]; };
+  const std::size_t count = frames.size(), batch = static_cast<std::size_t>(config_.batch_size);
+  std::vector<std::size_t> perm(count);
+  for (std::size_t i = 0; i < count; ++i) perm[i] = i;
+  for (std::size_t first = 0; first < count; first += batch) {
+    const auto begin = perm.begin() + static_cast<std::ptrdiff_t>(first);
+    const auto end = perm.begin() + static_cast<std::ptrdiff_t>(std::min(count, first + batch));
+    std::stable_sort(begin, end, [&](std::size_t a, std::size_t b) { return key(a) < key(b); });
+    std::vector<std::int64_t> starts;
+    for (auto it = begin; it != end; ++it) {
+      if (it == begin || key(*it) != key(*(it - 1))) starts.push_back(it - begin);
+    }
+    groups.push_back(std::move(starts));
+  }
+  std::vector<std::int32_t> sorted(count);
+  for (std::size_t i = 0; i < count; ++i) sorted[i] = frames[perm[i]];
+  frames = std::move(sorted);
+  if (moved) *moved = std::move(perm);
+  return groups;
+}
+
 void Trainer::set_extra_rows(std::vector<std::int32_t> frames, std::vector<int> dims,
                              std::vector<float> offsets) {
   check_extra_rows(frames, dims, offsets);
@@ -338,31 +363,14 @@ void Trainer::apply_extra_rows(std::vector<std::int32_t> frames, std::vector<int
                                std::vector<float> offsets) {
   Backend& be = model_.backend();
   const std::size_t m = dims.size(), count = frames.size();
-  const auto batch = static_cast<std::size_t>(config_.batch_size);
-  extra_groups_.clear();
-  if (!label_key_.empty() && count > 0) {
-    // Within each minibatch, rows ordered by label (stably), as the regular minibatches are.
-    std::vector<std::size_t> perm(count);
-    for (std::size_t i = 0; i < count; ++i) perm[i] = i;
-    const auto key = [&](std::size_t i) { return label_key_[static_cast<std::size_t>(frames[i])]; };
-    for (std::size_t first = 0; first < count; first += batch) {
-      const auto begin = perm.begin() + static_cast<std::ptrdiff_t>(first);
-      const auto end = perm.begin() + static_cast<std::ptrdiff_t>(std::min(count, first + batch));
-      std::stable_sort(begin, end, [&](std::size_t a, std::size_t b) { return key(a) < key(b); });
-      std::vector<std::int64_t> starts;
-      for (auto it = begin; it != end; ++it) {
-        if (it == begin || key(*it) != key(*(it - 1))) starts.push_back(it - begin);
-      }
-      extra_groups_.push_back(std::move(starts));
-    }
-    std::vector<std::int32_t> f(count);
+  std::vector<std::size_t> moved;  // each row's index before
+  extra_groups_ = order_by_label(frames, &moved);
+  if (!moved.empty()) {
     std::vector<float> o(offsets.size());
     for (std::size_t i = 0; i < count; ++i) {
-      f[i] = frames[perm[i]];
-      std::copy_n(offsets.begin() + static_cast<std::ptrdiff_t>(perm[i] * m), m,
+      std::copy_n(offsets.begin() + static_cast<std::ptrdiff_t>(moved[i] * m), m,
                   o.begin() + static_cast<std::ptrdiff_t>(i * m));
     }
-    frames = std::move(f);
     offsets = std::move(o);
   }
   extra_index_ = Tensor();
@@ -503,25 +511,7 @@ EpochReport Trainer::run_epoch() {
     const std::size_t j = static_cast<std::size_t>(splitmix64(state) % i);
     std::swap(order[i - 1], order[j]);
   }
-  batch_groups_.clear();
-  if (!label_key_.empty()) {
-    const auto key = [&](std::int32_t frame) {
-      return label_key_[static_cast<std::size_t>(frame)];
-    };
-    for (std::size_t first = 0; first < order.size();
-         first += static_cast<std::size_t>(config_.batch_size)) {
-      const auto begin = order.begin() + static_cast<std::ptrdiff_t>(first);
-      const auto end =
-          order.begin() + static_cast<std::ptrdiff_t>(std::min(
-                              order.size(), first + static_cast<std::size_t>(config_.batch_size)));
-      std::stable_sort(begin, end, [&](std::int32_t a, std::int32_t b) { return key(a) < key(b); });
-      std::vector<std::int64_t> starts;
-      for (auto it = begin; it != end; ++it) {
-        if (it == begin || key(*it) != key(*(it - 1))) starts.push_back(it - begin);
-      }
-      batch_groups_.push_back(std::move(starts));
-    }
-  }
+  batch_groups_ = order_by_label(order);
   be.upload(order_, order.data(), order.size());
   Rng rng(config_.seed, /*stream=*/1 + static_cast<std::uint64_t>(e));
   const float momentum = e < config_.momentum_delay ? 0.0f : config_.momentum;
