@@ -182,6 +182,16 @@ crbm_workflow_test(train_root_level_noise_negative "" wf_data
 crbm_workflow_test(train_rollout_levels "" wf_data
   "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 5 --rollout-levels 6 -o ${WF}/rollout.crbm"
   -DEXPECT_RC=0 "-DEXPECT=rollout levels: every 1 epochs from epoch 2, 0.2 of the rows as rollouts of 6 frames.*wrote .*rollout.crbm")
+# Fewer rollouts, refreshed less often; both need --rollout-levels and a fraction in (0, 1].
+crbm_workflow_test(train_rollout_fraction "" wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 5 --rollout-levels 6 --rollout-fraction 0.1 --rollout-every 2 -o ${WF}/rollout_sparse.crbm"
+  -DEXPECT_RC=0 "-DEXPECT=rollout levels: every 2 epochs from epoch 2, 0.1 of the rows as rollouts of 6 frames.*wrote .*rollout_sparse.crbm")
+crbm_workflow_test(train_rollout_fraction_alone "" wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --rollout-fraction 0.1 -o ${WF}/never_fraction.crbm"
+  -DEXPECT_RC=nonzero "-DEXPECT=--rollout-fraction requires --rollout-levels" -DNO_FILE=${WF}/never_fraction.crbm)
+crbm_workflow_test(train_rollout_fraction_range "" wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --rollout-levels 6 --rollout-fraction 1.5 -o ${WF}/never_fraction.crbm"
+  -DEXPECT_RC=nonzero "-DEXPECT=--rollout-fraction: Value 1.5 not in range" -DNO_FILE=${WF}/never_fraction.crbm)
 crbm_workflow_test(train_rollout_levels_cdbn "" wf_data
   "-DARGS=train --model cdbn --data ${WF}/data --hidden 20 --hidden2 10 --order 2 --order2 2 --epochs 1 --rollout-levels 6 -o ${WF}/never_rollout_dbn.crbm"
   -DEXPECT_RC=1 "-DEXPECT=rollout levels are not supported for cdbn" -DNO_FILE=${WF}/never_rollout_dbn.crbm)

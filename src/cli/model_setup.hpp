@@ -14,6 +14,7 @@
 #include "crbm/generation.hpp"
 #include "crbm/model_factory.hpp"
 #include "crbm/training.hpp"
+#include "crbm/workflow.hpp"
 
 namespace crbm::cli {
 
@@ -46,9 +47,11 @@ struct TrainOptions {
   std::optional<float> root_past_noise;   // unset: the root's past noise is past_noise
   std::optional<float> root_level_noise;  // unset: no level noise on the root's height and tilt
   int rollout_levels = 0;                 // rollout length in frames; 0: off
-  std::string root_children = "local";    // or "heading": FeaturePipeline's children frame
-  std::string feature_scale = "unit";     // or "kinematic": FeaturePipeline::fit's scale
-  double smooth_data = 0;                 // seconds: the training takes low-passed first
+  double rollout_fraction = TrainingRunOptions::RolloutLevels{}.fraction;  // rollouts per refresh
+  int rollout_every = 0;                // epochs between refreshes; 0: epochs / 20
+  std::string root_children = "local";  // or "heading": FeaturePipeline's children frame
+  std::string feature_scale = "unit";   // or "kinematic": FeaturePipeline::fit's scale
+  double smooth_data = 0;               // seconds: the training takes low-passed first
   std::uint64_t seed = 1;
   int checkpoint_every = 0;
   std::string resume;

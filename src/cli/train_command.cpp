@@ -33,6 +33,8 @@ int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions&
   ro.root_past_noise = to.root_past_noise;    // TrainingRun checks it
   ro.root_level_noise = to.root_level_noise;  // TrainingRun checks it
   ro.rollout_levels.frames = to.rollout_levels;
+  ro.rollout_levels.fraction = to.rollout_fraction;
+  ro.rollout_levels.every = to.rollout_every;
   ro.ar_init_least_squares = mo.ar_init == "least-squares";
   ro.resume = to.resume;
   const std::string checkpoint = to.output + ".ckpt";
@@ -247,6 +249,18 @@ Runner add_train_command(CLI::App& app, std::string& backend_name) {
                    "rollout's height and tilt error (BVH data; 0: off, the default; "
                    "docs/models.md)")
       ->check(CLI::Range(0, 100000));
+  train
+      ->add_option("--rollout-fraction", to->rollout_fraction,
+                   "With --rollout-levels: rollouts per refresh, as a fraction of the training "
+                   "rows (0.2; fewer cost less training time)")
+      ->check(CLI::Range(1e-6, 1.0))
+      ->needs("--rollout-levels");
+  train
+      ->add_option("--rollout-every", to->rollout_every,
+                   "With --rollout-levels: epochs between the rollouts' refreshes (0: a twentieth "
+                   "of the epochs, at least 1)")
+      ->check(CLI::Range(0, 1000000))
+      ->needs("--rollout-levels");
   train
       ->add_option("--root-children", to->root_children,
                    "BVH: measure the rotations of the body root's children (thighs, spine) "

@@ -128,6 +128,16 @@ def test_rollout_levels(gaits, backend_name):
                    hyperparameters=SMALL_DBN)
     with pytest.raises(ValueError, match="the length must be >= 0 frames"):
         crbm.train(gaits, "fcrbm", epochs=1, rollout_levels=-1, backend=backend_name, **SMALL)
+    # Fewer rollouts, refreshed less often: the count follows the fraction.
+    fewer = []
+    sparse = crbm.train(gaits, "fcrbm", epochs=5, rollout_levels=6, rollout_fraction=0.1, rollout_every=2,
+                        backend=backend_name, progress=False, callback=fewer.append, **SMALL)
+    assert sparse.info["rollout_levels"] == "6 frames, 0.1 of the rows, every 2 epochs from epoch 2"
+    assert [r["extra_rows"] for r in fewer] == [0] + [round(0.1 * fewer[0]["frames"])] * 4
+    with pytest.raises(ValueError, match="the fraction must be positive"):
+        crbm.train(gaits, "fcrbm", epochs=1, rollout_levels=6, rollout_fraction=0, backend=backend_name, **SMALL)
+    with pytest.raises(ValueError, match="every must be >= 1 epoch"):
+        crbm.train(gaits, "fcrbm", epochs=1, rollout_levels=6, rollout_every=-1, backend=backend_name, **SMALL)
 
 
 def test_validation_and_early_stop(gaits, backend_name):
