@@ -2,7 +2,9 @@
 # Blends, transitions and a long run from each model, measured by `crbm evaluate` against real
 # takes (docs/evaluation.md defines the measures):
 #   - per PAIR a+b, a 50/50 blend (`--blend a=0.5,b=0.5`, FRAMES frames): does it lie between the
-#     two styles in speed and in pose?
+#     two styles' real takes in speed and in pose? Each style of the pairs is generated alone
+#     too (FRAMES frames, the same seed), so the report also says where the blend lies between
+#     the model's own two styles (a diagnostic; the check is the takes');
 #   - per PAIR, a transition (a from frame 0, b from FRAMES/2, `--crossfade 60`): its largest
 #     joint step over the data's largest (at most 1: no jump);
 #   - one clip of LONG frames through every style in turn, each for LONG/styles frames and
@@ -35,6 +37,9 @@ trap 'rm -rf "$work"' EXIT
 for model in "$@"; do
   out=$work/$(basename "$model" .crbm)
   mkdir -p "$out"
+  for style in $(tr ' +' '\n\n' <<< "$pairs" | sort -u); do
+    "$crbm" generate "$model" --frames "$frames" --seed "$seed" --style "$style" -o "$out/$style.bvh" > /dev/null
+  done
   for pair in $pairs; do
     a=${pair%+*} b=${pair#*+}
     "$crbm" generate "$model" --frames "$frames" --seed "$seed" --blend "$a=0.5,$b=0.5" -o "$out/blend_${a}_$b.bvh" > /dev/null
@@ -48,7 +53,7 @@ for model in "$@"; do
   for i in "${!styles[@]}"; do keys+="${keys:+,}${styles[$i]}@$((i * step))"; done
   "$crbm" generate "$model" --frames "$long" --seed "$seed" --transition "$keys" --crossfade 60 \
     -o "$out/long_run.bvh" > /dev/null
-  echo "== $model (generation seed $seed; blends and transitions of $frames frames: $pairs; a $long-frame run through ${styles[*]})"
+  echo "== $model (generation seed $seed; blends, transitions and their styles alone, $frames frames each: $pairs; a $long-frame run through ${styles[*]})"
   # shellcheck disable=SC2086
   "$crbm" evaluate "$out" --style "$out/long_run.bvh=${styles[0]}>${styles[-1]}" --reference $reference \
     "${classifier[@]}" $json

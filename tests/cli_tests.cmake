@@ -315,13 +315,14 @@ set_tests_properties(cpu.workflow.pick_by_motion PROPERTIES FIXTURES_REQUIRED "w
   PASS_REGULAR_EXPRESSION "m.crbm: \\(speed within 10%, skate at most 1.3x, recognised\\): [0-5] of 5 styles meet them.*best: .*m.crbm")
 
 # bench/generation_checks.sh (blends, transitions and a long run; docs/quality.md) on the same model;
-# with no clip of a single style, `crbm evaluate` prints no per-style table.
+# the pair's styles are generated alone too: the per-style table holds those two (and no third),
+# and the blend's line says where it lies between them.
 add_test(NAME cpu.workflow.generation_checks COMMAND bash ${PROJECT_SOURCE_DIR}/bench/generation_checks.sh
   --frames 60 --long 150 --pairs normal+brisk --reference ${WF}/data ${WF}/m.crbm)
 set_tests_properties(cpu.workflow.generation_checks PROPERTIES FIXTURES_REQUIRED "wf_model;wf_data"
   LABELS "cpu;cli;workflow" ENVIRONMENT "CRBM=$<TARGET_FILE:crbm_cli>;CRBM_BACKEND=cpu"
-  FAIL_REGULAR_EXPRESSION "\\| style \\| clips|overall: "
-  PASS_REGULAR_EXPRESSION "a 150-frame run through .*blend blend_normal_brisk.bvh \\(normal \\+ brisk\\): speed at -?[0-9.]+, pose at -?[0-9.]+.*transition long_run.bvh \\([a-z]+ -> [a-z]+\\): largest step [0-9.]+x.*transition transition_normal_brisk.bvh \\(normal -> brisk\\): largest step [0-9.]+x")
+  FAIL_REGULAR_EXPRESSION "\\| tired \\| "
+  PASS_REGULAR_EXPRESSION "a 150-frame run through .*\\| brisk \\| 1 \\| .*\\| normal \\| 1 \\| .*blend blend_normal_brisk.bvh \\(normal \\+ brisk\\): speed at -?[0-9.]+, pose at -?[0-9.]+ of the way from normal to brisk: (not )?between; from the generated normal to brisk: speed at -?[0-9.]+, pose at -?[0-9.]+.*transition long_run.bvh \\([a-z]+ -> [a-z]+\\): largest step [0-9.]+x.*transition transition_normal_brisk.bvh \\(normal -> brisk\\): largest step [0-9.]+x")
 
 # Motion quality on the shared takes at a short budget (20 epochs, ~35 s): speed and foot skate
 # against the validation takes, and a 10,000-frame run that must not diverge or freeze. The

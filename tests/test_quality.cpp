@@ -138,6 +138,29 @@ TEST_CASE("evaluate_motion: real takes against themselves, a blend, a transition
   REQUIRE(r.blends.size() == 1);
   CHECK(std::fabs(r.blends[0].speed_position) < 0.1);
   CHECK(std::fabs(r.blends[0].pose_position) < 0.25);
+  // The generated styles are the reference's copies, so the own-style positions are the same.
+  CHECK(r.blends[0].own_styles);
+  CHECK(r.blends[0].own_speed_position == Approx(r.blends[0].speed_position).margin(1e-9));
+  CHECK(r.blends[0].own_pose_position == Approx(r.blends[0].pose_position).margin(1e-9));
+  {
+    // Against generated styles of their own: the blend is the generated normal clip itself, so
+    // it sits at the generated normal's end (0), while the reference's positions stay.
+    const Motion own_normal = synthetic_gait(0, 240, 9), own_brisk = synthetic_gait(1, 240, 5);
+    const QualityReport own = evaluate_motion({{"normal", "normal", own_normal},
+                                               {"brisk", "brisk", own_brisk},
+                                               {"blend", "normal+brisk", own_normal}},
+                                              reference);
+    REQUIRE(own.blends.size() == 1);
+    CHECK(own.blends[0].own_styles);
+    CHECK(own.blends[0].own_speed_position == Approx(0).margin(1e-12));
+    CHECK(own.blends[0].own_pose_position == Approx(0).margin(1e-12));
+    CHECK(own.blends[0].speed_position == Approx(r.blends[0].speed_position).margin(1e-12));
+    // Without generated clips of both styles there is no own-style position.
+    const QualityReport alone = evaluate_motion(
+        {{"normal", "normal", own_normal}, {"blend", "normal+brisk", own_normal}}, reference);
+    REQUIRE(alone.blends.size() == 1);
+    CHECK_FALSE(alone.blends[0].own_styles);
+  }
   REQUIRE(r.transitions.size() == 1);
   CHECK(r.transitions[0].jump <= 1.0);
   // The per-style targets: the copies meet them all; a style 20% too fast, or skating 1.5x, or

@@ -129,11 +129,16 @@ struct StyleQuality {
 };
 
 /// A 50/50 blend "a+b": where its speed and its style statistics lie on the way from a to b (0 at
-/// a, 1 at b; between means in [0, 1]).
+/// a, 1 at b; between means in [0, 1]), a and b being the reference takes of the two styles.
+/// When the generated clips also hold finite clips of a and of b (the model's own styles), the
+/// same positions on the way from those: a diagnostic that tells a blend that leans to one style
+/// from one whose styles are off. `between` is the reference's alone.
 struct BlendQuality {
   std::string name, a, b;
   double speed_position = 0, pose_position = 0;
-  bool between = false;  ///< both positions in [0, 1]
+  bool between = false;     ///< both positions in [0, 1]
+  bool own_styles = false;  ///< the generated clips hold finite clips of a and b
+  double own_speed_position = 0, own_pose_position = 0;  ///< from those (own_styles only)
 };
 
 /// A transition "a>b": its largest joint step over the reference's largest (<= 1: no jump).

@@ -94,9 +94,14 @@ int run_evaluate(const EvaluateOptions& o) {
         targets.missed.empty() ? "" : "; missed: ", join(targets.missed).c_str());
   }
   for (const BlendQuality& b : r.blends) {
-    std::printf("blend %s (%s + %s): speed at %.2f, pose at %.2f of the way from %s to %s: %s\n",
+    std::printf("blend %s (%s + %s): speed at %.2f, pose at %.2f of the way from %s to %s: %s",
                 b.name.c_str(), b.a.c_str(), b.b.c_str(), b.speed_position, b.pose_position,
                 b.a.c_str(), b.b.c_str(), b.between ? "between" : "not between");
+    if (b.own_styles) {
+      std::printf("; from the generated %s to %s: speed at %.2f, pose at %.2f", b.a.c_str(),
+                  b.b.c_str(), b.own_speed_position, b.own_pose_position);
+    }
+    std::printf("\n");
   }
   for (const TransitionQuality& t : r.transitions) {
     std::printf(

@@ -396,6 +396,11 @@ double position_between(const std::vector<double>& a, const std::vector<double>&
   return den > 0 ? num / den : 0.5;
 }
 
+// Where speed x lies on the way from a to b (0.5 when a and b are the same).
+double speed_between(double a, double b, double x) {
+  return std::fabs(b - a) > 1e-12 ? (x - a) / (b - a) : 0.5;
+}
+
 }  // namespace
 
 int reference_body_root(const std::vector<LabelledClip>& reference) {
@@ -498,6 +503,13 @@ QualityReport evaluate_motion(const std::vector<LabelledClip>& generated,
   // The generated clips.
   std::vector<StyleQuality> quality(styles);
   std::vector<MeasureSums> generated_sums(styles);
+  std::vector<std::vector<std::vector<double>>> generated_window_rows(styles);
+  struct BlendMeasure {  // a blend's speed and mean style row, for its own-style positions
+    std::size_t blend, a, b;
+    double speed;
+    std::vector<double> pose;
+  };
+  std::vector<BlendMeasure> blend_measures;
   for (std::size_t s = 0; s < styles; ++s) {
     StyleQuality& q = quality[s];
     q.style = names[s];
@@ -522,13 +534,14 @@ QualityReport evaluate_motion(const std::vector<LabelledClip>& generated,
       if (plus != std::string::npos) {
         BlendQuality q{c.name, a, b};
         if (m.finite) {
-          const double sa = style_mean[ia].root_speed, sb = style_mean[ib].root_speed;
-          q.speed_position = std::fabs(sb - sa) > 1e-12 ? (m.root_speed - sa) / (sb - sa) : 0.5;
-          q.pose_position =
-              position_between(style_pose[ia], style_pose[ib],
-                               mean_row(style_windows(c.motion, m, window_frames(c.motion))));
+          const std::vector<double> pose =
+              mean_row(style_windows(c.motion, m, window_frames(c.motion)));
+          q.speed_position =
+              speed_between(style_mean[ia].root_speed, style_mean[ib].root_speed, m.root_speed);
+          q.pose_position = position_between(style_pose[ia], style_pose[ib], pose);
           q.between = q.speed_position >= 0 && q.speed_position <= 1 && q.pose_position >= 0 &&
                       q.pose_position <= 1;
+          blend_measures.push_back({report.blends.size(), ia, ib, m.root_speed, pose});
         }
         report.blends.push_back(q);
       } else {
@@ -550,10 +563,21 @@ QualityReport evaluate_motion(const std::vector<LabelledClip>& generated,
     ++q.finite;
     ++report.finite;
     generated_sums[s].add(m);
-    const bool hit = classifier.classify(style_windows(c.motion, m, window_frames(c.motion))) ==
-                     static_cast<int>(s);
+    const auto windows = style_windows(c.motion, m, window_frames(c.motion));
+    generated_window_rows[s].insert(generated_window_rows[s].end(), windows.begin(), windows.end());
+    const bool hit = classifier.classify(windows) == static_cast<int>(s);
     q.recognised += hit;
     report.recognised += hit;
+  }
+  // The blends against the model's own styles: the generated clips of a and b.
+  for (const BlendMeasure& bm : blend_measures) {
+    if (generated_window_rows[bm.a].empty() || generated_window_rows[bm.b].empty()) continue;
+    BlendQuality& q = report.blends[bm.blend];
+    q.own_styles = true;
+    q.own_speed_position = speed_between(generated_sums[bm.a].mean().root_speed,
+                                         generated_sums[bm.b].mean().root_speed, bm.speed);
+    q.own_pose_position = position_between(mean_row(generated_window_rows[bm.a]),
+                                           mean_row(generated_window_rows[bm.b]), bm.pose);
   }
   int measured = 0;
   for (std::size_t s = 0; s < styles; ++s) {

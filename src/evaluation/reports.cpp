@@ -118,7 +118,12 @@ std::string quality_report_json(const QualityReport& r, const MotionTargets& tar
       << json_escape(b.a) << "\", \"b\": \"" << json_escape(b.b)
       << "\", \"speed_position\": " << b.speed_position
       << ", \"pose_position\": " << b.pose_position
-      << ", \"between\": " << (b.between ? "true" : "false") << "}";
+      << ", \"between\": " << (b.between ? "true" : "false");
+    if (b.own_styles) {
+      j << ", \"own_speed_position\": " << b.own_speed_position
+        << ", \"own_pose_position\": " << b.own_pose_position;
+    }
+    j << "}";
   }
   j << "], \"transitions\": [";
   for (std::size_t i = 0; i < r.transitions.size(); ++i) {
