@@ -324,6 +324,17 @@ set_tests_properties(cpu.workflow.generation_checks PROPERTIES FIXTURES_REQUIRED
   FAIL_REGULAR_EXPRESSION "\\| tired \\| "
   PASS_REGULAR_EXPRESSION "a 150-frame run through .*\\| brisk \\| 1 \\| .*\\| normal \\| 1 \\| .*blend blend_normal_brisk.bvh \\(normal \\+ brisk\\): speed at -?[0-9.]+, pose at -?[0-9.]+ of the way from normal to brisk: (not )?between; from the generated normal to brisk: speed at -?[0-9.]+, pose at -?[0-9.]+.*transition long_run.bvh \\([a-z]+ -> [a-z]+\\): largest step [0-9.]+x.*transition transition_normal_brisk.bvh \\(normal -> brisk\\): largest step [0-9.]+x")
 
+# bench/blend_curve.sh: blends at each weight against the takes and the model's own two styles; a
+# missing style argument is a usage error.
+add_test(NAME cpu.workflow.blend_curve COMMAND bash ${PROJECT_SOURCE_DIR}/bench/blend_curve.sh
+  --frames 60 --steps 4 --reference ${WF}/data ${WF}/m.crbm normal brisk)
+set_tests_properties(cpu.workflow.blend_curve PROPERTIES FIXTURES_REQUIRED "wf_model;wf_data"
+  LABELS "cpu;cli;workflow" ENVIRONMENT "CRBM=$<TARGET_FILE:crbm_cli>;CRBM_BACKEND=cpu"
+  PASS_REGULAR_EXPRESSION "normal to brisk, generation seed 1, 60 frames per clip.*\\| 0.250 \\| -?[0-9.]+ \\| -?[0-9.]+ \\| -?[0-9.]+ \\| -?[0-9.]+ \\| (not )?between \\|.*\\| 0.500 \\| .*\\| 0.750 \\| -?[0-9.]+ \\| -?[0-9.]+ \\| -?[0-9.]+ \\| -?[0-9.]+ \\| (not )?between \\|")
+crbm_cli_test(cpu.cli.blend_curve_usage "cpu;cli" -DPROGRAM=bash
+  "-DARGS=${PROJECT_SOURCE_DIR}/bench/blend_curve.sh --reference ${WF}/data ${WF}/m.crbm normal"
+  -DEXPECT_RC=2 "-DEXPECT=^usage: .*blend_curve.sh .*MODEL A B")
+
 # Motion quality on the shared takes at a short budget (20 epochs, ~35 s): speed and foot skate
 # against the validation takes, and a 10,000-frame run that must not diverge or freeze. The
 # limits (mean |speed error| 0.15, mean skate ratio 1.6) are about twice the worst of training
