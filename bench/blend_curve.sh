@@ -38,9 +38,12 @@ for ((i = 1; i < steps; ++i)); do
   "$crbm" generate "$model" --frames "$frames" --seed "$seed" --blend "$a=$wa,$b=$w" -o "$work/w$w.bvh" > /dev/null
   labels+=(--style "$work/w$w.bvh=$a+$b")
 done
+# shellcheck disable=SC2086
+report=$("$crbm" evaluate "$work" "${labels[@]}" --reference $reference "${classifier[@]}")
+rows=$(sed -n "s/^blend w\([0-9.]*\)\.bvh .*: speed at \(-\{0,1\}[0-9.]*\), pose at \(-\{0,1\}[0-9.]*\) of the way from [^:]*: \([a-z ]*\); from the generated .*: speed at \(-\{0,1\}[0-9.]*\), pose at \(-\{0,1\}[0-9.]*\)$/| \1 | \2 | \3 | \5 | \6 | \4 |/p" <<< "$report")
+# A clip of A or B alone that is not finite leaves no own scale: say so rather than print no rows.
+[[ -n $rows ]] || { echo "$0: no blend could be placed between the model's own $a and $b:" >&2; echo "$report" >&2; exit 1; }
 echo "== $model ($a to $b, generation seed $seed, $frames frames per clip; positions 0 at $a, 1 at $b)"
 echo "| $b's weight | speed, takes | pose, takes | speed, own | pose, own | between the takes |"
 echo "|---|---|---|---|---|---|"
-# shellcheck disable=SC2086
-"$crbm" evaluate "$work" "${labels[@]}" --reference $reference "${classifier[@]}" |
-  sed -n "s/^blend w\([0-9.]*\)\.bvh .*: speed at \(-\{0,1\}[0-9.]*\), pose at \(-\{0,1\}[0-9.]*\) of the way from [^:]*: \([a-z ]*\); from the generated .*: speed at \(-\{0,1\}[0-9.]*\), pose at \(-\{0,1\}[0-9.]*\)$/| \1 | \2 | \3 | \5 | \6 | \4 |/p"
+echo "$rows"

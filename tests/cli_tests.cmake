@@ -192,6 +192,9 @@ crbm_workflow_test(train_rollout_fraction_alone "" wf_data
 crbm_workflow_test(train_rollout_fraction_range "" wf_data
   "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --rollout-levels 6 --rollout-fraction 1.5 -o ${WF}/never_fraction.crbm"
   -DEXPECT_RC=nonzero "-DEXPECT=--rollout-fraction: Value 1.5 not in range" -DNO_FILE=${WF}/never_fraction.crbm)
+crbm_workflow_test(train_rollout_fraction_zero "" wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --rollout-levels 6 --rollout-fraction 0 -o ${WF}/never_fraction.crbm"
+  -DEXPECT_RC=1 "-DEXPECT=rollout levels: the fraction must be positive" -DNO_FILE=${WF}/never_fraction.crbm)
 crbm_workflow_test(train_rollout_levels_cdbn "" wf_data
   "-DARGS=train --model cdbn --data ${WF}/data --hidden 20 --hidden2 10 --order 2 --order2 2 --epochs 1 --rollout-levels 6 -o ${WF}/never_rollout_dbn.crbm"
   -DEXPECT_RC=1 "-DEXPECT=rollout levels are not supported for cdbn" -DNO_FILE=${WF}/never_rollout_dbn.crbm)

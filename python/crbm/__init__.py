@@ -106,7 +106,7 @@ class Training:
 
     def __init__(self, data, model="fcrbm", *, preset=None, backend=None, epochs=None, batch_size=None,
                  cd_steps=None, weight_decay=None, momentum=None, momentum_delay=None, past_noise=None,
-                 root_past_noise=None, root_level_noise=None, rollout_levels=0, rollout_fraction=0.2,
+                 root_past_noise=None, root_level_noise=None, rollout_levels=0, rollout_fraction=None,
                  rollout_every=0, learning_rate_scale=None, rate_decay_epochs=None, final_rate_fraction=None,
                  average_epochs=None, divergence_retries=None, chain_start=None, seed=1, balance=True,
                  ar_init="random", resume=None, checkpoint=None, checkpoint_every=0,
@@ -123,7 +123,8 @@ class Training:
                "patience": int(patience),
                "root_past_noise": None if root_past_noise is None else float(root_past_noise),
                "root_level_noise": None if root_level_noise is None else float(root_level_noise),
-               "rollout_levels": int(rollout_levels), "rollout_fraction": float(rollout_fraction),
+               "rollout_levels": int(rollout_levels),
+               "rollout_fraction": None if rollout_fraction is None else float(rollout_fraction),
                "rollout_every": int(rollout_every)}
         hyper = dict(hyperparameters or {})
         hyper.update(model_keywords)
@@ -222,7 +223,7 @@ def train(data, model="fcrbm", *, callback=None, progress=None, **options):
     training row for all its past frames; BVH data), rollout_levels (a rollout length in frames: the
     root's level errors of the model's own rollouts shift the true pasts of extra training rows, so
     that generation does not carry a drifted pelvis on; BVH data; 0: off; rollout_fraction, the
-    rollouts per refresh as a fraction of the rows, 0.2; rollout_every, the epochs between
+    rollouts per refresh as a fraction of the rows, None: 0.2; rollout_every, the epochs between
     refreshes, 0: a twentieth of the epochs), learning_rate_scale,
     rate_decay_epochs,
     final_rate_fraction, average_epochs (the model is the mean of the parameters over the last N

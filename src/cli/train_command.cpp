@@ -253,7 +253,7 @@ Runner add_train_command(CLI::App& app, std::string& backend_name) {
       ->add_option("--rollout-fraction", to->rollout_fraction,
                    "With --rollout-levels: rollouts per refresh, as a fraction of the training "
                    "rows (0.2; fewer cost less training time)")
-      ->check(CLI::Range(1e-6, 1.0))
+      ->check(CLI::Range(0.0, 1.0))  // 0: TrainingRun refuses it, with the reason
       ->needs("--rollout-levels");
   train
       ->add_option("--rollout-every", to->rollout_every,

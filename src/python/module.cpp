@@ -1383,7 +1383,8 @@ PYBIND11_MODULE(_crbm, m) {
              if (!run["root_level_noise"].is_none())
                o.root_level_noise = run["root_level_noise"].cast<float>();  // TrainingRun checks it
              o.rollout_levels.frames = run["rollout_levels"].cast<int>();   // TrainingRun checks it
-             o.rollout_levels.fraction = run["rollout_fraction"].cast<double>();
+             if (!run["rollout_fraction"].is_none())
+               o.rollout_levels.fraction = run["rollout_fraction"].cast<double>();
              o.rollout_levels.every = run["rollout_every"].cast<int>();
              const py::object validation = run["validation"];
              if (!validation.is_none()) o.validation = &data_of(validation);

@@ -206,7 +206,7 @@ def test_evaluation_matches_the_cli(quick_model, gait_folder, tmp_path, cli):
     gen.mkdir()
     for style in quick_model.styles[:3]:
         crbm.write_bvh(gen / (style + ".bvh"), quick_model.generate(90, style=style))
-    a, b, c = quick_model.styles[:3]
+    a, b = quick_model.styles[:2]
     crbm.write_bvh(gen / f"blend_{a}_{b}.bvh", quick_model.generate(90, blend={a: 0.5, b: 0.5}))
     ours = crbm.evaluate([gen], [gait_folder], html=tmp_path / "q.html")
     theirs = cli.json("evaluate", gen, "--reference", gait_folder)
