@@ -200,20 +200,39 @@ TEST_CASE("seed_histories takes the middle of each style's first long-enough seq
 TEST_CASE("MotionStream frame by frame gives the pipeline's whole clip, root path and all",
           "[library][motion]") {
   const MotionDataset d = synthetic_gait_dataset(1, 120, 3);
-  const std::vector<HostSequence> seqs = d.sequences();
-  const HostSequence& s = seqs.front();
-  const Motion whole = d.pipeline.to_motion(d.pipeline.denormalize(s.frames), s.rows,
-                                            RootOrigin{0.3, 1.0, -2.0}, 1.0 / 60);
-  MotionStream stream(d.pipeline, 1.0 / 60, RootOrigin{0.3, 1.0, -2.0});
-  stream.push_frames(s.frames);
-  const Motion& m = stream.motion();
-  REQUIRE(m.frames == whole.frames);
-  CHECK(m.frame_time == whole.frame_time);
-  REQUIRE(m.values.size() == whole.values.size());
-  for (std::size_t i = 0; i < m.values.size(); ++i)
-    REQUIRE(m.values[i] == Approx(whole.values[i]).margin(1e-9));
-  CHECK_THROWS_WITH(stream.push_frames(std::vector<float>(3, 0.0f)),
-                    Catch::Contains("not whole frames"));
+  for (const RootVelocity velocity : {RootVelocity::kRoot, RootVelocity::kFoot}) {
+    INFO("root velocity " << root_velocity_name(velocity));
+    FeaturePipeline p(d.pipeline.skeleton(), 1, -1, false, velocity);
+    const std::vector<double> raw = p.raw_features(d.takes[0].motion);
+    p.fit({raw});
+    const std::vector<float> features = p.normalize(raw);
+    const auto rows = static_cast<std::int64_t>(features.size()) / p.dim();
+    RootOrigin end;
+    const Motion whole =
+        p.to_motion(p.denormalize(features), rows, RootOrigin{0.3, 1.0, -2.0}, 1.0 / 60, &end);
+    MotionStream stream(p, 1.0 / 60, RootOrigin{0.3, 1.0, -2.0});
+    stream.push_frames(features);
+    const Motion& m = stream.motion();
+    REQUIRE(m.frames == whole.frames);
+    CHECK(m.frame_time == whole.frame_time);
+    REQUIRE(m.values.size() == whole.values.size());
+    for (std::size_t i = 0; i < m.values.size(); ++i)
+      REQUIRE(m.values[i] == Approx(whole.values[i]).margin(1e-9));
+    // Both say where the next frame starts, as advance() through every frame does.
+    RootOrigin advanced{0.3, 1.0, -2.0};
+    const std::vector<double> back = p.denormalize(features);
+    for (std::int64_t f = 0; f < rows; ++f)
+      advanced = p.advance(advanced, back.data() + f * p.raw_dim());
+    for (const RootOrigin& o : {stream.origin(), end}) {
+      CHECK(o.heading == Approx(advanced.heading).margin(1e-12));
+      CHECK(o.x == Approx(advanced.x).margin(1e-9));
+      CHECK(o.z == Approx(advanced.z).margin(1e-9));
+      CHECK(o.anchor == advanced.anchor);
+    }
+    CHECK((advanced.anchor >= 0) == (velocity == RootVelocity::kFoot));
+    CHECK_THROWS_WITH(stream.push_frames(std::vector<float>(3, 0.0f)),
+                      Catch::Contains("not whole frames"));
+  }
 }
 
 TEST_CASE("the training state goes into a file and back, and a mismatched one is refused",
@@ -328,50 +347,58 @@ TEST_CASE("continuing a clip: its last frames are the history and the root goes 
           "[library][generation][motion]") {
   CRBM_BACKEND_UNDER_TEST(be);
   const MotionDataset d = synthetic_gait_dataset(1, 200, 4);
-  ModelBundle b;
-  static_cast<ModelStack&>(b) = make_model(be, "fcrbm",
-                                           {{"visible", std::to_string(d.pipeline.dim())},
-                                            {"labels", std::to_string(d.styles.size())},
-                                            {"order", "3"},
-                                            {"hidden", "20"},
-                                            {"factors", "10"},
-                                            {"style_features", "4"}});
-  b.has_pipeline = true;
-  b.pipeline = d.pipeline;
-  b.styles = d.styles;
-  const Motion& take = d.takes[1].motion;
-  b.info["frame_time"] = std::to_string(take.frame_time);
-  Motion clip = take;  // its first 120 frames
-  clip.frames = 120;
-  clip.values.resize(static_cast<std::size_t>(120 * take.skeleton.channel_count));
-  const ModelBundle::Continuation c = b.continuation(clip);
-  const auto features = d.pipeline.normalize(d.pipeline.raw_features(clip));
-  REQUIRE(c.history.size() == static_cast<std::size_t>(3 * d.pipeline.dim()));
-  CHECK(std::equal(c.history.begin(), c.history.end(),
-                   features.end() - static_cast<std::ptrdiff_t>(c.history.size())));
-  CHECK(c.clip.frames == 120);
-  // The take's own next frames, pushed after the clip from the continuation's origin, give the
-  // take back: position and heading carry on (to within the take's change of velocity in a frame).
-  const auto all = d.pipeline.normalize(d.pipeline.raw_features(take));
-  MotionStream stream = b.motion_stream(c.origin, &c.clip);
-  stream.push_frames(std::vector<float>(all.begin() + 120 * d.pipeline.dim(), all.end()));
-  REQUIRE(stream.motion().frames == 200);
-  const auto want = world_positions(take), got = world_positions(stream.motion());
-  REQUIRE(want.size() == got.size());
-  double worst = 0;
-  for (std::size_t i = 0; i < want.size(); ++i)
-    worst = std::max(worst, std::fabs(want[i] - got[i]));
-  INFO("largest difference of a joint position: " << worst << " cm");
-  CHECK(worst < 3.0);  // 80 frames of a walk at ~190 cm/s, ~6 cm a frame
-  // Without --prepend's clip the stream starts at the clip's end, not at the origin.
-  const MotionStream alone = b.motion_stream(c.origin);
-  CHECK(std::hypot(c.origin.x, c.origin.z) > 100);
-  CHECK(alone.motion().frames == 0);
-  CHECK_THROWS_WITH(
-      b.continuation(Motion{
-          take.skeleton, take.frame_time, 2,
-          std::vector<double>(static_cast<std::size_t>(2 * take.skeleton.channel_count), 0.0)}),
-      Catch::Contains("fewer than the 3 frames"));
+  for (const RootVelocity velocity : {RootVelocity::kRoot, RootVelocity::kFoot}) {
+    INFO("root velocity " << root_velocity_name(velocity));
+    FeaturePipeline p(d.pipeline.skeleton(), 1, -1, false, velocity);
+    std::vector<std::vector<double>> raws;
+    for (const Take& t : d.takes) raws.push_back(p.raw_features(t.motion));
+    p.fit(raws);
+    ModelBundle b;
+    static_cast<ModelStack&>(b) = make_model(be, "fcrbm",
+                                             {{"visible", std::to_string(p.dim())},
+                                              {"labels", std::to_string(d.styles.size())},
+                                              {"order", "3"},
+                                              {"hidden", "20"},
+                                              {"factors", "10"},
+                                              {"style_features", "4"}});
+    b.has_pipeline = true;
+    b.pipeline = p;
+    b.styles = d.styles;
+    const Motion& take = d.takes[1].motion;
+    b.info["frame_time"] = std::to_string(take.frame_time);
+    Motion clip = take;  // its first 120 frames
+    clip.frames = 120;
+    clip.values.resize(static_cast<std::size_t>(120 * take.skeleton.channel_count));
+    const ModelBundle::Continuation c = b.continuation(clip);
+    const auto features = p.normalize(p.raw_features(clip));
+    REQUIRE(c.history.size() == static_cast<std::size_t>(3 * p.dim()));
+    CHECK(std::equal(c.history.begin(), c.history.end(),
+                     features.end() - static_cast<std::ptrdiff_t>(c.history.size())));
+    CHECK(c.clip.frames == 120);
+    // The take's own next frames, pushed after the clip from the continuation's origin, give the
+    // take back: position and heading carry on (to within the take's change of velocity in a
+    // frame).
+    const auto all = p.normalize(p.raw_features(take));
+    MotionStream stream = b.motion_stream(c.origin, &c.clip);
+    stream.push_frames(std::vector<float>(all.begin() + 120 * p.dim(), all.end()));
+    REQUIRE(stream.motion().frames == 200);
+    const auto want = world_positions(take), got = world_positions(stream.motion());
+    REQUIRE(want.size() == got.size());
+    double worst = 0;
+    for (std::size_t i = 0; i < want.size(); ++i)
+      worst = std::max(worst, std::fabs(want[i] - got[i]));
+    INFO("largest difference of a joint position: " << worst << " cm");
+    CHECK(worst < 3.0);  // 80 frames of a walk at ~190 cm/s, ~6 cm a frame
+    // Without --prepend's clip the stream starts at the clip's end, not at the origin.
+    const MotionStream alone = b.motion_stream(c.origin);
+    CHECK(std::hypot(c.origin.x, c.origin.z) > 100);
+    CHECK(alone.motion().frames == 0);
+    CHECK_THROWS_WITH(
+        b.continuation(Motion{
+            take.skeleton, take.frame_time, 2,
+            std::vector<double>(static_cast<std::size_t>(2 * take.skeleton.channel_count), 0.0)}),
+        Catch::Contains("fewer than the 3 frames"));
+  }
 }
 
 TEST_CASE("hiddens held at their training mean add E[h] W^T to the dynamic biases alone",

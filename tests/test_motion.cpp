@@ -15,6 +15,7 @@
 #include "crbm/motion/bvh.hpp"
 #include "crbm/motion/dataset.hpp"
 #include "crbm/motion/features.hpp"
+#include "crbm/motion/foot_cleanup.hpp"
 #include "crbm/motion/kinematics.hpp"
 #include "crbm/motion/synthetic_gait.hpp"
 #include "crbm/registry.hpp"
@@ -37,9 +38,11 @@ const char* const kSmall =
 
 // BVH -> features (float32, z-scored) -> BVH, then through BVH text once more: worst joint
 // position error / height.
-double round_trip_error(const Motion& m, int k, bool heading = false) {
+double round_trip_error(const Motion& m, int k, bool heading = false,
+                        RootVelocity velocity = RootVelocity::kRoot) {
   double error = 0;
-  const Motion back = parse_bvh(format_bvh(round_trip(m, k, &error, heading)), "round trip");
+  const Motion back =
+      parse_bvh(format_bvh(round_trip(m, k, &error, heading, velocity)), "round trip");
   const Motion reference = downsample(m, k);
   const auto a = world_positions(reference), b = world_positions(back);
   double lo = 1e300, hi = -1e300, worst = 0;
@@ -162,8 +165,73 @@ TEST_CASE("features round-trip on the synthetic gaits and the small file",
       const Motion m = synthetic_gait(s, 240, 5);
       CHECK(round_trip_error(m, 1, heading) < 1e-5);
       CHECK(round_trip_error(m, 2, heading) < 1e-5);
+      CHECK(round_trip_error(m, 1, heading, RootVelocity::kFoot) < 1e-5);
+      CHECK(round_trip_error(m, 2, heading, RootVelocity::kFoot) < 1e-5);
     }
   }
+}
+
+TEST_CASE("the feet's ground velocity: the lowest foot moves as its features say",
+          "[core][motion][features]") {
+  const Motion walk = synthetic_gait(0, 120, 3);
+  std::vector<int> feet;  // the joints whose lowest carries the velocity: ankles, toes, tips
+  for (const CleanedLeg& leg : cleanup_legs(walk.skeleton)) {
+    for (int j : {leg.ankle, leg.toe, leg.tip})
+      if (j >= 0) feet.push_back(j);
+  }
+  REQUIRE(feet.size() >= 4);
+  // Every feature but the ground velocity pushed about at random, as a model's errors would.
+  const auto decode = [&](RootVelocity velocity, std::vector<double>* raw_out) {
+    const FeaturePipeline p(walk.skeleton, 1, -1, false, velocity);
+    CHECK(p.root_velocity() == velocity);
+    RootOrigin origin;
+    std::vector<double> raw = p.raw_features(walk, &origin);
+    std::mt19937 rng(7);
+    std::normal_distribution<double> noise(0.0, 0.03);
+    const auto d = static_cast<std::size_t>(p.raw_dim());
+    for (std::size_t i = 0; i < raw.size(); ++i)
+      if (i % d > 1 && i % d != 3) raw[i] += noise(rng);  // not forward, lateral or turn
+    *raw_out = raw;
+    return p.to_motion(raw, walk.frames, origin, walk.frame_time);
+  };
+  // Per frame, how far the frame's lowest foot joint's ground move differs from the velocity
+  // features' (the largest over the clip, in the skeleton's unit).
+  const auto worst_mismatch = [&](RootVelocity velocity) {
+    std::vector<double> raw;
+    const Motion m = decode(velocity, &raw);
+    const auto pos = world_positions(m);
+    const std::size_t nj = m.skeleton.joints.size(), d = raw.size() / std::size_t(m.frames);
+    double worst = 0;
+    for (std::size_t f = 0; f + 1 < static_cast<std::size_t>(m.frames); ++f) {
+      int low = feet[0];
+      for (int j : feet)
+        if (pos[(f * nj + std::size_t(j)) * 3 + 1] < pos[(f * nj + std::size_t(low)) * 3 + 1])
+          low = j;
+      const std::size_t a = (f * nj + std::size_t(low)) * 3, b = a + nj * 3;
+      const double move = std::hypot(pos[b] - pos[a], pos[b + 2] - pos[a + 2]);
+      worst = std::max(worst, std::fabs(move - std::hypot(raw[f * d], raw[f * d + 1])));
+    }
+    return worst;
+  };
+  CHECK(worst_mismatch(RootVelocity::kFoot) < 1e-9);
+  CHECK(worst_mismatch(RootVelocity::kRoot) > 0.1);  // the legs' noise slides the foot
+  // A model file keeps the choice; a skeleton without legs cannot have it.
+  FeaturePipeline fitted(walk.skeleton, 1, -1, false, RootVelocity::kFoot);
+  fitted.fit({fitted.raw_features(walk)});
+  const auto md = fitted.to_metadata();
+  CHECK(md.at("crbm.features.root_velocity") == "foot");
+  CHECK(FeaturePipeline::from_metadata(md, "t").root_velocity() == RootVelocity::kFoot);
+  auto no_key = md;
+  no_key.erase("crbm.features.root_velocity");
+  CHECK(FeaturePipeline::from_metadata(no_key, "t").root_velocity() == RootVelocity::kRoot);
+  auto bad = md;
+  bad["crbm.features.root_velocity"] = "hand";
+  CHECK_THROWS_WITH(FeaturePipeline::from_metadata(bad, "t"),
+                    Catch::Contains("not one of: root, foot"));
+  CHECK_THROWS_AS(parse_root_velocity("feet"), InvalidArgument);
+  CHECK_THROWS_WITH(
+      FeaturePipeline(parse_bvh(kSmall, "small").skeleton, 1, -1, false, RootVelocity::kFoot),
+      Catch::Contains("the feet's ground velocity needs legs"));
 }
 
 TEST_CASE("the body root's children in the heading frame: the root's tilt leaves them be",
@@ -317,18 +385,22 @@ TEST_CASE("features round-trip within 1e-3 of the skeleton's height on every BVH
                         Set{"cmu131-bvh", 4}, Set{"pymo-bvh", 4}}) {
     const fs::path dir = fs::path(root) / set.folder;
     REQUIRE(fs::is_directory(dir));
-    double worst = 0;
+    double worst = 0, foot_worst = 0;
     int files = 0;
     for (const auto& e : fs::directory_iterator(dir)) {
       if (e.path().extension() != ".bvh") continue;
       const Motion m = read_bvh(e.path().string());
       worst = std::max(worst, round_trip_error(m, set.downsample));
       worst = std::max(worst, round_trip_error(m, set.downsample, true));
+      foot_worst =
+          std::max(foot_worst, round_trip_error(m, set.downsample, false, RootVelocity::kFoot));
       ++files;
     }
-    INFO(set.folder << ": " << files << " files, worst error " << worst << " of the height");
+    INFO(set.folder << ": " << files << " files, worst error " << worst << " of the height ("
+                    << foot_worst << " with the feet's ground velocity)");
     CHECK(files > 0);
     CHECK(worst < 1e-3);
+    CHECK(foot_worst < 1e-3);
   }
 }
 

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "crbm/error.hpp"
+#include "crbm/motion/foot_cleanup.hpp"
 #include "crbm/motion/kinematics.hpp"
 
 namespace crbm {
@@ -36,6 +37,13 @@ double heading_of(const Mat3& r) {
 // component about +Y is zero); the features keep the other two.
 Vec3 tilt_of(const Mat3& root_world) {
   return log_map(mat_mul(axis_rotation(1, -heading_of(root_world) * 180 / kPi), root_world));
+}
+
+// The next frame's origin: ground point (x, z) of the frame at `o` moved by the row's velocity,
+// Ry(theta) * (forward, 0, lateral) (the inverse of raw_features'), and the heading turned.
+RootOrigin moved(const RootOrigin& o, double x, double z, const double* row) {
+  const double cs = std::cos(o.heading), sn = std::sin(o.heading);
+  return {o.heading + row[3], x + cs * row[0] + sn * row[1], z - sn * row[0] + cs * row[1]};
 }
 
 // The tilt rotation from its two features, as to_motion rebuilds it.
@@ -95,10 +103,11 @@ int FeaturePipeline::choose_body_root(const Motion& m) {
 }
 
 FeaturePipeline::FeaturePipeline(const Skeleton& skeleton, int downsample, int body_root,
-                                 bool children_in_heading_frame)
+                                 bool children_in_heading_frame, RootVelocity root_velocity)
     : skeleton_(skeleton),
       downsample_(downsample),
-      children_in_heading_frame_(children_in_heading_frame) {
+      children_in_heading_frame_(children_in_heading_frame),
+      root_velocity_(root_velocity) {
   if (downsample < 1) throw InvalidArgument("downsample factor must be >= 1");
   if (skeleton.joints.empty()) throw InvalidArgument("FeaturePipeline: empty skeleton");
   if (body_root >= static_cast<int>(skeleton.joints.size()) ||
@@ -116,6 +125,31 @@ FeaturePipeline::FeaturePipeline(const Skeleton& skeleton, int downsample, int b
     }
   }
   if (body_root >= 0) body_root_ = body_root;
+  if (root_velocity_ == RootVelocity::kFoot) {
+    std::vector<CleanedLeg> legs;
+    try {
+      legs = cleanup_legs(skeleton);
+    } catch (const InvalidArgument& e) {
+      throw InvalidArgument(std::string("the feet's ground velocity needs legs: ") + e.what());
+    }
+    const auto below_root = [&](int j) {
+      for (; j >= 0; j = skeleton.joints[static_cast<std::size_t>(j)].parent)
+        if (j == body_root_) return true;
+      return false;
+    };
+    for (const CleanedLeg& leg : legs) {
+      for (int j : {leg.ankle, leg.toe, leg.tip}) {
+        if (j < 0) continue;
+        if (!below_root(j)) {
+          throw InvalidArgument("the feet's ground velocity needs feet below the body root '" +
+                                skeleton.joints[static_cast<std::size_t>(body_root_)].name +
+                                "': '" + skeleton.joints[static_cast<std::size_t>(j)].name +
+                                "' is not");
+        }
+        anchors_.push_back(j);
+      }
+    }
+  }
   reference_.assign(skeleton.joints.size(), Mat3{1, 0, 0, 0, 1, 0, 0, 0, 1});
   const std::string& root = skeleton.joints[static_cast<std::size_t>(body_root_)].name;
   for (const char* n : {".forward", ".lateral", ".height", ".turn", ".tilt_x", ".tilt_z"}) {
@@ -185,6 +219,10 @@ std::vector<double> FeaturePipeline::raw_features(const Motion& input, RootOrigi
   const auto b = static_cast<std::size_t>(body_root_);
   std::vector<double> heading(static_cast<std::size_t>(n));
   std::vector<Vec3> position(static_cast<std::size_t>(n));
+  // kFoot: per frame, every anchor's world position, and the lowest anchor.
+  std::vector<std::vector<Vec3>> feet(
+      root_velocity_ == RootVelocity::kFoot ? static_cast<std::size_t>(n) : std::size_t{0});
+  std::vector<std::size_t> lowest(feet.size(), 0);
   std::vector<Vec3> previous_exp(slots_.size(), Vec3{0, 0, 0});
   std::vector<Mat3> wrot;
   std::vector<Vec3> wpos;
@@ -195,6 +233,13 @@ std::vector<double> FeaturePipeline::raw_features(const Motion& input, RootOrigi
     const double th = heading_of(wrot[b]);
     heading[static_cast<std::size_t>(f)] = th;
     position[static_cast<std::size_t>(f)] = wpos[b];
+    if (!feet.empty()) {
+      auto& at = feet[static_cast<std::size_t>(f)];
+      for (int a : anchors_) at.push_back(wpos[static_cast<std::size_t>(a)]);
+      auto& low = lowest[static_cast<std::size_t>(f)];
+      for (std::size_t a = 1; a < at.size(); ++a)
+        if (at[a][1] < at[low][1]) low = a;
+    }
     const Vec3 tilt = tilt_of(wrot[b]);
     row[2] = wpos[b][1];
     row[4] = tilt[0];
@@ -226,8 +271,10 @@ std::vector<double> FeaturePipeline::raw_features(const Motion& input, RootOrigi
     double* row = raw.data() + f * d;
     if (g < 0) continue;  // a single frame: no velocity
     const auto gi = static_cast<std::size_t>(g);
-    const double dx = position[gi + 1][0] - position[gi][0],
-                 dz = position[gi + 1][2] - position[gi][2];
+    // The body root's move, or that of frame g's lowest foot joint.
+    const Vec3& from = feet.empty() ? position[gi] : feet[gi][lowest[gi]];
+    const Vec3& to = feet.empty() ? position[gi + 1] : feet[gi + 1][lowest[gi]];
+    const double dx = to[0] - from[0], dz = to[2] - from[2];
     const double c = std::cos(heading[gi]), s = std::sin(heading[gi]);
     // Ry(-theta) * (dx, 0, dz)
     row[0] = c * dx - s * dz;
@@ -239,7 +286,8 @@ std::vector<double> FeaturePipeline::raw_features(const Motion& input, RootOrigi
 }
 
 Motion FeaturePipeline::to_motion(const std::vector<double>& raw, std::int64_t frames,
-                                  const RootOrigin& origin, double frame_time) const {
+                                  const RootOrigin& origin, double frame_time,
+                                  RootOrigin* next) const {
   const std::int64_t d = raw_dim();
   if (static_cast<std::int64_t>(raw.size()) != frames * d) {
     throw InvalidArgument("to_motion: need frames x " + std::to_string(d) + " raw features");
@@ -250,8 +298,12 @@ Motion FeaturePipeline::to_motion(const std::vector<double>& raw, std::int64_t f
   m.frame_time = frame_time;
   const int channels = skeleton_.channel_count;
   m.values.assign(static_cast<std::size_t>(frames * channels), 0.0);
-  const auto b = static_cast<std::size_t>(body_root_);
-  double heading = origin.heading, x = origin.x, z = origin.z;
+  Motion frame;
+  frame.skeleton = skeleton_;
+  frame.frames = 1;
+  frame.frame_time = frame_time;
+  frame.values.assign(static_cast<std::size_t>(channels), 0.0);
+  RootOrigin at = origin;
   std::vector<double> previous_euler(static_cast<std::size_t>(channels), 0.0);
   std::vector<bool> rotation_channel(static_cast<std::size_t>(channels), false);
   for (const auto& j : skeleton_.joints) {
@@ -260,50 +312,9 @@ Motion FeaturePipeline::to_motion(const std::vector<double>& raw, std::int64_t f
     }
   }
   for (std::int64_t f = 0; f < frames; ++f) {
-    const double* row = raw.data() + f * d;
+    at = place_frame(raw.data() + f * d, at, frame);
     double* out = m.values.data() + f * channels;
-    const Mat3 tilt_r = tilt_rotation(row[4], row[5]);
-    // Joints other than the body root: rotations and positions straight back.
-    for (const JointSlot& slot : slots_) {
-      const Joint& joint = skeleton_.joints[static_cast<std::size_t>(slot.joint)];
-      std::vector<double> angles;
-      if (slot.rotation_dim >= 0) {
-        const Mat3 r = exp_map(
-            {row[slot.rotation_dim], row[slot.rotation_dim + 1], row[slot.rotation_dim + 2]});
-        Mat3 local = mat_mul(reference_[static_cast<std::size_t>(slot.joint)], r);
-        if (slot.heading_frame) local = mat_mul(transpose(tilt_r), local);
-        angles = matrix_to_euler(local, rotation_axes(joint));
-      }
-      std::size_t r = 0, p = 0;
-      for (std::size_t c = 0; c < joint.channels.size(); ++c) {
-        out[joint.first_channel + static_cast<int>(c)] =
-            is_rotation(joint.channels[c]) ? angles[r++] : row[slot.position_dims[p++]];
-      }
-    }
-    // The body root: world transform from the integrated trajectory, then local to its parent.
-    const Mat3 world_r = mat_mul(axis_rotation(1, heading * 180 / kPi), tilt_r);
-    const Vec3 world_p = {x, row[2], z};
-    Mat3 parent_r = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-    Vec3 parent_p = {0, 0, 0};
-    const Joint& root = skeleton_.joints[b];
-    if (root.parent >= 0) {  // the ancestors' channels of frame f are filled above
-      std::vector<Mat3> wr;
-      std::vector<Vec3> wp;
-      world_transforms(skeleton_, local_pose(m, f), wr, wp);
-      parent_r = wr[static_cast<std::size_t>(root.parent)];
-      parent_p = wp[static_cast<std::size_t>(root.parent)];
-    }
-    const Mat3 local_r = mat_mul(transpose(parent_r), world_r);
-    const Vec3 local_p =
-        mat_vec(transpose(parent_r),
-                {world_p[0] - parent_p[0], world_p[1] - parent_p[1], world_p[2] - parent_p[2]});
-    const std::vector<double> angles = matrix_to_euler(local_r, rotation_axes(root));
-    std::size_t r = 0;
-    for (std::size_t c = 0; c < root.channels.size(); ++c) {
-      const Channel ch = root.channels[c];
-      out[root.first_channel + static_cast<int>(c)] =
-          is_rotation(ch) ? angles[r++] : local_p[static_cast<std::size_t>(channel_axis(ch))];
-    }
+    std::copy(frame.values.begin(), frame.values.end(), out);
     // Keep Euler angles continuous over time (+- 360 degrees).
     for (int c = 0; c < channels; ++c) {
       double& prev = previous_euler[static_cast<std::size_t>(c)];
@@ -313,18 +324,103 @@ Motion FeaturePipeline::to_motion(const std::vector<double>& raw, std::int64_t f
       }
       prev = out[c];
     }
-    const RootOrigin next = advance({heading, x, z}, row);
-    heading = next.heading;
-    x = next.x;
-    z = next.z;
   }
+  if (next) *next = at;
   return m;
 }
 
+RootOrigin FeaturePipeline::place_frame(const double* row, const RootOrigin& o,
+                                        Motion& frame) const {
+  double* out = frame.values.data();
+  const auto b = static_cast<std::size_t>(body_root_);
+  const Mat3 tilt_r = tilt_rotation(row[4], row[5]);
+  // Joints other than the body root: rotations and positions straight back.
+  for (const JointSlot& slot : slots_) {
+    const Joint& joint = skeleton_.joints[static_cast<std::size_t>(slot.joint)];
+    std::vector<double> angles;
+    if (slot.rotation_dim >= 0) {
+      const Mat3 r =
+          exp_map({row[slot.rotation_dim], row[slot.rotation_dim + 1], row[slot.rotation_dim + 2]});
+      Mat3 local = mat_mul(reference_[static_cast<std::size_t>(slot.joint)], r);
+      if (slot.heading_frame) local = mat_mul(transpose(tilt_r), local);
+      angles = matrix_to_euler(local, rotation_axes(joint));
+    }
+    std::size_t r = 0, p = 0;
+    for (std::size_t c = 0; c < joint.channels.size(); ++c) {
+      out[joint.first_channel + static_cast<int>(c)] =
+          is_rotation(joint.channels[c]) ? angles[r++] : row[slot.position_dims[p++]];
+    }
+  }
+  // The body root: world transform from the trajectory, then local to its parent.
+  const Mat3 world_r = mat_mul(axis_rotation(1, o.heading * 180 / kPi), tilt_r);
+  const Joint& root = skeleton_.joints[b];
+  Mat3 parent_r = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  Vec3 parent_p = {0, 0, 0};
+  std::vector<Mat3> wr;
+  std::vector<Vec3> wp;
+  if (root.parent >= 0) {  // the ancestors' channels are filled above
+    world_transforms(skeleton_, local_pose(frame, 0), wr, wp);
+    parent_r = wr[static_cast<std::size_t>(root.parent)];
+    parent_p = wp[static_cast<std::size_t>(root.parent)];
+  }
+  const auto set_root = [&](double x, double z) {
+    const Mat3 local_r = mat_mul(transpose(parent_r), world_r);
+    const Vec3 local_p =
+        mat_vec(transpose(parent_r), {x - parent_p[0], row[2] - parent_p[1], z - parent_p[2]});
+    const std::vector<double> angles = matrix_to_euler(local_r, rotation_axes(root));
+    std::size_t r = 0;
+    for (std::size_t c = 0; c < root.channels.size(); ++c) {
+      const Channel ch = root.channels[c];
+      out[root.first_channel + static_cast<int>(c)] =
+          is_rotation(ch) ? angles[r++] : local_p[static_cast<std::size_t>(channel_axis(ch))];
+    }
+  };
+  if (root_velocity_ == RootVelocity::kRoot) {
+    set_root(o.x, o.z);
+    return moved(o, o.x, o.z, row);
+  }
+  // kFoot: the root where it puts the origin's anchor joint at (x, z) (the body root itself
+  // at the start of a trajectory given by the root), then the next anchor: this frame's lowest
+  // foot joint moved by the row's velocity.
+  set_root(0, 0);
+  world_transforms(skeleton_, local_pose(frame, 0), wr, wp);
+  double x = o.x, z = o.z;
+  if (o.anchor >= 0) {
+    const Vec3& a = wp[static_cast<std::size_t>(o.anchor)];
+    x -= a[0] - wp[b][0];
+    z -= a[2] - wp[b][2];
+  }
+  set_root(x, z);
+  std::size_t low = 0;
+  for (std::size_t a = 1; a < anchors_.size(); ++a) {
+    if (wp[static_cast<std::size_t>(anchors_[a])][1] <
+        wp[static_cast<std::size_t>(anchors_[low])][1])
+      low = a;
+  }
+  const Vec3& foot = wp[static_cast<std::size_t>(anchors_[low])];
+  RootOrigin next = moved(o, foot[0] - wp[b][0] + x, foot[2] - wp[b][2] + z, row);
+  next.anchor = anchors_[low];
+  return next;
+}
+
 RootOrigin FeaturePipeline::advance(const RootOrigin& o, const double* row) const {
-  // Ry(theta) * (forward, 0, lateral), the inverse of the velocity in raw_features.
-  const double cs = std::cos(o.heading), sn = std::sin(o.heading);
-  return {o.heading + row[3], o.x + cs * row[0] + sn * row[1], o.z - sn * row[0] + cs * row[1]};
+  if (root_velocity_ == RootVelocity::kRoot) return moved(o, o.x, o.z, row);
+  Motion frame;
+  frame.skeleton = skeleton_;
+  frame.frames = 1;
+  frame.values.assign(static_cast<std::size_t>(skeleton_.channel_count), 0.0);
+  return place_frame(row, o, frame);
+}
+
+std::string root_velocity_name(RootVelocity velocity) {
+  return velocity == RootVelocity::kFoot ? "foot" : "root";
+}
+
+RootVelocity parse_root_velocity(const std::string& name) {
+  if (name == "root") return RootVelocity::kRoot;
+  if (name == "foot") return RootVelocity::kFoot;
+  throw InvalidArgument("the root velocity is '" + name.substr(0, 30) +
+                        "', not one of: root, foot");
 }
 
 std::string feature_scale_name(FeatureScale scale) {
@@ -460,6 +556,8 @@ std::map<std::string, std::string> FeaturePipeline::to_metadata() const {
   md["crbm.features.downsample"] = std::to_string(downsample_);
   md["crbm.features.body_root"] = skeleton_.joints[static_cast<std::size_t>(body_root_)].name;
   if (children_in_heading_frame_) md["crbm.features.root_children"] = "heading";
+  if (root_velocity_ != RootVelocity::kRoot)
+    md["crbm.features.root_velocity"] = root_velocity_name(root_velocity_);
   if (scale_ != FeatureScale::kUnit) md["crbm.features.scale"] = feature_scale_name(scale_);
   std::ostringstream kept, mean, sd;
   kept.precision(17);
@@ -508,7 +606,21 @@ FeaturePipeline FeaturePipeline::from_metadata(const std::map<std::string, std::
           source, 0);
     heading = it->second == "heading";
   }
-  FeaturePipeline p(skel.skeleton, k, root, heading);
+  RootVelocity velocity = RootVelocity::kRoot;
+  if (const auto it = md.find("crbm.features.root_velocity"); it != md.end()) {
+    try {
+      velocity = parse_root_velocity(it->second);
+    } catch (const InvalidArgument& e) {
+      throw FormatError(std::string("crbm.features.root_velocity: ") + e.what(), source, 0);
+    }
+  }
+  FeaturePipeline p = [&] {
+    try {
+      return FeaturePipeline(skel.skeleton, k, root, heading, velocity);
+    } catch (const InvalidArgument& e) {
+      throw FormatError(e.what(), source, 0);
+    }
+  }();
   if (const auto it = md.find("crbm.features.scale"); it != md.end()) {
     try {
       p.scale_ = parse_feature_scale(it->second);
@@ -607,9 +719,10 @@ Motion smooth_motion(const Motion& m, double sigma_seconds) {
   return pipeline.to_motion(smooth, n, origin, m.frame_time);
 }
 
-Motion round_trip(const Motion& m, int k, double* relative_error, bool children_in_heading_frame) {
+Motion round_trip(const Motion& m, int k, double* relative_error, bool children_in_heading_frame,
+                  RootVelocity root_velocity) {
   FeaturePipeline pipeline(m.skeleton, k, FeaturePipeline::choose_body_root(m),
-                           children_in_heading_frame);
+                           children_in_heading_frame, root_velocity);
   pipeline.set_reference(m);
   RootOrigin origin;
   const auto raw = pipeline.raw_features(m, &origin);

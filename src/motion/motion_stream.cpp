@@ -24,7 +24,8 @@ std::vector<double> MotionStream::push(const float* features) {
   const std::int64_t dim = pipeline_.dim();
   const std::vector<double> raw =
       pipeline_.denormalize(std::vector<float>(features, features + dim));
-  const Motion one = pipeline_.to_motion(raw, 1, origin_, motion_.frame_time);
+  RootOrigin next;
+  const Motion one = pipeline_.to_motion(raw, 1, origin_, motion_.frame_time, &next);
   std::vector<double> channels = one.values;
   // Euler angles continuous with the previous frame (+- 360 degrees), as to_motion keeps them
   // within a clip.
@@ -47,7 +48,7 @@ std::vector<double> MotionStream::push(const float* features) {
     motion_.values.erase(motion_.values.begin(), motion_.values.begin() + drop * count);
     motion_.frames = keep_;
   }
-  origin_ = pipeline_.advance(origin_, raw.data());
+  origin_ = next;
   return channels;
 }
 

@@ -28,7 +28,23 @@ struct RootOrigin {
   double heading = 0;
   double x = 0;
   double z = 0;
+  /// The joint whose ground position (x, z) is: -1 the body root's (where every trajectory
+  /// starts); a foot joint in the middle of one whose ground velocity is the lowest foot
+  /// joint's (RootVelocity::kFoot), as FeaturePipeline::advance returns it.
+  int anchor = -1;
 };
+
+/// What the body root's two ground velocity features measure (in the heading frame, from one
+/// frame to the next).
+///   kRoot: the body root's own move.
+///   kFoot: the move of the frame's lowest foot joint (an ankle, toe or toe tip, as the foot
+///     clean-up finds the legs); back from features, the root is placed where that joint's move
+///     and the next frame's pose put it. A planted foot then stays where it is unless the
+///     features say it moves, whatever the legs' angles do.
+enum class RootVelocity { kRoot, kFoot };
+/// "root" or "foot"; and back (InvalidArgument naming the choices).
+CRBM_API std::string root_velocity_name(RootVelocity velocity);
+CRBM_API RootVelocity parse_root_velocity(const std::string& name);
 
 /// How the kept features are scaled after centring.
 ///   kUnit: each divided by its standard deviation (unit variance, as in the releases).
@@ -56,9 +72,11 @@ class CRBM_API FeaturePipeline {
   /// `children_in_heading_frame`, the rotations of the body root's children (the thighs and the
   /// spine of a Hips root) are measured in the heading frame (their world rotation without the
   /// heading) rather than relative to the body root, so that the root's tilt does not swing
-  /// whole legs with it.
+  /// whole legs with it. `root_velocity` says what the ground velocity features measure
+  /// (kFoot: InvalidArgument unless the skeleton has legs below the body root).
   explicit FeaturePipeline(const Skeleton& skeleton, int downsample = 1, int body_root = -1,
-                           bool children_in_heading_frame = false);
+                           bool children_in_heading_frame = false,
+                           RootVelocity root_velocity = RootVelocity::kRoot);
   /// Measures every joint rotation relative to its rotation in the first frame of `reference`
   /// (features = log(R_ref^T R)). Keeps exponential maps far from angle pi for skeletons whose
   /// bones rest rotated by ~180 degrees (e.g. legs modelled along +X), where the representation
@@ -74,6 +92,8 @@ class CRBM_API FeaturePipeline {
   int body_root() const { return body_root_; }
   /// The body root's children's rotations are in the heading frame (see the constructor).
   bool children_in_heading_frame() const { return children_in_heading_frame_; }
+  /// What the ground velocity features measure (see the constructor).
+  RootVelocity root_velocity() const { return root_velocity_; }
   /// Dimensions before dropping constants, and their names ("Hips.forward", "LeftArm.ex", ...).
   std::int64_t raw_dim() const { return static_cast<std::int64_t>(names_.size()); }
   const std::vector<std::string>& raw_names() const { return names_; }
@@ -83,11 +103,13 @@ class CRBM_API FeaturePipeline {
   std::vector<double> raw_features(const Motion& motion, RootOrigin* origin = nullptr) const;
   /// Where the root is one frame later: the origin advanced by one raw feature row's heading
   /// change and velocity (what to_motion integrates; streaming generation uses it frame by frame).
+  /// With RootVelocity::kFoot it is the next anchor joint's place, which needs the row's pose.
   RootOrigin advance(const RootOrigin& origin, const double* raw_row) const;
   /// Raw features back to a motion (frames x raw_dim) starting at `origin`, at the downsampled
-  /// frame time `frame_time`.
+  /// frame time `frame_time`; `next`, when given, receives where the frame after the last starts
+  /// (the origin advanced through every frame).
   Motion to_motion(const std::vector<double>& raw, std::int64_t frames, const RootOrigin& origin,
-                   double frame_time) const;
+                   double frame_time, RootOrigin* next = nullptr) const;
 
   /// Fits the normalisation on the raw features of several motions: keeps the dimensions whose
   /// standard deviation exceeds 1e-6 (relative to their scale), with their mean and std, scaled
@@ -127,12 +149,17 @@ class CRBM_API FeaturePipeline {
   int downsample_ = 1;
   int body_root_ = 0;
   bool children_in_heading_frame_ = false;
-  std::vector<JointSlot> slots_;                  // every joint with channels except the body root
+  RootVelocity root_velocity_ = RootVelocity::kRoot;
+  std::vector<int> anchors_;      // kFoot: the foot joints whose lowest moves the root
+  std::vector<JointSlot> slots_;  // every joint with channels except the body root
   std::vector<std::array<double, 9>> reference_;  // per joint: rotation features are relative to it
   std::vector<std::string> names_;
   std::vector<int> kept_;
   std::vector<double> mean_, std_;  // over raw dims; std_ is the divisor (std / weight)
   FeatureScale scale_ = FeatureScale::kUnit;
+  /// One raw row back to channels (`frame`, a one-frame motion on the skeleton) with the body
+  /// root placed from `origin`; returns the origin of the next frame.
+  RootOrigin place_frame(const double* row, const RootOrigin& origin, Motion& frame) const;
   /// Per kept dim, the RMS joint move of one std (std_ still the plain std), for kKinematic.
   std::vector<double> joint_moves(const std::vector<std::vector<double>>& raws) const;
 };
@@ -152,6 +179,7 @@ CRBM_API void check_smoothing_sigma(double sigma_seconds);
 /// `crbm data convert` does), downsampled by k. With `relative_error`, also the largest world
 /// joint position error against the downsampled input, relative to the skeleton's height.
 CRBM_API Motion round_trip(const Motion& motion, int k, double* relative_error = nullptr,
-                           bool children_in_heading_frame = false);
+                           bool children_in_heading_frame = false,
+                           RootVelocity root_velocity = RootVelocity::kRoot);
 
 }  // namespace crbm
