@@ -217,6 +217,15 @@ crbm_workflow_test(generate_feature_scale_kinematic "" wf_kinematic
 crbm_workflow_test(train_feature_scale_bad "" wf_data
   "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --feature-scale joint -o ${WF}/never_joint.crbm"
   -DEXPECT_RC=nonzero "-DEXPECT=--feature-scale: joint not in \\{unit,kinematic\\}" -DNO_FILE=${WF}/never_joint.crbm)
+crbm_workflow_test(train_root_velocity_foot wf_foot wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --root-velocity foot -o ${WF}/foot.crbm"
+  -DEXPECT_RC=0 "-DEXPECT=wrote .*foot.crbm")
+crbm_workflow_test(generate_root_velocity_foot "" wf_foot
+  "-DARGS=generate ${WF}/foot.crbm --frames 40 --style brisk -o ${WF}/foot_brisk.bvh"
+  -DEXPECT_RC=0 "-DEXPECT=wrote .*foot_brisk.bvh")
+crbm_workflow_test(train_root_velocity_bad "" wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --root-velocity hand -o ${WF}/never_hand.crbm"
+  -DEXPECT_RC=nonzero "-DEXPECT=--root-velocity: hand not in \\{root,foot\\}" -DNO_FILE=${WF}/never_hand.crbm)
 crbm_workflow_test(train_smooth_data "" wf_data
   "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --smooth-data 0.033 -o ${WF}/smoothed.crbm"
   -DEXPECT_RC=0 "-DEXPECT=wrote .*smoothed.crbm")
@@ -235,6 +244,10 @@ crbm_cli_test(cpu.cli.train_root_children_features "cpu;cli"
   "-DARGS=train --model crbm --data ${FIXTURES}/cells.mat --epochs 1 --root-children heading -o ${CMAKE_CURRENT_BINARY_DIR}/never_heading_mat.crbm"
   -DEXPECT_RC=1 "-DEXPECT=the heading frame for the body root's children is for BVH motion, not feature files"
   -DNO_FILE=${CMAKE_CURRENT_BINARY_DIR}/never_heading_mat.crbm)
+crbm_cli_test(cpu.cli.train_root_velocity_features "cpu;cli"
+  "-DARGS=train --model crbm --data ${FIXTURES}/cells.mat --epochs 1 --root-velocity foot -o ${CMAKE_CURRENT_BINARY_DIR}/never_foot_mat.crbm"
+  -DEXPECT_RC=1 "-DEXPECT=the root velocity 'foot' is for BVH motion, not feature files"
+  -DNO_FILE=${CMAKE_CURRENT_BINARY_DIR}/never_foot_mat.crbm)
 crbm_cli_test(cpu.cli.train_root_past_noise_features "cpu;cli"
   "-DARGS=train --model crbm --data ${FIXTURES}/cells.mat --epochs 1 --root-past-noise 1 -o ${CMAKE_CURRENT_BINARY_DIR}/never_root_mat.crbm"
   -DEXPECT_RC=1 "-DEXPECT=the root's past noise needs BVH motion \\(a body root\\), not feature files"
@@ -290,10 +303,16 @@ crbm_workflow_test(compare_table "" wf_data
 # The recipe's feature scale for the models compared, and for the demo's own gaits.
 crbm_workflow_test(compare_feature_scale "" wf_data
   "-DARGS=compare --data ${WF}/data ${SMALL_COMPARE} --models crbm --feature-scale kinematic"
-  -DEXPECT_RC=0 "-DEXPECT=CD-2, kinematic feature scale, seed 1.*\\| crbm \\|")
+  -DEXPECT_RC=0 "-DEXPECT=CD-2, kinematic feature scale, ground velocity of the root, seed 1.*\\| crbm \\|")
+crbm_workflow_test(compare_root_velocity "" wf_data
+  "-DARGS=compare --data ${WF}/data ${SMALL_COMPARE} --models crbm --root-velocity foot --json"
+  -DEXPECT_RC=0 "-DEXPECT=\"root_velocity\": \"foot\".*\"model\": \"crbm\"")
 crbm_workflow_test(demo_feature_scale "" ""
   "-DARGS=demo -o ${WF}/demo_kinematic --epochs 2 --frames 30 --feature-scale kinematic --json"
   -DEXPECT_RC=0 "-DEXPECT=\"feature_scale\": \"kinematic\"")
+crbm_workflow_test(demo_root_velocity "" ""
+  "-DARGS=demo -o ${WF}/demo_foot --epochs 2 --frames 30 --root-velocity foot"
+  -DEXPECT_RC=0 "-DEXPECT=unit feature scale, ground velocity of the foot.*viewer.html")
 crbm_workflow_test(demo_feature_scale_bad "" ""
   "-DARGS=demo -o ${WF}/demo_never --epochs 2 --feature-scale metric"
   -DEXPECT_RC=105 "-DEXPECT=--feature-scale: metric not in {unit,kinematic}")

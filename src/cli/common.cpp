@@ -158,6 +158,14 @@ void add_feature_scale_option(CLI::App* app, std::string* scale) {
           {feature_scale_name(FeatureScale::kUnit), feature_scale_name(FeatureScale::kKinematic)}));
 }
 
+void add_root_velocity_option(CLI::App* app, std::string* velocity) {
+  app->add_option("--root-velocity", *velocity,
+                  "BVH: the root's ground velocity features measure the root's own move (root, "
+                  "the releases') or that of the lowest foot joint (foot; docs/motion.md)")
+      ->check(CLI::IsMember(
+          {root_velocity_name(RootVelocity::kRoot), root_velocity_name(RootVelocity::kFoot)}));
+}
+
 TrainingData load_data(const DataOptions& o, const FeaturePipeline* pipeline,
                        const std::string& default_variable) {
   return load_training_data(data_source(o), pipeline, default_variable);

@@ -62,6 +62,8 @@ std::map<std::string, std::string> given_styles(const std::vector<std::string>& 
 /// --feature-scale unit|kinematic for the commands that fit a pipeline on BVH takes (train,
 /// compare, demo --data); parse_feature_scale turns the choice into the DataSource's.
 void add_feature_scale_option(CLI::App* app, std::string* scale);
+/// --root-velocity: root or foot (FeaturePipeline's ground velocity).
+void add_root_velocity_option(CLI::App* app, std::string* velocity);
 
 /// The data the options name, with the tool's error for a malformed --style FILE=STYLE.
 DataSource data_source(const DataOptions& options);

@@ -18,6 +18,7 @@ struct CompareOptions : ComparisonConfig {
   bool json = false;
   bool quiet = false;
   std::string feature_scale = "unit";
+  std::string root_velocity = "root";
 };
 
 int run_compare(const CompareOptions& o, const DataOptions& dop, const std::string& backend_name) {
@@ -26,6 +27,7 @@ int run_compare(const CompareOptions& o, const DataOptions& dop, const std::stri
   Backend& be = *backend;
   DataSource source = data_source(dop);
   source.feature_scale = parse_feature_scale(o.feature_scale);
+  source.root_velocity = parse_root_velocity(o.root_velocity);
   const TrainingData loaded = load_training_data(source, nullptr, "");
   if (!loaded.motion || loaded.styles.size() < 2) {
     throw InvalidArgument(
@@ -54,8 +56,8 @@ int run_compare(const CompareOptions& o, const DataOptions& dop, const std::stri
       << json_escape(be.name()) << "\", \"train_takes\": " << train_takes
       << ", \"test_takes\": " << test_takes << ", \"test_frames\": " << predicted
       << ", \"epochs\": " << o.epochs << ", \"hidden\": " << o.hidden << ", \"order\": " << o.order
-      << ", \"feature_scale\": \"" << o.feature_scale << "\", \"seed\": " << o.seed
-      << ", \"styles\": [";
+      << ", \"feature_scale\": \"" << o.feature_scale << "\", \"root_velocity\": \""
+      << o.root_velocity << "\", \"seed\": " << o.seed << ", \"styles\": [";
     for (std::size_t s = 0; s < styles; ++s)
       j << (s ? ", " : "") << "\"" << json_escape(all.styles[s]) << "\"";
     j << "], \"rows\": [";
@@ -87,9 +89,9 @@ int run_compare(const CompareOptions& o, const DataOptions& dop, const std::stri
   }
   std::printf(
       "\n%s: %zu styles; %zu takes trained on, %zu held out (%zu frames predicted); %d epochs, "
-      "H %ld, order %d, CD-%d, %s feature scale, seed %llu, on %s\n\n",
+      "H %ld, order %d, CD-%d, %s feature scale, ground velocity of the %s, seed %llu, on %s\n\n",
       dop.paths.front().c_str(), styles, train_takes, test_takes, predicted, o.epochs,
-      long(o.hidden), o.order, o.cd, o.feature_scale.c_str(),
+      long(o.hidden), o.order, o.cd, o.feature_scale.c_str(), o.root_velocity.c_str(),
       static_cast<unsigned long long>(o.seed), be.name().c_str());
   std::printf(
       "| model | parameters | training | prediction, mean-field | prediction, one chain | styles "
@@ -171,6 +173,7 @@ Runner add_compare_command(CLI::App& app, std::string& backend_name) {
   cmd->add_option("--frames", o->frames, "Frames generated per style (600)")
       ->check(CLI::Range(std::int64_t(20), std::int64_t(1000000)));
   add_feature_scale_option(cmd, &o->feature_scale);
+  add_root_velocity_option(cmd, &o->root_velocity);
   cmd->add_option("--seed", o->seed, "Seed for every model (1)");
   cmd->add_flag("--json", o->json, "Machine-readable result");
   cmd->add_flag("--quiet", o->quiet, "No progress output");

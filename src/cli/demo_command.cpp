@@ -26,6 +26,7 @@ struct DemoOptions {
   bool quiet = false;
   bool json = false;
   std::string feature_scale = "unit";
+  std::string root_velocity = "root";
 };
 
 int run_demo(const DemoOptions& o, const std::string& backend_name) {
@@ -47,10 +48,11 @@ int run_demo(const DemoOptions& o, const std::string& backend_name) {
   TrainingData data;
   std::string source;
   const FeatureScale scale = parse_feature_scale(o.feature_scale);
+  const RootVelocity velocity = parse_root_velocity(o.root_velocity);
   if (o.data.empty()) {
     MotionDataset gaits = synthetic_gait_dataset(3, 400, 1);
-    if (scale != FeatureScale::kUnit)  // the pipeline fitted again, at that scale
-      gaits = make_motion_dataset(std::move(gaits.takes), gaits.styles, 1, false, scale);
+    if (scale != FeatureScale::kUnit || velocity != RootVelocity::kRoot)  // fitted again so
+      gaits = make_motion_dataset(std::move(gaits.takes), gaits.styles, 1, false, scale, velocity);
     data = TrainingData::from_dataset(std::move(gaits));
     source = "the built-in synthetic gaits";
   } else {
@@ -58,6 +60,7 @@ int run_demo(const DemoOptions& o, const std::string& backend_name) {
     d.paths = {o.data};
     DataSource from = data_source(d);
     from.feature_scale = scale;
+    from.root_velocity = velocity;
     data = load_training_data(from, nullptr, "");
     if (data.styles.empty())
       throw InvalidArgument("the demo needs style labels for " + o.data + " (a labels.csv)");
@@ -65,9 +68,11 @@ int run_demo(const DemoOptions& o, const std::string& backend_name) {
   }
   const bool text = !o.json;
   if (text) {
-    std::printf("crbm demo on %s backend: %zu takes in %zu styles from %s (%s feature scale)\n",
-                be.name().c_str(), data.dataset.takes.size(), data.styles.size(), source.c_str(),
-                o.feature_scale.c_str());
+    std::printf(
+        "crbm demo on %s backend: %zu takes in %zu styles from %s (%s feature scale, ground "
+        "velocity of the %s)\n",
+        be.name().c_str(), data.dataset.takes.size(), data.styles.size(), source.c_str(),
+        o.feature_scale.c_str(), o.root_velocity.c_str());
   }
   // The quick preset: a small FCRBM, CD-3, a few minutes at most on two cores.
   TrainingRun run(be, data, TrainingRunOptions::quick_fcrbm(o.epochs));
@@ -111,9 +116,9 @@ int run_demo(const DemoOptions& o, const std::string& backend_name) {
   if (o.json) {
     std::printf(
         "{\"model\": \"%s\", \"viewer\": \"%s\", \"seconds\": %.2f, \"reconstruction_error\": "
-        "%.5f, \"feature_scale\": \"%s\", \"bvh\": [",
+        "%.5f, \"feature_scale\": \"%s\", \"root_velocity\": \"%s\", \"bvh\": [",
         json_escape(model_path).c_str(), json_escape(html).c_str(), r.report.elapsed_seconds,
-        r.report.reconstruction_error, o.feature_scale.c_str());
+        r.report.reconstruction_error, o.feature_scale.c_str(), o.root_velocity.c_str());
     for (std::size_t i = 0; i < written.size(); ++i)
       std::printf("%s\"%s\"", i ? ", " : "", json_escape(written[i]).c_str());
     std::printf("]}\n");
@@ -136,6 +141,7 @@ Runner add_demo_command(CLI::App& app, std::string& backend_name) {
   demo->add_option("--data", dm->data,
                    "A folder of labelled BVH takes instead of the built-in gaits");
   add_feature_scale_option(demo, &dm->feature_scale);
+  add_root_velocity_option(demo, &dm->root_velocity);
   demo->add_option("-o,--output", dm->output, "Output folder (crbm-demo)");
   demo->add_option("--epochs", dm->epochs, "Training epochs (100)")->check(CLI::PositiveNumber);
   demo->add_option("--frames", dm->frames, "Frames per generated clip (300)")

@@ -51,6 +51,7 @@ struct TrainOptions {
   int rollout_every = 0;                // epochs between refreshes; 0: epochs / 20
   std::string root_children = "local";  // or "heading": FeaturePipeline's children frame
   std::string feature_scale = "unit";   // or "kinematic": FeaturePipeline::fit's scale
+  std::string root_velocity = "root";   // or "foot": FeaturePipeline's ground velocity
   double smooth_data = 0;               // seconds: the training takes low-passed first
   std::uint64_t seed = 1;
   int checkpoint_every = 0;

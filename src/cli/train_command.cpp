@@ -24,6 +24,7 @@ int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions&
   source.children_in_heading_frame = to.root_children == "heading";
   source.smooth_seconds = to.smooth_data;
   source.feature_scale = parse_feature_scale(to.feature_scale);
+  source.root_velocity = parse_root_velocity(to.root_velocity);
   const TrainingData data = load_training_data(source, nullptr, "train_data");
   TrainingRunOptions ro;
   ro.type = mo.type;
@@ -267,6 +268,7 @@ Runner add_train_command(CLI::App& app, std::string& backend_name) {
                    "relative to it (local, the releases') or in the heading frame (heading)")
       ->check(CLI::IsMember({"local", "heading"}));
   add_feature_scale_option(train, &to->feature_scale);
+  add_root_velocity_option(train, &to->root_velocity);
   train->add_option("--smooth-data", to->smooth_data,
                     "BVH: low-pass each training take first, a Gaussian of this sigma in seconds "
                     "over its features (crbm data smooth; 0: as read)");

@@ -145,13 +145,14 @@ std::pair<MotionDataset, MotionDataset> MotionDataset::split(
 }
 
 MotionDataset make_motion_dataset(std::vector<Take> takes, std::vector<std::string> styles, int k,
-                                  bool children_in_heading_frame, FeatureScale scale) {
+                                  bool children_in_heading_frame, FeatureScale scale,
+                                  RootVelocity root_velocity) {
   if (takes.empty()) throw InvalidArgument("a dataset needs at least one take");
   MotionDataset d;
   d.styles = std::move(styles);
   d.pipeline = FeaturePipeline(takes[0].motion.skeleton, k,
                                FeaturePipeline::choose_body_root(takes[0].motion),
-                               children_in_heading_frame);
+                               children_in_heading_frame, root_velocity);
   d.pipeline.set_reference(takes[0].motion);
   std::vector<std::vector<double>> raws;
   for (auto& t : takes) {
@@ -302,7 +303,8 @@ MotionDataset load_motion_dataset(const std::vector<std::string>& paths,
     takes[i].style = static_cast<int>(it - styles.begin());
   }
   MotionDataset d = make_motion_dataset(std::move(takes), std::move(styles), options.downsample,
-                                        options.children_in_heading_frame, options.feature_scale);
+                                        options.children_in_heading_frame, options.feature_scale,
+                                        options.root_velocity);
   d.smooth_seconds = options.smooth_seconds;
   return d;
 }

@@ -68,6 +68,11 @@ TrainingData load_training_data(const DataSource& o, const FeaturePipeline* pipe
                           "' is for BVH motion, not feature files");
   if (o.feature_scale != FeatureScale::kUnit && pipeline)
     throw InvalidArgument("the takes go through a model's pipeline: its feature scale holds");
+  if (o.root_velocity != RootVelocity::kRoot && features)
+    throw InvalidArgument("the root velocity '" + root_velocity_name(o.root_velocity) +
+                          "' is for BVH motion, not feature files");
+  if (o.root_velocity != RootVelocity::kRoot && pipeline)
+    throw InvalidArgument("the takes go through a model's pipeline: its root velocity holds");
   if (features) {
     for (const auto& p : o.paths) {
       if (is_mat_file(p)) {
@@ -112,6 +117,7 @@ TrainingData load_training_data(const DataSource& o, const FeaturePipeline* pipe
   d.downsample = k;
   d.children_in_heading_frame = o.children_in_heading_frame;
   d.feature_scale = o.feature_scale;
+  d.root_velocity = o.root_velocity;
   return TrainingData::from_dataset(load_motion_dataset(o.paths, d));
 }
 

@@ -662,6 +662,11 @@ PYBIND11_MODULE(_crbm, m) {
           "How the features are scaled: \"unit\" (z-scores) or \"kinematic\" (z-scores weighted "
           "by how far each moves the body's joints).")
       .def_property_readonly(
+          "root_velocity",
+          [](const FeaturePipeline& p) { return root_velocity_name(p.root_velocity()); },
+          "What the root's ground velocity features measure: \"root\" (the body root's move) or "
+          "\"foot\" (the lowest foot joint's; the root follows from the pose).")
+      .def_property_readonly(
           "names",
           [](const FeaturePipeline& p) {
             std::vector<std::string> out;
@@ -764,7 +769,7 @@ PYBIND11_MODULE(_crbm, m) {
       [](const std::vector<Path>& paths, const std::string& labels, const std::string& pattern,
          const std::map<std::string, std::string>& styles, const std::string& variable, double fps,
          const py::object& like, const std::string& root_children, double smooth,
-         const std::string& feature_scale) {
+         const std::string& feature_scale, const std::string& root_velocity) {
         for (const auto& p : paths) need_file(p);
         if (root_children != "local" && root_children != "heading")
           throw py::value_error("root_children must be \"local\" or \"heading\", not '" +
@@ -779,6 +784,7 @@ PYBIND11_MODULE(_crbm, m) {
         s.children_in_heading_frame = root_children == "heading";
         s.smooth_seconds = smooth;
         s.feature_scale = parse_feature_scale(feature_scale);
+        s.root_velocity = parse_root_velocity(root_velocity);
         const FeaturePipeline* pipeline = nullptr;
         if (!like.is_none()) {
           if (py::isinstance<PyModel>(like)) {
@@ -797,7 +803,7 @@ PYBIND11_MODULE(_crbm, m) {
       py::arg("paths"), py::kw_only(), py::arg("labels") = "", py::arg("pattern") = "",
       py::arg("styles") = std::map<std::string, std::string>{}, py::arg("variable") = "",
       py::arg("fps") = 0.0, py::arg("like") = py::none(), py::arg("root_children") = "local",
-      py::arg("smooth") = 0.0, py::arg("feature_scale") = "unit",
+      py::arg("smooth") = 0.0, py::arg("feature_scale") = "unit", py::arg("root_velocity") = "root",
       "Loads BVH files and folders (labelled by a labels.csv beside them, `labels`, `pattern` or "
       "`styles` "
       "{file name: style}) or .mat / .csv feature files, as `crbm train --data` does. like=: map "
@@ -807,13 +813,17 @@ PYBIND11_MODULE(_crbm, m) {
       "(`crbm train --root-children`). smooth=: each take low-passed over time first, a Gaussian "
       "of "
       "this sigma in seconds (`crbm train --smooth-data`). feature_scale=\"kinematic\": each "
-      "feature weighted by how far it moves the body (`crbm train --feature-scale`).");
+      "feature weighted by how far it moves the body (`crbm train --feature-scale`). "
+      "root_velocity=\"foot\": the root's ground velocity measured at the lowest foot joint "
+      "(`crbm train --root-velocity`).");
   m.def(
       "dataset",
       [](const std::vector<Motion>& motions, const std::vector<std::string>& styles,
-         const std::vector<std::string>& names, int downsample, const std::string& feature_scale) {
+         const std::vector<std::string>& names, int downsample, const std::string& feature_scale,
+         const std::string& root_velocity) {
         if (motions.empty()) throw py::value_error("dataset needs at least one motion");
         const FeatureScale scale = parse_feature_scale(feature_scale);
+        const RootVelocity velocity = parse_root_velocity(root_velocity);
         if (!styles.empty() && styles.size() != motions.size())
           throw py::value_error("styles needs one name per motion");
         if (!names.empty() && names.size() != motions.size())
@@ -834,13 +844,14 @@ PYBIND11_MODULE(_crbm, m) {
           takes.push_back(std::move(t));
         }
         return TrainingData::from_dataset(
-            make_motion_dataset(std::move(takes), style_names, downsample, false, scale));
+            make_motion_dataset(std::move(takes), style_names, downsample, false, scale, velocity));
       },
       py::arg("motions"), py::arg("styles") = std::vector<std::string>{}, py::kw_only(),
       py::arg("names") = std::vector<std::string>{}, py::arg("downsample") = 1,
-      py::arg("feature_scale") = "unit",
+      py::arg("feature_scale") = "unit", py::arg("root_velocity") = "root",
       "A dataset from clips in memory, with a pipeline fitted on them: styles[i] names motion i's "
-      "style (styles sorted by name become the labels); feature_scale as load_data's.");
+      "style (styles sorted by name become the labels); feature_scale and root_velocity as "
+      "load_data's.");
   m.def(
       "synthetic_gaits",
       [](int per_style, std::int64_t frames, std::uint64_t seed) {

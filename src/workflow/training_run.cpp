@@ -234,6 +234,8 @@ TrainingRun::TrainingRun(Backend& be, const TrainingData& data, TrainingRunOptio
     std::snprintf(ft, sizeof ft, "%.17g", data.dataset.takes.front().motion.frame_time);
     b.info["frame_time"] = ft;
     if (b.pipeline.children_in_heading_frame()) b.info["root_children"] = "heading";
+    if (b.pipeline.root_velocity() != RootVelocity::kRoot)
+      b.info["root_velocity"] = root_velocity_name(b.pipeline.root_velocity());
     if (b.pipeline.feature_scale() != FeatureScale::kUnit)
       b.info["feature_scale"] = feature_scale_name(b.pipeline.feature_scale());
     if (data.dataset.smooth_seconds > 0) {

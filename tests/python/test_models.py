@@ -77,6 +77,43 @@ def test_root_children_in_the_heading_frame(gait_folder, tmp_path, cli, backend_
         crbm.load_data([gait_folder], like=model, root_children="heading")
 
 
+def test_root_velocity_of_the_feet(gait_folder, tmp_path, cli, backend_name):
+    root = crbm.load_data([gait_folder])
+    foot = crbm.load_data([gait_folder], root_velocity="foot")
+    assert root.pipeline.root_velocity == "root" and foot.pipeline.root_velocity == "foot"
+    # Only the two ground velocity features differ: the pose features are the same numbers.
+    assert foot.pipeline.names == root.pipeline.names
+    fr, ff = root.pipeline.to_features(root.motions[0]), foot.pipeline.to_features(foot.motions[0])
+    moving = [i for i, n in enumerate(root.pipeline.names) if n.endswith((".forward", ".lateral"))]
+    assert len(moving) == 2
+    still = [i for i in range(root.pipeline.dim) if i not in moving]
+    np.testing.assert_array_equal(fr[:, still], ff[:, still])
+    assert np.abs(fr[:, moving] - ff[:, moving]).max() > 0.1
+    # The way back gives the take again, from the same origin (the root's).
+    clip = foot.motions[0]
+    assert foot.pipeline.origin(clip) == root.pipeline.origin(clip)
+    back = foot.pipeline.from_features(ff, foot.pipeline.origin(clip), clip.frame_time)
+    turn = (back.values - clip.values + 180) % 360 - 180  # rotations equal up to whole turns
+    assert np.abs(turn).max() < 1e-2
+    model = crbm.train(foot, "crbm", hidden=16, order=2, epochs=2, backend=backend_name, progress=False)
+    assert model.info["root_velocity"] == "foot" and model.pipeline.root_velocity == "foot"
+    assert "root_velocity" not in crbm.train(root, "crbm", hidden=16, order=2, epochs=1, backend=backend_name,
+                                             progress=False).info
+    path = tmp_path / "foot.crbm"
+    crbm.save(model, path)
+    assert crbm.load(path, backend=backend_name).pipeline.root_velocity == "foot"
+    assert np.isfinite(model.generate(20, seed=3).values).all()
+    cli("train", "--model", "crbm", "--data", gait_folder, "--hidden", 16, "--order", 2, "--epochs", 2,
+        "--root-velocity", "foot", "-o", tmp_path / "cli.crbm")
+    assert crbm.load(tmp_path / "cli.crbm").pipeline.root_velocity == "foot"
+    with pytest.raises(ValueError, match="not one of: root, foot"):
+        crbm.load_data([gait_folder], root_velocity="feet")
+    with pytest.raises(crbm.InvalidArgument, match="its root velocity holds"):
+        crbm.load_data([gait_folder], like=model, root_velocity="foot")
+    clips = crbm.dataset(foot.motions, foot.sequence_styles, root_velocity="foot")
+    np.testing.assert_array_equal(clips.pipeline.to_features(foot.motions[2]), foot.pipeline.to_features(foot.motions[2]))
+
+
 def test_kinematic_feature_scale(gait_folder, tmp_path, cli, backend_name):
     unit = crbm.load_data([gait_folder])
     kin = crbm.load_data([gait_folder], feature_scale="kinematic")

@@ -29,6 +29,8 @@ struct DatasetOptions {
   int downsample = 1;  ///< keep every k-th frame (120 -> 30 fps: 4)
   /// The body root's children's rotations in the heading frame (FeaturePipeline's constructor).
   bool children_in_heading_frame = false;
+  /// What the body root's ground velocity features measure (FeaturePipeline's constructor).
+  RootVelocity root_velocity = RootVelocity::kRoot;
   /// Each take low-passed by smooth_motion with this sigma in seconds (0: as read).
   double smooth_seconds = 0;
   /// How the pipeline scales the features (FeaturePipeline::fit).
@@ -82,6 +84,7 @@ CRBM_API MotionDataset load_motion_dataset(const std::vector<std::string>& paths
 CRBM_API MotionDataset make_motion_dataset(std::vector<Take> takes, std::vector<std::string> styles,
                                            int downsample = 1,
                                            bool children_in_heading_frame = false,
-                                           FeatureScale scale = FeatureScale::kUnit);
+                                           FeatureScale scale = FeatureScale::kUnit,
+                                           RootVelocity root_velocity = RootVelocity::kRoot);
 
 }  // namespace crbm

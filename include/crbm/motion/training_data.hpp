@@ -26,6 +26,10 @@ struct DataSource {
   /// constructor). Refused for feature files and when a model's pipeline maps the takes (the
   /// pipeline's choice holds).
   bool children_in_heading_frame = false;
+  /// BVH: what the body root's ground velocity features measure (FeaturePipeline's
+  /// constructor). Anything but kRoot is refused for feature files and when a model's pipeline
+  /// maps the takes.
+  RootVelocity root_velocity = RootVelocity::kRoot;
   /// BVH: each take low-passed over time first (smooth_motion, sigma in seconds; 0: as read).
   /// Refused for feature files.
   double smooth_seconds = 0;
