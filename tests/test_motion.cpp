@@ -8,7 +8,9 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <random>
+#include <set>
 
 #include "crbm/error.hpp"
 #include "crbm/io.hpp"
@@ -171,17 +173,24 @@ TEST_CASE("features round-trip on the synthetic gaits and the small file",
   }
 }
 
-TEST_CASE("the feet's ground velocity: the lowest foot moves as its features say",
+TEST_CASE("the feet's ground velocity: the foot that carries the body moves as its features say",
           "[core][motion][features]") {
   const Motion walk = synthetic_gait(0, 120, 3);
-  std::vector<int> feet;  // the joints whose lowest carries the velocity: ankles, toes, tips
+  std::vector<int> feet;  // the joints that can carry the body: ankles, toes, tips
+  std::map<int, int> leg_of;
   for (const CleanedLeg& leg : cleanup_legs(walk.skeleton)) {
-    for (int j : {leg.ankle, leg.toe, leg.tip})
-      if (j >= 0) feet.push_back(j);
+    for (int j : {leg.ankle, leg.toe, leg.tip}) {
+      if (j < 0) continue;
+      feet.push_back(j);
+      leg_of[j] = leg.ankle;
+    }
   }
   REQUIRE(feet.size() >= 4);
   // Every feature but the ground velocity pushed about at random, as a model's errors would.
-  const auto decode = [&](RootVelocity velocity, std::vector<double>* raw_out) {
+  // Per frame, how far the foot joint that carries the body (the anchor advance() reports; with
+  // the root's velocity, the lowest foot joint) moves on the ground, against the velocity
+  // features' move: the largest difference over the clip, in the skeleton's unit.
+  const auto worst_mismatch = [&](RootVelocity velocity, std::set<int>* anchors) {
     const FeaturePipeline p(walk.skeleton, 1, -1, false, velocity);
     CHECK(p.root_velocity() == velocity);
     RootOrigin origin;
@@ -191,30 +200,34 @@ TEST_CASE("the feet's ground velocity: the lowest foot moves as its features say
     const auto d = static_cast<std::size_t>(p.raw_dim());
     for (std::size_t i = 0; i < raw.size(); ++i)
       if (i % d > 1 && i % d != 3) raw[i] += noise(rng);  // not forward, lateral or turn
-    *raw_out = raw;
-    return p.to_motion(raw, walk.frames, origin, walk.frame_time);
-  };
-  // Per frame, how far the frame's lowest foot joint's ground move differs from the velocity
-  // features' (the largest over the clip, in the skeleton's unit).
-  const auto worst_mismatch = [&](RootVelocity velocity) {
-    std::vector<double> raw;
-    const Motion m = decode(velocity, &raw);
+    const Motion m = p.to_motion(raw, walk.frames, origin, walk.frame_time);
     const auto pos = world_positions(m);
-    const std::size_t nj = m.skeleton.joints.size(), d = raw.size() / std::size_t(m.frames);
+    const std::size_t nj = m.skeleton.joints.size();
     double worst = 0;
+    RootOrigin at = origin;
     for (std::size_t f = 0; f + 1 < static_cast<std::size_t>(m.frames); ++f) {
-      int low = feet[0];
-      for (int j : feet)
-        if (pos[(f * nj + std::size_t(j)) * 3 + 1] < pos[(f * nj + std::size_t(low)) * 3 + 1])
-          low = j;
-      const std::size_t a = (f * nj + std::size_t(low)) * 3, b = a + nj * 3;
+      at = p.advance(at, raw.data() + f * d);
+      int carrier = at.anchor;
+      if (velocity == RootVelocity::kRoot) {
+        carrier = feet[0];
+        for (int j : feet)
+          if (pos[(f * nj + std::size_t(j)) * 3 + 1] < pos[(f * nj + std::size_t(carrier)) * 3 + 1])
+            carrier = j;
+      }
+      REQUIRE(std::find(feet.begin(), feet.end(), carrier) != feet.end());
+      anchors->insert(carrier);
+      const std::size_t a = (f * nj + std::size_t(carrier)) * 3, b = a + nj * 3;
       const double move = std::hypot(pos[b] - pos[a], pos[b + 2] - pos[a + 2]);
       worst = std::max(worst, std::fabs(move - std::hypot(raw[f * d], raw[f * d + 1])));
     }
     return worst;
   };
-  CHECK(worst_mismatch(RootVelocity::kFoot) < 1e-9);
-  CHECK(worst_mismatch(RootVelocity::kRoot) > 0.1);  // the legs' noise slides the foot
+  std::set<int> foot_anchors, root_lowest;
+  CHECK(worst_mismatch(RootVelocity::kFoot, &foot_anchors) < 1e-9);
+  CHECK(worst_mismatch(RootVelocity::kRoot, &root_lowest) > 0.1);  // the legs' noise slides it
+  std::set<int> legs;  // both feet carry the body in turn
+  for (int j : foot_anchors) legs.insert(leg_of.at(j));
+  CHECK(legs.size() == 2);
   // A model file keeps the choice; a skeleton without legs cannot have it.
   FeaturePipeline fitted(walk.skeleton, 1, -1, false, RootVelocity::kFoot);
   fitted.fit({fitted.raw_features(walk)});
