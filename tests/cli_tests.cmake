@@ -225,7 +225,7 @@ crbm_workflow_test(generate_root_velocity_foot "" wf_foot
   -DEXPECT_RC=0 "-DEXPECT=wrote .*foot_brisk.bvh")
 crbm_workflow_test(train_root_velocity_bad "" wf_data
   "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --root-velocity hand -o ${WF}/never_hand.crbm"
-  -DEXPECT_RC=nonzero "-DEXPECT=--root-velocity: hand not in \\{root,foot,both\\}" -DNO_FILE=${WF}/never_hand.crbm)
+  -DEXPECT_RC=nonzero "-DEXPECT=--root-velocity: hand not in \\{root,foot\\}" -DNO_FILE=${WF}/never_hand.crbm)
 crbm_workflow_test(train_smooth_data "" wf_data
   "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --smooth-data 0.033 -o ${WF}/smoothed.crbm"
   -DEXPECT_RC=0 "-DEXPECT=wrote .*smoothed.crbm")

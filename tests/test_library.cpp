@@ -200,8 +200,7 @@ TEST_CASE("seed_histories takes the middle of each style's first long-enough seq
 TEST_CASE("MotionStream frame by frame gives the pipeline's whole clip, root path and all",
           "[library][motion]") {
   const MotionDataset d = synthetic_gait_dataset(1, 120, 3);
-  for (const RootVelocity velocity :
-       {RootVelocity::kRoot, RootVelocity::kFoot, RootVelocity::kBoth}) {
+  for (const RootVelocity velocity : {RootVelocity::kRoot, RootVelocity::kFoot}) {
     INFO("root velocity " << root_velocity_name(velocity));
     FeaturePipeline p(d.pipeline.skeleton(), 1, -1, false, velocity);
     const std::vector<double> raw = p.raw_features(d.takes[0].motion);
@@ -230,7 +229,7 @@ TEST_CASE("MotionStream frame by frame gives the pipeline's whole clip, root pat
       CHECK(o.z == Approx(advanced.z).margin(1e-9));
       CHECK(o.anchor == advanced.anchor);
     }
-    CHECK((advanced.anchor >= 0) == (velocity != RootVelocity::kRoot));
+    CHECK((advanced.anchor >= 0) == (velocity == RootVelocity::kFoot));
     CHECK_THROWS_WITH(stream.push_frames(std::vector<float>(3, 0.0f)),
                       Catch::Contains("not whole frames"));
   }
@@ -348,8 +347,7 @@ TEST_CASE("continuing a clip: its last frames are the history and the root goes 
           "[library][generation][motion]") {
   CRBM_BACKEND_UNDER_TEST(be);
   const MotionDataset d = synthetic_gait_dataset(1, 200, 4);
-  for (const RootVelocity velocity :
-       {RootVelocity::kRoot, RootVelocity::kFoot, RootVelocity::kBoth}) {
+  for (const RootVelocity velocity : {RootVelocity::kRoot, RootVelocity::kFoot}) {
     INFO("root velocity " << root_velocity_name(velocity));
     FeaturePipeline p(d.pipeline.skeleton(), 1, -1, false, velocity);
     std::vector<std::vector<double>> raws;

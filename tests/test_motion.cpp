@@ -167,10 +167,8 @@ TEST_CASE("features round-trip on the synthetic gaits and the small file",
       const Motion m = synthetic_gait(s, 240, 5);
       CHECK(round_trip_error(m, 1, heading) < 1e-5);
       CHECK(round_trip_error(m, 2, heading) < 1e-5);
-      for (const RootVelocity v : {RootVelocity::kFoot, RootVelocity::kBoth}) {
-        CHECK(round_trip_error(m, 1, heading, v) < 1e-5);
-        CHECK(round_trip_error(m, 2, heading, v) < 1e-5);
-      }
+      CHECK(round_trip_error(m, 1, heading, RootVelocity::kFoot) < 1e-5);
+      CHECK(round_trip_error(m, 2, heading, RootVelocity::kFoot) < 1e-5);
     }
   }
 }
@@ -188,11 +186,10 @@ TEST_CASE("the feet's ground velocity: the foot that carries the body moves as i
     }
   }
   REQUIRE(feet.size() >= 4);
-  // Every feature but the ground velocity that places the root pushed about at random, as a
-  // model's errors would (with kBoth the root's own pair too). Per frame, how far the foot joint
-  // that carries the body (the anchor advance() reports; with the root's velocity, the lowest
-  // foot joint) moves on the ground, against the velocity features' move: the largest difference
-  // over the clip, in the skeleton's unit.
+  // Every feature but the ground velocity pushed about at random, as a model's errors would.
+  // Per frame, how far the foot joint that carries the body (the anchor advance() reports; with
+  // the root's velocity, the lowest foot joint) moves on the ground, against the velocity
+  // features' move: the largest difference over the clip, in the skeleton's unit.
   const auto worst_mismatch = [&](RootVelocity velocity, std::set<int>* anchors) {
     const FeaturePipeline p(walk.skeleton, 1, -1, false, velocity);
     CHECK(p.root_velocity() == velocity);
@@ -201,15 +198,8 @@ TEST_CASE("the feet's ground velocity: the foot that carries the body moves as i
     std::mt19937 rng(7);
     std::normal_distribution<double> noise(0.0, 0.03);
     const auto d = static_cast<std::size_t>(p.raw_dim());
-    const auto& names = p.raw_names();
-    const std::size_t u =
-        velocity == RootVelocity::kBoth
-            ? static_cast<std::size_t>(std::find(names.begin(), names.end(), "Hips.foot_forward") -
-                                       names.begin())
-            : 0;  // the pair that places the root
-    REQUIRE(u + 1 < d);
     for (std::size_t i = 0; i < raw.size(); ++i)
-      if (i % d != u && i % d != u + 1 && i % d != 3) raw[i] += noise(rng);  // nor the turn
+      if (i % d > 1 && i % d != 3) raw[i] += noise(rng);  // not forward, lateral or turn
     const Motion m = p.to_motion(raw, walk.frames, origin, walk.frame_time);
     const auto pos = world_positions(m);
     const std::size_t nj = m.skeleton.joints.size();
@@ -228,32 +218,16 @@ TEST_CASE("the feet's ground velocity: the foot that carries the body moves as i
       anchors->insert(carrier);
       const std::size_t a = (f * nj + std::size_t(carrier)) * 3, b = a + nj * 3;
       const double move = std::hypot(pos[b] - pos[a], pos[b + 2] - pos[a + 2]);
-      worst = std::max(worst, std::fabs(move - std::hypot(raw[f * d + u], raw[f * d + u + 1])));
+      worst = std::max(worst, std::fabs(move - std::hypot(raw[f * d], raw[f * d + 1])));
     }
     return worst;
   };
-  std::set<int> root_lowest;
+  std::set<int> foot_anchors, root_lowest;
+  CHECK(worst_mismatch(RootVelocity::kFoot, &foot_anchors) < 1e-9);
   CHECK(worst_mismatch(RootVelocity::kRoot, &root_lowest) > 0.1);  // the legs' noise slides it
-  for (const RootVelocity velocity : {RootVelocity::kFoot, RootVelocity::kBoth}) {
-    INFO("root velocity " << root_velocity_name(velocity));
-    std::set<int> foot_anchors;
-    CHECK(worst_mismatch(velocity, &foot_anchors) < 1e-9);
-    std::set<int> legs;  // both feet carry the body in turn
-    for (int j : foot_anchors) legs.insert(leg_of.at(j));
-    CHECK(legs.size() == 2);
-  }
-  // kBoth: the root's own pair as kRoot measures it, the foot's as kFoot does, two more dims.
-  const FeaturePipeline root(walk.skeleton), foot(walk.skeleton, 1, -1, false, RootVelocity::kFoot),
-      both(walk.skeleton, 1, -1, false, RootVelocity::kBoth);
-  REQUIRE(both.raw_dim() == root.raw_dim() + 2);
-  const auto rr = root.raw_features(walk), rf = foot.raw_features(walk),
-             rb = both.raw_features(walk);
-  const auto d = static_cast<std::size_t>(root.raw_dim());
-  for (std::size_t f = 0; f < static_cast<std::size_t>(walk.frames); ++f) {
-    for (std::size_t k = 0; k < d; ++k) REQUIRE(rb[f * (d + 2) + k] == rr[f * d + k]);
-    REQUIRE(rb[f * (d + 2) + d] == rf[f * d]);
-    REQUIRE(rb[f * (d + 2) + d + 1] == rf[f * d + 1]);
-  }
+  std::set<int> legs;  // both feet carry the body in turn
+  for (int j : foot_anchors) legs.insert(leg_of.at(j));
+  CHECK(legs.size() == 2);
   // A model file keeps the choice; a skeleton without legs cannot have it.
   FeaturePipeline fitted(walk.skeleton, 1, -1, false, RootVelocity::kFoot);
   fitted.fit({fitted.raw_features(walk)});
@@ -266,11 +240,7 @@ TEST_CASE("the feet's ground velocity: the foot that carries the body moves as i
   auto bad = md;
   bad["crbm.features.root_velocity"] = "hand";
   CHECK_THROWS_WITH(FeaturePipeline::from_metadata(bad, "t"),
-                    Catch::Contains("not one of: root, foot, both"));
-  FeaturePipeline fitted_both(walk.skeleton, 1, -1, false, RootVelocity::kBoth);
-  fitted_both.fit({fitted_both.raw_features(walk)});
-  CHECK(FeaturePipeline::from_metadata(fitted_both.to_metadata(), "t").root_velocity() ==
-        RootVelocity::kBoth);
+                    Catch::Contains("not one of: root, foot"));
   CHECK_THROWS_AS(parse_root_velocity("feet"), InvalidArgument);
   CHECK_THROWS_WITH(
       FeaturePipeline(parse_bvh(kSmall, "small").skeleton, 1, -1, false, RootVelocity::kFoot),
@@ -435,12 +405,12 @@ TEST_CASE("features round-trip within 1e-3 of the skeleton's height on every BVH
       const Motion m = read_bvh(e.path().string());
       worst = std::max(worst, round_trip_error(m, set.downsample));
       worst = std::max(worst, round_trip_error(m, set.downsample, true));
-      for (const RootVelocity v : {RootVelocity::kFoot, RootVelocity::kBoth})
-        foot_worst = std::max(foot_worst, round_trip_error(m, set.downsample, false, v));
+      foot_worst =
+          std::max(foot_worst, round_trip_error(m, set.downsample, false, RootVelocity::kFoot));
       ++files;
     }
     INFO(set.folder << ": " << files << " files, worst error " << worst << " of the height ("
-                    << foot_worst << " with the feet's ground velocity, foot or both)");
+                    << foot_worst << " with the feet's ground velocity)");
     CHECK(files > 0);
     CHECK(worst < 1e-3);
     CHECK(foot_worst < 1e-3);

@@ -161,11 +161,9 @@ void add_feature_scale_option(CLI::App* app, std::string* scale) {
 void add_root_velocity_option(CLI::App* app, std::string* velocity) {
   app->add_option("--root-velocity", *velocity,
                   "BVH: the root's ground velocity features measure the root's own move (root, "
-                  "the releases'), that of the lowest foot joint (foot), or both, the root placed "
-                  "from the foot's (both; docs/motion.md)")
-      ->check(CLI::IsMember({root_velocity_name(RootVelocity::kRoot),
-                             root_velocity_name(RootVelocity::kFoot),
-                             root_velocity_name(RootVelocity::kBoth)}));
+                  "the releases') or that of the lowest foot joint (foot; docs/motion.md)")
+      ->check(CLI::IsMember(
+          {root_velocity_name(RootVelocity::kRoot), root_velocity_name(RootVelocity::kFoot)}));
 }
 
 TrainingData load_data(const DataOptions& o, const FeaturePipeline* pipeline,

@@ -41,11 +41,9 @@ Vec3 tilt_of(const Mat3& root_world) {
 
 // The next frame's origin: ground point (x, z) of the frame at `o` moved by the row's velocity,
 // Ry(theta) * (forward, 0, lateral) (the inverse of raw_features'), and the heading turned.
-RootOrigin moved(const RootOrigin& o, double x, double z, const double* row,
-                 const double* velocity) {
+RootOrigin moved(const RootOrigin& o, double x, double z, const double* row) {
   const double cs = std::cos(o.heading), sn = std::sin(o.heading);
-  return {o.heading + row[3], x + cs * velocity[0] + sn * velocity[1],
-          z - sn * velocity[0] + cs * velocity[1]};
+  return {o.heading + row[3], x + cs * row[0] + sn * row[1], z - sn * row[0] + cs * row[1]};
 }
 
 // The tilt rotation from its two features, as to_motion rebuilds it.
@@ -127,7 +125,7 @@ FeaturePipeline::FeaturePipeline(const Skeleton& skeleton, int downsample, int b
     }
   }
   if (body_root >= 0) body_root_ = body_root;
-  if (root_velocity_ != RootVelocity::kRoot) {
+  if (root_velocity_ == RootVelocity::kFoot) {
     std::vector<CleanedLeg> legs;
     try {
       legs = cleanup_legs(skeleton);
@@ -174,11 +172,6 @@ FeaturePipeline::FeaturePipeline(const Skeleton& skeleton, int downsample, int b
       }
     }
     slots_.push_back(slot);
-  }
-  if (root_velocity_ == RootVelocity::kBoth) {  // the foot's pair after the joints'
-    foot_dim_ = static_cast<int>(names_.size());
-    names_.push_back(root + ".foot_forward");
-    names_.push_back(root + ".foot_lateral");
   }
 }
 
@@ -228,7 +221,7 @@ std::vector<double> FeaturePipeline::raw_features(const Motion& input, RootOrigi
   std::vector<Vec3> position(static_cast<std::size_t>(n));
   // kFoot: per frame, every anchor's world position, and the lowest anchor.
   std::vector<std::vector<Vec3>> feet(
-      root_velocity_ != RootVelocity::kRoot ? static_cast<std::size_t>(n) : std::size_t{0});
+      root_velocity_ == RootVelocity::kFoot ? static_cast<std::size_t>(n) : std::size_t{0});
   std::vector<std::size_t> lowest(feet.size(), 0);
   std::vector<Vec3> previous_exp(slots_.size(), Vec3{0, 0, 0});
   std::vector<Mat3> wrot;
@@ -278,16 +271,14 @@ std::vector<double> FeaturePipeline::raw_features(const Motion& input, RootOrigi
     double* row = raw.data() + f * d;
     if (g < 0) continue;  // a single frame: no velocity
     const auto gi = static_cast<std::size_t>(g);
+    // The body root's move, or that of frame g's lowest foot joint.
+    const Vec3& from = feet.empty() ? position[gi] : feet[gi][lowest[gi]];
+    const Vec3& to = feet.empty() ? position[gi + 1] : feet[gi + 1][lowest[gi]];
+    const double dx = to[0] - from[0], dz = to[2] - from[2];
     const double c = std::cos(heading[gi]), s = std::sin(heading[gi]);
-    // Ry(-theta) * (to - from) on the ground, into out[0] and out[1].
-    const auto velocity = [&](const Vec3& from, const Vec3& to, double* out) {
-      const double dx = to[0] - from[0], dz = to[2] - from[2];
-      out[0] = c * dx - s * dz;
-      out[1] = s * dx + c * dz;
-    };
-    // The body root's move and/or that of frame g's lowest foot joint.
-    if (root_velocity_ != RootVelocity::kFoot) velocity(position[gi], position[gi + 1], row);
-    if (!feet.empty()) velocity(feet[gi][lowest[gi]], feet[gi + 1][lowest[gi]], row + foot_dim_);
+    // Ry(-theta) * (dx, 0, dz)
+    row[0] = c * dx - s * dz;
+    row[1] = s * dx + c * dz;
     row[3] = wrap(heading[gi + 1] - heading[gi]);
   }
   if (origin) *origin = {heading[0], position[0][0], position[0][2]};
@@ -386,7 +377,7 @@ RootOrigin FeaturePipeline::place_frame(const double* row, const RootOrigin& o,
   };
   if (root_velocity_ == RootVelocity::kRoot) {
     set_root(o.x, o.z);
-    return moved(o, o.x, o.z, row, row);
+    return moved(o, o.x, o.z, row);
   }
   // kFoot: the root where it puts the origin's anchor joint at (x, z) (the body root itself
   // at the start of a trajectory given by the root), then the next anchor: this frame's lowest
@@ -407,13 +398,13 @@ RootOrigin FeaturePipeline::place_frame(const double* row, const RootOrigin& o,
       low = a;
   }
   const Vec3& foot = wp[static_cast<std::size_t>(anchors_[low])];
-  RootOrigin next = moved(o, foot[0] - wp[b][0] + x, foot[2] - wp[b][2] + z, row, row + foot_dim_);
+  RootOrigin next = moved(o, foot[0] - wp[b][0] + x, foot[2] - wp[b][2] + z, row);
   next.anchor = anchors_[low];
   return next;
 }
 
 RootOrigin FeaturePipeline::advance(const RootOrigin& o, const double* row) const {
-  if (root_velocity_ == RootVelocity::kRoot) return moved(o, o.x, o.z, row, row);
+  if (root_velocity_ == RootVelocity::kRoot) return moved(o, o.x, o.z, row);
   Motion frame;
   frame.skeleton = skeleton_;
   frame.frames = 1;
@@ -422,16 +413,14 @@ RootOrigin FeaturePipeline::advance(const RootOrigin& o, const double* row) cons
 }
 
 std::string root_velocity_name(RootVelocity velocity) {
-  if (velocity == RootVelocity::kFoot) return "foot";
-  return velocity == RootVelocity::kBoth ? "both" : "root";
+  return velocity == RootVelocity::kFoot ? "foot" : "root";
 }
 
 RootVelocity parse_root_velocity(const std::string& name) {
   if (name == "root") return RootVelocity::kRoot;
   if (name == "foot") return RootVelocity::kFoot;
-  if (name == "both") return RootVelocity::kBoth;
   throw InvalidArgument("the root velocity is '" + name.substr(0, 30) +
-                        "', not one of: root, foot, both");
+                        "', not one of: root, foot");
 }
 
 std::string feature_scale_name(FeatureScale scale) {

@@ -106,15 +106,7 @@ def test_root_velocity_of_the_feet(gait_folder, tmp_path, cli, backend_name):
     cli("train", "--model", "crbm", "--data", gait_folder, "--hidden", 16, "--order", 2, "--epochs", 2,
         "--root-velocity", "foot", "-o", tmp_path / "cli.crbm")
     assert crbm.load(tmp_path / "cli.crbm").pipeline.root_velocity == "foot"
-    # Both: the root's own pair as root has it, the foot's pair after the joints', placed from it.
-    both = crbm.load_data([gait_folder], root_velocity="both")
-    assert both.pipeline.root_velocity == "both"
-    assert both.pipeline.names == root.pipeline.names + ["Hips.foot_forward", "Hips.foot_lateral"]
-    fb = both.pipeline.to_features(both.motions[0])
-    assert fb.shape[1] == root.pipeline.dim + 2
-    back = both.pipeline.from_features(fb, both.pipeline.origin(clip), clip.frame_time)
-    assert np.abs((back.values - clip.values + 180) % 360 - 180).max() < 1e-2
-    with pytest.raises(ValueError, match="not one of: root, foot, both"):
+    with pytest.raises(ValueError, match="not one of: root, foot"):
         crbm.load_data([gait_folder], root_velocity="feet")
     with pytest.raises(crbm.InvalidArgument, match="its root velocity holds"):
         crbm.load_data([gait_folder], like=model, root_velocity="foot")

@@ -41,12 +41,8 @@ struct RootOrigin {
 ///     clean-up finds the legs); back from features, the root is placed where that joint's move
 ///     and the next frame's pose put it. A planted foot then stays where it is unless the
 ///     features say it moves, whatever the legs' angles do.
-///   kBoth: the body root's own move as kRoot's two features, and the lowest foot joint's as two
-///     more (".foot_forward", ".foot_lateral", after the joints'); the way back places the root
-///     from the foot's, as kFoot does. The root's pair is what the model sees of the speed in
-///     its past; its generated value moves nothing.
-enum class RootVelocity { kRoot, kFoot, kBoth };
-/// "root", "foot" or "both"; and back (InvalidArgument naming the choices).
+enum class RootVelocity { kRoot, kFoot };
+/// "root" or "foot"; and back (InvalidArgument naming the choices).
 CRBM_API std::string root_velocity_name(RootVelocity velocity);
 CRBM_API RootVelocity parse_root_velocity(const std::string& name);
 
@@ -77,7 +73,7 @@ class CRBM_API FeaturePipeline {
   /// spine of a Hips root) are measured in the heading frame (their world rotation without the
   /// heading) rather than relative to the body root, so that the root's tilt does not swing
   /// whole legs with it. `root_velocity` says what the ground velocity features measure
-  /// (kFoot, kBoth: InvalidArgument unless the skeleton has legs below the body root).
+  /// (kFoot: InvalidArgument unless the skeleton has legs below the body root).
   explicit FeaturePipeline(const Skeleton& skeleton, int downsample = 1, int body_root = -1,
                            bool children_in_heading_frame = false,
                            RootVelocity root_velocity = RootVelocity::kRoot);
@@ -154,8 +150,7 @@ class CRBM_API FeaturePipeline {
   int body_root_ = 0;
   bool children_in_heading_frame_ = false;
   RootVelocity root_velocity_ = RootVelocity::kRoot;
-  std::vector<int> anchors_;      // kFoot, kBoth: the foot joints whose lowest moves the root
-  int foot_dim_ = 0;              // kFoot, kBoth: the first raw dim of the foot's velocity
+  std::vector<int> anchors_;      // kFoot: the foot joints whose lowest moves the root
   std::vector<JointSlot> slots_;  // every joint with channels except the body root
   std::vector<std::array<double, 9>> reference_;  // per joint: rotation features are relative to it
   std::vector<std::string> names_;
