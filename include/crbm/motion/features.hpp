@@ -28,9 +28,9 @@ struct RootOrigin {
   double heading = 0;
   double x = 0;
   double z = 0;
-  /// The joint whose ground position (x, z) is: -1 the body root's (where every trajectory
-  /// starts); a foot joint in the middle of one whose ground velocity is the lowest foot
-  /// joint's (RootVelocity::kFoot), as FeaturePipeline::advance returns it.
+  /// Which joint stands at (x, z) on the ground: -1 the body root (where every trajectory
+  /// starts); within a trajectory under RootVelocity::kFoot, the foot joint that carries the
+  /// body, as FeaturePipeline::advance returns it.
   int anchor = -1;
 };
 
