@@ -8,7 +8,9 @@
 #   - per PAIR, a transition (a from frame 0, b from FRAMES/2, `--crossfade 60`): its largest
 #     joint step over the data's largest (at most 1: no jump);
 #   - one clip of LONG frames through every style in turn, each for LONG/styles frames and
-#     cross-faded: finite, no freeze, and its largest step against the data's.
+#     cross-faded: finite, no freeze, and its largest step against the data's;
+#   - last, the verdict over all of them (`every target: met` or `missed`, and what missed): the
+#     styles' targets, every blend between its styles' takes, every transition smooth.
 #   bench/generation_checks.sh [--frames N] [--long N] [--seed S] [--pairs "a+b c+d ..."] [--json]
 #                              [--classifier "TAKE.bvh ..."] --reference "TAKE.bvh ..." MODEL.crbm...
 # docs/quality.md gives the commands it was run with; the build is ./build (CRBM=... overrides).

@@ -344,7 +344,7 @@ add_test(NAME cpu.workflow.generation_checks COMMAND bash ${PROJECT_SOURCE_DIR}/
 set_tests_properties(cpu.workflow.generation_checks PROPERTIES FIXTURES_REQUIRED "wf_model;wf_data"
   LABELS "cpu;cli;workflow" ENVIRONMENT "CRBM=$<TARGET_FILE:crbm_cli>;CRBM_BACKEND=cpu"
   FAIL_REGULAR_EXPRESSION "\\| tired \\| "
-  PASS_REGULAR_EXPRESSION "a 150-frame run through .*\\| brisk \\| 1 \\| .*\\| normal \\| 1 \\| .*blend blend_normal_brisk.bvh \\(normal \\+ brisk\\): speed at -?[0-9.]+, pose at -?[0-9.]+ of the way from normal to brisk: (not )?between; from the generated normal to brisk: speed at -?[0-9.]+, pose at -?[0-9.]+.*transition long_run.bvh \\([a-z]+ -> [a-z]+\\): largest step [0-9.]+x.*transition transition_normal_brisk.bvh \\(normal -> brisk\\): largest step [0-9.]+x")
+  PASS_REGULAR_EXPRESSION "a 150-frame run through .*\\| brisk \\| 1 \\| .*\\| normal \\| 1 \\| .*blend blend_normal_brisk.bvh \\(normal \\+ brisk\\): speed at -?[0-9.]+, pose at -?[0-9.]+ of the way from normal to brisk: (not )?between; from the generated normal to brisk: speed at -?[0-9.]+, pose at -?[0-9.]+.*transition long_run.bvh \\([a-z]+ -> [a-z]+\\): largest step [0-9.]+x.*transition transition_normal_brisk.bvh \\(normal -> brisk\\): largest step [0-9.]+x.*every target: (met \\(2 of 2 styles, 1 of 1 blends between, 2 of 2 transitions smooth without a freeze\\)|missed \\([0-2] of 2 styles, [01] of 1 blends between, [0-2] of 2 transitions smooth without a freeze\\); missed: [a-z_.]+)")
 
 # bench/blend_curve.sh: blends at each weight against the takes and the model's own two styles; a
 # missing style argument is a usage error.

@@ -165,13 +165,35 @@ TEST_CASE("evaluate_motion: real takes against themselves, a blend, a transition
   CHECK(r.transitions[0].jump <= 1.0);
   // The per-style targets: the copies meet them all; a style 20% too fast, or skating 1.5x, or
   // not recognised, misses them.
-  CHECK(styles_meeting(r).met == std::vector<std::string>{"normal", "brisk", "tired"});
+  CHECK(targets_met(r).met == std::vector<std::string>{"normal", "brisk", "tired"});
   QualityReport off = r;
   off.styles[0].speed_error = 0.2;
   off.styles[1].skate_ratio = 1.5;
   off.styles[2].recognised = 1;
-  CHECK(styles_meeting(off).missed == std::vector<std::string>{"normal", "brisk", "tired"});
-  CHECK(styles_meeting(off, {0.25, 1.6}).missed == std::vector<std::string>{"tired"});
+  CHECK(targets_met(off).missed == std::vector<std::string>{"normal", "brisk", "tired"});
+  CHECK(targets_met(off, {0.25, 1.6}).missed == std::vector<std::string>{"tired"});
+  // Every target at once: the styles, a blend between its styles' takes, a transition without a
+  // jump or a freeze (a walk: it does not freeze). Each of them alone can miss it.
+  CHECK(r.transitions[0].longest_freeze == 0);
+  QualityReport all = r;
+  all.blends[0].between = true;
+  CHECK(targets_met(all).all_met());
+  CHECK(targets_met(all).blends_missed.empty());
+  CHECK(targets_met(all).transitions_missed.empty());
+  off.blends[0].between = true;
+  CHECK_FALSE(targets_met(off).all_met());  // the styles miss
+  QualityReport apart = all, jump = all, frozen = all, broken = all;
+  apart.blends[0].between = false;
+  jump.transitions[0].jump = 1.2;
+  frozen.transitions[0].longest_freeze = 0.1;
+  broken.transitions[0].jump = std::nan("");
+  CHECK(targets_met(apart).blends_missed == std::vector<std::string>{"blend"});
+  for (const QualityReport* t : {&jump, &frozen, &broken})
+    CHECK(targets_met(*t).transitions_missed == std::vector<std::string>{"transition"});
+  for (const QualityReport* t : {&apart, &jump, &frozen, &broken}) {
+    CHECK(targets_met(*t).missed.empty());
+    CHECK_FALSE(targets_met(*t).all_met());
+  }
   // A style the reference does not have, and a reference of one style.
   generated.push_back({"odd", "hopping", synthetic_gait(0, 60, 1)});
   CHECK_THROWS_WITH(

@@ -167,11 +167,20 @@ struct MotionTargets {
   double speed = 0.10;
   double skate = 1.3;
 };
-/// The styles of a report that meet the targets, and those that miss them (in report order).
+/// What of a report meets the targets, in report order: the styles that meet the per-style
+/// targets and those that miss them; the blends that do not lie between their two styles'
+/// takes; the transitions (and long runs) with a jump (a step larger than the data's largest)
+/// or a freeze (docs/evaluation.md defines each).
 struct TargetsMet {
-  std::vector<std::string> met, missed;
+  std::vector<std::string> met, missed;         ///< styles
+  std::vector<std::string> blends_missed;       ///< blend clip names
+  std::vector<std::string> transitions_missed;  ///< transition clip names
+  /// Every style, blend and transition the report holds meets its target.
+  bool all_met() const {
+    return missed.empty() && blends_missed.empty() && transitions_missed.empty();
+  }
 };
-CRBM_API TargetsMet styles_meeting(const QualityReport& report, const MotionTargets& targets = {});
+CRBM_API TargetsMet targets_met(const QualityReport& report, const MotionTargets& targets = {});
 
 /// A page of plots for a report: per style, the first generated clip's and the first reference
 /// take's first foot, its height and horizontal speed over the first frames (real against

@@ -46,7 +46,7 @@ int run_evaluate(const EvaluateOptions& o) {
   mq.feet = o.feet;
   const MotionEvaluation e = evaluate_motion_files(files, mq);
   const QualityReport& r = e.report;
-  const TargetsMet targets = styles_meeting(r, o.targets);
+  const TargetsMet targets = targets_met(r, o.targets);
   if (!o.html.empty())
     write_file_atomically(o.html, quality_page_html(r, e.generated, e.reference, mq));
   if (o.json) {
@@ -109,6 +109,19 @@ int run_evaluate(const EvaluateOptions& o) {
         "s\n",
         t.name.c_str(), t.a.c_str(), t.b.c_str(), t.jump, t.jump <= 1 ? "smooth" : "a jump",
         t.longest_freeze);
+  }
+  // With blends or transitions, the verdict over everything measured (docs/evaluation.md).
+  if (!r.blends.empty() || !r.transitions.empty()) {
+    std::string missed = join(targets.missed);
+    for (const auto* names : {&targets.blends_missed, &targets.transitions_missed})
+      if (!names->empty()) missed += (missed.empty() ? "" : ", ") + join(*names);
+    std::printf(
+        "every target: %s (%zu of %zu styles, %zu of %zu blends between, %zu of %zu transitions "
+        "smooth without a freeze)%s%s\n",
+        targets.all_met() ? "met" : "missed", targets.met.size(), r.styles.size(),
+        r.blends.size() - targets.blends_missed.size(), r.blends.size(),
+        r.transitions.size() - targets.transitions_missed.size(), r.transitions.size(),
+        missed.empty() ? "" : "; missed: ", missed.c_str());
   }
   return 0;
 }

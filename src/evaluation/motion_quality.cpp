@@ -611,13 +611,18 @@ QualityReport evaluate_motion(const std::vector<LabelledClip>& generated,
   return report;
 }
 
-TargetsMet styles_meeting(const QualityReport& report, const MotionTargets& targets) {
+TargetsMet targets_met(const QualityReport& report, const MotionTargets& targets) {
   TargetsMet out;
   for (const StyleQuality& q : report.styles) {
     const bool ok = q.clips > 0 && q.finite == q.clips && q.recognised == q.clips &&
                     std::fabs(q.speed_error) <= targets.speed && q.skate_ratio <= targets.skate;
     (ok ? out.met : out.missed).push_back(q.style);
   }
+  for (const BlendQuality& b : report.blends)
+    if (!b.between) out.blends_missed.push_back(b.name);
+  // A non-finite clip counts as frozen for its whole length, and its jump is not <= 1.
+  for (const TransitionQuality& t : report.transitions)
+    if (!(t.jump <= 1.0) || t.longest_freeze > 0) out.transitions_missed.push_back(t.name);
   return out;
 }
 

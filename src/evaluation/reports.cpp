@@ -78,7 +78,7 @@ std::string prediction_report_json(const PredictionReport& report) {
 }
 
 std::string quality_report_json(const QualityReport& r, const MotionTargets& targets) {
-  const TargetsMet met = styles_meeting(r, targets);
+  const TargetsMet met = targets_met(r, targets);
   std::ostringstream j;
   j.precision(6);
   j << "{\"clips\": " << r.clips << ", \"finite\": " << r.finite
@@ -90,7 +90,9 @@ std::string quality_report_json(const QualityReport& r, const MotionTargets& tar
     << ", \"longest_freeze\": " << r.longest_freeze
     << ", \"targets\": {\"speed\": " << targets.speed << ", \"skate\": " << targets.skate
     << ", \"met\": [" << quoted_list(met.met) << "], \"missed\": [" << quoted_list(met.missed)
-    << "]}, \"styles\": [";
+    << "], \"blends_missed\": [" << quoted_list(met.blends_missed) << "], \"transitions_missed\": ["
+    << quoted_list(met.transitions_missed)
+    << "], \"all_met\": " << (met.all_met() ? "true" : "false") << "}, \"styles\": [";
   for (std::size_t i = 0; i < r.styles.size(); ++i) {
     const StyleQuality& q = r.styles[i];
     j << (i ? ", " : "") << "{\"style\": \"" << json_escape(q.style) << "\", \"clips\": " << q.clips

@@ -252,6 +252,11 @@ def test_evaluation_matches_the_cli(quick_model, gait_folder, tmp_path, cli):
     (blend,) = ours["blends"]
     assert (blend["a"], blend["b"]) == (a, b)
     assert {"own_speed_position", "own_pose_position"} <= blend.keys()
+    # The verdict over everything: every target met only when no style, blend or transition misses.
+    t = ours["targets"]
+    assert t["blends_missed"] == ([] if blend["between"] else [blend["clip"]])
+    assert t["transitions_missed"] == []
+    assert t["all_met"] == (not t["missed"] and blend["between"])
     assert (tmp_path / "q.html").read_text().lower().startswith("<!doctype html>")
 
 
