@@ -146,6 +146,8 @@ struct TransitionQuality {
   std::string name, a, b;
   double jump = 0;
   double longest_freeze = 0;
+  /// No jump (false for a NaN jump, as a non-finite clip has).
+  bool smooth() const { return jump <= 1.0; }
 };
 
 struct QualityReport {

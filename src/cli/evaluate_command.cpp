@@ -107,7 +107,7 @@ int run_evaluate(const EvaluateOptions& o) {
     std::printf(
         "transition %s (%s -> %s): largest step %.2fx the data's largest (%s), longest freeze %.1f "
         "s\n",
-        t.name.c_str(), t.a.c_str(), t.b.c_str(), t.jump, t.jump <= 1 ? "smooth" : "a jump",
+        t.name.c_str(), t.a.c_str(), t.b.c_str(), t.jump, t.smooth() ? "smooth" : "a jump",
         t.longest_freeze);
   }
   // With blends or transitions, the verdict over everything measured (docs/evaluation.md).

@@ -620,9 +620,9 @@ TargetsMet targets_met(const QualityReport& report, const MotionTargets& targets
   }
   for (const BlendQuality& b : report.blends)
     if (!b.between) out.blends_missed.push_back(b.name);
-  // A non-finite clip counts as frozen for its whole length, and its jump is not <= 1.
+  // A non-finite clip counts as frozen for its whole length, and is not smooth.
   for (const TransitionQuality& t : report.transitions)
-    if (!(t.jump <= 1.0) || t.longest_freeze > 0) out.transitions_missed.push_back(t.name);
+    if (!t.smooth() || t.longest_freeze > 0) out.transitions_missed.push_back(t.name);
   return out;
 }
 
