@@ -12,11 +12,14 @@
 #   - last, the verdict over all of them (`every target: met` or `missed`, and what missed): the
 #     styles' targets, every blend between its styles' takes, every transition smooth.
 #   bench/generation_checks.sh [--frames N] [--long N] [--seed S] [--pairs "a+b c+d ..."] [--json]
-#                              [--classifier "TAKE.bvh ..."] --reference "TAKE.bvh ..." MODEL.crbm...
+#                              [--speed F] [--skate R] [--classifier "TAKE.bvh ..."]
+#                              --reference "TAKE.bvh ..." MODEL.crbm...
+# --speed and --skate set the styles' targets (`crbm evaluate --target-speed / --target-skate`;
+# 0.10 and 1.3 by default).
 # docs/quality.md gives the commands it was run with; the build is ./build (CRBM=... overrides).
 set -euo pipefail
 crbm=${CRBM:-$(dirname "$0")/../build/bin/crbm}
-frames=600 long=10000 seed=1 reference="" json="" classifier=()
+frames=600 long=10000 seed=1 reference="" json="" classifier=() targets=()
 pairs="elderly+youthful normal+exhausted feminine+masculine active+elderly"
 while (($#)); do
   case $1 in
@@ -26,12 +29,14 @@ while (($#)); do
     --pairs) pairs=$2; shift 2 ;;
     --reference) reference=$2; shift 2 ;;
     --json) json=--json; shift ;;
+    --speed) targets+=(--target-speed "$2"); shift 2 ;;
+    --skate) targets+=(--target-skate "$2"); shift 2 ;;
     --classifier) read -ra takes <<< "$(echo $2)"; classifier=(--classifier-data "${takes[@]}"); shift 2 ;;
     *) break ;;
   esac
 done
 [[ -n $reference && $# -gt 0 ]] || {
-  echo "usage: $0 [--frames N] [--long N] [--seed S] [--pairs \"a+b ...\"] [--json] [--classifier \"TAKES\"] --reference \"TAKES\" MODEL..." >&2
+  echo "usage: $0 [--frames N] [--long N] [--seed S] [--pairs \"a+b ...\"] [--json] [--speed F] [--skate R] [--classifier \"TAKES\"] --reference \"TAKES\" MODEL..." >&2
   exit 2
 }
 work=$(mktemp -d)
@@ -58,5 +63,5 @@ for model in "$@"; do
   echo "== $model (generation seed $seed; blends, transitions and their styles alone, $frames frames each: $pairs; a $long-frame run through ${styles[*]})"
   # shellcheck disable=SC2086
   "$crbm" evaluate "$out" --style "$out/long_run.bvh=${styles[0]}>${styles[-1]}" --reference $reference \
-    "${classifier[@]}" $json
+    "${classifier[@]}" "${targets[@]}" $json
 done
