@@ -346,6 +346,12 @@ set_tests_properties(cpu.workflow.generation_checks PROPERTIES FIXTURES_REQUIRED
   FAIL_REGULAR_EXPRESSION "\\| tired \\| "
   PASS_REGULAR_EXPRESSION "a 150-frame run through .*\\| brisk \\| 1 \\| .*\\| normal \\| 1 \\| .*blend blend_normal_brisk.bvh \\(normal \\+ brisk\\): speed at -?[0-9.]+, pose at -?[0-9.]+ of the way from normal to brisk: (not )?between; from the generated normal to brisk: speed at -?[0-9.]+, pose at -?[0-9.]+.*transition long_run.bvh \\([a-z]+ -> [a-z]+\\): largest step [0-9.]+x.*transition transition_normal_brisk.bvh \\(normal -> brisk\\): largest step [0-9.]+x.*every target: (met \\(2 of 2 styles, 1 of 1 blends between, 2 of 2 transitions smooth without a freeze\\)|missed \\([0-2] of 2 styles, [01] of 1 blends between, [0-2] of 2 transitions smooth without a freeze\\); missed: [a-z_.]+)")
 
+# bench/train_until_met.sh: training seeds tried until one meets every target on the reference;
+# the kept model is that seed's, nothing is written when none does (tests/train_until_met_test.sh).
+add_test(NAME cpu.workflow.train_until_met COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/train_until_met_test.sh
+  $<TARGET_FILE:crbm_cli> ${CMAKE_CURRENT_BINARY_DIR}/train_until_met_test)
+set_tests_properties(cpu.workflow.train_until_met PROPERTIES LABELS "cpu;cli;workflow")
+
 # bench/blend_curve.sh: blends at each weight against the takes and the model's own two styles; a
 # missing style argument is a usage error.
 add_test(NAME cpu.workflow.blend_curve COMMAND bash ${PROJECT_SOURCE_DIR}/bench/blend_curve.sh

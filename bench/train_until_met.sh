@@ -1,0 +1,71 @@
+#!/usr/bin/env bash
+# Training seed after seed until a model meets every target on validation takes, and keeping that
+# model. Each seed's model is trained with `crbm train TRAIN-OPTIONS --seed S` and judged by
+# bench/generation_checks.sh on the --reference takes (the styles, the 50/50 blends, the
+# transitions and the long run; docs/evaluation.md). The first model whose verdict is
+# "every target: met" is written to OUTPUT, and the script stops. When no seed of the --tries
+# meets them, nothing is written and the exit status is 1.
+#   bench/train_until_met.sh [--tries N] [--seed S] [--frames N] [--long N] [--pairs "a+b ..."]
+#                            [--generation-seed G] [--speed F] [--skate R] [--classifier "TAKES"]
+#                            --reference "VALIDATION TAKES" -o OUTPUT.crbm -- TRAIN-OPTIONS...
+# --tries (5) seeds are tried from --seed (1) on; --generation-seed is the clips' seed
+# (generation_checks' --seed, 1). The other options go to bench/generation_checks.sh. The
+# reference must be held-out validation takes, never the takes results are reported on: the
+# choice is made on them (docs/quality.md, 2026-12-24 (night), measures what it buys).
+# The build is ./build (CRBM=... overrides).
+set -euo pipefail
+here=$(dirname "$0")
+crbm=${CRBM:-$here/../build/bin/crbm}
+export CRBM=$crbm
+usage() {
+  echo "usage: $0 [--tries N] [--seed S] [--frames N] [--long N] [--pairs \"a+b ...\"] [--generation-seed G] [--speed F] [--skate R] [--classifier \"TAKES\"] --reference \"TAKES\" -o OUTPUT.crbm -- TRAIN-OPTIONS..." >&2
+  exit 2
+}
+tries=5 first=1 output="" reference="" checks=()
+while (($#)); do
+  case $1 in
+    --tries) tries=$2; shift 2 ;;
+    --seed) first=$2; shift 2 ;;
+    --generation-seed) checks+=(--seed "$2"); shift 2 ;;
+    --frames | --long | --pairs | --speed | --skate | --classifier) checks+=("$1" "$2"); shift 2 ;;
+    --reference) reference=$2; shift 2 ;;
+    -o | --output) output=$2; shift 2 ;;
+    --) shift; break ;;
+    *) echo "$0: unknown option '$1' (the training options follow --)" >&2; usage ;;
+  esac
+done
+[[ -n $output && -n $reference && $# -gt 0 ]] || usage
+[[ $tries =~ ^[1-9][0-9]*$ ]] || { echo "$0: --tries must be a positive whole number, not '$tries'" >&2; exit 2; }
+[[ $first =~ ^[0-9]+$ ]] || { echo "$0: --seed must be a whole number, not '$first'" >&2; exit 2; }
+for arg in "$@"; do
+  case $arg in
+    --seed | --seed=* | -o | --output | --output=*)
+      echo "$0: '$arg' is set by this script (--seed for the first seed, -o for the output), not among the training options" >&2
+      exit 2 ;;
+  esac
+done
+dir=$(dirname "$output")
+[[ -d $dir ]] || { echo "$0: the output's folder '$dir' does not exist" >&2; exit 2; }
+# The candidates live beside the output, so that the kept one is renamed into place whole.
+work=$(mktemp -d "$dir/.train_until_met.XXXXXX")
+trap 'rm -rf "$work"' EXIT
+for ((seed = first; seed < first + tries; seed++)); do
+  model=$work/seed_$seed.crbm
+  echo "seed $seed: training" >&2
+  "$crbm" train "$@" --seed "$seed" --quiet -o "$model" > /dev/null
+  text=$("$here/generation_checks.sh" "${checks[@]}" --reference "$reference" "$model")
+  verdict=$(grep '^every target: ' <<< "$text") || {
+    echo "$text" >&2
+    echo "$0: bench/generation_checks.sh gave no verdict for seed $seed" >&2
+    exit 1
+  }
+  echo "seed $seed: $verdict"
+  if [[ $verdict == "every target: met"* ]]; then
+    mv "$model" "$output"
+    echo "wrote $output (training seed $seed, the first of $first-$((first + tries - 1)) to meet every target on the reference)"
+    exit 0
+  fi
+  rm -f "$model"
+done
+echo "no training seed of $first-$((first + tries - 1)) met every target on the reference; nothing written" >&2
+exit 1

@@ -1,0 +1,69 @@
+#!/usr/bin/env bash
+# bench/train_until_met.sh, the choice of a training seed by its verdict on validation takes:
+#   - a verdict that no model can meet (a speed target of 1e-9) tries every seed, writes nothing,
+#     exits 1 and leaves no candidate behind;
+#   - the long run alone (--pairs ""), which the small model walks without a jump, is met by the
+#     first seed: that model is written, byte for byte the file `crbm train --seed 1` writes;
+#   - the seed or the output among the training options, and a missing output, are usage errors.
+#   tests/train_until_met_test.sh CRBM WORK
+set -u
+crbm=$1; work=$2
+here=$(cd "$(dirname "$0")" && pwd)
+script=$here/../bench/train_until_met.sh
+export CRBM=$crbm CRBM_BACKEND=cpu
+rm -rf "$work"; mkdir -p "$work"
+"$crbm" data synthetic -o "$work/gaits" --takes 2 --frames 150 > /dev/null || exit 1
+small=(--model fcrbm --data "$work/gaits" --hidden 40 --order 4 --factors 20 --style-features 8
+       --init-scale 0.1 --cd 2 --batch 50 --epochs 2)
+checks=(--frames 60 --long 150 --reference "$work/gaits")
+fail=0
+leftovers() { compgen -G "$work/.train_until_met.*" > /dev/null; }
+
+bash "$script" --tries 2 "${checks[@]}" --pairs "normal+brisk" --speed 1e-9 -o "$work/none.crbm" \
+  -- "${small[@]}" > "$work/log1" 2>&1
+rc=$?
+cat "$work/log1"
+[[ $rc == 1 ]] || { echo "FAIL: unmeetable targets: exit code $rc, expected 1"; fail=1; }
+for seed in 1 2; do
+  grep -q "^seed $seed: every target: missed (0 of 2 styles, " "$work/log1" \
+    || { echo "FAIL: no missed verdict for seed $seed"; fail=1; }
+done
+grep -q "^seed 3:" "$work/log1" && { echo "FAIL: a third seed beyond --tries 2"; fail=1; }
+grep -q "no training seed of 1-2 met every target on the reference; nothing written" "$work/log1" \
+  || { echo "FAIL: no clear message when no seed meets them"; fail=1; }
+[[ ! -e $work/none.crbm ]] || { echo "FAIL: a model was written though no seed met every target"; fail=1; }
+leftovers && { echo "FAIL: candidates left behind"; fail=1; }
+
+bash "$script" --tries 3 "${checks[@]}" --pairs "" -o "$work/kept.crbm" -- "${small[@]}" > "$work/log2" 2>&1
+rc=$?
+cat "$work/log2"
+[[ $rc == 0 ]] || { echo "FAIL: the long run alone: exit code $rc, expected 0"; fail=1; }
+grep -q "^seed 1: every target: met (0 of 0 styles, 0 of 0 blends between, 1 of 1 transitions smooth without a freeze)" "$work/log2" \
+  || { echo "FAIL: no met verdict for seed 1"; fail=1; }
+grep -q "^seed 2:" "$work/log2" && { echo "FAIL: training went on after a seed met every target"; fail=1; }
+grep -q "^wrote $work/kept.crbm (training seed 1, the first of 1-3 to meet every target on the reference)" "$work/log2" \
+  || { echo "FAIL: no line naming the model written"; fail=1; }
+leftovers && { echo "FAIL: candidates left behind"; fail=1; }
+# The kept model is seed 1's, byte for byte the file `crbm train --seed 1` writes, and it generates.
+"$crbm" train "${small[@]}" --seed 1 --quiet -o "$work/direct.crbm" > /dev/null || fail=1
+cmp -s "$work/kept.crbm" "$work/direct.crbm" || { echo "FAIL: the kept model is not training seed 1's"; fail=1; }
+"$crbm" generate "$work/kept.crbm" --frames 30 --style brisk -o "$work/kept.bvh" > /dev/null \
+  || { echo "FAIL: the kept model does not generate"; fail=1; }
+
+usage() {  # usage NAME EXPECTED-MESSAGE ARGS...
+  local name=$1 message=$2; shift 2
+  bash "$script" "$@" > "$work/log_$name" 2>&1
+  local rc=$?
+  [[ $rc == 2 ]] || { echo "FAIL: $name: exit code $rc, expected 2"; cat "$work/log_$name"; fail=1; }
+  grep -q -- "$message" "$work/log_$name" || { echo "FAIL: $name: no '$message'"; cat "$work/log_$name"; fail=1; }
+}
+usage seed_in_training "'--seed' is set by this script" "${checks[@]}" -o "$work/u.crbm" -- "${small[@]}" --seed 4
+usage output_in_training "'-o' is set by this script" "${checks[@]}" -o "$work/u.crbm" -- "${small[@]}" -o "$work/v.crbm"
+usage no_output "^usage: " "${checks[@]}" -- "${small[@]}"
+usage bad_tries "--tries must be a positive whole number" --tries 0 "${checks[@]}" -o "$work/u.crbm" -- "${small[@]}"
+usage no_folder "the output's folder '$work/no/such' does not exist" "${checks[@]}" -o "$work/no/such/u.crbm" -- "${small[@]}"
+usage unknown "unknown option '--epochs' (the training options follow --)" --epochs 3 "${checks[@]}" -o "$work/u.crbm" -- "${small[@]}"
+[[ ! -e $work/u.crbm ]] || { echo "FAIL: a usage error wrote a model"; fail=1; }
+
+((fail == 0)) && echo "PASS"
+exit $fail
