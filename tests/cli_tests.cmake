@@ -307,6 +307,17 @@ crbm_workflow_test(compare_feature_scale "" wf_data
 crbm_workflow_test(compare_root_velocity "" wf_data
   "-DARGS=compare --data ${WF}/data ${SMALL_COMPARE} --models crbm --root-velocity foot --json"
   -DEXPECT_RC=0 "-DEXPECT=\"root_velocity\": \"foot\".*\"model\": \"crbm\"")
+# The generation recipe's parameter averaging for the models compared: said in the table's
+# header and the JSON; a window longer than the training is refused.
+crbm_workflow_test(compare_average_epochs "" wf_data
+  "-DARGS=compare --data ${WF}/data ${SMALL_COMPARE} --models crbm --average-epochs 1"
+  -DEXPECT_RC=0 "-DEXPECT=2 epochs \\(parameters averaged over the last 1\\), H 20.*\\| crbm \\|")
+crbm_workflow_test(compare_average_epochs_json "" wf_data
+  "-DARGS=compare --data ${WF}/data ${SMALL_COMPARE} --models fcrbm --average-epochs 2 --json"
+  -DEXPECT_RC=0 "-DEXPECT=\"epochs\": 2, \"average_epochs\": 2,.*\"model\": \"fcrbm\"")
+crbm_workflow_test(compare_average_epochs_too_many "" wf_data
+  "-DARGS=compare --data ${WF}/data ${SMALL_COMPARE} --models crbm --average-epochs 3"
+  -DEXPECT_RC=1 "-DEXPECT=average epochs must be in \\[0, epochs = 2\\], got 3")
 crbm_workflow_test(demo_feature_scale "" ""
   "-DARGS=demo -o ${WF}/demo_kinematic --epochs 2 --frames 30 --feature-scale kinematic --json"
   -DEXPECT_RC=0 "-DEXPECT=\"feature_scale\": \"kinematic\"")

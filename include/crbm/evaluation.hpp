@@ -137,6 +137,9 @@ struct ComparisonConfig {
   std::int64_t batch = 50;
   float past_noise = 0.3f;
   float init_scale = 0.1f;
+  /// Each model is the mean of its parameters over every step of the last N epochs
+  /// (TrainingConfig::average_epochs; 0: the last step's). At most `epochs`.
+  int average_epochs = 0;
   std::uint64_t seed = 1;
   std::int64_t frames = 600;  ///< frames generated per style
 };

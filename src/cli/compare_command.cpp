@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <sstream>
+#include <string>
 
 #include "commands.hpp"
 #include "common.hpp"
@@ -55,9 +56,10 @@ int run_compare(const CompareOptions& o, const DataOptions& dop, const std::stri
     j << "{\"data\": \"" << json_escape(dop.paths.front()) << "\", \"backend\": \""
       << json_escape(be.name()) << "\", \"train_takes\": " << train_takes
       << ", \"test_takes\": " << test_takes << ", \"test_frames\": " << predicted
-      << ", \"epochs\": " << o.epochs << ", \"hidden\": " << o.hidden << ", \"order\": " << o.order
-      << ", \"feature_scale\": \"" << o.feature_scale << "\", \"root_velocity\": \""
-      << o.root_velocity << "\", \"seed\": " << o.seed << ", \"styles\": [";
+      << ", \"epochs\": " << o.epochs << ", \"average_epochs\": " << o.average_epochs
+      << ", \"hidden\": " << o.hidden << ", \"order\": " << o.order << ", \"feature_scale\": \""
+      << o.feature_scale << "\", \"root_velocity\": \"" << o.root_velocity
+      << "\", \"seed\": " << o.seed << ", \"styles\": [";
     for (std::size_t s = 0; s < styles; ++s)
       j << (s ? ", " : "") << "\"" << json_escape(all.styles[s]) << "\"";
     j << "], \"rows\": [";
@@ -87,12 +89,15 @@ int run_compare(const CompareOptions& o, const DataOptions& dop, const std::stri
     std::printf("%s\n", j.str().c_str());
     return 0;
   }
+  const std::string averaged = o.average_epochs > 0 ? " (parameters averaged over the last " +
+                                                          std::to_string(o.average_epochs) + ")"
+                                                    : "";
   std::printf(
-      "\n%s: %zu styles; %zu takes trained on, %zu held out (%zu frames predicted); %d epochs, "
+      "\n%s: %zu styles; %zu takes trained on, %zu held out (%zu frames predicted); %d epochs%s, "
       "H %ld, order %d, CD-%d, %s feature scale, ground velocity of the %s, seed %llu, on %s\n\n",
       dop.paths.front().c_str(), styles, train_takes, test_takes, predicted, o.epochs,
-      long(o.hidden), o.order, o.cd, o.feature_scale.c_str(), o.root_velocity.c_str(),
-      static_cast<unsigned long long>(o.seed), be.name().c_str());
+      averaged.c_str(), long(o.hidden), o.order, o.cd, o.feature_scale.c_str(),
+      o.root_velocity.c_str(), static_cast<unsigned long long>(o.seed), be.name().c_str());
   std::printf(
       "| model | parameters | training | prediction, mean-field | prediction, one chain | styles "
       "recognised | speed error | transition jump |\n");
@@ -166,6 +171,10 @@ Runner add_compare_command(CLI::App& app, std::string& backend_name) {
   cmd->add_option("--cd", o->cd, "CD-k for every model (10)")->check(CLI::PositiveNumber);
   cmd->add_option("--batch", o->batch, "Minibatch size (50)")->check(CLI::PositiveNumber);
   cmd->add_option("--past-noise", o->past_noise, "Noise stddev on the past in training (0.3)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--average-epochs", o->average_epochs,
+                  "Each model is the mean of its parameters over every step of the last N epochs "
+                  "(0: the last step's)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--init-scale", o->init_scale,
                   "Initial weight scale of the factored models (0.1)")

@@ -173,6 +173,7 @@ ComparisonReport compare_models(Backend& be, const MotionDataset& all, const Com
     tc.cd_steps = o.cd;
     tc.batch_size = o.batch;
     tc.past_noise = o.past_noise;
+    tc.average_epochs = o.average_epochs;
     tc.seed = o.seed;
     tc.validate();
     const SequenceData& tr = styled ? train_l : train_u;
