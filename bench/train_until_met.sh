@@ -53,7 +53,10 @@ for ((seed = first; seed < first + tries; seed++)); do
   model=$work/seed_$seed.crbm
   echo "seed $seed: training" >&2
   "$crbm" train "$@" --seed "$seed" --quiet -o "$model" > /dev/null
-  text=$("$here/generation_checks.sh" "${checks[@]}" --reference "$reference" "$model")
+  text=$("$here/generation_checks.sh" "${checks[@]}" --reference "$reference" "$model") || {
+    echo "$0: the checks of seed $seed failed (the default --pairs are bandai2's styles; give --pairs \"a+b ...\" for other data)" >&2
+    exit 1
+  }
   verdict=$(grep '^every target: ' <<< "$text") || {
     echo "$text" >&2
     echo "$0: bench/generation_checks.sh gave no verdict for seed $seed" >&2

@@ -4,6 +4,7 @@
 #     exits 1 and leaves no candidate behind;
 #   - the long run alone (--pairs ""), which the small model walks without a jump, is met by the
 #     first seed: that model is written, byte for byte the file `crbm train --seed 1` writes;
+#   - checks that fail (the default pairs, bandai2's styles, on other data) end it with a hint;
 #   - the seed or the output among the training options, and a missing output, are usage errors.
 #   tests/train_until_met_test.sh CRBM WORK
 set -u
@@ -49,6 +50,18 @@ leftovers && { echo "FAIL: candidates left behind"; fail=1; }
 cmp -s "$work/kept.crbm" "$work/direct.crbm" || { echo "FAIL: the kept model is not training seed 1's"; fail=1; }
 "$crbm" generate "$work/kept.crbm" --frames 30 --style brisk -o "$work/kept.bvh" > /dev/null \
   || { echo "FAIL: the kept model does not generate"; fail=1; }
+
+# The default pairs name bandai2's styles, which these takes do not have: a clear error, no model.
+bash "$script" --tries 2 "${checks[@]}" -o "$work/pairs.crbm" -- "${small[@]}" > "$work/log3" 2>&1
+rc=$?
+cat "$work/log3"
+[[ $rc == 1 ]] || { echo "FAIL: styles the data lacks: exit code $rc, expected 1"; fail=1; }
+grep -q "unknown style 'active'; the model's styles are: bouncy, brisk, normal, stiff, tired" "$work/log3" \
+  || { echo "FAIL: no error naming the model's styles"; fail=1; }
+grep -q "the checks of seed 1 failed (the default --pairs are bandai2's styles; give --pairs" "$work/log3" \
+  || { echo "FAIL: no hint at --pairs"; fail=1; }
+[[ ! -e $work/pairs.crbm ]] || { echo "FAIL: a model was written though the checks failed"; fail=1; }
+leftovers && { echo "FAIL: candidates left behind"; fail=1; }
 
 usage() {  # usage NAME EXPECTED-MESSAGE ARGS...
   local name=$1 message=$2; shift 2
