@@ -230,6 +230,12 @@ TEST_CASE("MotionStream frame by frame gives the pipeline's whole clip, root pat
       CHECK(o.anchor == advanced.anchor);
     }
     CHECK((advanced.anchor >= 0) == (velocity == RootVelocity::kFoot));
+    // The same through all the rows in one call.
+    const RootOrigin at_once = p.advance(RootOrigin{0.3, 1.0, -2.0}, back.data(), rows);
+    CHECK(at_once.heading == advanced.heading);
+    CHECK(at_once.x == advanced.x);
+    CHECK(at_once.z == advanced.z);
+    CHECK(at_once.anchor == advanced.anchor);
     CHECK_THROWS_WITH(stream.push_frames(std::vector<float>(3, 0.0f)),
                       Catch::Contains("not whole frames"));
   }

@@ -96,8 +96,7 @@ ModelBundle::Continuation ModelBundle::continuation(const Motion& clip) const {
   }
   // The root of the frame after the last: the start advanced through every frame's velocity,
   // as to_motion integrates it.
-  for (std::int64_t f = 0; f < frames; ++f)
-    c.origin = pipeline.advance(c.origin, raw.data() + f * rd);
+  c.origin = pipeline.advance(c.origin, raw.data(), frames);
   const auto features = pipeline.normalize(raw);
   const std::int64_t need = n * pipeline.dim();
   c.history.assign(features.end() - need, features.end());

@@ -403,13 +403,20 @@ RootOrigin FeaturePipeline::place_frame(const double* row, const RootOrigin& o,
   return next;
 }
 
-RootOrigin FeaturePipeline::advance(const RootOrigin& o, const double* row) const {
-  if (root_velocity_ == RootVelocity::kRoot) return moved(o, o.x, o.z, row);
-  Motion frame;
+RootOrigin FeaturePipeline::advance(const RootOrigin& o, const double* rows,
+                                    std::int64_t frames) const {
+  RootOrigin at = o;
+  const std::int64_t d = raw_dim();
+  if (root_velocity_ == RootVelocity::kRoot) {
+    for (std::int64_t f = 0; f < frames; ++f) at = moved(at, at.x, at.z, rows + f * d);
+    return at;
+  }
+  Motion frame;  // one frame on the skeleton, reused: place_frame needs each row's pose
   frame.skeleton = skeleton_;
   frame.frames = 1;
   frame.values.assign(static_cast<std::size_t>(skeleton_.channel_count), 0.0);
-  return place_frame(row, o, frame);
+  for (std::int64_t f = 0; f < frames; ++f) at = place_frame(rows + f * d, at, frame);
+  return at;
 }
 
 std::string root_velocity_name(RootVelocity velocity) {

@@ -101,10 +101,11 @@ class CRBM_API FeaturePipeline {
   /// Raw features (frames after downsampling x raw_dim) of one motion on this skeleton (throws
   /// InvalidArgument for another skeleton), and where its root started.
   std::vector<double> raw_features(const Motion& motion, RootOrigin* origin = nullptr) const;
-  /// Where the root is one frame later: the origin advanced by one raw feature row's heading
-  /// change and velocity (what to_motion integrates; streaming generation uses it frame by frame).
-  /// With RootVelocity::kFoot it is the next anchor joint's place, which needs the row's pose.
-  RootOrigin advance(const RootOrigin& origin, const double* raw_row) const;
+  /// Where the root is `frames` frames later: the origin advanced by each of that many raw
+  /// feature rows' heading change and velocity in turn (what to_motion integrates). With
+  /// RootVelocity::kFoot it is the next anchor joint's place, which needs each row's pose.
+  RootOrigin advance(const RootOrigin& origin, const double* raw_rows,
+                     std::int64_t frames = 1) const;
   /// Raw features back to a motion (frames x raw_dim) starting at `origin`, at the downsampled
   /// frame time `frame_time`; `next`, when given, receives where the frame after the last starts
   /// (the origin advanced through every frame).
