@@ -6,7 +6,7 @@
 # "every target: met" is written to OUTPUT, and the script stops. When no seed of the --tries
 # meets them, nothing is written and the exit status is 1.
 #   bench/train_until_met.sh [--tries N] [--seed S] [--frames N] [--long N] [--pairs "a+b ..."]
-#                            [--generation-seed G] [--speed F] [--skate R] [--classifier "TAKES"]
+#                            [--generation-seed G] [--speed F] [--skate R] [--strides F] [--classifier "TAKES"]
 #                            --reference "VALIDATION TAKES" -o OUTPUT.crbm -- TRAIN-OPTIONS...
 # --tries (5) seeds are tried from --seed (1) on; --generation-seed is the clips' seed
 # (generation_checks' --seed, 1). The other options go to bench/generation_checks.sh. The
@@ -18,7 +18,7 @@ here=$(dirname "$0")
 crbm=${CRBM:-$here/../build/bin/crbm}
 export CRBM=$crbm
 usage() {
-  echo "usage: $0 [--tries N] [--seed S] [--frames N] [--long N] [--pairs \"a+b ...\"] [--generation-seed G] [--speed F] [--skate R] [--classifier \"TAKES\"] --reference \"TAKES\" -o OUTPUT.crbm -- TRAIN-OPTIONS..." >&2
+  echo "usage: $0 [--tries N] [--seed S] [--frames N] [--long N] [--pairs \"a+b ...\"] [--generation-seed G] [--speed F] [--skate R] [--strides F] [--classifier \"TAKES\"] --reference \"TAKES\" -o OUTPUT.crbm -- TRAIN-OPTIONS..." >&2
   exit 2
 }
 tries=5 first=1 output="" reference="" checks=()
@@ -27,7 +27,7 @@ while (($#)); do
     --tries) tries=$2; shift 2 ;;
     --seed) first=$2; shift 2 ;;
     --generation-seed) checks+=(--seed "$2"); shift 2 ;;
-    --frames | --long | --pairs | --speed | --skate | --classifier) checks+=("$1" "$2"); shift 2 ;;
+    --frames | --long | --pairs | --speed | --skate | --strides | --classifier) checks+=("$1" "$2"); shift 2 ;;
     --reference) reference=$2; shift 2 ;;
     -o | --output) output=$2; shift 2 ;;
     --) shift; break ;;

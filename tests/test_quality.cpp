@@ -172,6 +172,24 @@ TEST_CASE("evaluate_motion: real takes against themselves, a blend, a transition
   off.styles[2].recognised = 1;
   CHECK(targets_met(off).missed == std::vector<std::string>{"normal", "brisk", "tired"});
   CHECK(targets_met(off, {0.25, 1.6}).missed == std::vector<std::string>{"tired"});
+  // The stride rate counts only when asked for: a style whose feet step half as often misses
+  // then, and only then.
+  QualityReport glide = r;
+  glide.styles[1].stride_error = -0.5;
+  CHECK(targets_met(glide).missed.empty());
+  CHECK(targets_met(glide, {0.10, 1.3, 0.25}).missed == std::vector<std::string>{"brisk"});
+  CHECK(targets_met(glide, {0.10, 1.3, 0.6}).missed.empty());
+  // The copies step as their takes do; one pose pushed along the ground does not step at all.
+  for (const StyleQuality& q : r.styles) CHECK(q.stride_error == Approx(0).margin(1e-9));
+  const QualityReport pushed =
+      evaluate_motion({{"pushed", "normal", sliding(reference[0].motion, 240, 3.0)}}, reference);
+  REQUIRE(pushed.styles.size() == 1);
+  CHECK(pushed.styles[0].stride_frequency == 0);
+  CHECK(pushed.styles[0].stride_error == Approx(-1));
+  for (const MotionTargets& bad :
+       {MotionTargets{0, 1.3, 0}, MotionTargets{0.1, -1, 0}, MotionTargets{0.1, 1.3, -0.1},
+        MotionTargets{0.1, 1.3, std::nan("")}})
+    CHECK_THROWS_AS(targets_met(r, bad), InvalidArgument);
   // Every target at once: the styles, a blend between its styles' takes, a transition without a
   // jump or a freeze (a walk: it does not freeze). Each of them alone can miss it.
   CHECK(r.transitions[0].longest_freeze == 0);

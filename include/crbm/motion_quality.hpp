@@ -122,6 +122,7 @@ struct StyleQuality {
          reference_planted_speed = 0, reference_planted_fraction = 0, reference_max_joint_step = 0,
          reference_jerk = 0;
   double speed_error = 0;     ///< root_speed / reference_root_speed - 1
+  double stride_error = 0;    ///< stride_frequency / reference_stride_frequency - 1
   double skate_ratio = 0;     ///< foot_skate / reference_foot_skate
   double planted_ratio = 0;   ///< planted_speed / reference_planted_speed
   int recognised = 0;         ///< clips the classifier fitted on the reference calls this style
@@ -165,9 +166,13 @@ struct QualityReport {
 
 /// Per-style targets for generated motion: root speed within `speed` (a fraction) of the style's
 /// real takes, foot skate at most `skate` times theirs, and every clip recognised and finite.
+/// With `strides` > 0, the stride rate (strides/s) must also lie within that fraction of the
+/// takes': feet that barely step while the body moves on at the style's speed skate little and
+/// meet the others. 0, the default, does not check it.
 struct MotionTargets {
   double speed = 0.10;
   double skate = 1.3;
+  double strides = 0;
 };
 /// What of a report meets the targets, in report order: the styles that meet the per-style
 /// targets and those that miss them; the blends that do not lie between their two styles'
@@ -182,6 +187,9 @@ struct TargetsMet {
     return missed.empty() && blends_missed.empty() && transitions_missed.empty();
   }
 };
+/// InvalidArgument unless speed and skate are positive and strides at least 0 (targets_met checks
+/// it too; front ends call it before measuring).
+CRBM_API void check_targets(const MotionTargets& targets);
 CRBM_API TargetsMet targets_met(const QualityReport& report, const MotionTargets& targets = {});
 
 /// A page of plots for a report: per style, the first generated clip's and the first reference

@@ -133,7 +133,7 @@ def write_viewer(path: _Path, clips: Sequence[tuple], title: str = "crbm") -> No
 def evaluate(generated: Sequence[_Path], reference: Sequence[_Path], *, classifier: Sequence[_Path] = ...,
              styles: Mapping[str, str] = ..., labels: str = "", pattern: str = "", reference_labels: str = "",
              reference_pattern: str = "", feet: Sequence[str] = ..., target_speed: float = ...,
-             target_skate: float = ..., html: _Path = ...) -> Dict[str, Any]: ...
+             target_skate: float = ..., target_strides: float = ..., html: Optional[_Path] = None) -> Dict[str, Any]: ...
 
 _Blend = Union[Mapping[str, float], Sequence[Tuple[str, float]]]
 _Transition = Sequence[Tuple[str, int]]

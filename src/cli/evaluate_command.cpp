@@ -87,10 +87,13 @@ int run_evaluate(const EvaluateOptions& o) {
         "mean skate ratio %.2fx, longest freeze %.1f s, %d/%d clips finite\n",
         r.recognised, r.clips, r.reference_recognised, r.reference_clips,
         100 * r.mean_abs_speed_error, r.mean_skate_ratio, r.longest_freeze, r.finite, r.clips);
+    char strides[48] = "";
+    if (o.targets.strides > 0)
+      std::snprintf(strides, sizeof strides, ", strides/s within %.0f%%", 100 * o.targets.strides);
     std::printf(
-        "targets (speed within %.0f%%, skate at most %.2gx, recognised): %zu of %zu styles meet "
-        "them%s%s\n",
-        100 * o.targets.speed, o.targets.skate, targets.met.size(), r.styles.size(),
+        "targets (speed within %.0f%%, skate at most %.2gx%s, recognised): %zu of %zu styles "
+        "meet them%s%s\n",
+        100 * o.targets.speed, o.targets.skate, strides, targets.met.size(), r.styles.size(),
         targets.missed.empty() ? "" : "; missed: ", join(targets.missed).c_str());
   }
   for (const BlendQuality& b : r.blends) {
@@ -161,6 +164,9 @@ Runner add_evaluate_command(CLI::App& app) {
   cmd->add_option("--target-skate", o->targets.skate,
                   "Per-style target: skate at most this times the takes' (1.3)")
       ->check(CLI::PositiveNumber);
+  cmd->add_option("--target-strides", o->targets.strides,
+                  "Per-style target: strides/s within this fraction of the takes' (0: not checked)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--json", o->json, "Machine-readable result");
   return [=]() -> int { return *cmd ? run_evaluate(*o) : -1; };
 }

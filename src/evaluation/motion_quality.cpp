@@ -592,6 +592,9 @@ QualityReport evaluate_motion(const std::vector<LabelledClip>& generated,
     q.jerk = mean.jerk;
     q.speed_error = q.reference_root_speed > 0 ? q.root_speed / q.reference_root_speed - 1 : 0;
     q.skate_ratio = q.reference_foot_skate > 0 ? q.foot_skate / q.reference_foot_skate : 0;
+    q.stride_error = q.reference_stride_frequency > 0
+                         ? q.stride_frequency / q.reference_stride_frequency - 1
+                         : 0;
     q.planted_speed = mean.planted_speed;
     q.planted_fraction = mean.planted_fraction;
     q.planted_ratio =
@@ -611,11 +614,21 @@ QualityReport evaluate_motion(const std::vector<LabelledClip>& generated,
   return report;
 }
 
+void check_targets(const MotionTargets& targets) {
+  // Written so that NaN fails too.
+  if (!(targets.speed > 0) || !(targets.skate > 0) || !(targets.strides >= 0))
+    throw InvalidArgument("targets: speed and skate must be positive and strides at least 0, got " +
+                          std::to_string(targets.speed) + ", " + std::to_string(targets.skate) +
+                          ", " + std::to_string(targets.strides));
+}
+
 TargetsMet targets_met(const QualityReport& report, const MotionTargets& targets) {
+  check_targets(targets);
   TargetsMet out;
   for (const StyleQuality& q : report.styles) {
     const bool ok = q.clips > 0 && q.finite == q.clips && q.recognised == q.clips &&
-                    std::fabs(q.speed_error) <= targets.speed && q.skate_ratio <= targets.skate;
+                    std::fabs(q.speed_error) <= targets.speed && q.skate_ratio <= targets.skate &&
+                    (targets.strides <= 0 || std::fabs(q.stride_error) <= targets.strides);
     (ok ? out.met : out.missed).push_back(q.style);
   }
   for (const BlendQuality& b : report.blends)

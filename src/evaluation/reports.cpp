@@ -89,8 +89,9 @@ std::string quality_report_json(const QualityReport& r, const MotionTargets& tar
     << ", \"mean_skate_ratio\": " << r.mean_skate_ratio
     << ", \"longest_freeze\": " << r.longest_freeze
     << ", \"targets\": {\"speed\": " << targets.speed << ", \"skate\": " << targets.skate
-    << ", \"met\": [" << quoted_list(met.met) << "], \"missed\": [" << quoted_list(met.missed)
-    << "], \"blends_missed\": [" << quoted_list(met.blends_missed) << "], \"transitions_missed\": ["
+    << ", \"strides\": " << targets.strides << ", \"met\": [" << quoted_list(met.met)
+    << "], \"missed\": [" << quoted_list(met.missed) << "], \"blends_missed\": ["
+    << quoted_list(met.blends_missed) << "], \"transitions_missed\": ["
     << quoted_list(met.transitions_missed)
     << "], \"all_met\": " << (met.all_met() ? "true" : "false") << "}, \"styles\": [";
   for (std::size_t i = 0; i < r.styles.size(); ++i) {
@@ -100,7 +101,7 @@ std::string quality_report_json(const QualityReport& r, const MotionTargets& tar
       << ", \"reference_root_speed\": " << q.reference_root_speed
       << ", \"speed_error\": " << q.speed_error << ", \"stride_frequency\": " << q.stride_frequency
       << ", \"reference_stride_frequency\": " << q.reference_stride_frequency
-      << ", \"foot_skate\": " << q.foot_skate
+      << ", \"stride_error\": " << q.stride_error << ", \"foot_skate\": " << q.foot_skate
       << ", \"reference_foot_skate\": " << q.reference_foot_skate
       << ", \"skate_ratio\": " << q.skate_ratio << ", \"planted_speed\": " << q.planted_speed
       << ", \"reference_planted_speed\": " << q.reference_planted_speed

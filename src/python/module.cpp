@@ -14,6 +14,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -971,7 +972,8 @@ PYBIND11_MODULE(_crbm, m) {
          const std::vector<Path>& classifier, const std::map<std::string, std::string>& styles,
          const std::string& labels, const std::string& pattern, const std::string& reference_labels,
          const std::string& reference_pattern, const std::vector<std::string>& feet,
-         double target_speed, double target_skate, const Path& html) {
+         double target_speed, double target_skate, double target_strides,
+         const std::optional<Path>& html) {
         MotionFiles f;
         f.generated = strings(generated);
         f.reference = strings(reference);
@@ -983,13 +985,14 @@ PYBIND11_MODULE(_crbm, m) {
         f.reference_pattern = reference_pattern;
         MotionQualityOptions q;
         q.feet = feet;
-        MotionTargets t{target_speed, target_skate};
+        MotionTargets t{target_speed, target_skate, target_strides};
+        check_targets(t);
         std::string json;
         {
           py::gil_scoped_release nogil;
           const MotionEvaluation e = evaluate_motion_files(f, q);
-          if (!html.empty())
-            write_file_atomically(html.string(),
+          if (html)
+            write_file_atomically(html->string(),
                                   quality_page_html(e.report, e.generated, e.reference, q));
           json = quality_report_json(e.report, t);
         }
@@ -1000,7 +1003,8 @@ PYBIND11_MODULE(_crbm, m) {
       py::arg("styles") = std::map<std::string, std::string>{}, py::arg("labels") = "",
       py::arg("pattern") = "", py::arg("reference_labels") = "", py::arg("reference_pattern") = "",
       py::arg("feet") = std::vector<std::string>{}, py::arg("target_speed") = MotionTargets{}.speed,
-      py::arg("target_skate") = MotionTargets{}.skate, py::arg("html") = Path(),
+      py::arg("target_skate") = MotionTargets{}.skate,
+      py::arg("target_strides") = MotionTargets{}.strides, py::arg("html") = py::none(),
       "Measures generated BVH files against real takes per style (speed, strides, foot skate, "
       "steps, jerk, freezes, "
       "style recognition, blends, transitions) and returns what `crbm evaluate --json` prints.");

@@ -258,6 +258,17 @@ def test_evaluation_matches_the_cli(quick_model, gait_folder, tmp_path, cli):
     assert t["transitions_missed"] == []
     assert t["all_met"] == (not t["missed"] and blend["between"])
     assert (tmp_path / "q.html").read_text().lower().startswith("<!doctype html>")
+    # The stride rate counts when asked for, as `--target-strides` does (and no page is written
+    # without html=).
+    strict = crbm.evaluate([gen], [gait_folder], target_strides=0.25)
+    assert strict == cli.json("evaluate", gen, "--reference", gait_folder, "--target-strides", 0.25)
+    assert t["strides"] == 0 and strict["targets"]["strides"] == 0.25
+    assert set(strict["targets"]["missed"]) >= set(t["missed"])
+    for s in strict["styles"]:
+        if s["style"] in strict["targets"]["met"]:
+            assert abs(s["stride_error"]) <= 0.25
+    with pytest.raises(crbm.InvalidArgument, match="strides at least 0"):
+        crbm.evaluate([gen], [gait_folder], target_strides=-1)
 
 
 def test_viewer(quick_model, tmp_path):
