@@ -307,3 +307,36 @@ set_tests_properties(core.layer_guard.call PROPERTIES
 # them out; the default and portable ones run them.
 set_property(TEST cpu.workflow.demo cpu.viewer.chromium cpu.kill_while_writing cpu.cli.bench_scaling
   cpu.workflow.predict APPEND PROPERTY LABELS slow)
+
+# The tests' output patterns. A ';' in a pattern makes it a list of patterns, and the test passes
+# when any one of them matches, so a check written as one pattern would check only a part of the
+# output: configuring stops on such a pattern (write [;] for a semicolon). A pattern that does not
+# compile never matches: CTest names it when it reads the tests, and core.test_patterns fails.
+set(crbm_test_dirs ${CMAKE_CURRENT_SOURCE_DIR})
+foreach(part BENCH:bench EXAMPLES:examples)
+  string(REPLACE ":" ";" part ${part})
+  list(GET part 0 option)
+  list(GET part 1 dir)
+  if(CRBM_BUILD_${option})
+    list(APPEND crbm_test_dirs ${PROJECT_SOURCE_DIR}/${dir})
+  endif()
+endforeach()
+if(CRBM_FUZZ)
+  list(APPEND crbm_test_dirs ${PROJECT_SOURCE_DIR}/fuzz)
+endif()
+foreach(dir IN LISTS crbm_test_dirs)
+  get_property(crbm_tests DIRECTORY ${dir} PROPERTY TESTS)
+  foreach(t IN LISTS crbm_tests)
+    foreach(kind PASS FAIL SKIP)
+      get_test_property(${t} ${kind}_REGULAR_EXPRESSION patterns)
+      list(LENGTH patterns n)
+      if(patterns AND n GREATER 1)
+        message(FATAL_ERROR "test ${t}: its ${kind}_REGULAR_EXPRESSION holds a ';', which splits it "
+          "into ${n} patterns, any one of which would do; write [;] for a semicolon")
+      endif()
+    endforeach()
+  endforeach()
+endforeach()
+add_test(NAME core.test_patterns COMMAND ${CMAKE_CTEST_COMMAND} -N WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+set_tests_properties(core.test_patterns PROPERTIES LABELS "core;build"
+  FAIL_REGULAR_EXPRESSION "RegularExpression" PASS_REGULAR_EXPRESSION "Total Tests: [1-9]")
