@@ -50,6 +50,13 @@ if(CRBM_SANITIZE)
   # allocations are tracked together; a sanitizer report aborts the test that caused it.
   add_compile_options(-fsanitize=${CRBM_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${CRBM_SANITIZE})
+  # GCC 12 with a sanitizer warns falsely inside its own headers: the AVX-512 intrinsics'
+  # deliberately undefined operands (-Wuninitialized, GCC bug 105593, fixed in 13) and
+  # std::function inside <regex> (-Wmaybe-uninitialized). The build without a sanitizer keeps
+  # both warnings for our own code.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    add_compile_options(-Wno-uninitialized -Wno-maybe-uninitialized)
+  endif()
 endif()
 if(CRBM_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
