@@ -312,17 +312,9 @@ set_property(TEST cpu.workflow.demo cpu.viewer.chromium cpu.kill_while_writing c
 # when any one of them matches, so a check written as one pattern would check only a part of the
 # output: configuring stops on such a pattern (write [;] for a semicolon). A pattern that does not
 # compile never matches: CTest names it when it reads the tests, and core.test_patterns fails.
-set(crbm_test_dirs ${CMAKE_CURRENT_SOURCE_DIR})
-foreach(part BENCH:bench EXAMPLES:examples)
-  string(REPLACE ":" ";" part ${part})
-  list(GET part 0 option)
-  list(GET part 1 dir)
-  if(CRBM_BUILD_${option})
-    list(APPEND crbm_test_dirs ${PROJECT_SOURCE_DIR}/${dir})
-  endif()
-endforeach()
-if(CRBM_FUZZ)
-  list(APPEND crbm_test_dirs ${PROJECT_SOURCE_DIR}/fuzz)
+set(crbm_test_dirs ${CMAKE_CURRENT_SOURCE_DIR})  # and examples/: the only folders with tests
+if(CRBM_BUILD_EXAMPLES)
+  list(APPEND crbm_test_dirs ${PROJECT_SOURCE_DIR}/examples)
 endif()
 foreach(dir IN LISTS crbm_test_dirs)
   get_property(crbm_tests DIRECTORY ${dir} PROPERTY TESTS)
