@@ -324,6 +324,22 @@ crbm_workflow_test(demo_feature_scale "" ""
 crbm_workflow_test(demo_root_velocity "" ""
   "-DARGS=demo -o ${WF}/demo_foot --epochs 2 --frames 30 --root-velocity foot"
   -DEXPECT_RC=0 "-DEXPECT=unit feature scale, ground velocity of the foot.*viewer.html")
+# The demo's training noise, parameter averaging and seed: said in the JSON and kept in the
+# model file (a later step reads them there); a window longer than the training, or a negative
+# noise, is refused before any training, and no folder is made.
+crbm_workflow_test(demo_training_noise wf_demo_noise ""
+  "-DARGS=demo -o ${WF}/demo_noise --epochs 3 --frames 30 --past-noise 0.45 --average-epochs 2 --seed 3 --json"
+  -DEXPECT_RC=0 "-DEXPECT=\"past_noise\": 0.45, \"average_epochs\": 2, \"seed\": 3, \"bvh\"")
+crbm_cli_test(cpu.workflow.demo_training_noise_kept "cpu;cli;workflow" -DPROGRAM=grep
+  "-DARGS=-a -o -E crbm.hyper.seed.:.[0-9]+|crbm.info.average[a-z_]+.:.[0-9]+|crbm.info.past_noise.:.[0-9.]+ ${WF}/demo_noise/demo.crbm"
+  -DEXPECT_RC=0 "-DEXPECT=crbm.hyper.seed.:.3.*crbm.info.average_epochs.:.2.*crbm.info.averaged_steps.:.[1-9][0-9]*.*crbm.info.past_noise.:.0.45")
+set_tests_properties(cpu.workflow.demo_training_noise_kept PROPERTIES FIXTURES_REQUIRED wf_demo_noise)
+crbm_workflow_test(demo_average_epochs_too_many "" ""
+  "-DARGS=demo -o ${WF}/demo_never_avg --epochs 2 --average-epochs 3"
+  -DEXPECT_RC=1 "-DEXPECT=average epochs must be in \\[0, epochs = 2\\], got 3" -DNO_FILE=${WF}/demo_never_avg)
+crbm_workflow_test(demo_past_noise_bad "" ""
+  "-DARGS=demo -o ${WF}/demo_never_noise --epochs 2 --past-noise -0.5"
+  -DEXPECT_RC=1 "-DEXPECT=past noise must be finite and >= 0" -DNO_FILE=${WF}/demo_never_noise)
 crbm_workflow_test(demo_feature_scale_bad "" ""
   "-DARGS=demo -o ${WF}/demo_never --epochs 2 --feature-scale metric"
   -DEXPECT_RC=105 "-DEXPECT=--feature-scale: metric not in {unit,kinematic}")

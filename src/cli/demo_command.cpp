@@ -4,6 +4,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 
 #include "commands.hpp"
 #include "common.hpp"
@@ -22,6 +23,9 @@ namespace {
 struct DemoOptions {
   std::string data, output = "crbm-demo";
   int epochs = 100;
+  std::optional<float> past_noise;  // unset: the quick preset's
+  int average_epochs = 0;
+  std::uint64_t seed = 1;
   std::int64_t frames = 300;
   bool quiet = false;
   bool json = false;
@@ -43,6 +47,13 @@ int run_demo(const DemoOptions& o, const std::string& backend_name) {
                   "' is not a writable folder");
     }
   }
+  // The quick preset (a small FCRBM, CD-3, a few minutes at most on two cores) with the options
+  // given, checked before any data is read (e.g. --average-epochs past --epochs).
+  TrainingRunOptions ro = TrainingRunOptions::quick_fcrbm(o.epochs);
+  if (o.past_noise) ro.config.past_noise = *o.past_noise;
+  ro.config.average_epochs = o.average_epochs;
+  ro.config.seed = o.seed;
+  ro.config.validate();
   auto backend = make_backend(backend_name);
   Backend& be = *backend;
   TrainingData data;
@@ -74,8 +85,7 @@ int run_demo(const DemoOptions& o, const std::string& backend_name) {
         be.name().c_str(), data.dataset.takes.size(), data.styles.size(), source.c_str(),
         o.feature_scale.c_str(), o.root_velocity.c_str());
   }
-  // The quick preset: a small FCRBM, CD-3, a few minutes at most on two cores.
-  TrainingRun run(be, data, TrainingRunOptions::quick_fcrbm(o.epochs));
+  TrainingRun run(be, data, ro);
   Progress progress(o.quiet || o.json);
   const RunEpoch r = run.run([&](const RunEpoch& e) {
     progress.epoch("training fcrbm", e.report);
@@ -96,7 +106,7 @@ int run_demo(const DemoOptions& o, const std::string& backend_name) {
   std::vector<ViewerClip> clips;
   std::vector<std::string> written;
   const auto make = [&](const std::string& name, const StyleOptions& so) {
-    Generator generator = b.generator(1, SamplerConfig::for_model("fcrbm"));
+    Generator generator = b.generator(o.seed, SamplerConfig::for_model("fcrbm"));
     generator.set_schedule(label_schedule(so, b.styles, b.label_dim()));
     generator.reseed();
     MotionStream stream = b.motion_stream();
@@ -116,9 +126,12 @@ int run_demo(const DemoOptions& o, const std::string& backend_name) {
   if (o.json) {
     std::printf(
         "{\"model\": \"%s\", \"viewer\": \"%s\", \"seconds\": %.2f, \"reconstruction_error\": "
-        "%.5f, \"feature_scale\": \"%s\", \"root_velocity\": \"%s\", \"bvh\": [",
+        "%.5f, \"feature_scale\": \"%s\", \"root_velocity\": \"%s\", \"past_noise\": %g, "
+        "\"average_epochs\": %d, \"seed\": %llu, \"bvh\": [",
         json_escape(model_path).c_str(), json_escape(html).c_str(), r.report.elapsed_seconds,
-        r.report.reconstruction_error, o.feature_scale.c_str(), o.root_velocity.c_str());
+        r.report.reconstruction_error, o.feature_scale.c_str(), o.root_velocity.c_str(),
+        double(ro.config.past_noise), ro.config.average_epochs,
+        static_cast<unsigned long long>(ro.config.seed));
     for (std::size_t i = 0; i < written.size(); ++i)
       std::printf("%s\"%s\"", i ? ", " : "", json_escape(written[i]).c_str());
     std::printf("]}\n");
@@ -144,6 +157,13 @@ Runner add_demo_command(CLI::App& app, std::string& backend_name) {
   add_root_velocity_option(demo, &dm->root_velocity);
   demo->add_option("-o,--output", dm->output, "Output folder (crbm-demo)");
   demo->add_option("--epochs", dm->epochs, "Training epochs (100)")->check(CLI::PositiveNumber);
+  demo->add_option("--past-noise", dm->past_noise,
+                   "Noise stddev on the past in training (1, the quick preset's; the generation "
+                   "recipe's 0.45)");  // TrainingConfig::validate checks it
+  demo->add_option("--average-epochs", dm->average_epochs,
+                   "The model is the mean of the parameters over every step of the last N epochs "
+                   "(0: the last step's)");  // TrainingConfig::validate checks it
+  demo->add_option("--seed", dm->seed, "Seed of the training and of the generated clips (1)");
   demo->add_option("--frames", dm->frames, "Frames per generated clip (300)")
       ->check(CLI::PositiveNumber);
   demo->add_flag("--quiet", dm->quiet, "No progress bar");

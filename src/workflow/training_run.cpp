@@ -279,6 +279,7 @@ TrainingRun::TrainingRun(Backend& be, const TrainingData& data, TrainingRunOptio
     m.monitor = std::make_unique<ValidationMonitor>(
         *b.model, with_model_labels(v.sequences, v.sequence_styles(), b.styles, b.label_dim()));
   }
+  b.info["past_noise"] = shortest_text(o.config.past_noise);  // what the model was trained with
   if (o.root_past_noise) {
     o.config.past_noise_per_dim =
         root_noise_per_dim("past noise", *o.root_past_noise, b.pipeline.root_dims(), b.frame_dim(),

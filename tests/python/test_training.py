@@ -81,6 +81,7 @@ def test_root_past_noise(gaits, backend_name):
     louder = crbm.train(gaits, "fcrbm", epochs=2, past_noise=0.4, root_past_noise=1.5, backend=backend_name,
                         progress=False, **SMALL)
     assert louder.info["root_past_noise"] == "1.5" and "root_past_noise" not in base.info
+    assert base.info["past_noise"] == louder.info["past_noise"] == "0.4"  # the others' noise
     for name, value in base.parameters().items():  # the root's noise equal to the others': as before
         np.testing.assert_allclose(same.parameters()[name], value, rtol=1e-5, atol=1e-6)
     assert any(not np.allclose(louder.parameters()[n], v) for n, v in base.parameters().items())
