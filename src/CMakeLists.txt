@@ -46,7 +46,8 @@ crbm_layer(evaluation USES motion training generation HEADERS crbm/evaluation.hp
 crbm_layer(io USES motion training generation HEADERS crbm/io.hpp crbm/model_file.hpp
   SOURCES io/safetensors.cpp io/checkpoint.cpp io/model_file.cpp)
 # workflow: what every front end does end to end (a training run to a model file's contents).
-crbm_layer(workflow USES evaluation io HEADERS crbm/workflow.hpp crbm/crbm.hpp SOURCES workflow/training_run.cpp)
+crbm_layer(workflow USES evaluation io HEADERS crbm/workflow.hpp crbm/crbm.hpp SOURCES workflow/training_run.cpp
+  workflow/training_settings.cpp)
 # The C API: a front end, like the command line and the Python module, over the whole library.
 crbm_layer(c_api USES workflow HEADERS crbm/crbm.h SOURCES c_api/c_api.cpp)
 crbm_check_layer_headers(${PROJECT_SOURCE_DIR}/include)

@@ -1048,3 +1048,76 @@ TEST_CASE("two threads generate with separate backends and models at once", "[tr
   CHECK(b == alone_b);
   for (float v : a) REQUIRE(std::isfinite(v));
 }
+
+TEST_CASE("training settings by name: each lands in its field, bad values name the setting",
+          "[training][settings]") {
+  TrainingRunOptions o = TrainingRunOptions::for_model("fcrbm");
+  DataSource d;
+  const std::vector<std::pair<std::string, std::string>> given = {{"epochs", "7"},
+                                                                  {"batch_size", "64"},
+                                                                  {"cd_steps", "3"},
+                                                                  {"past_noise", "0.45"},
+                                                                  {"average_epochs", "2"},
+                                                                  {"seed", "18446744073"},
+                                                                  {"chain_start", "previous-frame"},
+                                                                  {"balance", "false"},
+                                                                  {"ar_init", "least-squares"},
+                                                                  {"root_past_noise", "0.6"},
+                                                                  {"rollout_levels", "120"},
+                                                                  {"rollout_fraction", "0.1"},
+                                                                  {"early_stop", "yes"},
+                                                                  {"feature_scale", "kinematic"},
+                                                                  {"root_velocity", "foot"},
+                                                                  {"root_children", "heading"},
+                                                                  {"smooth_data", "0.033"},
+                                                                  {"label_pattern", "_(\\w+)_"},
+                                                                  {"hidden", "600"}};
+  for (const auto& [name, value] : given) set_training_setting(o, name, value, &d);
+  CHECK(o.config.epochs == 7);
+  CHECK(o.config.batch_size == 64);
+  CHECK(o.config.cd_steps == 3);
+  CHECK(o.config.past_noise == 0.45f);
+  CHECK(o.config.average_epochs == 2);
+  CHECK(o.config.seed == 18446744073ULL);
+  CHECK(o.config.chain_start == ChainStart::kPreviousFrame);
+  CHECK_FALSE(o.balance);
+  CHECK(o.ar_init_least_squares);
+  REQUIRE(o.root_past_noise);
+  CHECK(*o.root_past_noise == 0.6f);
+  CHECK(o.rollout_levels.frames == 120);
+  CHECK(o.rollout_levels.fraction == 0.1);
+  CHECK(o.early_stop);
+  CHECK(d.feature_scale == FeatureScale::kKinematic);
+  CHECK(d.root_velocity == RootVelocity::kFoot);
+  CHECK(d.children_in_heading_frame);
+  CHECK(d.smooth_seconds == 0.033);
+  CHECK(d.pattern == "_(\\w+)_");
+  CHECK(o.hyperparameters.at("hidden") == "600");  // not a setting: a hyperparameter
+  // Every name the list gives is known, sorted, and the data's are left out on request.
+  const std::vector<std::string> all = training_setting_names(),
+                                 run = training_setting_names(false);
+  CHECK(std::is_sorted(all.begin(), all.end()));
+  CHECK(all.size() == run.size() + 7);
+  CHECK(std::find(run.begin(), run.end(), "feature_scale") == run.end());
+  CHECK(std::find(all.begin(), all.end(), "feature_scale") != all.end());
+
+  const auto refused = [&](const std::string& name, const std::string& value, DataSource* src,
+                           const std::string& message) {
+    TrainingRunOptions fresh = TrainingRunOptions::for_model("fcrbm");
+    CHECK_THROWS_WITH(set_training_setting(fresh, name, value, src),
+                      Catch::Matchers::Contains(message));
+  };
+  refused("epochs", "2x", &d, "training setting 'epochs': '2x' is not an integer");
+  refused("epochs", "", &d, "'' is not an integer");
+  refused("epochs", "99999999999", &d, "is not an integer of 32 bits");
+  refused("past_noise", "nan", &d, "'nan' is not a finite number");
+  refused("past_noise", "0.4.5", &d, "is not a finite number");
+  refused("seed", "-1", &d, "is not a seed");
+  refused("balance", "maybe", &d, "is not a bool");
+  refused("ar_init", "zeros", &d, "is not random or least-squares");
+  refused("chain_start", "middle", &d, "middle");
+  refused("feature_scale", "metric", &d, "metric");
+  refused("root_children", "world", &d, "is not local or heading");
+  refused("feature_scale", "kinematic", nullptr, "is a data setting");
+  refused("", "1", &d, "needs a name");
+}

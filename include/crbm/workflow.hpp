@@ -88,6 +88,25 @@ struct CRBM_API TrainingRunOptions {
   static TrainingRunOptions quick_fcrbm(int epochs = 100);
 };
 
+/// Sets one setting of a training given by name as text (the C API's settings string and the
+/// Python module's keywords use these names):
+///   - of TrainingConfig: epochs, batch_size, cd_steps, weight_decay, momentum, momentum_delay,
+///     past_noise, learning_rate_scale, rate_decay_epochs, final_rate_fraction, average_epochs,
+///     divergence_retries, chain_start (data or previous-frame), seed;
+///   - of the run: balance, ar_init (random or least-squares), root_past_noise,
+///     root_level_noise, rollout_levels, rollout_fraction, rollout_every, resume, checkpoint,
+///     checkpoint_every, validate_every, early_stop, patience;
+///   - of the data, into `source` (InvalidArgument without one): feature_scale, root_velocity,
+///     root_children (local or heading), smooth_data, labels_csv, label_pattern, fps;
+///   - any other name is a hyperparameter of the model (make_model refuses one the type lacks).
+/// Numbers are decimal text, bools 1/true/yes or 0/false/no. InvalidArgument naming the setting
+/// for a value that does not parse; range checks are TrainingConfig::validate's and
+/// TrainingRun's, which see the whole configuration.
+CRBM_API void set_training_setting(TrainingRunOptions& options, const std::string& name,
+                                   const std::string& value, DataSource* source = nullptr);
+/// The names set_training_setting knows (without the data's unless `with_data`), sorted.
+CRBM_API std::vector<std::string> training_setting_names(bool with_data = true);
+
 /// The rollouts of TrainingRunOptions::rollout_levels. `count` starts drawn (with repeats, from
 /// `seed`) among the frames of `data` that have the model's history and `frames` more frames in
 /// their sequence; from each start's true history the model generates `frames` frames with the

@@ -148,7 +148,7 @@ std::vector<T> to_vector(const Array& a) {
   return std::vector<T>(a.data(), a.data() + a.size());
 }
 
-// A keyword value as the factory's hyperparameter text.
+// A keyword value as text: a hyperparameter (the factory's) or a training setting.
 std::string hyper_text(const std::string& key, const py::handle& v) {
   if (py::isinstance<py::bool_>(v)) return v.cast<bool>() ? "1" : "0";
   if (py::isinstance<py::int_>(v)) return std::to_string(v.cast<long long>());
@@ -159,7 +159,14 @@ std::string hyper_text(const std::string& key, const py::handle& v) {
     return s.str();
   }
   if (py::isinstance<py::str>(v)) return v.cast<std::string>();
-  throw py::type_error("hyperparameter '" + key + "' must be a number, a bool or a string");
+  throw py::type_error("'" + key + "' must be a number, a bool or a string");
+}
+
+// A training setting's value as text: floats as Python's shortest text that reads back the same
+// double (repr), the rest as hyper_text.
+std::string setting_text(const std::string& key, const py::handle& v) {
+  if (py::isinstance<py::float_>(v)) return py::repr(v).cast<std::string>();
+  return hyper_text(key, v);
 }
 
 Hyperparameters hyperparameters(const py::dict& given) {
@@ -1347,60 +1354,14 @@ PYBIND11_MODULE(_crbm, m) {
                throw py::value_error("preset must be \"quick\" or none, not '" + preset + "'");
              }
              for (const auto& [k, v] : hyperparameters(hyper)) o.hyperparameters[k] = v;
-             TrainingConfig& c = o.config;
-             for (const auto& [key, value] : config) {
-               const std::string k = py::str(key);
-               if (value.is_none()) continue;
-               if (k == "epochs")
-                 c.epochs = value.cast<int>();
-               else if (k == "batch_size")
-                 c.batch_size = value.cast<std::int64_t>();
-               else if (k == "cd_steps")
-                 c.cd_steps = value.cast<int>();
-               else if (k == "weight_decay")
-                 c.weight_decay = value.cast<float>();
-               else if (k == "momentum")
-                 c.momentum = value.cast<float>();
-               else if (k == "momentum_delay")
-                 c.momentum_delay = value.cast<int>();
-               else if (k == "past_noise")
-                 c.past_noise = value.cast<float>();
-               else if (k == "learning_rate_scale")
-                 c.learning_rate_scale = value.cast<float>();
-               else if (k == "rate_decay_epochs")
-                 c.rate_decay_epochs = value.cast<int>();
-               else if (k == "final_rate_fraction")
-                 c.final_rate_fraction = value.cast<float>();
-               else if (k == "average_epochs")
-                 c.average_epochs = value.cast<int>();
-               else if (k == "divergence_retries")
-                 c.divergence_retries = value.cast<int>();
-               else if (k == "chain_start")
-                 c.chain_start = parse_chain_start(value.cast<std::string>());
-               else if (k == "seed")
-                 c.seed = value.cast<std::uint64_t>();
-               else
-                 throw py::value_error("unknown training setting '" + k + "'");
+             // The settings by the library's names (set_training_setting); None: the default.
+             for (const py::dict* settings : {&config, &run}) {
+               for (const auto& [key, value] : *settings) {
+                 const std::string k = py::str(key);
+                 if (value.is_none() || k == "validation") continue;
+                 set_training_setting(o, k, setting_text(k, value));
+               }
              }
-             o.balance = run["balance"].cast<bool>();
-             o.ar_init_least_squares = run["ar_init"].cast<std::string>() == "least-squares";
-             if (run["ar_init"].cast<std::string>() != "random" && !o.ar_init_least_squares) {
-               throw py::value_error("ar_init must be \"random\" or \"least-squares\"");
-             }
-             o.resume = run["resume"].cast<std::string>();
-             o.checkpoint = run["checkpoint"].cast<std::string>();
-             o.checkpoint_every = run["checkpoint_every"].cast<int>();
-             o.validate_every = run["validate_every"].cast<int>();
-             o.early_stop = run["early_stop"].cast<bool>();
-             o.patience = run["patience"].cast<int>();
-             if (!run["root_past_noise"].is_none())
-               o.root_past_noise = run["root_past_noise"].cast<float>();  // TrainingRun checks it
-             if (!run["root_level_noise"].is_none())
-               o.root_level_noise = run["root_level_noise"].cast<float>();  // TrainingRun checks it
-             o.rollout_levels.frames = run["rollout_levels"].cast<int>();   // TrainingRun checks it
-             if (!run["rollout_fraction"].is_none())
-               o.rollout_levels.fraction = run["rollout_fraction"].cast<double>();
-             o.rollout_levels.every = run["rollout_every"].cast<int>();
              const py::object validation = run["validation"];
              if (!validation.is_none()) o.validation = &data_of(validation);
              auto t = std::make_unique<PyTraining>();
