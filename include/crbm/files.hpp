@@ -13,6 +13,10 @@ namespace crbm {
 /// old file or the new one, never a part. Throws Error with the reason.
 CRBM_API void write_file_atomically(const std::string& path, const std::string& bytes);
 
+/// Checks, before any long work, that a file can be written at `path`: its folder exists and the
+/// path is not a folder. InvalidArgument naming the path and the reason.
+CRBM_API void check_output_file(const std::string& path);
+
 /// The whole file. InvalidArgument naming the path when it names no file; Error when the file
 /// cannot be read otherwise.
 CRBM_API std::string read_file_bytes(const std::string& path);

@@ -10,6 +10,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -17,6 +18,16 @@
 #include "crbm/error.hpp"
 
 namespace crbm {
+
+void check_output_file(const std::string& path) {
+  namespace fs = std::filesystem;
+  const fs::path parent = fs::path(path).parent_path();
+  if (!parent.empty() && !fs::is_directory(parent)) {
+    throw InvalidArgument("cannot write '" + path + "': folder '" + parent.string() +
+                          "' does not exist");
+  }
+  if (fs::is_directory(path)) throw InvalidArgument("cannot write '" + path + "': it is a folder");
+}
 
 std::string read_file_bytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

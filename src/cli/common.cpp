@@ -171,16 +171,6 @@ TrainingData load_data(const DataOptions& o, const FeaturePipeline* pipeline,
   return load_training_data(data_source(o), pipeline, default_variable);
 }
 
-void check_output_path(const std::string& path) {
-  namespace fs = std::filesystem;
-  const fs::path parent = fs::path(path).parent_path();
-  if (!parent.empty() && !fs::is_directory(parent)) {
-    throw InvalidArgument("cannot write '" + path + "': folder '" + parent.string() +
-                          "' does not exist");
-  }
-  if (fs::is_directory(path)) throw InvalidArgument("cannot write '" + path + "': it is a folder");
-}
-
 std::string device_line(const DeviceInfo& d) {
   std::string s = d.platform + " / " + d.name + " (" + d.kind;
   if (d.compute_units) s += ", " + std::to_string(d.compute_units) + " compute units";

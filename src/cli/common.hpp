@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "crbm/backend.hpp"
+#include "crbm/files.hpp"
 #include "crbm/model_file.hpp"
 #include "crbm/motion/dataset.hpp"
 #include "crbm/motion/foot_cleanup.hpp"
@@ -79,8 +80,5 @@ struct CleanFeetOptions {
   /// One line: the contacts found and the largest correction per leg.
   static std::string summary(const Motion& motion, const FootCleanupReport& report);
 };
-
-/// Throws when an output's folder does not exist (checked before long work starts).
-void check_output_path(const std::string& path);
 
 }  // namespace crbm::cli

@@ -172,7 +172,7 @@ Runner add_data_commands(CLI::App& app) {
 
   return [=]() -> int {
     if (*smooth) {
-      check_output_path(o->output);
+      check_output_file(o->output);
       const Motion in = read_bvh(o->input);
       Motion out;
       try {
@@ -186,7 +186,7 @@ Runner add_data_commands(CLI::App& app) {
       return 0;
     }
     if (*clean) {
-      check_output_path(o->output);
+      check_output_file(o->output);
       const Motion in = read_bvh(o->input);
       FootCleanupReport report;
       Motion out;
@@ -209,8 +209,8 @@ Runner add_data_commands(CLI::App& app) {
     if (*split) {
       if (!is_mat_file(o->input))
         throw InvalidArgument("data split takes a .mat feature file, not '" + o->input + "'");
-      check_output_path(o->output);
-      check_output_path(o->held_out);
+      check_output_file(o->output);
+      check_output_file(o->held_out);
       const auto seqs = read_mat_sequences(o->input, o->variable);
       std::vector<HostSequence> kept, held;
       for (std::size_t i = 0; i < seqs.size(); ++i) {

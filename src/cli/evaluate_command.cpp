@@ -32,7 +32,7 @@ std::string percent(double v) {
 
 int run_evaluate(const EvaluateOptions& o) {
   // --reference is required by the option parser; evaluate_motion_files checks its labels.
-  if (!o.html.empty()) check_output_path(o.html);
+  if (!o.html.empty()) check_output_file(o.html);
   MotionFiles files;
   files.generated = o.generated;
   files.reference = o.reference;

@@ -49,7 +49,7 @@ int run_generate(const GenerateOptions& g, const StyleOptions& so,
   if (g.frames < 1) throw InvalidArgument("--frames must be >= 1, got " + std::to_string(g.frames));
   if (g.streams < 1) throw InvalidArgument("--streams must be >= 1");
   for (const auto* p : {&g.output, &g.html, &g.features}) {
-    if (!p->empty()) check_output_path(*p);
+    if (!p->empty()) check_output_file(*p);
   }
   auto backend = make_backend(backend_name);
   ModelBundle b = load_model_file(*backend, g.model);

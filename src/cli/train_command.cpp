@@ -16,7 +16,7 @@ namespace {
 
 int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions& dop,
               const std::string& backend_name) {
-  check_output_path(to.output);
+  check_output_file(to.output);
   install_interrupt_handler();
   auto backend = make_backend(backend_name);
   Backend& be = *backend;

@@ -18,7 +18,7 @@ struct ViewOptions {
 };
 
 int run_view(const ViewOptions& o) {
-  check_output_path(o.output);
+  check_output_file(o.output);
   std::vector<ViewerClip> clips;
   for (const auto& file : list_bvh_files(o.files)) {
     clips.push_back({std::filesystem::path(file).stem().string(), read_bvh(file), {}, {}});
