@@ -167,7 +167,7 @@ add_executable(test_c_api test_c_api.c)
 target_link_libraries(test_c_api PRIVATE crbm m)
 set_target_properties(test_c_api PROPERTIES C_STANDARD 99)
 crbm_cli_test_each_backend(c_api c_api -DPROGRAM=$<TARGET_FILE:test_c_api> -DENV=CRBM_BACKEND=@BACKEND@
-  "-DARGS=${WF}/m.crbm ${WF}/data/synthetic_brisk_2.bvh" -DEXPECT_RC=0 "-DEXPECT=[0-9]+ passed, 0 failed")
+  "-DARGS=${WF}/m.crbm ${WF}/data/synthetic_brisk_2.bvh ${WF}/data" -DEXPECT_RC=0 "-DEXPECT=[0-9]+ passed, 0 failed")
 foreach(backend IN LISTS CRBM_TEST_BACKENDS)
   set_tests_properties(${backend}.c_api PROPERTIES FIXTURES_REQUIRED wf_model)
 endforeach()

@@ -1,6 +1,8 @@
-/* The C API from C: backend, model file, streaming generation with styles and labels, errors.
- * Usage: test_c_api MODEL_FILE  (a model with styles, e.g. from `crbm train`; CRBM_BACKEND picks
- * the backend). Prints "N passed, M failed". */
+/* The C API from C: backend, model file, streaming generation with styles and labels, the foot
+ * clean-up, training, errors.
+ * Usage: test_c_api MODEL CLIP.bvh DATA  (a model with styles, e.g. from `crbm train`; a clip on
+ * its skeleton; a folder of labelled BVH takes to train on; CRBM_BACKEND picks the backend).
+ * Prints "N passed, M failed". */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -8,6 +10,40 @@
 #include "crbm/crbm.h"
 
 static int passed = 0, failed = 0;
+
+/* Training's callback: counts the epochs; stops (non-zero) at epoch `stop_at` when it is set. */
+struct epochs_seen {
+  int count, last_epoch, planned, stop_at, finite;
+};
+static int on_epoch(int epoch, int epochs, double reconstruction_error, void* user) {
+  struct epochs_seen* seen = (struct epochs_seen*)user;
+  ++seen->count;
+  seen->last_epoch = epoch;
+  seen->planned = epochs;
+  seen->finite = seen->finite && isfinite(reconstruction_error);
+  return seen->stop_at > 0 && epoch >= seen->stop_at;
+}
+
+static int file_exists(const char* path) {
+  FILE* f = fopen(path, "rb");
+  if (f) fclose(f);
+  return f != NULL;
+}
+
+/* Whether two files hold the same bytes. */
+static int same_bytes(const char* a, const char* b) {
+  FILE* fa = fopen(a, "rb");
+  FILE* fb = fopen(b, "rb");
+  int same = fa != NULL && fb != NULL;
+  while (same) {
+    const int ca = fgetc(fa), cb = fgetc(fb);
+    if (ca != cb) same = 0;
+    if (ca == EOF || cb == EOF) break;
+  }
+  if (fa) fclose(fa);
+  if (fb) fclose(fb);
+  return same;
+}
 #define CHECK(cond)                                                                     \
   do {                                                                                  \
     if (cond) {                                                                         \
@@ -19,8 +55,10 @@ static int passed = 0, failed = 0;
   } while (0)
 
 int main(int argc, char** argv) {
-  if (argc != 3) {
-    printf("usage: test_c_api MODEL CLIP.bvh (a clip on the model's skeleton, to continue)\n");
+  if (argc != 4) {
+    printf(
+        "usage: test_c_api MODEL CLIP.bvh DATA (a clip on the model's skeleton, to continue; a "
+        "folder of labelled BVH takes, to train on)\n");
     return 2;
   }
   crbm_backend* be = NULL;
@@ -121,6 +159,83 @@ int main(int argc, char** argv) {
     if (f) fclose(f);
     CHECK(crbm_clean_feet_bvh(NULL, cleaned, NULL) == CRBM_ERROR_INVALID_ARGUMENT);
     CHECK(crbm_clean_feet_bvh("/nonexistent/clip.bvh", never, NULL) == CRBM_ERROR_INVALID_ARGUMENT);
+  }
+  /* Training a small FCRBM on the labelled takes, with settings by name, then generating from
+   * it; the same seed gives the same file; bad settings and a stop write nothing. */
+  {
+    const char* data[1] = {argv[3]};
+    char trained[4096], again[4096], never[4096];
+    snprintf(trained, sizeof trained, "%s.c-train-%s.crbm", argv[1], crbm_backend_name(be));
+    snprintf(again, sizeof again, "%s.c-train-again-%s.crbm", argv[1], crbm_backend_name(be));
+    snprintf(never, sizeof never, "%s.c-train-never-%s.crbm", argv[1], crbm_backend_name(be));
+    remove(never);
+    const char* settings =
+        "epochs=3 hidden=20 order=3 factors=10 style_features=5 cd_steps=2 batch_size=50\n"
+        "past_noise=0.45 average_epochs=2 seed=4 feature_scale=kinematic init_scale=0.1";
+    struct epochs_seen seen = {0, 0, 0, 0, 1};
+    CHECK(crbm_train(be, "fcrbm", data, 1, settings, trained, on_epoch, &seen) == CRBM_OK);
+    CHECK(seen.count == 3 && seen.last_epoch == 3 && seen.planned == 3 && seen.finite);
+    CHECK(crbm_train(be, NULL, data, 1, settings, again, NULL, NULL) == CRBM_OK); /* fcrbm */
+    CHECK(same_bytes(trained, again));
+    crbm_model* fresh = NULL;
+    CHECK(crbm_model_load(be, trained, &fresh) == CRBM_OK);
+    if (fresh) {
+      CHECK(crbm_model_label_count(fresh) == crbm_model_label_count(model));
+      crbm_generator* g = NULL;
+      CHECK(crbm_generator_create(fresh, 1, &g) == CRBM_OK);
+      CHECK(crbm_generator_set_style(g, crbm_model_style(fresh, 1)) == CRBM_OK);
+      const size_t fresh_channels = crbm_model_channel_count(fresh);
+      int ok = fresh_channels == channels;
+      for (int t = 0; ok && t < 10; ++t) {
+        ok = crbm_generator_step(g) == CRBM_OK &&
+             crbm_generator_read_channels(g, frame, fresh_channels) == CRBM_OK;
+        for (size_t c = 0; ok && c < fresh_channels; ++c) ok = isfinite(frame[c]);
+      }
+      CHECK(ok);
+      crbm_generator_free(g);
+      crbm_model_free(fresh);
+    }
+    /* A quoted value, and another seed: another model. */
+    CHECK(crbm_train(be, "fcrbm", data, 1,
+                     "epochs=3 hidden=20 order=3 factors=10 style_features=5 cd_steps=2 "
+                     "batch_size=50 seed=5 chain_start=\"data\"",
+                     again, NULL, NULL) == CRBM_OK);
+    CHECK(!same_bytes(trained, again));
+    remove(trained);
+    remove(again);
+    /* Errors: each names what is wrong, and nothing is written. */
+    CHECK(crbm_train(be, "fcrbm", data, 1, "epochs=x", never, NULL, NULL) ==
+          CRBM_ERROR_INVALID_ARGUMENT);
+    CHECK(strstr(crbm_last_error(), "training setting 'epochs': 'x' is not an integer") != NULL);
+    CHECK(crbm_train(be, "fcrbm", data, 1, "epoch=3", never, NULL, NULL) ==
+          CRBM_ERROR_INVALID_ARGUMENT);
+    CHECK(strstr(crbm_last_error(), "hyperparameter 'epoch' is not one of") != NULL);
+    CHECK(strstr(crbm_last_error(), "the training settings are: ") != NULL);
+    CHECK(crbm_train(be, "fcrbm", data, 1, "epochs", never, NULL, NULL) ==
+          CRBM_ERROR_INVALID_ARGUMENT);
+    CHECK(strstr(crbm_last_error(), "'epochs' is not name=value") != NULL);
+    CHECK(crbm_train(be, "fcrbm", data, 1, "label_pattern=\"(\\w+)", never, NULL, NULL) ==
+          CRBM_ERROR_INVALID_ARGUMENT);
+    CHECK(strstr(crbm_last_error(), "no closing quote") != NULL);
+    CHECK(crbm_train(be, "fcrbm", data, 1, "epochs=2 average_epochs=3", never, NULL, NULL) ==
+          CRBM_ERROR_INVALID_ARGUMENT);
+    CHECK(strstr(crbm_last_error(), "average epochs must be in [0, epochs = 2], got 3") != NULL);
+    CHECK(crbm_train(be, "rbm3", data, 1, NULL, never, NULL, NULL) == CRBM_ERROR_INVALID_ARGUMENT);
+    CHECK(crbm_train(be, "fcrbm", data, 0, NULL, never, NULL, NULL) == CRBM_ERROR_INVALID_ARGUMENT);
+    CHECK(crbm_train(be, "fcrbm", NULL, 1, NULL, never, NULL, NULL) == CRBM_ERROR_INVALID_ARGUMENT);
+    CHECK(crbm_train(be, "fcrbm", data, 1, NULL, NULL, NULL, NULL) == CRBM_ERROR_INVALID_ARGUMENT);
+    CHECK(crbm_train(NULL, "fcrbm", data, 1, NULL, never, NULL, NULL) ==
+          CRBM_ERROR_INVALID_ARGUMENT);
+    CHECK(crbm_train(be, "fcrbm", data, 1, "epochs=1", "/nonexistent/folder/m.crbm", NULL, NULL) ==
+          CRBM_ERROR_INVALID_ARGUMENT);
+    CHECK(strstr(crbm_last_error(), "folder '/nonexistent/folder' does not exist") != NULL);
+    const char* missing[1] = {"/nonexistent/takes"};
+    CHECK(crbm_train(be, "fcrbm", missing, 1, "epochs=1", never, NULL, NULL) != CRBM_OK);
+    struct epochs_seen stop = {0, 0, 0, 2, 1};
+    CHECK(crbm_train(be, "fcrbm", data, 1, settings, never, on_epoch, &stop) ==
+          CRBM_ERROR_CANCELLED);
+    CHECK(stop.count == 2);
+    CHECK(!file_exists(never));
   }
   crbm_model_free(model);
   crbm_backend_free(be);

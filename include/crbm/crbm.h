@@ -1,7 +1,7 @@
-/* The C API of crbm: load a model file and generate motion frame by frame, on the CPU or on an
- * OpenCL device (also a host application's own context). Opaque handles, status codes, and the
- * last error message per thread. Every function is safe to call with any argument: a bad one
- * gives a status, never a crash.
+/* The C API of crbm: train a model file or load one, and generate motion frame by frame, on the
+ * CPU or on an OpenCL device (also a host application's own context). Opaque handles, status codes,
+ * and the last error message per thread. Every function is safe to call with any argument: a bad
+ * one gives a status, never a crash.
  *
  * Threads: a handle may be used by one thread at a time. Different backends (and the models and
  * generators on them) may be used from different threads at once. */
@@ -29,7 +29,9 @@ typedef enum crbm_status {
   CRBM_ERROR_BUILD = 3,        /* a device program failed to compile */
   CRBM_ERROR_BACKEND_LOAD = 4, /* no such backend, plugin missing, no device */
   CRBM_ERROR_FORMAT = 5,       /* a damaged or foreign file */
-  CRBM_ERROR_INTERNAL = 6      /* anything else (out of memory, ...) */
+  CRBM_ERROR_INTERNAL = 6,     /* anything else (out of memory, ...) */
+  CRBM_ERROR_CANCELLED = 7,    /* a training's callback asked it to stop; nothing was written */
+  CRBM_ERROR_DIVERGED = 8      /* a training diverged past its retries; nothing was written */
 } crbm_status;
 
 typedef struct crbm_backend crbm_backend;
@@ -83,6 +85,25 @@ CRBM_C_API crbm_status crbm_generator_read_features(crbm_generator* generator, f
                                                     size_t count);
 CRBM_C_API crbm_status crbm_generator_read_channels(crbm_generator* generator, double* out,
                                                     size_t count);
+
+/* Training, as `crbm train` trains (docs/embedding.md, "Training"): a model of type `model`
+ * ("crbm", "fcrbm", "cdbn", ...; NULL: "fcrbm") trained on `path_count` paths, BVH files or
+ * folders (labelled by style as `crbm train` labels them: a labels.csv beside them, or the
+ * setting label_pattern) or .mat / .csv feature files, and written to the model file `output`
+ * (atomically; on an error nothing is written, and an output that cannot be written is
+ * reported before any training).
+ * `settings`: NULL, or name=value pairs separated by white space (a value in double quotes may
+ * hold spaces), with the names of crbm's training settings, data settings and the model's
+ * hyperparameters, for example
+ *   "epochs=200 past_noise=0.45 average_epochs=20 feature_scale=kinematic seed=3 hidden=600"
+ * Settings left out take the model type's reference defaults.
+ * `callback`: NULL, or called after every epoch with the epoch, the epochs planned (of the layer,
+ * for a cdbn) and the reconstruction error; a non-zero return stops the training
+ * (CRBM_ERROR_CANCELLED). Runs on the calling thread, minutes to hours on real takes. */
+typedef int (*crbm_epoch_callback)(int epoch, int epochs, double reconstruction_error, void* user);
+CRBM_C_API crbm_status crbm_train(crbm_backend* backend, const char* model,
+                                  const char* const* paths, size_t path_count, const char* settings,
+                                  const char* output, crbm_epoch_callback callback, void* user);
 
 /* The foot clean-up, an optional step after generation (docs/motion.md, "Foot clean-up"): reads
  * the BVH clip at `input`, pins its planted feet with a two-joint leg IK and writes the result to

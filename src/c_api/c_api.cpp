@@ -6,11 +6,13 @@
 
 #include "crbm/crbm.h"
 #include "crbm/error.hpp"
+#include "crbm/files.hpp"
 #include "crbm/generation.hpp"
 #include "crbm/model_file.hpp"
 #include "crbm/motion/foot_cleanup.hpp"
 #include "crbm/motion/motion_stream.hpp"
 #include "crbm/registry.hpp"
+#include "crbm/workflow.hpp"
 
 struct crbm_backend {
   std::unique_ptr<crbm::Backend> backend;
@@ -33,6 +35,13 @@ namespace {
 
 thread_local std::string g_last_error;
 
+// A training's callback asked it to stop.
+struct Cancelled : std::exception {
+  const char* what() const noexcept override {
+    return "the callback stopped the training; nothing was written";
+  }
+};
+
 template <typename Fn>
 crbm_status guard(Fn fn) {
   try {
@@ -54,6 +63,12 @@ crbm_status guard(Fn fn) {
   } catch (const crbm::FormatError& e) {
     g_last_error = e.what();
     return CRBM_ERROR_FORMAT;
+  } catch (const crbm::TrainingDiverged& e) {
+    g_last_error = e.what();
+    return CRBM_ERROR_DIVERGED;
+  } catch (const Cancelled& e) {
+    g_last_error = e.what();
+    return CRBM_ERROR_CANCELLED;
   } catch (const std::exception& e) {
     g_last_error = e.what();
     return CRBM_ERROR_INTERNAL;
@@ -65,6 +80,46 @@ crbm_status guard(Fn fn) {
 
 void need(const void* p, const char* what) {
   if (!p) throw crbm::InvalidArgument(std::string(what) + " is NULL");
+}
+
+// "name=value name2=\"a value\" ..." -> (name, value) pairs in order.
+std::vector<std::pair<std::string, std::string>> parse_settings(const char* text) {
+  std::vector<std::pair<std::string, std::string>> out;
+  if (!text) return out;
+  const std::string s(text);
+  const auto space = [](char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; };
+  std::size_t i = 0;
+  while (true) {
+    while (i < s.size() && space(s[i])) ++i;
+    if (i == s.size()) break;
+    const std::size_t start = i;
+    while (i < s.size() && !space(s[i]) && s[i] != '=') ++i;
+    const std::string name = s.substr(start, i - start);
+    if (i == s.size() || s[i] != '=' || name.empty()) {
+      throw crbm::InvalidArgument("settings: '" + s.substr(start, i - start) +
+                                  "' is not name=value");
+    }
+    ++i;
+    std::string value;
+    if (i < s.size() && s[i] == '"') {
+      const std::size_t close = s.find('"', i + 1);
+      if (close == std::string::npos) {
+        throw crbm::InvalidArgument("settings: the value of '" + name + "' has no closing quote");
+      }
+      value = s.substr(i + 1, close - i - 1);
+      i = close + 1;
+      if (i < s.size() && !space(s[i])) {
+        throw crbm::InvalidArgument("settings: a space must follow the quoted value of '" + name +
+                                    "'");
+      }
+    } else {
+      const std::size_t begin = i;
+      while (i < s.size() && !space(s[i])) ++i;
+      value = s.substr(begin, i - begin);
+    }
+    out.emplace_back(name, value);
+  }
+  return out;
 }
 
 }  // namespace
@@ -247,6 +302,49 @@ crbm_status crbm_generator_read_channels(crbm_generator* g, double* out, size_t 
       g->channels_frame = g->generator->frames();
     }
     std::copy(g->channels.begin(), g->channels.end(), out);
+  });
+}
+
+crbm_status crbm_train(crbm_backend* backend, const char* model, const char* const* paths,
+                       size_t path_count, const char* settings, const char* output,
+                       crbm_epoch_callback callback, void* user) {
+  return guard([&] {
+    need(backend, "backend");
+    need(output, "output");
+    if (path_count == 0) throw crbm::InvalidArgument("no training data: path_count is 0");
+    need(paths, "paths");
+    crbm::DataSource source;
+    for (size_t i = 0; i < path_count; ++i) {
+      if (!paths[i]) throw crbm::InvalidArgument("paths[" + std::to_string(i) + "] is NULL");
+      source.paths.emplace_back(paths[i]);
+    }
+    const std::string type = model ? model : "fcrbm";
+    crbm::TrainingRunOptions options = crbm::TrainingRunOptions::for_model(type);
+    for (const auto& [name, value] : parse_settings(settings))
+      crbm::set_training_setting(options, name, value, &source);
+    options.config.validate();  // before the data is read
+    crbm::check_output_file(output);
+    const crbm::TrainingData data = crbm::load_training_data(source, nullptr, "train_data");
+    std::unique_ptr<crbm::TrainingRun> run;
+    try {
+      run = std::make_unique<crbm::TrainingRun>(*backend->backend, data, options);
+    } catch (const crbm::InvalidArgument& e) {
+      const std::string message = e.what();
+      if (message.rfind("hyperparameter '", 0) != 0 ||
+          message.find("' is not one of") == std::string::npos)
+        throw;
+      std::string names;
+      for (const auto& n : crbm::training_setting_names()) names += (names.empty() ? "" : ", ") + n;
+      throw crbm::InvalidArgument(message + "; the training settings are: " + names);
+    }
+    run->run([&](const crbm::RunEpoch& e) {
+      if (callback &&
+          callback(e.report.epoch, e.report.epochs, e.report.reconstruction_error, user) != 0)
+        throw Cancelled();
+      return true;
+    });
+    crbm::ModelBundle trained = run->finish();
+    crbm::save_model_file(output, trained);
   });
 }
 
