@@ -142,8 +142,10 @@ int main(int argc, char** argv) {
   /* The foot clean-up of a clip, file to file; a bad ankle name writes nothing. */
   {
     char cleaned[4096], never[4096];
-    snprintf(cleaned, sizeof cleaned, "%s.clean-%s.bvh", argv[2], crbm_backend_name(be));
-    snprintf(never, sizeof never, "%s.never-%s.bvh", argv[2], crbm_backend_name(be));
+    /* Written beside the model, not beside the clip: other tests read the clip's folder as
+     * training takes, and a stray BVH file there has no style label. */
+    snprintf(cleaned, sizeof cleaned, "%s.clean-%s.bvh", argv[1], crbm_backend_name(be));
+    snprintf(never, sizeof never, "%s.never-%s.bvh", argv[1], crbm_backend_name(be));
     remove(never);
     CHECK(crbm_clean_feet_bvh(argv[2], cleaned, NULL) == CRBM_OK);
     FILE* f = fopen(cleaned, "r");
