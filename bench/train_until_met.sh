@@ -7,27 +7,34 @@
 # meets them, nothing is written and the exit status is 1.
 #   bench/train_until_met.sh [--tries N] [--seed S] [--frames N] [--long N] [--pairs "a+b ..."]
 #                            [--generation-seed G] [--speed F] [--skate R] [--strides F] [--classifier "TAKES"]
-#                            --reference "VALIDATION TAKES" -o OUTPUT.crbm -- TRAIN-OPTIONS...
+#                            [--own-blends L] --reference "VALIDATION TAKES" -o OUTPUT.crbm -- TRAIN-OPTIONS...
 # --tries (5) seeds are tried from --seed (1) on; --generation-seed is the clips' seed
 # (generation_checks' --seed, 1). The other options go to bench/generation_checks.sh. The
 # reference must be held-out validation takes, never the takes results are reported on: the
 # choice is made on them (docs/quality.md, 2026-12-24 (night), measures what it buys).
+# --own-blends L keeps instead the first model whose 50/50 blends each lie between L and 1 - L of
+# the way from the model's own clip of the pair's first style to its own clip of the second, in
+# speed (generation_checks' "from the generated A to B: speed at X"). That uses no take, so the
+# model may be trained on every take but the test takes; the reference's verdict is printed but
+# not used, and any takes will do as the reference (the training takes; docs/models.md,
+# "Recipes", and quality.md, 2026-12-24 (afternoon), measure it with L = 0.3).
 # The build is ./build (CRBM=... overrides).
 set -euo pipefail
 here=$(dirname "$0")
 crbm=${CRBM:-$here/../build/bin/crbm}
 export CRBM=$crbm
 usage() {
-  echo "usage: $0 [--tries N] [--seed S] [--frames N] [--long N] [--pairs \"a+b ...\"] [--generation-seed G] [--speed F] [--skate R] [--strides F] [--classifier \"TAKES\"] --reference \"TAKES\" -o OUTPUT.crbm -- TRAIN-OPTIONS..." >&2
+  echo "usage: $0 [--tries N] [--seed S] [--frames N] [--long N] [--pairs \"a+b ...\"] [--generation-seed G] [--speed F] [--skate R] [--strides F] [--classifier \"TAKES\"] [--own-blends L] --reference \"TAKES\" -o OUTPUT.crbm -- TRAIN-OPTIONS..." >&2
   exit 2
 }
-tries=5 first=1 output="" reference="" checks=()
+tries=5 first=1 output="" reference="" checks=() own=""
 while (($#)); do
   case $1 in
     --tries) tries=$2; shift 2 ;;
     --seed) first=$2; shift 2 ;;
     --generation-seed) checks+=(--seed "$2"); shift 2 ;;
     --frames | --long | --pairs | --speed | --skate | --strides | --classifier) checks+=("$1" "$2"); shift 2 ;;
+    --own-blends) own=$2; shift 2 ;;
     --reference) reference=$2; shift 2 ;;
     -o | --output) output=$2; shift 2 ;;
     --) shift; break ;;
@@ -37,6 +44,12 @@ done
 [[ -n $output && -n $reference && $# -gt 0 ]] || usage
 [[ $tries =~ ^[1-9][0-9]*$ ]] || { echo "$0: --tries must be a positive whole number, not '$tries'" >&2; exit 2; }
 [[ $first =~ ^[0-9]+$ ]] || { echo "$0: --seed must be a whole number, not '$first'" >&2; exit 2; }
+if [[ -n $own ]]; then
+  [[ $own =~ ^(0|0?\.[0-9]+)$ ]] && awk -v l="$own" 'BEGIN { exit !(l < 0.5) }' || {
+    echo "$0: --own-blends must be a number in [0, 0.5), not '$own'" >&2
+    exit 2
+  }
+fi
 for arg in "$@"; do
   case $arg in
     --seed | --seed=* | -o | --output | --output=*)
@@ -63,12 +76,32 @@ for ((seed = first; seed < first + tries; seed++)); do
     exit 1
   }
   echo "seed $seed: $verdict"
-  if [[ $verdict == "every target: met"* ]]; then
+  if [[ -n $own ]]; then
+    # Each blend's speed position between the model's own clips of its two styles.
+    positions=$(sed -n 's/^blend blend_\([^ ]*\)\.bvh .*from the generated [^ ]* to [^ ]*: speed at \([-0-9.]*\),.*/\1 \2/p' <<< "$text")
+    [[ -n $positions ]] || {
+      echo "$0: --own-blends needs blends, with their styles alone: give --pairs \"a+b ...\"" >&2
+      exit 1
+    }
+    outside=$(awk -v l="$own" '$2 < l || $2 > 1 - l { printf "%s%s at %s", sep, $1, $2; sep = ", " }' <<< "$positions")
+    listed=$(awk '{ printf "%s%s %s", sep, $1, $2; sep = ", " }' <<< "$positions")
+    if [[ -z $outside ]]; then
+      echo "seed $seed: every blend between $own and $(awk -v l="$own" 'BEGIN { print 1 - l }') of the way between its own styles ($listed)"
+      mv "$model" "$output"
+      echo "wrote $output (training seed $seed, the first of $first-$((first + tries - 1)) whose blends lie between their own styles)"
+      exit 0
+    fi
+    echo "seed $seed: blends outside $own-$(awk -v l="$own" 'BEGIN { print 1 - l }') of the way between their own styles: $outside"
+  elif [[ $verdict == "every target: met"* ]]; then
     mv "$model" "$output"
     echo "wrote $output (training seed $seed, the first of $first-$((first + tries - 1)) to meet every target on the reference)"
     exit 0
   fi
   rm -f "$model"
 done
-echo "no training seed of $first-$((first + tries - 1)) met every target on the reference; nothing written" >&2
+if [[ -n $own ]]; then
+  echo "no training seed of $first-$((first + tries - 1)) had every blend between its own styles; nothing written" >&2
+else
+  echo "no training seed of $first-$((first + tries - 1)) met every target on the reference; nothing written" >&2
+fi
 exit 1

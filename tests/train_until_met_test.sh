@@ -5,7 +5,10 @@
 #   - the long run alone (--pairs ""), which the small model walks without a jump, is met by the
 #     first seed: that model is written, byte for byte the file `crbm train --seed 1` writes;
 #   - checks that fail (the default pairs, bandai2's styles, on other data) end it with a hint;
-#   - the seed or the output among the training options, and a missing output, are usage errors.
+#   - with --own-blends a seed is kept by its blends' positions between its own styles, as its
+#     line prints them, and only a kept seed's model is written;
+#   - the seed or the output among the training options, a missing output and a bad
+#     --own-blends are usage errors.
 #   tests/train_until_met_test.sh CRBM WORK
 set -u
 crbm=$1; work=$2
@@ -63,6 +66,54 @@ grep -q "the checks of seed 1 failed (the default --pairs are bandai2's styles; 
 [[ ! -e $work/pairs.crbm ]] || { echo "FAIL: a model was written though the checks failed"; fail=1; }
 leftovers && { echo "FAIL: candidates left behind"; fail=1; }
 
+# --own-blends: each seed is kept or rejected by its blend's position between the model's own
+# clips of the pair's styles, as its line prints it, and only a kept seed's model is written.
+# Two bounds, so that (with this build's small models) one rejects both seeds and one keeps one;
+# either outcome is checked against the printed positions.
+own_run() {  # own_run L NAME
+  local low=$1 name=$2 high rc line position inside kept=""
+  high=$(awk -v l="$low" 'BEGIN { print 1 - l }')
+  bash "$script" --tries 2 "${checks[@]}" --pairs "normal+brisk" --own-blends "$low" -o "$work/$name.crbm" \
+    -- "${small[@]}" > "$work/log_$name" 2>&1
+  rc=$?
+  cat "$work/log_$name"
+  for seed in 1 2; do
+    line=$(grep "^seed $seed: \(every blend between\|blends outside\)" "$work/log_$name") || {
+      echo "FAIL: --own-blends $low: no line for seed $seed"; fail=1; break
+    }
+    position=$(grep -o 'normal_brisk[ a-z]* -\?[0-9.]*' <<< "$line" | grep -o -- '-\?[0-9.]*$')
+    inside=$(awk -v x="$position" -v l="$low" -v h="$high" 'BEGIN { print (x >= l && x <= h) ? 1 : 0 }')
+    if [[ $line == *"every blend between $low and $high"* ]]; then
+      [[ $inside == 1 ]] || { echo "FAIL: --own-blends $low: seed $seed kept at $position"; fail=1; }
+      kept=$seed
+      break
+    fi
+    [[ $inside == 0 ]] || { echo "FAIL: --own-blends $low: seed $seed rejected at $position"; fail=1; }
+  done
+  if [[ -n $kept ]]; then
+    [[ $rc == 0 ]] || { echo "FAIL: --own-blends $low kept seed $kept but exited $rc"; fail=1; }
+    grep -q "^wrote $work/$name.crbm (training seed $kept, the first of 1-2 whose blends lie between their own styles)" "$work/log_$name" \
+      || { echo "FAIL: --own-blends $low: no line naming the model written"; fail=1; }
+    "$crbm" train "${small[@]}" --seed "$kept" --quiet -o "$work/${name}_direct.crbm" > /dev/null || fail=1
+    cmp -s "$work/$name.crbm" "$work/${name}_direct.crbm" || { echo "FAIL: --own-blends $low kept another model"; fail=1; }
+    echo "own-blends $low: kept seed $kept"
+  else
+    [[ $rc == 1 ]] || { echo "FAIL: --own-blends $low kept no seed but exited $rc"; fail=1; }
+    grep -q "no training seed of 1-2 had every blend between its own styles; nothing written" "$work/log_$name" \
+      || { echo "FAIL: --own-blends $low: no message when no seed is kept"; fail=1; }
+    [[ ! -e $work/$name.crbm ]] || { echo "FAIL: --own-blends $low wrote a model though no seed was kept"; fail=1; }
+    echo "own-blends $low: no seed kept"
+  fi
+  leftovers && { echo "FAIL: candidates left behind"; fail=1; }
+}
+own_run 0.3 own_narrow
+own_run 0 own_wide
+bash "$script" --tries 1 "${checks[@]}" --pairs "" --own-blends 0.3 -o "$work/own2.crbm" -- "${small[@]}" > "$work/log5" 2>&1
+rc=$?
+[[ $rc == 1 ]] && grep -q -- "--own-blends needs blends, with their styles alone" "$work/log5" \
+  || { echo "FAIL: --own-blends without blends: exit $rc"; cat "$work/log5"; fail=1; }
+[[ ! -e $work/own2.crbm ]] || { echo "FAIL: --own-blends without blends wrote a model"; fail=1; }
+
 usage() {  # usage NAME EXPECTED-MESSAGE ARGS...
   local name=$1 message=$2; shift 2
   bash "$script" "$@" > "$work/log_$name" 2>&1
@@ -76,6 +127,8 @@ usage no_output "^usage: " "${checks[@]}" -- "${small[@]}"
 usage bad_tries "--tries must be a positive whole number" --tries 0 "${checks[@]}" -o "$work/u.crbm" -- "${small[@]}"
 usage no_folder "the output's folder '$work/no/such' does not exist" "${checks[@]}" -o "$work/no/such/u.crbm" -- "${small[@]}"
 usage unknown "unknown option '--epochs' (the training options follow --)" --epochs 3 "${checks[@]}" -o "$work/u.crbm" -- "${small[@]}"
+usage own_half "--own-blends must be a number in \[0, 0.5), not '0.5'" --own-blends 0.5 "${checks[@]}" -o "$work/u.crbm" -- "${small[@]}"
+usage own_text "--own-blends must be a number in \[0, 0.5), not 'a'" --own-blends a "${checks[@]}" -o "$work/u.crbm" -- "${small[@]}"
 [[ ! -e $work/u.crbm ]] || { echo "FAIL: a usage error wrote a model"; fail=1; }
 
 ((fail == 0)) && echo "PASS"
