@@ -1113,6 +1113,13 @@ TEST_CASE("training settings by name: each lands in its field, bad values name t
   refused("past_noise", "nan", &d, "'nan' is not a finite number");
   refused("past_noise", "0.4.5", &d, "is not a finite number");
   refused("seed", "-1", &d, "is not a seed");
+  refused("seed", "18446744073709551616", &d, "is not a seed");
+  refused("seed", " -5", &d, "is not a seed");
+  {
+    TrainingRunOptions big = TrainingRunOptions::for_model("fcrbm");
+    set_training_setting(big, "seed", "18446744073709551615");
+    CHECK(big.config.seed == 18446744073709551615ULL);
+  }
   refused("balance", "maybe", &d, "is not a bool");
   refused("ar_init", "zeros", &d, "is not random or least-squares");
   refused("chain_start", "middle", &d, "middle");

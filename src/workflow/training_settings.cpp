@@ -80,8 +80,11 @@ const std::map<std::string, Setter>& setters() {
        [](auto& o, auto&, auto&, auto& v) { o.config.chain_start = parse_chain_start(v); }},
       {"seed",
        [](auto& o, auto&, auto& n, auto& v) {
-         const long long s = integer(n, v);
-         if (s < 0) bad_value(n, v, "a seed (an integer >= 0)");
+         errno = 0;
+         char* end = nullptr;
+         const unsigned long long s = std::strtoull(v.c_str(), &end, 10);
+         if (v.empty() || v[0] < '0' || v[0] > '9' || *end != '\0' || errno == ERANGE)
+           bad_value(n, v, "a seed (a whole number from 0 to 2^64 - 1)");
          o.config.seed = static_cast<std::uint64_t>(s);
        }},
       // TrainingRunOptions
