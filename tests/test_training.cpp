@@ -1071,6 +1071,7 @@ TEST_CASE("training settings by name: each lands in its field, bad values name t
                                                                   {"root_children", "heading"},
                                                                   {"smooth_data", "0.033"},
                                                                   {"label_pattern", "_(\\w+)_"},
+                                                                  {"variable", "test_data"},
                                                                   {"hidden", "600"}};
   for (const auto& [name, value] : given) set_training_setting(o, name, value, &d);
   CHECK(o.config.epochs == 7);
@@ -1092,12 +1093,13 @@ TEST_CASE("training settings by name: each lands in its field, bad values name t
   CHECK(d.children_in_heading_frame);
   CHECK(d.smooth_seconds == 0.033);
   CHECK(d.pattern == "_(\\w+)_");
+  CHECK(d.variable == "test_data");
   CHECK(o.hyperparameters.at("hidden") == "600");  // not a setting: a hyperparameter
   // Every name the list gives is known, sorted, and the data's are left out on request.
   const std::vector<std::string> all = training_setting_names(),
                                  run = training_setting_names(false);
   CHECK(std::is_sorted(all.begin(), all.end()));
-  CHECK(all.size() == run.size() + 7);
+  CHECK(all.size() == run.size() + 8);
   CHECK(std::find(run.begin(), run.end(), "feature_scale") == run.end());
   CHECK(std::find(all.begin(), all.end(), "feature_scale") != all.end());
 

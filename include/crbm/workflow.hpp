@@ -97,7 +97,8 @@ struct CRBM_API TrainingRunOptions {
 ///     root_level_noise, rollout_levels, rollout_fraction, rollout_every, resume, checkpoint,
 ///     checkpoint_every, validate_every, early_stop, patience;
 ///   - of the data, into `source` (InvalidArgument without one): feature_scale, root_velocity,
-///     root_children (local or heading), smooth_data, labels_csv, label_pattern, fps;
+///     root_children (local or heading), smooth_data, labels_csv, label_pattern, fps, variable
+///     (of a MAT file);
 ///   - any other name is a hyperparameter of the model (make_model refuses one the type lacks).
 /// Numbers are decimal text, bools 1/true/yes or 0/false/no. InvalidArgument naming the setting
 /// for a value that does not parse; range checks are TrainingConfig::validate's and

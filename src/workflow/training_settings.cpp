@@ -126,13 +126,15 @@ const std::map<std::string, Setter>& setters() {
       {"labels_csv", [](auto&, auto& d, auto&, auto& v) { d.labels_csv = v; }},
       {"label_pattern", [](auto&, auto& d, auto&, auto& v) { d.pattern = v; }},
       {"fps", [](auto&, auto& d, auto& n, auto& v) { d.fps = real(n, v); }},
+      {"variable", [](auto&, auto& d, auto&, auto& v) { d.variable = v; }},
   };
   return table;
 }
 
 bool is_data_setting(const std::string& name) {
   return name == "feature_scale" || name == "root_velocity" || name == "root_children" ||
-         name == "smooth_data" || name == "labels_csv" || name == "label_pattern" || name == "fps";
+         name == "smooth_data" || name == "labels_csv" || name == "label_pattern" ||
+         name == "fps" || name == "variable";
 }
 
 }  // namespace
