@@ -17,7 +17,7 @@
 # speed (generation_checks' "from the generated A to B: speed at X"). That uses no take, so the
 # model may be trained on every take but the test takes; the reference's verdict is printed but
 # not used, and any takes will do as the reference (the training takes; docs/models.md,
-# "Recipes", and quality.md, 2026-12-24 (afternoon), measure it with L = 0.3).
+# "Recipes", and quality.md, 2026-12-24 (afternoon, later), measure it with L = 0.3).
 # The build is ./build (CRBM=... overrides).
 set -euo pipefail
 here=$(dirname "$0")
