@@ -112,7 +112,7 @@ const std::map<std::string, Setter>& setters() {
        [](auto& o, auto&, auto& n, auto& v) { o.validate_every = small_integer(n, v); }},
       {"early_stop", [](auto& o, auto&, auto& n, auto& v) { o.early_stop = flag(n, v); }},
       {"patience", [](auto& o, auto&, auto& n, auto& v) { o.patience = small_integer(n, v); }},
-      // DataSource (BVH takes)
+      // DataSource
       {"feature_scale",
        [](auto&, auto& d, auto&, auto& v) { d.feature_scale = parse_feature_scale(v); }},
       {"root_velocity",
