@@ -49,6 +49,7 @@ if [[ -n $own ]]; then
     echo "$0: --own-blends must be a number in [0, 0.5), not '$own'" >&2
     exit 2
   }
+  own_high=$(awk -v l="$own" 'BEGIN { print 1 - l }')
 fi
 for arg in "$@"; do
   case $arg in
@@ -83,15 +84,15 @@ for ((seed = first; seed < first + tries; seed++)); do
       echo "$0: --own-blends needs blends, with their styles alone: give --pairs \"a+b ...\"" >&2
       exit 1
     }
-    outside=$(awk -v l="$own" '$2 < l || $2 > 1 - l { printf "%s%s at %s", sep, $1, $2; sep = ", " }' <<< "$positions")
+    outside=$(awk -v l="$own" -v h="$own_high" '$2 < l || $2 > h { printf "%s%s at %s", sep, $1, $2; sep = ", " }' <<< "$positions")
     listed=$(awk '{ printf "%s%s %s", sep, $1, $2; sep = ", " }' <<< "$positions")
     if [[ -z $outside ]]; then
-      echo "seed $seed: every blend between $own and $(awk -v l="$own" 'BEGIN { print 1 - l }') of the way between its own styles ($listed)"
+      echo "seed $seed: every blend between $own and $own_high of the way between its own styles ($listed)"
       mv "$model" "$output"
       echo "wrote $output (training seed $seed, the first of $first-$((first + tries - 1)) whose blends lie between their own styles)"
       exit 0
     fi
-    echo "seed $seed: blends outside $own-$(awk -v l="$own" 'BEGIN { print 1 - l }') of the way between their own styles: $outside"
+    echo "seed $seed: blends outside $own-$own_high of the way between their own styles: $outside"
   elif [[ $verdict == "every target: met"* ]]; then
     mv "$model" "$output"
     echo "wrote $output (training seed $seed, the first of $first-$((first + tries - 1)) to meet every target on the reference)"

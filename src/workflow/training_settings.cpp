@@ -1,5 +1,6 @@
 // Training settings by name, as text: what the C API's settings string and the Python module's
 // keywords set (include/crbm/workflow.hpp, set_training_setting).
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -46,40 +47,37 @@ bool flag(const std::string& name, const std::string& value) {
   bad_value(name, value, "a bool (1, true, yes; 0, false, no)");
 }
 
-using Setter = std::function<void(TrainingRunOptions&, DataSource&, const std::string& name,
-                                  const std::string& value)>;
+// A setting's parser, given its name (for messages) and its value.
+template <class Target>
+using Setter = std::function<void(Target&, const std::string& name, const std::string& value)>;
 
-const std::map<std::string, Setter>& setters() {
+const std::map<std::string, Setter<TrainingRunOptions>>& run_setters() {
   // The key is the setting's name; where a check needs the whole configuration (e.g. average
   // epochs against epochs), TrainingConfig::validate and TrainingRun make it.
-  static const std::map<std::string, Setter> table = {
+  static const std::map<std::string, Setter<TrainingRunOptions>> table = {
       // TrainingConfig
-      {"epochs", [](auto& o, auto&, auto& n, auto& v) { o.config.epochs = small_integer(n, v); }},
-      {"batch_size",
-       [](auto& o, auto&, auto& n, auto& v) { o.config.batch_size = integer(n, v); }},
-      {"cd_steps",
-       [](auto& o, auto&, auto& n, auto& v) { o.config.cd_steps = small_integer(n, v); }},
+      {"epochs", [](auto& o, auto& n, auto& v) { o.config.epochs = small_integer(n, v); }},
+      {"batch_size", [](auto& o, auto& n, auto& v) { o.config.batch_size = integer(n, v); }},
+      {"cd_steps", [](auto& o, auto& n, auto& v) { o.config.cd_steps = small_integer(n, v); }},
       {"weight_decay",
-       [](auto& o, auto&, auto& n, auto& v) { o.config.weight_decay = float(real(n, v)); }},
-      {"momentum", [](auto& o, auto&, auto& n, auto& v) { o.config.momentum = float(real(n, v)); }},
+       [](auto& o, auto& n, auto& v) { o.config.weight_decay = float(real(n, v)); }},
+      {"momentum", [](auto& o, auto& n, auto& v) { o.config.momentum = float(real(n, v)); }},
       {"momentum_delay",
-       [](auto& o, auto&, auto& n, auto& v) { o.config.momentum_delay = small_integer(n, v); }},
-      {"past_noise",
-       [](auto& o, auto&, auto& n, auto& v) { o.config.past_noise = float(real(n, v)); }},
+       [](auto& o, auto& n, auto& v) { o.config.momentum_delay = small_integer(n, v); }},
+      {"past_noise", [](auto& o, auto& n, auto& v) { o.config.past_noise = float(real(n, v)); }},
       {"learning_rate_scale",
-       [](auto& o, auto&, auto& n, auto& v) { o.config.learning_rate_scale = float(real(n, v)); }},
+       [](auto& o, auto& n, auto& v) { o.config.learning_rate_scale = float(real(n, v)); }},
       {"rate_decay_epochs",
-       [](auto& o, auto&, auto& n, auto& v) { o.config.rate_decay_epochs = small_integer(n, v); }},
+       [](auto& o, auto& n, auto& v) { o.config.rate_decay_epochs = small_integer(n, v); }},
       {"final_rate_fraction",
-       [](auto& o, auto&, auto& n, auto& v) { o.config.final_rate_fraction = float(real(n, v)); }},
+       [](auto& o, auto& n, auto& v) { o.config.final_rate_fraction = float(real(n, v)); }},
       {"average_epochs",
-       [](auto& o, auto&, auto& n, auto& v) { o.config.average_epochs = small_integer(n, v); }},
+       [](auto& o, auto& n, auto& v) { o.config.average_epochs = small_integer(n, v); }},
       {"divergence_retries",
-       [](auto& o, auto&, auto& n, auto& v) { o.config.divergence_retries = small_integer(n, v); }},
-      {"chain_start",
-       [](auto& o, auto&, auto&, auto& v) { o.config.chain_start = parse_chain_start(v); }},
+       [](auto& o, auto& n, auto& v) { o.config.divergence_retries = small_integer(n, v); }},
+      {"chain_start", [](auto& o, auto&, auto& v) { o.config.chain_start = parse_chain_start(v); }},
       {"seed",
-       [](auto& o, auto&, auto& n, auto& v) {
+       [](auto& o, auto& n, auto& v) {
          errno = 0;
          char* end = nullptr;
          const unsigned long long s = std::strtoull(v.c_str(), &end, 10);
@@ -88,78 +86,75 @@ const std::map<std::string, Setter>& setters() {
          o.config.seed = static_cast<std::uint64_t>(s);
        }},
       // TrainingRunOptions
-      {"balance", [](auto& o, auto&, auto& n, auto& v) { o.balance = flag(n, v); }},
+      {"balance", [](auto& o, auto& n, auto& v) { o.balance = flag(n, v); }},
       {"ar_init",
-       [](auto& o, auto&, auto& n, auto& v) {
+       [](auto& o, auto& n, auto& v) {
          if (v != "random" && v != "least-squares") bad_value(n, v, "random or least-squares");
          o.ar_init_least_squares = v == "least-squares";
        }},
-      {"root_past_noise",
-       [](auto& o, auto&, auto& n, auto& v) { o.root_past_noise = float(real(n, v)); }},
+      {"root_past_noise", [](auto& o, auto& n, auto& v) { o.root_past_noise = float(real(n, v)); }},
       {"root_level_noise",
-       [](auto& o, auto&, auto& n, auto& v) { o.root_level_noise = float(real(n, v)); }},
+       [](auto& o, auto& n, auto& v) { o.root_level_noise = float(real(n, v)); }},
       {"rollout_levels",
-       [](auto& o, auto&, auto& n, auto& v) { o.rollout_levels.frames = small_integer(n, v); }},
+       [](auto& o, auto& n, auto& v) { o.rollout_levels.frames = small_integer(n, v); }},
       {"rollout_fraction",
-       [](auto& o, auto&, auto& n, auto& v) { o.rollout_levels.fraction = real(n, v); }},
+       [](auto& o, auto& n, auto& v) { o.rollout_levels.fraction = real(n, v); }},
       {"rollout_every",
-       [](auto& o, auto&, auto& n, auto& v) { o.rollout_levels.every = small_integer(n, v); }},
-      {"resume", [](auto& o, auto&, auto&, auto& v) { o.resume = v; }},
-      {"checkpoint", [](auto& o, auto&, auto&, auto& v) { o.checkpoint = v; }},
+       [](auto& o, auto& n, auto& v) { o.rollout_levels.every = small_integer(n, v); }},
+      {"resume", [](auto& o, auto&, auto& v) { o.resume = v; }},
+      {"checkpoint", [](auto& o, auto&, auto& v) { o.checkpoint = v; }},
       {"checkpoint_every",
-       [](auto& o, auto&, auto& n, auto& v) { o.checkpoint_every = small_integer(n, v); }},
-      {"validate_every",
-       [](auto& o, auto&, auto& n, auto& v) { o.validate_every = small_integer(n, v); }},
-      {"early_stop", [](auto& o, auto&, auto& n, auto& v) { o.early_stop = flag(n, v); }},
-      {"patience", [](auto& o, auto&, auto& n, auto& v) { o.patience = small_integer(n, v); }},
-      // DataSource
-      {"feature_scale",
-       [](auto&, auto& d, auto&, auto& v) { d.feature_scale = parse_feature_scale(v); }},
-      {"root_velocity",
-       [](auto&, auto& d, auto&, auto& v) { d.root_velocity = parse_root_velocity(v); }},
-      {"root_children",
-       [](auto&, auto& d, auto& n, auto& v) {
-         if (v != "local" && v != "heading") bad_value(n, v, "local or heading");
-         d.children_in_heading_frame = v == "heading";
-       }},
-      {"smooth_data", [](auto&, auto& d, auto& n, auto& v) { d.smooth_seconds = real(n, v); }},
-      {"labels_csv", [](auto&, auto& d, auto&, auto& v) { d.labels_csv = v; }},
-      {"label_pattern", [](auto&, auto& d, auto&, auto& v) { d.pattern = v; }},
-      {"fps", [](auto&, auto& d, auto& n, auto& v) { d.fps = real(n, v); }},
-      {"variable", [](auto&, auto& d, auto&, auto& v) { d.variable = v; }},
+       [](auto& o, auto& n, auto& v) { o.checkpoint_every = small_integer(n, v); }},
+      {"validate_every", [](auto& o, auto& n, auto& v) { o.validate_every = small_integer(n, v); }},
+      {"early_stop", [](auto& o, auto& n, auto& v) { o.early_stop = flag(n, v); }},
+      {"patience", [](auto& o, auto& n, auto& v) { o.patience = small_integer(n, v); }},
   };
   return table;
 }
 
-bool is_data_setting(const std::string& name) {
-  return name == "feature_scale" || name == "root_velocity" || name == "root_children" ||
-         name == "smooth_data" || name == "labels_csv" || name == "label_pattern" ||
-         name == "fps" || name == "variable";
+const std::map<std::string, Setter<DataSource>>& data_setters() {
+  static const std::map<std::string, Setter<DataSource>> table = {
+      {"feature_scale", [](auto& d, auto&, auto& v) { d.feature_scale = parse_feature_scale(v); }},
+      {"root_velocity", [](auto& d, auto&, auto& v) { d.root_velocity = parse_root_velocity(v); }},
+      {"root_children",
+       [](auto& d, auto& n, auto& v) {
+         if (v != "local" && v != "heading") bad_value(n, v, "local or heading");
+         d.children_in_heading_frame = v == "heading";
+       }},
+      {"smooth_data", [](auto& d, auto& n, auto& v) { d.smooth_seconds = real(n, v); }},
+      {"labels_csv", [](auto& d, auto&, auto& v) { d.labels_csv = v; }},
+      {"label_pattern", [](auto& d, auto&, auto& v) { d.pattern = v; }},
+      {"fps", [](auto& d, auto& n, auto& v) { d.fps = real(n, v); }},
+      {"variable", [](auto& d, auto&, auto& v) { d.variable = v; }},
+  };
+  return table;
 }
 
 }  // namespace
 
 std::vector<std::string> training_setting_names(bool with_data) {
   std::vector<std::string> names;
-  for (const auto& [name, setter] : setters())
-    if (with_data || !is_data_setting(name)) names.push_back(name);
+  for (const auto& entry : run_setters()) names.push_back(entry.first);
+  if (with_data)
+    for (const auto& entry : data_setters()) names.push_back(entry.first);
+  std::sort(names.begin(), names.end());
   return names;
 }
 
 void set_training_setting(TrainingRunOptions& options, const std::string& name,
                           const std::string& value, DataSource* source) {
-  const auto it = setters().find(name);
-  if (it == setters().end()) {
+  if (const auto run = run_setters().find(name); run != run_setters().end()) {
+    run->second(options, name, value);
+  } else if (const auto data = data_setters().find(name); data != data_setters().end()) {
+    if (!source) {
+      throw InvalidArgument("training setting '" + name +
+                            "' is a data setting: it is set where the data is loaded");
+    }
+    data->second(*source, name, value);
+  } else {
     if (name.empty()) throw InvalidArgument("a training setting needs a name");
     options.hyperparameters[name] = value;  // make_model checks it, naming the type's
-    return;
   }
-  if (is_data_setting(name) && !source) {
-    throw InvalidArgument("training setting '" + name +
-                          "' is a data setting: it is set where the data is loaded");
-  }
-  DataSource unused;
-  it->second(options, source ? *source : unused, name, value);
 }
 
 }  // namespace crbm
