@@ -1129,4 +1129,20 @@ TEST_CASE("training settings by name: each lands in its field, bad values name t
   refused("root_children", "world", &d, "is not local or heading");
   refused("feature_scale", "kinematic", nullptr, "is a data setting");
   refused("", "1", &d, "needs a name");
+
+  // The data's settings alone (Python's load_data): the same names and checks, and nothing else.
+  DataSource alone;
+  set_data_setting(alone, "label_pattern", "(\\w+)_");
+  set_data_setting(alone, "smooth_data", "0.05");
+  set_data_setting(alone, "labels_csv", "l.csv");
+  CHECK(alone.pattern == "(\\w+)_");
+  CHECK(alone.smooth_seconds == 0.05);
+  CHECK(alone.labels_csv == "l.csv");
+  CHECK_THROWS_WITH(
+      set_data_setting(alone, "fps", "fast"),
+      Catch::Matchers::Contains("training setting 'fps': 'fast' is not a finite number"));
+  CHECK_THROWS_WITH(set_data_setting(alone, "epochs", "3"),
+                    Catch::Matchers::Contains("'epochs' is not a data setting; they are: ") &&
+                        Catch::Matchers::Contains("label_pattern") &&
+                        Catch::Matchers::Contains("smooth_data"));
 }

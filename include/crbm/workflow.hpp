@@ -97,14 +97,19 @@ struct CRBM_API TrainingRunOptions {
 ///     root_level_noise, rollout_levels, rollout_fraction, rollout_every, resume, checkpoint,
 ///     checkpoint_every, validate_every, early_stop, patience;
 ///   - of the data, into `source` (InvalidArgument without one): feature_scale, root_velocity,
-///     root_children (local or heading), smooth_data, labels_csv, label_pattern, fps, variable
-///     (of a MAT file);
+///     root_children (local or heading), smooth_data, labels_csv (`--labels`: `labels` names
+///     the model's label count), label_pattern, fps, variable (of a MAT file): set_data_setting's;
 ///   - any other name is a hyperparameter of the model (make_model refuses one the type lacks).
 /// Numbers are decimal text, bools 1/true/yes or 0/false/no. InvalidArgument naming the setting
 /// for a value that does not parse; range checks are TrainingConfig::validate's and
 /// TrainingRun's, which see the whole configuration.
 CRBM_API void set_training_setting(TrainingRunOptions& options, const std::string& name,
                                    const std::string& value, DataSource* source = nullptr);
+/// Sets one of the data's settings above (`crbm train`'s option names with `_` for `-`, but
+/// labels_csv for `--labels`) into `source`; InvalidArgument listing them for another name. The
+/// Python module's load_data sets its keywords through it.
+CRBM_API void set_data_setting(DataSource& source, const std::string& name,
+                               const std::string& value);
 /// The names set_training_setting knows (without the data's unless `with_data`), sorted.
 CRBM_API std::vector<std::string> training_setting_names(bool with_data = true);
 

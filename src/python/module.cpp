@@ -774,25 +774,23 @@ PYBIND11_MODULE(_crbm, m) {
 
   m.def(
       "load_data",
-      [](const std::vector<Path>& paths, const std::string& labels, const std::string& pattern,
-         const std::map<std::string, std::string>& styles, const std::string& variable, double fps,
-         const py::object& like, const std::string& root_children, double smooth,
-         const std::string& feature_scale, const std::string& root_velocity) {
+      [](const std::vector<Path>& paths, const std::string& labels,
+         const std::string& label_pattern, const std::map<std::string, std::string>& styles,
+         const std::string& variable, double fps, const py::object& like,
+         const std::string& root_children, double smooth_data, const std::string& feature_scale,
+         const std::string& root_velocity) {
         for (const auto& p : paths) need_file(p);
-        if (root_children != "local" && root_children != "heading")
-          throw py::value_error("root_children must be \"local\" or \"heading\", not '" +
-                                root_children + "'");
         DataSource s;
         s.paths = strings(paths);
-        s.labels_csv = labels;
-        s.pattern = pattern;
         s.given = styles;
-        s.variable = variable;
-        s.fps = fps;
-        s.children_in_heading_frame = root_children == "heading";
-        s.smooth_seconds = smooth;
-        s.feature_scale = parse_feature_scale(feature_scale);
-        s.root_velocity = parse_root_velocity(root_velocity);
+        // The keywords by the library's names (set_data_setting), which parses and checks them.
+        const std::pair<const char*, py::object> settings[] = {
+            {"labels_csv", py::cast(labels)},           {"label_pattern", py::cast(label_pattern)},
+            {"variable", py::cast(variable)},           {"fps", py::cast(fps)},
+            {"root_children", py::cast(root_children)}, {"smooth_data", py::cast(smooth_data)},
+            {"feature_scale", py::cast(feature_scale)}, {"root_velocity", py::cast(root_velocity)}};
+        for (const auto& [name, value] : settings)
+          set_data_setting(s, name, setting_text(name, value));
         const FeaturePipeline* pipeline = nullptr;
         if (!like.is_none()) {
           if (py::isinstance<PyModel>(like)) {
@@ -808,17 +806,20 @@ PYBIND11_MODULE(_crbm, m) {
         py::gil_scoped_release nogil;
         return load_training_data(s, pipeline, "train_data");
       },
-      py::arg("paths"), py::kw_only(), py::arg("labels") = "", py::arg("pattern") = "",
+      py::arg("paths"), py::kw_only(), py::arg("labels") = "", py::arg("label_pattern") = "",
       py::arg("styles") = std::map<std::string, std::string>{}, py::arg("variable") = "",
       py::arg("fps") = 0.0, py::arg("like") = py::none(), py::arg("root_children") = "local",
-      py::arg("smooth") = 0.0, py::arg("feature_scale") = "unit", py::arg("root_velocity") = "root",
-      "Loads BVH files and folders (labelled by a labels.csv beside them, `labels`, `pattern` or "
+      py::arg("smooth_data") = 0.0, py::arg("feature_scale") = "unit",
+      py::arg("root_velocity") = "root",
+      "Loads BVH files and folders (labelled by a labels.csv beside them, `labels`, "
+      "`label_pattern` or "
       "`styles` "
       "{file name: style}) or .mat / .csv feature files, as `crbm train --data` does. like=: map "
       "BVH takes "
       "through a model's (or dataset's) pipeline instead of fitting one (for validation and test "
       "data). root_children=\"heading\": the body root's children's rotations in the heading frame "
-      "(`crbm train --root-children`). smooth=: each take low-passed over time first, a Gaussian "
+      "(`crbm train --root-children`). smooth_data=: each take low-passed over time first, a "
+      "Gaussian "
       "of "
       "this sigma in seconds (`crbm train --smooth-data`). feature_scale=\"kinematic\": each "
       "feature weighted by how far it moves the body (`crbm train --feature-scale`). "
@@ -977,17 +978,17 @@ PYBIND11_MODULE(_crbm, m) {
       "evaluate",
       [](const std::vector<Path>& generated, const std::vector<Path>& reference,
          const std::vector<Path>& classifier, const std::map<std::string, std::string>& styles,
-         const std::string& labels, const std::string& pattern, const std::string& reference_labels,
-         const std::string& reference_pattern, const std::vector<std::string>& feet,
-         double target_speed, double target_skate, double target_strides,
-         const std::optional<Path>& html) {
+         const std::string& labels, const std::string& label_pattern,
+         const std::string& reference_labels, const std::string& reference_pattern,
+         const std::vector<std::string>& feet, double target_speed, double target_skate,
+         double target_strides, const std::optional<Path>& html) {
         MotionFiles f;
         f.generated = strings(generated);
         f.reference = strings(reference);
         f.classifier = strings(classifier);
         f.given = styles;
         f.labels_csv = labels;
-        f.pattern = pattern;
+        f.pattern = label_pattern;
         f.reference_labels = reference_labels;
         f.reference_pattern = reference_pattern;
         MotionQualityOptions q;
@@ -1008,8 +1009,9 @@ PYBIND11_MODULE(_crbm, m) {
       py::arg("generated"), py::arg("reference"), py::kw_only(),
       py::arg("classifier") = std::vector<Path>{},
       py::arg("styles") = std::map<std::string, std::string>{}, py::arg("labels") = "",
-      py::arg("pattern") = "", py::arg("reference_labels") = "", py::arg("reference_pattern") = "",
-      py::arg("feet") = std::vector<std::string>{}, py::arg("target_speed") = MotionTargets{}.speed,
+      py::arg("label_pattern") = "", py::arg("reference_labels") = "",
+      py::arg("reference_pattern") = "", py::arg("feet") = std::vector<std::string>{},
+      py::arg("target_speed") = MotionTargets{}.speed,
       py::arg("target_skate") = MotionTargets{}.skate,
       py::arg("target_strides") = MotionTargets{}.strides, py::arg("html") = py::none(),
       "Measures generated BVH files against real takes per style (speed, strides, foot skate, "

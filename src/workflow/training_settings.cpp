@@ -141,16 +141,26 @@ std::vector<std::string> training_setting_names(bool with_data) {
   return names;
 }
 
+void set_data_setting(DataSource& source, const std::string& name, const std::string& value) {
+  const auto data = data_setters().find(name);
+  if (data == data_setters().end()) {
+    std::string names;
+    for (const auto& entry : data_setters()) names += (names.empty() ? "" : ", ") + entry.first;
+    throw InvalidArgument("'" + name + "' is not a data setting; they are: " + names);
+  }
+  data->second(source, name, value);
+}
+
 void set_training_setting(TrainingRunOptions& options, const std::string& name,
                           const std::string& value, DataSource* source) {
   if (const auto run = run_setters().find(name); run != run_setters().end()) {
     run->second(options, name, value);
-  } else if (const auto data = data_setters().find(name); data != data_setters().end()) {
+  } else if (data_setters().count(name)) {
     if (!source) {
       throw InvalidArgument("training setting '" + name +
                             "' is a data setting: it is set where the data is loaded");
     }
-    data->second(*source, name, value);
+    set_data_setting(*source, name, value);
   } else {
     if (name.empty()) throw InvalidArgument("a training setting needs a name");
     options.hyperparameters[name] = value;  // make_model checks it, naming the type's

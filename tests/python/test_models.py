@@ -71,7 +71,7 @@ def test_root_children_in_the_heading_frame(gait_folder, tmp_path, cli, backend_
     ours = cli.json("train", "--model", "crbm", "--data", gait_folder, "--hidden", 16, "--order", 2, "--epochs", 2,
                     "--root-children", "heading", "-o", tmp_path / "cli.crbm")
     assert crbm.load(tmp_path / "cli.crbm").pipeline.root_children == "heading", ours
-    with pytest.raises(ValueError, match="root_children must be"):
+    with pytest.raises(ValueError, match="root_children': 'sideways' is not local or heading"):
         crbm.load_data([gait_folder], root_children="sideways")
     with pytest.raises(crbm.InvalidArgument, match="its frame for the body root's children holds"):
         crbm.load_data([gait_folder], like=model, root_children="heading")
@@ -157,8 +157,8 @@ def test_smoothing_matches_the_cli(gait_folder, tmp_path, cli, backend_name):
     assert crbm.smooth(crbm.read_bvh(take), 0).values.tolist() == crbm.read_bvh(take).values.tolist()
     with pytest.raises(crbm.InvalidArgument, match="must be finite and >= 0 seconds"):
         crbm.smooth(ours, -1)
-    # load_data(smooth=) smooths every take before the pipeline is fitted; the model records it.
-    data = crbm.load_data([gait_folder], smooth=0.05)
+    # load_data(smooth_data=) smooths every take before the pipeline is fitted; the model records it.
+    data = crbm.load_data([gait_folder], smooth_data=0.05)
     first = sorted(p for p in os.listdir(gait_folder) if p.endswith(".bvh"))[0]
     np.testing.assert_allclose(data.motions[0].values,
                                crbm.smooth(crbm.read_bvh(os.path.join(gait_folder, first)), 0.05).values, atol=1e-9)
