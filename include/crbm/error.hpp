@@ -4,6 +4,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "crbm/export.hpp"
 
@@ -21,6 +22,22 @@ class CRBM_API InvalidArgument : public Error {
  public:
   using Error::Error;
   ~InvalidArgument() override;
+};
+
+/// A hyperparameter the model type does not have: `name()` is the one given, `known()` the
+/// type's, so that a front end can add its own names to the choices (the C API's crbm_train and
+/// Python's crbm.train add their training settings).
+class CRBM_API UnknownHyperparameter : public InvalidArgument {
+ public:
+  UnknownHyperparameter(const std::string& message, std::string name,
+                        std::vector<std::string> known);
+  ~UnknownHyperparameter() override;
+  const std::string& name() const { return name_; }
+  const std::vector<std::string>& known() const { return known_; }
+
+ private:
+  std::string name_;
+  std::vector<std::string> known_;
 };
 
 /// A device call failed. `code` is the backend's status (an OpenCL error code), `call` the API

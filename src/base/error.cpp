@@ -11,6 +11,11 @@ InvalidArgument::~InvalidArgument() = default;
 BackendLoadError::~BackendLoadError() = default;
 TrainingDiverged::~TrainingDiverged() = default;
 
+UnknownHyperparameter::UnknownHyperparameter(const std::string& message, std::string name,
+                                             std::vector<std::string> known)
+    : InvalidArgument(message), name_(std::move(name)), known_(std::move(known)) {}
+UnknownHyperparameter::~UnknownHyperparameter() = default;
+
 DeviceError::DeviceError(const std::string& message, int code, std::string call, std::string where)
     : Error(message), code_(code), call_(std::move(call)), where_(std::move(where)) {}
 DeviceError::~DeviceError() = default;

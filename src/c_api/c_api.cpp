@@ -328,14 +328,10 @@ crbm_status crbm_train(crbm_backend* backend, const char* model, const char* con
     std::unique_ptr<crbm::TrainingRun> run;
     try {
       run = std::make_unique<crbm::TrainingRun>(*backend->backend, data, options);
-    } catch (const crbm::InvalidArgument& e) {
-      const std::string message = e.what();
-      if (message.rfind("hyperparameter '", 0) != 0 ||
-          message.find("' is not one of") == std::string::npos)
-        throw;
+    } catch (const crbm::UnknownHyperparameter& e) {
       std::string names;
       for (const auto& n : crbm::training_setting_names()) names += (names.empty() ? "" : ", ") + n;
-      throw crbm::InvalidArgument(message + "; the training settings are: " + names);
+      throw crbm::InvalidArgument(std::string(e.what()) + "; the training settings are: " + names);
     }
     run->run([&](const crbm::RunEpoch& e) {
       if (callback &&

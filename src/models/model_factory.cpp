@@ -77,8 +77,9 @@ class Reader {
       if (!used_.count(k)) {
         std::string known;
         for (const auto& u : used_) known += (known.empty() ? "" : ", ") + u;
-        throw InvalidArgument("hyperparameter '" + k + "' is not one of a " + type_ +
-                              "'s: " + known);
+        throw UnknownHyperparameter(
+            "hyperparameter '" + k + "' is not one of a " + type_ + "'s: " + known, k,
+            std::vector<std::string>(used_.begin(), used_.end()));
       }
     }
   }

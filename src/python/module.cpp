@@ -1369,9 +1369,18 @@ PYBIND11_MODULE(_crbm, m) {
              auto t = std::make_unique<PyTraining>();
              t->backend = resolve_backend(backend);
              t->checkpoint = o.checkpoint;
-             t->run = on_device(*t->backend, [&] {
-               return std::make_unique<TrainingRun>(*t->backend->backend, d, o);
-             });
+             try {
+               t->run = on_device(*t->backend, [&] {
+                 return std::make_unique<TrainingRun>(*t->backend->backend, d, o);
+               });
+             } catch (const UnknownHyperparameter& e) {
+               // A misspelt training keyword lands among the hyperparameters: name both.
+               std::string names;
+               for (const auto& n : training_setting_names(false))
+                 names += (names.empty() ? "" : ", ") + n;
+               throw InvalidArgument(std::string(e.what()) + "; crbm.train's other keywords: " +
+                                     names + ", validation, backend, preset");
+             }
              return t;
            }),
            py::arg("data"), py::arg("type"), py::arg("preset"), py::arg("backend"),
