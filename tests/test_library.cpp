@@ -80,6 +80,15 @@ TEST_CASE("make_model refuses unknown types and bad hyperparameters, naming them
                     Catch::Contains("'order' = 0 is outside [1, 10000]"));
   CHECK_THROWS_WITH(make_model(be, "crbm", {{"visible", "4"}, {"factors", "10"}}),
                     Catch::Contains("'factors' is not one of a crbm's"));
+  try {  // the same error, structured for a front end that adds its own names
+    make_model(be, "crbm", {{"visible", "4"}, {"factors", "10"}});
+    FAIL("make_model took a crbm with factors");
+  } catch (const UnknownHyperparameter& e) {
+    CHECK(e.name() == "factors");
+    const auto& known = e.known();
+    CHECK(std::find(known.begin(), known.end(), "hidden") != known.end());
+    CHECK(std::find(known.begin(), known.end(), "factors") == known.end());
+  }
   CHECK_THROWS_WITH(make_model(be, "crbm", {{"visible", "4"}, {"labels", "3"}}),
                     Catch::Contains("make a style-crbm"));
   CHECK_THROWS_WITH(make_model(be, "fcrbm", {{"visible", "4"}}),
