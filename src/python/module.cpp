@@ -812,19 +812,14 @@ PYBIND11_MODULE(_crbm, m) {
       py::arg("smooth_data") = 0.0, py::arg("feature_scale") = "unit",
       py::arg("root_velocity") = "root",
       "Loads BVH files and folders (labelled by a labels.csv beside them, `labels`, "
-      "`label_pattern` or "
-      "`styles` "
-      "{file name: style}) or .mat / .csv feature files, as `crbm train --data` does. like=: map "
-      "BVH takes "
-      "through a model's (or dataset's) pipeline instead of fitting one (for validation and test "
-      "data). root_children=\"heading\": the body root's children's rotations in the heading frame "
-      "(`crbm train --root-children`). smooth_data=: each take low-passed over time first, a "
-      "Gaussian "
-      "of "
-      "this sigma in seconds (`crbm train --smooth-data`). feature_scale=\"kinematic\": each "
-      "feature weighted by how far it moves the body (`crbm train --feature-scale`). "
-      "root_velocity=\"foot\": the root's ground velocity measured at the lowest foot joint "
-      "(`crbm train --root-velocity`).");
+      "`label_pattern` or `styles` {file name: style}) or .mat / .csv feature files, as "
+      "`crbm train --data` does. like=: map BVH takes through a model's (or dataset's) pipeline "
+      "instead of fitting one (for validation and test data). root_children=\"heading\": the "
+      "body root's children's rotations in the heading frame (`crbm train --root-children`). "
+      "smooth_data=: each take low-passed over time first, a Gaussian of this sigma in seconds "
+      "(`crbm train --smooth-data`). feature_scale=\"kinematic\": each feature weighted by how "
+      "far it moves the body (`crbm train --feature-scale`). root_velocity=\"foot\": the root's "
+      "ground velocity measured at the lowest foot joint (`crbm train --root-velocity`).");
   m.def(
       "dataset",
       [](const std::vector<Motion>& motions, const std::vector<std::string>& styles,
@@ -1378,8 +1373,10 @@ PYBIND11_MODULE(_crbm, m) {
                std::string names;
                for (const auto& n : training_setting_names(false))
                  names += (names.empty() ? "" : ", ") + n;
-               throw InvalidArgument(std::string(e.what()) + "; crbm.train's other keywords: " +
-                                     names + ", validation, backend, preset");
+               throw InvalidArgument(std::string(e.what()) +
+                                     "; crbm.train's own keywords: " + names +
+                                     ", validation, backend, preset, hyperparameters, callback, "
+                                     "progress");
              }
              return t;
            }),

@@ -173,7 +173,7 @@ def test_bad_settings(gaits, backend_name):
         crbm.train(gaits, "fcrbm", epochs=1, layers=3, backend=backend_name)
     # A misspelt training keyword is taken for a hyperparameter: the message names both kinds.
     with pytest.raises(crbm.InvalidArgument,
-                       match=r"'epoch' is not one of a fcrbm's: .*hidden.*; crbm.train's other keywords: .*epochs"):
+                       match=r"'epoch' is not one of a fcrbm's: .*hidden.*; crbm.train's own keywords: .*epochs"):
         crbm.train(gaits, "fcrbm", epoch=1, backend=backend_name)
     with pytest.raises(TypeError, match="crbm.Dataset"):
         crbm.train([1, 2, 3], "crbm")
