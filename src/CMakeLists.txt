@@ -4,9 +4,10 @@
 # them. docs/architecture.md draws the order.
 set(CRBM_LAYER_HEADER_DIRS ${PROJECT_SOURCE_DIR}/include ${PROJECT_BINARY_DIR}/include)
 include(${PROJECT_SOURCE_DIR}/cmake/Layers.cmake)
-# base: errors, logging (internal: not installed), files, host-side sequences; nothing of devices.
+# base: errors, logging (internal: not installed), files, text lists, host-side sequences; nothing
+# of devices.
 crbm_layer(base
-  HEADERS crbm/export.hpp crbm/error.hpp crbm/log.hpp crbm/files.hpp
+  HEADERS crbm/export.hpp crbm/error.hpp crbm/log.hpp crbm/files.hpp crbm/text.hpp
           crbm/host_sequence.hpp crbm/version.hpp
   SOURCES base/error.cpp base/log.cpp base/files.cpp)
 # core: tensors, the backend interface and registry, random numbers, the CPU backend, device data.

@@ -38,6 +38,7 @@
 #include "crbm/rng.hpp"
 #include "crbm/sequence_data.hpp"
 #include "crbm/tensor.hpp"
+#include "crbm/text.hpp"
 #include "crbm/training.hpp"
 #include "crbm/version.hpp"
 #include "crbm/workflow.hpp"

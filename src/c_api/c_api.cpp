@@ -12,6 +12,7 @@
 #include "crbm/motion/foot_cleanup.hpp"
 #include "crbm/motion/motion_stream.hpp"
 #include "crbm/registry.hpp"
+#include "crbm/text.hpp"
 #include "crbm/workflow.hpp"
 
 struct crbm_backend {
@@ -329,9 +330,8 @@ crbm_status crbm_train(crbm_backend* backend, const char* model, const char* con
     try {
       run = std::make_unique<crbm::TrainingRun>(*backend->backend, data, options);
     } catch (const crbm::UnknownHyperparameter& e) {
-      std::string names;
-      for (const auto& n : crbm::training_setting_names()) names += (names.empty() ? "" : ", ") + n;
-      throw crbm::InvalidArgument(std::string(e.what()) + "; the training settings are: " + names);
+      throw crbm::InvalidArgument(std::string(e.what()) + "; the training settings are: " +
+                                  crbm::join_list(crbm::training_setting_names()));
     }
     run->run([&](const crbm::RunEpoch& e) {
       if (callback &&

@@ -16,6 +16,7 @@
 #include "crbm/motion/features.hpp"
 #include "crbm/motion/kinematics.hpp"
 #include "crbm/motion/synthetic_gait.hpp"
+#include "crbm/text.hpp"
 
 namespace crbm::cli {
 namespace {
@@ -248,8 +249,7 @@ Runner add_data_commands(CLI::App& app) {
           const auto order = m.skeleton.rotation_order(static_cast<int>(j));
           if (!order.empty()) orders.insert(order);
         }
-        std::string order_list;
-        for (const auto& s : orders) order_list += (order_list.empty() ? "" : ",") + s;
+        const std::string order_list = join_list(orders, ",");
         const std::string root =
             m.skeleton.joints[static_cast<std::size_t>(pipeline.body_root())].name;
         if (o->json) {

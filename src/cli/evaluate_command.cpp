@@ -12,6 +12,7 @@
 #include "crbm/files.hpp"
 #include "crbm/motion/dataset.hpp"
 #include "crbm/motion_quality.hpp"
+#include "crbm/text.hpp"
 
 namespace crbm::cli {
 namespace fs = std::filesystem;
@@ -53,11 +54,6 @@ int run_evaluate(const EvaluateOptions& o) {
     std::printf("%s\n", quality_report_json(r, o.targets).c_str());
     return 0;
   }
-  const auto join = [](const std::vector<std::string>& names) {
-    std::string s;
-    for (const auto& n : names) s += (s.empty() ? "" : ", ") + n;
-    return s;
-  };
   std::printf(
       "%d generated clips against %d reference takes of %zu styles (units: the skeleton's, per "
       "second)\n\n",
@@ -94,7 +90,7 @@ int run_evaluate(const EvaluateOptions& o) {
         "targets (speed within %.0f%%, skate at most %.2gx%s, recognised): %zu of %zu styles "
         "meet them%s%s\n",
         100 * o.targets.speed, o.targets.skate, strides, targets.met.size(), r.styles.size(),
-        targets.missed.empty() ? "" : "; missed: ", join(targets.missed).c_str());
+        targets.missed.empty() ? "" : "; missed: ", join_list(targets.missed).c_str());
   }
   for (const BlendQuality& b : r.blends) {
     std::printf("blend %s (%s + %s): speed at %.2f, pose at %.2f of the way from %s to %s: %s",
@@ -115,16 +111,16 @@ int run_evaluate(const EvaluateOptions& o) {
   }
   // With blends or transitions, the verdict over everything measured (docs/evaluation.md).
   if (!r.blends.empty() || !r.transitions.empty()) {
-    std::string missed = join(targets.missed);
+    std::vector<std::string> missed = targets.missed;
     for (const auto* names : {&targets.blends_missed, &targets.transitions_missed})
-      if (!names->empty()) missed += (missed.empty() ? "" : ", ") + join(*names);
+      missed.insert(missed.end(), names->begin(), names->end());
     std::printf(
         "every target: %s (%zu of %zu styles, %zu of %zu blends between, %zu of %zu transitions "
         "smooth without a freeze)%s%s\n",
         targets.all_met() ? "met" : "missed", targets.met.size(), r.styles.size(),
         r.blends.size() - targets.blends_missed.size(), r.blends.size(),
         r.transitions.size() - targets.transitions_missed.size(), r.transitions.size(),
-        missed.empty() ? "" : "; missed: ", missed.c_str());
+        missed.empty() ? "" : "; missed: ", join_list(missed).c_str());
   }
   return 0;
 }

@@ -10,6 +10,7 @@
 #include "crbm/files.hpp"
 #include "crbm/model_file.hpp"
 #include "crbm/motion/viewer.hpp"
+#include "crbm/text.hpp"
 #include "model_setup.hpp"
 
 namespace crbm::cli {
@@ -122,8 +123,7 @@ int run_generate(const GenerateOptions& g, const StyleOptions& so,
   }
   if (!g.html.empty()) write_viewer(g.html, clips, fs::path(g.model).filename().string());
   if (g.json) {
-    std::string clean_up;
-    for (const auto& c : cleanups) clean_up += (clean_up.empty() ? "" : ", ") + c;
+    const std::string clean_up = join_list(cleanups);
     std::printf(
         "{\"frames\": %ld, \"streams\": %ld, \"output\": \"%s\", \"html\": \"%s\", \"features\": "
         "\"%s\"%s%s%s}\n",

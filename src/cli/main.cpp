@@ -8,6 +8,7 @@
 
 #include "commands.hpp"
 #include "crbm/error.hpp"
+#include "crbm/text.hpp"
 #include "crbm/version.hpp"
 
 int main(int argc, char** argv) {
@@ -35,15 +36,13 @@ int main(int argc, char** argv) {
   };
 
   if (argc > 1 && argv[1][0] != '-') {
-    std::string valid;
+    const auto subcommands = app.get_subcommands({});
+    const auto name = [](const CLI::App* sub) { return sub->get_name(); };
     bool known = false;
-    for (const auto* sub : app.get_subcommands({})) {
-      valid += (valid.empty() ? "" : ", ") + sub->get_name();
-      known = known || sub->get_name() == argv[1];
-    }
+    for (const auto* sub : subcommands) known = known || sub->get_name() == argv[1];
     if (!known) {
       std::fprintf(stderr, "crbm: error: unknown command '%s'; valid commands: %s\n", argv[1],
-                   valid.c_str());
+                   crbm::join_list(subcommands, ", ", name).c_str());
       return 1;
     }
   }

@@ -6,6 +6,7 @@
 
 #include "crbm/error.hpp"
 #include "crbm/registry.hpp"
+#include "crbm/text.hpp"
 
 namespace crbm {
 namespace {
@@ -18,12 +19,11 @@ std::string get(const char* name) {
 void check_choice(const char* variable, const std::string& value,
                   std::initializer_list<const char*> choices) {
   if (value.empty()) return;
-  std::string list;
   for (const char* c : choices) {
     if (value == c) return;
-    list += (list.empty() ? "" : ", ") + std::string(c);
   }
-  throw InvalidArgument(std::string(variable) + "='" + value + "' is not one of: " + list);
+  throw InvalidArgument(std::string(variable) + "='" + value +
+                        "' is not one of: " + join_list(choices));
 }
 
 }  // namespace

@@ -16,6 +16,7 @@
 #include "crbm/error.hpp"
 #include "crbm/impl/plugin.hpp"
 #include "crbm/log.hpp"
+#include "crbm/text.hpp"
 #include "environment.hpp"
 
 namespace crbm {
@@ -41,9 +42,7 @@ std::string lower(std::string s) {
 }
 
 std::string valid_names() {
-  std::string out;
-  for (const auto& k : kKnown) out += (out.empty() ? "" : ", ") + std::string(k.name);
-  return out;
+  return join_list(kKnown, ", ", [](const auto& k) { return std::string(k.name); });
 }
 
 const KnownBackend& find_known(const std::string& name) {

@@ -11,6 +11,7 @@
 #include "crbm/error.hpp"
 #include "crbm/motion/features.hpp"
 #include "crbm/motion/kinematics.hpp"
+#include "crbm/text.hpp"
 
 namespace crbm {
 namespace {
@@ -40,10 +41,9 @@ std::vector<int> foot_joints(const Skeleton& skeleton, const std::vector<std::st
     }
   }
   if (out.empty()) {
-    std::string all;
-    for (const auto& j : skeleton.joints) all += (all.empty() ? "" : ", ") + j.name;
     throw InvalidArgument(
-        "no joint is named like a foot (Foot, Toe, Ankle): give --feet NAME,... from: " + all);
+        "no joint is named like a foot (Foot, Toe, Ankle): give --feet NAME,... from: " +
+        join_list(skeleton.joints, ", ", [](const auto& j) { return j.name; }));
   }
   return out;
 }
@@ -433,10 +433,8 @@ QualityReport evaluate_motion(const std::vector<LabelledClip>& generated,
   const auto index_of = [&](const std::string& style, const std::string& clip) {
     const auto it = std::find(names.begin(), names.end(), style);
     if (it == names.end()) {
-      std::string valid;
-      for (const auto& n : names) valid += (valid.empty() ? "" : ", ") + n;
       throw InvalidArgument(clip + ": style '" + style +
-                            "' is not one of the reference's: " + valid);
+                            "' is not one of the reference's: " + join_list(names));
     }
     return static_cast<int>(it - names.begin());
   };

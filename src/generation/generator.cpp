@@ -4,6 +4,7 @@
 
 #include "crbm/error.hpp"
 #include "crbm/generation.hpp"
+#include "crbm/text.hpp"
 
 namespace crbm {
 
@@ -11,10 +12,8 @@ int style_index(const std::vector<std::string>& styles, const std::string& name)
   for (std::size_t i = 0; i < styles.size(); ++i) {
     if (styles[i] == name) return static_cast<int>(i);
   }
-  std::string valid;
-  for (const auto& s : styles) valid += (valid.empty() ? "" : ", ") + s;
-  throw InvalidArgument("unknown style '" + name +
-                        "'; the model's styles are: " + (valid.empty() ? "(none)" : valid));
+  throw InvalidArgument("unknown style '" + name + "'; the model's styles are: " +
+                        (styles.empty() ? "(none)" : join_list(styles)));
 }
 
 std::map<std::string, std::vector<float>> seed_histories(

@@ -5,6 +5,7 @@
 
 #include "crbm/error.hpp"
 #include "crbm/io.hpp"
+#include "crbm/text.hpp"
 
 namespace crbm {
 namespace {
@@ -56,9 +57,8 @@ void put_training_state(SafetensorsFile& file, const TrainingState& state) {
   rate << state.learning_rate_scale;
   file.metadata["crbm.training.learning_rate_scale"] = rate.str();
   if (!state.rate_halved_at.empty()) {
-    std::string epochs;
-    for (int e : state.rate_halved_at) epochs += (epochs.empty() ? "" : ",") + std::to_string(e);
-    file.metadata["crbm.training.rate_halved_at"] = epochs;
+    file.metadata["crbm.training.rate_halved_at"] =
+        join_list(state.rate_halved_at, ",", [](int e) { return std::to_string(e); });
   }
   if (!state.previous_values.empty()) {
     for (const auto& [prefix, list] : {std::pair{"previous.value.", &state.previous_values},
@@ -76,9 +76,8 @@ void put_training_state(SafetensorsFile& file, const TrainingState& state) {
         {"extra.frames", count, 1,
          std::vector<float>(state.extra_frames.begin(), state.extra_frames.end())});
     if (!state.extra_dims.empty()) {
-      std::string dims;
-      for (int d : state.extra_dims) dims += (dims.empty() ? "" : ",") + std::to_string(d);
-      file.metadata["crbm.training.extra_dims"] = dims;
+      file.metadata["crbm.training.extra_dims"] =
+          join_list(state.extra_dims, ",", [](int d) { return std::to_string(d); });
       file.tensors.push_back({"extra.offsets", count,
                               static_cast<std::int64_t>(state.extra_dims.size()),
                               state.extra_offsets});

@@ -9,6 +9,7 @@
 #include "crbm/error.hpp"
 #include "crbm/factored_conditional_rbm.hpp"
 #include "crbm/io.hpp"
+#include "crbm/text.hpp"
 #include "crbm/version.hpp"
 
 namespace crbm {
@@ -121,12 +122,10 @@ SafetensorsFile bundle_to_safetensors(ModelBundle& b) {
   if (b.has_pipeline) {
     for (const auto& [k, v] : b.pipeline.to_metadata()) out.metadata[k] = v;
   }
-  std::string styles;
   for (const auto& s : b.styles) {
     if (s.find('\n') != std::string::npos) throw InvalidArgument("a style name holds a line break");
-    styles += (styles.empty() ? "" : "\n") + s;
   }
-  out.metadata["crbm.styles"] = styles;
+  out.metadata["crbm.styles"] = join_list(b.styles, "\n");
   for (const auto& [k, v] : b.info) out.metadata["crbm.info." + k] = v;
   const std::int64_t d = b.frame_dim(), n = b.history_frames();
   if (!b.ar_coefficients.empty()) {

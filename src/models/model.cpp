@@ -1,6 +1,7 @@
 #include "crbm/model.hpp"
 
 #include "crbm/error.hpp"
+#include "crbm/text.hpp"
 
 namespace crbm {
 
@@ -19,9 +20,8 @@ Parameter& Model::parameter(const std::string& name) {
   for (auto& p : parameters_) {
     if (p.name == name) return p;
   }
-  std::string names;
-  for (auto& p : parameters_) names += (names.empty() ? "" : ", ") + p.name;
-  throw InvalidArgument(type() + " has no parameter '" + name + "'; it has: " + names);
+  throw InvalidArgument(type() + " has no parameter '" + name + "'; it has: " +
+                        join_list(parameters_, ", ", [](const Parameter& p) { return p.name; }));
 }
 
 const Parameter& Model::parameter(const std::string& name) const {

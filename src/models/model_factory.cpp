@@ -10,6 +10,7 @@
 #include "crbm/conditional_rbm.hpp"
 #include "crbm/error.hpp"
 #include "crbm/factored_conditional_rbm.hpp"
+#include "crbm/text.hpp"
 
 namespace crbm {
 namespace {
@@ -75,10 +76,8 @@ class Reader {
   void check_all_used() const {
     for (const auto& [k, v] : h_) {
       if (!used_.count(k)) {
-        std::string known;
-        for (const auto& u : used_) known += (known.empty() ? "" : ", ") + u;
         throw UnknownHyperparameter(
-            "hyperparameter '" + k + "' is not one of a " + type_ + "'s: " + known, k,
+            "hyperparameter '" + k + "' is not one of a " + type_ + "'s: " + join_list(used_), k,
             std::vector<std::string>(used_.begin(), used_.end()));
       }
     }

@@ -10,6 +10,7 @@
 
 #include "crbm/error.hpp"
 #include "crbm/files.hpp"
+#include "crbm/text.hpp"
 
 namespace crbm {
 namespace fs = std::filesystem;
@@ -295,10 +296,8 @@ MotionDataset load_motion_dataset(const std::vector<std::string>& paths,
   for (std::size_t i = 0; labelled && i < takes.size(); ++i) {
     const auto it = std::find(styles.begin(), styles.end(), names[i]);
     if (it == styles.end()) {
-      std::string valid;
-      for (const auto& s : styles) valid += (valid.empty() ? "" : ", ") + s;
       throw InvalidArgument("'" + takes[i].path + "' has style '" + names[i] +
-                            "', which is not one of: " + valid);
+                            "', which is not one of: " + join_list(styles));
     }
     takes[i].style = static_cast<int>(it - styles.begin());
   }

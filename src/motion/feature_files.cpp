@@ -16,6 +16,7 @@
 
 #include "crbm/error.hpp"
 #include "crbm/files.hpp"
+#include "crbm/text.hpp"
 
 namespace crbm {
 namespace {
@@ -278,9 +279,9 @@ std::vector<HostSequence> read_mat_sequences(const std::string& path, const std:
   MatFile mat = open_mat(path);
   MatVar var(Mat_VarRead(mat.get(), variable.c_str()));
   if (!var) {
-    std::string names;
-    for (const auto& n : mat_variables(path)) names += (names.empty() ? "" : ", ") + n;
-    throw FormatError("has no variable '" + variable + "' (it has: " + names + ")", path, 0);
+    throw FormatError(
+        "has no variable '" + variable + "' (it has: " + join_list(mat_variables(path)) + ")", path,
+        0);
   }
   std::vector<HostSequence> out;
   if (var->class_type == MAT_C_CELL) {

@@ -11,6 +11,7 @@
 #include "crbm/files.hpp"
 #include "crbm/motion/features.hpp"
 #include "crbm/motion/kinematics.hpp"
+#include "crbm/text.hpp"
 
 namespace crbm {
 namespace {
@@ -117,10 +118,9 @@ std::vector<CleanedLeg> cleanup_legs(const Skeleton& skeleton,
       if (!above) chosen.push_back(static_cast<int>(j));
     }
     if (chosen.empty()) {
-      std::string all;
-      for (const auto& j : js) all += (all.empty() ? "" : ", ") + j.name;
       throw InvalidArgument(
-          "no joint is named like an ankle (Foot, Ankle): give --ankles NAME,... from: " + all);
+          "no joint is named like an ankle (Foot, Ankle): give --ankles NAME,... from: " +
+          join_list(js, ", ", [](const auto& j) { return j.name; }));
     }
   }
   const auto first_child = [&](int parent) {

@@ -37,6 +37,7 @@
 #include "crbm/motion/viewer.hpp"
 #include "crbm/motion_quality.hpp"
 #include "crbm/registry.hpp"
+#include "crbm/text.hpp"
 #include "crbm/version.hpp"
 #include "crbm/workflow.hpp"
 
@@ -1370,11 +1371,8 @@ PYBIND11_MODULE(_crbm, m) {
                });
              } catch (const UnknownHyperparameter& e) {
                // A misspelt training keyword lands among the hyperparameters: name both.
-               std::string names;
-               for (const auto& n : training_setting_names(false))
-                 names += (names.empty() ? "" : ", ") + n;
-               throw InvalidArgument(std::string(e.what()) +
-                                     "; crbm.train's own keywords: " + names +
+               throw InvalidArgument(std::string(e.what()) + "; crbm.train's own keywords: " +
+                                     join_list(training_setting_names(false)) +
                                      ", validation, backend, preset, hyperparameters, callback, "
                                      "progress");
              }

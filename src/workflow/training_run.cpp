@@ -10,6 +10,7 @@
 #include "crbm/generation.hpp"
 #include "crbm/io.hpp"
 #include "crbm/rng.hpp"
+#include "crbm/text.hpp"
 #include "crbm/workflow.hpp"
 
 namespace crbm {
@@ -467,11 +468,7 @@ ModelBundle TrainingRun::finish() {
     }
   }
   b.info.erase("rate_halved_at");
-  if (!m.rate_halved_at.empty()) {
-    std::string list;
-    for (const auto& e : m.rate_halved_at) list += (list.empty() ? "" : ",") + e;
-    b.info["rate_halved_at"] = list;
-  }
+  if (!m.rate_halved_at.empty()) b.info["rate_halved_at"] = join_list(m.rate_halved_at, ",");
   b.info.erase("averaged_steps");
   b.info.erase("average_epochs");
   if (averaged) {

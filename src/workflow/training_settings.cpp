@@ -8,6 +8,7 @@
 #include <map>
 
 #include "crbm/error.hpp"
+#include "crbm/text.hpp"
 #include "crbm/workflow.hpp"
 
 namespace crbm {
@@ -144,9 +145,8 @@ std::vector<std::string> training_setting_names(bool with_data) {
 void set_data_setting(DataSource& source, const std::string& name, const std::string& value) {
   const auto data = data_setters().find(name);
   if (data == data_setters().end()) {
-    std::string names;
-    for (const auto& entry : data_setters()) names += (names.empty() ? "" : ", ") + entry.first;
-    throw InvalidArgument("'" + name + "' is not a data setting; they are: " + names);
+    throw InvalidArgument("'" + name + "' is not a data setting; they are: " +
+                          join_list(data_setters(), ", ", [](const auto& e) { return e.first; }));
   }
   data->second(source, name, value);
 }
