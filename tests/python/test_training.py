@@ -1,5 +1,6 @@
 # Training from Python: the iterator and the callback, checkpoints and resume, validation, the GIL
 # released while the device works, and Ctrl-C stopping after the current epoch.
+import inspect
 import os
 import signal
 import subprocess
@@ -175,6 +176,14 @@ def test_bad_settings(gaits, backend_name):
     with pytest.raises(crbm.InvalidArgument,
                        match=r"'epoch' is not one of a fcrbm's: .*hidden.*; crbm.train's own keywords: .*epochs"):
         crbm.train(gaits, "fcrbm", epoch=1, backend=backend_name)
+    # The keywords it names are exactly crbm.train's and crbm.Training's (the native module lists
+    # its wrapper's own by hand: this holds the two together).
+    keywords = {p.name for f in (crbm.Training.__init__, crbm.train)
+                for p in inspect.signature(f).parameters.values() if p.kind == p.KEYWORD_ONLY}
+    with pytest.raises(crbm.InvalidArgument) as error:
+        crbm.train(gaits, "fcrbm", epoch=1, backend=backend_name)
+    named = str(error.value).split("crbm.train's own keywords: ")[1].split(", ")
+    assert sorted(named) == sorted(keywords)
     with pytest.raises(TypeError, match="crbm.Dataset"):
         crbm.train([1, 2, 3], "crbm")
 
