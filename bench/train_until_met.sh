@@ -7,7 +7,8 @@
 # meets them, nothing is written and the exit status is 1.
 #   bench/train_until_met.sh [--tries N] [--seed S] [--frames N] [--long N] [--pairs "a+b ..."]
 #                            [--generation-seed G] [--speed F] [--skate R] [--strides F] [--classifier "TAKES"]
-#                            [--own-blends L] --reference "VALIDATION TAKES" -o OUTPUT.crbm -- TRAIN-OPTIONS...
+#                            [--own-blends L | --blends-between] --reference "VALIDATION TAKES" -o OUTPUT.crbm
+#                            -- TRAIN-OPTIONS...
 # --tries (5) seeds are tried from --seed (1) on; --generation-seed is the clips' seed
 # (generation_checks' --seed, 1). The other options go to bench/generation_checks.sh. The
 # reference must be held-out validation takes, never the takes results are reported on: the
@@ -18,16 +19,21 @@
 # model may be trained on every take but the test takes; the reference's verdict is printed but
 # not used, and any takes will do as the reference (the training takes; docs/models.md,
 # "Recipes", and quality.md, 2026-12-24 (afternoon, later), measure it with L = 0.3).
+# --blends-between keeps instead the first model whose 50/50 blends each lie between their two
+# styles' reference takes in speed and pose (the verdict's "between" on every blend line; the
+# styles' targets and the transitions are not asked). With the training takes as the reference
+# this, too, needs no held-out take, and it names no pair (quality.md, 2026-12-24 (evening), its
+# "rule T").
 # The build is ./build (CRBM=... overrides).
 set -euo pipefail
 here=$(dirname "$0")
 crbm=${CRBM:-$here/../build/bin/crbm}
 export CRBM=$crbm
 usage() {
-  echo "usage: $0 [--tries N] [--seed S] [--frames N] [--long N] [--pairs \"a+b ...\"] [--generation-seed G] [--speed F] [--skate R] [--strides F] [--classifier \"TAKES\"] [--own-blends L] --reference \"TAKES\" -o OUTPUT.crbm -- TRAIN-OPTIONS..." >&2
+  echo "usage: $0 [--tries N] [--seed S] [--frames N] [--long N] [--pairs \"a+b ...\"] [--generation-seed G] [--speed F] [--skate R] [--strides F] [--classifier \"TAKES\"] [--own-blends L | --blends-between] --reference \"TAKES\" -o OUTPUT.crbm -- TRAIN-OPTIONS..." >&2
   exit 2
 }
-tries=5 first=1 output="" reference="" checks=() own=""
+tries=5 first=1 output="" reference="" checks=() own="" between=""
 while (($#)); do
   case $1 in
     --tries) tries=$2; shift 2 ;;
@@ -35,6 +41,7 @@ while (($#)); do
     --generation-seed) checks+=(--seed "$2"); shift 2 ;;
     --frames | --long | --pairs | --speed | --skate | --strides | --classifier) checks+=("$1" "$2"); shift 2 ;;
     --own-blends) own=$2; shift 2 ;;
+    --blends-between) between=1; shift ;;
     --reference) reference=$2; shift 2 ;;
     -o | --output) output=$2; shift 2 ;;
     --) shift; break ;;
@@ -44,6 +51,10 @@ done
 [[ -n $output && -n $reference && $# -gt 0 ]] || usage
 [[ $tries =~ ^[1-9][0-9]*$ ]] || { echo "$0: --tries must be a positive whole number, not '$tries'" >&2; exit 2; }
 [[ $first =~ ^[0-9]+$ ]] || { echo "$0: --seed must be a whole number, not '$first'" >&2; exit 2; }
+if [[ -n $own && -n $between ]]; then
+  echo "$0: --own-blends and --blends-between are two rules: give one" >&2
+  exit 2
+fi
 if [[ -n $own ]]; then
   [[ $own =~ ^(0|0?\.[0-9]+)$ ]] && awk -v l="$own" 'BEGIN { exit !(l < 0.5) }' || {
     echo "$0: --own-blends must be a number in [0, 0.5), not '$own'" >&2
@@ -93,6 +104,21 @@ for ((seed = first; seed < first + tries; seed++)); do
       exit 0
     fi
     echo "seed $seed: blends outside $own-$own_high of the way between their own styles: $outside"
+  elif [[ -n $between ]]; then
+    # Each blend's verdict against its two styles' reference takes.
+    verdicts=$(sed -n 's/^blend blend_\([^ ]*\)\.bvh .* of the way from [^ ]* to [^ ]*: \(between\|not between\).*/\1 \2/p' <<< "$text")
+    [[ -n $verdicts ]] || {
+      echo "$0: --blends-between needs blends: give --pairs \"a+b ...\"" >&2
+      exit 1
+    }
+    outside=$(awk '$2 == "not" { printf "%s%s", sep, $1; sep = ", " }' <<< "$verdicts")
+    if [[ -z $outside ]]; then
+      echo "seed $seed: every blend between its styles' reference takes"
+      mv "$model" "$output"
+      echo "wrote $output (training seed $seed, the first of $first-$((first + tries - 1)) whose blends lie between their styles' reference takes)"
+      exit 0
+    fi
+    echo "seed $seed: blends not between their styles' reference takes: $outside"
   elif [[ $verdict == "every target: met"* ]]; then
     mv "$model" "$output"
     echo "wrote $output (training seed $seed, the first of $first-$((first + tries - 1)) to meet every target on the reference)"
@@ -102,6 +128,8 @@ for ((seed = first; seed < first + tries; seed++)); do
 done
 if [[ -n $own ]]; then
   echo "no training seed of $first-$((first + tries - 1)) had every blend between its own styles; nothing written" >&2
+elif [[ -n $between ]]; then
+  echo "no training seed of $first-$((first + tries - 1)) had every blend between its styles' reference takes; nothing written" >&2
 else
   echo "no training seed of $first-$((first + tries - 1)) met every target on the reference; nothing written" >&2
 fi
