@@ -74,6 +74,11 @@ dir=$(dirname "$output")
 # The candidates live beside the output, so that the kept one is renamed into place whole.
 work=$(mktemp -d "$dir/.train_until_met.XXXXXX")
 trap 'rm -rf "$work"' EXIT
+keep() {  # keep WHY: the candidate becomes the output, and the script ends
+  mv "$model" "$output"
+  echo "wrote $output (training seed $seed, the first of $first-$((first + tries - 1)) $1)"
+  exit 0
+}
 for ((seed = first; seed < first + tries; seed++)); do
   model=$work/seed_$seed.crbm
   echo "seed $seed: training" >&2
@@ -99,9 +104,7 @@ for ((seed = first; seed < first + tries; seed++)); do
     listed=$(awk '{ printf "%s%s %s", sep, $1, $2; sep = ", " }' <<< "$positions")
     if [[ -z $outside ]]; then
       echo "seed $seed: every blend between $own and $own_high of the way between its own styles ($listed)"
-      mv "$model" "$output"
-      echo "wrote $output (training seed $seed, the first of $first-$((first + tries - 1)) whose blends lie between their own styles)"
-      exit 0
+      keep "whose blends lie between their own styles"
     fi
     echo "seed $seed: blends outside $own-$own_high of the way between their own styles: $outside"
   elif [[ -n $between ]]; then
@@ -114,15 +117,11 @@ for ((seed = first; seed < first + tries; seed++)); do
     outside=$(awk '$2 == "not" { printf "%s%s", sep, $1; sep = ", " }' <<< "$verdicts")
     if [[ -z $outside ]]; then
       echo "seed $seed: every blend between its styles' reference takes"
-      mv "$model" "$output"
-      echo "wrote $output (training seed $seed, the first of $first-$((first + tries - 1)) whose blends lie between their styles' reference takes)"
-      exit 0
+      keep "whose blends lie between their styles' reference takes"
     fi
     echo "seed $seed: blends not between their styles' reference takes: $outside"
   elif [[ $verdict == "every target: met"* ]]; then
-    mv "$model" "$output"
-    echo "wrote $output (training seed $seed, the first of $first-$((first + tries - 1)) to meet every target on the reference)"
-    exit 0
+    keep "to meet every target on the reference"
   fi
   rm -f "$model"
 done
