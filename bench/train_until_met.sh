@@ -7,7 +7,8 @@
 # meets them, nothing is written and the exit status is 1.
 #   bench/train_until_met.sh [--tries N] [--seed S] [--frames N] [--long N] [--pairs "a+b ..."]
 #                            [--generation-seed G] [--speed F] [--skate R] [--strides F] [--classifier "TAKES"]
-#                            [--own-blends L | --blends-between] --reference "VALIDATION TAKES" -o OUTPUT.crbm
+#                            [--own-blends L | --blends-between [--blend-margin M]]
+#                            --reference "VALIDATION TAKES" -o OUTPUT.crbm
 #                            -- TRAIN-OPTIONS...
 # --tries (5) seeds are tried from --seed (1) on; --generation-seed is the clips' seed
 # (generation_checks' --seed, 1). The other options go to bench/generation_checks.sh. The
@@ -23,17 +24,19 @@
 # styles' reference takes in speed and pose (the verdict's "between" on every blend line; the
 # styles' targets and the transitions are not asked). With the training takes as the reference
 # this, too, needs no held-out take, and it names no pair (quality.md, 2026-12-24 (evening), its
-# "rule T").
+# "rule T"). --blend-margin M asks besides that each blend's speed lie between M and 1 - M of the
+# way from its first style's takes to its second's (quality.md, 2026-12-24 (late evening),
+# measures M = 0.1).
 # The build is ./build (CRBM=... overrides).
 set -euo pipefail
 here=$(dirname "$0")
 crbm=${CRBM:-$here/../build/bin/crbm}
 export CRBM=$crbm
 usage() {
-  echo "usage: $0 [--tries N] [--seed S] [--frames N] [--long N] [--pairs \"a+b ...\"] [--generation-seed G] [--speed F] [--skate R] [--strides F] [--classifier \"TAKES\"] [--own-blends L | --blends-between] --reference \"TAKES\" -o OUTPUT.crbm -- TRAIN-OPTIONS..." >&2
+  echo "usage: $0 [--tries N] [--seed S] [--frames N] [--long N] [--pairs \"a+b ...\"] [--generation-seed G] [--speed F] [--skate R] [--strides F] [--classifier \"TAKES\"] [--own-blends L | --blends-between [--blend-margin M]] --reference \"TAKES\" -o OUTPUT.crbm -- TRAIN-OPTIONS..." >&2
   exit 2
 }
-tries=5 first=1 output="" reference="" checks=() own="" between=""
+tries=5 first=1 output="" reference="" checks=() own="" between="" margin=""
 while (($#)); do
   case $1 in
     --tries) tries=$2; shift 2 ;;
@@ -42,6 +45,7 @@ while (($#)); do
     --frames | --long | --pairs | --speed | --skate | --strides | --classifier) checks+=("$1" "$2"); shift 2 ;;
     --own-blends) own=$2; shift 2 ;;
     --blends-between) between=1; shift ;;
+    --blend-margin) margin=$2; shift 2 ;;
     --reference) reference=$2; shift 2 ;;
     -o | --output) output=$2; shift 2 ;;
     --) shift; break ;;
@@ -55,6 +59,15 @@ if [[ -n $own && -n $between ]]; then
   echo "$0: --own-blends and --blends-between are two rules: give one" >&2
   exit 2
 fi
+if [[ -n $margin ]]; then
+  [[ -n $between ]] || { echo "$0: --blend-margin is a bound of --blends-between: give both" >&2; exit 2; }
+  [[ $margin =~ ^(0|0?\.[0-9]+)$ ]] && awk -v m="$margin" 'BEGIN { exit !(m < 0.5) }' || {
+    echo "$0: --blend-margin must be a number in [0, 0.5), not '$margin'" >&2
+    exit 2
+  }
+fi
+margin=${margin:-0}
+margin_high=$(awk -v m="$margin" 'BEGIN { print 1 - m }')
 if [[ -n $own ]]; then
   [[ $own =~ ^(0|0?\.[0-9]+)$ ]] && awk -v l="$own" 'BEGIN { exit !(l < 0.5) }' || {
     echo "$0: --own-blends must be a number in [0, 0.5), not '$own'" >&2
@@ -108,18 +121,27 @@ for ((seed = first; seed < first + tries; seed++)); do
     fi
     echo "seed $seed: blends outside $own-$own_high of the way between their own styles: $outside"
   elif [[ -n $between ]]; then
-    # Each blend's verdict against its two styles' reference takes.
-    verdicts=$(sed -n 's/^blend blend_\([^ ]*\)\.bvh .* of the way from [^ ]* to [^ ]*: \(between\|not between\).*/\1 \2/p' <<< "$text")
+    # Each blend's speed position and verdict against its two styles' reference takes.
+    verdicts=$(sed -n 's/^blend blend_\([^ ]*\)\.bvh ([^)]*): speed at \([-0-9.]*\), .* of the way from [^ ]* to [^ ]*: \(between\|not between\).*/\1 \2 \3/p' <<< "$text")
     [[ -n $verdicts ]] || {
       echo "$0: --blends-between needs blends: give --pairs \"a+b ...\"" >&2
       exit 1
     }
-    outside=$(awk '$2 == "not" { printf "%s%s", sep, $1; sep = ", " }' <<< "$verdicts")
+    outside=$(awk -v l="$margin" -v h="$margin_high" '$3 == "not" || $2 < l || $2 > h {
+      printf "%s%s%s", sep, $1, ($3 == "not" ? "" : " at " $2); sep = ", " }' <<< "$verdicts")
     if [[ -z $outside ]]; then
-      echo "seed $seed: every blend between its styles' reference takes"
+      if [[ $margin == 0 ]]; then
+        echo "seed $seed: every blend between its styles' reference takes"
+      else
+        echo "seed $seed: every blend between its styles' reference takes, its speed between $margin and $margin_high of the way"
+      fi
       keep "whose blends lie between their styles' reference takes"
     fi
-    echo "seed $seed: blends not between their styles' reference takes: $outside"
+    if [[ $margin == 0 ]]; then
+      echo "seed $seed: blends not between their styles' reference takes: $outside"
+    else
+      echo "seed $seed: blends not between their styles' reference takes, or their speed not between $margin and $margin_high of the way: $outside"
+    fi
   elif [[ $verdict == "every target: met"* ]]; then
     keep "to meet every target on the reference"
   fi

@@ -7,10 +7,11 @@
 #   - checks that fail (the default pairs, bandai2's styles, on other data) end it with a hint;
 #   - with --own-blends a seed is kept by its blends' positions between its own styles, as its
 #     line prints them, and only a kept seed's model is written;
-#   - with --blends-between a seed is kept by its blends' verdicts against the reference takes, as
-#     the checks print them, and only a kept seed's model is written;
+#   - with --blends-between a seed is kept by its blends' verdicts against the reference takes
+#     (and with --blend-margin, their speed positions), as the checks print them, and only a kept
+#     seed's model is written;
 #   - the seed or the output among the training options, a missing output and a bad
-#     --own-blends, and both rules at once, are usage errors.
+#     --own-blends or --blend-margin, both rules at once and a margin alone are usage errors.
 #   tests/train_until_met_test.sh CRBM WORK
 set -u
 crbm=$1; work=$2
@@ -117,48 +118,65 @@ rc=$?
 [[ ! -e $work/own2.crbm ]] || { echo "FAIL: --own-blends without blends wrote a model"; fail=1; }
 
 # --blends-between: each seed is kept or rejected by its blends' verdicts against the reference
-# takes. The checks' own blend lines (bench/generation_checks.sh on the same seed's model, run
-# here beside it) say which seed must be kept. Two pairs, so that (with this build's small
-# models) one keeps no seed and one keeps the first; either outcome is checked against the lines.
-between_run() {  # between_run PAIR NAME
-  local pair=$1 name=$2 blend=${1/+/_} rc seed verdict line kept=""
-  bash "$script" --tries 3 "${checks[@]}" --pairs "$pair" --blends-between -o "$work/$name.crbm" \
+# takes (and with --blend-margin M, by their speed between M and 1 - M of the way). The checks'
+# own blend lines (bench/generation_checks.sh on the same seed's model, run here beside it) say
+# which seed must be kept. Three settings, so that (with this build's small models) one keeps no
+# seed and one keeps the first, and a margin turns the second's keep into a rejection; each
+# outcome is checked against the lines.
+between_run() {  # between_run PAIR NAME [MARGIN]
+  local pair=$1 name=$2 margin=${3:-0} blend=${1/+/_} rc seed line blend_line verdict speed keep kept=""
+  local high extra=() kept_line rejected_line
+  high=$(awk -v m="$margin" 'BEGIN { print 1 - m }')
+  [[ $margin == 0 ]] || extra=(--blend-margin "$margin")
+  bash "$script" --tries 3 "${checks[@]}" --pairs "$pair" --blends-between "${extra[@]}" -o "$work/$name.crbm" \
     -- "${small[@]}" > "$work/log_$name" 2>&1
   rc=$?
   cat "$work/log_$name"
   for seed in 1 2 3; do
     [[ -e $work/b_$seed.crbm ]] || "$crbm" train "${small[@]}" --seed "$seed" --quiet -o "$work/b_$seed.crbm" > /dev/null || fail=1
-    verdict=$(bash "$here/../bench/generation_checks.sh" "${checks[@]}" --pairs "$pair" "$work/b_$seed.crbm" \
-      | grep "^blend blend_$blend.bvh " | grep -o ': \(not \)\?between;')
+    blend_line=$(bash "$here/../bench/generation_checks.sh" "${checks[@]}" --pairs "$pair" "$work/b_$seed.crbm" \
+      | grep "^blend blend_$blend.bvh ")
+    verdict=$(grep -o ': \(not \)\?between;' <<< "$blend_line")
+    speed=$(sed 's/^[^:]*: speed at \([-0-9.]*\),.*/\1/' <<< "$blend_line")  # against the takes
+    keep=$(awk -v x="$speed" -v l="$margin" -v h="$high" -v v="$verdict" \
+      'BEGIN { print (v == ": between;" && x >= l && x <= h) ? 1 : 0 }')
     line=$(grep "^seed $seed: \(every blend between\|blends not between\)" "$work/log_$name") || {
-      echo "FAIL: --blends-between $pair: no line for seed $seed ($verdict)"; fail=1; break
+      echo "FAIL: --blends-between $pair $margin: no line for seed $seed ($blend_line)"; fail=1; break
     }
-    if [[ $verdict == ": between;" ]]; then
-      [[ $line == "seed $seed: every blend between its styles' reference takes" ]] \
-        || { echo "FAIL: --blends-between $pair: seed $seed is between, but: $line"; fail=1; }
+    if [[ $margin == 0 ]]; then
+      kept_line="seed $seed: every blend between its styles' reference takes"
+      rejected_line="seed $seed: blends not between their styles' reference takes: $blend"
+    else
+      kept_line="seed $seed: every blend between its styles' reference takes, its speed between $margin and $high of the way"
+      rejected_line="seed $seed: blends not between their styles' reference takes, or their speed not between $margin and $high of the way: $blend"
+      [[ $verdict == ": between;" ]] && rejected_line+=" at $speed"
+    fi
+    if [[ $keep == 1 ]]; then
+      [[ $line == "$kept_line" ]] || { echo "FAIL: --blends-between $pair $margin: seed $seed is kept ($blend_line), but: $line"; fail=1; }
       kept=$seed
       break
     fi
-    [[ $line == "seed $seed: blends not between their styles' reference takes: $blend" ]] \
-      || { echo "FAIL: --blends-between $pair: seed $seed is not between, but: $line"; fail=1; }
+    [[ $line == "$rejected_line" ]] \
+      || { echo "FAIL: --blends-between $pair $margin: seed $seed is rejected ($blend_line), but: $line"; fail=1; }
   done
   if [[ -n $kept ]]; then
-    [[ $rc == 0 ]] || { echo "FAIL: --blends-between $pair kept seed $kept but exited $rc"; fail=1; }
+    [[ $rc == 0 ]] || { echo "FAIL: --blends-between $pair $margin kept seed $kept but exited $rc"; fail=1; }
     grep -q "^wrote $work/$name.crbm (training seed $kept, the first of 1-3 whose blends lie between their styles' reference takes)" "$work/log_$name" \
-      || { echo "FAIL: --blends-between $pair: no line naming the model written"; fail=1; }
-    cmp -s "$work/$name.crbm" "$work/b_$kept.crbm" || { echo "FAIL: --blends-between $pair kept another model"; fail=1; }
-    echo "blends-between $pair: kept seed $kept"
+      || { echo "FAIL: --blends-between $pair $margin: no line naming the model written"; fail=1; }
+    cmp -s "$work/$name.crbm" "$work/b_$kept.crbm" || { echo "FAIL: --blends-between $pair $margin kept another model"; fail=1; }
+    echo "blends-between $pair $margin: kept seed $kept"
   else
-    [[ $rc == 1 ]] || { echo "FAIL: --blends-between $pair kept no seed but exited $rc"; fail=1; }
+    [[ $rc == 1 ]] || { echo "FAIL: --blends-between $pair $margin kept no seed but exited $rc"; fail=1; }
     grep -q "no training seed of 1-3 had every blend between its styles' reference takes; nothing written" "$work/log_$name" \
-      || { echo "FAIL: --blends-between $pair: no message when no seed is kept"; fail=1; }
-    [[ ! -e $work/$name.crbm ]] || { echo "FAIL: --blends-between $pair wrote a model though no seed was kept"; fail=1; }
-    echo "blends-between $pair: no seed kept"
+      || { echo "FAIL: --blends-between $pair $margin: no message when no seed is kept"; fail=1; }
+    [[ ! -e $work/$name.crbm ]] || { echo "FAIL: --blends-between $pair $margin wrote a model though no seed was kept"; fail=1; }
+    echo "blends-between $pair $margin: no seed kept"
   fi
   leftovers && { echo "FAIL: candidates left behind"; fail=1; }
 }
 between_run normal+brisk between_none
 between_run brisk+tired between_kept
+between_run brisk+tired between_margin 0.495
 bash "$script" --tries 1 "${checks[@]}" --pairs "" --blends-between -o "$work/between2.crbm" -- "${small[@]}" > "$work/log6" 2>&1
 rc=$?
 [[ $rc == 1 ]] && grep -q -- "--blends-between needs blends" "$work/log6" \
@@ -181,6 +199,8 @@ usage unknown "unknown option '--epochs' (the training options follow --)" --epo
 usage own_half "--own-blends must be a number in \[0, 0.5), not '0.5'" --own-blends 0.5 "${checks[@]}" -o "$work/u.crbm" -- "${small[@]}"
 usage own_text "--own-blends must be a number in \[0, 0.5), not 'a'" --own-blends a "${checks[@]}" -o "$work/u.crbm" -- "${small[@]}"
 usage two_rules "--own-blends and --blends-between are two rules: give one" --own-blends 0.3 --blends-between "${checks[@]}" -o "$work/u.crbm" -- "${small[@]}"
+usage margin_alone "--blend-margin is a bound of --blends-between: give both" --blend-margin 0.1 "${checks[@]}" -o "$work/u.crbm" -- "${small[@]}"
+usage margin_half "--blend-margin must be a number in \[0, 0.5), not '0.5'" --blends-between --blend-margin 0.5 "${checks[@]}" -o "$work/u.crbm" -- "${small[@]}"
 [[ ! -e $work/u.crbm ]] || { echo "FAIL: a usage error wrote a model"; fail=1; }
 
 ((fail == 0)) && echo "PASS"
