@@ -69,6 +69,28 @@ grep -q "the checks of seed 1 failed (the default --pairs are bandai2's styles; 
 [[ ! -e $work/pairs.crbm ]] || { echo "FAIL: a model was written though the checks failed"; fail=1; }
 leftovers && { echo "FAIL: candidates left behind"; fail=1; }
 
+# outcome WHAT NAME KEPT RC TRIES WHY NONE MODEL: a rule's run (log_NAME, NAME.crbm) ended as the
+# seed its lines kept says (KEPT; "" for none): exit 0, the line naming the file written (WHY) and
+# the file byte for byte MODEL, that seed's own training; or exit 1, the line saying NONE and no
+# file. No candidate is left behind either way.
+outcome() {
+  local what=$1 name=$2 kept=$3 rc=$4 tries=$5 why=$6 none=$7 model=$8
+  if [[ -n $kept ]]; then
+    [[ $rc == 0 ]] || { echo "FAIL: $what kept seed $kept but exited $rc"; fail=1; }
+    grep -q "^wrote $work/$name.crbm (training seed $kept, the first of 1-$tries $why)" "$work/log_$name" \
+      || { echo "FAIL: $what: no line naming the model written"; fail=1; }
+    cmp -s "$work/$name.crbm" "$model" || { echo "FAIL: $what kept another model"; fail=1; }
+    echo "$what: kept seed $kept"
+  else
+    [[ $rc == 1 ]] || { echo "FAIL: $what kept no seed but exited $rc"; fail=1; }
+    grep -q "no training seed of 1-$tries $none; nothing written" "$work/log_$name" \
+      || { echo "FAIL: $what: no message when no seed is kept"; fail=1; }
+    [[ ! -e $work/$name.crbm ]] || { echo "FAIL: $what wrote a model though no seed was kept"; fail=1; }
+    echo "$what: no seed kept"
+  fi
+  leftovers && { echo "FAIL: candidates left behind"; fail=1; }
+}
+
 # --own-blends: each seed is kept or rejected by its blend's position between the model's own
 # clips of the pair's styles, as its line prints it, and only a kept seed's model is written.
 # Two bounds, so that (with this build's small models) one rejects both seeds and one keeps one;
@@ -93,21 +115,9 @@ own_run() {  # own_run L NAME
     fi
     [[ $inside == 0 ]] || { echo "FAIL: --own-blends $low: seed $seed rejected at $position"; fail=1; }
   done
-  if [[ -n $kept ]]; then
-    [[ $rc == 0 ]] || { echo "FAIL: --own-blends $low kept seed $kept but exited $rc"; fail=1; }
-    grep -q "^wrote $work/$name.crbm (training seed $kept, the first of 1-2 whose blends lie between their own styles)" "$work/log_$name" \
-      || { echo "FAIL: --own-blends $low: no line naming the model written"; fail=1; }
-    "$crbm" train "${small[@]}" --seed "$kept" --quiet -o "$work/${name}_direct.crbm" > /dev/null || fail=1
-    cmp -s "$work/$name.crbm" "$work/${name}_direct.crbm" || { echo "FAIL: --own-blends $low kept another model"; fail=1; }
-    echo "own-blends $low: kept seed $kept"
-  else
-    [[ $rc == 1 ]] || { echo "FAIL: --own-blends $low kept no seed but exited $rc"; fail=1; }
-    grep -q "no training seed of 1-2 had every blend between its own styles; nothing written" "$work/log_$name" \
-      || { echo "FAIL: --own-blends $low: no message when no seed is kept"; fail=1; }
-    [[ ! -e $work/$name.crbm ]] || { echo "FAIL: --own-blends $low wrote a model though no seed was kept"; fail=1; }
-    echo "own-blends $low: no seed kept"
-  fi
-  leftovers && { echo "FAIL: candidates left behind"; fail=1; }
+  [[ -z $kept ]] || "$crbm" train "${small[@]}" --seed "$kept" --quiet -o "$work/${name}_direct.crbm" > /dev/null || fail=1
+  outcome "own-blends $low" "$name" "$kept" "$rc" 2 "whose blends lie between their own styles" \
+    "had every blend between its own styles" "$work/${name}_direct.crbm"
 }
 own_run 0.3 own_narrow
 own_run 0 own_wide
@@ -159,20 +169,9 @@ between_run() {  # between_run PAIR NAME [MARGIN]
     [[ $line == "$rejected_line" ]] \
       || { echo "FAIL: --blends-between $pair $margin: seed $seed is rejected ($blend_line), but: $line"; fail=1; }
   done
-  if [[ -n $kept ]]; then
-    [[ $rc == 0 ]] || { echo "FAIL: --blends-between $pair $margin kept seed $kept but exited $rc"; fail=1; }
-    grep -q "^wrote $work/$name.crbm (training seed $kept, the first of 1-3 whose blends lie between their styles' reference takes)" "$work/log_$name" \
-      || { echo "FAIL: --blends-between $pair $margin: no line naming the model written"; fail=1; }
-    cmp -s "$work/$name.crbm" "$work/b_$kept.crbm" || { echo "FAIL: --blends-between $pair $margin kept another model"; fail=1; }
-    echo "blends-between $pair $margin: kept seed $kept"
-  else
-    [[ $rc == 1 ]] || { echo "FAIL: --blends-between $pair $margin kept no seed but exited $rc"; fail=1; }
-    grep -q "no training seed of 1-3 had every blend between its styles' reference takes; nothing written" "$work/log_$name" \
-      || { echo "FAIL: --blends-between $pair $margin: no message when no seed is kept"; fail=1; }
-    [[ ! -e $work/$name.crbm ]] || { echo "FAIL: --blends-between $pair $margin wrote a model though no seed was kept"; fail=1; }
-    echo "blends-between $pair $margin: no seed kept"
-  fi
-  leftovers && { echo "FAIL: candidates left behind"; fail=1; }
+  outcome "blends-between $pair $margin" "$name" "$kept" "$rc" 3 \
+    "whose blends lie between their styles' reference takes" \
+    "had every blend between its styles' reference takes" "$work/b_$kept.crbm"
 }
 between_run normal+brisk between_none
 between_run brisk+tired between_kept
