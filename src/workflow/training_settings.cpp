@@ -155,12 +155,12 @@ void set_training_setting(TrainingRunOptions& options, const std::string& name,
                           const std::string& value, DataSource* source) {
   if (const auto run = run_setters().find(name); run != run_setters().end()) {
     run->second(options, name, value);
-  } else if (data_setters().count(name)) {
+  } else if (const auto data = data_setters().find(name); data != data_setters().end()) {
     if (!source) {
       throw InvalidArgument("training setting '" + name +
                             "' is a data setting: it is set where the data is loaded");
     }
-    set_data_setting(*source, name, value);
+    data->second(*source, name, value);
   } else {
     if (name.empty()) throw InvalidArgument("a training setting needs a name");
     options.hyperparameters[name] = value;  // make_model checks it, naming the type's
