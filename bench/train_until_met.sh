@@ -26,7 +26,8 @@
 # this, too, needs no held-out take, and it names no pair (quality.md, 2026-12-24 (evening), its
 # "rule T"). --blend-margin M asks besides that each blend's speed lie between M and 1 - M of the
 # way from its first style's takes to its second's (quality.md, 2026-12-24 (late evening),
-# measures M = 0.1).
+# measures M = 0.1, found on bandai2's test takes; 2026-12-25 (night): with other takes held out,
+# the models it keeps miss there, on the styles' skate or speed and on the blends).
 # The build is ./build (CRBM=... overrides).
 set -euo pipefail
 here=$(dirname "$0")
