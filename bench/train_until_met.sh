@@ -60,22 +60,27 @@ if [[ -n $own && -n $between ]]; then
   echo "$0: --own-blends and --blends-between are two rules: give one" >&2
   exit 2
 fi
-if [[ -n $margin ]]; then
-  [[ -n $between ]] || { echo "$0: --blend-margin is a bound of --blends-between: give both" >&2; exit 2; }
-  [[ $margin =~ ^(0|0?\.[0-9]+)$ ]] && awk -v m="$margin" 'BEGIN { exit !(m < 0.5) }' || {
-    echo "$0: --blend-margin must be a number in [0, 0.5), not '$margin'" >&2
+# upper OPTION L: checks that L lies in [0, 0.5) and prints 1 - L, the bound's other end.
+upper() {
+  [[ $2 =~ ^(0|0?\.[0-9]+)$ ]] && awk -v l="$2" 'BEGIN { exit !(l < 0.5) }' || {
+    echo "$0: $1 must be a number in [0, 0.5), not '$2'" >&2
     exit 2
   }
+  awk -v l="$2" 'BEGIN { print 1 - l }'
+}
+if [[ -n $margin && -z $between ]]; then
+  echo "$0: --blend-margin is a bound of --blends-between: give both" >&2
+  exit 2
 fi
 margin=${margin:-0}
-margin_high=$(awk -v m="$margin" 'BEGIN { print 1 - m }')
-if [[ -n $own ]]; then
-  [[ $own =~ ^(0|0?\.[0-9]+)$ ]] && awk -v l="$own" 'BEGIN { exit !(l < 0.5) }' || {
-    echo "$0: --own-blends must be a number in [0, 0.5), not '$own'" >&2
-    exit 2
-  }
-  own_high=$(awk -v l="$own" 'BEGIN { print 1 - l }')
+margin_high=$(upper --blend-margin "$margin")
+# What the margin adds to the lines that keep or reject a seed (nothing without one).
+kept_bound="" rejected_bound=""
+if [[ $margin != 0 ]]; then
+  kept_bound=", its speed between $margin and $margin_high of the way"
+  rejected_bound=", or their speed not between $margin and $margin_high of the way"
 fi
+if [[ -n $own ]]; then own_high=$(upper --own-blends "$own"); fi
 for arg in "$@"; do
   case $arg in
     --seed | --seed=* | -o | --output | --output=*)
@@ -131,18 +136,10 @@ for ((seed = first; seed < first + tries; seed++)); do
     outside=$(awk -v l="$margin" -v h="$margin_high" '$3 == "not" || $2 < l || $2 > h {
       printf "%s%s%s", sep, $1, ($3 == "not" ? "" : " at " $2); sep = ", " }' <<< "$verdicts")
     if [[ -z $outside ]]; then
-      if [[ $margin == 0 ]]; then
-        echo "seed $seed: every blend between its styles' reference takes"
-      else
-        echo "seed $seed: every blend between its styles' reference takes, its speed between $margin and $margin_high of the way"
-      fi
+      echo "seed $seed: every blend between its styles' reference takes$kept_bound"
       keep "whose blends lie between their styles' reference takes"
     fi
-    if [[ $margin == 0 ]]; then
-      echo "seed $seed: blends not between their styles' reference takes: $outside"
-    else
-      echo "seed $seed: blends not between their styles' reference takes, or their speed not between $margin and $margin_high of the way: $outside"
-    fi
+    echo "seed $seed: blends not between their styles' reference takes$rejected_bound: $outside"
   elif [[ $verdict == "every target: met"* ]]; then
     keep "to meet every target on the reference"
   fi
