@@ -6,7 +6,11 @@
 // mean (a steady slide) and its jitter (what a 5-frame centred mean does not follow), with the
 // jitter of the parts that add up to it: the body root's own move, the body root turning with the
 // leg held, and the leg's joints. In a real take the parts cancel; a foot whose parts do not
-// cancel slides. Lengths in the skeleton's unit (cm for Bandai), speeds per second.
+// cancel slides. Last, per foot joint: its part of the skate, its planted speed and share, the
+// spread of its plants' lowest points, and the same part and planted speed with each step's own
+// floor (the foot's lowest height within half a second either side) in place of the clip's
+// lowest level (docs/quality.md, 2026-12-25, morning). Lengths in the skeleton's unit (cm for
+// Bandai), speeds per second.
 //   bench_foot_contacts [--feet NAME,...] FILE.bvh...
 #include <algorithm>
 #include <array>
@@ -14,6 +18,7 @@
 #include <cstdio>
 #include <exception>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -138,6 +143,73 @@ void planted_parts(const crbm::Motion& motion, const crbm::MotionMeasures& m, do
       mean(mean_move), rms(total_j), rms(root_j), rms(turn_j), rms(leg_j));
 }
 
+// The runs of frames with the foot below h0 / 2 in `h`: the lowest height of each.
+std::vector<double> plant_lows(const std::vector<double>& h, double h0) {
+  std::vector<double> lows;
+  double lowest = 0;
+  bool in_plant = false;
+  for (double x : h) {
+    if (x < 0.5 * h0) {
+      lowest = in_plant ? std::min(lowest, x) : x;
+      in_plant = true;
+    } else if (in_plant) {
+      lows.push_back(lowest);
+      in_plant = false;
+    }
+  }
+  return lows;
+}
+
+// Per foot joint, its part of the skate (the parts add up to the clip's skate) and its planted
+// speed, with the clip's floor and with each step's own: the foot's lowest height within `half`
+// frames either side. A clip whose plants come down to different levels has few frames near its
+// lowest one, so the clip's floor weighs its plants less than a clip that lands at one level.
+void per_foot(const crbm::Motion& motion, const crbm::MotionMeasures& m, double h0,
+              double planted_weight) {
+  const auto half = static_cast<std::ptrdiff_t>(std::lround(0.5 * motion.fps()));
+  const double foot_frames =
+      static_cast<double>(m.feet.size()) * static_cast<double>(motion.frames - 1);
+  double parts = 0;
+  for (std::size_t k = 0; k < m.feet.size(); ++k) {
+    const std::vector<double>& h = m.foot_height[k];
+    const std::vector<double>& v = m.foot_speed[k];  // v[f - 1]: from frame f - 1 to f
+    const auto n = static_cast<std::ptrdiff_t>(h.size());
+    std::vector<double> local(h.size());
+    for (std::ptrdiff_t f = 0; f < n; ++f) {
+      const auto a = h.begin() + std::max<std::ptrdiff_t>(0, f - half);
+      const auto b = h.begin() + std::min(n, f + half + 1);
+      local[static_cast<std::size_t>(f)] = h[static_cast<std::size_t>(f)] - *std::min_element(a, b);
+    }
+    double part[2] = {0, 0}, planted[2] = {0, 0}, count[2] = {0, 0};
+    for (std::size_t f = 1; f < h.size(); ++f) {
+      for (int i = 0; i < 2; ++i) {
+        const double w = crbm::contact_weight(i == 0 ? h[f] : local[f], h0);
+        part[i] += v[f - 1] * w;
+        if (w > planted_weight) {
+          planted[i] += v[f - 1];
+          ++count[i];
+        }
+      }
+    }
+    parts += part[0] / foot_frames;
+    std::vector<double> lows = plant_lows(h, h0);
+    for (double& x : lows) x /= h0;
+    const double frames = static_cast<double>(h.size() - 1);
+    std::printf(
+        "  %s: part %.2f, planted %.1f (%.0f%%), plants' lowest %.3f h0 (sd %.3f); with each "
+        "step's own floor: part %.2f, planted %.1f (%.0f%%)\n",
+        motion.skeleton.joints[static_cast<std::size_t>(m.feet[k])].name.c_str(),
+        part[0] / foot_frames, count[0] > 0 ? planted[0] / count[0] : 0.0, 100 * count[0] / frames,
+        mean(lows), stddev(lows), part[1] / foot_frames, count[1] > 0 ? planted[1] / count[1] : 0.0,
+        100 * count[1] / frames);
+  }
+  // The parts are the skate's own sum, split by foot: a mismatch is a bug here, not a figure.
+  if (std::fabs(parts - m.foot_skate) > 1e-9 * std::max(1.0, m.foot_skate)) {
+    throw std::runtime_error("the feet's parts add up to " + std::to_string(parts) +
+                             ", not to the clip's skate " + std::to_string(m.foot_skate));
+  }
+}
+
 void report(const std::string& path, const crbm::MotionQualityOptions& options) {
   const crbm::Motion motion = crbm::read_bvh(path);
   const crbm::MotionMeasures m = crbm::measure_motion(motion, options);
@@ -165,17 +237,7 @@ void report(const std::string& path, const crbm::MotionQualityOptions& options) 
       if (h[f] < 0.5 * h0 && h[f - 1] < 0.5 * h0)
         near_floor_steps.push_back(std::fabs(h[f] - h[f - 1]) / h0);
     }
-    double lowest = 0;
-    bool in_plant = false;
-    for (double x : h) {
-      if (x < 0.5 * h0) {
-        lowest = in_plant ? std::min(lowest, x) : x;
-        in_plant = true;
-      } else if (in_plant) {
-        plants.push_back(lowest / h0);
-        in_plant = false;
-      }
-    }
+    for (double x : plant_lows(h, h0)) plants.push_back(x / h0);
   }
   std::printf("%s: skate %.2f, %zu feet, h0 %.2f\n", path.c_str(), m.foot_skate, m.feet.size(), h0);
   for (const Band& b : bands) {
@@ -186,6 +248,7 @@ void report(const std::string& path, const crbm::MotionQualityOptions& options) 
   std::printf("  plants %zu, lowest point %.3f h0 (sd %.3f); near the floor |dh| %.3f h0 a frame\n",
               plants.size(), mean(plants), stddev(plants), mean(near_floor_steps));
   planted_parts(motion, m, h0, options.planted_weight);
+  per_foot(motion, m, h0, options.planted_weight);
 }
 
 }  // namespace

@@ -390,6 +390,16 @@ crbm_cli_test(cpu.cli.blend_curve_usage "cpu;cli" -DPROGRAM=bash
   "-DARGS=${PROJECT_SOURCE_DIR}/bench/blend_curve.sh --reference ${WF}/data ${WF}/m.crbm normal"
   -DEXPECT_RC=2 "-DEXPECT=^usage: .*blend_curve.sh .*MODEL A B")
 
+# bench_foot_contacts (docs/quality.md) on two of the workflow's takes: the bands, then a line per
+# foot joint (it exits 1 when the joints' parts do not add up to the clip's skate).
+if(TARGET bench_foot_contacts)
+  add_test(NAME cpu.workflow.foot_contacts COMMAND $<TARGET_FILE:bench_foot_contacts>
+    ${WF}/data/synthetic_brisk_1.bvh ${WF}/data/synthetic_stiff_2.bvh)
+  set_tests_properties(cpu.workflow.foot_contacts PROPERTIES FIXTURES_REQUIRED "wf_data"
+    LABELS "cpu;workflow" FAIL_REGULAR_EXPRESSION "bench_foot_contacts: "
+    PASS_REGULAR_EXPRESSION "synthetic_brisk_1.bvh: skate [0-9.]+, 4 feet.*\n  RightFoot_End: part [0-9.]+, planted [0-9.]+ \\([0-9]+%\\), plants' lowest [0-9.]+ h0 \\(sd [0-9.]+\\)[;] with each step's own floor: part [0-9.]+, planted [0-9.]+ \\([0-9]+%\\)\n.*synthetic_stiff_2.bvh: skate [0-9.]+, 4 feet.*\n  RightFoot_End: part ")
+endif()
+
 # Motion quality on the shared takes at a short budget (20 epochs, ~35 s): speed and foot skate
 # against the validation takes, and a 10,000-frame run that must not diverge or freeze. The
 # limits (mean |speed error| 0.15, mean skate ratio 1.6) are about twice the worst of training
