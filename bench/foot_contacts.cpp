@@ -9,8 +9,8 @@
 // cancel slides. Last, per foot joint: its part of the skate, its planted speed and share, the
 // spread of its plants' lowest points, and the same part and planted speed with each step's own
 // floor (the foot's lowest height within half a second either side) in place of the clip's
-// lowest level (docs/quality.md, 2026-12-25, morning). Lengths in the skeleton's unit (cm for
-// Bandai), speeds per second.
+// lowest level, with the foot's speed over each quarter of those contacts (docs/quality.md,
+// 2026-12-25, morning). Lengths in the skeleton's unit (cm for Bandai), speeds per second.
 //   bench_foot_contacts [--feet NAME,...] FILE.bvh...
 #include <algorithm>
 #include <array>
@@ -191,17 +191,42 @@ void per_foot(const crbm::Motion& motion, const crbm::MotionMeasures& m, double 
         }
       }
     }
+    // The contacts with each step's own floor (w > 0.5 for 4 frames or more, inside the clip):
+    // the foot's mean speed over each quarter of them, and their mean length.
+    double quarter[4] = {0, 0, 0, 0}, in_quarter[4] = {0, 0, 0, 0}, contacts = 0, length = 0;
+    for (std::size_t f = 1; f < h.size();) {
+      if (crbm::contact_weight(local[f], h0) <= 0.5) {
+        ++f;
+        continue;
+      }
+      std::size_t end = f;
+      while (end < h.size() && crbm::contact_weight(local[end], h0) > 0.5) ++end;
+      const std::size_t len = end - f;
+      if (len >= 4 && end < h.size()) {
+        for (std::size_t q = 0, at = f; q < 4; ++q) {  // the first len % 4 quarters one longer
+          const std::size_t size = len / 4 + (q < len % 4 ? 1 : 0);
+          for (std::size_t i = 0; i < size; ++i, ++at) quarter[q] += v[at - 1];
+          in_quarter[q] += static_cast<double>(size);
+        }
+        ++contacts;
+        length += static_cast<double>(len);
+      }
+      f = end;
+    }
     parts += part[0] / foot_frames;
     std::vector<double> lows = plant_lows(h, h0);
     for (double& x : lows) x /= h0;
     const double frames = static_cast<double>(h.size() - 1);
+    const auto q = [&](int i) { return in_quarter[i] > 0 ? quarter[i] / in_quarter[i] : 0.0; };
     std::printf(
         "  %s: part %.2f, planted %.1f (%.0f%%), plants' lowest %.3f h0 (sd %.3f); with each "
-        "step's own floor: part %.2f, planted %.1f (%.0f%%)\n",
+        "step's own floor: part %.2f, planted %.1f (%.0f%%), %.0f contacts of %.1f frames, speed "
+        "by quarter %.1f / %.1f / %.1f / %.1f\n",
         motion.skeleton.joints[static_cast<std::size_t>(m.feet[k])].name.c_str(),
         part[0] / foot_frames, count[0] > 0 ? planted[0] / count[0] : 0.0, 100 * count[0] / frames,
         mean(lows), stddev(lows), part[1] / foot_frames, count[1] > 0 ? planted[1] / count[1] : 0.0,
-        100 * count[1] / frames);
+        100 * count[1] / frames, contacts, contacts > 0 ? length / contacts : 0.0, q(0), q(1), q(2),
+        q(3));
   }
   // The parts are the skate's own sum, split by foot: a mismatch is a bug here, not a figure.
   if (std::fabs(parts - m.foot_skate) > 1e-9 * std::max(1.0, m.foot_skate)) {

@@ -397,7 +397,7 @@ if(TARGET bench_foot_contacts)
     ${WF}/data/synthetic_brisk_1.bvh ${WF}/data/synthetic_stiff_2.bvh)
   set_tests_properties(cpu.workflow.foot_contacts PROPERTIES FIXTURES_REQUIRED "wf_data"
     LABELS "cpu;workflow" FAIL_REGULAR_EXPRESSION "bench_foot_contacts: "
-    PASS_REGULAR_EXPRESSION "synthetic_brisk_1.bvh: skate [0-9.]+, 4 feet.*\n  RightFoot_End: part [0-9.]+, planted [0-9.]+ \\([0-9]+%\\), plants' lowest [0-9.]+ h0 \\(sd [0-9.]+\\)[;] with each step's own floor: part [0-9.]+, planted [0-9.]+ \\([0-9]+%\\)\n.*synthetic_stiff_2.bvh: skate [0-9.]+, 4 feet.*\n  RightFoot_End: part ")
+    PASS_REGULAR_EXPRESSION "synthetic_brisk_1.bvh: skate [0-9.]+, 4 feet.*\n  RightFoot_End: part [0-9.]+, planted [0-9.]+ \\([0-9]+%\\), plants' lowest [0-9.]+ h0 \\(sd [0-9.]+\\)[;] with each step's own floor: part [0-9.]+, planted [0-9.]+ \\([0-9]+%\\), [0-9]+ contacts of [0-9.]+ frames, speed by quarter [0-9.]+ / [0-9.]+ / [0-9.]+ / [0-9.]+\n.*synthetic_stiff_2.bvh: skate [0-9.]+, 4 feet.*\n  RightFoot_End: part ")
 endif()
 
 # Motion quality on the shared takes at a short budget (20 epochs, ~35 s): speed and foot skate
