@@ -174,35 +174,38 @@ void per_foot(const crbm::Motion& motion, const crbm::MotionMeasures& m, double 
     const std::vector<double>& h = m.foot_height[k];
     const std::vector<double>& v = m.foot_speed[k];  // v[f - 1]: from frame f - 1 to f
     const auto n = static_cast<std::ptrdiff_t>(h.size());
-    std::vector<double> local(h.size());
+    // w[0]: the contact weight from the clip's floor; w[1]: from each step's own.
+    std::vector<double> w[2] = {std::vector<double>(h.size()), std::vector<double>(h.size())};
     for (std::ptrdiff_t f = 0; f < n; ++f) {
       const auto a = h.begin() + std::max<std::ptrdiff_t>(0, f - half);
       const auto b = h.begin() + std::min(n, f + half + 1);
-      local[static_cast<std::size_t>(f)] = h[static_cast<std::size_t>(f)] - *std::min_element(a, b);
+      const auto i = static_cast<std::size_t>(f);
+      w[0][i] = crbm::contact_weight(h[i], h0);
+      w[1][i] = crbm::contact_weight(h[i] - *std::min_element(a, b), h0);
     }
     double part[2] = {0, 0}, planted[2] = {0, 0}, count[2] = {0, 0};
     for (std::size_t f = 1; f < h.size(); ++f) {
       for (int i = 0; i < 2; ++i) {
-        const double w = crbm::contact_weight(i == 0 ? h[f] : local[f], h0);
-        part[i] += v[f - 1] * w;
-        if (w > planted_weight) {
+        part[i] += v[f - 1] * w[i][f];
+        if (w[i][f] > planted_weight) {
           planted[i] += v[f - 1];
           ++count[i];
         }
       }
     }
-    // The contacts with each step's own floor (w > 0.5 for 4 frames or more, inside the clip):
-    // the foot's mean speed over each quarter of them, and their mean length.
+    // The contacts with each step's own floor (w > 0.5 for 4 frames or more, begun and ended
+    // inside the clip): the foot's mean speed over each quarter of them, and their mean length.
+    const std::vector<double>& own = w[1];
     double quarter[4] = {0, 0, 0, 0}, in_quarter[4] = {0, 0, 0, 0}, contacts = 0, length = 0;
     for (std::size_t f = 1; f < h.size();) {
-      if (crbm::contact_weight(local[f], h0) <= 0.5) {
+      if (own[f] <= 0.5) {
         ++f;
         continue;
       }
       std::size_t end = f;
-      while (end < h.size() && crbm::contact_weight(local[end], h0) > 0.5) ++end;
+      while (end < h.size() && own[end] > 0.5) ++end;
       const std::size_t len = end - f;
-      if (len >= 4 && end < h.size()) {
+      if (len >= 4 && own[f - 1] <= 0.5 && end < h.size()) {
         for (std::size_t q = 0, at = f; q < 4; ++q) {  // the first len % 4 quarters one longer
           const std::size_t size = len / 4 + (q < len % 4 ? 1 : 0);
           for (std::size_t i = 0; i < size; ++i, ++at) quarter[q] += v[at - 1];
