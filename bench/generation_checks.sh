@@ -12,11 +12,14 @@
 #   - last, the verdict over all of them (`every target: met` or `missed`, and what missed): the
 #     styles' targets, every blend between its styles' takes, every transition smooth.
 #   bench/generation_checks.sh [--frames N] [--long N] [--seed S] [--pairs "a+b c+d ..."] [--json]
-#                              [--speed F] [--skate R] [--strides F] [--classifier "TAKE.bvh ..."]
+#                              [--speed F] [--skate R] [--strides F] [--level-drift D]
+#                              [--classifier "TAKE.bvh ..."]
 #                              --reference "TAKE.bvh ..." MODEL.crbm...
 # --speed and --skate set the styles' targets (`crbm evaluate --target-speed / --target-skate`;
 # 0.10 and 1.3 by default); --strides F adds the stride rate within F of the takes'
-# (`--target-strides`; not checked by default).
+# (`--target-strides`; not checked by default), and --level-drift D asks that no style clip's feet
+# move their ground level by more than D contact heights (`--target-level-drift`; not checked by
+# default; docs/evaluation.md).
 # docs/quality.md gives the commands it was run with; the build is ./build (CRBM=... overrides).
 set -euo pipefail
 crbm=${CRBM:-$(dirname "$0")/../build/bin/crbm}
@@ -33,12 +36,13 @@ while (($#)); do
     --speed) targets+=(--target-speed "$2"); shift 2 ;;
     --skate) targets+=(--target-skate "$2"); shift 2 ;;
     --strides) targets+=(--target-strides "$2"); shift 2 ;;
+    --level-drift) targets+=(--target-level-drift "$2"); shift 2 ;;
     --classifier) read -ra takes <<< "$(echo $2)"; classifier=(--classifier-data "${takes[@]}"); shift 2 ;;
     *) break ;;
   esac
 done
 [[ -n $reference && $# -gt 0 ]] || {
-  echo "usage: $0 [--frames N] [--long N] [--seed S] [--pairs \"a+b ...\"] [--json] [--speed F] [--skate R] [--strides F] [--classifier \"TAKES\"] --reference \"TAKES\" MODEL..." >&2
+  echo "usage: $0 [--frames N] [--long N] [--seed S] [--pairs \"a+b ...\"] [--json] [--speed F] [--skate R] [--strides F] [--level-drift D] [--classifier \"TAKES\"] --reference \"TAKES\" MODEL..." >&2
   exit 2
 }
 work=$(mktemp -d)

@@ -2,7 +2,8 @@
 # Generated motion against real takes: for each model file, one clip per style (FRAMES frames,
 # generation seed SEED), then `crbm evaluate` against the reference takes, per style.
 #   bench/motion_quality.sh [--frames N] [--seed S] [--json] [--clean-feet] [--classifier "TAKE.bvh ..."]
-#                           [--target-speed F] [--target-skate R] [--target-strides F] --reference "TAKE.bvh ..." MODEL.crbm...
+#                           [--target-speed F] [--target-skate R] [--target-strides F]
+#                           [--target-level-drift D] --reference "TAKE.bvh ..." MODEL.crbm...
 # (--classifier: the takes to fit the style classifier on, e.g. the training takes; default: the
 # reference. --clean-feet: the clips after the foot clean-up, `crbm generate --clean-feet`, which
 # leaves the model's raw output otherwise unchanged)
@@ -17,7 +18,7 @@ while (($#)); do
     --reference) reference=$2; shift 2 ;;
     --json) json=--json; shift ;;
     --clean-feet) clean=(--clean-feet); shift ;;
-    --target-speed | --target-skate | --target-strides) targets+=("$1" "$2"); shift 2 ;;
+    --target-speed | --target-skate | --target-strides | --target-level-drift) targets+=("$1" "$2"); shift 2 ;;
     --classifier) read -ra takes <<< "$(echo $2)"; classifier=(--classifier-data "${takes[@]}"); shift 2 ;;
     *) break ;;
   esac

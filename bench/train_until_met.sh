@@ -6,7 +6,8 @@
 # "every target: met" is written to OUTPUT, and the script stops. When no seed of the --tries
 # meets them, nothing is written and the exit status is 1.
 #   bench/train_until_met.sh [--tries N] [--seed S] [--frames N] [--long N] [--pairs "a+b ..."]
-#                            [--generation-seed G] [--speed F] [--skate R] [--strides F] [--classifier "TAKES"]
+#                            [--generation-seed G] [--speed F] [--skate R] [--strides F]
+#                            [--level-drift D] [--classifier "TAKES"]
 #                            [--own-blends L | --blends-between [--blend-margin M]]
 #                            --reference "VALIDATION TAKES" -o OUTPUT.crbm
 #                            -- TRAIN-OPTIONS...
@@ -34,7 +35,7 @@ here=$(dirname "$0")
 crbm=${CRBM:-$here/../build/bin/crbm}
 export CRBM=$crbm
 usage() {
-  echo "usage: $0 [--tries N] [--seed S] [--frames N] [--long N] [--pairs \"a+b ...\"] [--generation-seed G] [--speed F] [--skate R] [--strides F] [--classifier \"TAKES\"] [--own-blends L | --blends-between [--blend-margin M]] --reference \"TAKES\" -o OUTPUT.crbm -- TRAIN-OPTIONS..." >&2
+  echo "usage: $0 [--tries N] [--seed S] [--frames N] [--long N] [--pairs \"a+b ...\"] [--generation-seed G] [--speed F] [--skate R] [--strides F] [--level-drift D] [--classifier \"TAKES\"] [--own-blends L | --blends-between [--blend-margin M]] --reference \"TAKES\" -o OUTPUT.crbm -- TRAIN-OPTIONS..." >&2
   exit 2
 }
 tries=5 first=1 output="" reference="" checks=() own="" between="" margin=""
@@ -43,7 +44,7 @@ while (($#)); do
     --tries) tries=$2; shift 2 ;;
     --seed) first=$2; shift 2 ;;
     --generation-seed) checks+=(--seed "$2"); shift 2 ;;
-    --frames | --long | --pairs | --speed | --skate | --strides | --classifier) checks+=("$1" "$2"); shift 2 ;;
+    --frames | --long | --pairs | --speed | --skate | --strides | --level-drift | --classifier) checks+=("$1" "$2"); shift 2 ;;
     --own-blends) own=$2; shift 2 ;;
     --blends-between) between=1; shift ;;
     --blend-margin) margin=$2; shift 2 ;;

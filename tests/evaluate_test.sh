@@ -30,16 +30,26 @@ grep -q 'blend blend_brisk_tired.bvh (brisk + tired): speed at' <<< "$text" || f
 grep -q 'transition transition_normal_tired.bvh (normal -> tired): largest step' <<< "$text" || fail "no transition line"
 grep -q 'the classifier on the reference takes: 10/10' <<< "$text" || fail "the classifier does not know the reference"
 grep -Eq '^targets \(speed within 10%, skate at most 1.3x, recognised\): [0-3] of 3 styles meet them' <<< "$text" || fail "no targets line"
-grep -q '"targets": {"speed": 0.2, "skate": 2, "strides": 0, "met": \[' <<< "$("$crbm" evaluate "$out/gen" --reference "$data" --json --target-speed 0.2 --target-skate 2)" ||
+grep -q '"targets": {"speed": 0.2, "skate": 2, "strides": 0, "level_drift": 0, "met": \[' <<< "$("$crbm" evaluate "$out/gen" --reference "$data" --json --target-speed 0.2 --target-skate 2)" ||
   fail "no targets in the JSON"
 # The stride rate is a target only when asked for.
 strict=$("$crbm" evaluate "$out/gen" --reference "$data" --target-strides 0.25)
 grep -Eq '^targets \(speed within 10%, skate at most 1.3x, strides/s within 25%, recognised\): [0-3] of 3 styles meet them' <<< "$strict" ||
   fail "no stride target in the targets line: $strict"
-grep -Eq '"strides": 0.25, "met": \[.*"stride_error": [0-9.e+-]+' <<< "$("$crbm" evaluate "$out/gen" --reference "$data" --json --target-strides 0.25)" ||
+grep -Eq '"strides": 0.25, "level_drift": 0, "met": \[.*"stride_error": [0-9.e+-]+' <<< "$("$crbm" evaluate "$out/gen" --reference "$data" --json --target-strides 0.25)" ||
   fail "no stride target or stride error in the JSON"
 if msg=$("$crbm" evaluate "$out/gen" --reference "$data" --target-strides -1 2>&1); then fail "accepted --target-strides -1"; fi
 grep -q -- '--target-strides' <<< "$msg" || fail "$msg"
+# So is the ground level: the line names it, the JSON gives each style's drift and its takes'.
+level=$("$crbm" evaluate "$out/gen" --reference "$data" --target-level-drift 0.5)
+grep -Eq '^targets \(speed within 10%, skate at most 1.3x, ground level within 0.5 h0, recognised\): [0-3] of 3 styles meet them' <<< "$level" ||
+  fail "no ground level target in the targets line: $level"
+grep -Eq '^\| brisk \| 1 \| .* \| [+-][0-9]+\.[0-9]{2} \([+-][0-9]+\.[0-9]{2}\) h0 \| ' <<< "$level" ||
+  fail "no ground level drift column: $level"
+grep -Eq '"level_drift": 0.5, "met": \[.*"level_drift": [0-9.e+-]+, "reference_level_drift": [0-9.e+-]+' <<< "$("$crbm" evaluate "$out/gen" --reference "$data" --json --target-level-drift 0.5)" ||
+  fail "no ground level target or drift in the JSON"
+if msg=$("$crbm" evaluate "$out/gen" --reference "$data" --target-level-drift -1 2>&1); then fail "accepted --target-level-drift -1"; fi
+grep -q -- '--target-level-drift' <<< "$msg" || fail "$msg"
 # Fitted on other takes (here: one take per style), and checked on the reference.
 fitted=$("$crbm" evaluate "$out/gen" --reference "$data" --classifier-data "$data"/synthetic_*_1.bvh --reference-labels "$data/labels.csv")
 grep -Eq 'the classifier on the reference takes: [0-9]+/10' <<< "$fitted" || fail "--classifier-data: $fitted"

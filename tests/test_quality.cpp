@@ -38,6 +38,17 @@ Motion sliding(const Motion& m, std::int64_t frames, double step) {
   return out;
 }
 
+// The clip with its root lowered by `total` over its length, linearly (Yposition of Hips): a walk
+// whose feet sink.
+Motion sinking(const Motion& m, double total) {
+  Motion out = m;
+  const int cc = m.skeleton.channel_count;
+  for (std::int64_t f = 0; f < m.frames; ++f)
+    out.values[static_cast<std::size_t>(f * cc + 1)] -=
+        total * static_cast<double>(f) / static_cast<double>(m.frames - 1);
+  return out;
+}
+
 }  // namespace
 
 TEST_CASE("measures of the built-in gaits: body root, up axis, speed, cadence, feet",
@@ -95,6 +106,38 @@ TEST_CASE("foot skate: a figure sliding without stepping skates at its speed", "
   CHECK(contact_weight(2, 2) == 0);
   CHECK(contact_weight(0.585 * 2, 2) == Approx(0.5).margin(1e-3));
   CHECK(contact_weight(0, 0) == 0);
+}
+
+TEST_CASE("ground level drift: a walk keeps its level, a walk whose feet sink does not",
+          "[core][quality]") {
+  // One pose pushed along keeps its level exactly. Lowered by 2 h0 over its 120 frames (four
+  // windows of a second, one to a quarter), each window's lowest point is its last frame's:
+  // frames 29 and 119, 90/119 of the way apart.
+  const Motion pose = sliding(synthetic_gait(0, 300, 1), 120, 2.0);
+  const MotionMeasures still = measure_motion(pose);
+  CHECK(still.level_drift == Approx(0).margin(1e-9));
+  const double h0 = still.contact_height;
+  CHECK(measure_motion(sinking(pose, 2 * h0)).level_drift == Approx(-2.0 * 90 / 119).epsilon(1e-6));
+  // Rising is positive, and a clip under 4 s is measured over quarters of its frames: 60 frames,
+  // windows of 15, lowest points at frames 0 and 45 when rising.
+  CHECK(measure_motion(sinking(pose, -2 * h0)).level_drift == Approx(2.0 * 90 / 119).epsilon(1e-6));
+  Motion short_pose = pose;
+  short_pose.frames = 60;
+  short_pose.values.resize(static_cast<std::size_t>(60 * pose.skeleton.channel_count));
+  CHECK(measure_motion(sinking(short_pose, -2 * h0)).level_drift ==
+        Approx(2.0 * 45 / 59).epsilon(1e-6));
+  for (const Known& k : kKnown) {
+    INFO(synthetic_gait_styles()[static_cast<std::size_t>(k.style)]);
+    // The built-in gaits bob on a steady root and their step does not last a whole second, so
+    // a second's lowest point varies with the gait's phase: within 0.25 h0 over 10 s (real
+    // takes: the data test below). Sinking by 2 h0 moves the last quarter's seconds (8-10 s)
+    // about 0.8 of that further down than the first quarter's (0-2 s).
+    const Motion walk = synthetic_gait(k.style, 300, 1);
+    const MotionMeasures level = measure_motion(walk);
+    CHECK(std::fabs(level.level_drift) < 0.25);
+    CHECK(measure_motion(sinking(walk, 2 * level.contact_height)).level_drift ==
+          Approx(level.level_drift - 1.6).margin(0.15));
+  }
 }
 
 TEST_CASE("freezing: a clip that stops is frozen for as long as it stands still",
@@ -179,6 +222,17 @@ TEST_CASE("evaluate_motion: real takes against themselves, a blend, a transition
   CHECK(targets_met(glide).missed.empty());
   CHECK(targets_met(glide, {0.10, 1.3, 0.25}).missed == std::vector<std::string>{"brisk"});
   CHECK(targets_met(glide, {0.10, 1.3, 0.6}).missed.empty());
+  // So does the ground level: a style whose furthest clip sinks by 1 h0 misses it only when
+  // asked for, and a bound above the drift meets it. (The copies drift as their takes do.)
+  for (const StyleQuality& q : r.styles) {
+    CHECK(std::fabs(q.level_drift) < 0.25);
+    CHECK(q.level_drift == q.reference_level_drift);
+  }
+  QualityReport sink = r;
+  sink.styles[2].level_drift = -1.0;
+  CHECK(targets_met(sink).missed.empty());
+  CHECK(targets_met(sink, {0.10, 1.3, 0, 0.5}).missed == std::vector<std::string>{"tired"});
+  CHECK(targets_met(sink, {0.10, 1.3, 0, 1.2}).missed.empty());
   // The copies step as their takes do; one pose pushed along the ground does not step at all.
   for (const StyleQuality& q : r.styles) CHECK(q.stride_error == Approx(0).margin(1e-9));
   const QualityReport pushed =
@@ -188,7 +242,8 @@ TEST_CASE("evaluate_motion: real takes against themselves, a blend, a transition
   CHECK(pushed.styles[0].stride_error == Approx(-1));
   for (const MotionTargets& bad :
        {MotionTargets{0, 1.3, 0}, MotionTargets{0.1, -1, 0}, MotionTargets{0.1, 1.3, -0.1},
-        MotionTargets{0.1, 1.3, std::nan("")}})
+        MotionTargets{0.1, 1.3, std::nan("")}, MotionTargets{0.1, 1.3, 0, -0.5},
+        MotionTargets{0.1, 1.3, 0, std::nan("")}})
     CHECK_THROWS_AS(targets_met(r, bad), InvalidArgument);
   // Every target at once: the styles, a blend between its styles' takes, a transition without a
   // jump or a freeze (a walk: it does not freeze). Each of them alone can miss it.
@@ -250,6 +305,8 @@ TEST_CASE(
       // A real step hardly slides: planted feet at 4-10% of the walk's speed in these takes.
       CHECK(q.planted_fraction > 0.1);
       CHECK(q.planted_speed < 0.15 * q.root_speed);
+      // Real steps land on one floor: the ground level moves 0.06 h0 at most in these takes.
+      CHECK(std::fabs(q.level_drift) < 0.15);
       speed[s] += q.root_speed / 2;
       // The viewer follows the same body root.
       const std::string page = viewer_html({{"take", m, {}, {}}}, "t");

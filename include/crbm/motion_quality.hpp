@@ -54,6 +54,13 @@ struct MotionMeasures {
   /// slides while it stands, apart from feet landing or lifting near the ground (0 when none).
   double planted_speed = 0;
   double planted_fraction = 0;  ///< the share of foot-frames that are planted
+  /// How far the feet's ground level moves over the clip, in contact heights h0 (negative: it
+  /// sinks): the lowest foot joint's lowest point in each second, the mean of the last quarter
+  /// of those seconds minus the mean of the first quarter (shorter clips: quarters of their
+  /// frames). On flat ground a walk keeps its level; a clip whose feet sink or rise lands its
+  /// later steps away from the clip's lowest level, where they no longer count as planted, and
+  /// its skate, planted speed and strides lose their meaning.
+  double level_drift = 0;
   double max_joint_step =
       0;  ///< largest frame-to-frame step of any body joint relative to the root
   double mean_joint_step = 0;  ///< mean over frames of that frame's largest step
@@ -121,6 +128,9 @@ struct StyleQuality {
   double reference_root_speed = 0, reference_stride_frequency = 0, reference_foot_skate = 0,
          reference_planted_speed = 0, reference_planted_fraction = 0, reference_max_joint_step = 0,
          reference_jerk = 0;
+  /// The level drift (h0) of the clip that drifts furthest, either way; the same over the
+  /// style's reference takes.
+  double level_drift = 0, reference_level_drift = 0;
   double speed_error = 0;     ///< root_speed / reference_root_speed - 1
   double stride_error = 0;    ///< stride_frequency / reference_stride_frequency - 1
   double skate_ratio = 0;     ///< foot_skate / reference_foot_skate
@@ -168,11 +178,15 @@ struct QualityReport {
 /// real takes, foot skate at most `skate` times theirs, and every clip recognised and finite.
 /// With `strides` > 0, the stride rate (strides/s) must also lie within that fraction of the
 /// takes': feet that barely step while the body moves on at the style's speed skate little and
-/// meet the others. 0, the default, does not check it.
+/// meet the others. 0, the default, does not check it. With `level_drift` > 0, no clip of the
+/// style may move its feet's ground level by more than that many contact heights
+/// (MotionMeasures::level_drift): feet that sink land their later steps where they do not count
+/// as planted, and skate little. 0, the default, does not check it.
 struct MotionTargets {
   double speed = 0.10;
   double skate = 1.3;
   double strides = 0;
+  double level_drift = 0;
 };
 /// What of a report meets the targets, in report order: the styles that meet the per-style
 /// targets and those that miss them; the blends that do not lie between their two styles'
@@ -187,8 +201,8 @@ struct TargetsMet {
     return missed.empty() && blends_missed.empty() && transitions_missed.empty();
   }
 };
-/// InvalidArgument unless speed and skate are positive and strides at least 0 (targets_met checks
-/// it too; front ends call it before measuring).
+/// InvalidArgument unless speed and skate are positive and strides and level drift at least 0
+/// (targets_met checks it too; front ends call it before measuring).
 CRBM_API void check_targets(const MotionTargets& targets);
 CRBM_API TargetsMet targets_met(const QualityReport& report, const MotionTargets& targets = {});
 

@@ -64,18 +64,19 @@ int run_evaluate(const EvaluateOptions& o) {
   if (!r.styles.empty()) {
     std::printf(
         "| style | clips | root speed (real) | speed error | strides/s (real) | "
-        "foot skate (real) | skate ratio | planted foot speed (real) | largest step (real) | "
-        "jerk (real) | recognised | longest freeze |\n");
-    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+        "foot skate (real) | skate ratio | planted foot speed (real) | ground level drift (real) "
+        "| largest step (real) | jerk (real) | recognised | longest freeze |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (const StyleQuality& q : r.styles) {
       std::printf(
           "| %s | %d%s | %.1f (%.1f) | %s | %.2f (%.2f) | %.2f (%.2f) | %.2fx | %.1f (%.1f) | "
-          "%.2f (%.2f) | %.0f (%.0f) | %d/%d | %.1f s |\n",
+          "%+.2f (%+.2f) h0 | %.2f (%.2f) | %.0f (%.0f) | %d/%d | %.1f s |\n",
           q.style.c_str(), q.clips, q.finite < q.clips ? " (NaN in some)" : "", q.root_speed,
           q.reference_root_speed, percent(q.speed_error).c_str(), q.stride_frequency,
           q.reference_stride_frequency, q.foot_skate, q.reference_foot_skate, q.skate_ratio,
-          q.planted_speed, q.reference_planted_speed, q.max_joint_step, q.reference_max_joint_step,
-          q.jerk, q.reference_jerk, q.recognised, q.clips, q.longest_freeze);
+          q.planted_speed, q.reference_planted_speed, q.level_drift, q.reference_level_drift,
+          q.max_joint_step, q.reference_max_joint_step, q.jerk, q.reference_jerk, q.recognised,
+          q.clips, q.longest_freeze);
     }
     std::printf(
         "\noverall: %d/%d clips recognised (the classifier on the reference takes: %d/%d), mean "
@@ -83,13 +84,15 @@ int run_evaluate(const EvaluateOptions& o) {
         "mean skate ratio %.2fx, longest freeze %.1f s, %d/%d clips finite\n",
         r.recognised, r.clips, r.reference_recognised, r.reference_clips,
         100 * r.mean_abs_speed_error, r.mean_skate_ratio, r.longest_freeze, r.finite, r.clips);
-    char strides[48] = "";
+    char strides[48] = "", level[64] = "";
     if (o.targets.strides > 0)
       std::snprintf(strides, sizeof strides, ", strides/s within %.0f%%", 100 * o.targets.strides);
+    if (o.targets.level_drift > 0)
+      std::snprintf(level, sizeof level, ", ground level within %.2g h0", o.targets.level_drift);
     std::printf(
-        "targets (speed within %.0f%%, skate at most %.2gx%s, recognised): %zu of %zu styles "
+        "targets (speed within %.0f%%, skate at most %.2gx%s%s, recognised): %zu of %zu styles "
         "meet them%s%s\n",
-        100 * o.targets.speed, o.targets.skate, strides, targets.met.size(), r.styles.size(),
+        100 * o.targets.speed, o.targets.skate, strides, level, targets.met.size(), r.styles.size(),
         targets.missed.empty() ? "" : "; missed: ", join_list(targets.missed).c_str());
   }
   for (const BlendQuality& b : r.blends) {
@@ -162,6 +165,10 @@ Runner add_evaluate_command(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--target-strides", o->targets.strides,
                   "Per-style target: strides/s within this fraction of the takes' (0: not checked)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--target-level-drift", o->targets.level_drift,
+                  "Per-style target: no clip's feet move their ground level by more than this many "
+                  "contact heights h0 (0: not checked)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--json", o->json, "Machine-readable result");
   return [=]() -> int { return *cmd ? run_evaluate(*o) : -1; };

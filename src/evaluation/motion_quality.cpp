@@ -21,6 +21,34 @@ std::string lower(std::string s) {
   return s;
 }
 
+// MotionMeasures::level_drift: the lowest foot joint's lowest point per second (shorter clips:
+// per quarter of their frames), last quarter of those minus first quarter, over h0.
+double level_drift(const Motion& motion, const std::vector<double>& pos, const MotionMeasures& m) {
+  if (!(m.contact_height > 0)) return 0;
+  const std::size_t nj = motion.skeleton.joints.size();
+  const std::int64_t second = std::max<std::int64_t>(1, std::lround(1.0 / motion.frame_time));
+  const std::int64_t window = std::max<std::int64_t>(1, std::min(second, motion.frames / 4));
+  std::vector<double> lows;
+  for (std::int64_t start = 0; start + window <= motion.frames; start += window) {
+    double low = std::numeric_limits<double>::infinity();
+    for (std::int64_t f = start; f < start + window; ++f)
+      for (int foot : m.feet) {
+        const std::size_t i =
+            (static_cast<std::size_t>(f) * nj + static_cast<std::size_t>(foot)) * 3 +
+            static_cast<std::size_t>(m.up_axis);
+        low = std::min(low, m.up_sign * pos[i]);
+      }
+    lows.push_back(low);
+  }
+  const std::size_t quarter = std::max<std::size_t>(1, lows.size() / 4);
+  double first = 0, last = 0;
+  for (std::size_t k = 0; k < quarter; ++k) {
+    first += lows[k];
+    last += lows[lows.size() - quarter + k];
+  }
+  return (last - first) / static_cast<double>(quarter) / m.contact_height;
+}
+
 }  // namespace
 
 std::vector<int> foot_joints(const Skeleton& skeleton, const std::vector<std::string>& names) {
@@ -171,6 +199,7 @@ MotionMeasures measure_motion(const Motion& motion, const MotionQualityOptions& 
     ++lifting;
   }
   m.stride_frequency = onsets / std::max(1, lifting) / m.seconds;
+  m.level_drift = level_drift(motion, pos, m);
   // Joint steps relative to the root, over the body's joints.
   for (std::int64_t f = 1; f < motion.frames; ++f) {
     double largest = 0;
@@ -359,7 +388,7 @@ std::vector<double> mean_row(const std::vector<std::vector<double>>& rows) {
 }
 
 // The measures of several clips, added up; mean() divides the sums by their count (the largest
-// joint step is the largest, not a mean).
+// joint step is the largest, and the level drift the furthest either way, not means).
 struct MeasureSums {
   MotionMeasures sum;
   int count = 0;
@@ -373,6 +402,7 @@ struct MeasureSums {
     sum.mean_joint_step += m.mean_joint_step;
     sum.jerk += m.jerk;
     sum.max_joint_step = std::max(sum.max_joint_step, m.max_joint_step);
+    if (std::fabs(m.level_drift) > std::fabs(sum.level_drift)) sum.level_drift = m.level_drift;
     ++count;
   }
   MotionMeasures mean() const {
@@ -518,6 +548,7 @@ QualityReport evaluate_motion(const std::vector<LabelledClip>& generated,
     q.reference_planted_fraction = style_mean[s].planted_fraction;
     q.reference_max_joint_step = style_mean[s].max_joint_step;
     q.reference_jerk = style_mean[s].jerk;
+    q.reference_level_drift = style_mean[s].level_drift;
   }
   for (const auto& c : generated) {
     same_skeleton(c);
@@ -595,6 +626,7 @@ QualityReport evaluate_motion(const std::vector<LabelledClip>& generated,
                          : 0;
     q.planted_speed = mean.planted_speed;
     q.planted_fraction = mean.planted_fraction;
+    q.level_drift = mean.level_drift;
     q.planted_ratio =
         q.reference_planted_speed > 0 ? q.planted_speed / q.reference_planted_speed : 0;
     report.longest_freeze = std::max(report.longest_freeze, q.longest_freeze);
@@ -614,10 +646,12 @@ QualityReport evaluate_motion(const std::vector<LabelledClip>& generated,
 
 void check_targets(const MotionTargets& targets) {
   // Written so that NaN fails too.
-  if (!(targets.speed > 0) || !(targets.skate > 0) || !(targets.strides >= 0))
-    throw InvalidArgument("targets: speed and skate must be positive and strides at least 0, got " +
-                          std::to_string(targets.speed) + ", " + std::to_string(targets.skate) +
-                          ", " + std::to_string(targets.strides));
+  if (!(targets.speed > 0) || !(targets.skate > 0) || !(targets.strides >= 0) ||
+      !(targets.level_drift >= 0))
+    throw InvalidArgument(
+        "targets: speed and skate must be positive, strides and level drift at least 0, got " +
+        std::to_string(targets.speed) + ", " + std::to_string(targets.skate) + ", " +
+        std::to_string(targets.strides) + ", " + std::to_string(targets.level_drift));
 }
 
 TargetsMet targets_met(const QualityReport& report, const MotionTargets& targets) {
@@ -626,7 +660,8 @@ TargetsMet targets_met(const QualityReport& report, const MotionTargets& targets
   for (const StyleQuality& q : report.styles) {
     const bool ok = q.clips > 0 && q.finite == q.clips && q.recognised == q.clips &&
                     std::fabs(q.speed_error) <= targets.speed && q.skate_ratio <= targets.skate &&
-                    (targets.strides <= 0 || std::fabs(q.stride_error) <= targets.strides);
+                    (targets.strides <= 0 || std::fabs(q.stride_error) <= targets.strides) &&
+                    (targets.level_drift <= 0 || std::fabs(q.level_drift) <= targets.level_drift);
     (ok ? out.met : out.missed).push_back(q.style);
   }
   for (const BlendQuality& b : report.blends)

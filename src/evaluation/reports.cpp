@@ -89,9 +89,9 @@ std::string quality_report_json(const QualityReport& r, const MotionTargets& tar
     << ", \"mean_skate_ratio\": " << r.mean_skate_ratio
     << ", \"longest_freeze\": " << r.longest_freeze
     << ", \"targets\": {\"speed\": " << targets.speed << ", \"skate\": " << targets.skate
-    << ", \"strides\": " << targets.strides << ", \"met\": [" << quoted_list(met.met)
-    << "], \"missed\": [" << quoted_list(met.missed) << "], \"blends_missed\": ["
-    << quoted_list(met.blends_missed) << "], \"transitions_missed\": ["
+    << ", \"strides\": " << targets.strides << ", \"level_drift\": " << targets.level_drift
+    << ", \"met\": [" << quoted_list(met.met) << "], \"missed\": [" << quoted_list(met.missed)
+    << "], \"blends_missed\": [" << quoted_list(met.blends_missed) << "], \"transitions_missed\": ["
     << quoted_list(met.transitions_missed)
     << "], \"all_met\": " << (met.all_met() ? "true" : "false") << "}, \"styles\": [";
   for (std::size_t i = 0; i < r.styles.size(); ++i) {
@@ -108,6 +108,8 @@ std::string quality_report_json(const QualityReport& r, const MotionTargets& tar
       << ", \"planted_ratio\": " << q.planted_ratio
       << ", \"planted_fraction\": " << q.planted_fraction
       << ", \"reference_planted_fraction\": " << q.reference_planted_fraction
+      << ", \"level_drift\": " << q.level_drift
+      << ", \"reference_level_drift\": " << q.reference_level_drift
       << ", \"max_joint_step\": " << q.max_joint_step
       << ", \"reference_max_joint_step\": " << q.reference_max_joint_step
       << ", \"mean_joint_step\": " << q.mean_joint_step << ", \"jerk\": " << q.jerk

@@ -886,6 +886,7 @@ PYBIND11_MODULE(_crbm, m) {
         d["foot_skate"] = r.foot_skate;
         d["planted_speed"] = r.planted_speed;
         d["planted_fraction"] = r.planted_fraction;
+        d["level_drift"] = r.level_drift;
         d["jerk"] = r.jerk;
         std::vector<std::string> feet;
         std::vector<double> height, weight;
@@ -904,7 +905,8 @@ PYBIND11_MODULE(_crbm, m) {
       },
       py::arg("motion"),
       "The clip's measures of docs/evaluation.md (body root, standing height, root speed, "
-      "strides, foot skate, planted speed and share, jerk), and per foot (joint names in `feet`) "
+      "strides, foot skate, planted speed and share, level drift, jerk), and per foot (joint names "
+      "in `feet`) "
       "and frame its height above its own lowest level and its contact weight w, as "
       "(feet, frames) arrays.");
   m.def(
@@ -977,7 +979,7 @@ PYBIND11_MODULE(_crbm, m) {
          const std::string& labels, const std::string& label_pattern,
          const std::string& reference_labels, const std::string& reference_pattern,
          const std::vector<std::string>& feet, double target_speed, double target_skate,
-         double target_strides, const std::optional<Path>& html) {
+         double target_strides, double target_level_drift, const std::optional<Path>& html) {
         MotionFiles f;
         f.generated = strings(generated);
         f.reference = strings(reference);
@@ -989,7 +991,7 @@ PYBIND11_MODULE(_crbm, m) {
         f.reference_pattern = reference_pattern;
         MotionQualityOptions q;
         q.feet = feet;
-        MotionTargets t{target_speed, target_skate, target_strides};
+        MotionTargets t{target_speed, target_skate, target_strides, target_level_drift};
         check_targets(t);
         std::string json;
         {
@@ -1009,7 +1011,8 @@ PYBIND11_MODULE(_crbm, m) {
       py::arg("reference_pattern") = "", py::arg("feet") = std::vector<std::string>{},
       py::arg("target_speed") = MotionTargets{}.speed,
       py::arg("target_skate") = MotionTargets{}.skate,
-      py::arg("target_strides") = MotionTargets{}.strides, py::arg("html") = py::none(),
+      py::arg("target_strides") = MotionTargets{}.strides,
+      py::arg("target_level_drift") = MotionTargets{}.level_drift, py::arg("html") = py::none(),
       "Measures generated BVH files against real takes per style (speed, strides, foot skate, "
       "steps, jerk, freezes, "
       "style recognition, blends, transitions) and returns what `crbm evaluate --json` prints.");

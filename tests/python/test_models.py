@@ -267,8 +267,19 @@ def test_evaluation_matches_the_cli(quick_model, gait_folder, tmp_path, cli):
     for s in strict["styles"]:
         if s["style"] in strict["targets"]["met"]:
             assert abs(s["stride_error"]) <= 0.25
-    with pytest.raises(crbm.InvalidArgument, match="strides at least 0"):
+    with pytest.raises(crbm.InvalidArgument, match="strides and level drift at least 0"):
         crbm.evaluate([gen], [gait_folder], target_strides=-1)
+    # So does the ground level (`--target-level-drift`): a style meets it only when its
+    # furthest-drifting clip stays within the bound.
+    level = crbm.evaluate([gen], [gait_folder], target_level_drift=0.5)
+    assert level == cli.json("evaluate", gen, "--reference", gait_folder, "--target-level-drift", 0.5)
+    assert t["level_drift"] == 0 and level["targets"]["level_drift"] == 0.5
+    assert set(level["targets"]["missed"]) >= set(t["missed"])
+    for s in level["styles"]:
+        if s["style"] in level["targets"]["met"]:
+            assert abs(s["level_drift"]) <= 0.5
+    with pytest.raises(crbm.InvalidArgument, match="level drift at least 0"):
+        crbm.evaluate([gen], [gait_folder], target_level_drift=-1)
 
 
 def test_viewer(quick_model, tmp_path):

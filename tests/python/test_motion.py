@@ -58,6 +58,17 @@ def test_measure(gaits):
     h0 = 0.015 * r["standing_height"]
     np.testing.assert_allclose(w, np.clip(2 - 2 ** (h / h0), 0, 1), atol=1e-12)
     assert r["root_speed"] > 0 and 0 <= r["planted_fraction"] <= 1
+    # The ground level's drift (docs/evaluation.md): a built-in walk keeps its level, and the
+    # same walk lowered by 2 h0 over its length sinks by about the share of it that lies
+    # between its first and last quarters of seconds.
+    assert abs(r["level_drift"]) < 0.25
+    values = m.values.copy()
+    hips_y = m.skeleton.joints[m.skeleton.find("Hips")].first_channel + 1
+    values[:, hips_y] -= 2 * h0 * np.arange(m.frames) / (m.frames - 1)
+    sunk = crbm.measure(crbm.Motion(m.skeleton, values, m.frame_time))
+    seconds = m.frames // 30
+    apart = (seconds - max(1, seconds // 4)) * 30 / (m.frames - 1)
+    assert abs(sunk["level_drift"] - (r["level_drift"] - 2 * apart)) < 0.2
 
 
 def test_features_round_trip(gaits):
