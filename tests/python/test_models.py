@@ -258,28 +258,20 @@ def test_evaluation_matches_the_cli(quick_model, gait_folder, tmp_path, cli):
     assert t["transitions_missed"] == []
     assert t["all_met"] == (not t["missed"] and blend["between"])
     assert (tmp_path / "q.html").read_text().lower().startswith("<!doctype html>")
-    # The stride rate counts when asked for, as `--target-strides` does (and no page is written
-    # without html=).
-    strict = crbm.evaluate([gen], [gait_folder], target_strides=0.25)
-    assert strict == cli.json("evaluate", gen, "--reference", gait_folder, "--target-strides", 0.25)
-    assert t["strides"] == 0 and strict["targets"]["strides"] == 0.25
-    assert set(strict["targets"]["missed"]) >= set(t["missed"])
-    for s in strict["styles"]:
-        if s["style"] in strict["targets"]["met"]:
-            assert abs(s["stride_error"]) <= 0.25
-    with pytest.raises(crbm.InvalidArgument, match="strides and level drift at least 0"):
-        crbm.evaluate([gen], [gait_folder], target_strides=-1)
-    # So does the ground level (`--target-level-drift`): a style meets it only when its
-    # furthest-drifting clip stays within the bound.
-    level = crbm.evaluate([gen], [gait_folder], target_level_drift=0.5)
-    assert level == cli.json("evaluate", gen, "--reference", gait_folder, "--target-level-drift", 0.5)
-    assert t["level_drift"] == 0 and level["targets"]["level_drift"] == 0.5
-    assert set(level["targets"]["missed"]) >= set(t["missed"])
-    for s in level["styles"]:
-        if s["style"] in level["targets"]["met"]:
-            assert abs(s["level_drift"]) <= 0.5
-    with pytest.raises(crbm.InvalidArgument, match="level drift at least 0"):
-        crbm.evaluate([gen], [gait_folder], target_level_drift=-1)
+    # The stride rate and the ground level count when asked for, as `--target-strides` and
+    # `--target-level-drift` do: a style meets them only when its measure stays within the bound
+    # (and no page is written without html=).
+    for target, bound, measure in (("strides", 0.25, "stride_error"), ("level_drift", 0.5, "level_drift")):
+        strict = crbm.evaluate([gen], [gait_folder], **{"target_" + target: bound})
+        option = "--target-" + target.replace("_", "-")
+        assert strict == cli.json("evaluate", gen, "--reference", gait_folder, option, bound)
+        assert t[target] == 0 and strict["targets"][target] == bound
+        assert set(strict["targets"]["missed"]) >= set(t["missed"])
+        for s in strict["styles"]:
+            if s["style"] in strict["targets"]["met"]:
+                assert abs(s[measure]) <= bound
+        with pytest.raises(crbm.InvalidArgument, match="strides and level drift at least 0"):
+            crbm.evaluate([gen], [gait_folder], **{"target_" + target: -1})
 
 
 def test_viewer(quick_model, tmp_path):
