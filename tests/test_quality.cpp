@@ -233,6 +233,19 @@ TEST_CASE("evaluate_motion: real takes against themselves, a blend, a transition
   CHECK(targets_met(sink).missed.empty());
   CHECK(targets_met(sink, {0.10, 1.3, 0, 0.5}).missed == std::vector<std::string>{"tired"});
   CHECK(targets_met(sink, {0.10, 1.3, 0, 1.2}).missed.empty());
+  // Measured: a style's drift is its furthest clip's, either way, and the report carries it.
+  {
+    const Motion& walk = reference[0].motion;
+    const double h0 = measure_motion(walk).contact_height;
+    const Motion sunk = sinking(walk, 2 * h0), risen = sinking(walk, -h0);
+    const QualityReport d =
+        evaluate_motion({{"sunk", "normal", sunk}, {"risen", "normal", risen}}, reference);
+    REQUIRE(d.styles.size() == 1);
+    CHECK(d.styles[0].level_drift == measure_motion(sunk).level_drift);
+    CHECK(d.styles[0].level_drift < -1.0);
+    CHECK(targets_met(d, {0.5, 5, 0, 0.5}).missed == std::vector<std::string>{"normal"});
+    CHECK(targets_met(d, {0.5, 5, 0, 0}).missed.empty());
+  }
   // The copies step as their takes do; one pose pushed along the ground does not step at all.
   for (const StyleQuality& q : r.styles) CHECK(q.stride_error == Approx(0).margin(1e-9));
   const QualityReport pushed =
