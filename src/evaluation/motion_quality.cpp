@@ -21,32 +21,24 @@ std::string lower(std::string s) {
   return s;
 }
 
-// MotionMeasures::level_drift: the lowest foot joint's lowest point per second (shorter clips:
-// per quarter of their frames), last quarter of those minus first quarter, over h0.
-double level_drift(const Motion& motion, const std::vector<double>& pos, const MotionMeasures& m) {
-  if (!(m.contact_height > 0)) return 0;
-  const std::size_t nj = motion.skeleton.joints.size();
-  const std::int64_t second = std::max<std::int64_t>(1, std::lround(1.0 / motion.frame_time));
-  const std::int64_t window = std::max<std::int64_t>(1, std::min(second, motion.frames / 4));
+// MotionMeasures::level_drift from the lowest foot joint's height at each frame: its lowest point
+// per second (shorter clips: per quarter of their frames), the last quarter of those minus the
+// first, over h0.
+double level_drift(const std::vector<double>& ground, double frame_time, double h0) {
+  if (!(h0 > 0)) return 0;
+  const auto frames = static_cast<std::int64_t>(ground.size());
+  const std::int64_t second = std::max<std::int64_t>(1, std::lround(1.0 / frame_time));
+  const std::int64_t window = std::max<std::int64_t>(1, std::min(second, frames / 4));
   std::vector<double> lows;
-  for (std::int64_t start = 0; start + window <= motion.frames; start += window) {
-    double low = std::numeric_limits<double>::infinity();
-    for (std::int64_t f = start; f < start + window; ++f)
-      for (int foot : m.feet) {
-        const std::size_t i =
-            (static_cast<std::size_t>(f) * nj + static_cast<std::size_t>(foot)) * 3 +
-            static_cast<std::size_t>(m.up_axis);
-        low = std::min(low, m.up_sign * pos[i]);
-      }
-    lows.push_back(low);
-  }
+  for (std::int64_t start = 0; start + window <= frames; start += window)
+    lows.push_back(*std::min_element(ground.begin() + start, ground.begin() + start + window));
   const std::size_t quarter = std::max<std::size_t>(1, lows.size() / 4);
   double first = 0, last = 0;
   for (std::size_t k = 0; k < quarter; ++k) {
     first += lows[k];
     last += lows[lows.size() - quarter + k];
   }
-  return (last - first) / static_cast<double>(quarter) / m.contact_height;
+  return (last - first) / static_cast<double>(quarter) / h0;
 }
 
 }  // namespace
@@ -147,13 +139,18 @@ MotionMeasures measure_motion(const Motion& motion, const MotionQualityOptions& 
   double skate = 0, planted_speed = 0, planted_frames = 0;
   std::vector<int> contacts;
   std::vector<double> ranges;
+  // Per frame, the lowest foot joint's height (for the level drift).
+  std::vector<double> ground(static_cast<std::size_t>(motion.frames),
+                             std::numeric_limits<double>::infinity());
   for (int foot : m.feet) {
     const auto j = static_cast<std::size_t>(foot);
     std::vector<double> height(static_cast<std::size_t>(motion.frames)), speed;
     double lowest = 1e300;
     for (std::int64_t f = 0; f < motion.frames; ++f) {
-      height[static_cast<std::size_t>(f)] = m.up_sign * at(f, j, m.up_axis);
-      lowest = std::min(lowest, height[static_cast<std::size_t>(f)]);
+      const auto i = static_cast<std::size_t>(f);
+      height[i] = m.up_sign * at(f, j, m.up_axis);
+      lowest = std::min(lowest, height[i]);
+      ground[i] = std::min(ground[i], height[i]);
     }
     for (auto& h : height) h -= lowest;
     const auto weight = [&](double h) { return contact_weight(h, h0); };
@@ -199,7 +196,7 @@ MotionMeasures measure_motion(const Motion& motion, const MotionQualityOptions& 
     ++lifting;
   }
   m.stride_frequency = onsets / std::max(1, lifting) / m.seconds;
-  m.level_drift = level_drift(motion, pos, m);
+  m.level_drift = level_drift(ground, motion.frame_time, h0);
   // Joint steps relative to the root, over the body's joints.
   for (std::int64_t f = 1; f < motion.frames; ++f) {
     double largest = 0;
