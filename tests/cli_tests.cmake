@@ -202,6 +202,10 @@ crbm_workflow_test(train_rollout_levels_cdbn "" wf_data
 crbm_workflow_test(train_divergence_retries_negative "" wf_data
   "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --divergence-retries -1 -o ${WF}/never_retries.crbm"
   -DEXPECT_RC=105 "-DEXPECT=--divergence-retries: Value -1 not in range 0 to 30" -DNO_FILE=${WF}/never_retries.crbm)
+# Numeric options say what the value must be (not a range up to the largest double).
+crbm_workflow_test(train_epochs_zero "" wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 0 -o ${WF}/never_epochs.crbm"
+  -DEXPECT_RC=105 "-DEXPECT=--epochs: Value 0 must be more than 0" -DNO_FILE=${WF}/never_epochs.crbm)
 crbm_workflow_test(train_root_children_heading "" wf_data
   "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --root-children heading -o ${WF}/heading.crbm"
   -DEXPECT_RC=0 "-DEXPECT=wrote .*heading.crbm")

@@ -616,24 +616,23 @@ Runner add_bench_commands(CLI::App& app, std::string& backend_name) {
   auto* load = bench->add_subcommand(
       "load", "ms per CD step on each backend, quiet and with one busy process per core");
   for (auto* sub : {train, gen, scaling, load}) {
-    sub->add_option("--visible", o->model.visible, "D (60)")->check(CLI::PositiveNumber);
-    sub->add_option("--hidden", o->model.hidden, "H (600)")->check(CLI::PositiveNumber);
-    sub->add_option("--order", o->model.order, "n (12)")->check(CLI::PositiveNumber);
-    sub->add_option("--factors", o->factors, "F per interaction (200)")->check(CLI::PositiveNumber);
-    sub->add_option("--style-features", o->model.style_features, "Z (100)")
-        ->check(CLI::PositiveNumber);
-    sub->add_option("--labels", o->model.labels, "L (7)")->check(CLI::PositiveNumber);
+    sub->add_option("--visible", o->model.visible, "D (60)")->check(Positive);
+    sub->add_option("--hidden", o->model.hidden, "H (600)")->check(Positive);
+    sub->add_option("--order", o->model.order, "n (12)")->check(Positive);
+    sub->add_option("--factors", o->factors, "F per interaction (200)")->check(Positive);
+    sub->add_option("--style-features", o->model.style_features, "Z (100)")->check(Positive);
+    sub->add_option("--labels", o->model.labels, "L (7)")->check(Positive);
     sub->add_option("--sharing", o->sharing, "Factor sharing (style)")
         ->check(CLI::IsMember({"none", "style", "style-past", "style-past-visible", "full"}));
-    sub->add_option("--reps", o->reps, "Timed repetitions (5)")->check(CLI::PositiveNumber);
+    sub->add_option("--reps", o->reps, "Timed repetitions (5)")->check(Positive);
     sub->add_flag("--json", o->json, "Machine-readable output");
   }
   for (auto* sub : {train, gen, scaling}) {
     sub->add_option("--backend", backend_name, "Override CRBM_BACKEND (cpu, opencl)");
   }
   for (auto* sub : {train, scaling, load}) {
-    sub->add_option("--batch", o->batch, "Minibatch (100)")->check(CLI::PositiveNumber);
-    sub->add_option("--cd", o->cd, "CD-k (10)")->check(CLI::PositiveNumber);
+    sub->add_option("--batch", o->batch, "Minibatch (100)")->check(Positive);
+    sub->add_option("--cd", o->cd, "CD-k (10)")->check(Positive);
     sub->add_option("--chain", o->chain,
                     "The negative chain: auto (the cost rule), factored, or collapsed per label "
                     "group")
@@ -641,32 +640,30 @@ Runner add_bench_commands(CLI::App& app, std::string& backend_name) {
   }
   scaling->add_option("--batches", o->batches, "Batch sizes swept (1,10,30,100,300,1000)")
       ->delimiter(',')
-      ->check(CLI::PositiveNumber);
+      ->check(Positive);
   scaling->add_option("--hiddens", o->hiddens, "Hidden unit counts swept (100,300,600,1000,2000)")
       ->delimiter(',')
-      ->check(CLI::PositiveNumber);
+      ->check(Positive);
   scaling->add_option("--orders", o->orders, "Orders swept (1,3,6,12,24)")
       ->delimiter(',')
-      ->check(CLI::PositiveNumber);
+      ->check(Positive);
   for (auto* sub : {train, load}) {
-    sub->add_option("--steps", o->steps, "Steps per timed epoch (20)")->check(CLI::PositiveNumber);
+    sub->add_option("--steps", o->steps, "Steps per timed epoch (20)")->check(Positive);
   }
   train
       ->add_option("--sgemm", o->sgemm,
                    "Size of the square SGEMM the step is held against (2048; 0: none)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(NonNegative);
   load->add_option("--backends", o->backends, "Backends compared (cpu,opencl)")
       ->delimiter(',')
       ->check(CLI::IsMember({"cpu", "opencl"}));
   load->add_option("--rounds", o->rounds, "Rounds of quiet and loaded figures (3)")
-      ->check(CLI::PositiveNumber);
+      ->check(Positive);
   load->add_option("--loops", o->loops, "Busy processes (one per core of this process)")
-      ->check(CLI::PositiveNumber);
-  gen->add_option("--streams", o->streams, "Streams for the batched figure (64)")
-      ->check(CLI::PositiveNumber);
-  gen->add_option("--frames", o->frames, "Frames timed (200)")->check(CLI::PositiveNumber);
-  gen->add_option("--gibbs", o->gibbs, "Gibbs steps per frame (100)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(Positive);
+  gen->add_option("--streams", o->streams, "Streams for the batched figure (64)")->check(Positive);
+  gen->add_option("--frames", o->frames, "Frames timed (200)")->check(Positive);
+  gen->add_option("--gibbs", o->gibbs, "Gibbs steps per frame (100)")->check(NonNegative);
   return [=, &backend_name]() -> int {
     if (!*bench) return -1;
     o->started = Clock::now();

@@ -27,6 +27,23 @@ void install_interrupt_handler() {
   sigaction(SIGTERM, &sa, nullptr);
 }
 
+namespace {
+CLI::Validator number_check(bool zero_allowed) {
+  return CLI::Validator(
+      [zero_allowed](std::string& text) -> std::string {
+        double v = 0;
+        if (!CLI::detail::lexical_cast(text, v)) return "Value " + text + " is not a number";
+        if (v < 0 || (!zero_allowed && v == 0))
+          return "Value " + text + (zero_allowed ? " must be 0 or more" : " must be more than 0");
+        return {};
+      },
+      zero_allowed ? "NUMBER >= 0" : "NUMBER > 0", zero_allowed ? "NonNegative" : "Positive");
+}
+}  // namespace
+
+const CLI::Validator NonNegative = number_check(true);
+const CLI::Validator Positive = number_check(false);
+
 std::unique_ptr<Backend> make_backend(const std::string& override_name) {
   return override_name.empty() ? create_backend_from_env()
                                : create_backend(override_name, BackendOptions::from_env());
@@ -99,17 +116,17 @@ void CleanFeetOptions::add_to(CLI::App* app) {
   app->add_option("--contact-height", o.height_fraction,
                   "Clean-up: a foot is planted below this fraction of the standing height above "
                   "its floor (0.0075)")
-      ->check(CLI::PositiveNumber);
+      ->check(Positive);
   app->add_option("--contact-speed", o.speed_fraction,
                   "Clean-up: ... and slower than this many standing heights per second (0.25)")
-      ->check(CLI::PositiveNumber);
+      ->check(Positive);
   app->add_option("--max-slide", o.max_slide,
                   "Clean-up: hold a foot only within this fraction of the standing height of where "
                   "it was (0.06)")
-      ->check(CLI::PositiveNumber);
+      ->check(Positive);
   app->add_option("--contact-blend", o.blend,
                   "Clean-up: seconds to fade the correction in and out (0.13)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(NonNegative);
 }
 
 std::string CleanFeetOptions::summary(const Motion& motion, const FootCleanupReport& report) {

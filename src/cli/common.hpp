@@ -20,6 +20,11 @@
 
 namespace crbm::cli {
 
+/// Checks for numeric options: CLI11's NonNegativeNumber and PositiveNumber word their refusal
+/// as a range up to the largest double (300 digits); these say what the value must be.
+extern const CLI::Validator NonNegative;  // a number >= 0
+extern const CLI::Validator Positive;     // a number > 0
+
 /// CRBM_BACKEND, or --backend when given, set up by the environment (BackendOptions::from_env).
 std::unique_ptr<Backend> make_backend(const std::string& override_name);
 

@@ -159,26 +159,25 @@ Runner add_compare_command(CLI::App& app, std::string& backend_name) {
                   "Model types to compare (crbm style-crbm gated-crbm factored-crbm fcrbm)")
       ->check(CLI::IsMember({"crbm", "style-crbm", "gated-crbm", "factored-crbm", "fcrbm"}))
       ->delimiter(',');
-  cmd->add_option("--epochs", o->epochs, "Epochs for every model (40)")->check(CLI::PositiveNumber);
-  cmd->add_option("--hidden", o->hidden, "Hidden units for every model (150)")
-      ->check(CLI::PositiveNumber);
+  cmd->add_option("--epochs", o->epochs, "Epochs for every model (40)")->check(Positive);
+  cmd->add_option("--hidden", o->hidden, "Hidden units for every model (150)")->check(Positive);
   cmd->add_option("--order", o->order, "Frames of history for every model and the AR baseline (12)")
-      ->check(CLI::PositiveNumber);
+      ->check(Positive);
   cmd->add_option("--factors", o->factors, "Factors per interaction of the factored models (60)")
-      ->check(CLI::PositiveNumber);
+      ->check(Positive);
   cmd->add_option("--style-features", o->style_features, "Style features Z of the FCRBM (20)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--cd", o->cd, "CD-k for every model (10)")->check(CLI::PositiveNumber);
-  cmd->add_option("--batch", o->batch, "Minibatch size (50)")->check(CLI::PositiveNumber);
+      ->check(Positive);
+  cmd->add_option("--cd", o->cd, "CD-k for every model (10)")->check(Positive);
+  cmd->add_option("--batch", o->batch, "Minibatch size (50)")->check(Positive);
   cmd->add_option("--past-noise", o->past_noise, "Noise stddev on the past in training (0.3)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(NonNegative);
   cmd->add_option("--average-epochs", o->average_epochs,
                   "Each model is the mean of its parameters over every step of the last N epochs "
                   "(0: the last step's)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(NonNegative);
   cmd->add_option("--init-scale", o->init_scale,
                   "Initial weight scale of the factored models (0.1)")
-      ->check(CLI::PositiveNumber);
+      ->check(Positive);
   cmd->add_option("--frames", o->frames, "Frames generated per style (600)")
       ->check(CLI::Range(std::int64_t(20), std::int64_t(1000000)));
   add_feature_scale_option(cmd, &o->feature_scale);

@@ -156,7 +156,7 @@ Runner add_demo_command(CLI::App& app, std::string& backend_name) {
   add_feature_scale_option(demo, &dm->feature_scale);
   add_root_velocity_option(demo, &dm->root_velocity);
   demo->add_option("-o,--output", dm->output, "Output folder (crbm-demo)");
-  demo->add_option("--epochs", dm->epochs, "Training epochs (100)")->check(CLI::PositiveNumber);
+  demo->add_option("--epochs", dm->epochs, "Training epochs (100)")->check(Positive);
   demo->add_option("--past-noise", dm->past_noise,
                    "Noise stddev on the past in training (1, the quick preset's; the generation "
                    "recipe's 0.45)");  // TrainingConfig::validate checks it
@@ -164,8 +164,7 @@ Runner add_demo_command(CLI::App& app, std::string& backend_name) {
                    "The model is the mean of the parameters over every step of the last N epochs "
                    "(0: the last step's)");  // TrainingConfig::validate checks it
   demo->add_option("--seed", dm->seed, "Seed of the training and of the generated clips (1)");
-  demo->add_option("--frames", dm->frames, "Frames per generated clip (300)")
-      ->check(CLI::PositiveNumber);
+  demo->add_option("--frames", dm->frames, "Frames per generated clip (300)")->check(Positive);
   demo->add_flag("--quiet", dm->quiet, "No progress bar");
   demo->add_flag("--json", dm->json, "Machine-readable result");
   demo->add_option("--backend", backend_name, "Override CRBM_BACKEND (cpu, opencl)");

@@ -159,17 +159,17 @@ Runner add_evaluate_command(CLI::App& app) {
       "Page of plots to write: feet height and speed over time, speed and skate per style");
   cmd->add_option("--target-speed", o->targets.speed,
                   "Per-style target: speed within this fraction of the takes' (0.10)")
-      ->check(CLI::PositiveNumber);
+      ->check(Positive);
   cmd->add_option("--target-skate", o->targets.skate,
                   "Per-style target: skate at most this times the takes' (1.3)")
-      ->check(CLI::PositiveNumber);
+      ->check(Positive);
   cmd->add_option("--target-strides", o->targets.strides,
                   "Per-style target: strides/s within this fraction of the takes' (0: not checked)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(NonNegative);
   cmd->add_option("--target-level-drift", o->targets.level_drift,
                   "Per-style target: no clip's feet move their ground level by more than this many "
                   "contact heights h0 (0: not checked)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(NonNegative);
   cmd->add_flag("--json", o->json, "Machine-readable result");
   return [=]() -> int { return *cmd ? run_evaluate(*o) : -1; };
 }

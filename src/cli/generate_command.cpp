@@ -160,7 +160,7 @@ Runner add_generate_command(CLI::App& app, std::string& backend_name) {
   gen->add_option("--seed", go->seed, "Seed (1)");
   gen->add_option("--streams", go->streams, "Independent streams generated together (1)");
   gen->add_option("--gibbs", go->gibbs, "Gibbs steps per frame (crbm 30, fcrbm 100)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(NonNegative);
   gen->add_option("--init-noise", go->init_noise,
                   "Noise stddev around the previous frame where each frame's chain starts (crbm "
                   "0.01, fcrbm 0.05)")

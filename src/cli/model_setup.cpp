@@ -67,7 +67,7 @@ void StyleOptions::add_to(CLI::App* app) {
   app->add_option("--transition", transition,
                   "NAME@FRAME,NAME@FRAME,...: move from style to style");
   app->add_option("--crossfade", crossfade, "Frames of cross-fade before each transition key (30)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(NonNegative);
   app->add_option("--style-values", values, "v1,v2,...: raw label values (real-valued controls)");
 }
 

@@ -60,9 +60,9 @@ Runner add_predict_command(CLI::App& app, std::string& backend_name) {
   pred->add_option("--ar-data", po->ar_data,
                    "Data to fit the AR(n) baseline on (e.g. the training data)");
   pred->add_option("--gibbs", po->gibbs, "Gibbs steps for the sampled predictions")
-      ->check(CLI::NonNegativeNumber);
+      ->check(NonNegative);
   pred->add_option("--chains", po->chains, "Chains averaged for the predictive mean (10)")
-      ->check(CLI::PositiveNumber);
+      ->check(Positive);
   pred->add_flag("--json", po->json, "Machine-readable result");
   pred->add_option("--backend", backend_name, "Override CRBM_BACKEND (cpu, opencl)");
   return [=, &backend_name]() -> int { return *pred ? run_predict(*po, *pdop, backend_name) : -1; };

@@ -178,13 +178,13 @@ Runner add_train_command(CLI::App& app, std::string& backend_name) {
           CLI::IsMember({"crbm", "style-crbm", "gated-crbm", "factored-crbm", "fcrbm", "cdbn"}));
   dop->add_to(train);
   train->add_option("--hidden", mo->hidden, "Hidden units (crbm/cdbn 150, fcrbm 600)")
-      ->check(CLI::PositiveNumber);
+      ->check(Positive);
   train->add_option("--order", mo->order, "Frames of history (crbm/cdbn 3, fcrbm 12)")
-      ->check(CLI::PositiveNumber);
+      ->check(Positive);
   train->add_option("--factors", mo->factors, "fcrbm: factors per interaction (200)")
-      ->check(CLI::PositiveNumber);
+      ->check(Positive);
   train->add_option("--style-features", mo->style_features, "fcrbm: style features Z (100)")
-      ->check(CLI::PositiveNumber);
+      ->check(Positive);
   train
       ->add_option("--sharing", mo->sharing,
                    "fcrbm: none, style, style-past, style-past-visible, full")
@@ -274,7 +274,7 @@ Runner add_train_command(CLI::App& app, std::string& backend_name) {
                     "over its features (crbm data smooth; 0: as read)");
   train->add_option("--seed", to->seed, "Seed (1)");
   train->add_option("--checkpoint-every", to->checkpoint_every, "Write OUTPUT.ckpt every N epochs")
-      ->check(CLI::NonNegativeNumber);
+      ->check(NonNegative);
   train->add_option("--resume", to->resume, "Continue from a checkpoint")->check(CLI::ExistingFile);
   train->add_flag("--no-balance", to->no_balance, "Do not repeat takes of rarer styles");
   train->add_option(
@@ -283,13 +283,13 @@ Runner add_train_command(CLI::App& app, std::string& backend_name) {
   train->add_option("--validate-variable", to->validate_variable,
                     "MAT variable of --validate (test_data)");
   train->add_option("--validate-every", to->validate_every, "Epochs between validations (5)")
-      ->check(CLI::PositiveNumber);
+      ->check(Positive);
   train->add_flag("--early-stop", to->early_stop,
                   "Write the parameters of the best validated epoch, not the last");
   train
       ->add_option("--patience", to->patience,
                    "Stop after this many validations without improvement (0: never)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(NonNegative);
   train->add_flag("--quiet", to->quiet, "No progress output");
   train->add_flag("--json", to->json, "Machine-readable result");
   train->add_option("-o,--output", to->output, "Model file to write")->required();
