@@ -202,6 +202,9 @@ crbm_workflow_test(train_rollout_levels_cdbn "" wf_data
 crbm_workflow_test(train_divergence_retries_negative "" wf_data
   "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --divergence-retries -1 -o ${WF}/never_retries.crbm"
   -DEXPECT_RC=105 "-DEXPECT=--divergence-retries: Value -1 not in range 0 to 30" -DNO_FILE=${WF}/never_retries.crbm)
+crbm_workflow_test(train_halved_rate_epochs_negative "" wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --halved-rate-epochs -1 -o ${WF}/never_halved.crbm"
+  -DEXPECT_RC=105 "-DEXPECT=--halved-rate-epochs: Value -1 must be 0 or more" -DNO_FILE=${WF}/never_halved.crbm)
 # Numeric options say what the value must be (not a range up to the largest double).
 crbm_workflow_test(train_epochs_zero "" wf_data
   "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 0 -o ${WF}/never_epochs.crbm"

@@ -4,7 +4,8 @@
 # written before the divergence, intact, loadable and finite. By default training goes back to
 # the start of the epoch before a diverged one and on at half the rate, up to 3 times: a run at
 # 200x still stops, naming the halvings; at rates just past stable, runs finish with a warning
-# per diverged epoch and the model's info lists the halvings.
+# per diverged epoch and the model's info lists the halvings. With --halved-rate-epochs N the
+# warning names the last epoch at the halved rate (when inside the run) and the info says how long each halving held.
 set -u
 crbm=$1; work=$2
 rm -rf "$work"; mkdir -p "$work"
@@ -39,7 +40,7 @@ grep -q "training diverged in epoch [0-9]* at 0.125 of the learning rate set, wh
 
 # Just past stable, some of these runs diverge and finish at a lower rate (where each rate's runs
 # diverge depends on the arithmetic; at least one must be saved by the repeats).
-saved=0
+saved=0 earliest_lr=""
 for lr in 20 25 30 35 40; do
   out="$work/r$lr.crbm"
   train "$lr" "$out" > "$work/log_$lr" 2> "$work/err_$lr"
@@ -59,6 +60,8 @@ for lr in 20 25 30 35 40; do
     [[ $backs == "$listed" ]] || { echo "FAIL: lr $lr: the warnings went back to '$backs', info lists '$listed'"; fail=1; }
     if (( warned > 0 )); then
       saved=$((saved + 1))
+      first=${listed%%,*}
+      if [[ -z $earliest_lr ]] || (( first < earliest )); then earliest=$first; earliest_lr=$lr; fi
       "$crbm" generate "$out" --frames 30 -o "$work/g$lr.bvh" > /dev/null 2>&1 \
         || { echo "FAIL: lr $lr: the saved model does not generate"; fail=1; }
     fi
@@ -73,5 +76,35 @@ for lr in 20 25 30 35 40; do
   fi
 done
 (( saved > 0 )) || { echo "FAIL: no run was saved by the repeats"; fail=1; }
+
+# A halving that holds for 2 epochs, on the saved run that diverged first: it diverges as
+# before, and each warning names the halving's last epoch (the one it went on from + 1) when that
+# is inside the 30, and none otherwise. The run may diverge again when the rate returns; it then
+# finishes or stops at the limit, as above.
+if [[ -n $earliest_lr ]]; then
+  out="$work/w.crbm"
+  train "$earliest_lr" "$out" --halved-rate-epochs 2 > /dev/null 2> "$work/err_w"
+  rc=$?
+  cat "$work/err_w"
+  grep -q "^crbm: warning: fcrbm epoch [0-9]* diverged" "$work/err_w" \
+    || { echo "FAIL: --halved-rate-epochs 2: no divergence"; fail=1; }
+  while read -r line; do
+    from=$(sed -n 's/.*went back to the start of epoch \([0-9]*\) .*/\1/p' <<< "$line")
+    until=$(sed -n 's/.*half the learning rate until epoch \([0-9]*\)[ ;].*/\1/p' <<< "$line")
+    expect=$(( from + 1 < 30 ? from + 1 : 0 ))
+    [[ ${until:-0} == "$expect" ]] \
+      || { echo "FAIL: --halved-rate-epochs 2: from epoch $from, until '${until}', expected $expect"; fail=1; }
+  done < <(grep "^crbm: warning: fcrbm epoch" "$work/err_w")
+  first_w=$(grep -m1 -o "epoch [0-9]* diverged" "$work/err_w")
+  first_d=$(grep -m1 -o "epoch [0-9]* diverged" "$work/err_$earliest_lr")
+  [[ $first_w == "$first_d" ]] || { echo "FAIL: --halved-rate-epochs 2: first '$first_w', before '$first_d'"; fail=1; }
+  if [[ $rc == 0 ]]; then
+    head -c 4000 "$out" | grep -aq '"crbm.info.halved_rate_epochs":"2"' \
+      || { echo "FAIL: --halved-rate-epochs 2: the info does not say how long a halving held"; fail=1; }
+  else
+    grep -q "halved 3 times after divergences" "$work/err_w" \
+      || { echo "FAIL: --halved-rate-epochs 2: exit $rc without the limit's message"; fail=1; }
+  fi
+fi
 [[ $fail == 0 ]] && echo "divergence OK"
 exit $fail

@@ -855,6 +855,11 @@ TEST_CASE("a diverged epoch goes back to the epoch before at half the rate, as a
   const int averaging = GENERATE(0, 4, 6);
   INFO("average_epochs " << averaging);
   t.average_epochs = averaging;
+  // The halved rate for the rest of the run, or for 2 epochs and then the rate before it.
+  const int halved_for = GENERATE(0, 2);
+  INFO("halved_rate_epochs " << halved_for);
+  t.halved_rate_epochs = halved_for;
+  if (halved_for > 0) t.divergence_retries = 6;  // at 1000x, a return to the rate may diverge again
   std::vector<EpochReport> reports;
   std::vector<int> halved_at;
   std::vector<std::vector<float>> guarded;
@@ -870,6 +875,7 @@ TEST_CASE("a diverged epoch goes back to the epoch before at half the rate, as a
     REQUIRE(!halved_at.empty());  // the case needs a divergence
     CHECK(trainer.state().rate_halved_at == halved_at);
     int halvings = 0;
+    bool returned = false;  // an epoch ran at a higher rate than the one before
     for (const auto& r : reports) {
       CHECK(std::isfinite(r.parameter_norm));
       // Each halving is recorded at the epoch the lower rate runs from: the one before the
@@ -878,9 +884,18 @@ TEST_CASE("a diverged epoch goes back to the epoch before at half the rate, as a
         CHECK(halved_at[static_cast<std::size_t>(i)] == std::max(1, r.epoch - 1));
       halvings += r.repeats;
       CHECK(r.rate_halvings == halvings);
+      // The epoch's rate: the halvings so far from epochs up to it that have not run out.
+      const auto in_effect = std::count_if(
+          halved_at.begin(), halved_at.begin() + halvings,
+          [&](int h) { return h <= r.epoch && (halved_for == 0 || r.epoch < h + halved_for); });
+      CHECK(r.rate_fraction == std::ldexp(1.0, -static_cast<int>(in_effect)));
+      const int until = r.repeated_from + halved_for - 1;
+      CHECK(r.halved_until == (r.repeats > 0 && halved_for > 0 && until < 6 ? until : 0));
+      if (&r != &reports.front() && r.rate_fraction > (&r - 1)->rate_fraction) returned = true;
     }
     CHECK(halvings == static_cast<int>(halved_at.size()));
     CHECK(halvings <= t.divergence_retries);
+    CHECK(returned == (halved_for > 0));  // a halving for 2 epochs runs out within the 6
     guarded = snapshot(m);
   }
   // The same run by hand: each epoch by a trainer of its own at the rate that epoch finally ran
@@ -891,9 +906,7 @@ TEST_CASE("a diverged epoch goes back to the epoch before at half the rate, as a
   for (int e = 1; e <= 6; ++e) {
     TrainingConfig stage = t;
     stage.divergence_retries = 0;
-    const auto halved =
-        std::count_if(halved_at.begin(), halved_at.end(), [&](int from) { return from <= e; });
-    stage.learning_rate_scale = std::ldexp(t.learning_rate_scale, -static_cast<int>(halved));
+    stage.learning_rate_scale = std::ldexp(t.learning_rate_scale, -t.halvings_in(e - 1, halved_at));
     Trainer trainer(by_hand, data, stage);
     if (e > 1) trainer.restore(state);
     trainer.train_epoch();
@@ -929,6 +942,11 @@ TEST_CASE("the repeats after a divergence have a limit, and checkpoints keep wha
                                       "1), the limit of 2 divergence retries: "));
     t.divergence_retries = -1;
     CHECK_THROWS_WITH(Trainer(m, data, t), Catch::Contains("divergence retries must be >= 0"));
+    t.divergence_retries = 2;
+    t.halved_rate_epochs = -1;
+    CHECK_THROWS_WITH(Trainer(m, data, t),
+                      Catch::Contains("halved-rate epochs must be >= 0 (0: the rest of the run)"));
+    t.halved_rate_epochs = 0;
   }
   {  // A run that never diverges is the same, bit for bit, with repeats allowed or not.
     TrainingConfig calm = quick(4, 1);
@@ -944,6 +962,10 @@ TEST_CASE("the repeats after a divergence have a limit, and checkpoints keep wha
   t.momentum_delay = 1;
   t.learning_rate_scale = 1000;  // an epoch repeats (the case above)
   t.average_epochs = 5;
+  // Resumed inside a halving that runs out, or after it, the rate returns as in the whole run.
+  t.halved_rate_epochs = GENERATE(0, 2);
+  INFO("halved_rate_epochs " << t.halved_rate_epochs);
+  if (t.halved_rate_epochs > 0) t.divergence_retries = 6;  // a return to the rate may diverge
   ConditionalRbm whole(be, c);
   Trainer whole_run(whole, data, t);
   std::vector<int> diverged;  // the epochs whose call went back

@@ -67,6 +67,11 @@ struct CRBM_API TrainingConfig {
   /// memory for the parameters and increments twice more). A run that never diverges is bit for
   /// bit the same either way.
   int divergence_retries = 3;
+  /// After a divergence, the halved rate holds for this many epochs, counted from the epoch
+  /// training went back to, and then the rate before it returns (the increments rescaled with
+  /// the rate, as at the halving); halvings whose epochs overlap stack. 0: the halved rate
+  /// stays for the rest of the run. A run that never diverges is the same either way.
+  int halved_rate_epochs = 0;
   ChainStart chain_start = ChainStart::kData;  ///< where the negative chain starts
   std::uint64_t seed = 1;                      ///< minibatch order and every random draw
 
@@ -81,6 +86,11 @@ struct CRBM_API TrainingConfig {
   float rate_factor(int epoch) const;
   /// The 0-based epoch whose steps the running mean starts with (epochs - average_epochs).
   int average_start() const { return epochs - average_epochs; }
+  /// The halvings after divergences in effect in 0-based epoch `epoch`, given the 1-based
+  /// epochs they run from (TrainingState::rate_halved_at): those at or before it, and with
+  /// halved_rate_epochs > 0 only those whose epochs have not run out. Epoch e runs at
+  /// 2^-halvings_in(e, ...) of the rate set.
+  int halvings_in(int epoch, const std::vector<int>& rate_halved_at) const;
   /// Throws InvalidArgument naming the first bad field.
   void validate() const;
 };
@@ -112,12 +122,14 @@ struct TrainingState {
   int average_start = 0;
   std::vector<Increment> averages;
   /// The 1-based epochs from which the learning rate was halved after a divergence
-  /// (TrainingConfig::divergence_retries), in order: epoch e runs at learning_rate_scale times
-  /// 2^-(the entries <= e).
+  /// (TrainingConfig::divergence_retries), in order: 1-based epoch e runs at
+  /// learning_rate_scale times 2^-(the entries <= e; with TrainingConfig::halved_rate_epochs
+  /// = W > 0, only the entries h with e < h + W): TrainingConfig::halvings_in.
   std::vector<int> rate_halved_at;
   /// With divergence repeats: the start of the last epoch run (0-based epoch - 1), which a
   /// divergence in the next epoch goes back to: each parameter's value and increment (in units
-  /// of the rate now), and the running mean with its step count. Empty when none is kept.
+  /// of the rate of the epoch before it, as `increments` are in units of the last epoch's), and
+  /// the running mean with its step count. Empty when none is kept.
   std::vector<Increment> previous_values, previous_increments, previous_averages;
   std::int64_t previous_averaged_steps = 0;
   /// The extra rows trained after each epoch's regular ones (Trainer::set_extra_rows): the
@@ -149,6 +161,12 @@ struct EpochReport {
   int repeated_from = 0;
   /// Times the run's learning rate has been halved so far (TrainingConfig::divergence_retries).
   int rate_halvings = 0;
+  /// The fraction of the rate set this epoch ran at (2^-halvings in effect; 1 when none).
+  double rate_fraction = 1;
+  /// With repeats and TrainingConfig::halved_rate_epochs > 0: the last 1-based epoch of the
+  /// last halving (the rate before it returns in the next); 0 otherwise, or when the halving
+  /// holds to the run's last epoch.
+  int halved_until = 0;
 };
 
 /// Called after every epoch; return false to stop (e.g. on Ctrl-C).

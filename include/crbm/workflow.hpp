@@ -92,7 +92,7 @@ struct CRBM_API TrainingRunOptions {
 /// Python module's keywords use these names):
 ///   - of TrainingConfig: epochs, batch_size, cd_steps, weight_decay, momentum, momentum_delay,
 ///     past_noise, learning_rate_scale, rate_decay_epochs, final_rate_fraction, average_epochs,
-///     divergence_retries, chain_start (data or previous-frame), seed;
+///     divergence_retries, halved_rate_epochs, chain_start (data or previous-frame), seed;
 ///   - of the run: balance, ar_init (random or least-squares), root_past_noise,
 ///     root_level_noise, rollout_levels, rollout_fraction, rollout_every, resume, checkpoint,
 ///     checkpoint_every, validate_every, early_stop, patience;

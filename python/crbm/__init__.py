@@ -79,7 +79,8 @@ class EpochReport(dict):
     """What one epoch did: a dict (epoch, epochs, layer, stage, reconstruction_error, parameter_norm,
     seconds, elapsed_seconds, batches, frames, averaged_steps, repeats (times the epoch diverged and
     training went back, to repeated_from's start, at half the rate), repeated_from, rate_halvings
-    (so far in the run), checkpointed, validation, best_validation, best_epoch, stopped_by_patience)
+    (so far in the run), rate_fraction (of the rate set, this epoch), halved_until (the last epoch
+    of the halving, with halved_rate_epochs; else 0), checkpointed, validation, best_validation, best_epoch, stopped_by_patience)
     whose keys are also attributes."""
 
     __slots__ = ()
@@ -108,7 +109,8 @@ class Training:
                  cd_steps=None, weight_decay=None, momentum=None, momentum_delay=None, past_noise=None,
                  root_past_noise=None, root_level_noise=None, rollout_levels=0, rollout_fraction=None,
                  rollout_every=0, learning_rate_scale=None, rate_decay_epochs=None, final_rate_fraction=None,
-                 average_epochs=None, divergence_retries=None, chain_start=None, seed=1, balance=True,
+                 average_epochs=None, divergence_retries=None, halved_rate_epochs=None, chain_start=None,
+                 seed=1, balance=True,
                  ar_init="random", resume=None, checkpoint=None, checkpoint_every=0,
                  validation=None, validate_every=5, early_stop=False, patience=0, hyperparameters=None,
                  **model_keywords):
@@ -116,7 +118,8 @@ class Training:
                   "momentum": momentum, "momentum_delay": momentum_delay, "past_noise": past_noise,
                   "learning_rate_scale": learning_rate_scale, "rate_decay_epochs": rate_decay_epochs,
                   "final_rate_fraction": final_rate_fraction, "average_epochs": average_epochs,
-                  "divergence_retries": divergence_retries, "chain_start": chain_start, "seed": seed}
+                  "divergence_retries": divergence_retries, "halved_rate_epochs": halved_rate_epochs,
+                  "chain_start": chain_start, "seed": seed}
         run = {"balance": bool(balance), "ar_init": ar_init, "resume": _os.fspath(resume) if resume else "",
                "checkpoint": _os.fspath(checkpoint) if checkpoint else "", "checkpoint_every": int(checkpoint_every),
                "validation": validation, "validate_every": int(validate_every), "early_stop": bool(early_stop),
@@ -139,10 +142,11 @@ class Training:
         report = EpochReport(self._run.train_epoch())
         if report.repeats:
             _warnings.warn("%s epoch %d diverged (NaN or Inf): training went back to the start of epoch %d "
-                           "and on from there at half the learning rate%s; the run goes on at %g of the rate set"
+                           "and on from there at half the learning rate%s%s; the run goes on at %g of the rate set"
                            % (report.stage, report.epoch, report.repeated_from,
+                              " until epoch %d" % report.halved_until if report.halved_until else "",
                               " (%d times)" % report.repeats if report.repeats > 1 else "",
-                              0.5 ** report.rate_halvings), RuntimeWarning, stacklevel=2)
+                              report.rate_fraction), RuntimeWarning, stacklevel=2)
         return report
 
     @property
@@ -229,7 +233,8 @@ def train(data, model="fcrbm", *, callback=None, progress=None, **options):
     final_rate_fraction, average_epochs (the model is the mean of the parameters over the last N
     epochs), divergence_retries (when an epoch diverges, training goes back to the start of the
     epoch before and on at half the learning rate, kept from then on, at most this many times: 3;
-    0 raises TrainingDiverged at once), chain_start ("data" or "previous-frame"), seed. Run
+    0 raises TrainingDiverged at once), halved_rate_epochs (the halved rate holds for this many
+    epochs and then the rate returns; None or 0: the rest of the run), chain_start ("data" or "previous-frame"), seed. Run
     settings: balance, ar_init ("random" or "least-squares"), resume (a checkpoint), checkpoint and
     checkpoint_every, validation (a Dataset loaded with like=), validate_every, early_stop, patience,
     backend. Anything else is a hyperparameter of the model.

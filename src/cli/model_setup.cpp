@@ -21,6 +21,7 @@ TrainingConfig training_config(const std::string& type, const TrainOptions& t) {
   c.final_rate_fraction = t.decay_to;
   c.average_epochs = t.average_epochs;
   c.divergence_retries = t.divergence_retries;
+  c.halved_rate_epochs = t.halved_rate_epochs;
   c.chain_start = parse_chain_start(t.chain_start);
   c.seed = t.seed;
   c.validate();

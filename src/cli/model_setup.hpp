@@ -42,6 +42,7 @@ struct TrainOptions {
   float decay_to = 0.1f;   // to this fraction
   int average_epochs = 0;  // the model is the mean of the parameters over the last N epochs
   int divergence_retries = TrainingConfig{}.divergence_retries;  // repeats at half the rate
+  int halved_rate_epochs = TrainingConfig{}.halved_rate_epochs;  // for N epochs (0: the rest)
   std::string chain_start = "data";
   float past_noise = -1;                  // -1: the model's default
   std::optional<float> root_past_noise;   // unset: the root's past noise is past_noise

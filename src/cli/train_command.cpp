@@ -198,34 +198,37 @@ Runner add_train_command(CLI::App& app, std::string& backend_name) {
                    "random, or least-squares: A and a start at the AR(n) fit of the data")
       ->check(CLI::IsMember({"random", "least-squares"}));
   train->add_option("--hidden2", mo->hidden2, "cdbn: hidden units of layer 2 (150)")
-      ->check(CLI::PositiveNumber);
-  train->add_option("--order2", mo->order2, "cdbn: order of layer 2 (3)")
-      ->check(CLI::PositiveNumber);
+      ->check(Positive);
+  train->add_option("--order2", mo->order2, "cdbn: order of layer 2 (3)")->check(Positive);
   train
       ->add_option("--max-gated-mib", mo->max_gated_mib,
                    "gated-crbm: refuse three-way weights above this many MiB (256)")
-      ->check(CLI::PositiveNumber);
-  train->add_option("--epochs", to->epochs, "Epochs (crbm/cdbn 2000, fcrbm 200)")
-      ->check(CLI::PositiveNumber);
-  train->add_option("--batch", to->batch, "Minibatch size (100)")->check(CLI::PositiveNumber);
-  train->add_option("--cd", to->cd, "CD-k steps (crbm 1, fcrbm 10)")->check(CLI::PositiveNumber);
+      ->check(Positive);
+  train->add_option("--epochs", to->epochs, "Epochs (crbm/cdbn 2000, fcrbm 200)")->check(Positive);
+  train->add_option("--batch", to->batch, "Minibatch size (100)")->check(Positive);
+  train->add_option("--cd", to->cd, "CD-k steps (crbm 1, fcrbm 10)")->check(Positive);
   train->add_option("--lr-scale", to->lr_scale, "Multiply every learning rate by this (1)");
   train
       ->add_option("--decay-epochs", to->decay_epochs,
                    "The learning rates fall linearly over the last N epochs (0)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(NonNegative);
   train->add_option("--decay-to", to->decay_to, "... to this fraction of their value (0.1)")
       ->check(CLI::Range(0.0, 1.0));
   train
       ->add_option("--average-epochs", to->average_epochs,
                    "The model is the mean of the parameters over every step of the last N epochs "
                    "(0: the last step's)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(NonNegative);
   train
       ->add_option("--divergence-retries", to->divergence_retries,
                    "When an epoch diverges (NaN), repeat it from its start at half the learning "
                    "rate, kept from then on; at most N times in the run (3; 0: stop at once)")
       ->check(CLI::Range(0, 30));
+  train
+      ->add_option("--halved-rate-epochs", to->halved_rate_epochs,
+                   "After a divergence the halved rate holds for N epochs, from the epoch "
+                   "training went back to, and then the rate returns (0: the rest of the run)")
+      ->check(NonNegative);
   train
       ->add_option("--chain-start", to->chain_start,
                    "CD's negative chain starts at the data (as the releases) or the previous-frame")

@@ -65,6 +65,10 @@ void TrainingConfig::validate() const {
   if (!std::isfinite(final_rate_fraction) || final_rate_fraction < 0 || final_rate_fraction > 1) {
     bad("final rate fraction must be in [0, 1], got " + std::to_string(final_rate_fraction));
   }
+  if (halved_rate_epochs < 0) {
+    bad("halved-rate epochs must be >= 0 (0: the rest of the run), got " +
+        std::to_string(halved_rate_epochs));
+  }
   if (divergence_retries < 0) {
     bad("divergence retries must be >= 0, got " + std::to_string(divergence_retries));
   }
@@ -93,6 +97,13 @@ float TrainingConfig::rate_factor(int epoch) const {
   if (rate_decay_epochs == 0 || epoch < start) return 1.0f;
   const double progress = std::min(1.0, double(epoch - start + 1) / double(rate_decay_epochs));
   return static_cast<float>(1.0 - (1.0 - double(final_rate_fraction)) * progress);
+}
+
+int TrainingConfig::halvings_in(int epoch, const std::vector<int>& rate_halved_at) const {
+  const int e = epoch + 1;  // the entries are 1-based epochs
+  return static_cast<int>(std::count_if(rate_halved_at.begin(), rate_halved_at.end(), [&](int h) {
+    return h <= e && (halved_rate_epochs == 0 || e < h + halved_rate_epochs);
+  }));
 }
 
 CdWorkspace::CdWorkspace(Backend& be, const Model& model, std::int64_t r) : rows(r) {
@@ -467,6 +478,11 @@ EpochReport Trainer::train_epoch() {
       report.repeats = repeats;
       if (repeats > 0) report.repeated_from = rate_halved_at_.back();
       report.rate_halvings = static_cast<int>(rate_halved_at_.size());
+      report.rate_fraction = std::ldexp(1.0, -config_.halvings_in(target, rate_halved_at_));
+      if (repeats > 0 && config_.halved_rate_epochs > 0) {
+        const int until = rate_halved_at_.back() + config_.halved_rate_epochs - 1;
+        if (until < config_.epochs) report.halved_until = until;  // else to the run's end
+      }
       return report;
     }
     const int halvings = static_cast<int>(rate_halved_at_.size());
@@ -474,7 +490,7 @@ EpochReport Trainer::train_epoch() {
       std::string after;
       if (halvings > 0) {
         std::ostringstream text;
-        text << " at " << std::ldexp(1.0, -halvings)
+        text << " at " << std::ldexp(1.0, -config_.halvings_in(epoch_, rate_halved_at_))
              << " of the learning rate set, which had been halved " << halvings
              << (halvings == 1 ? " time" : " times") << " after divergences (from epochs";
         for (std::size_t i = 0; i < rate_halved_at_.size(); ++i)
@@ -489,11 +505,11 @@ EpochReport Trainer::train_epoch() {
                              " (lower the learning rate)");
     }
     // Back to the start of the epoch before (kept unless this is the first epoch, or the first
-    // after a resume from a state without it), at half the rate from there on. The increments
-    // (momentum) are in units of the rate, so the kept ones halve too, as restore() rescales them.
+    // after a resume from a state without it), at half the rate from there on (for
+    // halved_rate_epochs epochs when set). The kept increments halve with it when that epoch
+    // runs (run_epoch rescales them as the rate changes).
     EpochStart& before = starts_[(epoch_ + 1) % 2];
     EpochStart& back = epoch_ > 0 && before.epoch == epoch_ - 1 ? before : starts_[epoch_ % 2];
-    for (const Tensor& inc : back.increments) model_.backend().scale(inc, 0.5f);
     go_back_to(back);
     rate_halved_at_.push_back(epoch_ + 1);
     ++repeats;
@@ -515,9 +531,16 @@ EpochReport Trainer::run_epoch() {
   be.upload(order_, order.data(), order.size());
   Rng rng(config_.seed, /*stream=*/1 + static_cast<std::uint64_t>(e));
   const float momentum = e < config_.momentum_delay ? 0.0f : config_.momentum;
-  // Each halving after a divergence is a power of two: exact, as a run at that rate scale.
-  const float rate_factor =
-      std::ldexp(config_.rate_factor(e), -static_cast<int>(rate_halved_at_.size()));
+  // Each halving after a divergence is a power of two: exact, as a run at that rate scale. The
+  // increments (momentum) are in units of the rate they were made with, the epoch before's:
+  // when a halving starts or runs out, they change with the rate, as restore() rescales them.
+  const int halvings = config_.halvings_in(e, rate_halved_at_);
+  const int halvings_before = e > 0 ? config_.halvings_in(e - 1, rate_halved_at_) : 0;
+  if (halvings != halvings_before) {
+    const float ratio = std::ldexp(1.0f, halvings_before - halvings);
+    for (auto& p : model_.parameters()) be.scale(p.increment, ratio);
+  }
+  const float rate_factor = std::ldexp(config_.rate_factor(e), -halvings);
   be.fill(ws_.error_sum, 0.0f);
   const std::int64_t n = static_cast<std::int64_t>(order.size());
   std::int64_t batches = 0;

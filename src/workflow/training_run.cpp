@@ -468,7 +468,13 @@ ModelBundle TrainingRun::finish() {
     }
   }
   b.info.erase("rate_halved_at");
-  if (!m.rate_halved_at.empty()) b.info["rate_halved_at"] = join_list(m.rate_halved_at, ",");
+  b.info.erase("halved_rate_epochs");
+  if (!m.rate_halved_at.empty()) {
+    b.info["rate_halved_at"] = join_list(m.rate_halved_at, ",");
+    // How long each halving held (absent: the rest of the run).
+    if (m.options.config.halved_rate_epochs > 0)
+      b.info["halved_rate_epochs"] = std::to_string(m.options.config.halved_rate_epochs);
+  }
   b.info.erase("averaged_steps");
   b.info.erase("average_epochs");
   if (averaged) {

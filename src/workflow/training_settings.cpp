@@ -76,6 +76,8 @@ const std::map<std::string, Setter<TrainingRunOptions>>& run_setters() {
        [](auto& o, auto& n, auto& v) { o.config.average_epochs = small_integer(n, v); }},
       {"divergence_retries",
        [](auto& o, auto& n, auto& v) { o.config.divergence_retries = small_integer(n, v); }},
+      {"halved_rate_epochs",
+       [](auto& o, auto& n, auto& v) { o.config.halved_rate_epochs = small_integer(n, v); }},
       {"chain_start", [](auto& o, auto&, auto& v) { o.config.chain_start = parse_chain_start(v); }},
       {"seed",
        [](auto& o, auto& n, auto& v) {

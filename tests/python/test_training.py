@@ -262,10 +262,10 @@ def test_divergence_repeats_at_half_the_rate(gaits, backend_name):
                 assert "halved 3 times after divergences" in str(e)
                 continue
         if any(r.repeats for r in reports):
-            saved = (run.finish(), reports, caught)
+            saved = (run.finish(), reports, caught, rate)
             break
     assert saved is not None, "no run was saved by the repeats"
-    model, reports, caught = saved
+    model, reports, caught, saved_rate = saved
     halved_at = model.info["rate_halved_at"].split(",")
     assert reports[-1].rate_halvings == len(halved_at) == sum(r.repeats for r in reports)
     went_back = [r.repeated_from for r in reports if r.repeats]  # the last time, per epoch
@@ -278,3 +278,31 @@ def test_divergence_repeats_at_half_the_rate(gaits, backend_name):
     assert all(np.isfinite(v).all() for v in model.parameters().values())
     with pytest.raises(ValueError, match="divergence retries must be >= 0"):
         crbm.train(gaits, "fcrbm", epochs=1, divergence_retries=-1, backend=backend_name, **tiny)
+    assert all(r.rate_fraction == 0.5 ** r.rate_halvings and r.halved_until == 0 for r in reports)
+
+    # The same run with each halving held for 2 epochs: it diverges where it did, the rate returns
+    # after the halving's last epoch (named in the report and the warning, when inside the run),
+    # and it finishes or stops at the limit.
+    run = crbm.Training(gaits, "fcrbm", epochs=30, learning_rate_scale=saved_rate, halved_rate_epochs=2,
+                        backend=backend_name, **tiny)
+    held = []
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            for r in run:
+                held.append(r)
+        except crbm.TrainingDiverged as e:
+            assert "halved 3 times after divergences" in str(e)
+    first = next(r for r in reports if r.repeats)
+    assert next(r for r in held if r.repeats).epoch == first.epoch
+    for r in held:
+        if r.repeats:
+            until = r.repeated_from + 1
+            assert r.halved_until == (until if until < 30 else 0)
+    messages = [str(w.message) for w in caught if issubclass(w.category, RuntimeWarning)]
+    assert all(("until epoch %d" % r.halved_until in m) == (r.halved_until > 0)
+               for r, m in zip([r for r in held if r.repeats], messages))
+    if run.finished:
+        assert run.finish().info["halved_rate_epochs"] == "2"
+    with pytest.raises(ValueError, match="halved-rate epochs must be >= 0"):
+        crbm.train(gaits, "fcrbm", epochs=1, halved_rate_epochs=-1, backend=backend_name, **tiny)
