@@ -125,6 +125,9 @@ crbm_workflow_test(generate_cleanup_option_alone "" wf_model
 crbm_workflow_test(predict "" wf_model
   "-DARGS=predict ${WF}/m.crbm --data ${WF}/data --chains 2" -DEXPECT_RC=0
   "-DEXPECT=previous frame.*AR\\(4\\).*fcrbm, hiddens off \\(h = 0\\): the dynamic biases alone +[0-9.]+ +[0-9.]+")
+crbm_workflow_test(predict_by_feature "" wf_model
+  "-DARGS=predict ${WF}/m.crbm --data ${WF}/data --chains 2 --by-feature" -DEXPECT_RC=0
+  "-DEXPECT=per dimension, rms \\(normalised units\\): the previous frame, AR\\(n\\), fcrbm, mean of 2 chains\n +dimension +previous +AR\\(n\\) +model +model/AR\n +[A-Za-z_]+\\.forward +[0-9.]+ +[0-9.]+ +[0-9.]+ +[0-9.]+")
 crbm_workflow_test(predict_other_skeleton "" wf_model
   "-DARGS=predict ${WF}/m.crbm --data ${FIXTURES}/small.bvh --style small.bvh=brisk" -DEXPECT_RC=1
   "-DEXPECT=another skeleton")

@@ -324,11 +324,26 @@ TEST_CASE("the prediction report scores the model beside the baselines", "[libra
   CHECK(r.rows[0].predictor == "previous frame");
   CHECK(r.rows[1].predictor == "AR(3) least squares, leave one sequence out");
   CHECK(r.rows[4].predictor == "fcrbm, mean of 2 chains");
+  CHECK(r.features.empty());  // predict_data names them from a model's pipeline
   for (const auto& row : r.rows) {
     INFO(row.predictor);
     CHECK(std::isfinite(row.score.mean_sum_squared));
     CHECK(row.score.frames == r.frames);
+    // The error per dimension: its squares add up to the summed error.
+    REQUIRE(row.score.rms_per_dim.size() == 4);
+    double sum = 0;
+    for (double v : row.score.rms_per_dim) sum += v * v;
+    CHECK(sum == Approx(row.score.mean_sum_squared).epsilon(1e-9));
   }
+  // The JSON carries the names (none here) and each row's errors per dimension.
+  const std::string json = prediction_report_json(r);
+  CHECK_THAT(json,
+             Catch::StartsWith("{\"frames\": 462, \"dims\": 4, \"features\": [], \"results\": ["));
+  CHECK_THAT(json, Catch::Contains("\"rms_per_dim\": ["));
+  PredictionReport named = r;
+  named.features = {"a.x", "a.\"y", "b", "c"};
+  CHECK_THAT(prediction_report_json(named),
+             Catch::Contains("\"features\": [\"a.x\", \"a.\\\"y\", \"b\", \"c\"]"));
   // On smooth oscillators the least-squares AR beats the previous frame.
   CHECK(r.rows[1].score.mean_sum_squared < r.rows[0].score.mean_sum_squared);
   // A stored fit (a model file's) is used by default, and gives --ar-data's figure for the same

@@ -62,6 +62,11 @@ struct PredictionReport {
   std::int64_t frames = 0;  ///< frames predicted
   std::int64_t dims = 0;
   std::vector<PredictionRow> rows;
+  /// Each dimension's name (predict_data fills them from a model's feature pipeline, e.g.
+  /// "Hips.forward", "LeftUpLeg.ex"); empty for feature files. Each row's score has the error
+  /// per dimension (PredictionScore::rms_per_dim), whose squares add up to its
+  /// mean_sum_squared.
+  std::vector<std::string> features;
 };
 
 /// `sequences` labelled for a model: with label_dim 0 every label is dropped; else sequence i
@@ -81,8 +86,9 @@ CRBM_API PredictionReport evaluate_prediction(ModelStack& model,
                                               const std::vector<HostSequence>& sequences,
                                               const PredictionOptions& options = {});
 
-/// The report as JSON, as `crbm predict --json` prints it: {"frames": n, "dims": n, "results":
-/// [{"predictor": name, "mean_sum_squared": x, "rms": x}, ...]}.
+/// The report as JSON, as `crbm predict --json` prints it: {"frames": n, "dims": n, "features":
+/// [name, ...] (empty for feature files), "results": [{"predictor": name, "mean_sum_squared": x,
+/// "rms": x, "rms_per_dim": [x, ...]}, ...]}.
 CRBM_API std::string prediction_report_json(const PredictionReport& report);
 
 /// Held-out one-step prediction while a model trains: learning curves and early stopping.

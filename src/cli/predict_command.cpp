@@ -16,8 +16,27 @@ struct PredictOptions {
   std::string model;
   std::vector<std::string> ar_data;
   int gibbs = -1, chains = 10;
-  bool json = false;
+  bool json = false, by_feature = false;
 };
+
+// Each dimension's RMS error under the previous frame, AR(n) and the model's mean of chains
+// (rows 0, 1 and 4 of the report), with the model's over AR(n)'s.
+void print_by_feature(const PredictionReport& report) {
+  const std::size_t mean_row = 4;
+  if (report.rows.size() <= mean_row) return;
+  const auto& prev = report.rows[0].score.rms_per_dim;
+  const auto& ar = report.rows[1].score.rms_per_dim;
+  const auto& model = report.rows[mean_row].score.rms_per_dim;
+  std::printf("\nper dimension, rms (normalised units): the previous frame, AR(n), %s\n",
+              report.rows[mean_row].predictor.c_str());
+  std::printf("  %-28s %10s %10s %10s %10s\n", "dimension", "previous", "AR(n)", "model",
+              "model/AR");
+  for (std::size_t k = 0; k < model.size(); ++k) {
+    const std::string name = k < report.features.size() ? report.features[k] : std::to_string(k);
+    std::printf("  %-28s %10.4f %10.4f %10.4f %10.2f\n", name.c_str(), prev[k], ar[k], model[k],
+                ar[k] > 0 ? model[k] / ar[k] : 0.0);
+  }
+}
 
 int run_predict(const PredictOptions& p, const DataOptions& dop, const std::string& backend_name) {
   auto backend = make_backend(backend_name);
@@ -44,6 +63,7 @@ int run_predict(const PredictOptions& p, const DataOptions& dop, const std::stri
       std::printf("  %-56s %12.4f %10.4f\n", r.predictor.c_str(), r.score.mean_sum_squared,
                   r.score.rms);
     }
+    if (p.by_feature) print_by_feature(report);
   }
   return 0;
 }
@@ -63,7 +83,10 @@ Runner add_predict_command(CLI::App& app, std::string& backend_name) {
       ->check(NonNegative);
   pred->add_option("--chains", po->chains, "Chains averaged for the predictive mean (10)")
       ->check(Positive);
-  pred->add_flag("--json", po->json, "Machine-readable result");
+  pred->add_flag("--json", po->json,
+                 "Machine-readable result (with each dimension's name and error per predictor)");
+  pred->add_flag("--by-feature", po->by_feature,
+                 "Also print each dimension's error: the previous frame, AR(n), the model's mean");
   pred->add_option("--backend", backend_name, "Override CRBM_BACKEND (cpu, opencl)");
   return [=, &backend_name]() -> int { return *pred ? run_predict(*po, *pdop, backend_name) : -1; };
 }

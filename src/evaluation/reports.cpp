@@ -66,13 +66,23 @@ std::string quoted_list(const std::vector<std::string>& names) {
 
 std::string prediction_report_json(const PredictionReport& report) {
   std::string s = "{\"frames\": " + std::to_string(report.frames) +
-                  ", \"dims\": " + std::to_string(report.dims) + ", \"results\": [";
+                  ", \"dims\": " + std::to_string(report.dims) + ", \"features\": [";
+  for (std::size_t k = 0; k < report.features.size(); ++k)
+    s += std::string(k ? ", " : "") + "\"" + json_escape(report.features[k]) + "\"";
+  s += "], \"results\": [";
   for (std::size_t i = 0; i < report.rows.size(); ++i) {
     const auto& r = report.rows[i];
     char figures[96];
-    std::snprintf(figures, sizeof figures, "\", \"mean_sum_squared\": %.6f, \"rms\": %.6f}",
+    std::snprintf(figures, sizeof figures, "\", \"mean_sum_squared\": %.6f, \"rms\": %.6f",
                   r.score.mean_sum_squared, r.score.rms);
-    s += std::string(i ? ", " : "") + "{\"predictor\": \"" + json_escape(r.predictor) + figures;
+    s += std::string(i ? ", " : "") + "{\"predictor\": \"" + json_escape(r.predictor) + figures +
+         ", \"rms_per_dim\": [";
+    for (std::size_t k = 0; k < r.score.rms_per_dim.size(); ++k) {
+      char v[32];
+      std::snprintf(v, sizeof v, "%s%.6f", k ? ", " : "", r.score.rms_per_dim[k]);
+      s += v;
+    }
+    s += "]}";
   }
   return s + "]}";
 }

@@ -510,7 +510,11 @@ PredictionReport predict_data(ModelBundle& b, const TrainingData& data, Predicti
     options.training =
         with_model_labels(ar_data->sequences, ar_data->sequence_styles(), b.styles, b.label_dim());
   }
-  return evaluate_prediction(b, sequences, options);
+  PredictionReport report = evaluate_prediction(b, sequences, options);
+  if (b.has_pipeline) {
+    for (int k : b.pipeline.kept()) report.features.push_back(b.pipeline.raw_names()[k]);
+  }
+  return report;
 }
 
 }  // namespace crbm

@@ -236,6 +236,13 @@ def test_prediction_matches_the_cli(quick_model, gait_folder, tmp_path, cli):
     theirs = cli.json("predict", path, "--data", gait_folder, "--chains", 3)
     assert ours == theirs
     assert [r["predictor"] for r in ours["results"]][:2] == ["previous frame", theirs["results"][1]["predictor"]]
+    # Each dimension named by the model's pipeline, and each row's error per dimension, whose
+    # squares add up to its summed error (to the JSON's six decimals).
+    assert len(ours["features"]) == ours["dims"] == quick_model.frame_dim
+    assert len(set(ours["features"])) == ours["dims"]
+    for r in ours["results"]:
+        assert len(r["rms_per_dim"]) == ours["dims"]
+        assert sum(v * v for v in r["rms_per_dim"]) == pytest.approx(r["mean_sum_squared"], rel=1e-4, abs=1e-5)
 
 
 def test_evaluation_matches_the_cli(quick_model, gait_folder, tmp_path, cli):
