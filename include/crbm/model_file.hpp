@@ -34,7 +34,8 @@ struct CRBM_API ModelBundle : ModelStack {
   std::map<std::string, std::string> info;          ///< free-form (training data, epochs, ...)
   /// The AR(history_frames()) least-squares fit on the training data, the baseline `crbm
   /// predict` uses by default: (n * D + 1) x D coefficients, row-major, the constant last;
-  /// empty when the file has none (files written before it). Stored as tensor "ar.coefficients".
+  /// empty when the file has none (files written before it). Stored as tensor "ar.coefficients"
+  /// (float32; a trained bundle holds them rounded so, as a loaded one does).
   std::vector<double> ar_coefficients;
 
   /// Seconds per frame of the model's motion: crbm.info.frame_time (the training takes') times

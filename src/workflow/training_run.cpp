@@ -481,7 +481,10 @@ ModelBundle TrainingRun::finish() {
     b.info["averaged_steps"] = std::to_string(m.averaged_steps);
     b.info["average_epochs"] = std::to_string(m.options.config.average_epochs);
   }
-  b.ar_coefficients = m.ar_fit->coefficients();
+  // At the precision the model file keeps them (float32), so that a model predicts the same before
+  // and after it is saved (crbm predict's per-dimension errors show the difference).
+  b.ar_coefficients.clear();
+  for (double c : m.ar_fit->coefficients()) b.ar_coefficients.push_back(static_cast<float>(c));
   m.trainer.reset();
   m.dbn_trainer.reset();
   m.monitor.reset();
