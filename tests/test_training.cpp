@@ -948,15 +948,19 @@ TEST_CASE("the repeats after a divergence have a limit, and checkpoints keep wha
                       Catch::Contains("halved-rate epochs must be >= 0 (0: the rest of the run)"));
     t.halved_rate_epochs = 0;
   }
-  {  // A run that never diverges is the same, bit for bit, with repeats allowed or not.
+  {  // A run that never diverges is the same, bit for bit, with repeats allowed or not, and
+     // whether a halving would last or end.
     TrainingConfig calm = quick(4, 1);
     calm.average_epochs = 2;
-    ConditionalRbm a(be, c), b(be, c);
+    ConditionalRbm a(be, c), b(be, c), d(be, c);
     calm.divergence_retries = 0;
     Trainer(a, data, calm).run();
     calm.divergence_retries = 3;
     Trainer(b, data, calm).run();
+    calm.halved_rate_epochs = 1;
+    Trainer(d, data, calm).run();
     CHECK(snapshot(a) == snapshot(b));
+    CHECK(snapshot(a) == snapshot(d));
   }
   t.divergence_retries = 3;
   t.momentum_delay = 1;
