@@ -169,6 +169,12 @@ struct EpochReport {
   int halved_until = 0;
 };
 
+/// The warning for an epoch that went back after a divergence (EpochReport::repeats > 0), as the
+/// CLI prints it and Python raises it: "`what` epoch E diverged (NaN or Inf): training went back
+/// to the start of epoch F and on from there at half the learning rate[ until epoch U][ (K
+/// times)]; the run goes on at X of the rate set". Empty when the epoch did not go back.
+CRBM_API std::string divergence_warning(const std::string& what, const EpochReport& report);
+
 /// Called after every epoch; return false to stop (e.g. on Ctrl-C).
 using EpochCallback = std::function<bool(const EpochReport&)>;
 

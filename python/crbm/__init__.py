@@ -80,7 +80,8 @@ class EpochReport(dict):
     seconds, elapsed_seconds, batches, frames, averaged_steps, repeats (times the epoch diverged and
     training went back, to repeated_from's start, at half the rate), repeated_from, rate_halvings
     (so far in the run), rate_fraction (of the rate set, this epoch), halved_until (the last epoch
-    of the halving, with halved_rate_epochs; else 0), checkpointed, validation, best_validation, best_epoch, stopped_by_patience)
+    of the halving, with halved_rate_epochs; else 0), warning (after repeats: the text of the
+    RuntimeWarning it raises; else empty), checkpointed, validation, best_validation, best_epoch, stopped_by_patience)
     whose keys are also attributes."""
 
     __slots__ = ()
@@ -140,13 +141,8 @@ class Training:
         if self._run.finished:
             raise StopIteration
         report = EpochReport(self._run.train_epoch())
-        if report.repeats:
-            _warnings.warn("%s epoch %d diverged (NaN or Inf): training went back to the start of epoch %d "
-                           "and on from there at half the learning rate%s%s; the run goes on at %g of the rate set"
-                           % (report.stage, report.epoch, report.repeated_from,
-                              " until epoch %d" % report.halved_until if report.halved_until else "",
-                              " (%d times)" % report.repeats if report.repeats > 1 else "",
-                              report.rate_fraction), RuntimeWarning, stacklevel=2)
+        if report.warning:
+            _warnings.warn(report.warning, RuntimeWarning, stacklevel=2)
         return report
 
     @property

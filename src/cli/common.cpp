@@ -54,15 +54,7 @@ Progress::Progress(bool quiet) : tty_(isatty(STDOUT_FILENO) != 0), quiet_(quiet)
 void Progress::epoch(const std::string& what, const EpochReport& r) {
   if (r.repeats > 0) {  // a warning, shown even when quiet: the run's rate has changed
     done();
-    const std::string times = r.repeats > 1 ? " (" + std::to_string(r.repeats) + " times)" : "";
-    const std::string until =
-        r.halved_until > 0 ? " until epoch " + std::to_string(r.halved_until) : "";
-    std::fprintf(stderr,
-                 "crbm: warning: %s epoch %d diverged (NaN or Inf): training went back to the "
-                 "start of epoch %d and on from there at half the learning rate%s%s; the run goes "
-                 "on at %g of the rate set\n",
-                 what.c_str(), r.epoch, r.repeated_from, until.c_str(), times.c_str(),
-                 r.rate_fraction);
+    std::fprintf(stderr, "crbm: warning: %s\n", divergence_warning(what, r).c_str());
   }
   if (quiet_) return;
   const double eta = r.epoch > 0 ? r.elapsed_seconds / r.epoch * (r.epochs - r.epoch) : 0;

@@ -1,5 +1,6 @@
 // crbm predict: one-step prediction error of a model on data, beside the previous-frame and AR(n)
 // baselines (the report is evaluate_prediction's).
+#include <algorithm>
 #include <cstdio>
 
 #include "commands.hpp"
@@ -20,15 +21,17 @@ struct PredictOptions {
 };
 
 // Each dimension's RMS error under the previous frame, AR(n) and the model's mean of chains
-// (rows 0, 1 and 4 of the report), with the model's over AR(n)'s.
+// (the report's first two rows and its "..., mean of N chains" row), with the model's over AR(n)'s.
 void print_by_feature(const PredictionReport& report) {
-  const std::size_t mean_row = 4;
-  if (report.rows.size() <= mean_row) return;
+  const auto mean = std::find_if(report.rows.begin(), report.rows.end(), [](const auto& r) {
+    return r.predictor.find(", mean of ") != std::string::npos;
+  });
+  if (report.rows.size() < 2 || mean == report.rows.end()) return;
   const auto& prev = report.rows[0].score.rms_per_dim;
   const auto& ar = report.rows[1].score.rms_per_dim;
-  const auto& model = report.rows[mean_row].score.rms_per_dim;
+  const auto& model = mean->score.rms_per_dim;
   std::printf("\nper dimension, rms (normalised units): the previous frame, AR(n), %s\n",
-              report.rows[mean_row].predictor.c_str());
+              mean->predictor.c_str());
   std::printf("  %-28s %10s %10s %10s %10s\n", "dimension", "previous", "AR(n)", "model",
               "model/AR");
   for (std::size_t k = 0; k < model.size(); ++k) {

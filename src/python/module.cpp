@@ -419,6 +419,7 @@ py::dict epoch_dict(const RunEpoch& e) {
   d["rate_halvings"] = e.report.rate_halvings;
   d["rate_fraction"] = e.report.rate_fraction;
   d["halved_until"] = e.report.halved_until;
+  d["warning"] = divergence_warning(e.stage, e.report);
   d["checkpointed"] = e.checkpointed;
   d["validation"] = e.validated ? py::object(py::float_(e.validation)) : py::none();
   d["best_validation"] = e.validated ? py::object(py::float_(e.best_validation)) : py::none();

@@ -106,6 +106,17 @@ int TrainingConfig::halvings_in(int epoch, const std::vector<int>& rate_halved_a
   }));
 }
 
+std::string divergence_warning(const std::string& what, const EpochReport& r) {
+  if (r.repeats == 0) return {};
+  std::ostringstream text;
+  text << what << " epoch " << r.epoch << " diverged (NaN or Inf): training went back to the start "
+       << "of epoch " << r.repeated_from << " and on from there at half the learning rate";
+  if (r.halved_until > 0) text << " until epoch " << r.halved_until;
+  if (r.repeats > 1) text << " (" << r.repeats << " times)";
+  text << "; the run goes on at " << r.rate_fraction << " of the rate set";
+  return text.str();
+}
+
 CdWorkspace::CdWorkspace(Backend& be, const Model& model, std::int64_t r) : rows(r) {
   visible = be.alloc(r, model.visible_dim());
   if (model.order() > 0) past = be.alloc(r, model.order() * model.visible_dim());
