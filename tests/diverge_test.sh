@@ -5,7 +5,8 @@
 # the start of the epoch before a diverged one and on at half the rate, up to 3 times: a run at
 # 200x still stops, naming the halvings; at rates just past stable, runs finish with a warning
 # per diverged epoch and the model's info lists the halvings. With --halved-rate-epochs N the
-# warning names the last epoch at the halved rate (when inside the run) and the info says how long each halving held.
+# warning names the last epoch at the halved rate (when inside the run), the info says how long each halving held,
+# and its checkpoint resumes only with that span.
 set -u
 crbm=$1; work=$2
 rm -rf "$work"; mkdir -p "$work"
@@ -83,7 +84,7 @@ done
 # finishes or stops at the limit, as above.
 if [[ -n $earliest_lr ]]; then
   out="$work/w.crbm"
-  train "$earliest_lr" "$out" --halved-rate-epochs 2 > /dev/null 2> "$work/err_w"
+  train "$earliest_lr" "$out" --halved-rate-epochs 2 --checkpoint-every 1 > /dev/null 2> "$work/err_w"
   rc=$?
   cat "$work/err_w"
   grep -q "^crbm: warning: fcrbm epoch [0-9]* diverged" "$work/err_w" \
@@ -104,6 +105,21 @@ if [[ -n $earliest_lr ]]; then
   else
     grep -q "halved 3 times after divergences" "$work/err_w" \
       || { echo "FAIL: --halved-rate-epochs 2: exit $rc without the limit's message"; fail=1; }
+  fi
+  # Its last checkpoint (after the halvings) resumes only with the span it ran with: another one
+  # would change the rate of the epochs already run.
+  ckpt="$out.ckpt"
+  if [[ -s $ckpt ]] && head -c 65536 "$ckpt" | grep -aq '"crbm.training.rate_halved_at"'; then
+    head -c 65536 "$ckpt" | grep -aq '"crbm.training.halved_rate_epochs":"2"' \
+      || { echo "FAIL: the checkpoint does not record the halvings' span"; fail=1; }
+    train "$earliest_lr" "$work/w0.crbm" --resume "$ckpt" > /dev/null 2> "$work/err_w0"
+    rc=$?
+    [[ $rc == 1 ]] || { echo "FAIL: resumed with another span: exit code $rc, expected 1"; fail=1; }
+    grep -q "w.crbm.ckpt: the training state halved the learning rate after a divergence, from epochs\{0,1\} [0-9, ]*, for 2 epochs; resume with halved-rate epochs 2 (this run has 0)" "$work/err_w0" \
+      || { echo "FAIL: resumed with another span: no clear message"; cat "$work/err_w0"; fail=1; }
+    [[ ! -e $work/w0.crbm ]] || { echo "FAIL: resumed with another span: a model was written"; fail=1; }
+  else
+    echo "FAIL: --halved-rate-epochs 2 --checkpoint-every 1 left no checkpoint after a halving"; fail=1
   fi
 fi
 [[ $fail == 0 ]] && echo "divergence OK"

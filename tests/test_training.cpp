@@ -1003,6 +1003,31 @@ TEST_CASE("the repeats after a divergence have a limit, and checkpoints keep wha
       for (int e : kept) list += (list.empty() ? "" : ",") + std::to_string(e);
       CHECK(file.metadata.at("crbm.training.rate_halved_at") == list);
     }
+    // The halvings' span is recorded; with halvings, resuming with another span is refused
+    // (the rate of the epochs run would change), and without any, every span resumes.
+    CHECK(get_training_state(file, path).halved_rate_epochs == t.halved_rate_epochs);
+    CHECK(file.metadata.count("crbm.training.halved_rate_epochs") ==
+          (t.halved_rate_epochs > 0 ? 1u : 0u));
+    {
+      TrainingConfig other = t;
+      other.halved_rate_epochs = t.halved_rate_epochs == 0 ? 3 : 0;
+      ConditionalRbm m(be, c);
+      Trainer trainer(m, data, other);
+      if (kept.empty()) {
+        CHECK_NOTHROW(load_checkpoint(path, trainer));
+        CHECK(trainer.epoch() == at);
+      } else {
+        CHECK_THROWS_WITH(load_checkpoint(path, trainer),
+                          Catch::Contains("resume with halved-rate epochs " +
+                                          std::to_string(t.halved_rate_epochs) + " (this run has " +
+                                          std::to_string(other.halved_rate_epochs) + ")"));
+        CHECK(trainer.epoch() == 0);  // the trainer left at its start
+      }
+      SafetensorsFile f = file;
+      f.metadata["crbm.training.halved_rate_epochs"] = "-1";
+      CHECK_THROWS_WITH(get_training_state(f, "ckpt"),
+                        Catch::Contains("crbm.training.halved_rate_epochs must be 0 or more"));
+    }
     ConditionalRbm resumed(be, c);
     Trainer trainer(resumed, data, t);
     load_checkpoint(path, trainer);

@@ -126,6 +126,10 @@ struct TrainingState {
   /// learning_rate_scale times 2^-(the entries <= e; with TrainingConfig::halved_rate_epochs
   /// = W > 0, only the entries h with e < h + W): TrainingConfig::halvings_in.
   std::vector<int> rate_halved_at;
+  /// The TrainingConfig::halved_rate_epochs those halvings ran with (0: each for the rest of the
+  /// run; files without it were written so). Trainer::restore refuses another value when
+  /// rate_halved_at is not empty: it would change the rate of the epochs already run.
+  int halved_rate_epochs = 0;
   /// With divergence repeats: the start of the last epoch run (0-based epoch - 1), which a
   /// divergence in the next epoch goes back to: each parameter's value and increment (in units
   /// of the rate of the epoch before it, as `increments` are in units of the last epoch's), and

@@ -60,6 +60,8 @@ void put_training_state(SafetensorsFile& file, const TrainingState& state) {
     file.metadata["crbm.training.rate_halved_at"] =
         join_list(state.rate_halved_at, ",", [](int e) { return std::to_string(e); });
   }
+  if (state.halved_rate_epochs > 0)
+    file.metadata["crbm.training.halved_rate_epochs"] = std::to_string(state.halved_rate_epochs);
   if (!state.previous_values.empty()) {
     for (const auto& [prefix, list] : {std::pair{"previous.value.", &state.previous_values},
                                        std::pair{"previous.increment.", &state.previous_increments},
@@ -123,6 +125,15 @@ TrainingState get_training_state(const SafetensorsFile& file, const std::string&
                               std::to_string(state.epoch) + ") in order",
                           source, 0);
     }
+  }
+  // Files without it were written by a run whose halvings held to its end (or had none).
+  if (const std::string* span = find_meta(file, "crbm.training.halved_rate_epochs")) {
+    parse(*span, "crbm.training.halved_rate_epochs", "a whole number", source,
+          state.halved_rate_epochs,
+          [](const std::string& t, std::size_t* used) { return std::stoi(t, used); });
+    if (state.halved_rate_epochs < 0)
+      throw FormatError("crbm.training.halved_rate_epochs must be 0 or more, got " + *span, source,
+                        0);
   }
   // Files without them were written by a run that had not averaged (yet).
   if (const std::string* steps = find_meta(file, "crbm.training.averaged_steps")) {

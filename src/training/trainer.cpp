@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "crbm/error.hpp"
+#include "crbm/text.hpp"
 #include "crbm/training.hpp"
 
 namespace crbm {
@@ -618,6 +619,7 @@ TrainingState Trainer::state() const {
   state.averaged_steps = averaged_steps_;
   state.average_start = config_.average_start();
   state.rate_halved_at = rate_halved_at_;
+  state.halved_rate_epochs = config_.halved_rate_epochs;
   const EpochStart& previous = starts_[(epoch_ + 1) % 2];
   if (epoch_ > 0 && previous.epoch == epoch_ - 1) {
     const auto& params = model_.parameters();
@@ -652,6 +654,25 @@ void Trainer::restore(const TrainingState& state) {
   if (!(state.learning_rate_scale > 0) || !std::isfinite(state.learning_rate_scale)) {
     throw InvalidArgument("the training state's learning-rate scale must be positive, got " +
                           std::to_string(state.learning_rate_scale));
+  }
+  if (state.halved_rate_epochs < 0) {
+    throw InvalidArgument("the training state's halved-rate epochs must be >= 0, got " +
+                          std::to_string(state.halved_rate_epochs));
+  }
+  if (!state.rate_halved_at.empty() && state.halved_rate_epochs != config_.halved_rate_epochs) {
+    // Its halvings would hold for another number of epochs: the rate of epochs already run,
+    // and the units of the momentum carried over, would no longer be the run's.
+    const auto span = [](int w) {
+      return w == 0 ? std::string("for the rest of the run (0)")
+                    : "for " + std::to_string(w) + " epochs";
+    };
+    throw InvalidArgument(
+        std::string("the training state halved the learning rate after a divergence, from epoch") +
+        (state.rate_halved_at.size() > 1 ? "s " : " ") +
+        join_list(state.rate_halved_at, ", ", [](int e) { return std::to_string(e); }) + ", " +
+        span(state.halved_rate_epochs) + "; resume with halved-rate epochs " +
+        std::to_string(state.halved_rate_epochs) + " (this run has " +
+        std::to_string(config_.halved_rate_epochs) + ")");
   }
   auto& params = model_.parameters();
   // Per parameter, its entry in `list` (InvalidArgument when one is missing or misshapen).
