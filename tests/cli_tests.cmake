@@ -212,6 +212,18 @@ crbm_workflow_test(train_halved_rate_epochs_negative "" wf_data
 crbm_workflow_test(train_epochs_zero "" wf_data
   "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 0 -o ${WF}/never_epochs.crbm"
   -DEXPECT_RC=105 "-DEXPECT=--epochs: Value 0 must be more than 0" -DNO_FILE=${WF}/never_epochs.crbm)
+# Blends of two styles' takes: said on the way in and kept in the model's info; feature files
+# and models without labels are refused.
+crbm_workflow_test(train_blend_takes wf_blend wf_data
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --blend-takes -o ${WF}/blended.crbm"
+  -DEXPECT_RC=0 "-DEXPECT=blended takes: 10 sequences, [0-9]+ frames, each a pair of styles' takes phase-aligned and averaged, labelled halfway.*wrote .*blended.crbm")
+crbm_cli_test(cpu.workflow.train_blend_takes_kept "cpu;cli;workflow" -DPROGRAM=grep
+  "-DARGS=-a -o -E crbm.info.blend_takes.:.[0-9]+.sequences,.[0-9]+.frames ${WF}/blended.crbm"
+  -DEXPECT_RC=0 "-DEXPECT=crbm.info.blend_takes.:.10 sequences, [0-9]+ frames")
+set_tests_properties(cpu.workflow.train_blend_takes_kept PROPERTIES FIXTURES_REQUIRED wf_blend)
+crbm_workflow_test(train_blend_takes_crbm "" wf_data
+  "-DARGS=train --model crbm --data ${WF}/data --hidden 20 --order 3 --epochs 2 --blend-takes -o ${WF}/never_blended.crbm"
+  -DEXPECT_RC=1 "-DEXPECT=blended takes need a model with style labels \\(fcrbm, style-crbm, gated-crbm\\), not crbm" -DNO_FILE=${WF}/never_blended.crbm)
 crbm_workflow_test(train_root_children_heading "" wf_data
   "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --root-children heading -o ${WF}/heading.crbm"
   -DEXPECT_RC=0 "-DEXPECT=wrote .*heading.crbm")
@@ -258,6 +270,10 @@ crbm_cli_test(cpu.cli.train_root_velocity_features "cpu;cli"
   "-DARGS=train --model crbm --data ${FIXTURES}/cells.mat --epochs 1 --root-velocity foot -o ${CMAKE_CURRENT_BINARY_DIR}/never_foot_mat.crbm"
   -DEXPECT_RC=1 "-DEXPECT=the root velocity 'foot' is for BVH motion, not feature files"
   -DNO_FILE=${CMAKE_CURRENT_BINARY_DIR}/never_foot_mat.crbm)
+crbm_cli_test(cpu.cli.train_blend_takes_features "cpu;cli"
+  "-DARGS=train --model crbm --data ${FIXTURES}/cells.mat --epochs 1 --blend-takes -o ${CMAKE_CURRENT_BINARY_DIR}/never_blended_mat.crbm"
+  -DEXPECT_RC=1 "-DEXPECT=blended takes need BVH takes, not feature files"
+  -DNO_FILE=${CMAKE_CURRENT_BINARY_DIR}/never_blended_mat.crbm)
 crbm_cli_test(cpu.cli.train_root_past_noise_features "cpu;cli"
   "-DARGS=train --model crbm --data ${FIXTURES}/cells.mat --epochs 1 --root-past-noise 1 -o ${CMAKE_CURRENT_BINARY_DIR}/never_root_mat.crbm"
   -DEXPECT_RC=1 "-DEXPECT=the root's past noise needs BVH motion \\(a body root\\), not feature files"

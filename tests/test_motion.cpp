@@ -509,6 +509,101 @@ TEST_CASE("the synthetic gait set is deterministic and its styles differ", "[cor
   CHECK(levels == std::vector<std::string>{root + "height", root + "tilt_x", root + "tilt_z"});
 }
 
+TEST_CASE("blends of two styles' takes for training: phase-aligned gait cycles, labelled halfway",
+          "[core][motion][dataset]") {
+  // The synthetic walk's cadence is steady: its left foot comes down at even intervals.
+  const Motion walk = synthetic_gait(0, 300, 1);
+  const std::vector<std::int64_t> starts = gait_cycle_starts(walk);
+  REQUIRE(starts.size() >= 4);
+  const double period =
+      double(starts.back() - starts.front()) / static_cast<double>(starts.size() - 1);
+  for (std::size_t i = 0; i + 1 < starts.size(); ++i)
+    CHECK(std::fabs(double(starts[i + 1] - starts[i]) - period) <= 0.1 * period);
+  CHECK(period > 10);  // a gait cycle, not the contact detector's flicker
+  CHECK_THROWS_WITH(gait_cycle_starts(parse_bvh(kSmall, "small.bvh")),
+                    Catch::Contains("no joint is named like an ankle"));
+
+  // One take under two style names: its blend is its own frames from its first cycle start to
+  // its last, exactly, labelled halfway.
+  std::vector<Take> twice(2);
+  twice[0].name = "a.bvh";
+  twice[0].style = 0;
+  twice[0].motion = walk;
+  twice[1] = twice[0];
+  twice[1].name = "b.bvh";
+  twice[1].style = 1;
+  const MotionDataset same = make_motion_dataset(twice, {"a", "b"});
+  const std::vector<HostSequence> own = same.sequences();
+  const std::vector<HostSequence> one = same.blended_sequences(own);
+  REQUIRE(one.size() == 1);
+  CHECK(one[0].name == "blend a.bvh + b.bvh");
+  const std::int64_t d = own[0].dim;
+  CHECK(one[0].rows == starts.back() - starts.front());
+  CHECK(one[0].frames == std::vector<float>(own[0].frames.begin() + starts.front() * d,
+                                            own[0].frames.begin() + starts.back() * d));
+  CHECK(one[0].labels == std::vector<float>(static_cast<std::size_t>(2 * one[0].rows), 0.5f));
+
+  // Five styles, two takes each: one blend per pair, from the (p mod 2)-th takes, each cycle
+  // the rounded mean of the two takes' cycle lengths, and its ground speed between theirs.
+  const MotionDataset set = synthetic_gait_dataset(2, 240, 3);
+  const std::vector<HostSequence> seqs = set.sequences();
+  const std::vector<HostSequence> blends = set.blended_sequences(seqs);
+  REQUIRE(blends.size() == 10);
+  const FeaturePipeline& p = set.pipeline;
+  const std::string root = p.skeleton().joints[static_cast<std::size_t>(p.body_root())].name;
+  const auto raw_dim = [&](const std::string& name) {
+    const auto k = static_cast<std::size_t>(
+        std::find(p.raw_names().begin(), p.raw_names().end(), name) - p.raw_names().begin());
+    REQUIRE(k < p.raw_names().size());
+    return k;
+  };
+  const std::size_t forward = raw_dim(root + ".forward"), lateral = raw_dim(root + ".lateral");
+  const auto speed = [&](const HostSequence& q) {  // the root's mean ground move per frame
+    const std::vector<double> raw = p.denormalize(q.frames);
+    double sum = 0;
+    for (std::int64_t f = 0; f < q.rows; ++f) {
+      const std::size_t row = static_cast<std::size_t>(f) * p.raw_names().size();
+      sum += std::hypot(raw[row + forward], raw[row + lateral]);
+    }
+    return sum / static_cast<double>(q.rows);
+  };
+  std::size_t pair = 0;
+  for (int a = 0; a < 5; ++a) {
+    for (int b = a + 1; b < 5; ++b, ++pair) {
+      const std::size_t ia = static_cast<std::size_t>(2 * a) + pair % 2,
+                        ib = static_cast<std::size_t>(2 * b) + pair % 2;
+      INFO(set.takes[ia].name << " + " << set.takes[ib].name);
+      REQUIRE(set.takes[ia].style == a);
+      REQUIRE(set.takes[ib].style == b);
+      const HostSequence& s = blends[pair];
+      CHECK(s.name == "blend " + set.takes[ia].name + " + " + set.takes[ib].name);
+      const auto sa = gait_cycle_starts(set.takes[ia].motion),
+                 sb = gait_cycle_starts(set.takes[ib].motion);
+      std::int64_t rows = 0;
+      for (std::size_t c = 0; c + 1 < std::min(sa.size(), sb.size()); ++c)
+        rows += std::lround(0.5 * double(sa[c + 1] - sa[c]) + 0.5 * double(sb[c + 1] - sb[c]));
+      CHECK(s.rows == rows);
+      CHECK(s.frames.size() == static_cast<std::size_t>(s.rows * d));
+      REQUIRE(s.labels.size() == static_cast<std::size_t>(s.rows * 5));
+      for (std::int64_t f = 0; f < s.rows; f += 17) {
+        for (int l = 0; l < 5; ++l)
+          CHECK(s.labels[static_cast<std::size_t>(f * 5 + l)] == (l == a || l == b ? 0.5f : 0.0f));
+      }
+      const double va = speed(seqs[ia]), vb = speed(seqs[ib]), v = speed(s);
+      INFO("speeds " << va << ", " << vb << ", blend " << v);
+      if (std::fabs(va - vb) > 0.2 * std::max(std::fabs(va), std::fabs(vb))) {
+        const double at = (v - va) / (vb - va);
+        CHECK(at > 0.25);
+        CHECK(at < 0.75);
+      }
+    }
+  }
+  CHECK_THROWS_WITH(set.blended_sequences({seqs[0]}), Catch::Contains("1 sequences for 10 takes"));
+  std::vector<Take> alone(1, twice[0]);
+  CHECK_THROWS_WITH(make_motion_dataset(alone, {"a"}).blended_sequences(own),
+                    Catch::Contains("at least two styles"));
+}
+
 TEST_CASE("datasets: labels from labels.csv, JSON, a pattern or given, and balancing",
           "[core][motion][dataset]") {
   const test::TempDir tmp("dataset");

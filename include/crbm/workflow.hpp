@@ -60,6 +60,12 @@ struct CRBM_API TrainingRunOptions {
   RolloutLevels rollout_levels;
   /// Repeat takes of rarer styles so that every style trains on about as many frames.
   bool balance = true;
+  /// Train on 50/50 blends of two styles' takes too: one phase-aligned blend per pair of
+  /// styles (MotionDataset::blended_sequences), labelled halfway between the two, its frames
+  /// added once each after the (balanced) takes' frames. The pipeline, the AR(n) fit and the
+  /// seed histories stay the takes' own. BVH data with two or more styles and a model with
+  /// labels only. Info key "blend_takes" (how many blends and frames).
+  bool blend_takes = false;
   /// The unfactored autoregressive weights (and the visible biases) start at the AR(n)
   /// least-squares fit of the data: crbm, style-crbm, gated-crbm, and fcrbm with
   /// "linear_autoregression"; a new model only.
@@ -93,7 +99,7 @@ struct CRBM_API TrainingRunOptions {
 ///   - of TrainingConfig: epochs, batch_size, cd_steps, weight_decay, momentum, momentum_delay,
 ///     past_noise, learning_rate_scale, rate_decay_epochs, final_rate_fraction, average_epochs,
 ///     divergence_retries, halved_rate_epochs, chain_start (data or previous-frame), seed;
-///   - of the run: balance, ar_init (random or least-squares), root_past_noise,
+///   - of the run: balance, blend_takes, ar_init (random or least-squares), root_past_noise,
 ///     root_level_noise, rollout_levels, rollout_fraction, rollout_every, resume, checkpoint,
 ///     checkpoint_every, validate_every, early_stop, patience;
 ///   - of the data, into `source` (InvalidArgument without one): feature_scale, root_velocity,

@@ -111,7 +111,7 @@ class Training:
                  root_past_noise=None, root_level_noise=None, rollout_levels=0, rollout_fraction=None,
                  rollout_every=0, learning_rate_scale=None, rate_decay_epochs=None, final_rate_fraction=None,
                  average_epochs=None, divergence_retries=None, halved_rate_epochs=None, chain_start=None,
-                 seed=1, balance=True,
+                 seed=1, balance=True, blend_takes=False,
                  ar_init="random", resume=None, checkpoint=None, checkpoint_every=0,
                  validation=None, validate_every=5, early_stop=False, patience=0, hyperparameters=None,
                  **model_keywords):
@@ -121,7 +121,7 @@ class Training:
                   "final_rate_fraction": final_rate_fraction, "average_epochs": average_epochs,
                   "divergence_retries": divergence_retries, "halved_rate_epochs": halved_rate_epochs,
                   "chain_start": chain_start, "seed": seed}
-        run = {"balance": bool(balance), "ar_init": ar_init, "resume": _os.fspath(resume) if resume else "",
+        run = {"balance": bool(balance), "blend_takes": bool(blend_takes), "ar_init": ar_init, "resume": _os.fspath(resume) if resume else "",
                "checkpoint": _os.fspath(checkpoint) if checkpoint else "", "checkpoint_every": int(checkpoint_every),
                "validation": validation, "validate_every": int(validate_every), "early_stop": bool(early_stop),
                "patience": int(patience),
@@ -231,7 +231,8 @@ def train(data, model="fcrbm", *, callback=None, progress=None, **options):
     epoch before and on at half the learning rate, kept from then on, at most this many times: 3;
     0 raises TrainingDiverged at once), halved_rate_epochs (the halved rate holds for this many
     epochs and then the rate returns; None or 0: the rest of the run), chain_start ("data" or "previous-frame"), seed. Run
-    settings: balance, ar_init ("random" or "least-squares"), resume (a checkpoint), checkpoint and
+    settings: balance, blend_takes (train on a 50/50 blend of phase-aligned takes per pair of styles
+    too, labelled halfway: docs/motion.md), ar_init ("random" or "least-squares"), resume (a checkpoint), checkpoint and
     checkpoint_every, validation (a Dataset loaded with like=), validate_every, early_stop, patience,
     backend. Anything else is a hyperparameter of the model.
 

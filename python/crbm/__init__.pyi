@@ -115,6 +115,7 @@ class Dataset:
     def motions(self) -> List[Motion]: ...
     @property
     def pipeline(self) -> Optional[FeaturePipeline]: ...
+    def blends(self) -> List[Tuple[str, npt.NDArray[np.float32], npt.NDArray[np.float32]]]: ...
     def __len__(self) -> int: ...
 
 def load_data(paths: Sequence[_Path], *, labels: str = "", label_pattern: str = "",
@@ -220,10 +221,12 @@ class Training(Iterator[EpochReport]):
                  cd_steps: Optional[int] = None, weight_decay: Optional[float] = None, momentum: Optional[float] = None,
                  momentum_delay: Optional[int] = None, past_noise: Optional[float] = None,
                  root_past_noise: Optional[float] = None, root_level_noise: Optional[float] = None,
+                 rollout_levels: int = 0, rollout_fraction: Optional[float] = None, rollout_every: int = 0,
                  learning_rate_scale: Optional[float] = None, rate_decay_epochs: Optional[int] = None,
                  final_rate_fraction: Optional[float] = None, average_epochs: Optional[int] = None,
+                 divergence_retries: Optional[int] = None, halved_rate_epochs: Optional[int] = None,
                  chain_start: Optional[str] = None, seed: int = 1,
-                 balance: bool = True, ar_init: str = "random", resume: Optional[_Path] = None,
+                 balance: bool = True, blend_takes: bool = False, ar_init: str = "random", resume: Optional[_Path] = None,
                  checkpoint: Optional[_Path] = None, checkpoint_every: int = 0, validation: Optional[Dataset] = None,
                  validate_every: int = 5, early_stop: bool = False, patience: int = 0,
                  hyperparameters: Optional[Mapping[str, Any]] = None, **model_keywords: Any) -> None: ...

@@ -58,6 +58,7 @@ struct TrainOptions {
   int checkpoint_every = 0;
   std::string resume;
   bool no_balance = false;
+  bool blend_takes = false;
   std::string output;
   bool json = false;
   bool quiet = false;

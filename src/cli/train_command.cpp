@@ -31,6 +31,7 @@ int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions&
   ro.hyperparameters = model_hyperparameters(mo);
   ro.config = training_config(mo.type, to);
   ro.balance = !to.no_balance;
+  ro.blend_takes = to.blend_takes;            // TrainingRun checks the data and the model
   ro.root_past_noise = to.root_past_noise;    // TrainingRun checks it
   ro.root_level_noise = to.root_level_noise;  // TrainingRun checks it
   ro.rollout_levels.frames = to.rollout_levels;
@@ -83,6 +84,10 @@ int run_train(const ModelOptions& mo, const TrainOptions& to, const DataOptions&
                   "%d frames, whose root level errors shift the true pasts of extra rows",
                   r.every, r.from + 1, r.fraction, r.frames);
     progress.note(line);
+  }
+  if (ro.blend_takes) {
+    progress.note("blended takes: " + run.bundle().info.at("blend_takes") +
+                  ", each a pair of styles' takes phase-aligned and averaged, labelled halfway");
   }
   if (const ValidationMonitor* monitor = run.validation()) {
     progress.note("validation: " + std::to_string(monitor->frames()) +
@@ -280,6 +285,9 @@ Runner add_train_command(CLI::App& app, std::string& backend_name) {
       ->check(NonNegative);
   train->add_option("--resume", to->resume, "Continue from a checkpoint")->check(CLI::ExistingFile);
   train->add_flag("--no-balance", to->no_balance, "Do not repeat takes of rarer styles");
+  train->add_flag("--blend-takes", to->blend_takes,
+                  "BVH, models with labels: train on a 50/50 blend of phase-aligned takes per "
+                  "pair of styles too, labelled halfway between the two");
   train->add_option(
       "--validate", to->validate,
       "Held-out data (as --data) scored every --validate-every epochs: one-step prediction");

@@ -1,6 +1,8 @@
 #include "crbm/motion/dataset.hpp"
 
 #include <algorithm>
+#include <cctype>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -10,6 +12,7 @@
 
 #include "crbm/error.hpp"
 #include "crbm/files.hpp"
+#include "crbm/motion/kinematics.hpp"
 #include "crbm/text.hpp"
 
 namespace crbm {
@@ -99,6 +102,105 @@ std::vector<HostSequence> MotionDataset::sequences() const {
         s.labels[static_cast<std::size_t>(f * s.label_dim + t.style)] = 1.0f;
     }
     out.push_back(std::move(s));
+  }
+  return out;
+}
+
+std::vector<std::int64_t> gait_cycle_starts(const Motion& motion) {
+  if (motion.frames < 2) throw InvalidArgument("gait cycles: the clip has fewer than 2 frames");
+  // The first joint named like an ankle, as the foot clean-up finds its legs' (its first leg's).
+  const auto& joints_of = motion.skeleton.joints;
+  const auto named_like_ankle = [](std::string n) {
+    for (char& c : n) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return n.find("foot") != std::string::npos || n.find("ankle") != std::string::npos;
+  };
+  const auto found = std::find_if(joints_of.begin(), joints_of.end(), [&](const Joint& j) {
+    return !j.end_site && named_like_ankle(j.name);
+  });
+  if (found == joints_of.end()) {
+    throw InvalidArgument(
+        "gait cycles are found by a foot, and no joint is named like an ankle (Foot, Ankle): " +
+        join_list(joints_of, ", ", [](const Joint& j) { return j.name; }));
+  }
+  const int ankle = static_cast<int>(found - joints_of.begin());
+  const std::vector<double> pos = world_positions(motion);
+  const BodyFrame body =
+      body_frame(motion, pos, FeaturePipeline::choose_body_root(motion), {ankle});
+  const std::size_t joints = motion.skeleton.joints.size();
+  std::vector<double> height(static_cast<std::size_t>(motion.frames));
+  for (std::size_t f = 0; f < height.size(); ++f)
+    height[f] = body.up_sign * pos[(f * joints + static_cast<std::size_t>(ankle)) * 3 +
+                                   static_cast<std::size_t>(body.up_axis)];
+  const auto [lo, hi] = std::minmax_element(height.begin(), height.end());
+  const double low = *lo + 0.2 * (*hi - *lo);
+  const auto run =
+      static_cast<std::int64_t>(std::max(1.0, std::round(1.0 / 6.0 / motion.frame_time)));
+  std::vector<std::int64_t> out;
+  std::int64_t count = 0;
+  for (std::int64_t f = 0; f < motion.frames; ++f) {
+    count = height[static_cast<std::size_t>(f)] <= low ? count + 1 : 0;
+    if (count == run) out.push_back(f - run + 1);
+  }
+  return out;
+}
+
+std::vector<HostSequence> MotionDataset::blended_sequences(
+    const std::vector<HostSequence>& sequences) const {
+  if (styles.size() < 2) throw InvalidArgument("blended takes need at least two styles");
+  if (sequences.size() != takes.size()) {
+    throw InvalidArgument("blended_sequences: " + std::to_string(sequences.size()) +
+                          " sequences for " + std::to_string(takes.size()) + " takes");
+  }
+  const std::size_t n_styles = styles.size();
+  std::vector<std::vector<std::size_t>> of(n_styles);
+  for (std::size_t i = 0; i < takes.size(); ++i)
+    if (takes[i].style >= 0) of[static_cast<std::size_t>(takes[i].style)].push_back(i);
+  const int k = pipeline.downsample_factor();
+  std::vector<HostSequence> out;
+  std::size_t pair = 0;
+  for (std::size_t a = 0; a < n_styles; ++a) {
+    for (std::size_t b = a + 1; b < n_styles; ++b, ++pair) {
+      if (of[a].empty() || of[b].empty()) continue;
+      const std::size_t ia = of[a][pair % of[a].size()], ib = of[b][pair % of[b].size()];
+      const std::vector<std::int64_t> sa = gait_cycle_starts(downsample(takes[ia].motion, k));
+      const std::vector<std::int64_t> sb = gait_cycle_starts(downsample(takes[ib].motion, k));
+      const HostSequence& A = sequences[ia];
+      const HostSequence& B = sequences[ib];
+      const std::int64_t d = A.dim;
+      HostSequence s;
+      s.dim = d;
+      s.label_dim = static_cast<std::int64_t>(n_styles);
+      s.name = "blend " + takes[ia].name + " + " + takes[ib].name;
+      // Frame x of a sequence (a fractional frame: between its two neighbours), into `row`.
+      const auto frame_at = [d](const HostSequence& q, double x, std::vector<double>& row) {
+        const auto f0 = static_cast<std::int64_t>(std::floor(x));
+        const std::int64_t f1 = std::min(f0 + 1, q.rows - 1);
+        const double u = x - static_cast<double>(f0);
+        for (std::int64_t c = 0; c < d; ++c) {
+          row[static_cast<std::size_t>(c)] =
+              (1 - u) * q.frames[static_cast<std::size_t>(f0 * d + c)] +
+              u * q.frames[static_cast<std::size_t>(f1 * d + c)];
+        }
+      };
+      std::vector<double> ra(static_cast<std::size_t>(d)), rb(static_cast<std::size_t>(d));
+      const std::size_t starts = std::min(sa.size(), sb.size());
+      for (std::size_t c = 0; c + 1 < starts; ++c) {
+        const auto na = static_cast<double>(sa[c + 1] - sa[c]),
+                   nb = static_cast<double>(sb[c + 1] - sb[c]);
+        const auto length = static_cast<std::int64_t>(std::lround(0.5 * na + 0.5 * nb));
+        for (std::int64_t u = 0; u < length; ++u) {
+          const double phase = static_cast<double>(u) / static_cast<double>(length);
+          frame_at(A, static_cast<double>(sa[c]) + phase * na, ra);
+          frame_at(B, static_cast<double>(sb[c]) + phase * nb, rb);
+          for (std::size_t q = 0; q < ra.size(); ++q)
+            s.frames.push_back(static_cast<float>(0.5 * ra[q] + 0.5 * rb[q]));
+          for (std::size_t l = 0; l < n_styles; ++l)
+            s.labels.push_back(l == a || l == b ? 0.5f : 0.0f);
+          ++s.rows;
+        }
+      }
+      if (s.rows > 0) out.push_back(std::move(s));
+    }
   }
   return out;
 }

@@ -744,6 +744,23 @@ PYBIND11_MODULE(_crbm, m) {
             return out;
           },
           "The normalised features of every sequence, each a (frames, dim) float32 array.")
+      .def(
+          "blends",
+          [](const TrainingData& d) {
+            if (!d.motion) throw InvalidArgument("blended takes need BVH takes, not feature files");
+            std::vector<HostSequence> blends;
+            {
+              py::gil_scoped_release nogil;
+              blends = d.dataset.blended_sequences(d.sequences);
+            }
+            py::list out;
+            for (const auto& s : blends)
+              out.append(py::make_tuple(s.name, to_array(s.frames, s.rows, s.dim),
+                                        to_array(s.labels, s.rows, s.label_dim)));
+            return out;
+          },
+          "The blends of two styles' takes that train(blend_takes=True) adds (docs/motion.md): "
+          "per pair of styles (name, (frames, dim) float32 features, (frames, styles) labels).")
       .def_property_readonly(
           "dim",
           [](const TrainingData& d) { return d.sequences.empty() ? 0 : d.sequences.front().dim; },

@@ -269,6 +269,46 @@ TrainingRun::TrainingRun(Backend& be, const TrainingData& data, TrainingRunOptio
   }
   // Seed histories now, so that checkpoints can generate too.
   b.seeds = seed_histories(data.sequences, data.sequence_styles(), b.history_frames());
+  // The frames CD trains on (empty: every frame with a full history): the takes', with rarer
+  // styles repeated, then the blends of two styles' takes, once each, after them.
+  std::vector<std::int32_t> train_frames;
+  if (!b.dbn && !data.styles.empty() && o.balance && data.motion)
+    train_frames = data.dataset.balanced_frames(m.sequences, b.model->order());
+  if (o.blend_takes) {
+    if (!data.motion) throw InvalidArgument("blended takes need BVH takes, not feature files");
+    if (b.dbn || b.label_dim() == 0) {
+      throw InvalidArgument(
+          "blended takes need a model with style labels (fcrbm, style-crbm, "
+          "gated-crbm), not " +
+          o.type);
+    }
+    const int order = b.model->order();
+    std::int64_t start = 0, frames = 0, count = 0;
+    const bool every_frame = train_frames.empty();  // the takes' frames once, as empty would say
+    for (const auto& s : m.sequences) {
+      if (every_frame) {
+        for (std::int64_t t = order; t < s.rows; ++t)
+          train_frames.push_back(static_cast<std::int32_t>(start + t));
+      }
+      start += s.rows;
+    }
+    for (HostSequence& s : data.dataset.blended_sequences(m.sequences)) {
+      if (s.rows <= order) continue;  // no frame with a full history
+      for (std::int64_t t = order; t < s.rows; ++t)
+        train_frames.push_back(static_cast<std::int32_t>(start + t));
+      start += s.rows;
+      frames += s.rows;
+      ++count;
+      m.sequences.push_back(std::move(s));
+    }
+    if (count == 0) {
+      throw InvalidArgument(
+          "blended takes: no pair of styles has takes with a gait cycle in common longer than "
+          "the model's history");
+    }
+    b.info["blend_takes"] =
+        std::to_string(count) + " sequences, " + std::to_string(frames) + " frames";
+  }
   m.device = upload_sequences(be, m.sequences);
   if (o.validation) {
     const TrainingData& v = *o.validation;
@@ -321,9 +361,7 @@ TrainingRun::TrainingRun(Backend& be, const TrainingData& data, TrainingRunOptio
   if (b.dbn) {
     m.dbn_trainer = std::make_unique<DbnTrainer>(*b.dbn, m.device, o.config);
   } else {
-    std::vector<std::int32_t> frames;
-    if (!data.styles.empty() && o.balance && data.motion)
-      frames = data.dataset.balanced_frames(m.sequences, b.model->order());
+    std::vector<std::int32_t> frames = std::move(train_frames);
     m.trainer = std::make_unique<Trainer>(*b.model, m.device, o.config, frames);
     if (!o.resume.empty()) {
       try {

@@ -90,6 +90,7 @@ const std::map<std::string, Setter<TrainingRunOptions>>& run_setters() {
        }},
       // TrainingRunOptions
       {"balance", [](auto& o, auto& n, auto& v) { o.balance = flag(n, v); }},
+      {"blend_takes", [](auto& o, auto& n, auto& v) { o.blend_takes = flag(n, v); }},
       {"ar_init",
        [](auto& o, auto& n, auto& v) {
          if (v != "random" && v != "least-squares") bad_value(n, v, "random or least-squares");

@@ -2,6 +2,7 @@
 # released while the device works, and Ctrl-C stopping after the current epoch.
 import inspect
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -108,6 +109,36 @@ def test_root_level_noise(gaits, backend_name):
     dbn = crbm.train(gaits, "cdbn", epochs=1, root_level_noise=0.3, backend=backend_name, progress=False,
                      hyperparameters=SMALL_DBN)
     assert dbn.info["root_level_noise"] == "0.3"
+
+
+def test_blend_takes(gaits, backend_name):
+    """Blends of two styles' takes: one per pair of styles, their frames trained after the takes'."""
+    base_reports, reports = [], []
+    base = crbm.train(gaits, "fcrbm", epochs=2, backend=backend_name, progress=False,
+                      callback=base_reports.append, **SMALL)
+    blended = crbm.train(gaits, "fcrbm", epochs=2, blend_takes=True, backend=backend_name, progress=False,
+                         callback=reports.append, **SMALL)
+    count, frames = map(int, re.fullmatch(r"(\d+) sequences, (\d+) frames", blended.info["blend_takes"]).groups())
+    styles = len(gaits.styles)
+    assert count == styles * (styles - 1) // 2 and "blend_takes" not in base.info
+    # The same blends, as the dataset gives them: halfway labels on the named takes' styles.
+    blends = gaits.blends()
+    assert len(blends) == count and sum(len(f) for _, f, _ in blends) == frames
+    style_of = dict(zip(gaits.takes, gaits.sequence_styles))
+    for name, features, labels in blends:
+        a, b = name[len("blend "):].split(" + ")
+        assert features.shape == (len(labels), gaits.dim) and labels.shape[1] == styles
+        expected = np.zeros(styles, dtype=np.float32)
+        expected[[gaits.styles.index(style_of[a]), gaits.styles.index(style_of[b])]] = 0.5
+        np.testing.assert_array_equal(labels, np.tile(expected, (len(labels), 1)))
+    # Each blend trains its frames that have the model's history (order 3), once.
+    assert reports[0]["frames"] == base_reports[0]["frames"] + frames - count * SMALL["order"]
+    assert any(not np.allclose(blended.parameters()[n], v) for n, v in base.parameters().items())
+    again = crbm.train(gaits, "fcrbm", epochs=2, blend_takes=True, backend=backend_name, progress=False, **SMALL)
+    for name, value in blended.parameters().items():  # one seed, one run
+        np.testing.assert_array_equal(again.parameters()[name], value)
+    with pytest.raises(crbm.InvalidArgument, match=r"need a model with style labels .*, not crbm"):
+        crbm.train(gaits, "crbm", epochs=1, hidden=16, blend_takes=True, backend=backend_name, progress=False)
 
 
 def test_rollout_levels(gaits, backend_name):

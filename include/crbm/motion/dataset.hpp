@@ -59,6 +59,18 @@ struct CRBM_API MotionDataset {
   /// styles are repeated so that every style has about as many frames as the largest.
   std::vector<std::int32_t> balanced_frames(const std::vector<HostSequence>& sequences,
                                             int order) const;
+  /// Blends of two styles' takes for training (TrainingRunOptions::blend_takes, docs/motion.md):
+  /// for the p-th pair of styles a < b (p counted from 0 in style order), the (p mod n_a)-th take
+  /// of style a and the (p mod n_b)-th of style b (n_s: the takes of style s, in dataset
+  /// order), each cut into gait cycles at gait_cycle_starts (of the downsampled take). Their
+  /// i-th cycles are resampled to the rounded mean of the two lengths, by linear interpolation
+  /// between neighbouring frames of `sequences` (this dataset's sequences(), one per take), and
+  /// averaged with equal weights; every frame is labelled 1/2 a + 1/2 b. One sequence per pair
+  /// with at least one cycle in common (named "blend A + B" by the takes' names); the rest are
+  /// left out. Velocities and turns are per frame, so the blend moves at the mean of the two
+  /// takes' speeds at each phase. InvalidArgument without styles or with another number of
+  /// sequences than takes; gait_cycle_starts' errors for a skeleton without legs.
+  std::vector<HostSequence> blended_sequences(const std::vector<HostSequence>& sequences) const;
   /// Frames per style (after downsampling).
   std::vector<std::int64_t> frames_per_style() const;
   /// Splits by take: the takes for which `held_out` is true form the second dataset. Both keep
@@ -66,6 +78,13 @@ struct CRBM_API MotionDataset {
   std::pair<MotionDataset, MotionDataset> split(
       const std::function<bool(const Take&)>& held_out) const;
 };
+
+/// Where a take's gait cycles begin: the first frame of every stretch of at least 1/6 s (5
+/// frames at 30 fps) during which the first joint named like an ankle ("foot" or "ankle" in any
+/// case; the foot clean-up's first leg) is in the lowest fifth of its height range over the
+/// clip, i.e. where that foot comes down. Heights along the body's up axis (body_frame).
+/// InvalidArgument, listing the joints, when none is named so, and for fewer than 2 frames.
+CRBM_API std::vector<std::int64_t> gait_cycle_starts(const Motion& motion);
 
 /// Parses a labels.csv (a header with columns `file` and `style`, then one row per file) into
 /// file name -> style. FormatError with `source` and line on a missing column or a short row.
