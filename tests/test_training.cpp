@@ -1112,6 +1112,7 @@ TEST_CASE("training settings by name: each lands in its field, bad values name t
                                                                   {"seed", "18446744073"},
                                                                   {"chain_start", "previous-frame"},
                                                                   {"balance", "false"},
+                                                                  {"blend_takes", "1"},
                                                                   {"ar_init", "least-squares"},
                                                                   {"root_past_noise", "0.6"},
                                                                   {"rollout_levels", "120"},
@@ -1133,6 +1134,7 @@ TEST_CASE("training settings by name: each lands in its field, bad values name t
   CHECK(o.config.seed == 18446744073ULL);
   CHECK(o.config.chain_start == ChainStart::kPreviousFrame);
   CHECK_FALSE(o.balance);
+  CHECK(o.blend_takes);
   CHECK(o.ar_init_least_squares);
   REQUIRE(o.root_past_noise);
   CHECK(*o.root_past_noise == 0.6f);
@@ -1174,6 +1176,7 @@ TEST_CASE("training settings by name: each lands in its field, bad values name t
     CHECK(big.config.seed == 18446744073709551615ULL);
   }
   refused("balance", "maybe", &d, "is not a bool");
+  refused("blend_takes", "2", &d, "is not a bool");
   refused("ar_init", "zeros", &d, "is not random or least-squares");
   refused("chain_start", "middle", &d, "middle");
   refused("feature_scale", "metric", &d, "metric");
