@@ -63,8 +63,9 @@ struct CRBM_API TrainingRunOptions {
   /// Train on 50/50 blends of two styles' takes too: one phase-aligned blend per pair of
   /// styles (MotionDataset::blended_sequences), labelled halfway between the two, its frames
   /// added once each after the (balanced) takes' frames. The pipeline, the AR(n) fit and the
-  /// seed histories stay the takes' own. BVH data with two or more styles and a model with
-  /// labels only. Info key "blend_takes" (how many blends and frames).
+  /// seed histories stay the takes' own; rollout levels (above) start in the blends too, as in
+  /// any training sequence. BVH data with two or more styles and a model with labels only. Info
+  /// key "blend_takes" (how many blends and frames).
   bool blend_takes = false;
   /// The unfactored autoregressive weights (and the visible biases) start at the AR(n)
   /// least-squares fit of the data: crbm, style-crbm, gated-crbm, and fcrbm with
