@@ -68,8 +68,8 @@ struct CRBM_API MotionDataset {
   /// averaged with equal weights; every frame is labelled 1/2 a + 1/2 b. One sequence per pair
   /// with at least one cycle in common (named "blend A + B" by the takes' names); the rest are
   /// left out. Velocities and turns are per frame, so the blend moves at the mean of the two
-  /// takes' speeds at each phase. InvalidArgument without styles or with another number of
-  /// sequences than takes; gait_cycle_starts' errors for a skeleton without legs.
+  /// takes' speeds at each phase. InvalidArgument with fewer than two styles or another number
+  /// of sequences than takes, and gait_cycle_starts' (no joint named like an ankle).
   std::vector<HostSequence> blended_sequences(const std::vector<HostSequence>& sequences) const;
   /// Frames per style (after downsampling).
   std::vector<std::int64_t> frames_per_style() const;
