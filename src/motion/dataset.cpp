@@ -1,7 +1,6 @@
 #include "crbm/motion/dataset.hpp"
 
 #include <algorithm>
-#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -12,6 +11,7 @@
 
 #include "crbm/error.hpp"
 #include "crbm/files.hpp"
+#include "crbm/motion/foot_cleanup.hpp"
 #include "crbm/motion/kinematics.hpp"
 #include "crbm/text.hpp"
 
@@ -110,10 +110,6 @@ std::vector<std::int64_t> gait_cycle_starts(const Motion& motion) {
   if (motion.frames < 2) throw InvalidArgument("gait cycles: the clip has fewer than 2 frames");
   // The first joint named like an ankle, as the foot clean-up finds its legs' (its first leg's).
   const auto& joints_of = motion.skeleton.joints;
-  const auto named_like_ankle = [](std::string n) {
-    for (char& c : n) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-    return n.find("foot") != std::string::npos || n.find("ankle") != std::string::npos;
-  };
   const auto found = std::find_if(joints_of.begin(), joints_of.end(), [&](const Joint& j) {
     return !j.end_site && named_like_ankle(j.name);
   });

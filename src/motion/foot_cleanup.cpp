@@ -21,11 +21,6 @@ std::string lower(std::string s) {
   return s;
 }
 
-bool named_like_ankle(const std::string& name) {
-  const std::string n = lower(name);
-  return n.find("foot") != std::string::npos || n.find("ankle") != std::string::npos;
-}
-
 Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
 Vec3 add(const Vec3& a, const Vec3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
 Vec3 scale(const Vec3& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
@@ -97,6 +92,11 @@ double smoothstep(double x) {
 }
 
 }  // namespace
+
+bool named_like_ankle(const std::string& name) {
+  const std::string n = lower(name);
+  return n.find("foot") != std::string::npos || n.find("ankle") != std::string::npos;
+}
 
 std::vector<CleanedLeg> cleanup_legs(const Skeleton& skeleton,
                                      const std::vector<std::string>& ankles) {

@@ -36,6 +36,11 @@ std::vector<std::string> TrainingData::sequence_styles() const {
   return out;
 }
 
+std::vector<HostSequence> TrainingData::blends() const {
+  if (!motion) throw InvalidArgument("blended takes need BVH takes, not feature files");
+  return dataset.blended_sequences(sequences);
+}
+
 TrainingData TrainingData::from_dataset(MotionDataset dataset) {
   TrainingData out;
   out.motion = true;

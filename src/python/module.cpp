@@ -747,11 +747,10 @@ PYBIND11_MODULE(_crbm, m) {
       .def(
           "blends",
           [](const TrainingData& d) {
-            if (!d.motion) throw InvalidArgument("blended takes need BVH takes, not feature files");
             std::vector<HostSequence> blends;
             {
               py::gil_scoped_release nogil;
-              blends = d.dataset.blended_sequences(d.sequences);
+              blends = d.blends();
             }
             py::list out;
             for (const auto& s : blends)

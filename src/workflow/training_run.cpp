@@ -275,7 +275,7 @@ TrainingRun::TrainingRun(Backend& be, const TrainingData& data, TrainingRunOptio
   if (!b.dbn && !data.styles.empty() && o.balance && data.motion)
     train_frames = data.dataset.balanced_frames(m.sequences, b.model->order());
   if (o.blend_takes) {
-    if (!data.motion) throw InvalidArgument("blended takes need BVH takes, not feature files");
+    std::vector<HostSequence> blends = data.blends();  // refuses feature files
     if (b.dbn || b.label_dim() == 0) {
       throw InvalidArgument(
           "blended takes need a model with style labels (fcrbm, style-crbm, "
@@ -284,19 +284,20 @@ TrainingRun::TrainingRun(Backend& be, const TrainingData& data, TrainingRunOptio
     }
     const int order = b.model->order();
     std::int64_t start = 0, frames = 0, count = 0;
-    const bool every_frame = train_frames.empty();  // the takes' frames once, as empty would say
-    for (const auto& s : m.sequences) {
-      if (every_frame) {
-        for (std::int64_t t = order; t < s.rows; ++t)
-          train_frames.push_back(static_cast<std::int32_t>(start + t));
-      }
-      start += s.rows;
-    }
-    for (HostSequence& s : data.dataset.blended_sequences(m.sequences)) {
-      if (s.rows <= order) continue;  // no frame with a full history
+    // A sequence's frames with a full history, at `start` in the concatenation.
+    const auto add_frames = [&](const HostSequence& s) {
       for (std::int64_t t = order; t < s.rows; ++t)
         train_frames.push_back(static_cast<std::int32_t>(start + t));
       start += s.rows;
+    };
+    if (train_frames.empty()) {  // the takes' frames once, as an empty list would say
+      for (const auto& s : m.sequences) add_frames(s);
+    } else {
+      for (const auto& s : m.sequences) start += s.rows;
+    }
+    for (HostSequence& s : blends) {
+      if (s.rows <= order) continue;  // no frame with a full history
+      add_frames(s);
       frames += s.rows;
       ++count;
       m.sequences.push_back(std::move(s));

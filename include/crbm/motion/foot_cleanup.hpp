@@ -62,6 +62,9 @@ struct FootCleanupReport {
   std::int64_t frames_changed = 0;
 };
 
+/// Whether a joint's name says it is an ankle: it holds "foot" or "ankle" (any case). The
+/// clean-up's legs and the gait cycles of training blends (gait_cycle_starts) find ankles so.
+CRBM_API bool named_like_ankle(const std::string& name);
 /// The legs the clean-up would use (hip, knee, ankle, toe; no contacts). InvalidArgument for a
 /// name that is not a joint, a joint without a parent, grandparent and child, or no leg found
 /// (listing the joints), and for a hip, knee or ankle without three rotation channels.

@@ -46,6 +46,9 @@ struct CRBM_API TrainingData {
   std::vector<std::string> styles;
   /// The style name of each sequence (empty when the data is unlabelled).
   std::vector<std::string> sequence_styles() const;
+  /// The blends of two styles' takes (MotionDataset::blended_sequences of `sequences`);
+  /// InvalidArgument for feature files.
+  std::vector<HostSequence> blends() const;
   /// From takes already in memory (e.g. synthetic_gait_dataset).
   static TrainingData from_dataset(MotionDataset dataset);
 };
