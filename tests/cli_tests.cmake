@@ -215,8 +215,20 @@ crbm_workflow_test(train_epochs_zero "" wf_data
 # Blends of two styles' takes: said on the way in and kept in the model's info; feature files
 # and models without labels are refused.
 crbm_workflow_test(train_blend_takes wf_blend wf_data
-  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --blend-takes -o ${WF}/blended.crbm"
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 2 --blend-takes --checkpoint-every 1 -o ${WF}/blended.crbm"
   -DEXPECT_RC=0 "-DEXPECT=blended takes: 10 sequences, [0-9]+ frames, each a pair of styles' takes phase-aligned and averaged, labelled halfway.*wrote .*blended.crbm")
+# A resumed run trains on the rows it ran on: with the blends when it had them, without when not.
+crbm_workflow_test(resume_blend_takes "" wf_blend
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 3 --blend-takes --resume ${WF}/blended.crbm.ckpt -o ${WF}/blended3.crbm"
+  -DEXPECT_RC=0 "-DEXPECT=epoch 3/3.*wrote .*blended3.crbm \\(fcrbm, 3 epochs")
+crbm_workflow_test(resume_blend_takes_dropped "" wf_blend
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 3 --resume ${WF}/blended.crbm.ckpt -o ${WF}/never_unblended.crbm"
+  -DEXPECT_RC=1 "-DEXPECT=blended.crbm.ckpt was trained with blended takes \\(10 sequences, [0-9]+ frames\\): resume with blended takes too"
+  -DNO_FILE=${WF}/never_unblended.crbm)
+crbm_workflow_test(resume_blend_takes_added "" wf_model
+  "-DARGS=train --model fcrbm --data ${WF}/data ${SMALL_FCRBM} --epochs 6 --blend-takes --resume ${WF}/m.crbm.ckpt -o ${WF}/never_reblended.crbm"
+  -DEXPECT_RC=1 "-DEXPECT=m.crbm.ckpt was trained without blended takes: resume without them"
+  -DNO_FILE=${WF}/never_reblended.crbm)
 crbm_cli_test(cpu.workflow.train_blend_takes_kept "cpu;cli;workflow" -DPROGRAM=grep
   "-DARGS=-a -o -E crbm.info.blend_takes.:.[0-9]+.sequences,.[0-9]+.frames ${WF}/blended.crbm"
   -DEXPECT_RC=0 "-DEXPECT=crbm.info.blend_takes.:.10 sequences, [0-9]+ frames")

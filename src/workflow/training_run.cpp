@@ -216,6 +216,15 @@ TrainingRun::TrainingRun(Backend& be, const TrainingData& data, TrainingRunOptio
                             " visible units and the data " +
                             std::to_string(data.sequences.front().dim) + " dimensions");
     }
+    // The blends change the rows of every epoch: a resumed run continues on the rows it ran on.
+    const auto blended = m.bundle.info.find("blend_takes");
+    if (blended != m.bundle.info.end() && !o.blend_takes) {
+      throw InvalidArgument(o.resume + " was trained with blended takes (" + blended->second +
+                            "): resume with blended takes too");
+    }
+    if (blended == m.bundle.info.end() && o.blend_takes) {
+      throw InvalidArgument(o.resume + " was trained without blended takes: resume without them");
+    }
   } else {
     m.bundle = fresh_model(be, o, data.sequences.front().dim,
                            static_cast<std::int64_t>(data.styles.size()));

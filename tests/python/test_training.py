@@ -141,6 +141,31 @@ def test_blend_takes(gaits, backend_name):
         crbm.train(gaits, "crbm", epochs=1, hidden=16, blend_takes=True, backend=backend_name, progress=False)
 
 
+def test_blend_takes_resume(gaits, tmp_path, backend_name):
+    """A run with blends resumes exactly with them; resuming it without them, or a run without them with them, is refused."""
+    whole = crbm.train(gaits, "fcrbm", epochs=4, blend_takes=True, backend=backend_name, progress=False, **SMALL)
+    ckpt = tmp_path / "blended.ckpt"
+    first = crbm.Training(gaits, "fcrbm", epochs=4, blend_takes=True, backend=backend_name, checkpoint=ckpt,
+                          checkpoint_every=2, **SMALL)
+    for r in first:
+        if r.epoch == 2:
+            assert r.checkpointed
+            break
+    resumed = crbm.train(gaits, "fcrbm", epochs=4, blend_takes=True, backend=backend_name, resume=ckpt,
+                         progress=False, **SMALL)
+    assert resumed.info["blend_takes"] == whole.info["blend_takes"]
+    for name, value in whole.parameters().items():
+        np.testing.assert_allclose(resumed.parameters()[name], value, rtol=1e-5, atol=1e-6)
+    with pytest.raises(crbm.InvalidArgument,
+                       match=r"blended.ckpt was trained with blended takes \(\d+ sequences, \d+ frames\): resume with blended takes too"):
+        crbm.train(gaits, "fcrbm", epochs=4, backend=backend_name, resume=ckpt, progress=False, **SMALL)
+    plain = tmp_path / "plain.ckpt"
+    for _ in crbm.Training(gaits, "fcrbm", epochs=2, backend=backend_name, checkpoint=plain, checkpoint_every=1, **SMALL):
+        pass
+    with pytest.raises(crbm.InvalidArgument, match=r"plain.ckpt was trained without blended takes: resume without them"):
+        crbm.train(gaits, "fcrbm", epochs=3, blend_takes=True, backend=backend_name, resume=plain, progress=False, **SMALL)
+
+
 def test_rollout_levels(gaits, backend_name):
     """Extra rows from the model's own rollouts: from a fifth of the epochs, every twentieth (at least 1)."""
     reports = []
