@@ -518,6 +518,14 @@ set_tests_properties(cpu.diverge_keeps_checkpoint PROPERTIES LABELS "cpu;cli;rel
 crbm_cli_test_each_backend(cli.bench_train cli
   "-DARGS=bench train --backend @BACKEND@ --hidden 50 --factors 20 --style-features 10 --order 3 --steps 2 --reps 1 --sgemm 64 --json"
   -DEXPECT_RC=0 "-DEXPECT=\"ratio\": [0-9.]+, \"openblas_gemm_only_ms\": [0-9.]+, \"ratio_to_fastest_gemms\": [0-9.]+.*\"downloads_per_step\": 0.5000.*\"allocations_per_step\": 0.0000.*\"sgemm_size\": 64, \"sgemm_gflops\": [0-9.]+, \"step_fraction_of_sgemm\": [0-9.]+")
+# With halfway label blends (as blended takes train on), 28 label groups in each minibatch: forced
+# collapsed, each group's G is mixed from the labels' own, with no allocation per step.
+crbm_cli_test_each_backend(cli.bench_train_label_blends cli
+  "-DARGS=bench train --backend @BACKEND@ --hidden 50 --factors 20 --style-features 10 --order 3 --steps 2 --reps 1 --sgemm 0 --label-blends 21 --chain collapsed --json"
+  -DEXPECT_RC=0 "-DEXPECT=\"allocations_per_step\": 0.0000.*\"chain\": \"collapsed\".*\"label_blends\": 21, \"mixed_by_label\": true")
+crbm_cli_test(cpu.cli.bench_train_label_blends_bad "cpu;cli"
+  "-DARGS=bench train --backend cpu --hidden 50 --factors 20 --style-features 10 --order 3 --steps 2 --reps 1 --sgemm 0 --label-blends 22"
+  -DEXPECT_RC=1 "-DEXPECT=--label-blends: at most L \\(L - 1\\) / 2 = 21 pairs of 7 labels, got 22")
 crbm_cli_test_each_backend(cli.bench_generate cli
   "-DARGS=bench generate --backend @BACKEND@ --hidden 50 --factors 20 --style-features 10 --order 3 --streams 4 --frames 5 --gibbs 5 --reps 1 --json"
   -DEXPECT_RC=0 "-DEXPECT=\"downloads_per_frame\": 0.0000, \"allocations_per_frame\": 0.0000")

@@ -169,27 +169,32 @@ TEST_CASE("CD-k statistics match the reference given the same random draws", "[m
       // The negative chain from the positive hiddens (the releases'), or from its own start
       // (TrainingConfig::chain_start: each row's previous frame in training).
       for (bool own_start : {false, true}) {
-        // grouped: the rows in three runs of equal labels (Batch::label_groups) and the FCRBM's
-        // chain forced onto the groups' collapsed weights.
+        // grouped: the rows in 3 (or 7) runs of equal labels (Batch::label_groups) and the
+        // FCRBM's chain forced onto the groups' collapsed weights; with 7 groups of these sizes
+        // (more than L F / (F - L) = 6) each group's G is mixed from the labels' own.
         for (const auto& shape :
-             {std::pair<std::int64_t, bool>{5, false}, {kB, false}, {5, true}, {kB, true}}) {
+             {std::pair<std::int64_t, int>{5, 0}, {kB, 0}, {5, 3}, {kB, 3}, {kB, 7}}) {
           // Named copies, not a structured binding: C++17 lambdas may not capture one (clang).
           const std::int64_t rows = shape.first;
-          const bool grouped = shape.second;
+          const int group_count = shape.second;
+          const bool grouped = group_count > 0;
           auto model = tiny_model(be, variant.first, variant.second);
           auto* fcrbm = dynamic_cast<FactoredConditionalRbm*>(model.get());
           if (grouped && !(fcrbm && model->label_dim() > 0)) continue;
           INFO("model " << variant_name(variant) << ", CD-" << k << ", " << rows << " rows"
                         << (own_start ? ", chain from its own start" : "")
-                        << (grouped ? ", collapsed per label group" : ""));
+                        << (grouped ? ", collapsed per label group" : "") << ", " << group_count
+                        << " groups");
           randomize(*model, 300);
           HostBatch hb = host_batch(model->visible_type() == VisibleType::kBinary, 11);
           std::vector<std::int64_t> groups;
           if (grouped) {
-            const float group_labels[3][kL] = {{1.0f, 0.0f}, {0.0f, 1.0f}, {0.25f, 0.75f}};
+            const float group_labels[7][kL] = {{1.0f, 0.0f}, {0.0f, 1.0f}, {0.25f, 0.75f},
+                                               {0.5f, 0.5f}, {0.9f, 0.1f}, {0.6f, 0.4f},
+                                               {0.1f, 0.95f}};
             for (std::int64_t i = 0; i < rows; ++i) {
-              const std::int64_t g = i * 3 / rows;
-              if (groups.empty() || (i - 1) * 3 / rows != g) groups.push_back(i);
+              const std::int64_t g = i * group_count / rows;
+              if (groups.empty() || (i - 1) * group_count / rows != g) groups.push_back(i);
               for (std::int64_t j = 0; j < kL; ++j) hb.y[i * kL + j] = group_labels[g][j];
             }
             fcrbm->set_chain_path(ChainPath::kCollapsed);
@@ -245,7 +250,10 @@ TEST_CASE("CD-k statistics match the reference given the same random draws", "[m
           });
           check_gradients(*model, want, 2e-5);
           CHECK(be.download(ws.error_sum)[0] == Approx(err).epsilon(1e-5));
-          if (fcrbm) CHECK(fcrbm->collapsed_by_group() == grouped);
+          if (fcrbm) {
+            CHECK(fcrbm->collapsed_by_group() == grouped);
+            CHECK(fcrbm->mixed_by_label() == (group_count == 7));
+          }
         }
       }
     }

@@ -14,6 +14,7 @@
 
 #include <array>
 #include <cstdint>
+#include <utility>
 
 #include "crbm/model.hpp"
 
@@ -80,7 +81,9 @@ class CRBM_API FactoredConditionalRbm : public Model {
   bool positive_phase_uses_samples() const override { return false; }
   /// With Batch::label_groups and enough passes to follow, up() and down() may run each group on
   /// its collapsed weights G_g = Wv diag(z_g Wz) Wh^T (D x H, with G_g^T beside it), made here:
-  /// 2 D H multiply-adds per row and pass instead of 2 F (D + H), after D F H per group. The
+  /// 2 D H multiply-adds per row and pass instead of 2 F (D + H), after D F H per group (or,
+  /// with more groups than labels, D F H per label and each group's G as its labels' mixture of
+  /// theirs, when that costs less: blends' labels). The
   /// rule: when that costs fewer multiply-adds over Batch::passes, on the CPU backend only (on
   /// PoCL the groups' smaller products ran slower: docs/performance.md). The same
   /// distribution with the same draws; rounded differently.
@@ -90,6 +93,9 @@ class CRBM_API FactoredConditionalRbm : public Model {
   ChainPath chain_path() const { return chain_path_; }
   /// Whether the batch conditioned last runs collapsed per label group.
   bool collapsed_by_group() const { return !groups_.empty(); }
+  /// Whether its groups' G were mixed from each label's own G (with more groups than labels
+  /// that costs less: L D F H + n L D H multiply-adds instead of n D F H).
+  bool mixed_by_label() const { return !groups_.empty() && mixes_label_weights(groups_.size()); }
   void up(const Tensor& v, const Tensor& prob, const Tensor& sample, RandomDraw draw) override;
   void down(const Tensor& h, const Tensor& mean) override;
   void gibbs_step(const Tensor& v, const Tensor& prob, const Tensor& sample,
@@ -124,6 +130,10 @@ class CRBM_API FactoredConditionalRbm : public Model {
   /// out (D x H) = Wv diag(gate) Wh^T for a 1 x F row of style factors: the collapsed weights of
   /// one style, for one generated stream (gibbs_chain) or one label group (condition()).
   void collapse_weights(const Tensor& gate, const Tensor& out);
+  /// Multiply-adds of making `groups` groups' G directly (first) and as mixtures of each label's
+  /// own G (second); condition() takes the cheaper.
+  std::pair<double, double> group_weights_costs(std::size_t groups) const;
+  bool mixes_label_weights(std::size_t groups) const;
 
   FcrbmConfig config_;
   std::size_t a_ = 0, b_ = 0, r_ = 0;
@@ -146,6 +156,9 @@ class CRBM_API FactoredConditionalRbm : public Model {
   std::vector<std::int64_t> groups_;
   std::vector<Tensor> group_g_, group_gt_;  // the conditioned batch's, from the pools below
   std::vector<Tensor> g_pool_, gt_pool_;    // every G_g and G_g^T made so far, kept for reuse
+  // When more groups than labels make mixing cheaper: each label's style factors R_s Wz (L x F)
+  // and G_s (a row of D H), the groups' labels (n x L) and their G_g (a row of D H each).
+  Tensor label_gates_, label_g_, group_labels_, mixed_g_;
 };
 
 }  // namespace crbm

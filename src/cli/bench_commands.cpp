@@ -50,6 +50,7 @@ struct BenchOptions {
   std::string sharing = "style";
   std::string chain = "auto";  // bench train: the FCRBM's chain path (ChainPath)
   std::int64_t batch = 100;
+  std::int64_t label_blends = 0;  // halfway blends of two labels among the frames' labels
   int cd = 10, steps = 20, reps = 5;
   std::int64_t streams = 64, frames = 200;
   int gibbs = 100;
@@ -140,6 +141,7 @@ struct TrainFigures {
   double step_ms = 0, gemm_ms = 0, flops = 0;  // flops: GEMM FLOPs per step on the path taken
   double factored_flops = 0;    // the same step's on the factored path (the reference's count)
   bool collapsed = false;       // whether the path taken ran the chain collapsed per label group
+  bool mixed = false;           // ... with each group's G mixed from the labels' own
   double openblas_gemm_ms = 0;  // the same GEMMs through OpenBLAS (CPU, bench train only)
   double fastest_gemm_ms() const {
     return openblas_gemm_ms > 0 ? std::min(gemm_ms, openblas_gemm_ms) : gemm_ms;
@@ -160,8 +162,27 @@ HostSequence synthetic_sequence(const FcrbmConfig& c, const BenchOptions& o) {
   for (std::size_t i = 0; i < seq.frames.size(); ++i)
     seq.frames[i] = float((i * 2654435761u) % 1000) / 500.0f - 1.0f;
   seq.labels.assign(static_cast<std::size_t>(seq.rows * seq.label_dim), 0.0f);
-  for (std::int64_t t = 0; t < seq.rows; ++t)
-    seq.labels[static_cast<std::size_t>(t * c.labels + t % c.labels)] = 1.0f;
+  // The frames cycle through the L one-hot labels and then o.label_blends 50/50 blends, the
+  // pairs (0, 1), (0, 2), ..., (1, 2), ... in turn (as blended takes train on).
+  std::vector<std::pair<std::int64_t, std::int64_t>> pairs;
+  for (std::int64_t a = 0; a < c.labels; ++a)
+    for (std::int64_t b = a + 1; b < c.labels; ++b) pairs.emplace_back(a, b);
+  if (o.label_blends > static_cast<std::int64_t>(pairs.size())) {
+    throw InvalidArgument(
+        "--label-blends: at most L (L - 1) / 2 = " + std::to_string(pairs.size()) + " pairs of " +
+        std::to_string(c.labels) + " labels, got " + std::to_string(o.label_blends));
+  }
+  const std::int64_t patterns = c.labels + o.label_blends;
+  for (std::int64_t t = 0; t < seq.rows; ++t) {
+    float* y = seq.labels.data() + t * c.labels;
+    const std::int64_t p = t % patterns;
+    if (p < c.labels) {
+      y[p] = 1.0f;
+    } else {
+      y[pairs[static_cast<std::size_t>(p - c.labels)].first] = 0.5f;
+      y[pairs[static_cast<std::size_t>(p - c.labels)].second] = 0.5f;
+    }
+  }
   return seq;
 }
 
@@ -209,6 +230,7 @@ TrainFigures measure_train(Backend& be, const BenchOptions& o) {
   f.steps_per_epoch = r.batches;
   f.flops = double(n.gemm_flops) / steps;
   f.collapsed = model.collapsed_by_group();
+  f.mixed = model.mixed_by_label();
   f.factored_flops = f.flops;
   if (f.collapsed) {  // count (not time) one epoch on the factored path, then go back
     const ChainPath taken = model.chain_path();
@@ -278,23 +300,28 @@ int bench_train(Backend& be, BenchOptions o) {
         "\"allocations_per_step\": %.4f, \"first_epoch_s\": %.3f, \"startup_s\": %.3f, "
         "\"device_mib\": %.2f, \"sgemm_size\": %ld, \"sgemm_gflops\": %.2f, "
         "\"step_fraction_of_sgemm\": %.4f, \"chain\": \"%s\", \"factored_gflop_per_step\": %.5f, "
-        "\"peak_rss_mib\": %.1f}\n",
+        "\"label_blends\": %ld, \"mixed_by_label\": %s, \"peak_rss_mib\": %.1f}\n",
         be.name().c_str(), json_escape(be.device().name).c_str(), long(c.visible), long(c.hidden),
         c.order, long(o.factors), long(c.style_features), long(o.batch), o.cd, f.step_ms, f.gemm_ms,
         f.step_ms / f.gemm_ms, f.openblas_gemm_ms, f.step_ms / f.fastest_gemm_ms(), f.flops * 1e-9,
         f.flops / f.step_ms * 1e-6, f.flops / f.gemm_ms * 1e-6, f.launches, f.downloads,
         f.allocations, f.first_epoch_s, f.startup_s, mib(f.device_bytes), long(o.sgemm), sgemm,
         sgemm > 0 ? effective / sgemm : 0.0, f.collapsed ? "collapsed" : "factored",
-        f.factored_flops * 1e-9, rss);
+        f.factored_flops * 1e-9, long(o.label_blends), f.mixed ? "true" : "false", rss);
   } else {
     std::printf("backend %s (%s)\n", be.name().c_str(), be.device().name.c_str());
-    std::printf("FCRBM D=%ld n=%d H=%ld F=%ld Z=%ld L=%ld sharing=%s, batch %ld, CD-%d\n",
+    std::printf("FCRBM D=%ld n=%d H=%ld F=%ld Z=%ld L=%ld sharing=%s, batch %ld, CD-%d%s\n",
                 long(c.visible), c.order, long(c.hidden), long(o.factors), long(c.style_features),
-                long(c.labels), o.sharing.c_str(), long(o.batch), o.cd);
+                long(c.labels), o.sharing.c_str(), long(o.batch), o.cd,
+                o.label_blends > 0
+                    ? (", " + std::to_string(o.label_blends) + " label blends").c_str()
+                    : "");
     std::printf("  CD step (gather, CD, updates)  %9.3f ms   median of %d epochs of %ld steps\n",
                 f.step_ms, o.reps, long(f.steps_per_epoch));
     std::printf("  the negative chain             %s%s\n",
-                f.collapsed ? "collapsed per label group" : "factored",
+                f.mixed       ? "collapsed per label group, G mixed from the labels' own"
+                : f.collapsed ? "collapsed per label group"
+                              : "factored",
                 o.chain == "auto" ? " (the cost rule's choice; --chain to force)" : " (forced)");
     std::printf("  its GEMMs alone                %9.3f ms   %.3f GFLOP per step, %.1f GFLOP/s\n",
                 f.gemm_ms, f.flops * 1e-9, f.flops / f.gemm_ms * 1e-6);
@@ -633,6 +660,10 @@ Runner add_bench_commands(CLI::App& app, std::string& backend_name) {
   for (auto* sub : {train, scaling, load}) {
     sub->add_option("--batch", o->batch, "Minibatch (100)")->check(Positive);
     sub->add_option("--cd", o->cd, "CD-k (10)")->check(Positive);
+    sub->add_option("--label-blends", o->label_blends,
+                    "Frames labelled halfway between two labels too, this many pairs (0; at most "
+                    "L (L - 1) / 2), as blended takes train on")
+        ->check(CLI::NonNegativeNumber);
     sub->add_option("--chain", o->chain,
                     "The negative chain: auto (the cost rule), factored, or collapsed per label "
                     "group")

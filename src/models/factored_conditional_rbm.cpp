@@ -1,5 +1,6 @@
 #include "crbm/factored_conditional_rbm.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "crbm/error.hpp"
@@ -289,17 +290,55 @@ void FactoredConditionalRbm::condition(const Batch& batch) {
   const auto& un = interactions_[0];  // (v, h, z)
   // One G_g and G_g^T per group, from buffers kept for later batches.
   const std::size_t n = groups_.size();
-  while (g_pool_.size() < n) {
-    g_pool_.push_back(be.alloc(visible_dim(), hidden_dim()));
-    gt_pool_.push_back(be.alloc(hidden_dim(), visible_dim()));
-  }
-  group_g_.assign(g_pool_.begin(), g_pool_.begin() + static_cast<std::ptrdiff_t>(n));
+  const std::int64_t d = visible_dim(), h = hidden_dim(), groups = static_cast<std::int64_t>(n);
+  while (gt_pool_.size() < n) gt_pool_.push_back(be.alloc(h, d));
   group_gt_.assign(gt_pool_.begin(), gt_pool_.begin() + static_cast<std::ptrdiff_t>(n));
-  for (std::size_t g = 0; g < n; ++g) {
-    // The group's style factors from its first row (every row of a group has its labels).
-    collapse_weights(act(un[2].param).rows(groups_[g], 1), group_g_[g]);
-    be.transpose(group_g_[g], group_gt_[g]);
+  group_g_.clear();
+  if (mixes_label_weights(n)) {
+    // The labels enter the style factors linearly (z Wz = y R Wz), and so G: each label's own
+    // G_s from its factors R_s Wz, then G_g = sum_s y_gs G_s for each group's labels y_g (its
+    // first row's) as one product, n x L times L x (D H).
+    const std::int64_t l = label_dim();
+    if (label_g_.empty()) {
+      label_gates_ = be.alloc(l, config_.factors[0]);
+      label_g_ = be.alloc(l, d * h);
+    }
+    if (mixed_g_.rows() < groups) {
+      mixed_g_ = be.alloc(groups, d * h);
+      group_labels_ = be.alloc(groups, l);
+    }
+    be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, ps[r_].value, ps[un[2].param].value, 0.0f,
+            label_gates_);
+    for (std::int64_t s = 0; s < l; ++s)
+      collapse_weights(label_gates_.row(s), label_g_.row(s).reshaped(d, h));
+    for (std::int64_t g = 0; g < groups; ++g)
+      be.copy(labels_.row(groups_[static_cast<std::size_t>(g)]), group_labels_.row(g));
+    be.gemm(Transpose::kNo, Transpose::kNo, 1.0f, group_labels_.rows(0, groups), label_g_, 0.0f,
+            mixed_g_.rows(0, groups));
+    for (std::int64_t g = 0; g < groups; ++g) group_g_.push_back(mixed_g_.row(g).reshaped(d, h));
+  } else {
+    while (g_pool_.size() < n) g_pool_.push_back(be.alloc(d, h));
+    group_g_.assign(g_pool_.begin(), g_pool_.begin() + static_cast<std::ptrdiff_t>(n));
+    for (std::size_t g = 0; g < n; ++g) {
+      // The group's style factors from its first row (every row of a group has its labels).
+      collapse_weights(act(un[2].param).rows(groups_[g], 1), group_g_[g]);
+    }
   }
+  for (std::size_t g = 0; g < n; ++g) be.transpose(group_g_[g], group_gt_[g]);
+}
+
+std::pair<double, double> FactoredConditionalRbm::group_weights_costs(std::size_t groups) const {
+  // Multiply-adds of making the groups' G: directly, D F H each; as mixtures of the labels' own,
+  // D F H per label and then L D H per group.
+  const double d = static_cast<double>(visible_dim()), h = static_cast<double>(hidden_dim());
+  const double f = static_cast<double>(config_.factors[0]), l = static_cast<double>(label_dim());
+  const double n = static_cast<double>(groups);
+  return {n * d * f * h, l * d * f * h + n * l * d * h};
+}
+
+bool FactoredConditionalRbm::mixes_label_weights(std::size_t groups) const {
+  const auto cost = group_weights_costs(groups);
+  return label_dim() > 0 && cost.second < cost.first;
 }
 
 void FactoredConditionalRbm::collapse_weights(const Tensor& gate, const Tensor& out) {
@@ -325,11 +364,12 @@ bool FactoredConditionalRbm::collapse(const Batch& batch) const {
   if (chain_path_ == ChainPath::kCollapsed) return true;
   if (batch.passes < 1 || backend().name() != "cpu") return false;
   // Multiply-adds: factored F (D + H) per row and pass; collapsed D H per row and pass after
-  // D F H per group.
+  // making the groups' G, the cheaper way (group_weights_costs).
   const double d = static_cast<double>(visible_dim()), h = static_cast<double>(hidden_dim());
   const double f = static_cast<double>(config_.factors[0]), rows = static_cast<double>(rows_);
-  const double passes = batch.passes, groups_count = static_cast<double>(groups.size());
-  return groups_count * d * f * h + passes * rows * d * h < passes * rows * f * (d + h);
+  const double passes = batch.passes;
+  const auto cost = group_weights_costs(groups.size());
+  return std::min(cost.first, cost.second) + passes * rows * d * h < passes * rows * f * (d + h);
 }
 
 void FactoredConditionalRbm::up(const Tensor& v, const Tensor& prob, const Tensor& sample,
